@@ -1,0 +1,5 @@
+import sys
+
+from hexleap.cli import main
+
+sys.exit(main())

@@ -1,0 +1,62 @@
+"""The ``hexleap`` command line.
+
+Each area of the package registers its own sub-commands (``register(subparsers)`` in its
+``commands.py``), so this file only wires them together and turns user errors into a one-line
+message with exit status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from typing import Sequence
+
+from hexleap.errors import HexleapError
+
+# (command name, module path, help) -- each module defines register(subparser_action)
+_AREAS = [
+    ("model", "hexleap.model.commands", "the three-leg model: leaps, studies, calibration"),
+    ("plan", "hexleap.planning.commands", "planning: stride regulation, leap design"),
+    ("sim", "hexleap.sim.commands", "the MuJoCo robot: build models, run, benchmark"),
+    ("bench", "hexleap.bench", "benchmarks (print ratios measured in one run)"),
+]
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with a one-line error and exit status 2 (argparse's own convention)."""
+
+    def error(self, message: str):  # noqa: D102
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    import importlib
+
+    parser = _Parser(prog="hexleap", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="area", required=True, parser_class=_Parser)
+    for name, module, help_text in _AREAS:
+        try:
+            mod = importlib.import_module(module)
+        except ModuleNotFoundError as exc:
+            if exc.name and exc.name.startswith("hexleap"):
+                continue  # an area not built yet
+            raise
+        area = sub.add_parser(name, help=help_text)
+        mod.register(area)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except HexleapError as exc:
+        print(f"hexleap: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,1 @@
+"""Package data: the default robot parameter set."""

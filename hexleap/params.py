@@ -1,0 +1,297 @@
+"""The one robot parameter set of hexleap.
+
+Every number that describes the physical robot lives here, once, in SI units. The three-leg
+model (:mod:`hexleap.model`) and the MuJoCo builder (:mod:`hexleap.robot`) both read it.
+
+Each field's docstring (the ``doc`` metadata) names the paper's symbol and says whether the value
+is the paper's or our assumption, and why. The file format (``hexleap/data/default_params.toml``)
+is a public interface: sections ``[body]``, ``[leg]``, ``[motor]``, ``[ground]``, ``[running]``,
+``[electronics]``; an unknown key, a wrong type or a non-physical value raises
+:class:`ParameterError` naming the key.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field, fields, replace
+from importlib import resources
+from pathlib import Path
+from typing import Any, Mapping
+
+from hexleap.errors import HexleapError
+
+G = 9.81
+"""Gravitational acceleration g, m/s^2."""
+
+
+class ParameterError(HexleapError):
+    """A parameter file or override is unusable; the message names the key."""
+
+
+def _p(doc: str, lo: float | None = None, hi: float | None = None, *, lo_open: bool = True):
+    """A documented float field with physical bounds (lo exclusive unless lo_open=False)."""
+    return field(metadata={"doc": doc, "lo": lo, "hi": hi, "lo_open": lo_open})
+
+
+@dataclass(frozen=True)
+class Body:
+    mass: float = _p("m [kg]: total robot mass including legs. Paper, Sec. II/V: 6.2 kg.", 0.0)
+    pitch_inertia: float = _p(
+        "I_b [kg m^2]: body moment of inertia about the lateral axis through the COM. "
+        "Paper, Sec. V (from CAD): 0.1258.", 0.0)
+    hip_spacing: float = _p(
+        "l_h [m]: distance between adjacent hips along the body (hind-middle = middle-front). "
+        "Ours: not given by the paper; RHex-class robots of this size have 0.18-0.20 m.", 0.0, 0.3)
+    com_ahead_of_mid_hip: float = _p(
+        "l_c [m]: COM ahead of the middle hip along the body axis. Ours: the paper (Fig. 1b) "
+        "says only 'slightly toward the front'.", -0.1, 0.1, lo_open=False)
+    com_below_hips: float = _p(
+        "h_c [m]: COM below the line through the hips (body frame). Ours: electronics and "
+        "battery sit low in the shell.", -0.05, 0.05, lo_open=False)
+    length: float = _p("Body shell length [m]. Paper, Sec. V: 0.47.", 0.0)
+    width: float = _p("Body shell width [m]. Paper, Sec. V: 0.37.", 0.0)
+    thickness: float = _p(
+        "Body shell thickness [m]. Derived from the paper: standing height 0.14 m minus "
+        "ground clearance 0.082 m = 0.058 m; the hips sit at mid-thickness (ours).", 0.0)
+
+
+@dataclass(frozen=True)
+class Leg:
+    radius: float = _p("r_w [m]: radius of the half-circular leg. Paper: diameter 0.13 m.", 0.0)
+    hip_offset: float = _p(
+        "r_s [m]: how far the hip axis sits inside the rim, on the diameter through the leg's "
+        "top; the hip is r_w - r_s from the rim's centre. Ours, from the standing height: "
+        "hip height r_w + (r_w - r_s) - sag = 0.14 - 0.058/2.", 0.0, None, lo_open=False)
+    spring_angle_deg: float = _p(
+        "xi_t [deg]: position of the torsion spring on the rim, measured along the rim from "
+        "the leg's top (the hip side) toward the rolling arc. Paper, Sec. V: 35 (35-65 "
+        "admissible).", 0.0, 90.0)
+    spring_stiffness: float = _p(
+        "K_t [N m/rad]: torsion-spring stiffness of one real leg. Ours: chosen so that a leg "
+        "standing vertically under m g / 3 sags about 1 cm (the paper's Fig. 9 data are not "
+        "tabulated).", 0.0)
+    mass: float = _p(
+        "Mass of one leg [kg] (polyethylene + tread). Paper, Sec. V: 0.068. The three-leg "
+        "model treats legs as massless; the MuJoCo robot uses this.", 0.0)
+    width: float = _p("Lateral width of a leg's tread [m]. Ours (RHex-class tread).", 0.0)
+    rim_thickness: float = _p(
+        "Radial thickness of the leg's polyethylene strip [m]. Ours (RHex-class leg).", 0.0)
+
+
+@dataclass(frozen=True)
+class Motor:
+    voltage: float = _p("V_s [V]: supply voltage, the largest |V_i| of eq. (8). Ours: 24 V.", 0.0)
+    back_emf_constant: float = _p(
+        "k_b [V s/rad]: motor back-EMF constant. Ours: Maxon RE 25 class 20 W, 24 V "
+        "(speed constant 408 rpm/V).", 0.0)
+    torque_constant: float = _p(
+        "k_t [N m/A]: motor torque constant. Ours: same motor; equals k_b in SI.", 0.0)
+    gear_ratio: float = _p("N_g [-]: gearhead ratio. Ours: 33:1 planetary (RHex-class).", 0.0)
+    gear_efficiency: float = _p("E_g [-]: gearhead efficiency. Ours: 0.75 (two-stage).", 0.0, 1.0)
+    resistance: float = _p("R [ohm]: motor terminal resistance. Ours: 2.32 (same motor).", 0.0)
+
+
+@dataclass(frozen=True)
+class Ground:
+    friction: float = _p(
+        "mu [-]: leg-ground Coulomb friction coefficient (rubber tread on a hard floor). Ours.",
+        0.0, 3.0)
+
+
+@dataclass(frozen=True)
+class Running:
+    forward_speed: float = _p(
+        "dX_c0 [m/s]: forward COM speed at touch-down when a leap starts from running. Ours: "
+        "a typical RHex-class running speed.", 0.0, 5.0, lo_open=False)
+    vertical_speed: float = _p(
+        "dZ_c0 [m/s]: vertical COM speed at touch-down (negative = falling). Ours: landing "
+        "from a running flight phase.", -3.0, 3.0)
+
+
+@dataclass(frozen=True)
+class Electronics:
+    control_rate: float = _p("Control loop rate [Hz]. Paper, Sec. V: 500 Hz (sbRIO-9602).", 0.0)
+
+
+@dataclass(frozen=True)
+class RobotParams:
+    """The whole robot: one frozen, validated value. Load with :func:`load_params`."""
+
+    body: Body
+    leg: Leg
+    motor: Motor
+    ground: Ground
+    running: Running
+    electronics: Electronics
+
+    # --- derived quantities (computed, never stored twice) -----------------------------
+    @property
+    def hip_to_centre(self) -> float:
+        """r_w - r_s [m]: distance from the hip axis to the centre of the leg's circle."""
+        return self.leg.radius - self.leg.hip_offset
+
+    @property
+    def motor_torque_gain(self) -> float:
+        """k_t N_g E_g / R [N m/V]: output torque per volt at zero speed, eq. (8)."""
+        m = self.motor
+        return m.torque_constant * m.gear_ratio * m.gear_efficiency / m.resistance
+
+    @property
+    def motor_damping(self) -> float:
+        """k_b k_t N_g^2 E_g / R [N m s/rad]: back-EMF torque per unit output speed, eq. (8)."""
+        return self.motor_torque_gain * self.motor.back_emf_constant * self.motor.gear_ratio
+
+    @property
+    def stall_torque(self) -> float:
+        """Output torque at zero speed and full supply voltage [N m]."""
+        return self.motor_torque_gain * self.motor.voltage
+
+    @property
+    def no_load_speed(self) -> float:
+        """Output shaft speed at full voltage and zero torque [rad/s]."""
+        return self.motor.voltage / (self.motor.back_emf_constant * self.motor.gear_ratio)
+
+    def with_overrides(self, overrides: Mapping[str, Mapping[str, Any]]) -> "RobotParams":
+        """A copy with ``{section: {key: value}}`` applied and validated."""
+        sections = {f.name: getattr(self, f.name) for f in fields(self)}
+        for sec, values in overrides.items():
+            if sec not in sections:
+                raise ParameterError(f"unknown section [{sec}]; known: {', '.join(sections)}")
+            if not isinstance(values, Mapping):
+                raise ParameterError(f"[{sec}] must be a table of key = value")
+            sections[sec] = _build_section(type(sections[sec]), sec, values, base=sections[sec])
+        out = RobotParams(**sections)
+        _check_consistency(out)
+        return out
+
+    def to_dict(self) -> dict[str, dict[str, float]]:
+        return {f.name: {g.name: getattr(getattr(self, f.name), g.name)
+                         for g in fields(getattr(self, f.name))} for f in fields(self)}
+
+
+_SECTION_TYPES = {"body": Body, "leg": Leg, "motor": Motor, "ground": Ground,
+                  "running": Running, "electronics": Electronics}
+
+
+def _build_section(cls, sec: str, values: Mapping[str, Any], base=None):
+    known = {f.name: f for f in fields(cls)}
+    for key in values:
+        if key not in known:
+            raise ParameterError(
+                f"unknown key [{sec}] {key!r}; known keys: {', '.join(known)}")
+    kwargs = {}
+    for name, f in known.items():
+        if name in values:
+            v = values[name]
+            if isinstance(v, bool) or not isinstance(v, (int, float)):
+                raise ParameterError(
+                    f"[{sec}] {name} must be a number, got {type(v).__name__} {v!r}")
+            v = float(v)
+        elif base is not None:
+            v = getattr(base, name)
+        else:
+            raise ParameterError(f"missing key [{sec}] {name}")
+        _check_bounds(sec, name, v, f.metadata)
+        kwargs[name] = v
+    return cls(**kwargs)
+
+
+def _check_bounds(sec: str, name: str, v: float, meta: Mapping[str, Any]) -> None:
+    if not math.isfinite(v):
+        raise ParameterError(f"[{sec}] {name} = {v} is not a finite number")
+    lo, hi, lo_open = meta.get("lo"), meta.get("hi"), meta.get("lo_open", True)
+    if lo is not None and (v <= lo if lo_open else v < lo):
+        rel = ">" if lo_open else ">="
+        raise ParameterError(f"[{sec}] {name} = {v} is not physical: it must be {rel} {lo}")
+    if hi is not None and v > hi:
+        raise ParameterError(f"[{sec}] {name} = {v} is not physical: it must be <= {hi}")
+
+
+def _check_consistency(p: RobotParams) -> None:
+    """Cross-field checks: geometry that no real robot of this kind could have."""
+    if p.leg.hip_offset >= p.leg.radius:
+        raise ParameterError(
+            f"[leg] hip_offset = {p.leg.hip_offset} must be < [leg] radius = {p.leg.radius}: "
+            "the hip would sit at or below the leg's centre, too high above the rim for the "
+            "leg to hold it off the ground")
+    if p.body.hip_spacing < 2 * p.leg.radius:
+        raise ParameterError(
+            f"[body] hip_spacing = {p.body.hip_spacing} is less than a leg diameter "
+            f"({2 * p.leg.radius}): adjacent legs on one side would collide")
+    reach = p.leg.radius + p.hip_to_centre  # highest hip height, leg straight down
+    if p.body.thickness / 2 >= reach:
+        raise ParameterError(
+            f"[body] thickness = {p.body.thickness}: the body's underside would be below "
+            f"the ground with the legs at full reach ({reach:.3f} m)")
+    if p.leg.mass * 6 >= p.body.mass:
+        raise ParameterError(
+            f"[leg] mass = {p.leg.mass}: six legs outweigh [body] mass = {p.body.mass}")
+
+
+DEFAULT_PARAMS_FILE = "default_params.toml"
+
+
+def params_from_dict(data: Mapping[str, Any], *, base: RobotParams | None = None) -> RobotParams:
+    """Build and validate from ``{section: {key: value}}``; missing keys come from ``base``."""
+    for sec in data:
+        if sec not in _SECTION_TYPES:
+            raise ParameterError(
+                f"unknown section [{sec}]; known: {', '.join(_SECTION_TYPES)}")
+    if base is not None:
+        return base.with_overrides(data)
+    sections = {}
+    for sec, cls in _SECTION_TYPES.items():
+        values = data.get(sec)
+        if values is None:
+            raise ParameterError(f"missing section [{sec}]")
+        if not isinstance(values, Mapping):
+            raise ParameterError(f"[{sec}] must be a table of key = value")
+        sections[sec] = _build_section(cls, sec, values)
+    out = RobotParams(**sections)
+    _check_consistency(out)
+    return out
+
+
+def _read_toml(path: Path) -> dict[str, Any]:
+    try:
+        with open(path, "rb") as fh:
+            return tomllib.load(fh)
+    except FileNotFoundError:
+        raise ParameterError(f"parameter file not found: {path}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ParameterError(f"{path} is not valid TOML: {exc}") from None
+
+
+def default_params() -> RobotParams:
+    """The package default parameter set (``hexleap/data/default_params.toml``)."""
+    text = resources.files("hexleap.data").joinpath(DEFAULT_PARAMS_FILE).read_text()
+    return params_from_dict(tomllib.loads(text))
+
+
+def load_params(path: str | Path | None = None) -> RobotParams:
+    """Load a parameter file. A partial file overrides the package default key by key."""
+    if path is None:
+        return default_params()
+    path = Path(path)
+    data = _read_toml(path)
+    try:
+        return params_from_dict(data, base=default_params())
+    except ParameterError as exc:
+        raise ParameterError(f"{path}: {exc}") from None
+
+
+def describe(p: RobotParams) -> str:
+    """A human-readable table of every parameter with its documentation."""
+    lines = []
+    for f in fields(p):
+        sec = getattr(p, f.name)
+        lines.append(f"[{f.name}]")
+        for g in fields(sec):
+            lines.append(f"  {g.name:<22} = {getattr(sec, g.name):<10.6g} {g.metadata['doc']}")
+    return "\n".join(lines)
+
+
+__all__ = ["RobotParams", "Body", "Leg", "Motor", "Ground", "Running", "Electronics",
+           "ParameterError", "load_params", "default_params", "params_from_dict", "describe",
+           "G", "replace"]

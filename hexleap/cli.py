@@ -18,7 +18,7 @@ _AREAS = [
     ("model", "hexleap.model.commands", "the three-leg model: leaps, studies, calibration"),
     ("plan", "hexleap.planning.commands", "planning: stride regulation, leap design"),
     ("sim", "hexleap.sim.commands", "the MuJoCo robot: build models, run, benchmark"),
-    ("bench", "hexleap.bench", "benchmarks (print ratios measured in one run)"),
+    
 ]
 
 

@@ -1,0 +1,254 @@
+"""The R-SLIP leg: kinematics and statics of one massless, compliant half-circular leg.
+
+Conventions (see ``docs/three_leg_model.md`` for the derivation):
+
+* Sagittal plane, x forward, z up, ground at z = 0. Angles rotate about the lateral axis +y
+  (y to the robot's left), so a positive angle swings a "down" vector backward and pitches
+  the body head-down: the paper's sign (negative pitch = head up).
+* Leg frame: hip at the origin, leg pointing straight down. The rim is a half circle of radius
+  ``r`` centred ``e = r - r_s`` below the hip, from its top (``r_s`` above the hip) around the
+  FRONT to the toe at the bottom, convex forward. A rim point at angle ``theta`` (at the
+  centre, measured from the toe toward the front and top) is ``O + r(sin theta, -cos theta)``.
+  The leg touches the ground only with its hip ahead of the arc's centre (absolute leg angle
+  ``beta >= 0``); the contact then moves from the toe toward the spring as the leg turns.
+* The torsion spring sits on the rim ``xi_t`` along from the top, on the front side, at rim
+  angle ``theta_s = pi - xi_t`` from the toe. This is the side on which a forward-driving
+  motor torque presses a leg at rest into the ground; with the spring behind the hip (as the
+  scanned eqs. 6-7 can be read) the same torque would pull the leg off the ground.
+  The upper segment (hip -> spring) has absolute angle ``beta``; the lower, rolling arc has
+  absolute angle ``gamma``; the spring deflection is ``delta = gamma - beta`` (negative when
+  the leg is compressed by a load).
+* Pure rolling: the arc's centre stays at height ``r`` and its x advances ``r`` per radian of
+  ``gamma``, so the hip position is a function of ``(beta, gamma)`` and one constant of the
+  stance, ``x_ref`` (the centre's x minus ``r gamma``).
+
+The functions are compiled with numba (they are the inner loop of every leap); call their
+``.py_func`` for the plain-Python reference path.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from hexleap.errors import HexleapError
+from hexleap.params import RobotParams
+
+
+@dataclass(frozen=True)
+class LegGeometry:
+    """Derived leg-frame geometry of one R-SLIP leg (all in metres/radians)."""
+
+    radius: float          # r_w
+    hip_to_centre: float   # e = r_w - r_s
+    theta_s: float         # rim angle of the spring, from the toe toward the front/top
+
+    @classmethod
+    def from_params(cls, p: RobotParams) -> "LegGeometry":
+        return cls(p.leg.radius, p.hip_to_centre, math.pi - math.radians(p.leg.spring_angle_deg))
+
+    @property
+    def spring_point(self) -> tuple[float, float]:
+        """Spring joint S relative to the hip, leg frame (x, z)."""
+        return self.rim_point(self.theta_s)
+
+    @property
+    def centre_from_spring(self) -> tuple[float, float]:
+        """Arc centre O minus spring joint S, leg frame (x, z)."""
+        return (-self.radius * math.sin(self.theta_s), self.radius * math.cos(self.theta_s))
+
+    def rim_point(self, theta: float) -> tuple[float, float]:
+        """Rim point at rim angle ``theta`` (0 = toe) relative to the hip, leg frame (x, z)."""
+        return (self.radius * math.sin(theta),
+                -self.hip_to_centre - self.radius * math.cos(theta))
+
+    def as_array(self) -> np.ndarray:
+        """Packed for the compiled functions: [r, sx, sz, ax, az, theta_s]."""
+        sx, sz = self.spring_point
+        ax, az = self.centre_from_spring
+        return np.array([self.radius, sx, sz, ax, az, self.theta_s])
+
+
+# -- compiled kernels ------------------------------------------------------------------------
+# G = [r, sx, sz, ax, az, theta_s] from LegGeometry.as_array()
+
+
+@njit(cache=True)
+def rotate(a, vx, vz):
+    """Rotate leg-frame vector (vx, vz) by angle a about +y (down swings backward)."""
+    c = math.cos(a)
+    s = math.sin(a)
+    return c * vx + s * vz, -s * vx + c * vz
+
+
+@njit(cache=True)
+def rotate_d(a, vx, vz):
+    """d/da of rotate(a, vx, vz)."""
+    c = math.cos(a)
+    s = math.sin(a)
+    return -s * vx + c * vz, -c * vx - s * vz
+
+
+@njit(cache=True)
+def hip_position(G, beta, gamma, x_ref):
+    """Hip (x, z) for upper-segment angle beta, arc angle gamma, rolling constant x_ref."""
+    r = G[0]
+    ox = x_ref + r * gamma
+    oz = r
+    ax, az = rotate(gamma, G[3], G[4])
+    sx, sz = rotate(beta, G[1], G[2])
+    return ox - ax - sx, oz - az - sz
+
+
+@njit(cache=True)
+def hip_jacobian(G, beta, gamma):
+    """d(hip x, hip z)/d(beta, gamma) as (j11, j12, j21, j22)."""
+    r = G[0]
+    dsx, dsz = rotate_d(beta, G[1], G[2])
+    dax, daz = rotate_d(gamma, G[3], G[4])
+    return -dsx, r - dax, -dsz, -daz
+
+
+@njit(cache=True)
+def solve_leg(G, hx, hz, x_ref, beta0, gamma0):
+    """Leg angles (beta, gamma) that put the hip at (hx, hz); Newton from (beta0, gamma0).
+
+    Returns (beta, gamma, ok). ``ok`` is False if Newton did not converge (hip out of reach).
+    """
+    beta = beta0
+    gamma = gamma0
+    for _ in range(50):
+        px, pz = hip_position(G, beta, gamma, x_ref)
+        rx = px - hx
+        rz = pz - hz
+        if abs(rx) + abs(rz) < 1e-13:
+            return beta, gamma, True
+        j11, j12, j21, j22 = hip_jacobian(G, beta, gamma)
+        det = j11 * j22 - j12 * j21
+        if abs(det) < 1e-14:
+            return beta, gamma, False
+        db = (j22 * rx - j12 * rz) / det
+        dg = (-j21 * rx + j11 * rz) / det
+        # damp huge steps: the map is periodic and a far jump lands on the wrong branch
+        step = max(abs(db), abs(dg))
+        if step > 0.3:
+            db *= 0.3 / step
+            dg *= 0.3 / step
+        beta -= db
+        gamma -= dg
+    px, pz = hip_position(G, beta, gamma, x_ref)
+    return beta, gamma, abs(px - hx) + abs(pz - hz) < 1e-10
+
+
+@njit(cache=True)
+def leg_rates(G, beta, gamma, vx, vz):
+    """(beta_dot, gamma_dot) for hip velocity (vx, vz) under pure rolling."""
+    j11, j12, j21, j22 = hip_jacobian(G, beta, gamma)
+    det = j11 * j22 - j12 * j21
+    return (j22 * vx - j12 * vz) / det, (-j21 * vx + j11 * vz) / det
+
+
+@njit(cache=True)
+def ground_force(G, beta, gamma, tau, k):
+    """Ground reaction (f, N) on a massless leg from its statics (the paper's eqs. 9-11).
+
+    Two moment balances: the whole leg about the hip (motor torque ``tau`` on the upper
+    segment balanced by the ground force) and the lower arc about the spring joint (spring
+    torque ``-k delta`` balanced by the ground force). The leg pushes the body at the hip with
+    the same force (f, N), and the body feels the reaction torque ``-tau``.
+    """
+    r = G[0]
+    # contact point C relative to the hip, and relative to the spring joint
+    ax, az = rotate(gamma, G[3], G[4])
+    sx, sz = rotate(beta, G[1], G[2])
+    # C = O + (0, -r), O = H + S_world + A_world
+    chx = sx + ax
+    chz = sz + az - r
+    csx = ax
+    csz = az - r
+    delta = gamma - beta
+    # (p x F)_y = p_z f - p_x N
+    # hip:    chz f - chx N = -tau
+    # spring: csz f - csx N = k delta
+    det = -chz * csx + chx * csz
+    f = (-tau * (-csx) - (-chx) * (k * delta)) / det
+    n = (chz * (k * delta) - csz * (-tau)) / det
+    return f, n
+
+
+@njit(cache=True)
+def contact_angle(G, gamma):
+    """Rim angle of the ground-contact point on the lower arc (0 = toe, theta_s = spring)."""
+    return gamma
+
+
+# -- plain-Python helpers built on the kernels ---------------------------------------------------
+
+
+def natural_leg_angle(geom: LegGeometry, hip_height: float) -> float:
+    """Absolute leg angle (rad, >= 0: hip ahead of the arc's centre) that puts the hip at
+    ``hip_height`` with the spring at rest, the configuration at touch-down.
+
+    Raises HexleapError when no point of the rolling arc can reach the ground.
+    """
+    r, e = geom.radius, geom.hip_to_centre
+    top = r + e
+    # lowest hip height with contact still on the lower arc (contact at the spring)
+    low = r + e * math.cos(geom.theta_s)
+    if not (low < hip_height <= top + 1e-12):
+        raise HexleapError(
+            f"hip height {hip_height:.4f} m is out of the leg's reach: with the spring at "
+            f"rest the rolling arc touches the ground only for hip heights in "
+            f"({low:.4f}, {top:.4f}] m")
+    return math.acos(min(1.0, (hip_height - r) / e))
+
+
+def frictionless_plate_force(geom: LegGeometry, stiffness: float, contact_deg: float,
+                             deflection: float) -> float:
+    """Force of a frictionless plate pressed against the leg's rim (the paper's Fig. 9 test).
+
+    The hip is clamped (position and angle). A flat plate touches the unloaded rim at rim
+    angle ``contact_deg`` (0 = toe), normal to the line from the arc's centre to that point,
+    and is pushed toward the hip by ``deflection`` metres. The lower arc turns about the
+    spring joint until it rests on the plate; the plate, frictionless, pushes along its
+    normal with the force whose moment about the spring balances the spring torque.
+    Returns that force (N).
+    """
+    th = math.radians(contact_deg)
+    if not 0.0 <= th < geom.theta_s:
+        raise HexleapError(f"contact angle {contact_deg} deg is not on the lower arc "
+                           f"(0 .. {math.degrees(geom.theta_s):.1f} deg from the toe)")
+    if not deflection >= 0:
+        raise HexleapError(f"deflection {deflection} m must be >= 0")
+    # Turn the whole leg so that the contact point faces straight down (beta = th): the plate
+    # is then horizontal. Lower-arc angle gamma = beta + delta; its lowest point is O_z - r.
+    g = geom.as_array()
+    beta = th
+    sz = rotate(beta, g[1], g[2])[1]
+    r = geom.radius
+
+    def lowest(gamma):
+        return sz + rotate(gamma, g[3], g[4])[1] - r
+
+    target = lowest(beta) + deflection
+    lo, hi = beta, beta + 1.5  # a load from below turns the arc forward (delta > 0)
+    if lowest(hi) < target:
+        raise HexleapError(f"deflection {deflection} m is beyond what the leg can take")
+    for _ in range(100):
+        mid = 0.5 * (lo + hi)
+        if lowest(mid) < target:
+            lo = mid
+        else:
+            hi = mid
+    gamma = 0.5 * (lo + hi)
+    # plate force (0, N) at the new lowest point; C - S = (O - S) + (0, -r)
+    csx = rotate(gamma, g[3], g[4])[0]
+    # moment balance about S: csz*0 - csx*N = k*delta
+    return -stiffness * (gamma - beta) / csx
+
+
+def leg_geometry_array(p: RobotParams) -> np.ndarray:
+    return LegGeometry.from_params(p).as_array()

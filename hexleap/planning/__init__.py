@@ -1,0 +1,7 @@
+"""Planning for the running-to-leaping transition (paper Sec. IV).
+
+:mod:`hexleap.planning.stride_regulator` holds the stride-length regulation of eqs. (15)-(20):
+how many strides the regulation needs, the distance discrepancy to even out, the adjusted stride,
+the distance estimate from range readings and the stride-length / slow-swing-angle map.
+:mod:`hexleap.planning.commands` exposes it as ``hexleap plan stride``.
+"""

@@ -42,18 +42,20 @@ class Body:
         "Paper, Sec. V (from CAD): 0.1258.", 0.0)
     hip_spacing: float = _p(
         "l_h [m]: distance between adjacent hips along the body (hind-middle = middle-front). "
-        "Ours: not given by the paper; RHex-class robots of this size have 0.18-0.20 m.", 0.0, 0.3)
+        "Ours: not given by the paper. 0.17 m: RHex-class robots have 0.17-0.20 m, and the "
+        "paper's second-step touch-down (COM 0.095 m, pitch -7..-12 deg) must leave the front "
+        "hip within its leg's reach.", 0.0, 0.3)
     com_ahead_of_mid_hip: float = _p(
         "l_c [m]: COM ahead of the middle hip along the body axis. Ours: the paper (Fig. 1b) "
         "says only 'slightly toward the front'.", -0.1, 0.1, lo_open=False)
     com_below_hips: float = _p(
-        "h_c [m]: COM below the line through the hips (body frame). Ours: electronics and "
-        "battery sit low in the shell.", -0.05, 0.05, lo_open=False)
+        "h_c [m]: COM below the line through the hips (body frame; negative = above). "
+        "Ours: 0, the COM on the hip line.", -0.05, 0.05, lo_open=False)
     length: float = _p("Body shell length [m]. Paper, Sec. V: 0.47.", 0.0)
     width: float = _p("Body shell width [m]. Paper, Sec. V: 0.37.", 0.0)
     thickness: float = _p(
         "Body shell thickness [m]. Derived from the paper: standing height 0.14 m minus "
-        "ground clearance 0.082 m = 0.058 m; the hips sit at mid-thickness (ours).", 0.0)
+        "ground clearance 0.082 m = 0.058 m; the shell is centred on the COM (ours).", 0.0)
 
 
 @dataclass(frozen=True)
@@ -61,8 +63,9 @@ class Leg:
     radius: float = _p("r_w [m]: radius of the half-circular leg. Paper: diameter 0.13 m.", 0.0)
     hip_offset: float = _p(
         "r_s [m]: how far the hip axis sits inside the rim, on the diameter through the leg's "
-        "top; the hip is r_w - r_s from the rim's centre. Ours, from the standing height: "
-        "hip height r_w + (r_w - r_s) - sag = 0.14 - 0.058/2.", 0.0, None, lo_open=False)
+        "top; the hip is r_w - r_s from the rim's centre. Ours: 0, the hip at the end of the "
+        "half circle as on RHex-class legs (standing hip height 2 r_w - sag).", 0.0, None,
+        lo_open=False)
     spring_angle_deg: float = _p(
         "xi_t [deg]: position of the torsion spring on the rim, measured along the rim from "
         "the leg's top (the hip side) toward the rolling arc. Paper, Sec. V: 35 (35-65 "
@@ -90,6 +93,10 @@ class Motor:
     gear_ratio: float = _p("N_g [-]: gearhead ratio. Ours: 33:1 planetary (RHex-class).", 0.0)
     gear_efficiency: float = _p("E_g [-]: gearhead efficiency. Ours: 0.75 (two-stage).", 0.0, 1.0)
     resistance: float = _p("R [ohm]: motor terminal resistance. Ours: 2.32 (same motor).", 0.0)
+    rotor_inertia: float = _p(
+        "J_r [kg m^2]: rotor plus gearhead inertia at the motor shaft; the leg feels "
+        "J_r N_g^2 (MuJoCo joint armature). Ours: Maxon RE 25 class datasheet, 10.8 g cm^2 "
+        "rotor + ~0.5 g cm^2 gearhead. The paper's eq. (8) omits it.", 0.0, lo_open=False)
 
 
 @dataclass(frozen=True)

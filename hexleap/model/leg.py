@@ -1,29 +1,30 @@
 """The R-SLIP leg: kinematics and statics of one massless, compliant half-circular leg.
 
-Conventions (see ``docs/three_leg_model.md`` for the derivation):
+Conventions (derivation in ``docs/three_leg_model.md``):
 
 * Sagittal plane, x forward, z up, ground at z = 0. Angles rotate about the lateral axis +y
-  (y to the robot's left), so a positive angle swings a "down" vector backward and pitches
-  the body head-down: the paper's sign (negative pitch = head up).
-* Leg frame: hip at the origin, leg pointing straight down. The rim is a half circle of radius
-  ``r`` centred ``e = r - r_s`` below the hip, from its top (``r_s`` above the hip) around the
-  FRONT to the toe at the bottom, convex forward. A rim point at angle ``theta`` (at the
-  centre, measured from the toe toward the front and top) is ``O + r(sin theta, -cos theta)``.
-  The leg touches the ground only with its hip ahead of the arc's centre (absolute leg angle
-  ``beta >= 0``); the contact then moves from the toe toward the spring as the leg turns.
-* The torsion spring sits on the rim ``xi_t`` along from the top, on the front side, at rim
-  angle ``theta_s = pi - xi_t`` from the toe. This is the side on which a forward-driving
-  motor torque presses a leg at rest into the ground; with the spring behind the hip (as the
-  scanned eqs. 6-7 can be read) the same torque would pull the leg off the ground.
-  The upper segment (hip -> spring) has absolute angle ``beta``; the lower, rolling arc has
-  absolute angle ``gamma``; the spring deflection is ``delta = gamma - beta`` (negative when
-  the leg is compressed by a load).
+  (y to the robot's left): a positive angle swings a "down" vector backward and pitches the
+  body head-down, the paper's sign (negative pitch = head up). The running direction of a
+  leg is positive.
+* Leg frame: hip at the origin, leg pointing straight down. The leg's circle has radius ``r``
+  and its centre O sits ``e = r - r_s`` below the hip. A rim point at rim angle ``theta``
+  (measured at O from the toe, straight below, toward the BACK) is ``O + r(-sin t, -cos t)``.
+  The physical half-circle leg is the back half, ``theta`` in [0, pi] (toe to top, convex
+  backward, as on RHex). It rolls with the leg reaching forward (absolute leg angle
+  ``beta < 0``), and the contact moves toward the toe as the leg turns.
+* The torsion spring is the R-SLIP leg's virtual pivot: on the circle, ``xi_t`` below the top
+  on the FRONT side (rim angle ``-(pi - xi_t)``), so it sits ahead of the hip. A
+  running-direction motor torque then pushes the pivot down and presses a leg at rest into the
+  ground; with the pivot behind the hip (as the scanned eqs. 6-7 read) the same torque would
+  lift the pivot and pull the leg off the ground at every touch-down.
+* The upper segment (hip -> pivot) has absolute angle ``beta``; the lower, rolling arc has
+  absolute angle ``gamma``; the spring deflection is ``delta = gamma - beta``.
 * Pure rolling: the arc's centre stays at height ``r`` and its x advances ``r`` per radian of
   ``gamma``, so the hip position is a function of ``(beta, gamma)`` and one constant of the
   stance, ``x_ref`` (the centre's x minus ``r gamma``).
 
-The functions are compiled with numba (they are the inner loop of every leap); call their
-``.py_func`` for the plain-Python reference path.
+The kernels are compiled with numba (they are the inner loop of every leap); their
+``.py_func`` is the plain-Python version.
 """
 
 from __future__ import annotations
@@ -44,36 +45,38 @@ class LegGeometry:
 
     radius: float          # r_w
     hip_to_centre: float   # e = r_w - r_s
-    theta_s: float         # rim angle of the spring, from the toe toward the front/top
+    spring_angle: float    # xi_t: the pivot's angle below the top of the circle, front side
 
     @classmethod
     def from_params(cls, p: RobotParams) -> "LegGeometry":
-        return cls(p.leg.radius, p.hip_to_centre, math.pi - math.radians(p.leg.spring_angle_deg))
+        return cls(p.leg.radius, p.hip_to_centre, math.radians(p.leg.spring_angle_deg))
 
     @property
     def spring_point(self) -> tuple[float, float]:
-        """Spring joint S relative to the hip, leg frame (x, z)."""
-        return self.rim_point(self.theta_s)
+        """Spring pivot S relative to the hip, leg frame (x, z): ahead of and below the hip."""
+        return self.rim_point(-(math.pi - self.spring_angle))
 
     @property
     def centre_from_spring(self) -> tuple[float, float]:
-        """Arc centre O minus spring joint S, leg frame (x, z)."""
-        return (-self.radius * math.sin(self.theta_s), self.radius * math.cos(self.theta_s))
+        """Arc centre O minus spring pivot S, leg frame (x, z)."""
+        return (-self.radius * math.sin(self.spring_angle),
+                -self.radius * math.cos(self.spring_angle))
 
     def rim_point(self, theta: float) -> tuple[float, float]:
-        """Rim point at rim angle ``theta`` (0 = toe) relative to the hip, leg frame (x, z)."""
-        return (self.radius * math.sin(theta),
+        """Point at rim angle ``theta`` (0 = toe, positive toward the back) relative to the
+        hip, leg frame (x, z)."""
+        return (-self.radius * math.sin(theta),
                 -self.hip_to_centre - self.radius * math.cos(theta))
 
     def as_array(self) -> np.ndarray:
-        """Packed for the compiled functions: [r, sx, sz, ax, az, theta_s]."""
+        """Packed for the compiled functions: [r, sx, sz, ax, az, xi_t]."""
         sx, sz = self.spring_point
         ax, az = self.centre_from_spring
-        return np.array([self.radius, sx, sz, ax, az, self.theta_s])
+        return np.array([self.radius, sx, sz, ax, az, self.spring_angle])
 
 
 # -- compiled kernels ------------------------------------------------------------------------
-# G = [r, sx, sz, ax, az, theta_s] from LegGeometry.as_array()
+# G = [r, sx, sz, ax, az, xi_t] from LegGeometry.as_array()
 
 
 @njit(cache=True)
@@ -181,29 +184,29 @@ def ground_force(G, beta, gamma, tau, k):
 
 @njit(cache=True)
 def contact_angle(G, gamma):
-    """Rim angle of the ground-contact point on the lower arc (0 = toe, theta_s = spring)."""
-    return gamma
+    """Rim angle of the ground-contact point (0 = toe, positive toward the back)."""
+    return -gamma
 
 
 # -- plain-Python helpers built on the kernels ---------------------------------------------------
 
 
 def natural_leg_angle(geom: LegGeometry, hip_height: float) -> float:
-    """Absolute leg angle (rad, >= 0: hip ahead of the arc's centre) that puts the hip at
+    """Absolute leg angle (rad, <= 0: the leg reaching forward) that puts the hip at
     ``hip_height`` with the spring at rest, the configuration at touch-down.
 
     Raises HexleapError when no point of the rolling arc can reach the ground.
     """
     r, e = geom.radius, geom.hip_to_centre
     top = r + e
-    # lowest hip height with contact still on the lower arc (contact at the spring)
-    low = r + e * math.cos(geom.theta_s)
+    # lowest hip height with the contact still on the half-circle leg (contact at its top)
+    low = r - e
     if not (low < hip_height <= top + 1e-12):
         raise HexleapError(
             f"hip height {hip_height:.4f} m is out of the leg's reach: with the spring at "
-            f"rest the rolling arc touches the ground only for hip heights in "
+            f"rest the half-circle leg touches the ground only for hip heights in "
             f"({low:.4f}, {top:.4f}] m")
-    return math.acos(min(1.0, (hip_height - r) / e))
+    return -math.acos(min(1.0, (hip_height - r) / e))
 
 
 def frictionless_plate_force(geom: LegGeometry, stiffness: float, contact_deg: float,
@@ -218,15 +221,15 @@ def frictionless_plate_force(geom: LegGeometry, stiffness: float, contact_deg: f
     Returns that force (N).
     """
     th = math.radians(contact_deg)
-    if not 0.0 <= th < geom.theta_s:
-        raise HexleapError(f"contact angle {contact_deg} deg is not on the lower arc "
-                           f"(0 .. {math.degrees(geom.theta_s):.1f} deg from the toe)")
+    if not 0.0 <= th < math.pi / 2:
+        raise HexleapError(f"contact angle {contact_deg} deg is not on the leg's lower "
+                           "quarter (0 .. 90 deg from the toe)")
     if not deflection >= 0:
         raise HexleapError(f"deflection {deflection} m must be >= 0")
-    # Turn the whole leg so that the contact point faces straight down (beta = th): the plate
+    # Turn the whole leg so that the contact point faces straight down (beta = -th): the plate
     # is then horizontal. Lower-arc angle gamma = beta + delta; its lowest point is O_z - r.
     g = geom.as_array()
-    beta = th
+    beta = -th
     sz = rotate(beta, g[1], g[2])[1]
     r = geom.radius
 
@@ -234,7 +237,9 @@ def frictionless_plate_force(geom: LegGeometry, stiffness: float, contact_deg: f
         return sz + rotate(gamma, g[3], g[4])[1] - r
 
     target = lowest(beta) + deflection
-    lo, hi = beta, beta + 1.5  # a load from below turns the arc forward (delta > 0)
+    # a load from below turns the arc about the pivot the way that raises its lowest point
+    turn = 1.0 if lowest(beta + 1e-6) > lowest(beta) else -1.0
+    lo, hi = beta, beta + turn * 1.5
     if lowest(hi) < target:
         raise HexleapError(f"deflection {deflection} m is beyond what the leg can take")
     for _ in range(100):

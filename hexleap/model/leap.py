@@ -1,0 +1,330 @@
+"""One leap of the three-leg model as a hybrid system.
+
+Phases and transitions, spelled out:
+
+* **touch-down** (initial condition): all three legs on the ground with their springs at rest;
+  :func:`touchdown_state` maps the body state (COM height, pitch, velocities) to leg angles.
+* **stance**: :func:`hexleap.model.stance_dynamics.stance_rhs`; integrated with a fixed-step
+  classical Runge-Kutta scheme compiled by numba.
+* **lift-off** guard, one per leg: its normal force N_i reaches zero. The event time is located
+  to round-off by re-taking the step with a shorter length (a root of N_i over the step length,
+  Illinois regula falsi). Reset map: the leg leaves (exerts nothing after); the state is
+  continuous.
+* **flight** after the last lift-off: ballistic COM, constant pitch rate (eq. 14), in closed form.
+* **landing**: the COM comes back down to its height at touch-down.
+
+:func:`simulate_leap` runs it and returns a :class:`LeapResult`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from numba import njit
+
+from hexleap.errors import HexleapError
+from hexleap.model.leg import LegGeometry, natural_leg_angle, rotate
+from hexleap.model.stance_dynamics import (
+    LEG_NAMES, N_OUT, N_STATE, OUT_GAMMA, OUT_N, ModelConstants, stance_rhs)
+from hexleap.params import G as GRAVITY
+from hexleap.params import RobotParams
+
+DEFAULT_STEP = 1e-4
+"""RK4 step [s]; the tests show it agrees with a 1e-11-tolerance solve_ivp to < 1e-6."""
+STANCE_TIME_LIMIT = 0.5
+"""A leg still on the ground after this long [s] means the body never leaves the ground."""
+FRICTION_RATIO_MIN_LOAD = 0.05
+"""|f/N| is reported only while N exceeds this fraction of the body weight: N -> 0 at lift-off
+while f need not, so the ratio grows without bound in the last instants (where the real leg
+slips, as the paper observed)."""
+
+# status codes of the compiled stance integrator
+OK, NO_LIFTOFF, OUT_OF_REACH, OFF_ARC, BODY_HIT = 0, 1, 2, 3, 4
+_REASONS = {
+    NO_LIFTOFF: "a leg never lifted off within {limit:.2f} s: the body never leaves the ground",
+    OUT_OF_REACH: "a leg could not follow the body (hip out of the leg's reach) at t = {t:.4f} s",
+    OFF_ARC: "the {leg} leg rolled onto its toe (contact off the half circle) at t = {t:.4f} s",
+}
+
+
+@dataclass(frozen=True)
+class TouchdownState:
+    """Body state at touch-down (the leap's initial condition), SI units, pitch in rad."""
+
+    z: float
+    pitch: float
+    vx: float
+    vz: float
+    pitch_rate: float = 0.0
+    x: float = 0.0
+
+    def array(self) -> np.ndarray:
+        return np.array([self.x, self.z, self.pitch, self.vx, self.vz, self.pitch_rate, 0.0])
+
+
+@dataclass
+class LeapResult:
+    """Everything a leap produced. Times from touch-down (s); pitch in degrees where named."""
+
+    ok: bool
+    reason: str
+    liftoff_s: dict[str, float]
+    t: np.ndarray                 # stance samples
+    y: np.ndarray                 # (n, 7) state samples
+    legs: np.ndarray              # (n, 3, N_OUT) leg outputs (f, N, tau, phidot, delta, ...)
+    touchdown: TouchdownState
+    takeoff: dict[str, float] = field(default_factory=dict)
+    apex_z: float = float("nan")
+    flight_time: float = float("nan")
+    flight_distance: float = float("nan")
+    step_distance: float = float("nan")
+    landing_pitch_deg: float = float("nan")
+    motor_work_j: float = float("nan")
+    peak_friction_ratio: float = float("nan")
+
+    def flight(self, n: int = 100) -> tuple[np.ndarray, np.ndarray]:
+        """Flight samples (t, y) from take-off to landing by eq. (14)."""
+        if not self.ok:
+            return np.zeros(0), np.zeros((0, N_STATE))
+        tt = np.linspace(0.0, self.flight_time, n)
+        y0 = self.y[-1]
+        y = np.empty((n, N_STATE))
+        y[:, 0] = y0[0] + y0[3] * tt
+        y[:, 1] = y0[1] + y0[4] * tt - 0.5 * GRAVITY * tt ** 2
+        y[:, 2] = y0[2] + y0[5] * tt
+        y[:, 3] = y0[3]
+        y[:, 4] = y0[4] - GRAVITY * tt
+        y[:, 5] = y0[5]
+        y[:, 6] = y0[6]
+        return self.t[-1] + tt, y
+
+    def summary(self) -> dict:
+        """The JSON-able summary of ``hexleap model leap --json``."""
+        return {
+            "ok": self.ok, "reason": self.reason, "liftoff_s": self.liftoff_s,
+            "takeoff": self.takeoff, "apex_z": self.apex_z, "flight_time": self.flight_time,
+            "flight_distance": self.flight_distance, "step_distance": self.step_distance,
+            "landing_pitch_deg": self.landing_pitch_deg, "motor_work_j": self.motor_work_j,
+            "peak_friction_ratio": self.peak_friction_ratio,
+        }
+
+
+def touchdown_legs(params: RobotParams, td: TouchdownState) -> tuple[np.ndarray, np.ndarray]:
+    """Leg angles (beta = gamma, springs at rest) and rolling constants at touch-down.
+
+    Raises HexleapError naming the leg when its hip is out of reach from the ground.
+    """
+    geom = LegGeometry.from_params(params)
+    hips_x = ModelConstants(params).hip_body_x()
+    warm = np.zeros((3, 2))
+    xref = np.zeros(3)
+    for i, bx in enumerate(hips_x):
+        px, pz = rotate(td.pitch, bx, params.body.com_below_hips)
+        try:
+            beta = natural_leg_angle(geom, td.z + pz)
+        except HexleapError as exc:
+            raise HexleapError(
+                f"initial condition z0 = {td.z} m, pitch = {math.degrees(td.pitch):.2f} deg "
+                f"puts the {LEG_NAMES[i]} hip out of reach: {exc}") from None
+        # arc centre O = hip + rotate(beta, 0, -e); rolling constant x_ref = O_x - r*gamma
+        ox = td.x + px + rotate(beta, 0.0, -geom.hip_to_centre)[0]
+        warm[i] = beta, beta
+        xref[i] = ox - geom.radius * beta
+    return warm, xref
+
+
+@njit(cache=True)
+def _rk4(C, y, h, contact, xref, warm, out, k1, k2, k3, k4, tmp, ynew):
+    ok = stance_rhs(C, y, contact, xref, warm, out, k1)
+    for j in range(N_STATE):
+        tmp[j] = y[j] + 0.5 * h * k1[j]
+    ok &= stance_rhs(C, tmp, contact, xref, warm, out, k2)
+    for j in range(N_STATE):
+        tmp[j] = y[j] + 0.5 * h * k2[j]
+    ok &= stance_rhs(C, tmp, contact, xref, warm, out, k3)
+    for j in range(N_STATE):
+        tmp[j] = y[j] + h * k3[j]
+    ok &= stance_rhs(C, tmp, contact, xref, warm, out, k4)
+    for j in range(N_STATE):
+        ynew[j] = y[j] + h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
+    return ok
+
+
+@njit(cache=True)
+def _trial_step(C, y, s, contact, xref, warm, wtry, out, work, ytry):
+    """One RK4 step of length s from y (legs warm-started from ``warm``); leaves the leg
+    outputs at the step's end in ``out``. Returns False if a leg could not be solved."""
+    wtry[:, :] = warm
+    ok = _rk4(C, y, s, contact, xref, wtry, out, work[0], work[1], work[2], work[3], work[4],
+              ytry)
+    ok &= stance_rhs(C, ytry, contact, xref, wtry, out, work[5])
+    return ok
+
+
+@njit(cache=True)
+def integrate_stance(C, y0, xref, warm0, h, t_max, t_rec, y_rec, leg_rec, liftoff):
+    """Integrate stance from touch-down to the last lift-off.
+
+    Records every step in ``t_rec``, ``y_rec``, ``leg_rec`` (preallocated); ``liftoff[i]``
+    receives leg i's lift-off time (-1 if it never left). Returns (number of records, status,
+    index of the leg concerned or -1).
+    """
+    contact = np.ones(3)
+    warm = warm0.copy()
+    wtry = warm0.copy()
+    out = np.zeros((3, N_OUT))
+    work = np.zeros((6, N_STATE))
+    ynew = np.zeros(N_STATE)
+    ytry = np.zeros(N_STATE)
+    n_start = np.zeros(3)
+    n_end = np.zeros(3)
+    y = y0.copy()
+    t = 0.0
+    liftoff[:] = -1.0
+    # a leg that would pull on the ground at touch-down leaves at once
+    stance_rhs(C, y, contact, xref, warm, out, work[5])
+    for i in range(3):
+        if out[i, OUT_N] <= 0.0:
+            contact[i] = 0.0
+            liftoff[i] = 0.0
+    stance_rhs(C, y, contact, xref, warm, out, work[5])
+    t_rec[0] = t
+    y_rec[0, :] = y
+    leg_rec[0, :, :] = out
+    n = 1
+    maxrec = t_rec.shape[0]
+    while contact.sum() > 0.0:
+        if t >= t_max or n >= maxrec:
+            return n, 1, -1
+        for i in range(3):
+            n_start[i] = out[i, OUT_N]
+        if not _trial_step(C, y, h, contact, xref, warm, wtry, out, work, ynew):
+            return n, 2, -1
+        s_best = h
+        leg_best = -1
+        for i in range(3):
+            n_end[i] = out[i, OUT_N]
+        for i in range(3):
+            if contact[i] == 0.0 or n_end[i] > 0.0:
+                continue
+            # lift-off of leg i inside this step: Illinois regula falsi on the step length
+            a, fa = 0.0, n_start[i]
+            b, fb = h, n_end[i]
+            side = 0
+            s = h
+            for _ in range(80):
+                s = (a * fb - b * fa) / (fb - fa)
+                _trial_step(C, y, s, contact, xref, warm, wtry, out, work, ytry)
+                fs = out[i, OUT_N]
+                if abs(fs) < 1e-9 or b - a < 1e-16:
+                    break
+                if fs < 0.0:
+                    b, fb = s, fs
+                    if side == -1:
+                        fa *= 0.5
+                    side = -1
+                else:
+                    a, fa = s, fs
+                    if side == 1:
+                        fb *= 0.5
+                    side = 1
+            if s <= s_best:
+                s_best = s
+                leg_best = i
+        if leg_best >= 0:
+            _trial_step(C, y, s_best, contact, xref, warm, wtry, out, work, ynew)
+        y[:] = ynew
+        warm[:, :] = wtry
+        t += s_best
+        if leg_best >= 0:
+            contact[leg_best] = 0.0
+            liftoff[leg_best] = t
+        t_rec[n] = t
+        y_rec[n, :] = y
+        leg_rec[n, :, :] = out  # forces just before any lift-off at this instant
+        n += 1
+        for i in range(3):
+            if contact[i] != 0.0 and (-out[i, OUT_GAMMA] < 0.0 or -out[i, OUT_GAMMA] > math.pi):
+                return n, 3, i
+        if leg_best >= 0:
+            stance_rhs(C, y, contact, xref, warm, out, work[5])
+    return n, 0, -1
+
+
+def touchdown_state(z0: float, pitch_deg: float, vx: float, vz: float,
+                    pitch_rate_deg_s: float = 0.0) -> TouchdownState:
+    """A touch-down state from user units (degrees), validated."""
+    for name, v in (("z0", z0), ("pitch_deg", pitch_deg), ("vx", vx), ("vz", vz),
+                    ("pitch_rate_deg_s", pitch_rate_deg_s)):
+        if not math.isfinite(v):
+            raise HexleapError(f"{name} = {v} is not a finite number")
+    if z0 <= 0:
+        raise HexleapError(f"z0 = {z0} m must be above the ground (> 0)")
+    if abs(pitch_deg) >= 60:
+        raise HexleapError(f"pitch_deg = {pitch_deg} is not a leap posture (|pitch| < 60 deg)")
+    return TouchdownState(z=z0, pitch=math.radians(pitch_deg), vx=vx, vz=vz,
+                          pitch_rate=math.radians(pitch_rate_deg_s))
+
+
+def simulate_leap(params: RobotParams, td: TouchdownState, *, step: int = 1,
+                  voltage: float | None = None, h: float = DEFAULT_STEP,
+                  t_max: float = STANCE_TIME_LIMIT) -> LeapResult:
+    """Run one leap from touch-down to landing. ``step`` 1: one motor per model leg (tripod);
+    2: two (all six legs thrusting, the second step of the paper's two-step leap)."""
+    if step not in (1, 2):
+        raise HexleapError(f"step = {step} must be 1 or 2")
+    if voltage is not None and not (0.0 <= voltage <= params.motor.voltage):
+        raise HexleapError(f"voltage = {voltage} V must be within 0 .. {params.motor.voltage} V "
+                           "(the supply)")
+    if not (0.0 < h <= 1e-3):
+        raise HexleapError(f"integration step h = {h} s must be in (0, 1e-3]")
+    warm, xref = touchdown_legs(params, td)
+    C = ModelConstants(params, legs_per_model_leg=step, voltage=voltage).array()
+    nmax = int(t_max / h) + 16
+    t_rec = np.zeros(nmax)
+    y_rec = np.zeros((nmax, N_STATE))
+    leg_rec = np.zeros((nmax, 3, N_OUT))
+    lo = np.zeros(3)
+    n, status, leg = integrate_stance(C, td.array(), xref, warm, h, t_max, t_rec, y_rec,
+                                      leg_rec, lo)
+    res = LeapResult(ok=False, reason="", t=t_rec[:n].copy(), y=y_rec[:n].copy(),
+                     legs=leg_rec[:n].copy(), touchdown=td,
+                     liftoff_s={name: (float(v) if v >= 0 else float("nan"))
+                                for name, v in zip(LEG_NAMES, lo)})
+    if status != OK:
+        res.reason = _REASONS[status].format(limit=t_max, t=float(res.t[-1]),
+                                             leg=LEG_NAMES[leg] if leg >= 0 else "")
+        return res
+    _finish_flight(params, res)
+    return res
+
+
+def _finish_flight(params: RobotParams, res: LeapResult) -> None:
+    y = res.y[-1]
+    t_to = float(res.t[-1])
+    res.takeoff = {"t": t_to, "x": float(y[0]), "z": float(y[1]), "vx": float(y[3]),
+                   "vz": float(y[4]), "pitch_deg": math.degrees(y[2]),
+                   "pitch_rate_deg_s": math.degrees(y[5])}
+    res.motor_work_j = float(y[6])
+    weight = params.body.mass * GRAVITY
+    n = res.legs[:, :, OUT_N]
+    f = res.legs[:, :, 0]
+    loaded = n > FRICTION_RATIO_MIN_LOAD * weight
+    res.peak_friction_ratio = float(np.max(np.abs(f[loaded] / n[loaded]))) if loaded.any() \
+        else float("nan")
+    vz = y[4]
+    res.apex_z = float(y[1] + max(vz, 0.0) ** 2 / (2 * GRAVITY))
+    drop = y[1] - res.touchdown.z
+    disc = vz * vz + 2 * GRAVITY * drop
+    if res.apex_z < res.touchdown.z or disc < 0:
+        res.reason = (f"the COM never came back up to its touch-down height "
+                      f"({res.touchdown.z:.4f} m): apex {res.apex_z:.4f} m")
+        return
+    tf = (vz + math.sqrt(disc)) / GRAVITY
+    res.flight_time = tf
+    res.flight_distance = float(y[3] * tf)
+    res.step_distance = float(y[0] + y[3] * tf - res.touchdown.x)
+    res.landing_pitch_deg = math.degrees(y[2] + y[5] * tf)
+    res.ok = True

@@ -52,7 +52,7 @@ def run_benchmark(n: int = 200, grid: int = 50, workers: int = 0) -> dict:
     print(f"second-step leap (z0 {NOMINAL['z0']} m, pitch {NOMINAL['pitch_deg']} deg):")
     print(f"  compiled RK4 + exact events : {fast * 1e3:8.3f} ms/leap  "
           f"({1 / fast:8.0f} leaps/s on one core)")
-    print(f"  solve_ivp reference (1e-10) : {ref * 1e3:8.3f} ms/leap")
+    print(f"  solve_ivp reference (1e-11) : {ref * 1e3:8.3f} ms/leap")
     print(f"  speed-up                    : {ref / fast:8.1f} x")
     workers = workers or os.cpu_count() or 1
     z = np.linspace(0.085, 0.105, grid)

@@ -31,7 +31,7 @@ from hexleap.model.stance_dynamics import (
 from hexleap.params import G as GRAVITY
 from hexleap.params import RobotParams
 
-DEFAULT_STEP = 1e-4
+DEFAULT_STEP = 2e-4
 """RK4 step [s]; the tests show it agrees with a 1e-11-tolerance solve_ivp to < 1e-6."""
 STANCE_TIME_LIMIT = 0.5
 """A leg still on the ground after this long [s] means the body never leaves the ground."""

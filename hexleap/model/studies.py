@@ -241,9 +241,9 @@ def _leg_forces(params: RobotParams, study: dict, out: Path, name: str) -> dict[
     for j, (d, data) in enumerate(curves.items()):
         col = cmap(j / max(1, len(curves) - 1))
         ax.plot(data[:, 0], np.abs(data[:, 1]), "--", color=col,
-                label=f"|horizontal|, deflection {d:g} deg")
+                label=f"|horizontal|, compression {d:g} deg")
         ax.plot(data[:, 0], np.abs(data[:, 2]), "-", color=col,
-                label=f"|vertical|, deflection {d:g} deg")
+                label=f"|vertical|, compression {d:g} deg")
     ax.set(xlabel="absolute leg angle phi + alpha [deg] (negative = leg reaching forward)",
            ylabel="force magnitude [N]")
     ax.set_title(study.get("title", name) + f"\n(motor torque {torque:g} N m)", fontsize=11)

@@ -15,9 +15,9 @@ import math
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from hexleap.model.leap import LeapResult, _finish_flight, touchdown_legs, TouchdownState
+from hexleap.model.leap import LeapResult, TouchdownState, _finish_flight, touchdown_legs
 from hexleap.model.leg import hip_jacobian, leg_rates, solve_leg
-from hexleap.model.stance_dynamics import N_OUT, ModelConstants, hip_state
+from hexleap.model.stance_dynamics import LEG_NAMES, N_OUT, ModelConstants, hip_state
 from hexleap.params import RobotParams
 
 
@@ -55,7 +55,6 @@ class _Stance:
             tau = C[10] - C[11] * phidot
             f, n = hip_force_virtual_work(G, beta, gamma, tau, C[9])
             out[i] = f, n, tau, phidot, gamma - beta, beta, gamma
-            out[i, 0:2] = f, n
         return out
 
     def rhs(self, t, y):
@@ -121,7 +120,6 @@ def reference_leap(params: RobotParams, td: TouchdownState, *, step: int = 1,
         liftoff[i] = t
     tt = np.concatenate(ts)
     yy = np.vstack(ys)
-    from hexleap.model.stance_dynamics import LEG_NAMES
     res = LeapResult(ok=False, reason="", liftoff_s={LEG_NAMES[i]: liftoff[i] for i in range(3)},
                      t=tt, y=yy, legs=np.zeros((len(tt), 3, N_OUT)), touchdown=td)
     if st.contact.any():

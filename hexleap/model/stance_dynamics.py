@@ -14,7 +14,6 @@ flat array the kernels read.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -149,16 +148,5 @@ def stance_energy(C, y, contact, xref, warm):
     return e
 
 
-def packed(params: RobotParams, step: int = 1, voltage: float | None = None) -> np.ndarray:
-    """Constants array for a first (one motor per model leg) or second (two) step."""
-    return ModelConstants(params, legs_per_model_leg=2 if step == 2 else 1,
-                          voltage=voltage).array()
-
-
-def rotate_body(pitch: float, bx: float, bz: float) -> tuple[float, float]:
-    """Body-frame vector to world (plain-Python convenience)."""
-    return rotate(pitch, bx, bz)
-
-
-__all__ = ["ModelConstants", "stance_rhs", "stance_energy", "hip_state", "packed",
-           "LEG_NAMES", "N_STATE", "math"]
+__all__ = ["ModelConstants", "stance_rhs", "stance_energy", "hip_state",
+           "LEG_NAMES", "N_STATE", "N_OUT"]

@@ -119,8 +119,9 @@ def _leap_sweep(params: RobotParams, study: dict, out: Path, name: str) -> dict[
         case = LeapCase(**{**base, key: float(v)})
         try:
             res = case.run(params, step)
-        except HexleapError as exc:  # one bad case is recorded, not fatal
-            rows.append({key: v, "ok": False, "reason": str(exc)})
+        except Exception as exc:  # a failing case is recorded with its reason, never fatal
+            reason = str(exc) if isinstance(exc, HexleapError) else f"{type(exc).__name__}: {exc}"
+            rows.append({key: v, "ok": False, "reason": reason})
             results.append((v, None))
             continue
         s = res.summary()

@@ -44,6 +44,19 @@ def register(parser: argparse.ArgumentParser) -> None:
     study.add_argument("--out", required=True, help="output directory")
     study.set_defaults(func=_study)
 
+    energy = sub.add_parser("energy", help="energy budget: what a step needs vs the motors")
+    energy.add_argument("--params", help="robot parameter TOML (default: the package's)")
+    energy.add_argument("--step-distance", type=_finite, required=True,
+                        help="touch-down to next touch-down [m] (paper: 0.43, 0.74)")
+    energy.add_argument("--rise", type=_finite, required=True,
+                        help="flight apex above take-off [m] (paper: about 0.1)")
+    energy.add_argument("--stance-time", type=_finite, required=True, help="stance [s]")
+    energy.add_argument("--motors", type=int, required=True, help="motors thrusting (3 or 6)")
+    energy.add_argument("--run-in-speed", type=_finite,
+                        help="forward speed at touch-down [m/s] (default: [running])")
+    energy.add_argument("--json", action="store_true")
+    energy.set_defaults(func=_energy)
+
     bench = sub.add_parser("bench", help="leaps per second and a 50 x 50 design sweep")
     bench.add_argument("--n", type=int, default=200, help="leaps to time on one core")
     bench.add_argument("--grid", type=int, default=50, help="sweep is grid x grid")
@@ -90,6 +103,25 @@ def _jsonable(obj):
     if isinstance(obj, float) and not math.isfinite(obj):
         return None
     return obj
+
+
+def _energy(args) -> int:
+    from hexleap.model.energy_budget import energy_budget
+    from hexleap.params import load_params
+
+    b = energy_budget(load_params(args.params), step_distance=args.step_distance,
+                      rise=args.rise, stance_time=args.stance_time, motors=args.motors,
+                      run_in_speed=args.run_in_speed)
+    if args.json:
+        print(json.dumps(b.as_dict()))
+        return 0
+    print(f"take-off needs vx {b.takeoff_vx:.2f} m/s, vz {b.takeoff_vz:.2f} m/s: "
+          f"{b.takeoff_kinetic_j:.1f} J of kinetic energy")
+    print(f"running brings {b.run_in_kinetic_j:.1f} J; the stance must add "
+          f"{b.needed_from_motors_j:.1f} J")
+    print(f"{b.motors} motors at their peak {b.motor_peak_power_w:.1f} W each for "
+          f"{args.stance_time * 1e3:.0f} ms give at most {b.motor_max_work_j:.1f} J")
+    return 0
 
 
 def _study(args) -> int:

@@ -57,6 +57,14 @@ def register(parser: argparse.ArgumentParser) -> None:
     energy.add_argument("--json", action="store_true")
     energy.set_defaults(func=_energy)
 
+    cal = sub.add_parser("calibrate", help="fit the unknown parameters to the paper's targets")
+    cal.add_argument("config", help="calibration TOML (see experiments/calibration.toml)")
+    cal.add_argument("--out", required=True, help="output directory")
+    cal.add_argument("--maxiter", type=int, help="global-search generations")
+    cal.add_argument("--workers", type=int, help="processes for the global search")
+    cal.add_argument("--no-sensitivity", action="store_true")
+    cal.set_defaults(func=_calibrate)
+
     bench = sub.add_parser("bench", help="leaps per second and a 50 x 50 design sweep")
     bench.add_argument("--n", type=int, default=200, help="leaps to time on one core")
     bench.add_argument("--grid", type=int, default=50, help="sweep is grid x grid")
@@ -121,6 +129,24 @@ def _energy(args) -> int:
           f"{b.needed_from_motors_j:.1f} J")
     print(f"{b.motors} motors at their peak {b.motor_peak_power_w:.1f} W each for "
           f"{args.stance_time * 1e3:.0f} ms give at most {b.motor_max_work_j:.1f} J")
+    return 0
+
+
+def _calibrate(args) -> int:
+    from pathlib import Path
+
+    from hexleap.model.calibration import calibrate, load_config, sensitivity, write_report
+
+    cfg = load_config(args.config)
+    res = calibrate(cfg, maxiter=args.maxiter, workers=args.workers)
+    sens = None if args.no_sensitivity else sensitivity(res)
+    paths = write_report(res, args.out, sens, config_name=Path(args.config).name)
+    print(f"cost {res.cost:.3f} after {res.evaluations} evaluations")
+    for t, r in zip(cfg.targets, res.residuals):
+        print(f"  {t.name:<26} target {t.value:<8g} achieved {res.observed[t.name]:<10.4g} "
+              f"residual {r:+.2f}")
+    for kind, p in paths.items():
+        print(f"wrote {kind}: {p}")
     return 0
 
 

@@ -6,10 +6,12 @@ Phases and transitions, spelled out:
   :func:`touchdown_state` maps the body state (COM height, pitch, velocities) to leg angles.
 * **stance**: :func:`hexleap.model.stance_dynamics.stance_rhs`; integrated with a fixed-step
   classical Runge-Kutta scheme compiled by numba.
-* **lift-off** guard, one per leg: its normal force N_i reaches zero. The event time is located
-  to round-off by re-taking the step with a shorter length (a root of N_i over the step length,
-  Illinois regula falsi). Reset map: the leg leaves (exerts nothing after); the state is
-  continuous.
+* **lift-off** guard, one per leg: its normal force N_i reaches zero. Reset map: the leg leaves
+  (exerts nothing after).
+* **toe** guards: a rolling leg's contact reaches the end of its half circle (the toe); it then
+  pivots on its toe tip (the contact point pinned) until it lifts off or rolls back.
+  Every event time is located to round-off by re-taking the step with a shorter length (a root
+  of the guard over the step length, Illinois regula falsi); the state is continuous.
 * **flight** after the last lift-off: ballistic COM, constant pitch rate (eq. 14), in closed form.
 * **landing**: the COM comes back down to its height at touch-down.
 
@@ -45,7 +47,7 @@ OK, NO_LIFTOFF, OUT_OF_REACH, OFF_ARC, BODY_HIT = 0, 1, 2, 3, 4
 _REASONS = {
     NO_LIFTOFF: "a leg never lifted off within {limit:.2f} s: the body never leaves the ground",
     OUT_OF_REACH: "a leg could not follow the body (hip out of the leg's reach) at t = {t:.4f} s",
-    OFF_ARC: "the {leg} leg rolled onto its toe (contact off the half circle) at t = {t:.4f} s",
+    OFF_ARC: "the {leg} leg's contact passed the top of its half circle at t = {t:.4f} s",
 }
 
 
@@ -75,6 +77,7 @@ class LeapResult:
     y: np.ndarray                 # (n, 7) state samples
     legs: np.ndarray              # (n, 3, N_OUT) leg outputs (f, N, tau, phidot, delta, ...)
     touchdown: TouchdownState
+    on_toe_s: dict[str, float] = field(default_factory=dict)  # when each leg reached its toe
     takeoff: dict[str, float] = field(default_factory=dict)
     apex_z: float = float("nan")
     flight_time: float = float("nan")
@@ -104,6 +107,7 @@ class LeapResult:
         """The JSON-able summary of ``hexleap model leap --json``."""
         return {
             "ok": self.ok, "reason": self.reason, "liftoff_s": self.liftoff_s,
+            "on_toe_s": self.on_toe_s,
             "takeoff": self.takeoff, "apex_z": self.apex_z, "flight_time": self.flight_time,
             "flight_distance": self.flight_distance, "step_distance": self.step_distance,
             "landing_pitch_deg": self.landing_pitch_deg, "motor_work_j": self.motor_work_j,
@@ -136,60 +140,78 @@ def touchdown_legs(params: RobotParams, td: TouchdownState) -> tuple[np.ndarray,
 
 
 @njit(cache=True)
-def _rk4(C, y, h, contact, xref, warm, out, k1, k2, k3, k4, tmp, ynew):
-    ok = stance_rhs(C, y, contact, xref, warm, out, k1)
+def _rk4(C, y, h, contact, toe, xref, warm, out, k1, k2, k3, k4, tmp, ynew):
+    ok = stance_rhs(C, y, contact, toe, xref, warm, out, k1)
     for j in range(N_STATE):
         tmp[j] = y[j] + 0.5 * h * k1[j]
-    ok &= stance_rhs(C, tmp, contact, xref, warm, out, k2)
+    ok &= stance_rhs(C, tmp, contact, toe, xref, warm, out, k2)
     for j in range(N_STATE):
         tmp[j] = y[j] + 0.5 * h * k2[j]
-    ok &= stance_rhs(C, tmp, contact, xref, warm, out, k3)
+    ok &= stance_rhs(C, tmp, contact, toe, xref, warm, out, k3)
     for j in range(N_STATE):
         tmp[j] = y[j] + h * k3[j]
-    ok &= stance_rhs(C, tmp, contact, xref, warm, out, k4)
+    ok &= stance_rhs(C, tmp, contact, toe, xref, warm, out, k4)
     for j in range(N_STATE):
         ynew[j] = y[j] + h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
     return ok
 
 
 @njit(cache=True)
-def _trial_step(C, y, s, contact, xref, warm, wtry, out, work, ytry):
+def _trial_step(C, y, s, contact, toe, xref, warm, wtry, out, work, ytry):
     """One RK4 step of length s from y (legs warm-started from ``warm``); leaves the leg
     outputs at the step's end in ``out``. Returns False if a leg could not be solved."""
     wtry[:, :] = warm
-    ok = _rk4(C, y, s, contact, xref, wtry, out, work[0], work[1], work[2], work[3], work[4],
-              ytry)
-    ok &= stance_rhs(C, ytry, contact, xref, wtry, out, work[5])
+    ok = _rk4(C, y, s, contact, toe, xref, wtry, out, work[0], work[1], work[2], work[3],
+              work[4], ytry)
+    ok &= stance_rhs(C, ytry, contact, toe, xref, wtry, out, work[5])
     return ok
 
 
 @njit(cache=True)
-def integrate_stance(C, y0, xref, warm0, h, t_max, t_rec, y_rec, leg_rec, liftoff):
+def _guards(out, contact, toe, g):
+    """Guard values, one per (leg, kind); a guard fires when it falls from > 0 to <= 0.
+
+    kind 0: normal force (lift-off); kind 1: a rolling leg's contact reaches its toe
+    (contact rim angle -gamma); kind 2: a leg on its toe starts rolling again (gamma).
+    Guards that cannot fire are +1.
+    """
+    for i in range(3):
+        g[i, 0] = out[i, OUT_N] if contact[i] != 0.0 else 1.0
+        on = contact[i] != 0.0
+        g[i, 1] = -out[i, OUT_GAMMA] if on and toe[i] == 0.0 else 1.0
+        g[i, 2] = out[i, OUT_GAMMA] if on and toe[i] != 0.0 else 1.0
+
+
+@njit(cache=True)
+def integrate_stance(C, y0, xref0, warm0, h, t_max, t_rec, y_rec, leg_rec, liftoff, toe_at):
     """Integrate stance from touch-down to the last lift-off.
 
     Records every step in ``t_rec``, ``y_rec``, ``leg_rec`` (preallocated); ``liftoff[i]``
-    receives leg i's lift-off time (-1 if it never left). Returns (number of records, status,
-    index of the leg concerned or -1).
+    receives leg i's lift-off time and ``toe_at[i]`` the time it first stood on its toe (-1:
+    never). Returns (number of records, status, index of the leg concerned or -1).
     """
     contact = np.ones(3)
+    toe = np.zeros(3)
+    xref = xref0.copy()
     warm = warm0.copy()
     wtry = warm0.copy()
     out = np.zeros((3, N_OUT))
     work = np.zeros((6, N_STATE))
     ynew = np.zeros(N_STATE)
     ytry = np.zeros(N_STATE)
-    n_start = np.zeros(3)
-    n_end = np.zeros(3)
+    g0 = np.zeros((3, 3))
+    g1 = np.zeros((3, 3))
     y = y0.copy()
     t = 0.0
     liftoff[:] = -1.0
+    toe_at[:] = -1.0
     # a leg that would pull on the ground at touch-down leaves at once
-    stance_rhs(C, y, contact, xref, warm, out, work[5])
+    stance_rhs(C, y, contact, toe, xref, warm, out, work[5])
     for i in range(3):
         if out[i, OUT_N] <= 0.0:
             contact[i] = 0.0
             liftoff[i] = 0.0
-    stance_rhs(C, y, contact, xref, warm, out, work[5])
+    stance_rhs(C, y, contact, toe, xref, warm, out, work[5])
     t_rec[0] = t
     y_rec[0, :] = y
     leg_rec[0, :, :] = out
@@ -198,58 +220,69 @@ def integrate_stance(C, y0, xref, warm0, h, t_max, t_rec, y_rec, leg_rec, liftof
     while contact.sum() > 0.0:
         if t >= t_max or n >= maxrec:
             return n, 1, -1
-        for i in range(3):
-            n_start[i] = out[i, OUT_N]
-        if not _trial_step(C, y, h, contact, xref, warm, wtry, out, work, ynew):
+        _guards(out, contact, toe, g0)
+        if not _trial_step(C, y, h, contact, toe, xref, warm, wtry, out, work, ynew):
             return n, 2, -1
+        _guards(out, contact, toe, g1)
         s_best = h
-        leg_best = -1
+        ev_leg = -1
+        ev_kind = -1
         for i in range(3):
-            n_end[i] = out[i, OUT_N]
-        for i in range(3):
-            if contact[i] == 0.0 or n_end[i] > 0.0:
-                continue
-            # lift-off of leg i inside this step: Illinois regula falsi on the step length
-            a, fa = 0.0, n_start[i]
-            b, fb = h, n_end[i]
-            side = 0
-            s = h
-            for _ in range(80):
-                s = (a * fb - b * fa) / (fb - fa)
-                _trial_step(C, y, s, contact, xref, warm, wtry, out, work, ytry)
-                fs = out[i, OUT_N]
-                if abs(fs) < 1e-9 or b - a < 1e-16:
-                    break
-                if fs < 0.0:
-                    b, fb = s, fs
-                    if side == -1:
-                        fa *= 0.5
-                    side = -1
-                else:
-                    a, fa = s, fs
-                    if side == 1:
-                        fb *= 0.5
-                    side = 1
-            if s <= s_best:
-                s_best = s
-                leg_best = i
-        if leg_best >= 0:
-            _trial_step(C, y, s_best, contact, xref, warm, wtry, out, work, ynew)
+            for kind in range(3):
+                if g1[i, kind] > 0.0 or g0[i, kind] <= 0.0:
+                    continue
+                # the guard fell through zero in this step: Illinois regula falsi on the
+                # step length finds where
+                a, fa = 0.0, g0[i, kind]
+                b, fb = h, g1[i, kind]
+                side = 0
+                s = h
+                for _ in range(80):
+                    s = (a * fb - b * fa) / (fb - fa)
+                    _trial_step(C, y, s, contact, toe, xref, warm, wtry, out, work, ytry)
+                    _guards(out, contact, toe, g1)
+                    fs = g1[i, kind]
+                    if abs(fs) < 1e-12 * (1.0 + abs(g0[i, kind])) or b - a < 1e-16:
+                        break
+                    if fs < 0.0:
+                        b, fb = s, fs
+                        if side == -1:
+                            fa *= 0.5
+                        side = -1
+                    else:
+                        a, fa = s, fs
+                        if side == 1:
+                            fb *= 0.5
+                        side = 1
+                if s <= s_best:
+                    s_best = s
+                    ev_leg = i
+                    ev_kind = kind
+        if ev_leg >= 0:
+            _trial_step(C, y, s_best, contact, toe, xref, warm, wtry, out, work, ynew)
         y[:] = ynew
         warm[:, :] = wtry
         t += s_best
-        if leg_best >= 0:
-            contact[leg_best] = 0.0
-            liftoff[leg_best] = t
         t_rec[n] = t
         y_rec[n, :] = y
-        leg_rec[n, :, :] = out  # forces just before any lift-off at this instant
+        leg_rec[n, :, :] = out  # forces just before the event at this instant
         n += 1
+        if ev_leg >= 0:
+            # reset maps; the state is continuous. At gamma = 0 the rolling contact point is
+            # x_ref, which is then where the toe stands (and vice versa).
+            if ev_kind == 0:
+                contact[ev_leg] = 0.0
+                liftoff[ev_leg] = t
+            elif ev_kind == 1:
+                toe[ev_leg] = 1.0
+                if toe_at[ev_leg] < 0.0:
+                    toe_at[ev_leg] = t
+            else:
+                toe[ev_leg] = 0.0
+            stance_rhs(C, y, contact, toe, xref, warm, out, work[5])
         for i in range(3):
-            if contact[i] != 0.0 and (-out[i, OUT_GAMMA] < 0.0 or -out[i, OUT_GAMMA] > math.pi):
+            if contact[i] != 0.0 and -out[i, OUT_GAMMA] > math.pi:
                 return n, 3, i
-        if leg_best >= 0:
-            stance_rhs(C, y, contact, xref, warm, out, work[5])
     return n, 0, -1
 
 
@@ -287,12 +320,15 @@ def simulate_leap(params: RobotParams, td: TouchdownState, *, step: int = 1,
     y_rec = np.zeros((nmax, N_STATE))
     leg_rec = np.zeros((nmax, 3, N_OUT))
     lo = np.zeros(3)
+    toe_at = np.zeros(3)
     n, status, leg = integrate_stance(C, td.array(), xref, warm, h, t_max, t_rec, y_rec,
-                                      leg_rec, lo)
+                                      leg_rec, lo, toe_at)
     res = LeapResult(ok=False, reason="", t=t_rec[:n].copy(), y=y_rec[:n].copy(),
                      legs=leg_rec[:n].copy(), touchdown=td,
                      liftoff_s={name: (float(v) if v >= 0 else float("nan"))
-                                for name, v in zip(LEG_NAMES, lo)})
+                                for name, v in zip(LEG_NAMES, lo)},
+                     on_toe_s={name: (float(v) if v >= 0 else float("nan"))
+                               for name, v in zip(LEG_NAMES, toe_at)})
     if status != OK:
         res.reason = _REASONS[status].format(limit=t_max, t=float(res.t[-1]),
                                              leg=LEG_NAMES[leg] if leg >= 0 else "")

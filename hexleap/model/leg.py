@@ -96,27 +96,41 @@ def rotate_d(a, vx, vz):
 
 
 @njit(cache=True)
-def hip_position(G, beta, gamma, x_ref):
-    """Hip (x, z) for upper-segment angle beta, arc angle gamma, rolling constant x_ref."""
+def contact_from_pivot(G, gamma, toe):
+    """Contact point minus spring pivot (world) for arc angle gamma.
+
+    Rolling (``toe`` = 0): the lowest point of the arc, straight below its centre.
+    On the toe (``toe`` = 1): the toe tip, a material point of the arc.
+    """
     r = G[0]
-    ox = x_ref + r * gamma
-    oz = r
-    ax, az = rotate(gamma, G[3], G[4])
-    sx, sz = rotate(beta, G[1], G[2])
-    return ox - ax - sx, oz - az - sz
+    ax, az = rotate(gamma, G[3], G[4] - r * toe)
+    return ax, az - r * (1.0 - toe)
 
 
 @njit(cache=True)
-def hip_jacobian(G, beta, gamma):
+def hip_position(G, beta, gamma, x_ref, toe):
+    """Hip (x, z) for upper-segment angle beta and arc angle gamma.
+
+    Rolling: the contact is at x = x_ref + r gamma (pure rolling). On the toe: the toe tip is
+    pinned at x = x_ref.
+    """
+    cx = x_ref + G[0] * gamma * (1.0 - toe)
+    csx, csz = contact_from_pivot(G, gamma, toe)
+    sx, sz = rotate(beta, G[1], G[2])
+    return cx - csx - sx, -csz - sz
+
+
+@njit(cache=True)
+def hip_jacobian(G, beta, gamma, toe):
     """d(hip x, hip z)/d(beta, gamma) as (j11, j12, j21, j22)."""
     r = G[0]
     dsx, dsz = rotate_d(beta, G[1], G[2])
-    dax, daz = rotate_d(gamma, G[3], G[4])
-    return -dsx, r - dax, -dsz, -daz
+    dax, daz = rotate_d(gamma, G[3], G[4] - r * toe)
+    return -dsx, r * (1.0 - toe) - dax, -dsz, -daz
 
 
 @njit(cache=True)
-def solve_leg(G, hx, hz, x_ref, beta0, gamma0):
+def solve_leg(G, hx, hz, x_ref, beta0, gamma0, toe):
     """Leg angles (beta, gamma) that put the hip at (hx, hz); Newton from (beta0, gamma0).
 
     Returns (beta, gamma, ok). ``ok`` is False if Newton did not converge (hip out of reach).
@@ -124,12 +138,12 @@ def solve_leg(G, hx, hz, x_ref, beta0, gamma0):
     beta = beta0
     gamma = gamma0
     for _ in range(50):
-        px, pz = hip_position(G, beta, gamma, x_ref)
+        px, pz = hip_position(G, beta, gamma, x_ref, toe)
         rx = px - hx
         rz = pz - hz
         if abs(rx) + abs(rz) < 1e-13:
             return beta, gamma, True
-        j11, j12, j21, j22 = hip_jacobian(G, beta, gamma)
+        j11, j12, j21, j22 = hip_jacobian(G, beta, gamma, toe)
         det = j11 * j22 - j12 * j21
         if abs(det) < 1e-14:
             return beta, gamma, False
@@ -142,36 +156,31 @@ def solve_leg(G, hx, hz, x_ref, beta0, gamma0):
             dg *= 0.3 / step
         beta -= db
         gamma -= dg
-    px, pz = hip_position(G, beta, gamma, x_ref)
+    px, pz = hip_position(G, beta, gamma, x_ref, toe)
     return beta, gamma, abs(px - hx) + abs(pz - hz) < 1e-10
 
 
 @njit(cache=True)
-def leg_rates(G, beta, gamma, vx, vz):
-    """(beta_dot, gamma_dot) for hip velocity (vx, vz) under pure rolling."""
-    j11, j12, j21, j22 = hip_jacobian(G, beta, gamma)
+def leg_rates(G, beta, gamma, vx, vz, toe):
+    """(beta_dot, gamma_dot) for hip velocity (vx, vz) with the contact point at rest."""
+    j11, j12, j21, j22 = hip_jacobian(G, beta, gamma, toe)
     det = j11 * j22 - j12 * j21
     return (j22 * vx - j12 * vz) / det, (-j21 * vx + j11 * vz) / det
 
 
 @njit(cache=True)
-def ground_force(G, beta, gamma, tau, k):
+def ground_force(G, beta, gamma, tau, k, toe):
     """Ground reaction (f, N) on a massless leg from its statics (the paper's eqs. 9-11).
 
     Two moment balances: the whole leg about the hip (motor torque ``tau`` on the upper
-    segment balanced by the ground force) and the lower arc about the spring joint (spring
+    segment balanced by the ground force) and the lower arc about the spring pivot (spring
     torque ``-k delta`` balanced by the ground force). The leg pushes the body at the hip with
     the same force (f, N), and the body feels the reaction torque ``-tau``.
     """
-    r = G[0]
-    # contact point C relative to the hip, and relative to the spring joint
-    ax, az = rotate(gamma, G[3], G[4])
+    csx, csz = contact_from_pivot(G, gamma, toe)   # C - S
     sx, sz = rotate(beta, G[1], G[2])
-    # C = O + (0, -r), O = H + S_world + A_world
-    chx = sx + ax
-    chz = sz + az - r
-    csx = ax
-    csz = az - r
+    chx = sx + csx                                 # C - H
+    chz = sz + csz
     delta = gamma - beta
     # (p x F)_y = p_z f - p_x N
     # hip:    chz f - chx N = -tau

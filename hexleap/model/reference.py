@@ -21,9 +21,9 @@ from hexleap.model.stance_dynamics import LEG_NAMES, N_OUT, ModelConstants, hip_
 from hexleap.params import RobotParams
 
 
-def hip_force_virtual_work(G, beta, gamma, tau, k):
+def hip_force_virtual_work(G, beta, gamma, tau, k, toe=0.0):
     """Hip force from J^T F = [tau + k delta, -k delta]."""
-    j11, j12, j21, j22 = hip_jacobian(G, beta, gamma)
+    j11, j12, j21, j22 = hip_jacobian(G, beta, gamma, toe)
     delta = gamma - beta
     q1, q2 = tau + k * delta, -k * delta
     # solve [[j11, j21], [j12, j22]] F = [q1, q2]
@@ -37,6 +37,7 @@ class _Stance:
     def __init__(self, C, xref, warm):
         self.C, self.xref, self.warm = C, xref, warm.copy()
         self.contact = np.ones(3, dtype=bool)
+        self.toe = np.zeros(3)
 
     def legs(self, y):
         C = self.C
@@ -46,14 +47,15 @@ class _Stance:
             if not self.contact[i]:
                 continue
             hx, hz, vx, vz, px, pz = hip_state(C, y, i)
-            beta, gamma, ok = solve_leg.py_func(G, hx, hz, self.xref[i], *self.warm[i])
+            toe = self.toe[i]
+            beta, gamma, ok = solve_leg.py_func(G, hx, hz, self.xref[i], *self.warm[i], toe)
             if not ok:
                 raise RuntimeError("leg out of reach")
             self.warm[i] = beta, gamma
-            bdot, _ = leg_rates(G, beta, gamma, vx, vz)
+            bdot, _ = leg_rates(G, beta, gamma, vx, vz, toe)
             phidot = bdot - y[5]
             tau = C[10] - C[11] * phidot
-            f, n = hip_force_virtual_work(G, beta, gamma, tau, C[9])
+            f, n = hip_force_virtual_work(G, beta, gamma, tau, C[9], toe)
             out[i] = f, n, tau, phidot, gamma - beta, beta, gamma
         return out
 
@@ -96,14 +98,18 @@ def reference_leap(params: RobotParams, td: TouchdownState, *, step: int = 1,
     while st.contact.any():
         events = []
         for i in range(3):
-            if st.contact[i]:
-                def ev(tt, yy, i=i):
-                    return st.legs(yy)[i, 1]
+            if not st.contact[i]:
+                continue
+            # lift-off: N falls to 0; toe: -gamma (rolling) or gamma (on the toe) falls to 0
+            col, sign = (6, -1.0) if st.toe[i] == 0.0 else (6, 1.0)
+            for kind, (c, sg) in (("liftoff", (1, 1.0)), ("toe", (col, sign))):
+                def ev(tt, yy, i=i, c=c, sg=sg):
+                    return sg * st.legs(yy)[i, c]
                 ev.terminal = True
                 ev.direction = -1
-                events.append((i, ev))
+                events.append((i, kind, ev))
         sol = solve_ivp(st.rhs, (t, t_max), y, method="DOP853", rtol=rtol, atol=1e-13,
-                        events=[e for _, e in events], dense_output=False, max_step=2e-3)
+                        events=[e for _, _, e in events], dense_output=False, max_step=2e-3)
         ts.append(sol.t[1:])
         ys.append(sol.y.T[1:])
         if sol.status != 1:
@@ -111,13 +117,16 @@ def reference_leap(params: RobotParams, td: TouchdownState, *, step: int = 1,
         # the earliest terminal event
         k = min((j for j in range(len(events)) if len(sol.t_events[j])),
                 key=lambda j: sol.t_events[j][0])
-        i = events[k][0]
+        i, kind = events[k][0], events[k][1]
         t = float(sol.t_events[k][0])
         y = sol.y_events[k][0]
         ts.append(np.array([t]))
         ys.append(y[None, :])
-        st.contact[i] = False
-        liftoff[i] = t
+        if kind == "liftoff":
+            st.contact[i] = False
+            liftoff[i] = t
+        else:
+            st.toe[i] = 1.0 - st.toe[i]
     tt = np.concatenate(ts)
     yy = np.vstack(ys)
     res = LeapResult(ok=False, reason="", liftoff_s={LEG_NAMES[i]: liftoff[i] for i in range(3)},

@@ -84,10 +84,11 @@ def hip_state(C, y, i):
 
 
 @njit(cache=True)
-def stance_rhs(C, y, contact, xref, warm, out, dy):
+def stance_rhs(C, y, contact, toe, xref, warm, out, dy):
     """Time derivative of the state; fills ``out[i]`` with leg i's forces and angles.
 
-    ``contact[i]`` is 1.0 for a leg on the ground; ``xref[i]`` is its rolling constant;
+    ``contact[i]`` is 1.0 for a leg on the ground; ``toe[i]`` is 1.0 while it stands on its
+    toe tip (0.0 while it rolls); ``xref[i]`` is its rolling constant or toe position;
     ``warm[i] = (beta, gamma)`` is the Newton starting point, updated in place.
     Returns False if a leg in contact could not be solved (hip out of its reach).
     """
@@ -103,16 +104,16 @@ def stance_rhs(C, y, contact, xref, warm, out, dy):
         if contact[i] == 0.0:
             continue
         hx, hz, vx, vz, px, pz = hip_state(C, y, i)
-        beta, gamma, conv = solve_leg(G, hx, hz, xref[i], warm[i, 0], warm[i, 1])
+        beta, gamma, conv = solve_leg(G, hx, hz, xref[i], warm[i, 0], warm[i, 1], toe[i])
         if not conv:
             ok = False
             continue
         warm[i, 0] = beta
         warm[i, 1] = gamma
-        bdot, gdot = leg_rates(G, beta, gamma, vx, vz)
+        bdot, gdot = leg_rates(G, beta, gamma, vx, vz, toe[i])
         phidot = bdot - y[5]  # leg speed relative to the body drives the back-EMF
         tau = C[_TAU0] - C[_DAMP] * phidot  # eq. (8)
-        f, n = ground_force(G, beta, gamma, tau, C[_K])
+        f, n = ground_force(G, beta, gamma, tau, C[_K], toe[i])
         fx += f
         fz += n
         moment += pz * f - px * n - tau  # hip force about the COM, and the motor's reaction
@@ -135,7 +136,7 @@ def stance_rhs(C, y, contact, xref, warm, out, dy):
 
 
 @njit(cache=True)
-def stance_energy(C, y, contact, xref, warm):
+def stance_energy(C, y, contact, toe, xref, warm):
     """Kinetic + gravitational + spring energy of the body and the legs in contact (J)."""
     G = C[_GEOM:_GEOM + 6]
     e = 0.5 * C[_M] * (y[3] ** 2 + y[4] ** 2) + 0.5 * C[_I] * y[5] ** 2 + C[_M] * C[_G] * y[1]
@@ -143,7 +144,7 @@ def stance_energy(C, y, contact, xref, warm):
         if contact[i] == 0.0:
             continue
         hx, hz, vx, vz, px, pz = hip_state(C, y, i)
-        beta, gamma, conv = solve_leg(G, hx, hz, xref[i], warm[i, 0], warm[i, 1])
+        beta, gamma, conv = solve_leg(G, hx, hz, xref[i], warm[i, 0], warm[i, 1], toe[i])
         e += 0.5 * C[_K] * (gamma - beta) ** 2
     return e
 

@@ -214,7 +214,7 @@ def leg_forces(params: RobotParams, leg_angles_deg, deflection_deg: float,
     rows = []
     for b in leg_angles_deg:
         beta = math.radians(b)
-        f, n = ground_force(g, beta, beta + d, torque, k)
+        f, n = ground_force(g, beta, beta + d, torque, k, 0.0)
         rows.append((b, f, n))
     return np.array(rows)
 

@@ -31,13 +31,13 @@ def test_energy_is_conserved_through_stance_with_motors_off(step):
     res = simulate_leap(p, td, step=step, t_max=0.3)
     C = ModelConstants(p, legs_per_model_leg=step).array()
     warm, xref = touchdown_legs(p, td)
-    e0 = stance_energy(C, res.y[0], np.ones(3), xref, warm)
+    e0 = stance_energy(C, res.y[0], np.ones(3), np.zeros(3), xref, warm)
     # compare only while all three legs are still on the ground
     first = np.nanmin(list(res.liftoff_s.values()))
     for k in range(1, len(res.t)):
         if res.t[k] >= first:
             break
-        e = stance_energy(C, res.y[k], np.ones(3), xref, warm)
+        e = stance_energy(C, res.y[k], np.ones(3), np.zeros(3), xref, warm)
         assert e == pytest.approx(e0, rel=1e-8)
     assert k > 20  # the check really covered part of the stance
     assert abs(res.y[k - 1, 6]) < 1e-9  # and the motors did no work
@@ -52,8 +52,8 @@ def test_motor_work_equals_mechanical_energy_gain():
     warm, xref = touchdown_legs(P, td)
     first = np.nanmin(list(res.liftoff_s.values()))
     k = np.searchsorted(res.t, first) - 1
-    e0 = stance_energy(C, res.y[0], np.ones(3), xref, warm)
-    e1 = stance_energy(C, res.y[k], np.ones(3), xref, warm)
+    e0 = stance_energy(C, res.y[0], np.ones(3), np.zeros(3), xref, warm)
+    e1 = stance_energy(C, res.y[k], np.ones(3), np.zeros(3), xref, warm)
     assert res.y[k, 6] > 1.0
     assert e1 - e0 == pytest.approx(res.y[k, 6], rel=1e-6)  # the integrator's accuracy
 
@@ -72,7 +72,8 @@ def test_flight_is_exactly_ballistic():
     assert res.step_distance == pytest.approx(to["x"] + res.flight_distance, rel=1e-12)
 
 
-@pytest.mark.parametrize("step,z0,pitch", [(1, 0.10, 0.0), (2, 0.095, -10.0), (2, 0.10, -8.0)])
+@pytest.mark.parametrize("step,z0,pitch", [(1, 0.10, 0.0), (2, 0.095, -10.0), (2, 0.10, -8.0),
+                                            (2, 0.095, -12.0)])
 def test_fast_path_agrees_with_tight_solve_ivp_reference(step, z0, pitch):
     td = touchdown_state(z0, pitch, VX, VZ)
     fast = simulate_leap(P, td, step=step)
@@ -83,6 +84,18 @@ def test_fast_path_agrees_with_tight_solve_ivp_reference(step, z0, pitch):
     for key in ("x", "z", "vx", "vz", "pitch_deg", "pitch_rate_deg_s"):
         assert fast.takeoff[key] == pytest.approx(ref.takeoff[key], rel=1e-6, abs=1e-9)
     assert fast.landing_pitch_deg == pytest.approx(ref.landing_pitch_deg, rel=1e-6)
+
+
+def test_a_leg_that_reaches_its_toe_pivots_on_it_and_still_lifts_off():
+    """From -12 deg the hind leg rolls to the end of its half circle before it unloads: it
+    then stands on its toe tip (pinned) and lifts off later; the reference path, which
+    switches contact models by its own event location, agrees (test above)."""
+    res = simulate_leap(P, touchdown_state(0.095, -12.0, VX, VZ), step=2)
+    assert res.ok
+    assert res.on_toe_s["hind"] < res.liftoff_s["hind"]
+    k = np.searchsorted(res.t, res.on_toe_s["hind"])
+    # standing on the toe, the contact rim angle (-gamma) stays at or past the toe
+    assert np.all(-res.legs[k + 1:-1, 0, 6] <= 1e-9)
 
 
 def test_standing_still_with_motors_off_is_an_equilibrium_only_near_the_static_sag():

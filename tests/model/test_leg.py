@@ -20,7 +20,7 @@ def test_natural_leg_reaches_the_requested_hip_height_with_the_hip_above_the_arc
     for h in (0.07, 0.09, 0.11, 0.125):
         beta = natural_leg_angle(GEOM, h)
         assert beta <= 0  # the leg reaches forward at touch-down
-        hx, hz = hip_position(GA, beta, beta, 0.0)
+        hx, hz = hip_position(GA, beta, beta, 0.0, 0.0)
         assert hz == pytest.approx(h, abs=1e-12)
 
 
@@ -29,12 +29,20 @@ def test_hip_out_of_reach_is_a_clear_error():
         natural_leg_angle(GEOM, 2 * P.leg.radius + 0.01)
 
 
+def test_toe_and_rolling_kinematics_meet_at_the_toe():
+    """At gamma = 0 the rolling contact is the toe: both contact models put the hip at the
+    same place with the same Jacobian column for beta."""
+    for b in (-0.3, 0.0, 0.2):
+        assert hip_position(GA, b, 0.0, 0.04, 0.0) == pytest.approx(
+            hip_position(GA, b, 0.0, 0.04, 1.0), abs=1e-14)
+
+
 def test_inverse_kinematics_round_trip():
     rng = np.random.default_rng(1)
     for _ in range(50):
         b, g = rng.uniform(-1.2, 0.0), rng.uniform(-1.2, 0.0)
-        hx, hz = hip_position(GA, b, g, 0.03)
-        bb, gg, ok = solve_leg(GA, hx, hz, 0.03, b + 0.05, g - 0.05)
+        hx, hz = hip_position(GA, b, g, 0.03, 0.0)
+        bb, gg, ok = solve_leg(GA, hx, hz, 0.03, b + 0.05, g - 0.05, 0.0)
         assert ok and bb == pytest.approx(b, abs=1e-10) and gg == pytest.approx(g, abs=1e-10)
 
 
@@ -43,8 +51,8 @@ def test_rigid_rolling_keeps_the_contact_point_at_rest():
     as a point of a wheel rolling without slip, v = omega x (hip - contact)."""
     from hexleap.model.leg import rotate
     b, eps = -0.6, 1e-7
-    h0 = np.array(hip_position(GA, b, b, 0.0))
-    h1 = np.array(hip_position(GA, b + eps, b + eps, 0.0))
+    h0 = np.array(hip_position(GA, b, b, 0.0, 0.0))
+    h1 = np.array(hip_position(GA, b + eps, b + eps, 0.0, 0.0))
     centre = h0 + np.array(rotate(b, 0.0, -GEOM.hip_to_centre))
     contact = np.array([centre[0], 0.0])
     px, pz = h0 - contact
@@ -52,18 +60,20 @@ def test_rigid_rolling_keeps_the_contact_point_at_rest():
     assert (h1 - h0) / eps == pytest.approx(v_expected, rel=1e-5)
 
 
-@pytest.mark.parametrize("beta_deg", [-70, -50, -30, -10, -2])
+@pytest.mark.parametrize("beta_deg", [-70, -50, -30, -10, -2, 8])
 @pytest.mark.parametrize("delta_deg", [0.0, 5.0, -12.0])
 @pytest.mark.parametrize("tau", [0.0, 2.5, -1.0])
-def test_statics_equal_jacobian_transpose_virtual_work(beta_deg, delta_deg, tau):
+@pytest.mark.parametrize("toe", [0.0, 1.0])
+def test_statics_equal_jacobian_transpose_virtual_work(beta_deg, delta_deg, tau, toe):
+    """Rolling and standing on the toe alike."""
     b = math.radians(beta_deg)
     g = b + math.radians(delta_deg)
     k = P.leg.spring_stiffness
-    f, n = ground_force(GA, b, g, tau, k)
-    fv, nv = hip_force_virtual_work(GA, b, g, tau, k)
+    f, n = ground_force(GA, b, g, tau, k, toe)
+    fv, nv = hip_force_virtual_work(GA, b, g, tau, k, toe)
     assert (f, n) == pytest.approx((fv, nv), rel=1e-9, abs=1e-9)
     # and the virtual work itself: J^T F = [tau + k delta, -k delta]
-    j11, j12, j21, j22 = hip_jacobian(GA, b, g)
+    j11, j12, j21, j22 = hip_jacobian(GA, b, g, toe)
     d = g - b
     assert j11 * f + j21 * n == pytest.approx(tau + k * d, abs=1e-9)
     assert j12 * f + j22 * n == pytest.approx(-k * d, abs=1e-9)
@@ -75,7 +85,7 @@ def test_drive_torque_presses_a_leg_at_rest_into_the_ground():
     touch-down angle, never pull."""
     for h in np.linspace(0.06, 0.128, 15):
         b = natural_leg_angle(GEOM, h)
-        f, n = ground_force(GA, b, b, 1.0, P.leg.spring_stiffness)
+        f, n = ground_force(GA, b, b, 1.0, P.leg.spring_stiffness, 0.0)
         assert n > 0
 
 

@@ -1,0 +1,427 @@
+"""Fit the parameters the paper does not give to the numbers it reports.
+
+A calibration config names
+
+* ``[free]``: ``"section.key" = [lo, hi]``, the parameters to fit, with physically plausible
+  bounds the config states (and justifies in comments);
+* ``[tied]``: ``"section.key" = "section.key"``, parameters that follow another (k_t = k_b);
+* ``[protocol]``: the two-step leap the targets are measured on (touch-down heights, the
+  second step's pitch, the sweeps of Figs. 3, 4 and 6);
+* ``[targets]``: ``name = {value, scale, weight, kind}``, ``kind`` one of ``equal`` (residual
+  (achieved - value) / scale), ``at_least`` and ``at_most`` (one-sided, zero when met).
+
+:func:`observe` runs the protocol for one parameter set and returns every observable;
+:func:`calibrate` fits with ``scipy.optimize.differential_evolution`` (global, within the
+bounds) and polishes with ``scipy.optimize.least_squares``; :func:`write_report` writes the
+Markdown + PNG report and the fitted parameter file.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from hexleap.errors import HexleapError
+from hexleap.model.leap import simulate_leap, touchdown_state
+from hexleap.params import RobotParams, load_params
+
+FAIL_RESIDUAL = 10.0
+"""Residual of a target whose leap is not clean (the observable does not exist)."""
+T_MAX = 0.25
+"""Stance time limit during calibration [s]: a leg still down after this is not a leap."""
+
+OBSERVABLES = {
+    "first_liftoff_hind": "first step: hind (last) lift-off time [s]",
+    "first_step_distance": "first step: touch-down to landing [m] (paper P_A->P_C 0.43)",
+    "first_apex_rise": "first step: flight apex above the touch-down COM height [m]",
+    "first_landing_pitch_deg": "first step: pitch at landing = second step's start [deg]",
+    "first_speedup": "first step: take-off minus touch-down forward speed [m/s]",
+    "first_pitch_rate_deg_s": "first step: pitch rate at take-off [deg/s] (< 0: head-up)",
+    "voltage_pitch_gap_deg_s": "first step: pitch rate at low voltage minus at full [deg/s]",
+    "voltage_distance_gap": "first step: step distance at full minus at low voltage [m]",
+    "second_liftoff_front": "second step: front lift-off [s] (paper 0.037)",
+    "second_liftoff_middle": "second step: middle lift-off [s] (paper 0.055)",
+    "second_liftoff_hind": "second step: hind lift-off [s] (paper 0.067)",
+    "second_step_distance": "second step: touch-down to landing [m] (paper P_C->P_E 0.74)",
+    "second_apex_rise": "second step: flight apex above the touch-down COM height [m]",
+    "second_landing_pitch_deg": "second step: landing pitch [deg] (paper: near level)",
+    "second_speedup": "second step: take-off minus touch-down forward speed [m/s]",
+    "landing_span_pitch_deg": "second step: landing-pitch change over the pitch sweep [deg]",
+    "landing_span_height_deg": "second step: landing-pitch change over the height sweep [deg]",
+    "peak_friction_ratio": "largest |f/N| any leap needs (must stay under the friction mu)",
+}
+
+
+@dataclass(frozen=True)
+class Target:
+    name: str
+    value: float
+    scale: float
+    weight: float = 1.0
+    kind: str = "equal"
+
+    def residual(self, achieved: float) -> float:
+        if not math.isfinite(achieved):
+            return FAIL_RESIDUAL * self.weight
+        d = (achieved - self.value) / self.scale
+        if self.kind == "at_least":
+            d = min(d, 0.0)
+        elif self.kind == "at_most":
+            d = max(d, 0.0)
+        return d * self.weight
+
+
+@dataclass(frozen=True)
+class Protocol:
+    first_z0: float = 0.095
+    second_z0: float = 0.095
+    second_pitch_deg: float = -10.0
+    low_voltage: float = 18.0
+    pitch_sweep_deg: tuple[float, float] = (-7.0, -12.0)
+    height_sweep: tuple[float, float] = (0.085, 0.105)
+
+
+@dataclass
+class CalibrationConfig:
+    base: RobotParams
+    free: dict[str, tuple[float, float]]
+    tied: dict[str, str]
+    protocol: Protocol
+    targets: list[Target]
+    optimiser: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def names(self) -> list[str]:
+        return list(self.free)
+
+    def params_for(self, x) -> RobotParams:
+        over: dict[str, dict[str, float]] = {}
+        values = dict(zip(self.free, map(float, x)))
+        for dst, src in self.tied.items():
+            values[dst] = values[src] if src in values else _get(self.base, src)
+        for key, v in values.items():
+            sec, name = key.split(".")
+            over.setdefault(sec, {})[name] = v
+        return self.base.with_overrides(over)
+
+
+def _get(p: RobotParams, key: str) -> float:
+    sec, name = key.split(".")
+    return getattr(getattr(p, sec), name)
+
+
+def load_config(path: str | Path) -> CalibrationConfig:
+    path = Path(path)
+    try:
+        with open(path, "rb") as fh:
+            cfg = tomllib.load(fh)
+    except FileNotFoundError:
+        raise HexleapError(f"calibration config not found: {path}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise HexleapError(f"{path} is not valid TOML: {exc}") from None
+    known = {"params", "free", "tied", "protocol", "targets", "optimiser"}
+    if set(cfg) - known:
+        raise HexleapError(f"{path}: unknown table(s) {sorted(set(cfg) - known)}")
+    pfile = cfg.get("params", {}).get("file")
+    base = load_params(None if pfile is None else path.parent / pfile)
+    free = {}
+    for key, b in cfg.get("free", {}).items():
+        _check_key(base, key, path)
+        if not (isinstance(b, list) and len(b) == 2 and b[0] < b[1]):
+            raise HexleapError(f"{path}: [free] {key} = {b!r} must be [lo, hi] with lo < hi")
+        free[key] = (float(b[0]), float(b[1]))
+    if not free:
+        raise HexleapError(f"{path}: [free] names no parameter to fit")
+    tied = {}
+    for dst, src in cfg.get("tied", {}).items():
+        _check_key(base, dst, path)
+        _check_key(base, src, path)
+        tied[dst] = src
+    try:
+        prot = Protocol(**{k: (tuple(v) if isinstance(v, list) else v)
+                           for k, v in cfg.get("protocol", {}).items()})
+    except TypeError as exc:
+        raise HexleapError(f"{path}: [protocol]: {exc}") from None
+    targets = []
+    for name, t in cfg.get("targets", {}).items():
+        if name not in OBSERVABLES:
+            raise HexleapError(f"{path}: [targets] {name!r} is not an observable; known: "
+                               f"{', '.join(OBSERVABLES)}")
+        try:
+            tg = Target(name=name, **t)
+        except TypeError as exc:
+            raise HexleapError(f"{path}: [targets] {name}: {exc}") from None
+        if tg.kind not in ("equal", "at_least", "at_most") or not tg.scale > 0:
+            raise HexleapError(f"{path}: [targets] {name}: kind must be equal/at_least/"
+                               f"at_most and scale > 0 (got {tg.kind!r}, {tg.scale})")
+        targets.append(tg)
+    if not targets:
+        raise HexleapError(f"{path}: [targets] is empty")
+    return CalibrationConfig(base, free, tied, prot, targets, cfg.get("optimiser", {}))
+
+
+def _check_key(p: RobotParams, key: str, path: Path) -> None:
+    try:
+        sec, name = key.split(".")
+        _get(p, key)
+    except (ValueError, AttributeError):
+        raise HexleapError(f"{path}: {key!r} is not a parameter 'section.key'") from None
+
+
+def _leap(p: RobotParams, step: int, z0: float, pitch: float, vx: float, vz: float,
+          rate: float = 0.0, voltage: float | None = None):
+    try:
+        return simulate_leap(p, touchdown_state(z0, pitch, vx, vz, rate), step=step,
+                             voltage=voltage, t_max=T_MAX)
+    except HexleapError:
+        return None
+
+
+def observe(p: RobotParams, prot: Protocol = Protocol()) -> dict[str, float]:
+    """Run the two-step protocol for ``p``; NaN for what a non-clean leap cannot give.
+
+    First step: from level at ``first_z0`` with the running state. Second step: at
+    ``second_z0`` and ``second_pitch_deg`` with the first step's landing velocity (the legs
+    synchronise during the first flight, so the body arrives with that velocity), zero pitch
+    rate. Sweeps vary the second step's pitch and height around that.
+    """
+    nan = float("nan")
+    obs = {k: nan for k in OBSERVABLES}
+    vx0, vz0 = p.running.forward_speed, p.running.vertical_speed
+    r1 = _leap(p, 1, prot.first_z0, 0.0, vx0, vz0)
+    ratios = []
+    if r1 is not None and r1.takeoff:
+        obs["first_pitch_rate_deg_s"] = r1.takeoff["pitch_rate_deg_s"]
+        obs["first_speedup"] = r1.takeoff["vx"] - vx0
+        obs["first_liftoff_hind"] = r1.liftoff_s["hind"]
+        ratios.append(r1.peak_friction_ratio)
+    if r1 is None or not r1.ok:
+        return obs
+    obs["first_step_distance"] = r1.step_distance
+    obs["first_apex_rise"] = r1.apex_z - prot.first_z0
+    obs["first_landing_pitch_deg"] = r1.landing_pitch_deg
+    low = _leap(p, 1, prot.first_z0, 0.0, vx0, vz0, voltage=prot.low_voltage)
+    if low is not None and low.ok:
+        obs["voltage_pitch_gap_deg_s"] = (low.takeoff["pitch_rate_deg_s"]
+                                          - r1.takeoff["pitch_rate_deg_s"])
+        obs["voltage_distance_gap"] = r1.step_distance - low.step_distance
+    # landing velocity of the first flight = take-off vx, -sqrt(vz^2 + 2 g drop)
+    vx1 = r1.takeoff["vx"]
+    vz1 = r1.takeoff["vz"] - 9.81 * r1.flight_time
+    second = lambda z0, pitch: _leap(p, 2, z0, pitch, vx1, vz1)  # noqa: E731
+    r2 = second(prot.second_z0, prot.second_pitch_deg)
+    if r2 is not None and r2.takeoff:
+        for leg in ("front", "middle", "hind"):
+            obs[f"second_liftoff_{leg}"] = r2.liftoff_s[leg]
+        obs["second_speedup"] = r2.takeoff["vx"] - vx1
+        ratios.append(r2.peak_friction_ratio)
+    if r2 is not None and r2.ok:
+        obs["second_step_distance"] = r2.step_distance
+        obs["second_apex_rise"] = r2.apex_z - prot.second_z0
+        obs["second_landing_pitch_deg"] = r2.landing_pitch_deg
+        lp = [second(prot.second_z0, a) for a in prot.pitch_sweep_deg]
+        if all(r is not None and r.ok for r in lp):
+            obs["landing_span_pitch_deg"] = abs(lp[0].landing_pitch_deg - lp[1].landing_pitch_deg)
+        lh = [second(z, prot.second_pitch_deg) for z in prot.height_sweep]
+        if all(r is not None and r.ok for r in lh):
+            obs["landing_span_height_deg"] = abs(lh[0].landing_pitch_deg
+                                                 - lh[1].landing_pitch_deg)
+    finite = [r for r in ratios if math.isfinite(r)]
+    if finite:
+        obs["peak_friction_ratio"] = max(finite)
+    return obs
+
+
+def residuals(cfg: CalibrationConfig, x) -> np.ndarray:
+    try:
+        p = cfg.params_for(x)
+    except HexleapError:
+        return np.full(len(cfg.targets), FAIL_RESIDUAL)
+    obs = observe(p, cfg.protocol)
+    return np.array([t.residual(obs[t.name]) for t in cfg.targets])
+
+
+class _Cost:
+    """Picklable objective for the optimiser's worker processes."""
+
+    def __init__(self, cfg: CalibrationConfig):
+        self.cfg = cfg
+
+    def __call__(self, x) -> float:
+        r = residuals(self.cfg, x)
+        return float(r @ r)
+
+
+@dataclass
+class CalibrationResult:
+    config: CalibrationConfig
+    x: np.ndarray
+    params: RobotParams
+    cost: float
+    observed: dict[str, float]
+    residuals: np.ndarray
+    evaluations: int
+
+    def on_bound(self, rel: float = 1e-3) -> list[str]:
+        out = []
+        for (name, (lo, hi)), v in zip(self.config.free.items(), self.x):
+            if v - lo <= rel * (hi - lo):
+                out.append(f"{name} (lower)")
+            elif hi - v <= rel * (hi - lo):
+                out.append(f"{name} (upper)")
+        return out
+
+
+def calibrate(cfg: CalibrationConfig, *, seed: int | None = None, x0=None,
+              maxiter: int | None = None, popsize: int | None = None,
+              workers: int | None = None, global_search: bool = True) -> CalibrationResult:
+    """Global search within the bounds, then a bounded least-squares polish."""
+    from scipy.optimize import differential_evolution, least_squares
+
+    opt = cfg.optimiser
+    bounds = list(cfg.free.values())
+    lo = np.array([b[0] for b in bounds])
+    hi = np.array([b[1] for b in bounds])
+    nev = 0
+    if global_search:
+        de = differential_evolution(
+            _Cost(cfg), bounds, seed=opt.get("seed", 1) if seed is None else seed,
+            maxiter=maxiter or opt.get("maxiter", 40), popsize=popsize or opt.get("popsize", 10),
+            tol=1e-6, polish=False, workers=workers or opt.get("workers", 1),
+            updating="deferred", x0=x0, init="sobol")
+        start, nev = de.x, de.nfev
+    else:
+        if x0 is None:
+            raise HexleapError("a local calibration needs a starting point x0")
+        start = np.clip(np.asarray(x0, float), lo, hi)
+    ls = least_squares(lambda x: residuals(cfg, x), start, bounds=(lo, hi),
+                       x_scale=hi - lo, diff_step=1e-3, max_nfev=opt.get("polish_nfev", 200))
+    x = ls.x if ls.cost * 2 <= _Cost(cfg)(start) else start
+    p = cfg.params_for(x)
+    obs = observe(p, cfg.protocol)
+    r = residuals(cfg, x)
+    return CalibrationResult(cfg, x, p, float(r @ r), obs, r, nev + ls.nfev)
+
+
+def sensitivity(res: CalibrationResult, rel_step: float = 0.02) -> np.ndarray:
+    """d(observable)/d(parameter) at the fit, each parameter stepped by ``rel_step`` of its
+    bound width (central differences). Rows: targets; columns: free parameters; units: the
+    observable's unit per full bound width."""
+    cfg = res.config
+    out = np.full((len(cfg.targets), len(cfg.free)), np.nan)
+    for j, (lo, hi) in enumerate(cfg.free.values()):
+        h = rel_step * (hi - lo)
+        xp, xm = res.x.copy(), res.x.copy()
+        xp[j] = min(hi, xp[j] + h)
+        xm[j] = max(lo, xm[j] - h)
+        op = observe(cfg.params_for(xp), cfg.protocol)
+        om = observe(cfg.params_for(xm), cfg.protocol)
+        for i, t in enumerate(cfg.targets):
+            out[i, j] = (op[t.name] - om[t.name]) / ((xp[j] - xm[j]) / (hi - lo))
+    return out
+
+
+def params_toml(p: RobotParams, header: str) -> str:
+    """A complete parameter file for ``p`` (loadable with ``--params``)."""
+    lines = [f"# {ln}" if ln else "#" for ln in header.splitlines()]
+    for sec, values in p.to_dict().items():
+        lines.append(f"\n[{sec}]")
+        lines += [f"{k} = {v!r}" for k, v in values.items()]
+    return "\n".join(lines) + "\n"
+
+
+def write_report(res: CalibrationResult, out: str | Path, sens: np.ndarray | None = None,
+                 config_name: str = "calibration") -> dict[str, Path]:
+    """Markdown report, PNG figure and the fitted parameter file in ``out``."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from hexleap.model.energy_budget import energy_budget
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    cfg = res.config
+    names = cfg.names
+    on_bound = res.on_bound()
+    md = [f"# Calibration of the three-leg model ({config_name})", "",
+          f"Cost (sum of squared weighted residuals): **{res.cost:.3f}** after "
+          f"{res.evaluations} model evaluations (each one runs the whole two-step protocol).",
+          "", "## Targets", "",
+          "| target | kind | paper | achieved | weighted residual | met |",
+          "|---|---|---|---|---|---|"]
+    for t, r in zip(cfg.targets, res.residuals):
+        a = res.observed[t.name]
+        sym = {"equal": "=", "at_least": ">=", "at_most": "<="}[t.kind]
+        met = "yes" if abs(r) <= t.weight else "no"
+        md.append(f"| {t.name} | {sym} (±{t.scale:g}) | {t.value:g} | "
+                  f"{a:.4g} | {r:+.2f} | {met} |")
+    md += ["", "A target is met when its residual is within one scale. "
+           "Observables: " + "; ".join(f"`{k}`: {v}" for k, v in OBSERVABLES.items()
+                                        if k in {t.name for t in cfg.targets}) + ".", "",
+           "## Fitted parameters", "", "| parameter | lower | upper | fitted | on a bound |",
+           "|---|---|---|---|---|"]
+    for (name, (lo, hi)), v in zip(cfg.free.items(), res.x):
+        b = next((s for s in on_bound if s.startswith(name + " ")), "")
+        md.append(f"| {name} | {lo:g} | {hi:g} | {v:.5g} | {b.split(' ')[-1] if b else ''} |")
+    for dst, src in cfg.tied.items():
+        md.append(f"| {dst} | | | = {src} | |")
+    p = res.params
+    first = energy_budget(p, step_distance=0.43, rise=0.1, stance_time=0.08, motors=3)
+    vx1 = p.running.forward_speed + max(0.0, res.observed.get("first_speedup", 0.0) or 0.0)
+    second = energy_budget(p, step_distance=0.74, rise=0.1, stance_time=0.067, motors=6,
+                           run_in_speed=vx1)
+    md += ["", "## Energy budget with the fitted motors", "",
+           "| step | take-off vx, vz needed [m/s] | take-off KE [J] | brought in [J] | "
+           "to add [J] | motors at peak power could add [J] |", "|---|---|---|---|---|---|"]
+    for label, b in (("first (0.43 m, 80 ms, 3 motors)", first),
+                     ("second (0.74 m, 67 ms, 6 motors)", second)):
+        md.append(f"| {label} | {b.takeoff_vx:.2f}, {b.takeoff_vz:.2f} | "
+                  f"{b.takeoff_kinetic_j:.1f} | {b.run_in_kinetic_j:.1f} | "
+                  f"{b.needed_from_motors_j:.1f} | {b.motor_max_work_j:.1f} |")
+    md += ["", f"Peak power per motor: {first.motor_peak_power_w:.0f} W (V^2 k_t E_g / (4 R k_b)).",
+           ""]
+    paths = {}
+    if sens is not None:
+        md += ["## Sensitivity", "", "Change of each observable when a parameter moves across "
+               "its whole bound width (central differences at the fit): see "
+               "`calibration_sensitivity.png`.", ""]
+    fig, ax = plt.subplots(1, 2 if sens is not None else 1, figsize=(15 if sens is not None
+                                                                       else 7, 6))
+    ax = np.atleast_1d(ax)
+    y = np.arange(len(cfg.targets))
+    ax[0].barh(y, res.residuals, color=["tab:green" if abs(r) <= t.weight else "tab:red"
+                                         for r, t in zip(res.residuals, cfg.targets)])
+    ax[0].set_yticks(y, [t.name for t in cfg.targets], fontsize=8)
+    ax[0].axvline(0, color="k", lw=0.8)
+    for s in (-1, 1):
+        ax[0].axvline(s, color="gray", ls=":", lw=0.8)
+    ax[0].invert_yaxis()
+    ax[0].set_xlabel("weighted residual (achieved - target) / scale; green: within one scale")
+    ax[0].set_title("targets after calibration")
+    if sens is not None:
+        norm = sens / np.array([t.scale for t in cfg.targets])[:, None]
+        lim = np.nanmax(np.abs(norm)) if np.isfinite(norm).any() else 1.0
+        im = ax[1].imshow(norm, cmap="coolwarm", vmin=-lim, vmax=lim, aspect="auto")
+        ax[1].set_xticks(range(len(names)), names, rotation=40, ha="right", fontsize=8)
+        ax[1].set_yticks(y, [t.name for t in cfg.targets], fontsize=8)
+        ax[1].set_title("sensitivity: change in target scales per full bound width")
+        fig.colorbar(im, ax=ax[1])
+    fig.tight_layout()
+    png = out / "calibration.png"
+    fig.savefig(png, dpi=110)
+    plt.close(fig)
+    paths["png"] = png
+    mdp = out / "calibration.md"
+    mdp.write_text("\n".join(md) + "\n")
+    paths["report"] = mdp
+    tp = out / "calibrated_params.toml"
+    tp.write_text(params_toml(p, f"hexleap parameter set fitted by `hexleap model calibrate "
+                                 f"{config_name}`;\ncost {res.cost:.3f}. See calibration.md."))
+    paths["params"] = tp
+    return paths

@@ -388,9 +388,9 @@ def write_report(res: CalibrationResult, out: str | Path, sens: np.ndarray | Non
            ""]
     paths = {}
     if sens is not None:
-        md += ["## Sensitivity", "", "Change of each observable when a parameter moves across "
-               "its whole bound width (central differences at the fit): see "
-               "`calibration_sensitivity.png`.", ""]
+        md += ["## Sensitivity", "", "Change of each observable, in units of its target scale, "
+               "when a parameter moves across its whole bound width (central differences at "
+               "the fit): the right panel of `calibration.png`.", ""]
     fig, ax = plt.subplots(1, 2 if sens is not None else 1, figsize=(15 if sens is not None
                                                                        else 7, 6))
     ax = np.atleast_1d(ax)

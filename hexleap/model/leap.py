@@ -37,10 +37,11 @@ DEFAULT_STEP = 2e-4
 """RK4 step [s]; the tests show it agrees with a 1e-11-tolerance solve_ivp to < 1e-6."""
 STANCE_TIME_LIMIT = 0.5
 """A leg still on the ground after this long [s] means the body never leaves the ground."""
-FRICTION_RATIO_MIN_LOAD = 0.05
-"""|f/N| is reported only while N exceeds this fraction of the body weight: N -> 0 at lift-off
-while f need not, so the ratio grows without bound in the last instants (where the real leg
-slips, as the paper observed)."""
+FRICTION_RATIO_MIN_LOAD = 0.2
+"""``peak_friction_ratio`` counts only while N exceeds this fraction of the body weight: N -> 0
+at lift-off while f need not, so |f/N| grows without bound in a leg's last instants (where the
+real leg slips, as the paper observed). When each leg first needs more than the ground's
+friction is reported separately, as ``slip_s``."""
 
 # status codes of the compiled stance integrator
 OK, NO_LIFTOFF, OUT_OF_REACH, OFF_ARC, BODY_HIT = 0, 1, 2, 3, 4
@@ -78,6 +79,7 @@ class LeapResult:
     legs: np.ndarray              # (n, 3, N_OUT) leg outputs (f, N, tau, phidot, delta, ...)
     touchdown: TouchdownState
     on_toe_s: dict[str, float] = field(default_factory=dict)  # when each leg reached its toe
+    slip_s: dict[str, float] = field(default_factory=dict)    # when |f| first exceeded mu N
     takeoff: dict[str, float] = field(default_factory=dict)
     apex_z: float = float("nan")
     flight_time: float = float("nan")
@@ -107,7 +109,7 @@ class LeapResult:
         """The JSON-able summary of ``hexleap model leap --json``."""
         return {
             "ok": self.ok, "reason": self.reason, "liftoff_s": self.liftoff_s,
-            "on_toe_s": self.on_toe_s,
+            "on_toe_s": self.on_toe_s, "slip_s": self.slip_s,
             "takeoff": self.takeoff, "apex_z": self.apex_z, "flight_time": self.flight_time,
             "flight_distance": self.flight_distance, "step_distance": self.step_distance,
             "landing_pitch_deg": self.landing_pitch_deg, "motor_work_j": self.motor_work_j,
@@ -350,6 +352,10 @@ def _finish_flight(params: RobotParams, res: LeapResult) -> None:
     loaded = n > FRICTION_RATIO_MIN_LOAD * weight
     res.peak_friction_ratio = float(np.max(np.abs(f[loaded] / n[loaded]))) if loaded.any() \
         else float("nan")
+    slipping = np.abs(f) > params.ground.friction * n
+    for i, name in enumerate(LEG_NAMES):
+        k = np.flatnonzero(slipping[:, i])
+        res.slip_s[name] = float(res.t[k[0]]) if k.size else float("nan")
     vz = y[4]
     res.apex_z = float(y[1] + max(vz, 0.0) ** 2 / (2 * GRAVITY))
     drop = y[1] - res.touchdown.z

@@ -1,0 +1,79 @@
+"""Calibration: recovers known parameters from synthetic targets; configs are validated."""
+
+import json
+
+import numpy as np
+import pytest
+
+from hexleap.cli import main
+from hexleap.errors import HexleapError
+from hexleap.model.calibration import (CalibrationConfig, Protocol, Target, calibrate,
+                                       load_config, observe)
+from hexleap.params import default_params
+
+TRUE = {"leg.spring_stiffness": 7.0, "motor.resistance": 1.6}
+OBSERVED = ("second_liftoff_front", "second_liftoff_hind", "first_step_distance",
+            "second_step_distance")
+
+
+def _synthetic_config():
+    base = default_params()
+    truth = base.with_overrides({"leg": {"spring_stiffness": TRUE["leg.spring_stiffness"]},
+                                 "motor": {"resistance": TRUE["motor.resistance"]}})
+    obs = observe(truth)
+    assert all(np.isfinite(obs[k]) for k in OBSERVED)
+    targets = [Target(k, obs[k], scale=abs(obs[k]) * 0.01) for k in OBSERVED]
+    free = {"leg.spring_stiffness": (2.0, 20.0), "motor.resistance": (0.8, 3.0)}
+    return CalibrationConfig(base, free, {}, Protocol(), targets,
+                             {"polish_nfev": 80})
+
+
+def test_recovers_known_parameters_from_a_perturbed_start():
+    cfg = _synthetic_config()
+    res = calibrate(cfg, x0=[5.0, 2.1], global_search=False)
+    assert res.x[0] == pytest.approx(TRUE["leg.spring_stiffness"], rel=0.02)
+    assert res.x[1] == pytest.approx(TRUE["motor.resistance"], rel=0.02)
+    assert res.cost < 1e-3
+    assert res.on_bound() == []
+
+
+def test_tied_parameter_follows_its_source():
+    cfg = _synthetic_config()
+    cfg.tied["motor.torque_constant"] = "motor.back_emf_constant"
+    cfg.free = {"motor.back_emf_constant": (0.01, 0.05)}
+    p = cfg.params_for([0.031])
+    assert p.motor.torque_constant == p.motor.back_emf_constant == 0.031
+
+
+@pytest.mark.parametrize("text,needle", [
+    ('[free]\n"leg.spring_stiffness" = [5.0, 2.0]\n[targets]\n'
+     'first_step_distance = {value = 0.4, scale = 0.1}\n', "lo < hi"),
+    ('[free]\n"leg.stiff" = [1.0, 2.0]\n[targets]\n'
+     'first_step_distance = {value = 0.4, scale = 0.1}\n', "leg.stiff"),
+    ('[free]\n"leg.spring_stiffness" = [1.0, 2.0]\n[targets]\n'
+     'flying_high = {value = 0.4, scale = 0.1}\n', "flying_high"),
+    ('[free]\n"leg.spring_stiffness" = [1.0, 2.0]\n[targets]\n'
+     'first_step_distance = {value = 0.4, scale = 0.0}\n', "scale > 0"),
+])
+def test_bad_calibration_config_names_the_problem(tmp_path, text, needle):
+    f = tmp_path / "cal.toml"
+    f.write_text(text)
+    with pytest.raises(HexleapError, match=needle):
+        load_config(f)
+
+
+def test_calibrate_command_writes_report_and_parameter_file(tmp_path, capsys):
+    cfg = tmp_path / "cal.toml"
+    cfg.write_text('[free]\n"leg.spring_stiffness" = [3.0, 12.0]\n'
+                   '[targets]\nsecond_liftoff_front = {value = 0.03, scale = 0.005}\n'
+                   'second_step_distance = {value = 0.3, scale = 0.05}\n'
+                   '[optimiser]\nmaxiter = 2\npopsize = 4\nworkers = 1\npolish_nfev = 10\n')
+    assert main(["model", "calibrate", str(cfg), "--out", str(tmp_path / "out")]) == 0
+    report = (tmp_path / "out" / "calibration.md").read_text()
+    assert "second_liftoff_front" in report and "leg.spring_stiffness" in report
+    assert (tmp_path / "out" / "calibration.png").read_bytes()[:4] == b"\x89PNG"
+    # the fitted file is a complete, loadable parameter set
+    assert main(["model", "leap", "--params", str(tmp_path / "out" / "calibrated_params.toml"),
+                 "--step", "2", "--z0", "0.095", "--pitch-deg", "-10", "--json"]) == 0
+    out = capsys.readouterr().out.strip().splitlines()[-1]
+    assert "liftoff_s" in json.loads(out)

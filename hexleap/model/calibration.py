@@ -8,7 +8,9 @@ A calibration config names
 * ``[protocol]``: the two-step leap the targets are measured on (touch-down heights, the
   second step's pitch, the sweeps of Figs. 3, 4 and 6);
 * ``[targets]``: ``name = {value, scale, weight, kind}``, ``kind`` one of ``equal`` (residual
-  (achieved - value) / scale), ``at_least`` and ``at_most`` (one-sided, zero when met).
+  (achieved - value) / scale), ``at_least`` and ``at_most`` (one-sided, zero when met);
+* optionally ``base = "other.toml"``: start from that config; each table named here replaces
+  the base's (a what-if study is the default plus a short diff).
 
 :func:`observe` runs the protocol for one parameter set and returns every observable;
 :func:`calibrate` fits with ``scipy.optimize.differential_evolution`` (global, within the
@@ -115,8 +117,9 @@ def _get(p: RobotParams, key: str) -> float:
     return getattr(getattr(p, sec), name)
 
 
-def load_config(path: str | Path) -> CalibrationConfig:
-    path = Path(path)
+def _read(path: Path, depth: int = 0) -> dict[str, Any]:
+    """A config as a dict; ``base = "other.toml"`` inherits that config's tables, and each
+    table this file names replaces the base's table of the same name."""
     try:
         with open(path, "rb") as fh:
             cfg = tomllib.load(fh)
@@ -124,6 +127,19 @@ def load_config(path: str | Path) -> CalibrationConfig:
         raise HexleapError(f"calibration config not found: {path}") from None
     except tomllib.TOMLDecodeError as exc:
         raise HexleapError(f"{path} is not valid TOML: {exc}") from None
+    base = cfg.pop("base", None)
+    if base is None:
+        return cfg
+    if depth > 4:
+        raise HexleapError(f"{path}: base configs nest too deep")
+    merged = _read(path.parent / base, depth + 1)
+    merged.update(cfg)
+    return merged
+
+
+def load_config(path: str | Path) -> CalibrationConfig:
+    path = Path(path)
+    cfg = _read(path)
     known = {"params", "free", "tied", "protocol", "targets", "optimiser"}
     if set(cfg) - known:
         raise HexleapError(f"{path}: unknown table(s) {sorted(set(cfg) - known)}")
@@ -405,12 +421,16 @@ def write_report(res: CalibrationResult, out: str | Path, sens: np.ndarray | Non
     ax[0].set_xlabel("weighted residual (achieved - target) / scale; green: within one scale")
     ax[0].set_title("targets after calibration")
     if sens is not None:
-        norm = sens / np.array([t.scale for t in cfg.targets])[:, None]
-        lim = np.nanmax(np.abs(norm)) if np.isfinite(norm).any() else 1.0
-        im = ax[1].imshow(norm, cmap="coolwarm", vmin=-lim, vmax=lim, aspect="auto")
+        # in target scales; clipped at +-5 so that a target that jumps (a leg whose lift-off
+        # switches, a one-sided bound) does not wash out the rest; grey: not computable
+        norm = np.clip(sens / np.array([t.scale for t in cfg.targets])[:, None], -5, 5)
+        cmap = plt.get_cmap("coolwarm").with_extremes(bad="lightgrey")
+        im = ax[1].imshow(np.ma.masked_invalid(norm), cmap=cmap, vmin=-5, vmax=5,
+                          aspect="auto")
         ax[1].set_xticks(range(len(names)), names, rotation=40, ha="right", fontsize=8)
         ax[1].set_yticks(y, [t.name for t in cfg.targets], fontsize=8)
-        ax[1].set_title("sensitivity: change in target scales per full bound width")
+        ax[1].set_title("sensitivity: change in target scales per full bound width\n"
+                        "(clipped at +-5; grey: a perturbed leap was not clean)", fontsize=10)
         fig.colorbar(im, ax=ax[1])
     fig.tight_layout()
     png = out / "calibration.png"

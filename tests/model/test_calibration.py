@@ -77,3 +77,15 @@ def test_calibrate_command_writes_report_and_parameter_file(tmp_path, capsys):
                  "--step", "2", "--z0", "0.095", "--pitch-deg", "-10", "--json"]) == 0
     out = capsys.readouterr().out.strip().splitlines()[-1]
     assert "liftoff_s" in json.loads(out)
+
+
+def test_a_what_if_config_inherits_its_base_and_replaces_named_tables(tmp_path):
+    (tmp_path / "base.toml").write_text(
+        '[free]\n"leg.spring_stiffness" = [3.0, 12.0]\n"motor.resistance" = [1.0, 3.0]\n'
+        '[targets]\nsecond_liftoff_front = {value = 0.03, scale = 0.005}\n'
+        'first_step_distance = {value = 0.4, scale = 0.05}\n')
+    (tmp_path / "what_if.toml").write_text(
+        'base = "base.toml"\n[targets]\nsecond_step_distance = {value = 0.7, scale = 0.05}\n')
+    cfg = load_config(tmp_path / "what_if.toml")
+    assert list(cfg.free) == ["leg.spring_stiffness", "motor.resistance"]
+    assert [t.name for t in cfg.targets] == ["second_step_distance"]

@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import math
 import tomllib
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
 
@@ -103,13 +103,24 @@ class CalibrationConfig:
 
     def params_for(self, x) -> RobotParams:
         over: dict[str, dict[str, float]] = {}
-        values = dict(zip(self.free, map(float, x)))
+        values = {k: v for k, v in zip(self.free, map(float, x)) if not k.startswith("protocol.")}
         for dst, src in self.tied.items():
             values[dst] = values[src] if src in values else _get(self.base, src)
         for key, v in values.items():
             sec, name = key.split(".")
             over.setdefault(sec, {})[name] = v
         return self.base.with_overrides(over)
+
+    def protocol_for(self, x) -> Protocol:
+        """The protocol with any free ``protocol.*`` entries (e.g. the first touch-down
+        height, a design choice of the leap) set from ``x``."""
+        over = {k.split(".", 1)[1]: float(v) for k, v in zip(self.free, x)
+                if k.startswith("protocol.")}
+        return replace(self.protocol, **over) if over else self.protocol
+
+    def evaluate(self, x) -> tuple[RobotParams, dict[str, float]]:
+        p = self.params_for(x)
+        return p, observe(p, self.protocol_for(x))
 
 
 def _get(p: RobotParams, key: str) -> float:
@@ -182,6 +193,10 @@ def load_config(path: str | Path) -> CalibrationConfig:
 
 
 def _check_key(p: RobotParams, key: str, path: Path) -> None:
+    if key.startswith("protocol."):
+        if key.split(".", 1)[1] not in {f.name for f in fields(Protocol)}:
+            raise HexleapError(f"{path}: {key!r} is not a protocol entry")
+        return
     try:
         sec, name = key.split(".")
         _get(p, key)
@@ -255,10 +270,9 @@ def observe(p: RobotParams, prot: Protocol = Protocol()) -> dict[str, float]:
 
 def residuals(cfg: CalibrationConfig, x) -> np.ndarray:
     try:
-        p = cfg.params_for(x)
+        _, obs = cfg.evaluate(x)
     except HexleapError:
         return np.full(len(cfg.targets), FAIL_RESIDUAL)
-    obs = observe(p, cfg.protocol)
     return np.array([t.residual(obs[t.name]) for t in cfg.targets])
 
 
@@ -282,6 +296,10 @@ class CalibrationResult:
     observed: dict[str, float]
     residuals: np.ndarray
     evaluations: int
+
+    @property
+    def protocol(self) -> Protocol:
+        return self.config.protocol_for(self.x)
 
     def on_bound(self, rel: float = 1e-3) -> list[str]:
         out = []
@@ -318,8 +336,7 @@ def calibrate(cfg: CalibrationConfig, *, seed: int | None = None, x0=None,
     ls = least_squares(lambda x: residuals(cfg, x), start, bounds=(lo, hi),
                        x_scale=hi - lo, diff_step=1e-3, max_nfev=opt.get("polish_nfev", 200))
     x = ls.x if ls.cost * 2 <= _Cost(cfg)(start) else start
-    p = cfg.params_for(x)
-    obs = observe(p, cfg.protocol)
+    p, obs = cfg.evaluate(x)
     r = residuals(cfg, x)
     return CalibrationResult(cfg, x, p, float(r @ r), obs, r, nev + ls.nfev)
 
@@ -335,8 +352,8 @@ def sensitivity(res: CalibrationResult, rel_step: float = 0.02) -> np.ndarray:
         xp, xm = res.x.copy(), res.x.copy()
         xp[j] = min(hi, xp[j] + h)
         xm[j] = max(lo, xm[j] - h)
-        op = observe(cfg.params_for(xp), cfg.protocol)
-        om = observe(cfg.params_for(xm), cfg.protocol)
+        op = cfg.evaluate(xp)[1]
+        om = cfg.evaluate(xm)[1]
         for i, t in enumerate(cfg.targets):
             out[i, j] = (op[t.name] - om[t.name]) / ((xp[j] - xm[j]) / (hi - lo))
     return out

@@ -44,7 +44,7 @@ real leg slips, as the paper observed). When each leg first needs more than the 
 friction is reported separately, as ``slip_s``."""
 
 # status codes of the compiled stance integrator
-OK, NO_LIFTOFF, OUT_OF_REACH, OFF_ARC, BODY_HIT = 0, 1, 2, 3, 4
+OK, NO_LIFTOFF, OUT_OF_REACH, OFF_ARC = 0, 1, 2, 3
 _REASONS = {
     NO_LIFTOFF: "a leg never lifted off within {limit:.2f} s: the body never leaves the ground",
     OUT_OF_REACH: "a leg could not follow the body (hip out of the leg's reach) at t = {t:.4f} s",

@@ -114,6 +114,10 @@ class Running:
     vertical_speed: float = _p(
         "dZ_c0 [m/s]: vertical COM speed at touch-down (negative = falling). Ours: landing "
         "from a running flight phase.", -3.0, 3.0)
+    touchdown_height: float = _p(
+        "Z_c0 [m]: COM height at touch-down from running, where the first step of a leap "
+        "starts (level body). Ours: the paper's Fig. 3 varies it; the leap's design choice.",
+        0.0, 0.3)
 
 
 @dataclass(frozen=True)

@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import math
 import tomllib
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -80,7 +80,9 @@ class Target:
 
 @dataclass(frozen=True)
 class Protocol:
-    first_z0: float = 0.095
+    """The two-step leap the targets are measured on; the first touch-down height is the
+    parameter set's ``[running] touchdown_height``."""
+
     second_z0: float = 0.095
     second_pitch_deg: float = -10.0
     low_voltage: float = 18.0
@@ -103,7 +105,7 @@ class CalibrationConfig:
 
     def params_for(self, x) -> RobotParams:
         over: dict[str, dict[str, float]] = {}
-        values = {k: v for k, v in zip(self.free, map(float, x)) if not k.startswith("protocol.")}
+        values = dict(zip(self.free, map(float, x)))
         for dst, src in self.tied.items():
             values[dst] = values[src] if src in values else _get(self.base, src)
         for key, v in values.items():
@@ -111,16 +113,9 @@ class CalibrationConfig:
             over.setdefault(sec, {})[name] = v
         return self.base.with_overrides(over)
 
-    def protocol_for(self, x) -> Protocol:
-        """The protocol with any free ``protocol.*`` entries (e.g. the first touch-down
-        height, a design choice of the leap) set from ``x``."""
-        over = {k.split(".", 1)[1]: float(v) for k, v in zip(self.free, x)
-                if k.startswith("protocol.")}
-        return replace(self.protocol, **over) if over else self.protocol
-
     def evaluate(self, x) -> tuple[RobotParams, dict[str, float]]:
         p = self.params_for(x)
-        return p, observe(p, self.protocol_for(x))
+        return p, observe(p, self.protocol)
 
 
 def _get(p: RobotParams, key: str) -> float:
@@ -193,10 +188,6 @@ def load_config(path: str | Path) -> CalibrationConfig:
 
 
 def _check_key(p: RobotParams, key: str, path: Path) -> None:
-    if key.startswith("protocol."):
-        if key.split(".", 1)[1] not in {f.name for f in fields(Protocol)}:
-            raise HexleapError(f"{path}: {key!r} is not a protocol entry")
-        return
     try:
         sec, name = key.split(".")
         _get(p, key)
@@ -216,15 +207,15 @@ def _leap(p: RobotParams, step: int, z0: float, pitch: float, vx: float, vz: flo
 def observe(p: RobotParams, prot: Protocol = Protocol()) -> dict[str, float]:
     """Run the two-step protocol for ``p``; NaN for what a non-clean leap cannot give.
 
-    First step: from level at ``first_z0`` with the running state. Second step: at
+    First step: from level at the running touch-down state (``[running]``). Second step: at
     ``second_z0`` and ``second_pitch_deg`` with the first step's landing velocity (the legs
     synchronise during the first flight, so the body arrives with that velocity), zero pitch
     rate. Sweeps vary the second step's pitch and height around that.
     """
     nan = float("nan")
     obs = {k: nan for k in OBSERVABLES}
-    vx0, vz0 = p.running.forward_speed, p.running.vertical_speed
-    r1 = _leap(p, 1, prot.first_z0, 0.0, vx0, vz0)
+    vx0, vz0, z1 = p.running.forward_speed, p.running.vertical_speed, p.running.touchdown_height
+    r1 = _leap(p, 1, z1, 0.0, vx0, vz0)
     ratios = []
     if r1 is not None and r1.takeoff:
         obs["first_pitch_rate_deg_s"] = r1.takeoff["pitch_rate_deg_s"]
@@ -234,9 +225,9 @@ def observe(p: RobotParams, prot: Protocol = Protocol()) -> dict[str, float]:
     if r1 is None or not r1.ok:
         return obs
     obs["first_step_distance"] = r1.step_distance
-    obs["first_apex_rise"] = r1.apex_z - prot.first_z0
+    obs["first_apex_rise"] = r1.apex_z - z1
     obs["first_landing_pitch_deg"] = r1.landing_pitch_deg
-    low = _leap(p, 1, prot.first_z0, 0.0, vx0, vz0, voltage=prot.low_voltage)
+    low = _leap(p, 1, z1, 0.0, vx0, vz0, voltage=prot.low_voltage)
     if low is not None and low.ok:
         obs["voltage_pitch_gap_deg_s"] = (low.takeoff["pitch_rate_deg_s"]
                                           - r1.takeoff["pitch_rate_deg_s"])
@@ -296,10 +287,6 @@ class CalibrationResult:
     observed: dict[str, float]
     residuals: np.ndarray
     evaluations: int
-
-    @property
-    def protocol(self) -> Protocol:
-        return self.config.protocol_for(self.x)
 
     def on_bound(self, rel: float = 1e-3) -> list[str]:
         out = []

@@ -91,14 +91,13 @@ def test_a_what_if_config_inherits_its_base_and_replaces_named_tables(tmp_path):
     assert [t.name for t in cfg.targets] == ["second_step_distance"]
 
 
-def test_a_free_protocol_entry_is_fitted_like_a_parameter():
+def test_the_running_touchdown_height_is_fitted_like_any_parameter():
     """The first touch-down height is a design choice of the leap: recover it."""
     base = default_params()
-    truth = observe(base, Protocol(first_z0=0.105))
+    truth = observe(base.with_overrides({"running": {"touchdown_height": 0.105}}))
     targets = [Target("first_step_distance", truth["first_step_distance"], scale=0.001),
                Target("first_apex_rise", truth["first_apex_rise"], scale=0.001)]
-    cfg = CalibrationConfig(base, {"protocol.first_z0": (0.09, 0.12)}, {}, Protocol(),
+    cfg = CalibrationConfig(base, {"running.touchdown_height": (0.09, 0.12)}, {}, Protocol(),
                             targets, {"polish_nfev": 50})
     res = calibrate(cfg, x0=[0.097], global_search=False)
     assert res.x[0] == pytest.approx(0.105, abs=5e-4)
-    assert res.protocol.first_z0 == res.x[0]

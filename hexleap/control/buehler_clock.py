@@ -1,0 +1,232 @@
+"""The Buehler clock: RHex's open-loop leg schedule, with PD tracking that outputs voltage.
+
+Each leg turns once per period in the running direction (positive angle: a down-pointing leg
+swings backward). A cycle has a *slow swing* of ``slow_angle`` in ``slow_duration``, centred on
+``offset`` (0 = straight down), in which the leg is meant to be on the ground, and a *fast
+swing* of the remaining ``2 pi - slow_angle`` in ``period - slow_duration``, in which it
+recirculates over the top. The two tripods run half a period apart (alternating tripod gait);
+a tripod "poses vertically down" halfway through its slow swing when ``offset`` = 0.
+
+Changes are planned, never applied mid-swing, so the reference is always continuous:
+
+* :meth:`BuehlerClock.set_slow_angle` / :meth:`queue_slow_angles`: the slow-swing angle of a
+  tripod's *next* slow swing. The fast swing before it is planned at lift-off to end exactly
+  where that slow swing starts, so a stride-by-stride change (the stride regulation of the
+  paper's Sec. IV) costs nothing but the fast swing's speed.
+* :meth:`BuehlerClock.synchronise` / :meth:`alternate`: at its next lift-off, tripod B plans its
+  fast swing to touch down together with tripod A (both tripods in phase, as before a
+  six-legged leap) or half a period after it.
+
+The schedule is a pair of :class:`TripodClock`; :meth:`BuehlerClock.reference` returns the
+six legs' angle and speed references at time t in leg order
+(:data:`hexleap.robot.constants.LEGS`), and :class:`PDVoltage` turns the tracking error into
+the six motor voltages (clipped to the supply). Everything per control step is a handful of
+float operations: the 500 Hz loop stays cheap.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass
+
+import numpy as np
+
+from hexleap.errors import HexleapError
+from hexleap.robot.constants import LEGS, TRIPOD_A, TRIPOD_B
+
+TWO_PI = 2.0 * math.pi
+
+
+@dataclass(frozen=True)
+class GaitParams:
+    """The clock's four parameters (the paper's names) and the PD gains. SI, angles in deg."""
+
+    period: float = 0.3
+    """Time of one full leg revolution [s]; a stride (tripod vertical to the other tripod
+    vertical) is half of it."""
+    slow_duration: float = 0.135
+    """Duration of the slow swing [s]; below period/2 the tripods' stances do not overlap and
+    the robot flies between them."""
+    slow_angle_deg: float = 50.0
+    """Leg rotation during the slow swing [deg] (phi_s of eq. 20)."""
+    offset_deg: float = -10.0
+    """Leg angle at the middle of the slow swing [deg], 0 = straight down, negative = the leg
+    reaching forward (-10: most of the slow swing rolls on the arc, least pitching)."""
+    kp: float = 150.0
+    """Proportional gain [V/rad]."""
+    kd: float = 1.5
+    """Derivative gain [V s/rad]."""
+
+    def __post_init__(self) -> None:
+        for name in ("period", "slow_duration", "slow_angle_deg", "kp"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and v > 0 and math.isfinite(v)):
+                raise HexleapError(f"[gait] {name} = {v!r} must be a positive number")
+        if self.kd < 0:
+            raise HexleapError(f"[gait] kd = {self.kd!r} must be >= 0")
+        if not self.slow_duration < self.period:
+            raise HexleapError(f"[gait] slow_duration = {self.slow_duration} s must be shorter "
+                               f"than the period ({self.period} s)")
+        if not self.slow_angle_deg < 360.0:
+            raise HexleapError(f"[gait] slow_angle_deg = {self.slow_angle_deg} must be < 360")
+        if abs(self.offset_deg) > 90.0:
+            raise HexleapError(f"[gait] offset_deg = {self.offset_deg} must be within +-90")
+
+    @property
+    def slow_angle(self) -> float:
+        return math.radians(self.slow_angle_deg)
+
+    @property
+    def offset(self) -> float:
+        return math.radians(self.offset_deg)
+
+
+class TripodClock:
+    """One tripod's schedule: the current cycle, then what is planned at the next lift-off.
+
+    A cycle starts at touch-down ``(t0, a0)``, slow-swings to ``(t0 + ts, a0 + phi)``, then
+    fast-swings to the next touch-down ``(t1, a1)``. Angles are cumulative (unwrapped).
+    """
+
+    def __init__(self, gait: GaitParams, t0: float, a0: float) -> None:
+        self.gait = gait
+        self.t0, self.a0 = t0, a0
+        self.ts, self.phi = gait.slow_duration, gait.slow_angle
+        self.t1 = t0 + gait.period
+        self.a1 = a0 + TWO_PI
+        self.next_phi: deque[float] = deque()
+        self.align_to: TripodClock | None = None  # plan the next touch-down with this clock
+        self.align_half: bool = False
+        self.planned = False
+        self.cycles = 0
+
+    def _plan_fast(self) -> None:
+        """At lift-off: where and when the next slow swing starts."""
+        g = self.gait
+        phi_next = self.next_phi[0] if self.next_phi else self.phi
+        lift_t, lift_a = self.t0 + self.ts, self.a0 + self.phi
+        t1 = self.t0 + g.period
+        if self.align_to is not None:
+            other = self.align_to
+            target = other.t0 + (0.5 * g.period if self.align_half else 0.0)
+            # the first touch-down of the other schedule that leaves a feasible fast swing
+            min_fast = 0.5 * (g.period - g.slow_duration)
+            while target < lift_t + min_fast:
+                target += g.period
+            t1 = target
+            self.align_to = None
+        # next touch-down angle: the slow swing ahead is centred on the offset
+        a1 = self.a0 + self.phi / 2 + TWO_PI - phi_next / 2
+        self.t1, self.a1 = t1, a1
+        self.planned = True
+
+    def advance(self, t: float) -> None:
+        while True:
+            if not self.planned and t >= self.t0 + self.ts:
+                self._plan_fast()
+            if self.planned and t >= self.t1:
+                self.t0, self.a0 = self.t1, self.a1
+                if self.next_phi:
+                    self.phi = self.next_phi.popleft()
+                self.ts = self.gait.slow_duration
+                self.planned = False
+                self.cycles += 1
+                continue
+            return
+
+    def reference(self, t: float) -> tuple[float, float]:
+        """(angle [rad], speed [rad/s]) at time t (t must not go backward)."""
+        self.advance(t)
+        dt = t - self.t0
+        if dt < self.ts:
+            w = self.phi / self.ts
+            return self.a0 + w * dt, w
+        lift_t, lift_a = self.t0 + self.ts, self.a0 + self.phi
+        w = (self.a1 - lift_a) / (self.t1 - lift_t)
+        return lift_a + w * (t - lift_t), w
+
+    @property
+    def in_slow_swing(self) -> bool:
+        return not self.planned
+
+
+class BuehlerClock:
+    """Two tripod clocks, alternating by default. ``t`` is simulation time [s]."""
+
+    def __init__(self, gait: GaitParams, t_start: float = 0.0) -> None:
+        self.gait = gait
+        a0 = gait.offset - gait.slow_angle / 2
+        half = gait.period / 2
+        # at t_start tripod A is halfway through its slow swing (legs vertical for offset 0),
+        # tripod B halfway through the fast swing before its own slow swing, half a period on
+        tb = t_start - gait.slow_duration / 2 + half
+        self.a = TripodClock(gait, t_start - gait.slow_duration / 2, a0)
+        self.b = TripodClock(gait, tb - gait.period, a0 - TWO_PI)
+        self.b.t1, self.b.a1, self.b.planned = tb, a0, True
+        self._index_a = np.array([LEGS.index(leg) for leg in TRIPOD_A])
+        self._index_b = np.array([LEGS.index(leg) for leg in TRIPOD_B])
+        self._angle = np.zeros(len(LEGS))
+        self._speed = np.zeros(len(LEGS))
+
+    def tripod(self, name: str) -> TripodClock:
+        if name not in ("A", "B"):
+            raise HexleapError(f"tripod must be 'A' or 'B', got {name!r}")
+        return self.a if name == "A" else self.b
+
+    # -- commands (take effect at a lift-off, never mid-swing) --------------------------------
+    def set_slow_angle(self, angle_deg: float, tripod: str | None = None) -> None:
+        """Use ``angle_deg`` for the next slow swing of ``tripod`` (both if None) and after."""
+        phi = self._check_angle(angle_deg)
+        for tc in ((self.a, self.b) if tripod is None else (self.tripod(tripod),)):
+            tc.next_phi.clear()
+            tc.next_phi.append(phi)
+
+    def queue_slow_angles(self, angles_deg, first_tripod: str) -> None:
+        """One slow-swing angle per coming stride, alternating tripods from ``first_tripod``:
+        stride k is the k-th coming slow swing in the alternating sequence."""
+        order = (self.a, self.b) if first_tripod == "A" else (self.b, self.a)
+        if first_tripod not in ("A", "B"):
+            raise HexleapError(f"first_tripod must be 'A' or 'B', got {first_tripod!r}")
+        for k, ang in enumerate(angles_deg):
+            order[k % 2].next_phi.append(self._check_angle(ang))
+
+    def synchronise(self) -> None:
+        """Bring tripod B into phase with tripod A (at B's next lift-off)."""
+        self.b.align_to, self.b.align_half = self.a, False
+
+    def alternate(self) -> None:
+        """Put tripod B half a period after tripod A again (at B's next lift-off)."""
+        self.b.align_to, self.b.align_half = self.a, True
+
+    def _check_angle(self, angle_deg: float) -> float:
+        if not (isinstance(angle_deg, (int, float)) and 0.0 < angle_deg < 360.0):
+            raise HexleapError(f"slow-swing angle {angle_deg!r} deg must be in (0, 360)")
+        return math.radians(angle_deg)
+
+    # -- per control step ---------------------------------------------------------------------
+    def reference(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """Leg angle [rad] and speed [rad/s] references, in :data:`LEGS` order."""
+        qa, wa = self.a.reference(t)
+        qb, wb = self.b.reference(t)
+        self._angle[self._index_a] = qa
+        self._angle[self._index_b] = qb
+        self._speed[self._index_a] = wa
+        self._speed[self._index_b] = wb
+        return self._angle, self._speed
+
+
+class PDVoltage:
+    """V = kp (q_ref - q) + kd (w_ref - w), clipped to +-supply. Arrays in leg order."""
+
+    def __init__(self, kp: float, kd: float, supply: float) -> None:
+        self.kp, self.kd, self.supply = float(kp), float(kd), float(supply)
+        self._v = np.zeros(len(LEGS))
+
+    def __call__(self, q_ref, w_ref, q, w) -> np.ndarray:
+        v = self._v
+        np.subtract(q_ref, q, out=v)
+        v *= self.kp
+        v += self.kd * (w_ref - w)
+        np.clip(v, -self.supply, self.supply, out=v)
+        return v

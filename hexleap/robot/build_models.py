@@ -1,0 +1,26 @@
+"""Write the checked-in model files (``models/``) from a parameter set."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from hexleap.params import RobotParams
+from hexleap.robot import constants as C
+from hexleap.robot.builder import robot_xml, scene_xml
+from hexleap.robot.config import ModelConfig
+
+
+def model_files(p: RobotParams, config: ModelConfig | None = None) -> dict[str, str]:
+    """{file name: text} of the generated models (the default leg variant, flexible)."""
+    config = config or ModelConfig()
+    return {C.ROBOT_XML: robot_xml(p, config), C.SCENE_XML: scene_xml(p, config)}
+
+
+def write_models(p: RobotParams, out: Path, config: ModelConfig | None = None) -> list[Path]:
+    out.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for name, text in model_files(p, config).items():
+        path = out / name
+        path.write_text(text)
+        paths.append(path)
+    return paths

@@ -1,0 +1,149 @@
+"""``hexleap sim ...`` sub-commands: build the MJCF, run, benchmark, calibrate, stride map."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from hexleap.errors import HexleapError
+
+_MODELS_DIR = Path(__file__).resolve().parents[2] / "models"
+
+
+def _build_models(args: argparse.Namespace) -> int:
+    from hexleap.params import load_params
+    from hexleap.robot.build_models import write_models
+
+    out = Path(args.out) if args.out else _MODELS_DIR
+    for path in write_models(load_params(args.params), out):
+        print(f"wrote {path}")
+    return 0
+
+
+def _run(args: argparse.Namespace) -> int:
+    from hexleap.sim.config import load_config
+    from hexleap.sim.simulation import run_trial
+
+    config = load_config(args.config)
+    if args.duration is not None and not args.duration > 0:
+        raise HexleapError(f"--duration {args.duration} must be positive")
+    result = run_trial(config, args.duration)
+    if args.json:
+        d = result.to_dict()
+        d.pop("extra", None)
+        print(json.dumps(d))
+    else:
+        print(f"leg variant:        {result.leg_variant} (timestep {result.timestep} s)")
+        print(f"duration:           {result.duration:.3f} s")
+        print(f"forward speed:      {result.forward_speed:.3f} m/s")
+        print(f"stride length:      {result.stride_length:.4f} m "
+              f"(half period {result.stride_period:.3f} s)")
+        print(f"min upright:        {result.min_upright:.4f}")
+        print(f"pitch range:        {result.pitch_range_deg:.2f} deg")
+        print(f"flight fraction:    {result.flight_fraction:.3f} "
+              f"(strides with flight {result.strides_with_flight:.2f})")
+        print(f"max penetration:    {1000 * result.max_penetration:.2f} mm")
+        print(f"warnings:           {', '.join(result.warnings) or 'none'}")
+        if result.failed:
+            print(f"FAILED: {result.error}")
+    return 1 if result.failed else 0
+
+
+def _bench(args: argparse.Namespace) -> int:
+    from hexleap.sim.bench import bench
+    from hexleap.sim.config import load_config
+
+    print(bench(load_config(args.config), args.seconds).report())
+    return 0
+
+
+def _calibrate_leg(args: argparse.Namespace) -> int:
+    from hexleap.params import load_params
+    from hexleap.robot import calibration as cal
+    from hexleap.robot.config import ModelConfig
+
+    p = load_params(args.params)
+    config = ModelConfig(flex_segments=args.segments)
+    ratios, flex = cal.fit_flexible(p, config, verbose=True)
+    rslip = cal.run_plate_test(p, "rslip")
+    tests = {"rslip": rslip, "flexible": flex}
+    print(cal.calibration_table(tests))
+    print(f"flexible k_i / K_t = {[round(float(r), 3) for r in ratios]}")
+    for name, t in tests.items():
+        print(f"{name}: rms {100 * t.rms_error_on_rim:.1f} %, max "
+              f"{100 * t.max_error_on_rim:.1f} % (model contact on the rim)")
+    if args.plot:
+        cal.plot_calibration(tests, args.plot)
+        print(f"wrote {args.plot}")
+    if args.write:
+        path = Path(cal.__file__).with_name("flex_calibration.py")
+        cal.write_cache(path, p, config, ratios, flex)
+        print(f"wrote {path}")
+    return 0
+
+
+def _stride_map(args: argparse.Namespace) -> int:
+    from hexleap.sim import stride_map as sm
+    from hexleap.sim.config import load_config
+
+    config = load_config(args.config)
+    meas = sm.measure_stride_map(config, duration=args.duration)
+    print("| slow-swing angle [deg] | stride [m] | speed [m/s] | paper eq. (20) [m] | fitted |")
+    print("|---|---|---|---|---|")
+    for a, s, v, u in zip(meas.angles_deg, meas.strides, meas.speeds, meas.used):
+        print(f"| {a:.0f} | {s:.4f} | {v:.3f} | {0.00176 * a + 0.04565:.4f} | "
+              f"{'yes' if u else 'no'} |")
+    print(f"fit: d_s [cm] = {100 * meas.slope_m_per_deg:.4f} phi_s + {100 * meas.offset_m:.3f}"
+          f"  (R^2 {meas.r_squared:.4f}); paper: 0.176 phi_s + 4.565")
+    if args.plot:
+        sm.plot_stride_map(meas, args.plot)
+        print(f"wrote {args.plot}")
+    if args.write:
+        path = Path(sm.__file__).with_name("stride_map_data.py")
+        sm.write_data(path, meas, config)
+        print(f"wrote {path}")
+    return 0
+
+
+def register(parser: argparse.ArgumentParser) -> None:
+    """Add the ``sim`` area's sub-commands to ``parser`` (called by :mod:`hexleap.cli`)."""
+    sub = parser.add_subparsers(dest="sim_cmd", required=True)
+
+    p = sub.add_parser("build-models", help="regenerate models/rhex.xml and models/scene.xml",
+                       description="Write the MJCF robot and scene from the parameter set.")
+    p.add_argument("--params", metavar="FILE", help="robot parameter TOML (default: package)")
+    p.add_argument("--out", metavar="DIR", help="output directory (default: models/)")
+    p.set_defaults(func=_build_models)
+
+    p = sub.add_parser("run", help="run the robot (Buehler-clock running) and measure it",
+                       description="Run an experiment config; print the measurements.")
+    p.add_argument("config", metavar="CONFIG.toml")
+    p.add_argument("--duration", type=float, metavar="S", help="override [run] duration [s]")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=_run)
+
+    p = sub.add_parser("bench", help="closed-loop rate vs a bare mj_step loop",
+                       description="Benchmark the 500 Hz closed loop against bare mj_step.")
+    p.add_argument("config", metavar="CONFIG", nargs="?", help="experiment TOML (default: "
+                   "package defaults)")
+    p.add_argument("--seconds", type=float, default=2.0, help="simulated seconds per loop")
+    p.set_defaults(func=_bench)
+
+    p = sub.add_parser("calibrate-leg", help="fit the flexible leg to the model's Fig. 9 test",
+                       description="Plate force-deflection test (Fig. 9) in MuJoCo; fit the "
+                       "flexible leg's hinge stiffness to the three-leg model.")
+    p.add_argument("--params", metavar="FILE")
+    p.add_argument("--segments", type=int, default=6, help="rim pieces of the flexible leg")
+    p.add_argument("--plot", metavar="PNG", help="write the force-deflection plot")
+    p.add_argument("--write", action="store_true",
+                   help="update hexleap/robot/flex_calibration.py")
+    p.set_defaults(func=_calibrate_leg)
+
+    p = sub.add_parser("stride-map", help="measure stride vs slow-swing angle (eq. 20)",
+                       description="Run at several slow-swing angles, fit the affine map.")
+    p.add_argument("config", metavar="CONFIG", nargs="?")
+    p.add_argument("--duration", type=float, default=8.0, help="seconds per run")
+    p.add_argument("--plot", metavar="PNG")
+    p.add_argument("--write", action="store_true", help="update hexleap/sim/stride_map_data.py")
+    p.set_defaults(func=_stride_map)

@@ -1,0 +1,94 @@
+"""Experiment configuration: a TOML file that is the package default plus a short diff.
+
+```toml
+params = "my_robot.toml"   # optional robot parameter file (relative to this file)
+[model]                    # hexleap.robot.config.ModelConfig: leg variant, timestep, contact
+leg_variant = "flexible"
+[gait]                     # hexleap.control.GaitParams: the Buehler clock and PD gains
+slow_angle_deg = 60.0
+[run]                      # RunSettings: how long, which seed, what is measured
+duration = 10.0
+```
+Unknown sections or keys are errors (a typo must not silently run the default).
+"""
+
+from __future__ import annotations
+
+import tomllib
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any, Mapping
+
+from hexleap.control.buehler_clock import GaitParams
+from hexleap.errors import HexleapError
+from hexleap.params import RobotParams, default_params, load_params
+from hexleap.robot.config import ModelConfig, _from_table
+
+
+@dataclass(frozen=True)
+class RunSettings:
+    duration: float = 10.0
+    """Simulated time [s]."""
+    seed: int = 0
+    """Seeds the initial perturbation (same config and seed: identical trajectory)."""
+    initial_noise: float = 0.0
+    """Std of a random perturbation of the initial hip angles [rad] (0: none)."""
+    measure_after: float = 2.0
+    """Speed and stride are measured after this start-up transient [s]."""
+
+    def __post_init__(self) -> None:
+        if not self.duration > 0:
+            raise HexleapError(f"[run] duration = {self.duration!r} must be positive")
+        if self.initial_noise < 0 or self.measure_after < 0:
+            raise HexleapError("[run] initial_noise and measure_after must be >= 0")
+
+
+@dataclass(frozen=True)
+class ExperimentConfig:
+    params: RobotParams = field(default_factory=default_params)
+    model: ModelConfig = field(default_factory=ModelConfig)
+    gait: GaitParams = field(default_factory=GaitParams)
+    run: RunSettings = field(default_factory=RunSettings)
+
+    def with_changes(self, **sections: Mapping[str, Any]) -> "ExperimentConfig":
+        """A copy with ``{section: {key: value}}`` replaced (model, gait, run)."""
+        out = self
+        for name, values in sections.items():
+            out = replace(out, **{name: replace(getattr(out, name), **values)})
+        return out
+
+
+_SECTIONS = {"model": ModelConfig, "gait": GaitParams, "run": RunSettings}
+
+
+def config_from_dict(data: Mapping[str, Any], base_dir: Path | None = None) -> ExperimentConfig:
+    for key in data:
+        if key not in (*_SECTIONS, "params"):
+            raise HexleapError(f"unknown section or key {key!r}; known: params, "
+                               f"{', '.join(_SECTIONS)}")
+    params = default_params()
+    if data.get("params"):
+        path = Path(data["params"])
+        if base_dir is not None and not path.is_absolute():
+            path = base_dir / path
+        params = load_params(path)
+    kwargs = {name: _from_table(cls, data.get(name, {}), name) for name, cls in _SECTIONS.items()}
+    return ExperimentConfig(params=params, **kwargs)
+
+
+def load_config(path: str | Path | None) -> ExperimentConfig:
+    """Load an experiment TOML (None: all defaults)."""
+    if path is None:
+        return ExperimentConfig()
+    path = Path(path)
+    try:
+        with open(path, "rb") as fh:
+            data = tomllib.load(fh)
+    except FileNotFoundError:
+        raise HexleapError(f"config file not found: {path}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise HexleapError(f"{path} is not valid TOML: {exc}") from None
+    try:
+        return config_from_dict(data, path.parent)
+    except HexleapError as exc:
+        raise HexleapError(f"{path}: {exc}") from None

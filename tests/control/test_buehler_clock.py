@@ -1,0 +1,108 @@
+"""The Buehler clock: schedule, continuity, stride-by-stride angles, synchronisation, PD."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from hexleap.control import BuehlerClock, GaitParams, PDVoltage
+from hexleap.errors import HexleapError
+from hexleap.robot.constants import LEGS, TRIPOD_A, TRIPOD_B
+
+G = GaitParams(period=0.3, slow_duration=0.12, slow_angle_deg=50.0, offset_deg=-10.0)
+DT = 0.002
+IA, IB = LEGS.index(TRIPOD_A[0]), LEGS.index(TRIPOD_B[0])
+
+
+def _trace(clock, t_end, hook=None):
+    ts = np.arange(0.0, t_end, DT)
+    q = np.zeros((len(ts), 6))
+    w = np.zeros_like(q)
+    for i, t in enumerate(ts):
+        if hook:
+            hook(clock, t)
+        a, s = clock.reference(t)
+        q[i], w[i] = a, s
+    return ts, q, w
+
+
+def test_one_revolution_per_period_and_tripods_half_a_period_apart():
+    ts, q, _ = _trace(BuehlerClock(G), 3.0)
+    k = round(G.period / DT)
+    assert np.allclose(q[k:, IA] - q[:-k, IA], 2 * math.pi, atol=1e-9)
+    h = round(G.period / 2 / DT)
+    assert np.allclose(q[h:, IB], q[:-h, IA], atol=1e-9)
+    assert np.allclose(q[:, [LEGS.index(x) for x in TRIPOD_A]], q[:, [IA]])
+
+
+def test_slow_swing_is_centred_on_the_offset_at_the_slow_speed():
+    clock = BuehlerClock(G)
+    a, w = clock.reference(0.0)
+    assert a[IA] == pytest.approx(G.offset)  # t = 0 is the middle of tripod A's slow swing
+    assert w[IA] == pytest.approx(G.slow_angle / G.slow_duration)
+    assert w[IB] == pytest.approx((2 * math.pi - G.slow_angle) / (G.period - G.slow_duration))
+
+
+def test_reference_is_continuous_through_angle_changes_and_synchronisation():
+    def hook(clock, t):
+        if abs(t - 0.5) < DT / 2:
+            clock.queue_slow_angles([60.0, 70.0, 40.0], first_tripod="A")
+        if abs(t - 1.5) < DT / 2:
+            clock.synchronise()
+        if abs(t - 2.5) < DT / 2:
+            clock.alternate()
+    ts, q, w = _trace(BuehlerClock(G), 3.5, hook)
+    fastest = 2 * math.pi / (G.period - G.slow_duration) * 2.5  # an alignment may hurry
+    assert np.abs(np.diff(q, axis=0)).max() <= fastest * DT + 1e-9
+    assert np.all(w > 0)
+
+
+def test_queued_slow_angles_are_swept_stride_by_stride():
+    clock = BuehlerClock(G)
+    clock.reference(0.01)
+    clock.queue_slow_angles([60.0, 70.0, 40.0, 44.0], first_tripod="B")
+    swept = {}
+    tb, ta = clock.tripod("B"), clock.tripod("A")
+    seen = []
+    for t in np.arange(0.01, 1.5, 1e-3):
+        clock.reference(t)
+        for name, tc in (("A", ta), ("B", tb)):
+            key = (name, tc.cycles)
+            if key not in swept:
+                swept[key] = math.degrees(tc.phi)
+                seen.append((tc.t0, name, round(math.degrees(tc.phi), 6)))
+    seen.sort()
+    new = [ang for t0, name, ang in seen if t0 > 0.01]
+    assert new[:4] == [60.0, 70.0, 40.0, 44.0]
+    assert new[4:6] == [40.0, 44.0]  # and each tripod keeps its last angle
+
+
+def test_synchronise_puts_both_tripods_in_phase():
+    clock = BuehlerClock(G)
+    clock.reference(0.0)
+    clock.synchronise()
+    for t in np.arange(0.0, 1.0, DT):
+        a, _ = clock.reference(t)
+    assert a[IA] == pytest.approx(a[IB] + 2 * math.pi * round((a[IA] - a[IB]) / (2 * math.pi)))
+    clock.alternate()
+    for t in np.arange(1.0, 2.0, DT):
+        a, _ = clock.reference(t)
+    d = (a[IA] - a[IB]) % (2 * math.pi)
+    assert min(d, 2 * math.pi - d) > 1.0
+
+
+def test_pd_voltage_is_clipped_to_the_supply():
+    pd = PDVoltage(150.0, 1.5, 24.0)
+    v = pd(np.full(6, 1.0), np.zeros(6), np.zeros(6), np.zeros(6))
+    assert np.all(v == 24.0)
+    v = pd(np.full(6, 0.01), np.zeros(6), np.zeros(6), np.full(6, 0.5))
+    assert v == pytest.approx(np.full(6, 150 * 0.01 - 1.5 * 0.5))
+
+
+@pytest.mark.parametrize("bad", [dict(period=0.0), dict(slow_duration=0.5),
+                                 dict(slow_angle_deg=400.0), dict(kd=-1.0)])
+def test_bad_gait_parameters_are_rejected(bad):
+    with pytest.raises(HexleapError):
+        GaitParams(**{**dict(period=0.3, slow_duration=0.12), **bad})

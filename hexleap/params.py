@@ -20,6 +20,7 @@ from pathlib import Path
 from typing import Any, Mapping
 
 from hexleap.errors import HexleapError
+from hexleap.tomlio import read_toml
 
 G = 9.81
 """Gravitational acceleration g, m/s^2."""
@@ -42,15 +43,15 @@ class Body:
         "Paper, Sec. V (from CAD): 0.1258.", 0.0)
     hip_spacing: float = _p(
         "l_h [m]: distance between adjacent hips along the body (hind-middle = middle-front). "
-        "Ours: not given by the paper. 0.17 m: RHex-class robots have 0.17-0.20 m, and the "
-        "paper's second-step touch-down (COM 0.095 m, pitch -7..-12 deg) must leave the front "
-        "hip within its leg's reach.", 0.0, 0.3)
+        "Ours, not given by the paper: fitted to its reported numbers (docs/calibration.md) "
+        "within 0.15-0.20 m, what fits a 0.47 m body with 0.13 m legs.", 0.0, 0.3)
     com_ahead_of_mid_hip: float = _p(
         "l_c [m]: COM ahead of the middle hip along the body axis. Ours: the paper (Fig. 1b) "
-        "says only 'slightly toward the front'.", -0.1, 0.1, lo_open=False)
+        "says only 'slightly toward the front'; fitted within 0-0.04 m.", -0.1, 0.1,
+        lo_open=False)
     com_below_hips: float = _p(
         "h_c [m]: COM below the line through the hips (body frame; negative = above). "
-        "Ours: 0, the COM on the hip line.", -0.05, 0.05, lo_open=False)
+        "Ours: fitted within +-0.02 m.", -0.05, 0.05, lo_open=False)
     length: float = _p("Body shell length [m]. Paper, Sec. V: 0.47.", 0.0)
     width: float = _p("Body shell width [m]. Paper, Sec. V: 0.37.", 0.0)
     thickness: float = _p(
@@ -63,17 +64,17 @@ class Leg:
     radius: float = _p("r_w [m]: radius of the half-circular leg. Paper: diameter 0.13 m.", 0.0)
     hip_offset: float = _p(
         "r_s [m]: how far the hip axis sits inside the rim, on the diameter through the leg's "
-        "top; the hip is r_w - r_s from the rim's centre. Ours: 0, the hip at the end of the "
-        "half circle as on RHex-class legs (standing hip height 2 r_w - sag).", 0.0, None,
+        "top; the hip is r_w - r_s from the rim's centre. Ours: the hip near the end of the "
+        "half circle as on RHex-class legs; fitted within 0-0.02 m.", 0.0, None,
         lo_open=False)
     spring_angle_deg: float = _p(
-        "xi_t [deg]: position of the torsion spring on the rim, measured along the rim from "
-        "the leg's top (the hip side) toward the rolling arc. Paper, Sec. V: 35 (35-65 "
-        "admissible).", 0.0, 90.0)
+        "xi_t [deg]: position of the torsion spring (the R-SLIP leg's pivot), an angle "
+        "below the top of the leg's circle, on its front side, ahead of the hip (why: "
+        "docs/three_leg_model.md). Paper, Sec. V: 35 (35-65 admissible).", 0.0, 90.0)
     spring_stiffness: float = _p(
-        "K_t [N m/rad]: torsion-spring stiffness of one real leg. Ours: chosen so that a leg "
-        "standing vertically under m g / 3 sags about 1 cm (the paper's Fig. 9 data are not "
-        "tabulated).", 0.0)
+        "K_t [N m/rad]: torsion-spring stiffness of one real leg. Ours (the paper's Fig. 9 "
+        "data are not tabulated): fitted within 2-30 N m/rad, a polyethylene half circle "
+        "from 3 cm to 1 mm of static sag under m g / 3.", 0.0)
     mass: float = _p(
         "Mass of one leg [kg] (polyethylene + tread). Paper, Sec. V: 0.068. The three-leg "
         "model treats legs as massless; the MuJoCo robot uses this.", 0.0)
@@ -86,13 +87,13 @@ class Leg:
 class Motor:
     voltage: float = _p("V_s [V]: supply voltage, the largest |V_i| of eq. (8). Ours: 24 V.", 0.0)
     back_emf_constant: float = _p(
-        "k_b [V s/rad]: motor back-EMF constant. Ours: Maxon RE 25 class 20 W, 24 V "
-        "(speed constant 408 rpm/V).", 0.0)
+        "k_b [V s/rad]: motor back-EMF constant. Ours: fitted within 0.014-0.06 (speed "
+        "constants of brushed 20-60 W motors a robot this size carries).", 0.0)
     torque_constant: float = _p(
-        "k_t [N m/A]: motor torque constant. Ours: same motor; equals k_b in SI.", 0.0)
-    gear_ratio: float = _p("N_g [-]: gearhead ratio. Ours: 33:1 planetary (RHex-class).", 0.0)
+        "k_t [N m/A]: motor torque constant. Ours: equals k_b in SI (tied in the fit).", 0.0)
+    gear_ratio: float = _p("N_g [-]: gearhead ratio. Ours: fitted within 14-53 (planetary gearheads).", 0.0)
     gear_efficiency: float = _p("E_g [-]: gearhead efficiency. Ours: 0.75 (two-stage).", 0.0, 1.0)
-    resistance: float = _p("R [ohm]: motor terminal resistance. Ours: 2.32 (same motor).", 0.0)
+    resistance: float = _p("R [ohm]: motor terminal resistance. Ours: fitted within 0.6-3 ohm.", 0.0)
     rotor_inertia: float = _p(
         "J_r [kg m^2]: rotor plus gearhead inertia at the motor shaft; the leg feels "
         "J_r N_g^2 (MuJoCo joint armature). Ours: Maxon RE 25 class datasheet, 10.8 g cm^2 "
@@ -110,10 +111,10 @@ class Ground:
 class Running:
     forward_speed: float = _p(
         "dX_c0 [m/s]: forward COM speed at touch-down when a leap starts from running. Ours: "
-        "a typical RHex-class running speed.", 0.0, 5.0, lo_open=False)
+        "fitted within 0.6-2 m/s, what a RHex-class robot runs at.", 0.0, 5.0, lo_open=False)
     vertical_speed: float = _p(
-        "dZ_c0 [m/s]: vertical COM speed at touch-down (negative = falling). Ours: landing "
-        "from a running flight phase.", -3.0, 3.0)
+        "dZ_c0 [m/s]: vertical COM speed at touch-down (negative = falling). Ours: fitted "
+        "within -0.6-0 m/s (landing from a running flight phase).", -3.0, 3.0)
     touchdown_height: float = _p(
         "Z_c0 [m]: COM height at touch-down from running, where the first step of a leap "
         "starts (level body). Ours: the paper's Fig. 3 varies it; the leap's design choice.",
@@ -264,16 +265,6 @@ def params_from_dict(data: Mapping[str, Any], *, base: RobotParams | None = None
     return out
 
 
-def _read_toml(path: Path) -> dict[str, Any]:
-    try:
-        with open(path, "rb") as fh:
-            return tomllib.load(fh)
-    except FileNotFoundError:
-        raise ParameterError(f"parameter file not found: {path}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ParameterError(f"{path} is not valid TOML: {exc}") from None
-
-
 def default_params() -> RobotParams:
     """The package default parameter set (``hexleap/data/default_params.toml``)."""
     text = resources.files("hexleap.data").joinpath(DEFAULT_PARAMS_FILE).read_text()
@@ -285,7 +276,7 @@ def load_params(path: str | Path | None = None) -> RobotParams:
     if path is None:
         return default_params()
     path = Path(path)
-    data = _read_toml(path)
+    data = read_toml(path, "parameter file", ParameterError)
     try:
         return params_from_dict(data, base=default_params())
     except ParameterError as exc:

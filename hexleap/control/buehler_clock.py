@@ -42,20 +42,21 @@ TWO_PI = 2.0 * math.pi
 class GaitParams:
     """The clock's four parameters (the paper's names) and the PD gains. SI, angles in deg."""
 
-    period: float = 0.3
+    period: float = 0.35
     """Time of one full leg revolution [s]; a stride (tripod vertical to the other tripod
     vertical) is half of it."""
-    slow_duration: float = 0.135
+    slow_duration: float = 0.145
     """Duration of the slow swing [s]; below period/2 the tripods' stances do not overlap and
-    the robot flies between them."""
-    slow_angle_deg: float = 50.0
-    """Leg rotation during the slow swing [deg] (phi_s of eq. 20)."""
+    the robot flies between them (0.145 of 0.35 s: ~14 % of the time in flight)."""
+    slow_angle_deg: float = 60.0
+    """Leg rotation during the slow swing [deg] (phi_s of eq. 20); 60 deg gives a 0.15 m
+    stride (eq. 20: 0.151 m)."""
     offset_deg: float = -10.0
     """Leg angle at the middle of the slow swing [deg], 0 = straight down, negative = the leg
-    reaching forward (-10: most of the slow swing rolls on the arc, least pitching)."""
-    kp: float = 150.0
+    reaching forward."""
+    kp: float = 100.0
     """Proportional gain [V/rad]."""
-    kd: float = 1.5
+    kd: float = 3.0
     """Derivative gain [V s/rad]."""
 
     def __post_init__(self) -> None:

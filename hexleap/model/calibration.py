@@ -21,7 +21,6 @@ Markdown + PNG report and the fitted parameter file.
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -29,8 +28,9 @@ from typing import Any
 import numpy as np
 
 from hexleap.errors import HexleapError
-from hexleap.model.leap import simulate_leap, touchdown_state
+from hexleap.model.two_step import SECOND_PITCH_DEG, SECOND_Z0, first_step, second_step
 from hexleap.params import RobotParams, load_params
+from hexleap.tomlio import read_toml
 
 FAIL_RESIDUAL = 10.0
 """Residual of a target whose leap is not clean (the observable does not exist)."""
@@ -44,6 +44,8 @@ OBSERVABLES = {
     "first_landing_pitch_deg": "first step: pitch at landing = second step's start [deg]",
     "first_speedup": "first step: take-off minus touch-down forward speed [m/s]",
     "first_pitch_rate_deg_s": "first step: pitch rate at take-off [deg/s] (< 0: head-up)",
+    "first_pitch_rate_max_deg_s": "first step: largest take-off pitch rate over the touch-down "
+                                  "height sweep [deg/s] (< 0: head-up from every height)",
     "voltage_pitch_gap_deg_s": "first step: pitch rate at low voltage minus at full [deg/s]",
     "voltage_distance_gap": "first step: step distance at full minus at low voltage [m]",
     "second_liftoff_front": "second step: front lift-off [s] (paper 0.037)",
@@ -83,9 +85,10 @@ class Protocol:
     """The two-step leap the targets are measured on; the first touch-down height is the
     parameter set's ``[running] touchdown_height``."""
 
-    second_z0: float = 0.095
-    second_pitch_deg: float = -10.0
+    second_z0: float = SECOND_Z0
+    second_pitch_deg: float = SECOND_PITCH_DEG
     low_voltage: float = 18.0
+    first_height_sweep: tuple[float, float] = (0.09, 0.12)
     pitch_sweep_deg: tuple[float, float] = (-7.0, -12.0)
     height_sweep: tuple[float, float] = (0.085, 0.105)
 
@@ -126,13 +129,7 @@ def _get(p: RobotParams, key: str) -> float:
 def _read(path: Path, depth: int = 0) -> dict[str, Any]:
     """A config as a dict; ``base = "other.toml"`` inherits that config's tables, and each
     table this file names replaces the base's table of the same name."""
-    try:
-        with open(path, "rb") as fh:
-            cfg = tomllib.load(fh)
-    except FileNotFoundError:
-        raise HexleapError(f"calibration config not found: {path}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise HexleapError(f"{path} is not valid TOML: {exc}") from None
+    cfg = read_toml(path, "calibration config")
     base = cfg.pop("base", None)
     if base is None:
         return cfg
@@ -195,27 +192,21 @@ def _check_key(p: RobotParams, key: str, path: Path) -> None:
         raise HexleapError(f"{path}: {key!r} is not a parameter 'section.key'") from None
 
 
-def _leap(p: RobotParams, step: int, z0: float, pitch: float, vx: float, vz: float,
-          rate: float = 0.0, voltage: float | None = None):
+def _quietly(fn, *args, **kw):
+    """A leap, or None when its initial condition is out of reach."""
     try:
-        return simulate_leap(p, touchdown_state(z0, pitch, vx, vz, rate), step=step,
-                             voltage=voltage, t_max=T_MAX)
+        return fn(*args, **kw)
     except HexleapError:
         return None
 
 
 def observe(p: RobotParams, prot: Protocol = Protocol()) -> dict[str, float]:
-    """Run the two-step protocol for ``p``; NaN for what a non-clean leap cannot give.
-
-    First step: from level at the running touch-down state (``[running]``). Second step: at
-    ``second_z0`` and ``second_pitch_deg`` with the first step's landing velocity (the legs
-    synchronise during the first flight, so the body arrives with that velocity), zero pitch
-    rate. Sweeps vary the second step's pitch and height around that.
-    """
+    """Run the two-step protocol (:mod:`hexleap.model.two_step`) for ``p``; NaN for what a
+    non-clean leap cannot give. Sweeps vary the second step's pitch and height."""
     nan = float("nan")
     obs = {k: nan for k in OBSERVABLES}
-    vx0, vz0, z1 = p.running.forward_speed, p.running.vertical_speed, p.running.touchdown_height
-    r1 = _leap(p, 1, z1, 0.0, vx0, vz0)
+    vx0, z1 = p.running.forward_speed, p.running.touchdown_height
+    r1 = _quietly(first_step, p, t_max=T_MAX)
     ratios = []
     if r1 is not None and r1.takeoff:
         obs["first_pitch_rate_deg_s"] = r1.takeoff["pitch_rate_deg_s"]
@@ -227,15 +218,22 @@ def observe(p: RobotParams, prot: Protocol = Protocol()) -> dict[str, float]:
     obs["first_step_distance"] = r1.step_distance
     obs["first_apex_rise"] = r1.apex_z - z1
     obs["first_landing_pitch_deg"] = r1.landing_pitch_deg
-    low = _leap(p, 1, z1, 0.0, vx0, vz0, voltage=prot.low_voltage)
+    low = _quietly(first_step, p, voltage=prot.low_voltage, t_max=T_MAX)
     if low is not None and low.ok:
         obs["voltage_pitch_gap_deg_s"] = (low.takeoff["pitch_rate_deg_s"]
                                           - r1.takeoff["pitch_rate_deg_s"])
         obs["voltage_distance_gap"] = r1.step_distance - low.step_distance
-    # landing velocity of the first flight = take-off vx, -sqrt(vz^2 + 2 g drop)
+    rates = []
+    for z in prot.first_height_sweep:
+        pz = p.with_overrides({"running": {"touchdown_height": z}})
+        rz = _quietly(first_step, pz, t_max=T_MAX)
+        rates.append(rz.takeoff["pitch_rate_deg_s"] if rz is not None and rz.takeoff else nan)
+    obs["first_pitch_rate_max_deg_s"] = max(rates + [r1.takeoff["pitch_rate_deg_s"]])
     vx1 = r1.takeoff["vx"]
-    vz1 = r1.takeoff["vz"] - 9.81 * r1.flight_time
-    second = lambda z0, pitch: _leap(p, 2, z0, pitch, vx1, vz1)  # noqa: E731
+
+    def second(z0, pitch):
+        return _quietly(second_step, p, r1, z0=z0, pitch_deg=pitch, t_max=T_MAX)
+
     r2 = second(prot.second_z0, prot.second_pitch_deg)
     if r2 is not None and r2.takeoff:
         for leg in ("front", "middle", "hind"):
@@ -331,7 +329,7 @@ def calibrate(cfg: CalibrationConfig, *, seed: int | None = None, x0=None,
 def sensitivity(res: CalibrationResult, rel_step: float = 0.02) -> np.ndarray:
     """d(observable)/d(parameter) at the fit, each parameter stepped by ``rel_step`` of its
     bound width (central differences). Rows: targets; columns: free parameters; units: the
-    observable's unit per full bound width."""
+    observable's unit per 10 % of the parameter's bound width."""
     cfg = res.config
     out = np.full((len(cfg.targets), len(cfg.free)), np.nan)
     for j, (lo, hi) in enumerate(cfg.free.values()):
@@ -342,7 +340,7 @@ def sensitivity(res: CalibrationResult, rel_step: float = 0.02) -> np.ndarray:
         op = cfg.evaluate(xp)[1]
         om = cfg.evaluate(xm)[1]
         for i, t in enumerate(cfg.targets):
-            out[i, j] = (op[t.name] - om[t.name]) / ((xp[j] - xm[j]) / (hi - lo))
+            out[i, j] = (op[t.name] - om[t.name]) / ((xp[j] - xm[j]) / (0.1 * (hi - lo)))
     return out
 
 
@@ -373,15 +371,17 @@ def write_report(res: CalibrationResult, out: str | Path, sens: np.ndarray | Non
           f"Cost (sum of squared weighted residuals): **{res.cost:.3f}** after "
           f"{res.evaluations} model evaluations (each one runs the whole two-step protocol).",
           "", "## Targets", "",
-          "| target | kind | paper | achieved | weighted residual | met |",
-          "|---|---|---|---|---|---|"]
+          "| target | kind (scale) | weight | paper | achieved | misfit [scales] | met |",
+          "|---|---|---|---|---|---|---|"]
     for t, r in zip(cfg.targets, res.residuals):
         a = res.observed[t.name]
         sym = {"equal": "=", "at_least": ">=", "at_most": "<="}[t.kind]
-        met = "yes" if abs(r) <= t.weight else "no"
-        md.append(f"| {t.name} | {sym} (±{t.scale:g}) | {t.value:g} | "
-                  f"{a:.4g} | {r:+.2f} | {met} |")
-    md += ["", "A target is met when its residual is within one scale. "
+        d = r / t.weight if t.weight else 0.0
+        met = "yes" if abs(d) <= 1 else "no"
+        md.append(f"| {t.name} | {sym} (±{t.scale:g}) | {t.weight:g} | {t.value:g} | "
+                  f"{a:.4g} | {d:+.2f} | {met} |")
+    md += ["", "Misfit = (achieved - target) / scale (zero for a one-sided target that is met); "
+           "the cost sums (weight x misfit)^2. A target is met within one scale. "
            "Observables: " + "; ".join(f"`{k}`: {v}" for k, v in OBSERVABLES.items()
                                         if k in {t.name for t in cfg.targets}) + ".", "",
            "## Fitted parameters", "", "| parameter | lower | upper | fitted | on a bound |",
@@ -409,21 +409,30 @@ def write_report(res: CalibrationResult, out: str | Path, sens: np.ndarray | Non
     paths = {}
     if sens is not None:
         md += ["## Sensitivity", "", "Change of each observable, in units of its target scale, "
-               "when a parameter moves across its whole bound width (central differences at "
+               "when a parameter moves by 10 % of its bound width (central differences at "
                "the fit): the right panel of `calibration.png`.", ""]
     fig, ax = plt.subplots(1, 2 if sens is not None else 1, figsize=(15 if sens is not None
                                                                        else 7, 6))
     ax = np.atleast_1d(ax)
     y = np.arange(len(cfg.targets))
-    ax[0].barh(y, res.residuals, color=["tab:green" if abs(r) <= t.weight else "tab:red"
-                                         for r, t in zip(res.residuals, cfg.targets)])
-    ax[0].set_yticks(y, [t.name for t in cfg.targets], fontsize=8)
+    plain = np.array([r / t.weight if t.weight else 0.0
+                      for r, t in zip(res.residuals, cfg.targets)])
+    ax[0].barh(y, plain, color=["tab:green" if abs(r) <= 1 else "tab:red" for r in plain])
+    labels = [t.name + ("" if t.weight == 1 else f" (weight {t.weight:g})") for t in cfg.targets]
+    ax[0].set_yticks(y, labels, fontsize=8)
     ax[0].axvline(0, color="k", lw=0.8)
     for s in (-1, 1):
         ax[0].axvline(s, color="gray", ls=":", lw=0.8)
+    lim = max(1.5, float(np.nanmax(np.abs(plain))) * 1.05)
+    ax[0].set_xlim(-lim * 1.6, lim)
+    for yi, t in zip(y, cfg.targets):
+        sym = {"equal": "=", "at_least": ">=", "at_most": "<="}[t.kind]
+        ax[0].text(-lim * 1.55, yi, f"{res.observed[t.name]:.3g} (target {sym} {t.value:g})",
+                   va="center", fontsize=7, color="dimgray")
     ax[0].invert_yaxis()
-    ax[0].set_xlabel("weighted residual (achieved - target) / scale; green: within one scale")
-    ax[0].set_title("targets after calibration")
+    ax[0].set_xlabel("misfit (achieved - target) / scale; one-sided targets are 0 when met;\n"
+                     "green: within one scale")
+    ax[0].set_title("targets after calibration: achieved values at the left")
     if sens is not None:
         # in target scales; clipped at +-5 so that a target that jumps (a leg whose lift-off
         # switches, a one-sided bound) does not wash out the rest; grey: not computable
@@ -433,8 +442,9 @@ def write_report(res: CalibrationResult, out: str | Path, sens: np.ndarray | Non
                           aspect="auto")
         ax[1].set_xticks(range(len(names)), names, rotation=40, ha="right", fontsize=8)
         ax[1].set_yticks(y, [t.name for t in cfg.targets], fontsize=8)
-        ax[1].set_title("sensitivity: change in target scales per full bound width\n"
-                        "(clipped at +-5; grey: a perturbed leap was not clean)", fontsize=10)
+        ax[1].set_title("sensitivity: change in target scales when a parameter moves 10 % of "
+                        "its bound width\n(clipped at +-5; grey: a perturbed leap was not clean)",
+                        fontsize=10)
         fig.colorbar(im, ax=ax[1])
     fig.tight_layout()
     png = out / "calibration.png"

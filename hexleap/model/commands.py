@@ -87,8 +87,8 @@ def _leap(args) -> int:
     if args.json:
         print(json.dumps(_jsonable(s)))
         return 0
-    print(f"leap, step {args.step}: z0 = {args.z0} m, pitch {args.pitch_deg} deg, "
-          f"vx {vx} m/s, vz {vz} m/s")
+    print(f"leap, step {args.step}: z0 = {args.z0:g} m, pitch {args.pitch_deg:g} deg, "
+          f"vx {vx:.3f} m/s, vz {vz:.3f} m/s")
     print("  " + ("clean leap" if s["ok"] else f"NOT a clean leap: {s['reason']}"))
     lo = ", ".join(f"{k} {v * 1e3:.1f} ms" for k, v in s["liftoff_s"].items())
     print(f"  lift-off (from touch-down): {lo}")

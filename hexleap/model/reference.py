@@ -56,7 +56,7 @@ class _Stance:
             phidot = bdot - y[5]
             tau = C[10] - C[11] * phidot
             f, n = hip_force_virtual_work(G, beta, gamma, tau, C[9], toe)
-            out[i] = f, n, tau, phidot, gamma - beta, beta, gamma
+            out[i] = f, n, tau, phidot, gamma - beta, beta, gamma, toe
         return out
 
     def rhs(self, t, y):

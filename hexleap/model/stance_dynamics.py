@@ -34,9 +34,11 @@ _HIPX = 12           # 3 entries: hind, middle, front hip x in the body frame (f
 _HIPZ = 15
 _N_CONST = 16
 
-# leg output columns
-OUT_F, OUT_N, OUT_TAU, OUT_PHIDOT, OUT_DELTA, OUT_BETA, OUT_GAMMA = range(7)
-N_OUT = 7
+# leg output columns. The compiled kernels of hexleap/model/leap.py bake these constants in,
+# and numba's on-disk cache is keyed on leap.py's own timestamp: after changing them, touch
+# leap.py (or clear __pycache__) so the kernels recompile.
+OUT_F, OUT_N, OUT_TAU, OUT_PHIDOT, OUT_DELTA, OUT_BETA, OUT_GAMMA, OUT_TOE = range(8)
+N_OUT = 8
 
 
 @dataclass(frozen=True)
@@ -125,6 +127,7 @@ def stance_rhs(C, y, contact, toe, xref, warm, out, dy):
         out[i, OUT_DELTA] = gamma - beta
         out[i, OUT_BETA] = beta
         out[i, OUT_GAMMA] = gamma
+        out[i, OUT_TOE] = toe[i]
     dy[0] = y[3]
     dy[1] = y[4]
     dy[2] = y[5]

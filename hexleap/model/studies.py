@@ -26,7 +26,6 @@ from __future__ import annotations
 
 import csv
 import math
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -37,6 +36,7 @@ from hexleap.errors import HexleapError
 from hexleap.model.leap import LeapResult, simulate_leap, touchdown_state
 from hexleap.model.leg import LegGeometry, ground_force
 from hexleap.params import RobotParams, load_params
+from hexleap.tomlio import read_toml
 
 _BASE_KEYS = {"z0", "pitch_deg", "vx", "vz", "pitch_rate_deg_s", "voltage"}
 
@@ -57,13 +57,7 @@ class LeapCase:
 
 def read_config(path: str | Path) -> dict[str, Any]:
     path = Path(path)
-    try:
-        with open(path, "rb") as fh:
-            cfg = tomllib.load(fh)
-    except FileNotFoundError:
-        raise HexleapError(f"study config not found: {path}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise HexleapError(f"{path} is not valid TOML: {exc}") from None
+    cfg = read_toml(path, "study config")
     if "study" not in cfg:
         raise HexleapError(f"{path}: missing [study] table")
     unknown = set(cfg) - {"study", "params"}
@@ -103,6 +97,15 @@ def _leap_sweep(params: RobotParams, study: dict, out: Path, name: str) -> dict[
     bad = set(base) - _BASE_KEYS
     if bad:
         raise HexleapError(f"[study.base] unknown key(s) {sorted(bad)}; known: {sorted(_BASE_KEYS)}")
+    if step == 2 and not {"vx", "vz"} & set(base):
+        # the second step of the two-step leap: the body arrives with the first flight's
+        # landing velocity (hexleap.model.two_step)
+        from hexleap.model.two_step import first_step, second_touchdown_velocity
+        first = first_step(params)
+        if not first.ok:
+            raise HexleapError(f"the first step of the two-step leap is not clean "
+                               f"({first.reason}): give [study.base] vx and vz")
+        base["vx"], base["vz"] = second_touchdown_velocity(first)
     base.setdefault("vx", params.running.forward_speed)
     base.setdefault("vz", params.running.vertical_speed)
     base.setdefault("pitch_deg", 0.0)
@@ -136,7 +139,8 @@ def _leap_sweep(params: RobotParams, study: dict, out: Path, name: str) -> dict[
     csv_path = out / f"{name}.csv"
     _write_csv(csv_path, rows)
     png_path = out / f"{name}.png"
-    _plot_sweep(png_path, study.get("title", name), key, results, step)
+    _plot_sweep(png_path, study.get("title", name) + f" (touch-down vx {base['vx']:.2f}, "
+                f"vz {base['vz']:.2f} m/s)", key, results, step)
     return {"csv": csv_path, "png": png_path}
 
 

@@ -3,12 +3,12 @@ do not edit). Plain running, gait of experiments/run.toml with the slow-swing an
 """
 
 LEG_VARIANT = 'flexible'
-GAIT = {'period': 0.3, 'slow_duration': 0.135, 'offset_deg': -10.0}
-ANGLES_DEG = (30.0, 40.0, 50.0, 60.0, 70.0, 80.0, 90.0, 100.0, 110.0, 120.0)
-STRIDES_M = (-0.0501, 0.10993, 0.11904, 0.13268, 0.14101, 0.15044, 0.15383, 0.15807, 0.18541, 0.18613)
-SPEEDS_M_PER_S = (-0.334, 0.7328, 0.7936, 0.8846, 0.9401, 1.0029, 1.0255, 1.0538, 1.2361, 1.2408)
-USED = (False, True, True, True, True, True, True, True, False, False)
-SLOPE_M_PER_DEG = 0.000827673
-OFFSET_M = 0.0799191
-R_SQUARED = 0.9626
+GAIT = {'period': 0.35, 'slow_duration': 0.145, 'offset_deg': -10.0, 'kp': 100.0, 'kd': 3.0}
+ANGLES_DEG = (30.0, 35.0, 40.0, 45.0, 50.0, 55.0, 60.0, 65.0, 70.0, 75.0, 80.0, 85.0, 90.0, 95.0, 100.0, 105.0, 110.0, 115.0, 120.0)
+STRIDES_M = (0.10441, 0.10819, 0.1127, 0.11844, 0.12611, 0.13822, 0.14848, 0.15761, 0.16586, 0.17181, 0.18142, 0.14474, 0.16643, 0.19763, 0.19607, 0.17201, 0.14987, 0.10352, 0.13527)
+SPEEDS_M_PER_S = (0.5966, 0.6182, 0.644, 0.6768, 0.7207, 0.7898, 0.8484, 0.9007, 0.9478, 0.9818, 1.0367, 0.8271, 0.951, 1.1293, 1.1204, 0.9829, 0.8564, 0.5916, 0.773)
+USED = (True, True, True, True, True, True, True, True, True, True, False, False, False, False, False, False, False, False, False)
+SLOPE_M_PER_DEG = 0.0016208
+OFFSET_M = 0.0500925
+R_SQUARED = 0.9823
 VALID_RANGE = (0.11, 0.17)

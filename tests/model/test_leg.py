@@ -83,19 +83,20 @@ def test_drive_torque_presses_a_leg_at_rest_into_the_ground():
     """The reason the spring pivot sits ahead of the hip: with the spring at rest, a
     running-direction motor torque must push on the ground (N > 0), at every reachable
     touch-down angle, never pull."""
-    for h in np.linspace(0.06, 0.128, 15):
+    for h in np.linspace(0.02, 2 * P.leg.radius - P.leg.hip_offset, 15):
         b = natural_leg_angle(GEOM, h)
         f, n = ground_force(GA, b, b, 1.0, P.leg.spring_stiffness, 0.0)
         assert n > 0
 
 
-def test_static_sag_under_a_third_of_the_weight_is_about_a_centimetre():
-    """A vertical leg loaded by m g / 3 from a frictionless plate under its toe sags ~1 cm:
-    the criterion the default stiffness was chosen by (Fig. 9 protocol, contact at the toe)."""
+@pytest.mark.parametrize("k,sag_lo,sag_hi", [(2.0, 0.028, 0.036), (30.0, 0.0008, 0.0012)])
+def test_static_sag_at_the_calibration_bounds(k, sag_lo, sag_hi):
+    """The stiffness bounds of experiments/calibration.toml are justified by the static sag of
+    a vertical leg under m g / 3 (Fig. 9 protocol, contact at the toe): 2 N m/rad sags about
+    3 cm, 30 N m/rad about 1 mm."""
     w = P.body.mass * G / 3
-    forces = [frictionless_plate_force(GEOM, P.leg.spring_stiffness, 0.0, d)
-              for d in (0.009, 0.011)]
-    assert forces[0] < w < forces[1]
+    assert frictionless_plate_force(GEOM, k, 0.0, sag_lo) < w
+    assert frictionless_plate_force(GEOM, k, 0.0, sag_hi) > w
 
 
 def test_plate_force_is_linear_in_stiffness_and_grows_with_deflection():

@@ -20,7 +20,7 @@ def rslip():
 
 def test_rslip_leg_reproduces_the_model_curve(rslip):
     # the MuJoCo leg is the model's mechanism: within 5 % wherever the model's contact stays
-    # on the physical rim (24 of 30 points); the rest roll off the toe in the model
+    # on the physical rim (21 of 30 points); the rest roll off the toe in the model
     assert rslip.on_rim.sum() >= 20
     assert rslip.max_error_on_rim <= cal.FIT_TOLERANCE
     assert rslip.force.shape == (6, 5)
@@ -39,7 +39,7 @@ def test_flexible_calibration_cache_matches_geometry_and_stated_error():
     assert len(cache.STIFFNESS_RATIOS) == cfg.flex_segments - 1
     test = cal.run_plate_test(P, "flexible")
     # stated tolerance (docs/robot.md): a chain of hinges on the physical rim cannot have the
-    # model's virtual pivot ahead of the hip; the fit reaches ~38 % rms on the rim points
+    # model's virtual pivot ahead of the hip; the fit reaches ~37 % rms on the rim points
     assert test.rms_error_on_rim <= 0.45
     assert test.rms_error_on_rim == pytest.approx(cache.RMS_RELATIVE_ERROR, abs=0.02)
     # it is far better than an unfitted uniform chain at the spring's own stiffness

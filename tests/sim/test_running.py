@@ -51,7 +51,7 @@ def test_standing_height_comes_out_of_the_leg_geometry():
     hip = d.qpos[2]
     assert reach - 0.006 < hip < reach  # legs sag a few mm under the robot's weight
     top, bottom = hip + p.body.thickness / 2, hip - p.body.thickness / 2
-    # paper: 0.14 m standing height, 0.082 m clearance; see docs/robot.md for the 1.5 cm gap
+    # paper: 0.14 m standing height, 0.082 m clearance; see docs/robot.md for the 1.1 cm gap
     assert abs(top - 0.14) < 0.025 and abs(bottom - 0.082) < 0.025
 
 

@@ -1,0 +1,25 @@
+"""Reading the package's TOML files (parameters, studies, calibrations, experiments) with one
+clear error for a missing or malformed file."""
+
+from __future__ import annotations
+
+import tomllib
+from pathlib import Path
+from typing import Any
+
+from hexleap.errors import HexleapError
+
+
+def read_toml(path: str | Path, what: str = "config file",
+              error: type[HexleapError] = HexleapError) -> dict[str, Any]:
+    """The parsed file; ``error`` names the file when it is missing or not valid TOML."""
+    path = Path(path)
+    try:
+        with open(path, "rb") as fh:
+            return tomllib.load(fh)
+    except FileNotFoundError:
+        raise error(f"{what} not found: {path}") from None
+    except IsADirectoryError:
+        raise error(f"{what} {path} is a directory, not a file") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise error(f"{path} is not valid TOML: {exc}") from None

@@ -84,6 +84,7 @@ def _calibrate_leg(args: argparse.Namespace) -> int:
 
 
 def _stride_map(args: argparse.Namespace) -> int:
+    from hexleap.planning.stride_regulator import PAPER_STRIDE_MAP as paper
     from hexleap.sim import stride_map as sm
     from hexleap.sim.config import load_config
 
@@ -92,10 +93,11 @@ def _stride_map(args: argparse.Namespace) -> int:
     print("| slow-swing angle [deg] | stride [m] | speed [m/s] | paper eq. (20) [m] | fitted |")
     print("|---|---|---|---|---|")
     for a, s, v, u in zip(meas.angles_deg, meas.strides, meas.speeds, meas.used):
-        print(f"| {a:.0f} | {s:.4f} | {v:.3f} | {0.00176 * a + 0.04565:.4f} | "
+        print(f"| {a:.0f} | {s:.4f} | {v:.3f} | {paper.slope_m_per_deg * a + paper.offset_m:.4f} | "
               f"{'yes' if u else 'no'} |")
     print(f"fit: d_s [cm] = {100 * meas.slope_m_per_deg:.4f} phi_s + {100 * meas.offset_m:.3f}"
-          f"  (R^2 {meas.r_squared:.4f}); paper: 0.176 phi_s + 4.565")
+          f"  (R^2 {meas.r_squared:.4f}); paper: {100 * paper.slope_m_per_deg:.3f} phi_s + "
+          f"{100 * paper.offset_m:.3f}")
     if args.plot:
         sm.plot_stride_map(meas, args.plot)
         print(f"wrote {args.plot}")

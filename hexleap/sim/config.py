@@ -14,13 +14,13 @@ Unknown sections or keys are errors (a typo must not silently run the default).
 
 from __future__ import annotations
 
-import tomllib
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Mapping
 
 from hexleap.control.buehler_clock import GaitParams
 from hexleap.errors import HexleapError
+from hexleap.tomlio import read_toml
 from hexleap.params import RobotParams, default_params, load_params
 from hexleap.robot.config import ModelConfig, _from_table
 
@@ -81,13 +81,7 @@ def load_config(path: str | Path | None) -> ExperimentConfig:
     if path is None:
         return ExperimentConfig()
     path = Path(path)
-    try:
-        with open(path, "rb") as fh:
-            data = tomllib.load(fh)
-    except FileNotFoundError:
-        raise HexleapError(f"config file not found: {path}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise HexleapError(f"{path} is not valid TOML: {exc}") from None
+    data = read_toml(path, "config file")
     try:
         return config_from_dict(data, path.parent)
     except HexleapError as exc:

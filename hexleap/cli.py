@@ -16,7 +16,7 @@ from hexleap.errors import HexleapError
 # (command name, module path, help) -- each module defines register(subparser_action)
 _AREAS = [
     ("model", "hexleap.model.commands", "the three-leg model: leaps, studies, calibration"),
-    ("plan", "hexleap.planning.commands", "planning: stride regulation, leap design"),
+    ("plan", "hexleap.planning.commands", "planning: stride regulation"),
     ("sim", "hexleap.sim.commands", "the MuJoCo robot: build models, run, benchmark"),
     
 ]

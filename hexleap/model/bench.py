@@ -14,9 +14,10 @@ from concurrent.futures import ProcessPoolExecutor
 import numpy as np
 
 from hexleap.model.leap import simulate_leap, touchdown_state
+from hexleap.model.two_step import SECOND_PITCH_DEG, SECOND_Z0
 from hexleap.params import default_params
 
-NOMINAL = dict(z0=0.095, pitch_deg=-10.0)
+NOMINAL = dict(z0=SECOND_Z0, pitch_deg=SECOND_PITCH_DEG)
 """The paper's nominal second step (Sec. III)."""
 
 

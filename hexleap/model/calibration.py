@@ -28,14 +28,15 @@ from typing import Any
 import numpy as np
 
 from hexleap.errors import HexleapError
+from hexleap.model.leap import STANCE_TIME_LIMIT
 from hexleap.model.two_step import SECOND_PITCH_DEG, SECOND_Z0, first_step, second_step
 from hexleap.params import RobotParams, load_params
 from hexleap.tomlio import read_toml
 
 FAIL_RESIDUAL = 10.0
 """Residual of a target whose leap is not clean (the observable does not exist)."""
-T_MAX = 0.25
-"""Stance time limit during calibration [s]: a leg still down after this is not a leap."""
+T_MAX = STANCE_TIME_LIMIT
+"""Stance time limit during calibration [s]: the same as everywhere else."""
 
 OBSERVABLES = {
     "first_liftoff_hind": "first step: hind (last) lift-off time [s]",
@@ -228,7 +229,8 @@ def observe(p: RobotParams, prot: Protocol = Protocol()) -> dict[str, float]:
         pz = p.with_overrides({"running": {"touchdown_height": z}})
         rz = _quietly(first_step, pz, t_max=T_MAX)
         rates.append(rz.takeoff["pitch_rate_deg_s"] if rz is not None and rz.takeoff else nan)
-    obs["first_pitch_rate_max_deg_s"] = max(rates + [r1.takeoff["pitch_rate_deg_s"]])
+    rates.append(r1.takeoff["pitch_rate_deg_s"])
+    obs["first_pitch_rate_max_deg_s"] = nan if any(math.isnan(r) for r in rates) else max(rates)
     vx1 = r1.takeoff["vx"]
 
     def second(z0, pitch):

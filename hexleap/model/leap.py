@@ -203,6 +203,7 @@ def integrate_stance(C, y0, xref0, warm0, h, t_max, t_rec, y_rec, leg_rec, lifto
     ytry = np.zeros(N_STATE)
     g0 = np.zeros((3, 3))
     g1 = np.zeros((3, 3))
+    gend = np.zeros((3, 3))
     y = y0.copy()
     t = 0.0
     liftoff[:] = -1.0
@@ -222,21 +223,32 @@ def integrate_stance(C, y0, xref0, warm0, h, t_max, t_rec, y_rec, leg_rec, lifto
     while contact.sum() > 0.0:
         if t >= t_max or n >= maxrec:
             return n, 1, -1
+        # a leg in contact that no longer presses on the ground leaves now (its normal force
+        # can sit at zero within round-off right after another leg's event)
+        left = False
+        for i in range(3):
+            if contact[i] != 0.0 and out[i, OUT_N] <= 0.0:
+                contact[i] = 0.0
+                liftoff[i] = t
+                left = True
+        if left:
+            stance_rhs(C, y, contact, toe, xref, warm, out, work[5])
+            continue
         _guards(out, contact, toe, g0)
         if not _trial_step(C, y, h, contact, toe, xref, warm, wtry, out, work, ynew):
             return n, 2, -1
-        _guards(out, contact, toe, g1)
+        _guards(out, contact, toe, gend)  # guards at the end of the full step, kept apart
         s_best = h
         ev_leg = -1
         ev_kind = -1
         for i in range(3):
             for kind in range(3):
-                if g1[i, kind] > 0.0 or g0[i, kind] <= 0.0:
+                if gend[i, kind] > 0.0 or g0[i, kind] <= 0.0:
                     continue
                 # the guard fell through zero in this step: Illinois regula falsi on the
                 # step length finds where
                 a, fa = 0.0, g0[i, kind]
-                b, fb = h, g1[i, kind]
+                b, fb = h, gend[i, kind]
                 side = 0
                 s = h
                 for _ in range(80):
@@ -260,7 +272,7 @@ def integrate_stance(C, y0, xref0, warm0, h, t_max, t_rec, y_rec, leg_rec, lifto
                     s_best = s
                     ev_leg = i
                     ev_kind = kind
-        if ev_leg >= 0:
+        if ev_leg >= 0 or s_best != h:
             _trial_step(C, y, s_best, contact, toe, xref, warm, wtry, out, work, ynew)
         y[:] = ynew
         warm[:, :] = wtry
@@ -334,6 +346,10 @@ def simulate_leap(params: RobotParams, td: TouchdownState, *, step: int = 1,
     if status != OK:
         res.reason = _REASONS[status].format(limit=t_max, t=float(res.t[-1]),
                                              leg=LEG_NAMES[leg] if leg >= 0 else "")
+        return res
+    if np.all(lo == 0.0):
+        res.reason = ("no leg pushes on the ground at touch-down (every normal force <= 0): "
+                      "the body is not in stance, so this is not a leap")
         return res
     _finish_flight(params, res)
     return res

@@ -191,12 +191,6 @@ def ground_force(G, beta, gamma, tau, k, toe):
     return f, n
 
 
-@njit(cache=True)
-def contact_angle(G, gamma):
-    """Rim angle of the ground-contact point (0 = toe, positive toward the back)."""
-    return -gamma
-
-
 # -- plain-Python helpers built on the kernels ---------------------------------------------------
 
 
@@ -262,7 +256,3 @@ def frictionless_plate_force(geom: LegGeometry, stiffness: float, contact_deg: f
     csx = rotate(gamma, g[3], g[4])[0]
     # moment balance about S: csz*0 - csx*N = k*delta
     return -stiffness * (gamma - beta) / csx
-
-
-def leg_geometry_array(p: RobotParams) -> np.ndarray:
-    return LegGeometry.from_params(p).as_array()

@@ -15,7 +15,8 @@ import math
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from hexleap.model.leap import LeapResult, TouchdownState, _finish_flight, touchdown_legs
+from hexleap.model.leap import (STANCE_TIME_LIMIT, LeapResult, TouchdownState, _finish_flight,
+                                touchdown_legs)
 from hexleap.model.leg import hip_jacobian, leg_rates, solve_leg
 from hexleap.model.stance_dynamics import LEG_NAMES, N_OUT, ModelConstants, hip_state
 from hexleap.params import RobotParams
@@ -81,7 +82,7 @@ class _Stance:
 
 def reference_leap(params: RobotParams, td: TouchdownState, *, step: int = 1,
                    voltage: float | None = None, rtol: float = 1e-11,
-                   t_max: float = 0.5) -> LeapResult:
+                   t_max: float = STANCE_TIME_LIMIT) -> LeapResult:
     """The same leap as :func:`hexleap.model.leap.simulate_leap`, slowly and independently."""
     warm, xref = touchdown_legs(params, td)
     C = ModelConstants(params, legs_per_model_leg=step, voltage=voltage).array()

@@ -225,7 +225,7 @@ def leg_forces(params: RobotParams, leg_angles_deg, deflection_deg: float,
 
 def _leg_forces(params: RobotParams, study: dict, out: Path, name: str) -> dict[str, Path]:
     angles = np.arange(*study.get("leg_angle_deg_range", [-70.0, 0.1, 1.0]))
-    deflections = study.get("deflections_deg", [-5.0, -10.0, -20.0])
+    deflections = study.get("deflections_deg", [5.0, 10.0, 20.0])
     torque = float(study.get("torque", 0.0))
     legs = int(study.get("legs_per_model_leg", 1))
     rows = []

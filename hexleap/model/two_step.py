@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from hexleap.model.leap import LeapResult, simulate_leap, touchdown_state
+from hexleap.model.leap import STANCE_TIME_LIMIT, LeapResult, simulate_leap, touchdown_state
 from hexleap.params import G, RobotParams
 
 SECOND_Z0 = 0.095
@@ -32,7 +32,7 @@ class TwoStepLeap:
 
 
 def first_step(params: RobotParams, *, voltage: float | None = None,
-               t_max: float = 0.5) -> LeapResult:
+               t_max: float = STANCE_TIME_LIMIT) -> LeapResult:
     r = params.running
     return simulate_leap(params, touchdown_state(r.touchdown_height, 0.0, r.forward_speed,
                                                  r.vertical_speed),
@@ -46,13 +46,13 @@ def second_touchdown_velocity(first: LeapResult) -> tuple[float, float]:
 
 
 def second_step(params: RobotParams, first: LeapResult, *, z0: float = SECOND_Z0,
-                pitch_deg: float = SECOND_PITCH_DEG, t_max: float = 0.5) -> LeapResult:
+                pitch_deg: float = SECOND_PITCH_DEG, t_max: float = STANCE_TIME_LIMIT) -> LeapResult:
     vx, vz = second_touchdown_velocity(first)
     return simulate_leap(params, touchdown_state(z0, pitch_deg, vx, vz), step=2, t_max=t_max)
 
 
 def two_step_leap(params: RobotParams, *, z0: float = SECOND_Z0,
-                  pitch_deg: float = SECOND_PITCH_DEG, t_max: float = 0.5) -> TwoStepLeap:
+                  pitch_deg: float = SECOND_PITCH_DEG, t_max: float = STANCE_TIME_LIMIT) -> TwoStepLeap:
     first = first_step(params, t_max=t_max)
     if not first.ok:
         return TwoStepLeap(first, None)

@@ -230,3 +230,10 @@ class _nullcontext:
 
     def __exit__(self, *a):
         return False
+
+
+def test_a_touch_down_where_no_leg_presses_is_not_a_leap():
+    """Rising fast at touch-down, every leg's normal force is already <= 0: no stance."""
+    res = simulate_leap(P, touchdown_state(0.11, 0.0, 1.0, 5.0), step=1)
+    assert not res.ok and "no leg pushes" in res.reason
+    assert all(v == 0.0 for v in res.liftoff_s.values())

@@ -54,6 +54,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except HexleapError as exc:
         print(f"hexleap: error: {exc}", file=sys.stderr)
         return 2
+    except OverflowError as exc:  # e.g. --d-m 1e308: no physical input gets here
+        print(f"hexleap: error: a value is too large to compute with ({exc})", file=sys.stderr)
+        return 2
     except KeyboardInterrupt:
         return 130
 

@@ -20,7 +20,7 @@ from pathlib import Path
 from typing import Any, Mapping
 
 from hexleap.errors import HexleapError
-from hexleap.tomlio import read_toml
+from hexleap.files import read_toml
 
 G = 9.81
 """Gravitational acceleration g, m/s^2."""

@@ -31,7 +31,7 @@ from hexleap.errors import HexleapError
 from hexleap.model.leap import STANCE_TIME_LIMIT
 from hexleap.model.two_step import SECOND_PITCH_DEG, SECOND_Z0, first_step, second_step
 from hexleap.params import RobotParams, load_params
-from hexleap.tomlio import read_toml
+from hexleap.files import output_dir, read_toml
 
 FAIL_RESIDUAL = 10.0
 """Residual of a target whose leap is not clean (the observable does not exist)."""
@@ -152,7 +152,8 @@ def load_config(path: str | Path) -> CalibrationConfig:
     free = {}
     for key, b in cfg.get("free", {}).items():
         _check_key(base, key, path)
-        if not (isinstance(b, list) and len(b) == 2 and b[0] < b[1]):
+        if not (isinstance(b, list) and len(b) == 2 and all(_is_number(v) for v in b)
+                and b[0] < b[1]):
             raise HexleapError(f"{path}: [free] {key} = {b!r} must be [lo, hi] with lo < hi")
         free[key] = (float(b[0]), float(b[1]))
     if not free:
@@ -162,9 +163,14 @@ def load_config(path: str | Path) -> CalibrationConfig:
         _check_key(base, dst, path)
         _check_key(base, src, path)
         tied[dst] = src
+    prot_cfg = cfg.get("protocol", {})
+    for k, v in prot_cfg.items():
+        vals = v if isinstance(v, list) else [v]
+        if not all(_is_number(x) for x in vals):
+            raise HexleapError(f"{path}: [protocol] {k} = {v!r} must be a number or numbers")
     try:
         prot = Protocol(**{k: (tuple(v) if isinstance(v, list) else v)
-                           for k, v in cfg.get("protocol", {}).items()})
+                           for k, v in prot_cfg.items()})
     except TypeError as exc:
         raise HexleapError(f"{path}: [protocol]: {exc}") from None
     targets = []
@@ -176,6 +182,9 @@ def load_config(path: str | Path) -> CalibrationConfig:
             tg = Target(name=name, **t)
         except TypeError as exc:
             raise HexleapError(f"{path}: [targets] {name}: {exc}") from None
+        if not all(_is_number(v) for v in (tg.value, tg.scale, tg.weight)):
+            raise HexleapError(f"{path}: [targets] {name}: value, scale and weight must be "
+                               f"numbers (got {tg.value!r}, {tg.scale!r}, {tg.weight!r})")
         if tg.kind not in ("equal", "at_least", "at_most") or not tg.scale > 0:
             raise HexleapError(f"{path}: [targets] {name}: kind must be equal/at_least/"
                                f"at_most and scale > 0 (got {tg.kind!r}, {tg.scale})")
@@ -183,6 +192,10 @@ def load_config(path: str | Path) -> CalibrationConfig:
     if not targets:
         raise HexleapError(f"{path}: [targets] is empty")
     return CalibrationConfig(base, free, tied, prot, targets, cfg.get("optimiser", {}))
+
+
+def _is_number(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
 
 
 def _check_key(p: RobotParams, key: str, path: Path) -> None:
@@ -298,6 +311,13 @@ class CalibrationResult:
         return out
 
 
+def _count(name: str, given, configured) -> int:
+    v = configured if given is None else given
+    if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+        raise HexleapError(f"{name} = {v!r} must be a whole number >= 1")
+    return v
+
+
 def calibrate(cfg: CalibrationConfig, *, seed: int | None = None, x0=None,
               maxiter: int | None = None, popsize: int | None = None,
               workers: int | None = None, global_search: bool = True) -> CalibrationResult:
@@ -312,8 +332,9 @@ def calibrate(cfg: CalibrationConfig, *, seed: int | None = None, x0=None,
     if global_search:
         de = differential_evolution(
             _Cost(cfg), bounds, seed=opt.get("seed", 1) if seed is None else seed,
-            maxiter=maxiter or opt.get("maxiter", 40), popsize=popsize or opt.get("popsize", 10),
-            tol=1e-6, polish=False, workers=workers or opt.get("workers", 1),
+            maxiter=_count("maxiter", maxiter, opt.get("maxiter", 40)),
+            popsize=_count("popsize", popsize, opt.get("popsize", 10)),
+            tol=1e-6, polish=False, workers=_count("workers", workers, opt.get("workers", 1)),
             updating="deferred", x0=x0, init="sobol")
         start, nev = de.x, de.nfev
     else:
@@ -364,8 +385,7 @@ def write_report(res: CalibrationResult, out: str | Path, sens: np.ndarray | Non
 
     from hexleap.model.energy_budget import energy_budget
 
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = output_dir(out)
     cfg = res.config
     names = cfg.names
     on_bound = res.on_bound()

@@ -36,7 +36,7 @@ from hexleap.errors import HexleapError
 from hexleap.model.leap import LeapResult, simulate_leap, touchdown_state
 from hexleap.model.leg import LegGeometry, ground_force
 from hexleap.params import RobotParams, load_params
-from hexleap.tomlio import read_toml
+from hexleap.files import output_dir, read_toml
 
 _BASE_KEYS = {"z0", "pitch_deg", "vx", "vz", "pitch_rate_deg_s", "voltage"}
 
@@ -67,8 +67,10 @@ def read_config(path: str | Path) -> dict[str, Any]:
 
 
 def _params_for(cfg: dict, cfg_path: Path) -> RobotParams:
-    p = cfg.get("params", {})
+    p = _table("[params]", cfg.get("params", {}))
     file = p.get("file")
+    if file is not None and not isinstance(file, str):
+        raise HexleapError(f"[params] file = {file!r} must be a path (a string)")
     params = load_params(None if file is None else (cfg_path.parent / file))
     overrides = {k: v for k, v in p.items() if k != "file"}
     return params.with_overrides(overrides) if overrides else params
@@ -79,10 +81,9 @@ def run_study(config: str | Path, out_dir: str | Path) -> dict[str, Path]:
     config = Path(config)
     cfg = read_config(config)
     params = _params_for(cfg, config)
-    study = cfg["study"]
+    study = _table("[study]", cfg["study"])
     kind = study.get("kind")
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    out = output_dir(out_dir)
     name = config.stem
     if kind == "leap_sweep":
         return _leap_sweep(params, study, out, name)
@@ -91,9 +92,24 @@ def run_study(config: str | Path, out_dir: str | Path) -> dict[str, Path]:
     raise HexleapError(f"{config}: [study] kind = {kind!r}; known: 'leap_sweep', 'leg_forces'")
 
 
+def _number(where: str, v) -> float:
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        raise HexleapError(f"{where} = {v!r} must be a number")
+    return float(v)
+
+
+def _table(where: str, v) -> dict:
+    if not isinstance(v, dict):
+        raise HexleapError(f"{where} must be a table, got {v!r}")
+    return v
+
+
 def _leap_sweep(params: RobotParams, study: dict, out: Path, name: str) -> dict[str, Path]:
     step = study.get("step", 1)
-    base = dict(study.get("base", {}))
+    if step not in (1, 2) or isinstance(step, bool):
+        raise HexleapError(f"[study] step = {step!r} must be 1 or 2")
+    base = {k: _number(f"[study.base] {k}", v)
+            for k, v in _table("[study.base]", study.get("base", {})).items()}
     bad = set(base) - _BASE_KEYS
     if bad:
         raise HexleapError(f"[study.base] unknown key(s) {sorted(bad)}; known: {sorted(_BASE_KEYS)}")
@@ -109,10 +125,13 @@ def _leap_sweep(params: RobotParams, study: dict, out: Path, name: str) -> dict[
     base.setdefault("vx", params.running.forward_speed)
     base.setdefault("vz", params.running.vertical_speed)
     base.setdefault("pitch_deg", 0.0)
-    vary = study.get("vary", {})
+    vary = _table("[study.vary]", study.get("vary", {}))
     if len(vary) != 1:
         raise HexleapError("[study.vary] must name exactly one key with a list of values")
     (key, values), = vary.items()
+    if not isinstance(values, list) or not values:
+        raise HexleapError(f"[study.vary] {key} = {values!r} must be a non-empty list")
+    values = [_number(f"[study.vary] {key}", v) for v in values]
     if key not in _BASE_KEYS:
         raise HexleapError(f"[study.vary] {key!r} is not a touch-down key; known: {sorted(_BASE_KEYS)}")
     if "z0" not in base and key != "z0":
@@ -224,10 +243,22 @@ def leg_forces(params: RobotParams, leg_angles_deg, deflection_deg: float,
 
 
 def _leg_forces(params: RobotParams, study: dict, out: Path, name: str) -> dict[str, Path]:
-    angles = np.arange(*study.get("leg_angle_deg_range", [-70.0, 0.1, 1.0]))
+    rng = study.get("leg_angle_deg_range", [-70.0, 0.1, 1.0])
+    if not (isinstance(rng, list) and len(rng) == 3):
+        raise HexleapError(f"[study] leg_angle_deg_range = {rng!r} must be [start, stop, step]")
+    start, stop, inc = (_number("[study] leg_angle_deg_range", v) for v in rng)
+    if inc <= 0 or stop <= start:
+        raise HexleapError(f"[study] leg_angle_deg_range = {rng!r} must rise: start < stop, "
+                           "step > 0")
+    angles = np.arange(start, stop, inc)
     deflections = study.get("deflections_deg", [5.0, 10.0, 20.0])
-    torque = float(study.get("torque", 0.0))
-    legs = int(study.get("legs_per_model_leg", 1))
+    if not isinstance(deflections, list) or not deflections:
+        raise HexleapError(f"[study] deflections_deg = {deflections!r} must be a non-empty list")
+    deflections = [_number("[study] deflections_deg", d) for d in deflections]
+    torque = _number("[study] torque", study.get("torque", 0.0))
+    legs = study.get("legs_per_model_leg", 1)
+    if legs not in (1, 2) or isinstance(legs, bool):
+        raise HexleapError(f"[study] legs_per_model_leg = {legs!r} must be 1 or 2")
     rows = []
     curves = {}
     for d in deflections:

@@ -1,7 +1,8 @@
 """``hexleap plan ...`` sub-commands.
 
 ``hexleap plan stride`` prints the stride-length regulation of paper Sec. IV (eqs. 15-20) for
-given distances and stride limits, using the paper's eq. (20) stride map.
+given distances and stride limits, with the paper's eq. (20) stride map or the one measured on
+the simulated robot (``--stride-map robot``).
 """
 
 from __future__ import annotations
@@ -10,11 +11,20 @@ import argparse
 import json
 from dataclasses import asdict
 
-from hexleap.planning.stride_regulator import plan_stride
+from hexleap.planning.stride_regulator import PAPER_STRIDE_MAP, StrideMap, plan_stride
+
+
+def _stride_map(name: str) -> StrideMap:
+    if name == "robot":
+        # the measured map is cached data; reading it runs no simulation
+        from hexleap.sim.stride_map import measured_stride_map
+        return measured_stride_map()
+    return PAPER_STRIDE_MAP
 
 
 def _stride(args: argparse.Namespace) -> int:
-    plan = plan_stride(args.d_m, args.d_j, args.d_s, args.p_inc, args.p_dec)
+    plan = plan_stride(args.d_m, args.d_j, args.d_s, args.p_inc, args.p_dec,
+                       stride_map=_stride_map(args.stride_map))
     if args.json:
         print(json.dumps(asdict(plan)))
         return 0
@@ -49,5 +59,8 @@ def register(parser: argparse.ArgumentParser) -> None:
                    help="largest stride increase per stride, fraction (paper: 0.36)")
     p.add_argument("--p-dec", type=float, required=True, metavar="P",
                    help="largest stride decrease per stride, fraction (paper: 0.12)")
+    p.add_argument("--stride-map", choices=("paper", "robot"), default="paper",
+                   help="stride <-> slow-swing angle map: the paper's eq. (20) (default) or "
+                        "the one measured on the MuJoCo robot")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=_stride)

@@ -7,6 +7,7 @@ from pathlib import Path
 from hexleap.params import RobotParams
 from hexleap.robot import constants as C
 from hexleap.robot.builder import robot_xml, scene_xml
+from hexleap.files import output_dir
 from hexleap.robot.config import ModelConfig
 
 
@@ -17,7 +18,7 @@ def model_files(p: RobotParams, config: ModelConfig | None = None) -> dict[str, 
 
 
 def write_models(p: RobotParams, out: Path, config: ModelConfig | None = None) -> list[Path]:
-    out.mkdir(parents=True, exist_ok=True)
+    out = output_dir(out)
     paths = []
     for name, text in model_files(p, config).items():
         path = out / name

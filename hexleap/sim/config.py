@@ -20,7 +20,7 @@ from typing import Any, Mapping
 
 from hexleap.control.buehler_clock import GaitParams
 from hexleap.errors import HexleapError
-from hexleap.tomlio import read_toml
+from hexleap.files import read_toml
 from hexleap.params import RobotParams, default_params, load_params
 from hexleap.robot.config import ModelConfig, _from_table
 
@@ -68,6 +68,8 @@ def config_from_dict(data: Mapping[str, Any], base_dir: Path | None = None) -> E
                                f"{', '.join(_SECTIONS)}")
     params = default_params()
     if data.get("params"):
+        if not isinstance(data["params"], str):
+            raise HexleapError(f"params = {data['params']!r} must be a path (a string)")
         path = Path(data["params"])
         if base_dir is not None and not path.is_absolute():
             path = base_dir / path

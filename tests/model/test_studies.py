@@ -42,3 +42,29 @@ def test_a_failing_case_is_recorded_and_the_others_still_run(tmp_path):
     rows = list(csv.DictReader(open(tmp_path / "mixed.csv")))
     assert rows[0]["ok"] == "True"
     assert rows[1]["ok"] == "False" and "out of reach" in rows[1]["reason"]
+
+
+@pytest.mark.parametrize("text,needle", [
+    ('[study]\nkind = "leap_sweep"\nstep = "two"\n[study.base]\nz0 = 0.1\n'
+     '[study.vary]\npitch_deg = [-7.0]\n', "step"),
+    ('[study]\nkind = "leap_sweep"\n[study.base]\nz0 = 0.1\n[study.vary]\npitch_deg = -7.0\n',
+     "non-empty list"),
+    ('[study]\nkind = "leap_sweep"\n[study.base]\nz0 = "x"\n[study.vary]\npitch_deg = [0.0]\n',
+     "z0"),
+    ('[study]\nkind = "leg_forces"\ndeflections_deg = "a"\n', "deflections_deg"),
+    ('[study]\nkind = "leg_forces"\nleg_angle_deg_range = [0, -10, 1]\n', "must rise"),
+    ('study = 3\n', "[study] must be a table"),
+])
+def test_wrongly_typed_study_config_is_a_one_line_error(tmp_path, capsys, text, needle):
+    bad = tmp_path / "bad.toml"
+    bad.write_text(text)
+    assert main(["model", "study", str(bad), "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert needle in err and len(err.splitlines()) == 1
+
+
+def test_output_directory_that_is_a_file_is_a_clear_error(tmp_path, capsys):
+    f = tmp_path / "taken"
+    f.write_text("")
+    assert main(["model", "study", str(CONFIGS[0]), "--out", str(f)]) == 2
+    assert "is an existing file" in capsys.readouterr().err

@@ -352,3 +352,19 @@ def test_cli_unparseable_value_exits_2(capsys):
     assert info.value.code == 2
     err = capsys.readouterr().err
     assert len(err.strip().splitlines()) == 1 and "Traceback" not in err
+
+
+def test_cli_can_plan_with_the_robots_measured_stride_map(capsys):
+    """Same strides, different slow-swing angle: the map only converts stride to angle."""
+    from hexleap.sim.stride_map import measured_stride_map
+
+    argv = ["plan", "stride", "--d-m", "0.55", "--d-j", "0.1", "--d-s", "0.125",
+            "--p-inc", "0.36", "--p-dec", "0.12", "--json"]
+    assert main(argv) == 0
+    paper = json.loads(capsys.readouterr().out)
+    assert main(argv + ["--stride-map", "robot"]) == 0
+    robot = json.loads(capsys.readouterr().out)
+    assert robot["strides"] == paper["strides"]
+    assert robot["slow_swing_angle_deg"] == pytest.approx(
+        measured_stride_map().angle_deg(robot["adjusted_stride"]))
+    assert robot["slow_swing_angle_deg"] != pytest.approx(paper["slow_swing_angle_deg"])

@@ -172,10 +172,17 @@ def test_second_step_pitches_the_body_toward_level():
     assert leap.second.takeoff["pitch_rate_deg_s"] > 0
 
 
-def test_doubling_the_legs_doubles_the_stall_push():
-    c1 = ModelConstants(P, 1).array()
-    c2 = ModelConstants(P, 2).array()
-    assert c2[9:12] == pytest.approx(2 * c1[9:12])
+def test_two_legs_in_parallel_push_twice_as_hard_at_the_same_pose():
+    """A model leg standing for two real legs (second step) has twice the motor torque, the
+    back-EMF damping and the spring stiffness, so at any pose and leg speed the statics give
+    exactly twice the ground force (the statics are linear in torque and spring torque)."""
+    from hexleap.model.leg import ground_force
+    c1, c2 = ModelConstants(PT, 1).array(), ModelConstants(PT, 2).array()
+    g = c1[3:9]
+    for beta, delta, phidot in ((-1.0, 0.1, 5.0), (-0.4, -0.2, 20.0), (-0.1, 0.3, 0.0)):
+        f1 = ground_force(g, beta, beta + delta, c1[10] - c1[11] * phidot, c1[9], 0.0)
+        f2 = ground_force(g, beta, beta + delta, c2[10] - c2[11] * phidot, c2[9], 0.0)
+        assert f2 == pytest.approx((2 * f1[0], 2 * f1[1]), rel=1e-12)
 
 
 def test_unreachable_initial_condition_is_a_bad_argument():

@@ -31,10 +31,16 @@ def test_hip_out_of_reach_is_a_clear_error():
 
 def test_toe_and_rolling_kinematics_meet_at_the_toe():
     """At gamma = 0 the rolling contact is the toe: both contact models put the hip at the
-    same place with the same Jacobian column for beta."""
+    same place."""
     for b in (-0.3, 0.0, 0.2):
         assert hip_position(GA, b, 0.0, 0.04, 0.0) == pytest.approx(
             hip_position(GA, b, 0.0, 0.04, 1.0), abs=1e-14)
+        # and the same velocities: rolling without slip keeps the instantaneous contact point
+        # at rest, exactly as pinning the toe does, so the switch is smooth
+        roll, toe = hip_jacobian(GA, b, 0.0, 0.0), hip_jacobian(GA, b, 0.0, 1.0)
+        assert roll == pytest.approx(toe, abs=1e-14)
+    # away from the toe the two contact models differ
+    assert hip_jacobian(GA, -0.3, -0.5, 0.0) != pytest.approx(hip_jacobian(GA, -0.3, -0.5, 1.0))
 
 
 def test_inverse_kinematics_round_trip():

@@ -45,9 +45,9 @@ class GaitParams:
     period: float = 0.35
     """Time of one full leg revolution [s]; a stride (tripod vertical to the other tripod
     vertical) is half of it."""
-    slow_duration: float = 0.145
+    slow_duration: float = 0.1425
     """Duration of the slow swing [s]; below period/2 the tripods' stances do not overlap and
-    the robot flies between them (0.145 of 0.35 s: ~14 % of the time in flight)."""
+    the robot flies between them (0.1425 of 0.35 s: ~18 % of the time in flight)."""
     slow_angle_deg: float = 60.0
     """Leg rotation during the slow swing [deg] (phi_s of eq. 20); 60 deg gives a 0.15 m
     stride (eq. 20: 0.151 m)."""

@@ -56,8 +56,10 @@ OBSERVABLES = {
     "second_apex_rise": "second step: flight apex above the touch-down COM height [m]",
     "second_landing_pitch_deg": "second step: landing pitch [deg] (paper: near level)",
     "second_speedup": "second step: take-off minus touch-down forward speed [m/s]",
-    "landing_span_pitch_deg": "second step: landing-pitch change over the pitch sweep [deg]",
-    "landing_span_height_deg": "second step: landing-pitch change over the height sweep [deg]",
+    "landing_span_pitch_deg": "second step: landing-pitch change over the pitch sweep [deg] "
+                              "(leaps whose legs all roll; a toe vault does not count)",
+    "landing_span_height_deg": "second step: landing-pitch change over the height sweep [deg] "
+                               "(likewise)",
     "peak_friction_ratio": "largest |f/N| any leap needs (must stay under the friction mu)",
 }
 
@@ -214,6 +216,11 @@ def _quietly(fn, *args, **kw):
         return None
 
 
+def _rolling_leap(r) -> bool:
+    """A clean leap in which no leg reached its toe."""
+    return r is not None and r.ok and not any(math.isfinite(v) for v in r.on_toe_s.values())
+
+
 def observe(p: RobotParams, prot: Protocol = Protocol()) -> dict[str, float]:
     """Run the two-step protocol (:mod:`hexleap.model.two_step`) for ``p``; NaN for what a
     non-clean leap cannot give. Sweeps vary the second step's pitch and height."""
@@ -259,11 +266,14 @@ def observe(p: RobotParams, prot: Protocol = Protocol()) -> dict[str, float]:
         obs["second_step_distance"] = r2.step_distance
         obs["second_apex_rise"] = r2.apex_z - prot.second_z0
         obs["second_landing_pitch_deg"] = r2.landing_pitch_deg
+        # the sweeps count only leaps the paper's model can make: rolling legs throughout. A
+        # leg that rolls onto its toe and vaults is another regime, and a jump into it is not
+        # the smooth dependence of Figs. 4 and 6.
         lp = [second(prot.second_z0, a) for a in prot.pitch_sweep_deg]
-        if all(r is not None and r.ok for r in lp):
+        if all(_rolling_leap(r) for r in lp):
             obs["landing_span_pitch_deg"] = abs(lp[0].landing_pitch_deg - lp[1].landing_pitch_deg)
         lh = [second(z, prot.second_pitch_deg) for z in prot.height_sweep]
-        if all(r is not None and r.ok for r in lh):
+        if all(_rolling_leap(r) for r in lh):
             obs["landing_span_height_deg"] = abs(lh[0].landing_pitch_deg
                                                  - lh[1].landing_pitch_deg)
     finite = [r for r in ratios if math.isfinite(r)]

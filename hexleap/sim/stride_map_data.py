@@ -3,12 +3,12 @@ do not edit). Plain running, gait of experiments/run.toml with the slow-swing an
 """
 
 LEG_VARIANT = 'flexible'
-GAIT = {'period': 0.35, 'slow_duration': 0.145, 'offset_deg': -10.0, 'kp': 100.0, 'kd': 3.0}
+GAIT = {'period': 0.35, 'slow_duration': 0.1425, 'offset_deg': -10.0, 'kp': 100.0, 'kd': 3.0}
 ANGLES_DEG = (30.0, 35.0, 40.0, 45.0, 50.0, 55.0, 60.0, 65.0, 70.0, 75.0, 80.0, 85.0, 90.0, 95.0, 100.0, 105.0, 110.0, 115.0, 120.0)
-STRIDES_M = (0.10441, 0.10819, 0.1127, 0.11844, 0.12611, 0.13822, 0.14848, 0.15761, 0.16586, 0.17181, 0.18142, 0.14474, 0.16643, 0.19763, 0.19607, 0.17201, 0.14987, 0.10352, 0.13527)
-SPEEDS_M_PER_S = (0.5966, 0.6182, 0.644, 0.6768, 0.7207, 0.7898, 0.8484, 0.9007, 0.9478, 0.9818, 1.0367, 0.8271, 0.951, 1.1293, 1.1204, 0.9829, 0.8564, 0.5916, 0.773)
-USED = (True, True, True, True, True, True, True, True, True, True, False, False, False, False, False, False, False, False, False)
-SLOPE_M_PER_DEG = 0.0016208
-OFFSET_M = 0.0500925
-R_SQUARED = 0.9823
+STRIDES_M = (0.10767, 0.10839, 0.11294, 0.12878, 0.13805, 0.14715, 0.15982, 0.16719, 0.18146, 0.18978, 0.19299, 0.19005, 0.18293, 0.14787, 0.13523, 0.11157, 0.13875, 0.13105, 0.14433)
+SPEEDS_M_PER_S = (0.6153, 0.6194, 0.6454, 0.7359, 0.7889, 0.8408, 0.9132, 0.9554, 1.0369, 1.0845, 1.1028, 1.086, 1.0453, 0.845, 0.7727, 0.6375, 0.7928, 0.7488, 0.8247)
+USED = (True, True, True, True, True, True, True, True, False, False, False, False, False, False, False, False, False, False, False)
+SLOPE_M_PER_DEG = 0.00187061
+OFFSET_M = 0.0448957
+R_SQUARED = 0.9729
 VALID_RANGE = (0.11, 0.17)

@@ -54,6 +54,12 @@ def test_tied_parameter_follows_its_source():
      'flying_high = {value = 0.4, scale = 0.1}\n', "flying_high"),
     ('[free]\n"leg.spring_stiffness" = [1.0, 2.0]\n[targets]\n'
      'first_step_distance = {value = 0.4, scale = 0.0}\n', "scale > 0"),
+    ('[free]\n"leg.spring_stiffness" = ["a", "b"]\n[targets]\n'
+     'first_step_distance = {value = 0.4, scale = 0.1}\n', "lo < hi"),
+    ('[free]\n"leg.spring_stiffness" = [1.0, 2.0]\n[targets]\n'
+     'first_step_distance = {value = "x", scale = 0.1}\n', "must be numbers"),
+    ('[free]\n"leg.spring_stiffness" = [1.0, 2.0]\n[protocol]\nsecond_z0 = "high"\n'
+     '[targets]\nfirst_step_distance = {value = 0.4, scale = 0.1}\n', "second_z0"),
 ])
 def test_bad_calibration_config_names_the_problem(tmp_path, text, needle):
     f = tmp_path / "cal.toml"
@@ -101,21 +107,6 @@ def test_the_running_touchdown_height_is_fitted_like_any_parameter():
                             targets, {"polish_nfev": 50})
     res = calibrate(cfg, x0=[0.097], global_search=False)
     assert res.x[0] == pytest.approx(0.105, abs=5e-4)
-
-
-@pytest.mark.parametrize("text,needle", [
-    ('[free]\n"leg.spring_stiffness" = ["a", "b"]\n[targets]\n'
-     'first_step_distance = {value = 0.4, scale = 0.1}\n', "lo < hi"),
-    ('[free]\n"leg.spring_stiffness" = [1.0, 2.0]\n[targets]\n'
-     'first_step_distance = {value = "x", scale = 0.1}\n', "must be numbers"),
-    ('[free]\n"leg.spring_stiffness" = [1.0, 2.0]\n[protocol]\nsecond_z0 = "high"\n'
-     '[targets]\nfirst_step_distance = {value = 0.4, scale = 0.1}\n', "second_z0"),
-])
-def test_wrongly_typed_calibration_config_is_a_clear_error(tmp_path, text, needle):
-    f = tmp_path / "cal.toml"
-    f.write_text(text)
-    with pytest.raises(HexleapError, match=needle):
-        load_config(f)
 
 
 def test_optimiser_counts_must_be_positive(tmp_path):

@@ -32,7 +32,8 @@ class _Parser(argparse.ArgumentParser):
 def build_parser() -> argparse.ArgumentParser:
     import importlib
 
-    parser = _Parser(prog="hexleap", description=__doc__.splitlines()[0])
+    parser = _Parser(prog="hexleap", description="Model-based development of dynamic leaping in "
+                     "RHex-style hexapod robots: the three-leg model, planning, the MuJoCo robot.")
     sub = parser.add_subparsers(dest="area", required=True, parser_class=_Parser)
     for name, module, help_text in _AREAS:
         try:

@@ -143,7 +143,9 @@ def touchdown_legs(params: RobotParams, td: TouchdownState) -> tuple[np.ndarray,
 
 @njit(cache=True)
 def _rk4(C, y, h, contact, toe, xref, warm, out, k1, k2, k3, k4, tmp, ynew):
-    ok = stance_rhs(C, y, contact, toe, xref, warm, out, k1)
+    """One classical RK4 step; ``k1`` is the derivative at ``y``, already known (the previous
+    step's last evaluation), so each step costs four right-hand sides, not five."""
+    ok = True
     for j in range(N_STATE):
         tmp[j] = y[j] + 0.5 * h * k1[j]
     ok &= stance_rhs(C, tmp, contact, toe, xref, warm, out, k2)
@@ -160,8 +162,9 @@ def _rk4(C, y, h, contact, toe, xref, warm, out, k1, k2, k3, k4, tmp, ynew):
 
 @njit(cache=True)
 def _trial_step(C, y, s, contact, toe, xref, warm, wtry, out, work, ytry):
-    """One RK4 step of length s from y (legs warm-started from ``warm``); leaves the leg
-    outputs at the step's end in ``out``. Returns False if a leg could not be solved."""
+    """One RK4 step of length s from y (legs warm-started from ``warm``; ``work[0]`` holds
+    the derivative at y); leaves the leg outputs and the derivative at the step's end in
+    ``out`` and ``work[5]``. Returns False if a leg could not be solved."""
     wtry[:, :] = warm
     ok = _rk4(C, y, s, contact, toe, xref, wtry, out, work[0], work[1], work[2], work[3],
               work[4], ytry)
@@ -209,12 +212,12 @@ def integrate_stance(C, y0, xref0, warm0, h, t_max, t_rec, y_rec, leg_rec, lifto
     liftoff[:] = -1.0
     toe_at[:] = -1.0
     # a leg that would pull on the ground at touch-down leaves at once
-    stance_rhs(C, y, contact, toe, xref, warm, out, work[5])
+    stance_rhs(C, y, contact, toe, xref, warm, out, work[0])
     for i in range(3):
         if out[i, OUT_N] <= 0.0:
             contact[i] = 0.0
             liftoff[i] = 0.0
-    stance_rhs(C, y, contact, toe, xref, warm, out, work[5])
+    stance_rhs(C, y, contact, toe, xref, warm, out, work[0])
     t_rec[0] = t
     y_rec[0, :] = y
     leg_rec[0, :, :] = out
@@ -232,7 +235,7 @@ def integrate_stance(C, y0, xref0, warm0, h, t_max, t_rec, y_rec, leg_rec, lifto
                 liftoff[i] = t
                 left = True
         if left:
-            stance_rhs(C, y, contact, toe, xref, warm, out, work[5])
+            stance_rhs(C, y, contact, toe, xref, warm, out, work[0])
             continue
         _guards(out, contact, toe, g0)
         if not _trial_step(C, y, h, contact, toe, xref, warm, wtry, out, work, ynew):
@@ -276,6 +279,7 @@ def integrate_stance(C, y0, xref0, warm0, h, t_max, t_rec, y_rec, leg_rec, lifto
             _trial_step(C, y, s_best, contact, toe, xref, warm, wtry, out, work, ynew)
         y[:] = ynew
         warm[:, :] = wtry
+        work[0, :] = work[5]  # the derivative at the new state starts the next step
         t += s_best
         t_rec[n] = t
         y_rec[n, :] = y
@@ -293,7 +297,7 @@ def integrate_stance(C, y0, xref0, warm0, h, t_max, t_rec, y_rec, leg_rec, lifto
                     toe_at[ev_leg] = t
             else:
                 toe[ev_leg] = 0.0
-            stance_rhs(C, y, contact, toe, xref, warm, out, work[5])
+            stance_rhs(C, y, contact, toe, xref, warm, out, work[0])
         for i in range(3):
             if contact[i] != 0.0 and -out[i, OUT_GAMMA] > math.pi:
                 return n, 3, i

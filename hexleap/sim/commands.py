@@ -21,13 +21,18 @@ def _build_models(args: argparse.Namespace) -> int:
     return 0
 
 
+def _positive(flag: str, value: float) -> None:
+    if not 0 < value < float("inf"):
+        raise HexleapError(f"{flag} {value} must be a positive number")
+
+
 def _run(args: argparse.Namespace) -> int:
     from hexleap.sim.config import load_config
     from hexleap.sim.simulation import run_trial
 
     config = load_config(args.config)
-    if args.duration is not None and not (0 < args.duration < float("inf")):
-        raise HexleapError(f"--duration {args.duration} must be a positive number")
+    if args.duration is not None:
+        _positive("--duration", args.duration)
     result = run_trial(config, args.duration)
     if args.json:
         d = result.to_dict()
@@ -54,8 +59,7 @@ def _bench(args: argparse.Namespace) -> int:
     from hexleap.sim.bench import bench
     from hexleap.sim.config import load_config
 
-    if not args.seconds > 0 or args.seconds == float("inf"):
-        raise HexleapError(f"--seconds {args.seconds} must be a positive number")
+    _positive("--seconds", args.seconds)
     print(bench(load_config(args.config), args.seconds).report())
     return 0
 
@@ -91,8 +95,7 @@ def _stride_map(args: argparse.Namespace) -> int:
     from hexleap.sim.config import load_config
 
     config = load_config(args.config)
-    if not args.duration > 0 or args.duration == float("inf"):
-        raise HexleapError(f"--duration {args.duration} must be a positive number")
+    _positive("--duration", args.duration)
     meas = sm.measure_stride_map(config, duration=args.duration)
     print("| slow-swing angle [deg] | stride [m] | speed [m/s] | paper eq. (20) [m] | fitted |")
     print("|---|---|---|---|---|")

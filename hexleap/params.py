@@ -98,6 +98,10 @@ class Motor:
         "J_r [kg m^2]: rotor plus gearhead inertia at the motor shaft; the leg feels "
         "J_r N_g^2 (MuJoCo joint armature). Ours: Maxon RE 25 class datasheet, 10.8 g cm^2 "
         "rotor + ~0.5 g cm^2 gearhead. The paper's eq. (8) omits it.", 0.0, lo_open=False)
+    current_limit: float = _p(
+        "I_max [A]: the motor driver's current limit, |i| <= I_max, so |tau| <= k_t N_g E_g "
+        "I_max at the output. Ours: a 15 A-peak servo amplifier class (ESCON 50/5). The "
+        "paper's eq. (8) has no limit.", 0.0)
 
 
 @dataclass(frozen=True)

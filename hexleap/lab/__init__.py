@@ -1,0 +1,1 @@
+"""The virtual lab: instrumented trials, batch experiments, recordings and reports."""

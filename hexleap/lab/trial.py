@@ -1,0 +1,51 @@
+"""What one lab trial produces: a row of scalars and named arrays of measured data.
+
+A :class:`TrialOutcome` is the unit the batch runner stores (the row goes to the Parquet results
+table, the arrays to the trial's own file) and the report reads. Array names follow one
+convention so that every producer and consumer agrees without importing each other:
+
+``<instrument>_<quantity>``, SI units, time first. An instrument's sample times are
+``<instrument>_time_s`` (1-D); its other arrays share that first axis:
+
+* ``sim_time_s``, ``sim_com`` (n, 3), ``sim_pitch`` (n,): the simulator's true state at the
+  control rate (ground truth, for checking the instruments, never what the lab "measures");
+* ``markers_time_s``, ``markers_pos`` (m, 3, 3) raw LED positions, NaN where a marker dropped
+  out; ``markers_com`` (m, 3) and ``markers_pitch`` (m,) rebuilt by a rigid-body fit;
+  ``markers_hip_front`` / ``markers_hip_rear`` (m, 3) hip paths from the rebuilt pose;
+* ``plate_time_s``, ``plate_force`` (k, 3): ground reaction force on the force plate, world
+  frame (x fore-aft, z up), newtons;
+* ``imu_time_s``, ``imu_gyro`` (n, 3) rad/s, ``imu_accel`` (n, 3) m/s^2;
+* ``range_time_s``, ``range_m``: the IR rangefinder's readings;
+* ``model_time_s``, ``model_x``, ``model_z``, ``model_pitch``, ``model_vx``, ``model_vz``,
+  ``model_pitch_rate``: the three-leg model's predicted trajectory, on the trial's clock.
+
+Pitch follows the paper's sign (positive = head down), radians.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+Scalar = float | int | str | bool
+
+
+@dataclass
+class TrialOutcome:
+    """One trial: ``row`` (scalars only; ``failed`` and ``reason`` always present) and
+    ``arrays`` (named measured data, see the module docstring)."""
+
+    row: dict[str, Scalar]
+    arrays: dict[str, np.ndarray] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        self.row.setdefault("failed", False)
+        self.row.setdefault("reason", "")
+        for key, value in self.row.items():
+            if not isinstance(value, (float, int, str, bool, np.floating, np.integer, np.bool_)):
+                raise TypeError(f"row[{key!r}] = {value!r} is not a scalar")
+
+    @property
+    def failed(self) -> bool:
+        return bool(self.row["failed"])

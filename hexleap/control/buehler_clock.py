@@ -32,6 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from hexleap.config_tables import check_fields, setting
 from hexleap.errors import HexleapError
 from hexleap.robot.constants import LEGS, TRIPOD_A, TRIPOD_B
 
@@ -42,37 +43,28 @@ TWO_PI = 2.0 * math.pi
 class GaitParams:
     """The clock's four parameters (the paper's names) and the PD gains. SI, angles in deg."""
 
-    period: float = 0.35
-    """Time of one full leg revolution [s]; a stride (tripod vertical to the other tripod
-    vertical) is half of it."""
-    slow_duration: float = 0.1425
-    """Duration of the slow swing [s]; below period/2 the tripods' stances do not overlap and
-    the robot flies between them (0.1425 of 0.35 s: ~18 % of the time in flight)."""
-    slow_angle_deg: float = 60.0
-    """Leg rotation during the slow swing [deg] (phi_s of eq. 20); 60 deg gives a 0.15 m
-    stride (eq. 20: 0.151 m)."""
-    offset_deg: float = -10.0
-    """Leg angle at the middle of the slow swing [deg], 0 = straight down, negative = the leg
-    reaching forward."""
-    kp: float = 100.0
-    """Proportional gain [V/rad]."""
-    kd: float = 3.0
-    """Derivative gain [V s/rad]."""
+    period: float = setting(
+        0.35, "Time of one full leg revolution; a stride (tripod vertical to the other tripod "
+        "vertical) is half of it.", unit="s", lo=0.0, lo_open=True)
+    slow_duration: float = setting(
+        0.1425, "Duration of the slow swing; below period/2 the tripods' stances do not overlap "
+        "and the robot flies between them (0.1425 of 0.35 s: ~18 % of the time in flight).",
+        unit="s", lo=0.0, lo_open=True)
+    slow_angle_deg: float = setting(
+        60.0, "Leg rotation during the slow swing (phi_s of eq. 20); 60 deg gives a 0.16 m "
+        "stride on the robot (eq. 20: 0.151 m).", unit="deg", lo=0.0, hi=360.0, lo_open=True,
+        hi_open=True)
+    offset_deg: float = setting(
+        -10.0, "Leg angle at the middle of the slow swing, 0 = straight down, negative = the "
+        "leg reaching forward.", unit="deg", lo=-90.0, hi=90.0)
+    kp: float = setting(100.0, "Proportional gain.", unit="V/rad", lo=0.0, lo_open=True)
+    kd: float = setting(3.0, "Derivative gain.", unit="V s/rad", lo=0.0)
 
     def __post_init__(self) -> None:
-        for name in ("period", "slow_duration", "slow_angle_deg", "kp"):
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and v > 0 and math.isfinite(v)):
-                raise HexleapError(f"[gait] {name} = {v!r} must be a positive number")
-        if self.kd < 0:
-            raise HexleapError(f"[gait] kd = {self.kd!r} must be >= 0")
+        check_fields(self, "gait")
         if not self.slow_duration < self.period:
             raise HexleapError(f"[gait] slow_duration = {self.slow_duration} s must be shorter "
                                f"than the period ({self.period} s)")
-        if not self.slow_angle_deg < 360.0:
-            raise HexleapError(f"[gait] slow_angle_deg = {self.slow_angle_deg} must be < 360")
-        if abs(self.offset_deg) > 90.0:
-            raise HexleapError(f"[gait] offset_deg = {self.offset_deg} must be within +-90")
 
     @property
     def slow_angle(self) -> float:
@@ -106,7 +98,7 @@ class TripodClock:
         """At lift-off: where and when the next slow swing starts."""
         g = self.gait
         phi_next = self.next_phi[0] if self.next_phi else self.phi
-        lift_t, lift_a = self.t0 + self.ts, self.a0 + self.phi
+        lift_t = self.t0 + self.ts
         t1 = self.t0 + g.period
         if self.align_to is not None:
             other = self.align_to
@@ -146,10 +138,6 @@ class TripodClock:
         lift_t, lift_a = self.t0 + self.ts, self.a0 + self.phi
         w = (self.a1 - lift_a) / (self.t1 - lift_t)
         return lift_a + w * (t - lift_t), w
-
-    @property
-    def in_slow_swing(self) -> bool:
-        return not self.planned
 
 
 class BuehlerClock:

@@ -22,12 +22,12 @@ All lengths are in metres, angles in degrees, frequencies in Hz. Every bad argum
 from __future__ import annotations
 
 import math
-import operator
 from dataclasses import dataclass
 from typing import Sequence
 
 import numpy as np
 
+from hexleap.config_tables import check_number
 from hexleap.errors import HexleapError
 
 __all__ = [
@@ -53,49 +53,24 @@ still be inside a 0.17 m limit, and rem(0.3, 0.1) = 0.0999... must count as a wh
 
 def _number(name: str, value: object) -> float:
     """``value`` as a finite float, or a HexleapError naming ``name``."""
-    if isinstance(value, bool):  # bool is an int subclass; True metres is a caller's bug
-        raise HexleapError(f"{name} must be a number, got {value!r}")
-    try:
-        x = float(value)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
-        raise HexleapError(f"{name} must be a number, got {value!r}") from None
-    if not math.isfinite(x):
-        raise HexleapError(f"{name} must be finite, got {value!r}")
-    return x
+    return float(check_number(name, value))
 
 
 def _positive(name: str, value: object, unit: str = "m") -> float:
-    x = _number(name, value)
-    if x <= 0.0:
-        raise HexleapError(f"{name} must be positive, got {x!r} {unit}")
-    return x
+    return float(check_number(name, value, lo=0.0, lo_open=True, unit=unit))
 
 
 def _non_negative(name: str, value: object, unit: str = "m") -> float:
-    x = _number(name, value)
-    if x < 0.0:
-        raise HexleapError(f"{name} must be non-negative, got {x!r} {unit}")
-    return x
+    return float(check_number(name, value, lo=0.0, unit=unit))
 
 
 def _fraction(name: str, value: object) -> float:
     """A per-stride change fraction p_i or p_d: strictly between 0 and 1."""
-    x = _number(name, value)
-    if not 0.0 < x < 1.0:
-        raise HexleapError(f"{name} must be a fraction in (0, 1), got {x!r}")
-    return x
+    return float(check_number(name, value, lo=0.0, hi=1.0, lo_open=True, hi_open=True))
 
 
 def _stride_count(name: str, value: object) -> int:
-    if isinstance(value, bool):
-        raise HexleapError(f"{name} must be a positive integer, got {value!r}")
-    try:
-        n = operator.index(value)  # type: ignore[arg-type]  # ints, numpy ints; not 2.5
-    except TypeError:
-        raise HexleapError(f"{name} must be a positive integer, got {value!r}") from None
-    if n < 1:
-        raise HexleapError(f"{name} must be a positive integer, got {n!r}")
-    return n
+    return int(check_number(name, value, lo=1, integer=True))
 
 
 # --------------------------------------------------------------------------- eqs. (15)-(18)

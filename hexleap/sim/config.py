@@ -22,25 +22,28 @@ from hexleap.control.buehler_clock import GaitParams
 from hexleap.errors import HexleapError
 from hexleap.files import read_toml
 from hexleap.params import RobotParams, default_params, load_params
-from hexleap.robot.config import ModelConfig, _from_table
+from hexleap.config_tables import check_fields, from_table, setting
+from hexleap.robot.config import ModelConfig
+
+
+MAX_DURATION_S = 600.0
+"""Longest run [s]: 10 simulated minutes (about 3 wall-clock minutes on one core, a 70 MB
+trajectory). A longer run is a typo, not an experiment."""
 
 
 @dataclass(frozen=True)
 class RunSettings:
-    duration: float = 10.0
-    """Simulated time [s]."""
-    seed: int = 0
-    """Seeds the initial perturbation (same config and seed: identical trajectory)."""
-    initial_noise: float = 0.0
-    """Std of a random perturbation of the initial hip angles [rad] (0: none)."""
-    measure_after: float = 2.0
-    """Speed and stride are measured after this start-up transient [s]."""
+    duration: float = setting(10.0, "Simulated time.", unit="s", lo=0.0, lo_open=True,
+                              hi=MAX_DURATION_S)
+    seed: int = setting(0, "Seeds the initial perturbation (same config and seed: identical "
+                        "trajectory).", lo=0)
+    initial_noise: float = setting(0.0, "Std of a random perturbation of the initial hip "
+                                   "angles (0: none).", unit="rad", lo=0.0)
+    measure_after: float = setting(2.0, "Speed and stride are measured after this start-up "
+                                   "transient.", unit="s", lo=0.0)
 
     def __post_init__(self) -> None:
-        if not self.duration > 0:
-            raise HexleapError(f"[run] duration = {self.duration!r} must be positive")
-        if self.initial_noise < 0 or self.measure_after < 0:
-            raise HexleapError("[run] initial_noise and measure_after must be >= 0")
+        check_fields(self, "run")
 
 
 @dataclass(frozen=True)
@@ -67,14 +70,14 @@ def config_from_dict(data: Mapping[str, Any], base_dir: Path | None = None) -> E
             raise HexleapError(f"unknown section or key {key!r}; known: params, "
                                f"{', '.join(_SECTIONS)}")
     params = default_params()
-    if data.get("params"):
+    if "params" in data:
         if not isinstance(data["params"], str):
             raise HexleapError(f"params = {data['params']!r} must be a path (a string)")
         path = Path(data["params"])
         if base_dir is not None and not path.is_absolute():
             path = base_dir / path
         params = load_params(path)
-    kwargs = {name: _from_table(cls, data.get(name, {}), name) for name, cls in _SECTIONS.items()}
+    kwargs = {name: from_table(cls, data.get(name), name) for name, cls in _SECTIONS.items()}
     return ExperimentConfig(params=params, **kwargs)
 
 

@@ -1,24 +1,25 @@
 """The ``hexleap`` command line.
 
 Each area of the package registers its own sub-commands (``register(subparsers)`` in its
-``commands.py``), so this file only wires them together and turns user errors into a one-line
-message with exit status 2.
+``commands.py``), so this file only wires them together, prints the usage when a command is
+incomplete, and turns user errors into a one-line message with exit status 2. An area whose
+module fails to import is an error, never a silently missing command.
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib
 import sys
 from typing import Sequence
 
 from hexleap.errors import HexleapError
 
 # (command name, module path, help) -- each module defines register(subparser_action)
-_AREAS = [
+AREAS = [
     ("model", "hexleap.model.commands", "the three-leg model: leaps, studies, calibration"),
     ("plan", "hexleap.planning.commands", "planning: stride regulation"),
     ("sim", "hexleap.sim.commands", "the MuJoCo robot: build models, run, benchmark"),
-    
 ]
 
 
@@ -29,21 +30,34 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 
-def build_parser() -> argparse.ArgumentParser:
-    import importlib
+def _usage(parser: argparse.ArgumentParser):
+    """A command without its sub-command: print that level's help (exit status 2)."""
+    def show(args: argparse.Namespace) -> int:
+        parser.print_help(sys.stderr)
+        return 2
+    return show
 
+
+def _complete_with_usage(parser: argparse.ArgumentParser) -> None:
+    """Everywhere a sub-command is required, print the usage instead of argparse's
+    "the following arguments are required: <dest>" (which names an internal variable)."""
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            action.required = False
+            parser.set_defaults(func=_usage(parser))
+            for child in action.choices.values():
+                _complete_with_usage(child)
+
+
+def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="hexleap", description="Model-based development of dynamic leaping in "
                      "RHex-style hexapod robots: the three-leg model, planning, the MuJoCo robot.")
-    sub = parser.add_subparsers(dest="area", required=True, parser_class=_Parser)
-    for name, module, help_text in _AREAS:
-        try:
-            mod = importlib.import_module(module)
-        except ModuleNotFoundError as exc:
-            if exc.name and exc.name.startswith("hexleap"):
-                continue  # an area not built yet
-            raise
-        area = sub.add_parser(name, help=help_text)
+    sub = parser.add_subparsers(dest="area", parser_class=_Parser, metavar="AREA")
+    for name, module, help_text in AREAS:
+        mod = importlib.import_module(module)  # an import error surfaces: no missing area
+        area = sub.add_parser(name, help=help_text, description=help_text)
         mod.register(area)
+    _complete_with_usage(parser)
     return parser
 
 

@@ -19,8 +19,8 @@
 
   <worldbody>
     <light name="sun" pos="0 0 3" dir="0 0 -1" directional="true"/>
-    <geom name="floor" size="0 0 0.05" type="plane" material="groundplane"
-      friction="1 0.005 0.0001" solref="0.001 1" solimp="0.95 0.99 0.001 0.5 2"/>
+    <!-- plain ground: the robot's geoms carry the contact model (priority 1, rhex.xml) -->
+    <geom name="floor" size="0 0 0.05" type="plane" material="groundplane"/>
     <camera name="overview" pos="1.2 -1.6 0.9" xyaxes="0.8 0.6 0 -0.25 0.33 0.91"/>
   </worldbody>
 </mujoco>

@@ -11,14 +11,14 @@ import argparse
 import json
 from dataclasses import asdict
 
+from hexleap.planning.stride_map_file import robot_stride_map
 from hexleap.planning.stride_regulator import PAPER_STRIDE_MAP, StrideMap, plan_stride
 
 
 def _stride_map(name: str) -> StrideMap:
     if name == "robot":
-        # the measured map is cached data; reading it runs no simulation
-        from hexleap.sim.stride_map import measured_stride_map
-        return measured_stride_map()
+        # the measured map is data (hexleap/data/robot_stride_map.toml): no simulation
+        return robot_stride_map()
     return PAPER_STRIDE_MAP
 
 

@@ -43,6 +43,11 @@ __all__ = [
     "strides_needed",
 ]
 
+MAX_LEAD_STRIDES = 1000
+"""Most ordinary strides a plan may run before regulation. Regulation starts from a range
+reading (the paper's IR sensor sees 1-5.5 m, a few dozen strides); 1000 strides is 125 m at the
+paper's 0.125 m stride, so a larger count is a unit error, not a plan."""
+
 _REL_TOL = 1e-9
 """Relative tolerance for float round-off: 1/(0.25+0.25) must be 2 strides, 0.125*1.36 must
 still be inside a 0.17 m limit, and rem(0.3, 0.1) = 0.0999... must count as a whole stride."""
@@ -357,6 +362,11 @@ def plan_stride(
         raise HexleapError(
             f"d_m - d_j = {span!r} m is shorter than n_s d_s = {n_s * d_s!r} m "
             f"(n_s = {n_s}): too close to regulate; start at d_m >= {d_j + n_s * d_s!r} m")
+    if whole - n_s > MAX_LEAD_STRIDES:
+        raise HexleapError(
+            f"d_m - d_j = {span!r} m is {span / d_s:.3g} strides of d_s = {d_s!r} m: a plan "
+            f"runs at most {MAX_LEAD_STRIDES} ordinary strides before regulating (start "
+            f"within d_m <= {d_j + (MAX_LEAD_STRIDES + n_s + 1) * d_s:.6g} m)")
     stride, count, increase = adjusted_stride(d_d, d_s, n_s, p_inc, p_dec)
     angle = stride_map.angle_deg(stride)
     return StridePlan(

@@ -11,6 +11,8 @@ from __future__ import annotations
 MODEL_NAME = "rhex"
 ROBOT_XML = "rhex.xml"
 SCENE_XML = "scene.xml"
+ASSETS_DIR = "assets"
+"""Mesh files, relative to the model files (MJCF ``meshdir``)."""
 
 LEGS = ("front_left", "middle_left", "hind_left", "front_right", "middle_right", "hind_right")
 TRIPOD_A = ("front_left", "middle_right", "hind_left")
@@ -60,6 +62,12 @@ IMU_SITE = "imu"
 IMU_QUAT = "imu_quat"
 IMU_GYRO = "imu_gyro"
 IMU_ACCEL = "imu_accel"
+COM_POS_SENSOR = "com_pos"
+"""subtreecom of the chassis: the whole robot's centre of mass (world frame)."""
+COM_VEL_SENSOR = "com_vel"
+"""subtreelinvel of the chassis: the whole robot's COM velocity (world frame)."""
+HOME_KEY = "home"
+"""Keyframe: standing, legs straight down, toes on the floor, motors at 0 V."""
 
 
 def marker_sensor(marker: str) -> str:

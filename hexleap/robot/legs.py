@@ -119,15 +119,12 @@ class LegShape:
         n = np.array([x, 0.0, z + self.hip_to_centre])
         return n / np.linalg.norm(n)
 
-    def origin(self, piece: RimPiece) -> tuple[float, float]:
-        return piece.origin
-
     # -- mesh ------------------------------------------------------------------------------
     def mesh(self, piece: RimPiece) -> tuple[np.ndarray, np.ndarray]:
         """Closed ring-sector mesh of the piece, in its frame: (vertices (n,3), faces (m,3))."""
         n = max(2, math.ceil(piece.span / _MESH_STEP_RAD))
         th = np.linspace(piece.theta_lo, piece.theta_hi, n + 1)
-        ox, oz = self.origin(piece)
+        ox, oz = piece.origin
         r_out, r_in, hw = self.radius, self.radius - self.thickness, self.width / 2
         verts = []
         for t in th:
@@ -181,7 +178,7 @@ class LegShape:
         rho = r_in + self.thickness * (np.arange(n_r) + 0.5) / n_r
         T, R = np.meshgrid(th, rho, indexing="ij")
         w = R / R.sum()  # area element rho drho dtheta, uniform grid
-        ox, oz = self.origin(piece)
+        ox, oz = piece.origin
         px = np.array([[self.rim_point(float(t), float(r))[0] for r in rho] for t in th])
         pz = np.array([[self.rim_point(float(t), float(r))[1] for r in rho] for t in th])
         x, z = px - ox, pz - oz
@@ -208,7 +205,7 @@ def leg_mass_props_at_hip(shape: LegShape, pieces: list[RimPiece]) -> tuple[floa
     first = np.zeros(3)
     second = np.zeros((3, 3))
     for pc, mp in zip(pieces, shape.piece_mass_props(pieces)):
-        ox, oz = shape.origin(pc)
+        ox, oz = pc.origin
         c = np.array(mp.com) + np.array([ox, 0.0, oz])
         ixx, iyy, izz, ixy, ixz, iyz = mp.fullinertia
         inertia = np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
@@ -218,3 +215,12 @@ def leg_mass_props_at_hip(shape: LegShape, pieces: list[RimPiece]) -> tuple[floa
     com = first / total
     about_com = second - total * (com @ com * np.eye(3) - np.outer(com, com))
     return total, com, about_com
+
+
+def mesh_obj(vertices: np.ndarray, faces: np.ndarray, comment: str) -> str:
+    """Wavefront OBJ text of a triangle mesh (vertices to 9 significant digits, 1-based
+    faces): the file format of ``models/assets/``."""
+    lines = [f"# {comment}"]
+    lines += [f"v {x:.9g} {y:.9g} {z:.9g}" for x, y, z in vertices]
+    lines += [f"f {a + 1} {b + 1} {c + 1}" for a, b, c in faces]
+    return "\n".join(lines) + "\n"

@@ -1,4 +1,4 @@
-"""The hip motor: a brushed DC motor with gearhead, the paper's eq. (8).
+"""The hip motor: a brushed DC motor with gearhead, the paper's eq. (8), with a current limit.
 
     tau = (V - k_b N_g omega) k_t N_g E_g / R,   |V| <= V_s
 
@@ -7,6 +7,14 @@ tau = N (K / R') (V - K N omega) in C every physics step, with ``gear`` = N. It 
 efficiency, so the robot uses K = k_b and an effective resistance R' = R k_b / (k_t E_g): then
 N K / R' = k_t N_g E_g / R and the back-EMF term is k_b N_g omega, which is eq. (8) exactly for
 any k_t, k_b and E_g. The supply limit is the actuator's ``ctrlrange`` = [-V_s, V_s].
+
+The motor driver limits the winding current to I_max (``[motor] current_limit``), so the
+output torque never exceeds k_t N_g E_g I_max in either direction (also when the leg is
+back-driven, where eq. (8) alone would give several times the stall torque). In MuJoCo that is
+the actuator's ``forcerange``, which clamps the actuator force *before* the gear (the motor
+side, verified against MuJoCo 4.0.1): forcerange = +-k_t E_g I_max, hence +-k_t E_g N_g I_max
+at the hip. With R' as above, the clamped actuator force K (V - K N omega) / R' is
+k_t E_g I, so the clamp is exactly the current clip.
 """
 
 from __future__ import annotations
@@ -23,9 +31,23 @@ def dcmotor_constants(p: RobotParams) -> tuple[float, float]:
     return k, m.resistance * k / (m.torque_constant * m.gear_efficiency)
 
 
+def force_limit(p: RobotParams) -> float:
+    """The dcmotor actuator's ``forcerange`` bound [N m, motor side]: k_t E_g I_max."""
+    m = p.motor
+    return m.torque_constant * m.gear_efficiency * m.current_limit
+
+
+def hip_torque_limit(p: RobotParams) -> float:
+    """Largest hip torque the driver allows [N m]: k_t E_g N_g I_max."""
+    return force_limit(p) * p.motor.gear_ratio
+
+
 def eq8_torque(p: RobotParams, voltage, speed):
-    """Eq. (8): output torque [N m] for terminal voltage [V] (clipped to the supply) and
-    output-shaft speed [rad/s]."""
+    """Eq. (8) with the driver's current clip: output torque [N m] for terminal voltage [V]
+    (clipped to the supply) and output-shaft speed [rad/s]:
+    tau = k_t N_g E_g clip((V - k_b N_g omega) / R, -I_max, I_max)."""
     m = p.motor
     v = np.clip(voltage, -m.voltage, m.voltage)
-    return (v - m.back_emf_constant * m.gear_ratio * np.asarray(speed)) * p.motor_torque_gain
+    current = (v - m.back_emf_constant * m.gear_ratio * np.asarray(speed)) / m.resistance
+    current = np.clip(current, -m.current_limit, m.current_limit)
+    return current * m.resistance * p.motor_torque_gain

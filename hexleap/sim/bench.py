@@ -9,8 +9,10 @@ per control period (``mj_step(m, d, substeps)``) is shown as the ceiling.
 
 from __future__ import annotations
 
+import os
+import platform
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
@@ -25,19 +27,38 @@ class BenchResult:
     closed_loop_steps_per_s: float
     bare_steps_per_s: float
     c_loop_steps_per_s: float
+    machine: str = field(default_factory=lambda: machine_description())
+    """The CPU and core count the figures come from."""
 
     @property
     def ratio(self) -> float:
         return self.closed_loop_steps_per_s / self.bare_steps_per_s
 
     def report(self) -> str:
-        return (f"physics steps per loop:        {self.physics_steps}\n"
+        return (f"machine:                       {self.machine}\n"
+                f"physics steps per loop:        {self.physics_steps}\n"
                 f"closed loop (500 Hz control):  {self.closed_loop_steps_per_s:10.0f} steps/s\n"
                 f"bare mj_step loop (Python):    {self.bare_steps_per_s:10.0f} steps/s\n"
                 f"mj_step(m, d, nstep) replay:   {self.c_loop_steps_per_s:10.0f} steps/s\n"
                 f"ratio closed / bare:           {self.ratio:10.3f}   (target >= 0.7)\n"
                 f"ratio closed / C ceiling:      "
                 f"{self.closed_loop_steps_per_s / self.c_loop_steps_per_s:10.3f}")
+
+
+def machine_description() -> str:
+    """CPU model and core count, e.g. 'Intel(R) Xeon(R) CPU @ 2.00GHz, 2 cores' (Linux reads
+    /proc/cpuinfo; elsewhere platform.processor())."""
+    name = ""
+    try:
+        with open("/proc/cpuinfo") as fh:
+            for line in fh:
+                if line.lower().startswith("model name"):
+                    name = line.split(":", 1)[1].strip()
+                    break
+    except OSError:
+        pass
+    name = name or platform.processor() or platform.machine() or "unknown CPU"
+    return f"{name}, {os.cpu_count() or '?'} cores"
 
 
 def bench(config: ExperimentConfig, seconds: float = 2.0) -> BenchResult:

@@ -1,4 +1,7 @@
-"""``hexleap sim ...`` sub-commands: build the MJCF, run, benchmark, calibrate, stride map."""
+"""``hexleap sim ...`` sub-commands: build the MJCF, run, benchmark, calibrate, stride map.
+
+Every output path is checked before any simulation starts, and every number is checked with
+:func:`hexleap.config_tables.check_number` (a one-line error naming the flag and value)."""
 
 from __future__ import annotations
 
@@ -6,50 +9,54 @@ import argparse
 import json
 from pathlib import Path
 
-from hexleap.errors import HexleapError
+from hexleap.config_tables import check_number
+from hexleap.files import check_output_file
 
-_MODELS_DIR = Path(__file__).resolve().parents[2] / "models"
+DEFAULT_MODELS_DIR = Path("models")
+"""``build-models`` writes here, relative to the current directory, unless given ``--out``."""
+MAX_BENCH_SECONDS = 60.0
+"""Longest simulated time per benchmark loop [s]."""
+MAX_STRIDE_MAP_SECONDS = 60.0
+"""Longest run per slow-swing angle of ``stride-map`` [s] (19 angles)."""
 
 
 def _build_models(args: argparse.Namespace) -> int:
     from hexleap.params import load_params
     from hexleap.robot.build_models import write_models
 
-    out = Path(args.out) if args.out else _MODELS_DIR
+    out = Path(args.out) if args.out else DEFAULT_MODELS_DIR
     for path in write_models(load_params(args.params), out):
         print(f"wrote {path}")
     return 0
 
 
-def _positive(flag: str, value: float) -> None:
-    if not 0 < value < float("inf"):
-        raise HexleapError(f"{flag} {value} must be a positive number")
-
-
 def _run(args: argparse.Namespace) -> int:
-    from hexleap.sim.config import load_config
+    from hexleap.sim.config import MAX_DURATION_S, load_config
     from hexleap.sim.simulation import run_trial
 
     config = load_config(args.config)
     if args.duration is not None:
-        _positive("--duration", args.duration)
+        check_number("--duration", args.duration, lo=0.0, lo_open=True, hi=MAX_DURATION_S,
+                     unit="s")
     result = run_trial(config, args.duration)
     if args.json:
-        d = result.to_dict()
-        d.pop("extra", None)
-        print(json.dumps(d))
+        print(json.dumps(result.to_dict()))
     else:
+        def num(x, fmt, unit=""):
+            return "not measured" if x is None else f"{x:{fmt}}{unit}"
         print(f"leg variant:        {result.leg_variant} (timestep {result.timestep} s)")
         print(f"duration:           {result.duration:.3f} s")
-        print(f"forward speed:      {result.forward_speed:.3f} m/s")
-        print(f"stride length:      {result.stride_length:.4f} m "
+        print(f"forward speed:      {num(result.forward_speed, '.3f', ' m/s')}")
+        print(f"stride length:      {num(result.stride_length, '.4f', ' m')} "
               f"(half period {result.stride_period:.3f} s)")
         print(f"min upright:        {result.min_upright:.4f}")
-        print(f"pitch range:        {result.pitch_range_deg:.2f} deg")
-        print(f"flight fraction:    {result.flight_fraction:.3f} "
-              f"(strides with flight {result.strides_with_flight:.2f})")
+        print(f"pitch range:        {num(result.pitch_range_deg, '.2f', ' deg')}")
+        print(f"flight fraction:    {num(result.flight_fraction, '.3f')} "
+              f"(strides with flight {num(result.strides_with_flight, '.2f')})")
         print(f"max penetration:    {1000 * result.max_penetration:.2f} mm")
         print(f"warnings:           {', '.join(result.warnings) or 'none'}")
+        if result.note:
+            print(f"note:               {result.note}")
         if result.failed:
             print(f"FAILED: {result.error}")
     return 1 if result.failed else 0
@@ -59,43 +66,58 @@ def _bench(args: argparse.Namespace) -> int:
     from hexleap.sim.bench import bench
     from hexleap.sim.config import load_config
 
-    _positive("--seconds", args.seconds)
+    check_number("--seconds", args.seconds, lo=0.0, lo_open=True, hi=MAX_BENCH_SECONDS, unit="s")
     print(bench(load_config(args.config), args.seconds).report())
     return 0
 
 
 def _calibrate_leg(args: argparse.Namespace) -> int:
     from hexleap.params import load_params
-    from hexleap.robot import calibration as cal
+    from hexleap.report.figures import plot_leg_calibration
+    from hexleap.report.tables import leg_calibration_table
     from hexleap.robot.config import ModelConfig
+    from hexleap.robot.flexure import FLEXURE_DATA_FILE, write_flexure_fit
+    from hexleap.sim.leg_fit import fit_flexible, flexure_fit
+    from hexleap.sim.plate_test import run_plate_test
 
+    write_to = None if args.write is None else Path(args.write or FLEXURE_DATA_FILE)
+    for path in (args.plot, write_to):
+        if path:
+            check_output_file(path)
     p = load_params(args.params)
-    config = ModelConfig(flex_segments=args.segments)
-    ratios, flex = cal.fit_flexible(p, config, verbose=True)
-    rslip = cal.run_plate_test(p, "rslip")
+    config = ModelConfig(flex_segments=check_number("--segments", args.segments, lo=5,
+                                                    integer=True))
+    ratios, flex = fit_flexible(p, config, verbose=True)
+    rslip = run_plate_test(p, "rslip")
     tests = {"rslip": rslip, "flexible": flex}
-    print(cal.calibration_table(tests))
+    print(leg_calibration_table(tests))
     print(f"flexible k_i / K_t = {[round(float(r), 3) for r in ratios]}")
     for name, t in tests.items():
         print(f"{name}: rms {100 * t.rms_error_on_rim:.1f} %, max "
               f"{100 * t.max_error_on_rim:.1f} % (model contact on the rim)")
     if args.plot:
-        cal.plot_calibration(tests, args.plot)
+        plot_leg_calibration(tests, args.plot)
         print(f"wrote {args.plot}")
-    if args.write:
-        path = Path(cal.__file__).with_name("flex_calibration.py")
-        cal.write_cache(path, p, config, ratios, flex)
-        print(f"wrote {path}")
+    if write_to is not None:
+        write_flexure_fit(write_to, flexure_fit(p, config, ratios, flex))
+        print(f"wrote {write_to}")
     return 0
 
 
 def _stride_map(args: argparse.Namespace) -> int:
+    from hexleap.planning.stride_map_file import ROBOT_STRIDE_MAP_FILE
     from hexleap.planning.stride_regulator import PAPER_STRIDE_MAP as paper
+    from hexleap.report.figures import plot_stride_map
     from hexleap.sim import stride_map as sm
     from hexleap.sim.config import load_config
 
+    write_to = None if args.write is None else Path(args.write or ROBOT_STRIDE_MAP_FILE)
+    for path in (args.plot, write_to):
+        if path:
+            check_output_file(path)
     config = load_config(args.config)
-    _positive("--duration", args.duration)
+    check_number("--duration", args.duration, lo=0.0, lo_open=True, hi=MAX_STRIDE_MAP_SECONDS,
+                 unit="s")
     meas = sm.measure_stride_map(config, duration=args.duration)
     print("| slow-swing angle [deg] | stride [m] | speed [m/s] | paper eq. (20) [m] | fitted |")
     print("|---|---|---|---|---|")
@@ -106,12 +128,11 @@ def _stride_map(args: argparse.Namespace) -> int:
           f"  (R^2 {meas.r_squared:.4f}); paper: {100 * paper.slope_m_per_deg:.3f} phi_s + "
           f"{100 * paper.offset_m:.3f}")
     if args.plot:
-        sm.plot_stride_map(meas, args.plot)
+        plot_stride_map(meas, args.plot, sm.VALID_RANGE)
         print(f"wrote {args.plot}")
-    if args.write:
-        path = Path(sm.__file__).with_name("stride_map_data.py")
-        sm.write_data(path, meas, config)
-        print(f"wrote {path}")
+    if write_to is not None:
+        sm.write_data(write_to, meas, config)
+        print(f"wrote {write_to}")
     return 0
 
 
@@ -119,10 +140,12 @@ def register(parser: argparse.ArgumentParser) -> None:
     """Add the ``sim`` area's sub-commands to ``parser`` (called by :mod:`hexleap.cli`)."""
     sub = parser.add_subparsers(dest="sim_cmd", required=True)
 
-    p = sub.add_parser("build-models", help="regenerate models/rhex.xml and models/scene.xml",
-                       description="Write the MJCF robot and scene from the parameter set.")
+    p = sub.add_parser("build-models", help="regenerate the MJCF robot, scene and meshes",
+                       description="Write rhex.xml, scene.xml and assets/*.obj from the "
+                       "parameter set.")
     p.add_argument("--params", metavar="FILE", help="robot parameter TOML (default: package)")
-    p.add_argument("--out", metavar="DIR", help="output directory (default: models/)")
+    p.add_argument("--out", metavar="DIR",
+                   help="output directory (default: models/ in the current directory)")
     p.set_defaults(func=_build_models)
 
     p = sub.add_parser("run", help="run the robot (Buehler-clock running) and measure it",
@@ -145,8 +168,9 @@ def register(parser: argparse.ArgumentParser) -> None:
     p.add_argument("--params", metavar="FILE")
     p.add_argument("--segments", type=int, default=6, help="rim pieces of the flexible leg")
     p.add_argument("--plot", metavar="PNG", help="write the force-deflection plot")
-    p.add_argument("--write", action="store_true",
-                   help="update hexleap/robot/flex_calibration.py")
+    p.add_argument("--write", nargs="?", const="", metavar="TOML",
+                   help="write the fitted ratios (default: the package's "
+                        "hexleap/data/flexure_stiffness.toml)")
     p.set_defaults(func=_calibrate_leg)
 
     p = sub.add_parser("stride-map", help="measure stride vs slow-swing angle (eq. 20)",
@@ -154,5 +178,7 @@ def register(parser: argparse.ArgumentParser) -> None:
     p.add_argument("config", metavar="CONFIG", nargs="?")
     p.add_argument("--duration", type=float, default=8.0, help="seconds per run")
     p.add_argument("--plot", metavar="PNG")
-    p.add_argument("--write", action="store_true", help="update hexleap/sim/stride_map_data.py")
+    p.add_argument("--write", nargs="?", const="", metavar="TOML",
+                   help="write the measured map (default: the package's "
+                        "hexleap/data/robot_stride_map.toml)")
     p.set_defaults(func=_stride_map)

@@ -1,21 +1,31 @@
-"""The closed-loop simulation of the robot: 500 Hz control, physics substeps, warning checks.
+"""The closed-loop simulation of the robot: 500 Hz control, physics substeps, warning checks,
+and named physics accessors.
 
-:class:`RobotSim` owns one compiled scene and its data. Every control step it reads the hip
-angles and speeds, asks the controller for six voltages, runs ``substeps`` physics steps in one
-``mujoco.mj_step`` call (C), and checks MuJoCo's warning counters. Any warning (bad qacc,
-bad qpos/qvel, contact or constraint buffer full, bad control) raises
-:class:`SimulationDiverged`: MuJoCo's auto-reset is disabled in the model, and the run never
-continues from a reset or diverged state. :func:`run_trial` turns that into a failed
+:class:`RobotSim` owns one compiled scene and its data. Every control step it asks the
+controller for six voltages, runs ``substeps`` physics steps in C, and checks MuJoCo's warning
+counters. Any warning (bad qacc, bad qpos/qvel, contact or constraint buffer full, bad control)
+raises :class:`SimulationDiverged`: MuJoCo's auto-reset is disabled in the model, and the run
+never continues from a reset or diverged state. :func:`run_trial` turns that into a failed
 :class:`RunResult` (a failed-trial record) instead of an exception.
 
+**Accessors** (the dm_control ``Physics`` way): controllers, measurements and tests read the
+robot through named methods -- :meth:`RobotSim.height`, :meth:`~RobotSim.pitch`,
+:meth:`~RobotSim.forward_speed`, :meth:`~RobotSim.hip_angles`, :meth:`~RobotSim.rangefinder`,
+... -- which read the model's named sensors (:mod:`hexleap.robot.constants`), never ``qpos``
+columns. A control step ends with ``mj_step1`` (dm_control's stepping: ``mj_step2``, then
+``substeps - 1`` full steps, then ``mj_step1``; the same trajectory as ``mj_step``), so the
+position and velocity sensors always describe the current state; the IMU accelerometer is
+that of the last physics step. Code that edits ``data`` directly must call
+:meth:`RobotSim.forward` before reading or stepping; the ``set_*`` methods do.
+
 All model lookups by name happen once in :class:`RobotIndex`; the per-step Python work is a
-few numpy operations on preallocated arrays.
+few numpy operations on preallocated arrays and views.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
 from typing import Callable
 
 import mujoco
@@ -26,8 +36,10 @@ from hexleap.errors import HexleapError
 from hexleap.robot import constants as C
 from hexleap.robot.builder import compile_scene
 from hexleap.sim.config import ExperimentConfig
+from hexleap.sim.mujoco_checks import WARNING_NAMES, active_warnings
 
-WARNING_NAMES = tuple(mujoco.mjtWarning(i).name for i in range(mujoco.mjtWarning.mjNWARNING))
+__all__ = ["RobotIndex", "RobotSim", "RunResult", "SimulationDiverged", "Trajectory",
+           "WARNING_NAMES", "measure", "pitch", "run_trial", "upright"]
 
 
 class SimulationDiverged(HexleapError):
@@ -37,6 +49,18 @@ class SimulationDiverged(HexleapError):
         super().__init__(message)
         self.warnings = warnings
         self.time = time
+
+
+def _sensor_block(m: mujoco.MjModel, names: list[str]) -> slice:
+    """The contiguous ``sensordata`` slice of the named sensors, in the given order."""
+    sensors = [m.sensor(n) for n in names]
+    start = int(sensors[0].adr[0])
+    at = start
+    for s in sensors:
+        if int(s.adr[0]) != at:
+            raise HexleapError(f"sensors {names} are not contiguous in the model")
+        at += int(s.dim[0])
+    return slice(start, at)
 
 
 @dataclass(frozen=True)
@@ -50,6 +74,21 @@ class RobotIndex:
     root_qpos: int
     root_dof: int
     floor: int
+    hip_angle: slice
+    """``sensordata`` slices, one per named sensor group (LEGS order where per leg)."""
+    hip_speed: slice
+    motor_torque: slice
+    imu_quat: slice
+    imu_gyro: slice
+    imu_accel: slice
+    markers: slice
+    ir_range: slice
+    com_pos: slice
+    com_vel: slice
+    robot_geoms: np.ndarray
+    """True for every geom of the robot (its bodies hang from the chassis)."""
+    gear: np.ndarray
+    """Each motor's gear ratio (actuator force -> hip torque)."""
 
     @classmethod
     def of(cls, m: mujoco.MjModel) -> "RobotIndex":
@@ -58,44 +97,70 @@ class RobotIndex:
         if not np.array_equal(motors, np.arange(len(C.LEGS))):
             raise HexleapError("the model's actuators are not the six hip motors in LEGS order")
         root = m.joint(C.ROOT_JOINT).id
-        return cls(np.array([m.jnt_qposadr[j] for j in joints]),
-                   np.array([m.jnt_dofadr[j] for j in joints]), motors,
-                   m.body(C.CHASSIS).id, int(m.jnt_qposadr[root]), int(m.jnt_dofadr[root]),
-                   m.geom(C.FLOOR).id)
+        chassis = m.body(C.CHASSIS).id
+        block = lambda names: _sensor_block(m, list(names))  # noqa: E731
+        return cls(
+            np.array([m.jnt_qposadr[j] for j in joints]),
+            np.array([m.jnt_dofadr[j] for j in joints]), motors, chassis,
+            int(m.jnt_qposadr[root]), int(m.jnt_dofadr[root]), m.geom(C.FLOOR).id,
+            block(C.hip_angle_sensor(leg) for leg in C.LEGS),
+            block(C.hip_speed_sensor(leg) for leg in C.LEGS),
+            block(C.motor_torque_sensor(leg) for leg in C.LEGS),
+            block([C.IMU_QUAT]), block([C.IMU_GYRO]), block([C.IMU_ACCEL]),
+            block(C.marker_sensor(s) for s in C.MARKERS), block([C.IR_SENSOR]),
+            block([C.COM_POS_SENSOR]), block([C.COM_VEL_SENSOR]),
+            m.body_rootid[m.geom_bodyid] == chassis,
+            m.actuator_gear[motors, 0].copy())
 
 
 @dataclass
 class Trajectory:
-    """Per control step records (arrays of length n)."""
+    """Per control step records (arrays of length n), filled from the accessors."""
 
     time: np.ndarray
-    root_qpos: np.ndarray  # (n, 7): chassis position and quaternion
+    root_qpos: np.ndarray  # (n, 7): chassis frame position (world) and quaternion (w first)
+    com: np.ndarray  # (n, 3): the whole robot's COM (world)
+    pitch: np.ndarray  # (n,) rad, positive = head down
+    upright: np.ndarray  # (n,) cosine between body up and world up
     hip_angle: np.ndarray  # (n, 6)
     voltage: np.ndarray  # (n, 6)
     n_contacts: np.ndarray  # (n,)
     max_penetration: np.ndarray  # (n,) deepest contact [m]
 
+    @classmethod
+    def empty(cls, n: int) -> "Trajectory":
+        return cls(np.zeros(n), np.zeros((n, 7)), np.zeros((n, 3)), np.zeros(n), np.zeros(n),
+                   np.zeros((n, 6)), np.zeros((n, 6)), np.zeros(n, dtype=int), np.zeros(n))
+
 
 @dataclass
 class RunResult:
-    """What a run measured (the ``--json`` record)."""
+    """What a run measured (the ``--json`` record).
 
-    forward_speed: float
-    stride_length: float
+    Speed, stride, flight, pitch range and height are measured over the window from
+    ``[run] measure_after`` to the end of the run; a window shorter than one gait period
+    measures nothing: those fields are None, ``measured`` is false and ``note`` says why.
+    """
+
+    forward_speed: float | None
+    stride_length: float | None
     min_upright: float
     duration: float
     warnings: list[str]
     failed: bool = False
     error: str = ""
     stride_period: float = 0.0
-    flight_fraction: float = 0.0
-    strides_with_flight: float = 0.0
+    flight_fraction: float | None = None
+    strides_with_flight: float | None = None
     max_penetration: float = 0.0
-    pitch_range_deg: float = 0.0
-    mean_height: float = 0.0
+    pitch_range_deg: float | None = None
+    mean_height: float | None = None
+    """Mean COM height [m] over the window."""
     leg_variant: str = ""
     timestep: float = 0.0
-    extra: dict = field(default_factory=dict)
+    measured: bool = False
+    measure_window_s: float = 0.0
+    note: str = ""
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -109,7 +174,7 @@ class RobotSim:
         p = config.params
         self.model = model if model is not None else compile_scene(p, config.model)
         self.data = mujoco.MjData(self.model)
-        self.index = RobotIndex.of(self.model)
+        self.index = ix = RobotIndex.of(self.model)
         dt = self.model.opt.timestep
         control_dt = 1.0 / p.electronics.control_rate
         self.substeps = max(1, round(control_dt / dt))
@@ -119,27 +184,55 @@ class RobotSim:
         self.control_dt = self.substeps * dt
         self.pd = PDVoltage(config.gait.kp, config.gait.kd, p.motor.voltage)
         self._warn = self.data.warning.number  # a live view of the warning counters
+        sd = self.data.sensordata  # live views: no lookups, no copies in the step loop
+        self._hip_q, self._hip_w = sd[ix.hip_angle], sd[ix.hip_speed]
+        self._quat, self._com, self._com_vel = sd[ix.imu_quat], sd[ix.com_pos], sd[ix.com_vel]
+        self._f6 = np.zeros(6)
+        self.trajectory = Trajectory.empty(0)
+        self.steps_done = 0
         self.reset()
 
     # -- state --------------------------------------------------------------------------------
+    def forward(self) -> None:
+        """Recompute everything derived from the state (after editing ``data`` directly)."""
+        mujoco.mj_forward(self.model, self.data)
+
     def reset(self, seed: int | None = None) -> None:
-        """Home pose with the legs at the clock's t = 0 reference, tripod A's toes just down."""
-        m, d, ix = self.model, self.data, self.index
+        """Home pose with the legs at the clock's t = 0 reference, the lowest toe 1 mm up."""
+        m, d = self.model, self.data
         seed = self.config.run.seed if seed is None else seed
-        mujoco.mj_resetDataKeyframe(m, d, m.key("home").id)
+        mujoco.mj_resetDataKeyframe(m, d, m.key(C.HOME_KEY).id)
         self.clock = BuehlerClock(self.config.gait)
         q_ref, _ = self.clock.reference(0.0)
         rng = np.random.default_rng(seed)
         noise = self.config.run.initial_noise
-        d.qpos[ix.hip_qpos] = q_ref + (rng.normal(0.0, noise, q_ref.shape) if noise else 0.0)
-        mujoco.mj_forward(m, d)
-        # drop the robot so that its lowest leg point is 1 mm above the floor
-        lowest = self._lowest_leg_point()
-        d.qpos[ix.root_qpos + 2] -= lowest - 0.001
-        mujoco.mj_forward(m, d)
+        self.set_hip_angles(q_ref + (rng.normal(0.0, noise, q_ref.shape) if noise else 0.0))
+        self.place_on_floor(0.001)
         self._q_ref = q_ref
 
-    def _lowest_leg_point(self) -> float:
+    def set_hip_angles(self, angles) -> None:
+        """Set the six hip angles [rad] (LEGS order) and recompute the state."""
+        self.data.qpos[self.index.hip_qpos] = angles
+        self.forward()
+
+    def set_root_height(self, z: float) -> None:
+        """Put the chassis frame (the middle hips' midpoint) at height ``z`` [m]."""
+        self.data.qpos[self.index.root_qpos + 2] = z
+        self.forward()
+
+    def set_root_pose(self, position, quat) -> None:
+        """Put the chassis frame at ``position`` [m] with orientation ``quat`` (w, x, y, z)."""
+        a = self.index.root_qpos
+        self.data.qpos[a:a + 3] = position
+        self.data.qpos[a + 3:a + 7] = np.asarray(quat, dtype=float) / np.linalg.norm(quat)
+        self.forward()
+
+    def place_on_floor(self, clearance: float = 0.0) -> None:
+        """Move the robot vertically so its lowest leg point is ``clearance`` [m] above z = 0."""
+        self.set_root_height(self.root_position()[2] - (self.lowest_leg_point() - clearance))
+
+    def lowest_leg_point(self) -> float:
+        """Height [m] of the lowest vertex of any leg mesh (world)."""
         m, d = self.model, self.data
         low = math.inf
         for g in range(m.ngeom):
@@ -154,9 +247,103 @@ class RobotSim:
     def time(self) -> float:
         return float(self.data.time)
 
+    # -- named physics accessors (world frame unless noted; copies, safe to keep) -------------
+    def com_position(self) -> np.ndarray:
+        """(x, y, z) [m] of the whole robot's centre of mass."""
+        return self._com.copy()
+
+    def com_velocity(self) -> np.ndarray:
+        """(vx, vy, vz) [m/s] of the whole robot's centre of mass."""
+        return self._com_vel.copy()
+
+    def height(self) -> float:
+        """COM height [m]."""
+        return float(self._com[2])
+
+    def forward_speed(self) -> float:
+        """COM velocity along world x [m/s]."""
+        return float(self._com_vel[0])
+
+    def vertical_speed(self) -> float:
+        """COM velocity along world z [m/s] (positive up)."""
+        return float(self._com_vel[2])
+
+    def root_position(self) -> np.ndarray:
+        """(x, y, z) [m] of the chassis frame: the middle hips' midpoint."""
+        return self.data.xpos[self.index.chassis].copy()
+
+    def body_quat(self) -> np.ndarray:
+        """Chassis orientation (w, x, y, z), from the IMU's frame-quaternion sensor."""
+        return self._quat.copy()
+
+    def pitch(self) -> float:
+        """Body pitch [rad] about +y, the paper's sign: positive = head down."""
+        return float(pitch(self._quat))
+
+    def pitch_rate(self) -> float:
+        """Pitch rate [rad/s]: the IMU gyro about the body's y axis (positive = pitching
+        head down)."""
+        return float(self.data.sensordata[self.index.imu_gyro][1])
+
+    def upright(self) -> float:
+        """Cosine between the body's up axis and world up (1 = level)."""
+        return float(upright(self._quat))
+
+    def hip_angles(self) -> np.ndarray:
+        """Six hip angles [rad], LEGS order (jointpos sensors; 0 = leg straight down)."""
+        return self._hip_q.copy()
+
+    def hip_speeds(self) -> np.ndarray:
+        """Six hip speeds [rad/s], LEGS order (jointvel sensors)."""
+        return self._hip_w.copy()
+
+    def motor_torques(self) -> np.ndarray:
+        """Six hip torques [N m], LEGS order: the actuatorfrc sensors (motor side) x gear,
+        i.e. eq. (8) with the current clip at the output shaft, of the last physics step."""
+        return self.data.sensordata[self.index.motor_torque] * self.index.gear
+
+    def imu_gyro(self) -> np.ndarray:
+        """Angular velocity [rad/s] in the body frame (x forward, y left, z up)."""
+        return self.data.sensordata[self.index.imu_gyro].copy()
+
+    def imu_accel(self) -> np.ndarray:
+        """Specific force [m/s^2] in the body frame (reads +9.81 z at rest), last step."""
+        return self.data.sensordata[self.index.imu_accel].copy()
+
+    def marker_positions(self) -> np.ndarray:
+        """(3, 3): world positions [m] of the three motion-capture LEDs (C.MARKERS order)."""
+        return self.data.sensordata[self.index.markers].reshape(3, 3).copy()
+
+    def rangefinder(self) -> float:
+        """Raw geometric distance [m] along the IR sensor's ray, as MuJoCo returns it: -1 when
+        the ray hits nothing (no sensor range limit, no noise: a sensor model adds those)."""
+        return float(self.data.sensordata[self.index.ir_range][0])
+
+    def contact_force_on(self, geom: int | str) -> np.ndarray:
+        """Total contact force [N] (world frame) that ``geom`` (id or name, e.g. a floor patch)
+        receives from the robot's geoms (``mj_contactForce`` summed over its contacts)."""
+        m, d, ix = self.model, self.data, self.index
+        g = m.geom(geom).id if isinstance(geom, str) else int(geom)
+        total = np.zeros(3)
+        f6 = self._f6
+        for k in range(d.ncon):
+            con = d.contact[k]
+            g1, g2 = con.geom1, con.geom2
+            if g not in (g1, g2) or not (ix.robot_geoms[g1] or ix.robot_geoms[g2]):
+                continue
+            mujoco.mj_contactForce(m, d, k, f6)
+            # the contact frame's rows are world axes; f6 is the force geom1 exerts on geom2
+            f = con.frame.reshape(3, 3).T @ f6[:3]
+            total += f if g == g2 else -f
+        return total
+
+    def ground_reaction(self) -> np.ndarray:
+        """Total force [N] (world) the floor exerts on the robot (about +m g z standing)."""
+        return -self.contact_force_on(self.index.floor)
+
     def check_warnings(self) -> None:
         if self._warn.any():
-            names = [WARNING_NAMES[i] for i in np.flatnonzero(self._warn)]
+            names = active_warnings(self.data)
             t = self.time
             raise SimulationDiverged(
                 f"MuJoCo warning {', '.join(names)} at t = {t:.4f} s: the simulation diverged "
@@ -166,13 +353,17 @@ class RobotSim:
     # -- one control step ---------------------------------------------------------------------
     def step(self, controller: Callable[["RobotSim"], np.ndarray] | None = None) -> None:
         """Set the six voltages (default: Buehler clock + PD) and advance one control period."""
-        d, ix = self.data, self.index
+        m, d = self.model, self.data
         if controller is None:
             q_ref, w_ref = self.clock.reference(d.time)
-            d.ctrl[:] = self.pd(q_ref, w_ref, d.qpos[ix.hip_qpos], d.qvel[ix.hip_dof])
+            d.ctrl[:] = self.pd(q_ref, w_ref, self._hip_q, self._hip_w)
         else:
             d.ctrl[:] = controller(self)
-        mujoco.mj_step(self.model, d, self.substeps)
+        # dm_control's stepping: the state ends consistent with its sensors (module docstring)
+        mujoco.mj_step2(m, d)
+        if self.substeps > 1:
+            mujoco.mj_step(m, d, self.substeps - 1)
+        mujoco.mj_step1(m, d)
         if self._warn.any():
             self.check_warnings()
 
@@ -181,22 +372,23 @@ class RobotSim:
         duration = self.config.run.duration if duration is None else duration
         n = int(round(duration / self.control_dt))
         d, ix = self.data, self.index
-        traj = Trajectory(np.zeros(n), np.zeros((n, 7)), np.zeros((n, 6)), np.zeros((n, 6)),
-                          np.zeros(n, dtype=int), np.zeros(n))
-        root = slice(ix.root_qpos, ix.root_qpos + 7)
-        hips = ix.hip_qpos
-        self.trajectory = traj
+        traj = self.trajectory = Trajectory.empty(n)
+        xpos = d.xpos[ix.chassis]
         for i in range(n):
             self.step()
             traj.time[i] = d.time
-            traj.root_qpos[i] = d.qpos[root]
-            traj.hip_angle[i] = d.qpos[hips]
+            traj.root_qpos[i, :3] = xpos
+            traj.root_qpos[i, 3:] = self._quat
+            traj.com[i] = self._com
+            traj.hip_angle[i] = self._hip_q
             traj.voltage[i] = d.ctrl
             nc = d.ncon
             traj.n_contacts[i] = nc
             if nc:
                 traj.max_penetration[i] = -d.contact.dist[:nc].min()
             self.steps_done = i + 1
+        traj.pitch[:] = pitch(traj.root_qpos[:, 3:])
+        traj.upright[:] = upright(traj.root_qpos[:, 3:])
         return traj
 
 
@@ -204,46 +396,57 @@ class RobotSim:
 
 
 def upright(quat: np.ndarray) -> np.ndarray:
-    """Cosine between the body's up axis and world up, for quaternions (n, 4) w-first."""
-    w, x, y, z = quat.T
+    """Cosine between the body's up axis and world up, for quaternions (..., 4) w-first."""
+    w, x, y, z = np.moveaxis(np.asarray(quat), -1, 0)
     return 1.0 - 2.0 * (x * x + y * y)
 
 
 def pitch(quat: np.ndarray) -> np.ndarray:
-    """Body pitch [rad] about +y (the paper's sign: positive = head down)."""
-    w, x, y, z = quat.T
+    """Body pitch [rad] about +y (the paper's sign: positive = head down), quaternions
+    (..., 4) w-first."""
+    w, x, y, z = np.moveaxis(np.asarray(quat), -1, 0)
     return np.arcsin(np.clip(2.0 * (w * y - z * x), -1.0, 1.0))
 
 
 def measure(traj: Trajectory, n: int, config: ExperimentConfig, sim: RobotSim) -> RunResult:
-    """Speed, stride, uprightness, flight and penetration over the first ``n`` records."""
+    """Speed, stride, uprightness, flight and penetration over the first ``n`` records.
+
+    Whole-run figures (min upright, max penetration) use all ``n`` records; the rest use the
+    window from ``measure_after`` to the last record, which must span one gait period."""
     t = traj.time[:n]
-    q = traj.root_qpos[:n]
-    up = upright(q[:, 3:7])
-    T = config.gait.period
-    stride_period = T / 2
-    steady = t >= min(config.run.measure_after, 0.5 * t[-1]) if n else t > 0
-    speed = stride = flight = with_flight = 0.0
-    if steady.sum() > 2:
-        ts, xs = t[steady], q[steady, 0]
-        speed = float((xs[-1] - xs[0]) / (ts[-1] - ts[0]))
-        stride = speed * stride_period
-        airborne = traj.n_contacts[:n][steady] == 0
-        flight = float(airborne.mean())
-        k = np.floor((ts - ts[0]) / stride_period).astype(int)
-        whole = k < k.max()
-        if whole.any():
-            per = np.bincount(k[whole], weights=airborne[whole].astype(float))
-            with_flight = float((per > 0).mean())
-    pen = traj.max_penetration[:n]
-    return RunResult(
-        forward_speed=speed, stride_length=stride,
-        min_upright=float(up.min()) if n else 1.0, duration=float(t[-1]) if n else 0.0,
-        warnings=[], stride_period=stride_period, flight_fraction=flight,
-        strides_with_flight=with_flight, max_penetration=float(pen.max()) if n else 0.0,
-        pitch_range_deg=float(np.degrees(np.ptp(pitch(q[steady, 3:7])))) if steady.any() else 0,
-        mean_height=float(q[steady, 2].mean()) if steady.any() else 0.0,
-        leg_variant=config.model.leg_variant, timestep=sim.model.opt.timestep)
+    period = config.gait.period
+    stride_period = period / 2
+    end = float(t[-1]) if n else 0.0
+    start = config.run.measure_after
+    result = RunResult(
+        forward_speed=None, stride_length=None,
+        min_upright=float(traj.upright[:n].min()) if n else 1.0, duration=end, warnings=[],
+        stride_period=stride_period,
+        max_penetration=float(traj.max_penetration[:n].max()) if n else 0.0,
+        leg_variant=config.model.leg_variant, timestep=sim.model.opt.timestep,
+        measure_window_s=max(0.0, end - start))
+    steady = t >= start
+    if end - start < period or steady.sum() < 3:
+        result.note = (f"not measured: the run ({end:.3g} s) ends before measure_after "
+                       f"({start:g} s) + one gait period ({period:g} s)")
+        return result
+    ts, com = t[steady], traj.com[:n][steady]
+    speed = float((com[-1, 0] - com[0, 0]) / (ts[-1] - ts[0]))
+    airborne = traj.n_contacts[:n][steady] == 0
+    k = np.floor((ts - ts[0]) / stride_period).astype(int)
+    whole = k < k.max()
+    with_flight = 0.0
+    if whole.any():
+        per = np.bincount(k[whole], weights=airborne[whole].astype(float))
+        with_flight = float((per > 0).mean())
+    result.forward_speed = speed
+    result.stride_length = speed * stride_period
+    result.flight_fraction = float(airborne.mean())
+    result.strides_with_flight = with_flight
+    result.pitch_range_deg = float(np.degrees(np.ptp(traj.pitch[:n][steady])))
+    result.mean_height = float(com[:, 2].mean())
+    result.measured = True
+    return result
 
 
 def run_trial(config: ExperimentConfig, duration: float | None = None) -> RunResult:
@@ -251,13 +454,14 @@ def run_trial(config: ExperimentConfig, duration: float | None = None) -> RunRes
     sim = RobotSim(config)
     try:
         traj = sim.run(duration)
-        n = len(traj.time)
-        result = measure(traj, n, config, sim)
+        result = measure(traj, len(traj.time), config, sim)
     except SimulationDiverged as exc:
-        n = getattr(sim, "steps_done", 0)
-        result = measure(sim.trajectory, n, config, sim) if n > 2 else RunResult(
-            0.0, 0.0, 1.0, exc.time, [], leg_variant=config.model.leg_variant,
-            timestep=sim.model.opt.timestep)
+        n = sim.steps_done
+        traj = sim.trajectory
+        if n:  # the records up to the divergence (pitch, upright filled here)
+            traj.pitch[:n] = pitch(traj.root_qpos[:n, 3:])
+            traj.upright[:n] = upright(traj.root_qpos[:n, 3:])
+        result = measure(traj, n, config, sim)
         result.failed, result.error, result.warnings = True, str(exc), exc.warnings
         result.duration = exc.time
     return result

@@ -13,7 +13,7 @@ from hexleap.robot import constants as C
 from hexleap.robot.build_models import model_files
 from hexleap.robot.builder import compile_scene
 from hexleap.robot.config import ModelConfig
-from hexleap.robot.motor import eq8_torque
+from hexleap.robot.motor import eq8_torque, hip_torque_limit
 
 MODELS = Path(__file__).resolve().parents[2] / "models"
 P = default_params()
@@ -85,13 +85,14 @@ def test_sites_for_markers_and_rangefinder_point_forward(model):
     assert model.sensor(C.IR_SENSOR).type == mujoco.mjtSensor.mjSENS_RANGEFINDER
 
 
-def test_dc_motor_torque_is_eq8_over_a_grid_of_voltages_and_speeds():
+def test_dc_motor_torque_is_eq8_with_the_current_clip_over_a_grid_of_voltages_and_speeds():
     m = compile_scene(P, ModelConfig(leg_variant="rigid"))
     d = mujoco.MjData(m)
     dof = m.jnt_dofadr[m.joint(C.hip_joint("front_left")).id]
     volts = np.linspace(-30.0, 30.0, 13)  # beyond the 24 V supply: clipped
     speeds = np.linspace(-35.0, 35.0, 15)  # rad/s, past the no-load speed both ways
-    worst = 0.0
+    limit = hip_torque_limit(P)
+    worst, binds = 0.0, 0
     for v in volts:
         for w in speeds:
             mujoco.mj_resetData(m, d)
@@ -100,17 +101,59 @@ def test_dc_motor_torque_is_eq8_over_a_grid_of_voltages_and_speeds():
             mujoco.mj_forward(m, d)
             expected = eq8_torque(P, v, w)
             worst = max(worst, abs(d.qfrc_actuator[dof] - expected))
+            unclipped = (np.clip(v, -24, 24) - P.motor.back_emf_constant * P.motor.gear_ratio
+                         * w) * P.motor_torque_gain
+            binds += abs(unclipped) > limit
     # the MJCF stores 6 significant digits: agreement to 1e-5 of the stall torque
     assert worst < 1e-5 * P.stall_torque
-    # and the torque is not trivially small: stall torque at full voltage
+    # the grid reaches the driver's limit (back-driven legs against full voltage) ...
+    assert binds >= 10
+    # ... which is I_max through eq. (8)'s constants, and the torque is never above it
+    m_ = P.motor
+    assert limit == pytest.approx(m_.torque_constant * m_.gear_efficiency * m_.gear_ratio
+                                  * m_.current_limit)
+    assert abs(eq8_torque(P, 24.0, -35.0)) == pytest.approx(limit)
+    # below the limit it is plain eq. (8): stall torque at full voltage
+    assert P.stall_torque < limit
     assert eq8_torque(P, 24.0, 0.0) == pytest.approx(P.stall_torque)
 
 
 def test_checked_in_models_are_what_the_code_generates():
-    for name, text in model_files(P).items():
+    files = model_files(P)
+    assert any(name.startswith(f"{C.ASSETS_DIR}/") for name in files)
+    for name, text in files.items():
         path = MODELS / name
         assert path.exists(), f"{path} missing: run `hexleap sim build-models`"
         assert path.read_text() == text, f"{path} is stale: run `hexleap sim build-models`"
+    extra = {f"{C.ASSETS_DIR}/{f.name}" for f in (MODELS / C.ASSETS_DIR).iterdir()} - set(files)
+    assert not extra, f"stale files in models/: {sorted(extra)}"
+
+
+def test_robot_file_has_no_writer_noise_and_a_real_home_keyframe():
+    text = (MODELS / C.ROBOT_XML).read_text()
+    assert 'quat="1 0 0 0"' not in text and "vertex=" not in text  # meshes live in assets/
+    m = mujoco.MjModel.from_xml_path(str(MODELS / C.SCENE_XML))
+    key = m.key(C.HOME_KEY)
+    assert key.ctrl.shape == (m.nu,) and np.all(key.ctrl == 0)
+    d = mujoco.MjData(m)
+    mujoco.mj_resetDataKeyframe(m, d, key.id)
+    mujoco.mj_forward(m, d)
+    # standing: legs straight down, the toes on the floor (within the mesh sampling)
+    lowest = min(float((m.mesh_vert[m.mesh_vertadr[m.geom_dataid[g]]:
+                                    m.mesh_vertadr[m.geom_dataid[g]]
+                                    + m.mesh_vertnum[m.geom_dataid[g]]]
+                        @ d.geom_xmat[g].reshape(3, 3).T + d.geom_xpos[g])[:, 2].min())
+                 for g in range(m.ngeom) if m.geom_type[g] == mujoco.mjtGeom.mjGEOM_MESH)
+    assert abs(lowest) < 1e-4
+    assert np.all(d.qpos[[m.jnt_qposadr[m.joint(C.hip_joint(leg)).id] for leg in C.LEGS]] == 0)
+
+
+def test_robot_geoms_carry_the_contact_model_so_scene_geoms_need_not():
+    m = compile_scene(P)
+    floor = m.geom(C.FLOOR).id
+    robot = [g for g in range(m.ngeom) if m.geom_contype[g] and g != floor]
+    assert robot and all(m.geom_priority[g] > m.geom_priority[floor] for g in robot)
+    assert all(m.geom_friction[g, 0] == pytest.approx(P.ground.friction) for g in robot)
 
 
 def test_scene_file_opens_and_contains_the_robot():

@@ -11,6 +11,7 @@ import mujoco
 import numpy as np
 import pytest
 
+from hexleap.robot import constants as C
 from hexleap.robot.builder import compile_scene
 from hexleap.robot.config import ModelConfig
 from hexleap.params import default_params
@@ -39,16 +40,13 @@ def test_runs_ten_seconds_upright_at_rhex_speed_with_a_flight_phase_every_stride
 def test_standing_height_comes_out_of_the_leg_geometry():
     p = default_params()
     sim = RobotSim(ExperimentConfig())
-    d, ix = sim.data, sim.index
-    d.qpos[ix.hip_qpos] = 0.0
-    mujoco.mj_forward(sim.model, d)
-    d.qpos[2] -= sim._lowest_leg_point() - 0.001
-    hold = lambda s: np.clip(150 * -s.data.qpos[ix.hip_qpos] - 1.5 * s.data.qvel[ix.hip_dof],
-                             -24, 24)
+    sim.set_hip_angles(np.zeros(6))
+    sim.place_on_floor(0.001)
+    hold = lambda s: np.clip(150 * -s.hip_angles() - 1.5 * s.hip_speeds(), -24, 24)
     for _ in range(750):
         sim.step(hold)
     reach = p.leg.radius + p.hip_to_centre  # hip height of an unloaded vertical leg
-    hip = d.qpos[2]
+    hip = sim.root_position()[2]
     assert reach - 0.006 < hip < reach  # legs sag a few mm under the robot's weight
     top, bottom = hip + p.body.thickness / 2, hip - p.body.thickness / 2
     # paper: 0.14 m standing height, 0.082 m clearance; see docs/robot.md for the 1.1 cm gap
@@ -100,7 +98,7 @@ def test_scene_survives_random_voltages_without_any_warning(variant):
     # Menagerie-style: the scene under random controls must never warn
     m = compile_scene(default_params(), ModelConfig(leg_variant=variant))
     d = mujoco.MjData(m)
-    mujoco.mj_resetDataKeyframe(m, d, m.key("home").id)
+    mujoco.mj_resetDataKeyframe(m, d, m.key(C.HOME_KEY).id)
     rng = np.random.default_rng(0)
     n_hold = round(0.02 / m.opt.timestep)
     for _ in range(int(3.0 / 0.02)):

@@ -1,14 +1,16 @@
-"""The simulated robot's stride map (eq. 20) from the cached measurement."""
+"""The simulated robot's stride map (eq. 20) from its data file."""
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
+from hexleap.planning.stride_map_file import read_stride_map, read_stride_map_record
 from hexleap.planning.stride_regulator import StrideMap
-from hexleap.sim import stride_map_data as data
 from hexleap.sim.config import ExperimentConfig
 from hexleap.sim.simulation import run_trial
-from hexleap.sim.stride_map import fitted_angles, measured_stride_map
+from hexleap.sim.stride_map import (StrideMeasurement, fitted_angles, measured_stride_map,
+                                    write_data)
 
 
 def test_measured_map_is_a_planner_stride_map_over_the_valid_range():
@@ -33,14 +35,32 @@ def test_fit_uses_the_monotone_branch_in_the_valid_range_only():
     assert fitted_angles(angles, strides, ups).tolist() == [False] * 4 + [True] * 2 + [False] * 3
 
 
-def test_cache_was_measured_with_the_current_running_gait():
+def test_data_was_measured_with_the_current_running_gait():
+    rec = read_stride_map_record()
     g = ExperimentConfig().gait
-    assert data.GAIT == {"period": g.period, "slow_duration": g.slow_duration,
-                         "offset_deg": g.offset_deg, "kp": g.kp, "kd": g.kd}
-    assert data.R_SQUARED > 0.95 and data.SLOPE_M_PER_DEG > 0
+    assert rec["measured_with"] == {"leg_variant": "flexible", "period": g.period,
+                                    "slow_duration": g.slow_duration,
+                                    "offset_deg": g.offset_deg, "kp": g.kp, "kd": g.kd}
+    fit = rec["fit"]
+    assert fit["r_squared"] > 0.95 and fit["slope_m_per_deg"] > 0
+    # the fit is the affine fit of the measured points it says it used
+    m = rec["measurement"]
+    used = np.array(m["used"])
+    slope, offset = np.polyfit(np.array(m["angles_deg"])[used], np.array(m["strides_m"])[used], 1)
+    assert slope == pytest.approx(fit["slope_m_per_deg"], rel=1e-3)
+    assert offset == pytest.approx(fit["offset_m"], rel=1e-3)
 
 
-def test_a_fresh_run_agrees_with_the_cached_map():
+def test_a_written_measurement_reads_back_as_the_same_map(tmp_path):
+    angles = np.array([40.0, 50.0, 60.0])
+    meas = StrideMeasurement(angles, np.array([0.12, 0.14, 0.16]), np.array([0.7, 0.8, 0.9]),
+                             np.array([0.99] * 3), 0.002, 0.04, 1.0, np.array([True] * 3))
+    path = tmp_path / "map.toml"
+    write_data(path, meas, ExperimentConfig())
+    assert read_stride_map(path) == StrideMap(0.002, 0.04, (0.11, 0.17))
+
+
+def test_a_fresh_run_agrees_with_the_measured_map():
     sm = measured_stride_map()
     angle = sm.angle_deg(0.14)
     r = run_trial(ExperimentConfig().with_changes(gait={"slow_angle_deg": angle}), 6.0)

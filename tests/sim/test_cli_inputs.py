@@ -1,0 +1,82 @@
+"""Bad input on the robot, simulation and planning side: a one-line error (exit 2) or an
+honest result, never a traceback or a silent wrong answer."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+RUN_TOML = Path(__file__).resolve().parents[2] / "experiments" / "run.toml"
+
+
+def _hexleap(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "hexleap", *args], capture_output=True,
+                          text=True, cwd=cwd)
+
+
+def _one_line_error(out, *words):
+    assert out.returncode == 2, out.stderr
+    assert "Traceback" not in out.stderr
+    lines = out.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("hexleap"), out.stderr
+    for w in words:
+        assert w in lines[0], (w, lines[0])
+
+
+@pytest.mark.parametrize("args", [[], ["model"], ["sim"], ["plan"]])
+def test_a_command_without_its_subcommand_prints_the_usage(args):
+    out = _hexleap(*args)
+    assert out.returncode == 2
+    assert out.stderr.startswith("usage: hexleap") and "required" not in out.stderr
+    assert "Traceback" not in out.stderr
+
+
+def test_non_utf8_config_is_a_one_line_error(tmp_path):
+    bad = tmp_path / "latin1.toml"
+    bad.write_bytes("[gait]\n# pas d'\xe9lan\nkp = 100.0\n".encode("latin-1"))
+    _one_line_error(_hexleap("sim", "run", str(bad)), "not UTF-8", str(bad))
+
+
+@pytest.mark.parametrize("cmd", [["sim", "calibrate-leg"], ["sim", "stride-map"]])
+def test_unwritable_plot_is_refused_before_any_work(tmp_path, cmd):
+    blocker = tmp_path / "a_file"
+    blocker.write_text("")
+    t = time.perf_counter()
+    out = _hexleap(*cmd, "--plot", str(blocker / "plot.png"))
+    _one_line_error(out, "plot.png", "does not exist")
+    assert time.perf_counter() - t < 20  # no fit, no runs (those take a minute or more)
+
+
+@pytest.mark.parametrize("value", ["1e9", "601", "0", "-1", "nan"])
+def test_sim_run_duration_is_bounded(value):
+    _one_line_error(_hexleap("sim", "run", str(RUN_TOML), "--duration", value), "--duration",
+                    "600" if value != "nan" else "finite")
+
+
+def test_a_run_shorter_than_its_measuring_window_reports_no_speed():
+    out = _hexleap("sim", "run", str(RUN_TOML), "--duration", "0.01", "--json")
+    assert out.returncode == 0, out.stderr
+    rec = json.loads(out.stdout)
+    assert rec["failed"] is False and rec["measured"] is False
+    assert rec["forward_speed"] is None and rec["stride_length"] is None
+    assert "not measured" in rec["note"]
+
+
+def test_plan_stride_refuses_an_absurd_distance():
+    out = _hexleap("plan", "stride", "--d-m", "1e12", "--d-j", "0.3", "--d-s", "0.125",
+                   "--p-inc", "0.36", "--p-dec", "0.12")
+    _one_line_error(out, "at most 1000")
+
+
+def test_build_models_writes_where_it_is_told(tmp_path):
+    out = _hexleap("sim", "build-models", "--out", str(tmp_path / "m"))
+    assert out.returncode == 0, out.stderr
+    assert (tmp_path / "m" / "rhex.xml").exists() and any((tmp_path / "m" / "assets").glob("*.obj"))
+    # the default is models/ in the current directory, not next to the package's source
+    out = _hexleap("sim", "build-models", cwd=tmp_path)
+    assert out.returncode == 0 and (tmp_path / "models" / "scene.xml").exists()

@@ -3,5 +3,7 @@
 :mod:`hexleap.planning.stride_regulator` holds the stride-length regulation of eqs. (15)-(20):
 how many strides the regulation needs, the distance discrepancy to even out, the adjusted stride,
 the distance estimate from range readings and the stride-length / slow-swing-angle map.
+:mod:`hexleap.planning.stride_map_file` reads a measured stride map (the MuJoCo robot's ships as
+``hexleap/data/robot_stride_map.toml``): planning reads data and never imports the simulation.
 :mod:`hexleap.planning.commands` exposes it as ``hexleap plan stride``.
 """

@@ -80,3 +80,24 @@ def test_build_models_writes_where_it_is_told(tmp_path):
     # the default is models/ in the current directory, not next to the package's source
     out = _hexleap("sim", "build-models", cwd=tmp_path)
     assert out.returncode == 0 and (tmp_path / "models" / "scene.xml").exists()
+
+
+def test_an_area_that_fails_to_import_is_an_error_not_a_missing_command(monkeypatch):
+    from hexleap import cli
+    monkeypatch.setattr(cli, "AREAS", [*cli.AREAS, ("leap", "hexleap.no_such_area", "x")])
+    with pytest.raises(ModuleNotFoundError, match="hexleap.no_such_area"):
+        cli.build_parser()
+
+
+def test_bench_report_names_the_machine():
+    from hexleap.sim.bench import BenchResult, machine_description
+    desc = machine_description()
+    assert desc.endswith("cores") and desc.split(", ")[-1].split()[0].isdigit()
+    assert desc in BenchResult(8000, 1.0, 1.0, 1.0).report()
+
+
+def test_non_utf8_parameter_file_is_a_one_line_error(tmp_path):
+    bad = tmp_path / "params.toml"
+    bad.write_bytes("[body]\n# masse \xe0 vide\nmass = 6.2\n".encode("latin-1"))
+    _one_line_error(_hexleap("sim", "build-models", "--params", str(bad), "--out",
+                             str(tmp_path / "m")), "not UTF-8")

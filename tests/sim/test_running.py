@@ -125,3 +125,13 @@ def test_cli_rejects_a_bad_config(tmp_path):
     out = subprocess.run([sys.executable, "-m", "hexleap", "sim", "run", str(bad)],
                          capture_output=True, text=True)
     assert out.returncode == 2 and "slow_angel_deg" in out.stderr
+
+
+def test_docs_list_every_experiment_config_key_as_the_code_documents_it():
+    from hexleap.config_tables import describe
+    from hexleap.control import GaitParams
+    from hexleap.robot.config import ModelConfig
+    from hexleap.sim.config import RunSettings
+    doc = (Path(__file__).resolve().parents[2] / "docs" / "robot.md").read_text()
+    for cls, section in ((ModelConfig, "model"), (GaitParams, "gait"), (RunSettings, "run")):
+        assert describe(cls, section) in doc, f"docs/robot.md [{section}] table is stale"

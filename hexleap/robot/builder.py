@@ -1,10 +1,15 @@
 """MJCF of the RHex-style robot, built with ``mujoco.MjSpec`` from the one parameter set.
 
-``robot_spec(params, config)`` builds the robot; ``robot_xml`` / ``scene_xml`` are the two files
-checked in under ``models/`` (Menagerie layout: the scene includes the robot and adds floor,
-light and cameras). Element order in the files is MjSpec's fixed one (compiler, option,
-default, asset, worldbody, actuator, sensor, keyframe). Every body, joint, geom, site, actuator
-and sensor is named (:mod:`hexleap.robot.constants`).
+``robot_spec(params, config)`` builds the robot (its meshes in ``spec.assets``, so
+``spec.compile()`` works after a scene adds obstacles to it); ``robot_xml``, ``scene_xml`` and
+``mesh_files`` are the files checked in under ``models/`` (Menagerie layout: the scene includes
+the robot and adds a plain floor, light and cameras; meshes in ``assets/``). To compile a
+scene XML of your own that includes ``rhex.xml``, pass :func:`model_assets` as MuJoCo's asset
+dict, as :func:`compile_scene` does. Element order in the files is MjSpec's fixed one
+(compiler, option, default, asset, worldbody, actuator, sensor, keyframe). Every body, joint,
+geom, site, actuator and sensor is named (:mod:`hexleap.robot.constants`). The robot's geoms
+carry the contact model (priority 1, ``models/README.md``). The leg rig of the Fig. 9 test
+builds its legs with the same :func:`add_defaults` and :func:`add_leg_chain`.
 
 Frames: the chassis frame sits at the shell's geometric centre, which is also the middle hips'
 midpoint (hips at mid-thickness, at x = -l_h, 0, +l_h). The chassis' explicit inertial is

@@ -32,7 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hexleap.config_tables import check_fields, setting
+from hexleap.config_tables import check_fields, check_number, setting
 from hexleap.errors import HexleapError
 from hexleap.robot.constants import LEGS, TRIPOD_A, TRIPOD_B
 
@@ -189,9 +189,8 @@ class BuehlerClock:
         self.b.align_to, self.b.align_half = self.a, True
 
     def _check_angle(self, angle_deg: float) -> float:
-        if not (isinstance(angle_deg, (int, float)) and 0.0 < angle_deg < 360.0):
-            raise HexleapError(f"slow-swing angle {angle_deg!r} deg must be in (0, 360)")
-        return math.radians(angle_deg)
+        return math.radians(check_number("slow-swing angle", angle_deg, lo=0.0, hi=360.0,
+                                         lo_open=True, hi_open=True, unit="deg"))
 
     # -- per control step ---------------------------------------------------------------------
     def reference(self, t: float) -> tuple[np.ndarray, np.ndarray]:

@@ -5,6 +5,10 @@ is :meth:`RobotSim.step` (clock, PD, warning check, ``substeps`` physics steps p
 bare loop calls ``mujoco.mj_step(m, d)`` once per physics step from Python with fixed
 controls. The ratio closed/bare is the figure of merit (target >= 0.7); the rate of one C call
 per control period (``mj_step(m, d, substeps)``) is shown as the ceiling.
+
+The three loops run one after another, ``rounds`` times; rates and the ratio are the medians
+over the rounds, and the spread of the ratio is printed, so a machine shared with other jobs
+shows up as a wide spread instead of a wrong figure. The report names the CPU and core count.
 """
 
 from __future__ import annotations
@@ -29,18 +33,28 @@ class BenchResult:
     c_loop_steps_per_s: float
     machine: str = field(default_factory=lambda: machine_description())
     """The CPU and core count the figures come from."""
+    ratio_range: tuple[float, float] | None = None
+    """Smallest and largest closed/bare ratio over the rounds."""
+    rounds: int = 1
+    median_ratio: float | None = None
 
     @property
     def ratio(self) -> float:
+        """Median over the rounds of closed / bare."""
+        if self.median_ratio is not None:
+            return self.median_ratio
         return self.closed_loop_steps_per_s / self.bare_steps_per_s
 
     def report(self) -> str:
+        spread = ("" if self.ratio_range is None else
+                  f", range {self.ratio_range[0]:.3f}-{self.ratio_range[1]:.3f}")
         return (f"machine:                       {self.machine}\n"
                 f"physics steps per loop:        {self.physics_steps}\n"
                 f"closed loop (500 Hz control):  {self.closed_loop_steps_per_s:10.0f} steps/s\n"
                 f"bare mj_step loop (Python):    {self.bare_steps_per_s:10.0f} steps/s\n"
                 f"mj_step(m, d, nstep) replay:   {self.c_loop_steps_per_s:10.0f} steps/s\n"
-                f"ratio closed / bare:           {self.ratio:10.3f}   (target >= 0.7)\n"
+                f"ratio closed / bare:           {self.ratio:10.3f}   (target >= 0.7; "
+                f"median of {self.rounds} rounds{spread})\n"
                 f"ratio closed / C ceiling:      "
                 f"{self.closed_loop_steps_per_s / self.c_loop_steps_per_s:10.3f}")
 
@@ -61,38 +75,44 @@ def machine_description() -> str:
     return f"{name}, {os.cpu_count() or '?'} cores"
 
 
-def bench(config: ExperimentConfig, seconds: float = 2.0) -> BenchResult:
+def bench(config: ExperimentConfig, seconds: float = 2.0, rounds: int = 3) -> BenchResult:
     sim = RobotSim(config)
     n_control = int(round(seconds / sim.control_dt))
     n_phys = n_control * sim.substeps
+    m, d = sim.model, sim.data
     for _ in range(50):  # warm up (caches, first contacts)
         sim.step()
-    sim.reset()
-    m, d = sim.model, sim.data
-    t = time.perf_counter()
-    for _ in range(n_control):
-        sim.step()
-    closed = n_phys / (time.perf_counter() - t)
     # record the voltages (outside the timing) for the replays
     sim.reset()
     volts = np.zeros((n_control, m.nu))
     for i in range(n_control):
         sim.step()
         volts[i] = d.ctrl
-
-    sim.reset()
     step, sub = mujoco.mj_step, sim.substeps
-    t = time.perf_counter()
-    for i in range(n_control):
-        d.ctrl[:] = volts[i]
-        for _ in range(sub):
-            step(m, d)
-    bare = n_phys / (time.perf_counter() - t)
+    closed, bare, c_loop = [], [], []
+    for _ in range(rounds):
+        sim.reset()
+        t = time.perf_counter()
+        for _ in range(n_control):
+            sim.step()
+        closed.append(n_phys / (time.perf_counter() - t))
 
-    sim.reset()
-    t = time.perf_counter()
-    for i in range(n_control):
-        d.ctrl[:] = volts[i]
-        step(m, d, sub)
-    c_loop = n_phys / (time.perf_counter() - t)
-    return BenchResult(n_phys, closed, bare, c_loop)
+        sim.reset()
+        t = time.perf_counter()
+        for i in range(n_control):
+            d.ctrl[:] = volts[i]
+            for _ in range(sub):
+                step(m, d)
+        bare.append(n_phys / (time.perf_counter() - t))
+
+        sim.reset()
+        t = time.perf_counter()
+        for i in range(n_control):
+            d.ctrl[:] = volts[i]
+            step(m, d, sub)
+        c_loop.append(n_phys / (time.perf_counter() - t))
+    ratios = np.array(closed) / np.array(bare)
+    return BenchResult(n_phys, float(np.median(closed)), float(np.median(bare)),
+                       float(np.median(c_loop)), ratio_range=(float(ratios.min()),
+                                                              float(ratios.max())),
+                       rounds=rounds, median_ratio=float(np.median(ratios)))

@@ -67,7 +67,8 @@ def _bench(args: argparse.Namespace) -> int:
     from hexleap.sim.config import load_config
 
     check_number("--seconds", args.seconds, lo=0.0, lo_open=True, hi=MAX_BENCH_SECONDS, unit="s")
-    print(bench(load_config(args.config), args.seconds).report())
+    rounds = int(check_number("--rounds", args.rounds, lo=1, hi=20, integer=True))
+    print(bench(load_config(args.config), args.seconds, rounds).report())
     return 0
 
 
@@ -160,6 +161,7 @@ def register(parser: argparse.ArgumentParser) -> None:
     p.add_argument("config", metavar="CONFIG", nargs="?", help="experiment TOML (default: "
                    "package defaults)")
     p.add_argument("--seconds", type=float, default=2.0, help="simulated seconds per loop")
+    p.add_argument("--rounds", type=int, default=3, help="repetitions (medians are reported)")
     p.set_defaults(func=_bench)
 
     p = sub.add_parser("calibrate-leg", help="fit the flexible leg to the model's Fig. 9 test",

@@ -35,12 +35,12 @@
   </default>
 
   <asset>
-    <mesh name="flexible_rim0" content_type="model/obj" file="flexible_rim0.obj"/>
-    <mesh name="flexible_rim1" content_type="model/obj" file="flexible_rim1.obj"/>
-    <mesh name="flexible_rim2" content_type="model/obj" file="flexible_rim2.obj"/>
-    <mesh name="flexible_rim3" content_type="model/obj" file="flexible_rim3.obj"/>
-    <mesh name="flexible_rim4" content_type="model/obj" file="flexible_rim4.obj"/>
-    <mesh name="flexible_rim5" content_type="model/obj" file="flexible_rim5.obj"/>
+    <mesh name="flexible_rim0" file="flexible_rim0.obj"/>
+    <mesh name="flexible_rim1" file="flexible_rim1.obj"/>
+    <mesh name="flexible_rim2" file="flexible_rim2.obj"/>
+    <mesh name="flexible_rim3" file="flexible_rim3.obj"/>
+    <mesh name="flexible_rim4" file="flexible_rim4.obj"/>
+    <mesh name="flexible_rim5" file="flexible_rim5.obj"/>
   </asset>
 
   <worldbody>

@@ -305,10 +305,10 @@ def robot_xml(p: RobotParams, config: ModelConfig | None = None) -> str:
 
 
 def clean_xml(xml: str, n_u: int) -> str:
-    """Drop what MjSpec's writer adds that means nothing: ``quat="1 0 0 0"`` (the identity)
-    and the all-zero ``ctrl`` it leaves out of a keyframe (written back, so a keyframe says
-    what the motors do)."""
-    xml = xml.replace(' quat="1 0 0 0"', "")
+    """Drop what MjSpec's writer adds that means nothing -- ``quat="1 0 0 0"`` (the identity),
+    ``content_type="model/obj"`` (MuJoCo reads it from the ``.obj`` name) -- and write back the
+    all-zero ``ctrl`` it leaves out of a keyframe, so a keyframe says what the motors do."""
+    xml = xml.replace(' quat="1 0 0 0"', "").replace(' content_type="model/obj"', "")
     return re.sub(r'(<key name="[^"]+" qpos="[^"]*")(/>)',
                   lambda m: m.group(1) + ' ctrl="' + " ".join(["0"] * n_u) + '"' + m.group(2)
                   if "ctrl=" not in m.group(0) else m.group(0), xml)

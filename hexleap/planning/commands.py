@@ -11,6 +11,7 @@ import argparse
 import json
 from dataclasses import asdict
 
+from hexleap.config_tables import check_number
 from hexleap.planning.stride_map_file import robot_stride_map
 from hexleap.planning.stride_regulator import PAPER_STRIDE_MAP, StrideMap, plan_stride
 
@@ -23,6 +24,15 @@ def _stride_map(name: str) -> StrideMap:
 
 
 def _stride(args: argparse.Namespace) -> int:
+    # name the flag the user typed (plan_stride checks the same bounds by argument name)
+    for flag, value, bounds in (("--d-m", args.d_m, dict(lo=0.0, lo_open=True, unit="m")),
+                                ("--d-j", args.d_j, dict(lo=0.0, unit="m")),
+                                ("--d-s", args.d_s, dict(lo=0.0, lo_open=True, unit="m")),
+                                ("--p-inc", args.p_inc, dict(lo=0.0, hi=1.0, lo_open=True,
+                                                             hi_open=True)),
+                                ("--p-dec", args.p_dec, dict(lo=0.0, hi=1.0, lo_open=True,
+                                                             hi_open=True))):
+        check_number(flag, value, **bounds)
     plan = plan_stride(args.d_m, args.d_j, args.d_s, args.p_inc, args.p_dec,
                        stride_map=_stride_map(args.stride_map))
     if args.json:

@@ -160,3 +160,38 @@ def test_scene_file_opens_and_contains_the_robot():
     m = mujoco.MjModel.from_xml_path(str(MODELS / C.SCENE_XML))
     assert m.nu == 6 and m.geom(C.FLOOR).id >= 0 and m.camera(C.TRACKING_CAMERA).id >= 0
     assert m.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_AUTORESET
+
+
+def test_a_back_driven_motor_at_its_current_limit_accelerates_at_the_clipped_torque():
+    """Against full voltage at -60 rad/s, eq. (8) asks for ~3x stall; the driver gives the
+    clip, a constant torque: w(t) = w0 + tau_max t / J while it binds, in the implicit
+    integrator as in RK4 (no implicit damping from the clamped back-EMF term)."""
+    from hexleap.robot.builder import add_defaults
+
+    speeds = {}
+    for integrator in (mujoco.mjtIntegrator.mjINT_IMPLICITFAST, mujoco.mjtIntegrator.mjINT_RK4):
+        spec = mujoco.MjSpec()
+        spec.option.gravity = [0, 0, 0]
+        spec.option.integrator = integrator
+        spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE
+        classes = add_defaults(spec, P, ModelConfig())
+        body = spec.worldbody.add_body(name="leg")
+        body.add_joint(classes["hip"], name="hip")
+        body.explicitinertial, body.mass, body.inertia = True, 0.068, [1e-4, 1e-4, 1e-4]
+        spec.add_actuator(classes["motor"], name="motor", target="hip",
+                          trntype=mujoco.mjtTrn.mjTRN_JOINT)
+        m = spec.compile()
+        d = mujoco.MjData(m)
+        d.qvel[0], d.ctrl[0] = -60.0, P.motor.voltage
+        n = round(0.003 / m.opt.timestep)
+        mujoco.mj_step(m, d, n)
+        speeds[integrator] = d.qvel[0]
+        J = m.dof_armature[0] + 1e-4
+    t = d.time
+    expected = -60.0 + hip_torque_limit(P) * t / J
+    # eq. (8) unclipped at the end speed still exceeds the limit: it binds throughout
+    unclipped = (P.motor.voltage - P.motor.back_emf_constant * P.motor.gear_ratio * expected) \
+        * P.motor_torque_gain
+    assert unclipped > hip_torque_limit(P)
+    for w in speeds.values():
+        assert w == pytest.approx(expected, rel=1e-6)

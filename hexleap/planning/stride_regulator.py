@@ -22,12 +22,12 @@ All lengths are in metres, angles in degrees, frequencies in Hz. Every bad argum
 from __future__ import annotations
 
 import math
-import operator
 from dataclasses import dataclass
 from typing import Sequence
 
 import numpy as np
 
+from hexleap.config_tables import check_number
 from hexleap.errors import HexleapError
 
 __all__ = [
@@ -43,6 +43,11 @@ __all__ = [
     "strides_needed",
 ]
 
+MAX_LEAD_STRIDES = 1000
+"""Most ordinary strides a plan may run before regulation. Regulation starts from a range
+reading (the paper's IR sensor sees 1-5.5 m, a few dozen strides); 1000 strides is 125 m at the
+paper's 0.125 m stride, so a larger count is a unit error, not a plan."""
+
 _REL_TOL = 1e-9
 """Relative tolerance for float round-off: 1/(0.25+0.25) must be 2 strides, 0.125*1.36 must
 still be inside a 0.17 m limit, and rem(0.3, 0.1) = 0.0999... must count as a whole stride."""
@@ -53,49 +58,24 @@ still be inside a 0.17 m limit, and rem(0.3, 0.1) = 0.0999... must count as a wh
 
 def _number(name: str, value: object) -> float:
     """``value`` as a finite float, or a HexleapError naming ``name``."""
-    if isinstance(value, bool):  # bool is an int subclass; True metres is a caller's bug
-        raise HexleapError(f"{name} must be a number, got {value!r}")
-    try:
-        x = float(value)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
-        raise HexleapError(f"{name} must be a number, got {value!r}") from None
-    if not math.isfinite(x):
-        raise HexleapError(f"{name} must be finite, got {value!r}")
-    return x
+    return float(check_number(name, value))
 
 
 def _positive(name: str, value: object, unit: str = "m") -> float:
-    x = _number(name, value)
-    if x <= 0.0:
-        raise HexleapError(f"{name} must be positive, got {x!r} {unit}")
-    return x
+    return float(check_number(name, value, lo=0.0, lo_open=True, unit=unit))
 
 
 def _non_negative(name: str, value: object, unit: str = "m") -> float:
-    x = _number(name, value)
-    if x < 0.0:
-        raise HexleapError(f"{name} must be non-negative, got {x!r} {unit}")
-    return x
+    return float(check_number(name, value, lo=0.0, unit=unit))
 
 
 def _fraction(name: str, value: object) -> float:
     """A per-stride change fraction p_i or p_d: strictly between 0 and 1."""
-    x = _number(name, value)
-    if not 0.0 < x < 1.0:
-        raise HexleapError(f"{name} must be a fraction in (0, 1), got {x!r}")
-    return x
+    return float(check_number(name, value, lo=0.0, hi=1.0, lo_open=True, hi_open=True))
 
 
 def _stride_count(name: str, value: object) -> int:
-    if isinstance(value, bool):
-        raise HexleapError(f"{name} must be a positive integer, got {value!r}")
-    try:
-        n = operator.index(value)  # type: ignore[arg-type]  # ints, numpy ints; not 2.5
-    except TypeError:
-        raise HexleapError(f"{name} must be a positive integer, got {value!r}") from None
-    if n < 1:
-        raise HexleapError(f"{name} must be a positive integer, got {n!r}")
-    return n
+    return int(check_number(name, value, lo=1, integer=True))
 
 
 # --------------------------------------------------------------------------- eqs. (15)-(18)
@@ -382,6 +362,11 @@ def plan_stride(
         raise HexleapError(
             f"d_m - d_j = {span!r} m is shorter than n_s d_s = {n_s * d_s!r} m "
             f"(n_s = {n_s}): too close to regulate; start at d_m >= {d_j + n_s * d_s!r} m")
+    if whole - n_s > MAX_LEAD_STRIDES:
+        raise HexleapError(
+            f"d_m - d_j = {span!r} m is {span / d_s:.3g} strides of d_s = {d_s!r} m: a plan "
+            f"runs at most {MAX_LEAD_STRIDES} ordinary strides before regulating (start "
+            f"within d_m <= {d_j + (MAX_LEAD_STRIDES + n_s + 1) * d_s:.6g} m)")
     stride, count, increase = adjusted_stride(d_d, d_s, n_s, p_inc, p_dec)
     angle = stride_map.angle_deg(stride)
     return StridePlan(

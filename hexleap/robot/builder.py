@@ -1,10 +1,15 @@
 """MJCF of the RHex-style robot, built with ``mujoco.MjSpec`` from the one parameter set.
 
-``robot_spec(params, config)`` builds the robot; ``robot_xml`` / ``scene_xml`` are the two files
-checked in under ``models/`` (Menagerie layout: the scene includes the robot and adds floor,
-light and cameras). Element order in the files is MjSpec's fixed one (compiler, option,
-default, asset, worldbody, actuator, sensor, keyframe). Every body, joint, geom, site, actuator
-and sensor is named (:mod:`hexleap.robot.constants`).
+``robot_spec(params, config)`` builds the robot (its meshes in ``spec.assets``, so
+``spec.compile()`` works after a scene adds obstacles to it); ``robot_xml``, ``scene_xml`` and
+``mesh_files`` are the files checked in under ``models/`` (Menagerie layout: the scene includes
+the robot and adds a plain floor, light and cameras; meshes in ``assets/``). To compile a
+scene XML of your own that includes ``rhex.xml``, pass :func:`model_assets` as MuJoCo's asset
+dict, as :func:`compile_scene` does. Element order in the files is MjSpec's fixed one
+(compiler, option, default, asset, worldbody, actuator, sensor, keyframe). Every body, joint,
+geom, site, actuator and sensor is named (:mod:`hexleap.robot.constants`). The robot's geoms
+carry the contact model (priority 1, ``models/README.md``). The leg rig of the Fig. 9 test
+builds its legs with the same :func:`add_defaults` and :func:`add_leg_chain`.
 
 Frames: the chassis frame sits at the shell's geometric centre, which is also the middle hips'
 midpoint (hips at mid-thickness, at x = -l_h, 0, +l_h). The chassis' explicit inertial is
@@ -15,6 +20,7 @@ chosen so that the whole robot with its legs at angle 0 has the parameter set's 
 from __future__ import annotations
 
 import math
+import re
 
 import mujoco
 import numpy as np
@@ -23,15 +29,20 @@ from hexleap.errors import HexleapError
 from hexleap.params import RobotParams
 from hexleap.robot import constants as C
 from hexleap.robot.config import ModelConfig
-from hexleap.robot.legs import LegShape, RimPiece, leg_mass_props_at_hip
-from hexleap.robot.motor import dcmotor_constants
+from hexleap.robot.flexure import rim_stiffness
+from hexleap.robot.legs import LegShape, MassProps, RimPiece, leg_mass_props_at_hip, mesh_obj
+from hexleap.robot.motor import dcmotor_constants, force_limit
 
 LEG_LATERAL_GAP_M = 0.01
 """Clearance between the shell's side and a leg's tread [m]. Ours (room for the hub)."""
 MARKER_INSET_M = 0.03
 """Motion-capture LEDs sit this far inside the shell's top edges [m]. Ours."""
 START_CLEARANCE_M = 0.002
-"""The robot starts with its toes this far above the floor [m]."""
+"""The robot's bodies are placed with its toes this far above the floor [m] (qpos0; the
+``home`` keyframe puts the toes on the floor)."""
+ROBOT_CONTACT_PRIORITY = 1
+"""Geom priority of every robot geom: its contact parameters win against any scene geom of
+priority 0, so floors and obstacles need not restate them (models/README.md)."""
 
 _LEG_RGBA = (0.15, 0.15, 0.15, 1.0)
 _SHELL_RGBA = (0.75, 0.55, 0.2, 1.0)
@@ -48,16 +59,6 @@ def hip_positions(p: RobotParams) -> dict[str, tuple[float, float, float]]:
         fore, side = leg.split("_")
         out[leg] = (xs[fore], ys[side], 0.0)
     return out
-
-
-def rim_stiffness(p: RobotParams, config: ModelConfig, pieces: list[RimPiece]) -> list[float]:
-    """Stiffness [N m/rad] of the hinge above each piece k >= 1."""
-    if config.leg_variant == "rslip":
-        return [p.leg.spring_stiffness]
-    if config.leg_variant == "flexible":
-        from hexleap.robot.calibration import flexible_stiffness
-        return list(flexible_stiffness(p, config))
-    return []
 
 
 def _chassis_inertial(p: RobotParams, shape: LegShape, pieces: list[RimPiece]):
@@ -85,27 +86,37 @@ def _chassis_inertial(p: RobotParams, shape: LegShape, pieces: list[RimPiece]):
     return m_body, c_body, (ixx, iyy, izz)
 
 
-def robot_spec(p: RobotParams, config: ModelConfig | None = None) -> mujoco.MjSpec:
-    """The robot as an MjSpec (not compiled)."""
-    config = config or ModelConfig()
-    shape = LegShape.from_params(p)
-    pieces = shape.pieces(config.leg_variant, config.flex_segments)
-    stiffness = rim_stiffness(p, config, pieces)
+def mesh_file(variant: str, k: int) -> str:
+    return f"{variant}_rim{k}.obj"
 
-    spec = mujoco.MjSpec()
-    spec.modelname = C.MODEL_NAME
-    spec.compiler.degree = False
-    spec.compiler.autolimits = True
-    spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE
-    opt = spec.option
-    opt.timestep = config.timestep
-    opt.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
-    opt.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
-    # never continue from MuJoCo's silent reset: a diverged state stays diverged (and flagged)
-    opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_AUTORESET
 
-    # -- defaults ---------------------------------------------------------------------------
+def add_rim_meshes(spec: mujoco.MjSpec, shape: LegShape, pieces: list[RimPiece],
+                   variant: str) -> dict[str, str]:
+    """One mesh asset per rim piece (shared by every leg), as OBJ files in ``spec.assets``;
+    returns {file name: OBJ text}."""
+    files = {}
+    for pc in pieces:
+        if pc.span <= 0:
+            continue
+        v, f = shape.mesh(pc)
+        name = mesh_file(variant, pc.index)
+        files[name] = mesh_obj(v, f, f"{variant} leg, rim piece {pc.index} (generated by "
+                               "`hexleap sim build-models`; leg frame, metres)")
+        spec.add_mesh(name=name.removesuffix(".obj"), file=name)
+    spec.assets = {**spec.assets, **{k: t.encode() for k, t in files.items()}}
+    return files
+
+
+def add_defaults(spec: mujoco.MjSpec, p: RobotParams, config: ModelConfig) -> dict:
+    """The default classes of the robot (and of the leg rig): {name: MjsDefault}.
+
+    ``rhex`` carries the robot's contact model (friction, solref, solimp) with priority 1, so
+    it governs every contact of a robot geom with a plain scene geom (floor, obstacles)."""
     top = spec.add_default("rhex", spec.default)
+    top.geom.friction = [p.ground.friction, 0.005, 0.0001]
+    top.geom.solref = [config.contact_timeconst, 1.0]
+    top.geom.solimp = list(config.contact_solimp) + [0.5, 2.0]
+    top.geom.priority = ROBOT_CONTACT_PRIORITY
     hip = spec.add_default("hip", top)
     hip.joint.type = mujoco.mjtJoint.mjJNT_HINGE
     hip.joint.axis = [0, 1, 0]
@@ -116,9 +127,6 @@ def robot_spec(p: RobotParams, config: ModelConfig | None = None) -> mujoco.MjSp
     rim.joint.axis = [0, 1, 0]
     leg = spec.add_default("leg", top)
     leg.geom.type = mujoco.mjtGeom.mjGEOM_MESH
-    leg.geom.friction = [p.ground.friction, 0.005, 0.0001]
-    leg.geom.solref = [config.contact_timeconst, 1.0]
-    leg.geom.solimp = list(config.contact_solimp) + [0.5, 2.0]
     leg.geom.contype = 1
     leg.geom.conaffinity = 0  # legs touch the world, never each other or the shell
     leg.geom.rgba = list(_LEG_RGBA)
@@ -126,7 +134,6 @@ def robot_spec(p: RobotParams, config: ModelConfig | None = None) -> mujoco.MjSp
     shell.geom.type = mujoco.mjtGeom.mjGEOM_BOX
     shell.geom.contype = 1
     shell.geom.conaffinity = 0
-    shell.geom.solref = [config.contact_timeconst, 1.0]
     shell.geom.rgba = list(_SHELL_RGBA)
     visual = spec.add_default("visual", top)
     visual.geom.contype = 0
@@ -140,19 +147,88 @@ def robot_spec(p: RobotParams, config: ModelConfig | None = None) -> mujoco.MjSp
     k, r_eff = dcmotor_constants(p)
     motor.actuator.set_to_dcmotor(motorconst=[k, k], resistance=r_eff)
     motor.actuator.ctrlrange = [-p.motor.voltage, p.motor.voltage]
+    # the driver's current limit, as the actuator's force limit (motor side, before the gear)
+    motor.actuator.forcelimited = True
+    motor.actuator.forcerange = [-force_limit(p), force_limit(p)]
     motor.actuator.gear = [p.motor.gear_ratio, 0, 0, 0, 0, 0]
+    return {"rhex": top, "hip": hip, "rim": rim, "leg": leg, "shell": shell, "visual": visual,
+            "marker": marker, "motor": motor}
 
-    # -- assets: one mesh per rim piece, shared by the six legs --------------------------------
-    for pc in pieces:
-        if pc.span <= 0:
-            continue
-        v, f = shape.mesh(pc)
-        mesh = spec.add_mesh(name=f"{config.leg_variant}_rim{pc.index}")
-        mesh.uservert = v.ravel().tolist()
-        mesh.userface = f.ravel().tolist()
+
+def add_leg_chain(classes: dict, parent, leg: str, pos, shape: LegShape,
+                  pieces: list[RimPiece], masses: list[MassProps], stiffness, damping,
+                  variant: str, *, quat=None, hip_joint: bool = True):
+    """One leg under ``parent``: body :func:`C.leg_body` at ``pos`` (turning on a hip joint
+    if ``hip_joint``, else fixed), then each rim piece k >= 1 on a rim hinge of stiffness
+    ``stiffness[k-1]`` and damping ``damping[k-1]``. The robot and the leg rig both build
+    their legs here. Returns the leg's hip body."""
+    hub_r = min(0.012, 0.4 * shape.radius)
+    body, prev = parent, (0.0, 0.0)
+    hip_body = None
+    for pc, mp in zip(pieces, masses):
+        ox, oz = pc.origin
+        if pc.index == 0:
+            kw = {} if quat is None else {"quat": list(quat)}
+            body = body.add_body(name=C.leg_body(leg), pos=list(pos), **kw)
+            if hip_joint:
+                body.add_joint(classes["hip"], name=C.hip_joint(leg))
+            body.add_geom(classes["visual"], name=f"leg_{leg}_hub",
+                          type=mujoco.mjtGeom.mjGEOM_CYLINDER, size=[hub_r, shape.width / 2, 0],
+                          quat=[math.cos(math.pi / 4), math.sin(math.pi / 4), 0, 0])
+            hip_body = body
+        else:
+            body = body.add_body(name=C.segment_body(leg, pc.index),
+                                 pos=[ox - prev[0], 0.0, oz - prev[1]])
+            body.add_joint(classes["rim"], name=C.rim_joint(leg, pc.index),
+                           stiffness=[float(stiffness[pc.index - 1]), 0, 0],
+                           damping=[float(damping[pc.index - 1]), 0, 0])
+        body.explicitinertial = True
+        body.mass = mp.mass
+        body.ipos = list(mp.com)
+        body.fullinertia = list(mp.fullinertia)
+        if pc.span > 0:
+            body.add_geom(classes["leg"], name=C.segment_geom(leg, pc.index),
+                          meshname=mesh_file(variant, pc.index).removesuffix(".obj"))
+        else:  # the rslip leg's rigid upper link, hip -> pivot: drawn, never touches
+            nxt = pieces[pc.index + 1].origin
+            body.add_geom(classes["visual"], name=f"leg_{leg}_link",
+                          type=mujoco.mjtGeom.mjGEOM_CAPSULE,
+                          fromto=[0, 0, 0, nxt[0] - ox, 0, nxt[1] - oz], size=[0.004, 0, 0])
+        prev = (ox, oz)
+    return hip_body
+
+
+def standing_height(p: RobotParams) -> float:
+    """Chassis-frame height [m] with the legs straight down and the toes on the floor."""
+    shape = LegShape.from_params(p)
+    return shape.radius + shape.hip_to_centre
+
+
+def robot_spec(p: RobotParams, config: ModelConfig | None = None) -> mujoco.MjSpec:
+    """The robot as an MjSpec (not compiled; its meshes are in ``spec.assets``)."""
+    config = config or ModelConfig()
+    shape = LegShape.from_params(p)
+    pieces = shape.pieces(config.leg_variant, config.flex_segments)
+    stiffness = rim_stiffness(p, config)
+
+    spec = mujoco.MjSpec()
+    spec.modelname = C.MODEL_NAME
+    spec.meshdir = C.ASSETS_DIR
+    spec.compiler.degree = False
+    spec.compiler.autolimits = True
+    spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE
+    opt = spec.option
+    opt.timestep = config.timestep
+    opt.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    opt.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
+    # never continue from MuJoCo's silent reset: a diverged state stays diverged (and flagged)
+    opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_AUTORESET
+
+    classes = add_defaults(spec, p, config)
+    add_rim_meshes(spec, shape, pieces, config.leg_variant)
 
     # -- bodies ---------------------------------------------------------------------------------
-    start_z = shape.radius + shape.hip_to_centre + START_CLEARANCE_M
+    start_z = standing_height(p) + START_CLEARANCE_M
     chassis = spec.worldbody.add_body(name=C.CHASSIS, pos=[0, 0, start_z], childclass="rhex")
     chassis.add_freejoint(name=C.ROOT_JOINT)
     m_body, c_body, i_body = _chassis_inertial(p, shape, pieces)
@@ -161,7 +237,7 @@ def robot_spec(p: RobotParams, config: ModelConfig | None = None) -> mujoco.MjSp
     chassis.ipos = c_body.tolist()
     chassis.inertia = list(i_body)
     L, W, T = p.body.length, p.body.width, p.body.thickness
-    chassis.add_geom(shell, name=C.CHASSIS_GEOM, size=[L / 2, W / 2, T / 2])
+    chassis.add_geom(classes["shell"], name=C.CHASSIS_GEOM, size=[L / 2, W / 2, T / 2])
     chassis.add_site(name=C.IMU_SITE, pos=[0, 0, 0], size=[0.01, 0, 0])
     top_z = T / 2 + 0.004
     marker_pos = {
@@ -170,7 +246,7 @@ def robot_spec(p: RobotParams, config: ModelConfig | None = None) -> mujoco.MjSp
         "marker_rear_right": [-L / 2 + MARKER_INSET_M, -W / 2 + MARKER_INSET_M, top_z],
     }
     for name in C.MARKERS:
-        chassis.add_site(marker, name=name, pos=marker_pos[name])
+        chassis.add_site(classes["marker"], name=name, pos=marker_pos[name])
     # the rangefinder looks along its site's +z: turn +z to the robot's forward +x
     chassis.add_site(name=C.IR_SITE, pos=[L / 2, 0, 0], size=[0.01, 0, 0],
                      quat=[math.cos(math.pi / 4), 0, math.sin(math.pi / 4), 0])
@@ -179,40 +255,14 @@ def robot_spec(p: RobotParams, config: ModelConfig | None = None) -> mujoco.MjSp
 
     hips = hip_positions(p)
     masses = shape.piece_mass_props(pieces)
-    hub_r = min(0.012, 0.4 * shape.radius)
+    damping = [k * config.hinge_damping_time for k in stiffness]
     for name in C.LEGS:
-        parent = chassis
-        origin_prev = (0.0, 0.0)
-        for pc, mp in zip(pieces, masses):
-            ox, oz = shape.origin(pc)
-            if pc.index == 0:
-                body = parent.add_body(name=C.leg_body(name), pos=list(hips[name]))
-                body.add_joint(hip, name=C.hip_joint(name))
-                body.add_geom(visual, name=f"leg_{name}_hub", type=mujoco.mjtGeom.mjGEOM_CYLINDER,
-                              size=[hub_r, shape.width / 2, 0],
-                              quat=[math.cos(math.pi / 4), math.sin(math.pi / 4), 0, 0])
-            else:
-                body = parent.add_body(name=C.segment_body(name, pc.index),
-                                       pos=[ox - origin_prev[0], 0.0, oz - origin_prev[1]])
-                kj = stiffness[pc.index - 1]
-                body.add_joint(rim, name=C.rim_joint(name, pc.index), stiffness=[kj, 0, 0],
-                               damping=[kj * config.hinge_damping_time, 0, 0])
-            body.explicitinertial = True
-            body.mass = mp.mass
-            body.ipos = list(mp.com)
-            body.fullinertia = list(mp.fullinertia)
-            if pc.span > 0:
-                body.add_geom(leg, name=C.segment_geom(name, pc.index),
-                              meshname=f"{config.leg_variant}_rim{pc.index}")
-            else:  # the rslip leg's rigid upper link, hip -> pivot: drawn, never touches
-                nxt = pieces[pc.index + 1].origin
-                body.add_geom(visual, name=f"leg_{name}_link", type=mujoco.mjtGeom.mjGEOM_CAPSULE,
-                              fromto=[0, 0, 0, nxt[0] - ox, 0, nxt[1] - oz], size=[0.004, 0, 0])
-            parent, origin_prev = body, (ox, oz)
+        add_leg_chain(classes, chassis, name, hips[name], shape, pieces, masses, stiffness,
+                      damping, config.leg_variant)
 
     # -- actuators and sensors ------------------------------------------------------------------
     for name in C.LEGS:
-        spec.add_actuator(motor, name=C.motor(name), target=C.hip_joint(name),
+        spec.add_actuator(classes["motor"], name=C.motor(name), target=C.hip_joint(name),
                           trntype=mujoco.mjtTrn.mjTRN_JOINT)
     S = mujoco.mjtSensor
     for name in C.LEGS:
@@ -235,16 +285,42 @@ def robot_spec(p: RobotParams, config: ModelConfig | None = None) -> mujoco.MjSp
     ir = spec.add_sensor(name=C.IR_SENSOR, type=S.mjSENS_RANGEFINDER, objtype=site,
                          objname=C.IR_SITE)
     ir.intprm[0] = 1  # data="dist": one distance per ray
+    body = mujoco.mjtObj.mjOBJ_BODY
+    spec.add_sensor(name=C.COM_POS_SENSOR, type=S.mjSENS_SUBTREECOM, objtype=body,
+                    objname=C.CHASSIS)
+    spec.add_sensor(name=C.COM_VEL_SENSOR, type=S.mjSENS_SUBTREELINVEL, objtype=body,
+                    objname=C.CHASSIS)
 
-    # -- keyframe: standing pose, legs straight down, toes just above the floor --------------
+    # -- keyframe: standing, legs straight down, toes on the floor, motors at 0 V ------------
     n_rim = 6 * (len(pieces) - 1)
-    qpos = [0.0, 0.0, start_z, 1.0, 0.0, 0.0, 0.0] + [0.0] * (6 + n_rim)
-    spec.add_key(name="home", qpos=qpos)
+    qpos = [0.0, 0.0, standing_height(p), 1.0, 0.0, 0.0, 0.0] + [0.0] * (6 + n_rim)
+    spec.add_key(name=C.HOME_KEY, qpos=qpos, ctrl=[0.0] * len(C.LEGS))
     return spec
 
 
 def robot_xml(p: RobotParams, config: ModelConfig | None = None) -> str:
-    return robot_spec(p, config).to_xml()
+    """``models/rhex.xml``: MjSpec's XML without its writer noise (identity quaternions)."""
+    spec = robot_spec(p, config)
+    return clean_xml(spec.to_xml(), len(spec.actuators))
+
+
+def clean_xml(xml: str, n_u: int) -> str:
+    """Drop what MjSpec's writer adds that means nothing -- ``quat="1 0 0 0"`` (the identity),
+    ``content_type="model/obj"`` (MuJoCo reads it from the ``.obj`` name) -- and write back the
+    all-zero ``ctrl`` it leaves out of a keyframe, so a keyframe says what the motors do."""
+    xml = xml.replace(' quat="1 0 0 0"', "").replace(' content_type="model/obj"', "")
+    return re.sub(r'(<key name="[^"]+" qpos="[^"]*")(/>)',
+                  lambda m: m.group(1) + ' ctrl="' + " ".join(["0"] * n_u) + '"' + m.group(2)
+                  if "ctrl=" not in m.group(0) else m.group(0), xml)
+
+
+def mesh_files(p: RobotParams, config: ModelConfig | None = None) -> dict[str, str]:
+    """{file name: OBJ text} of the robot's meshes (``models/assets/``)."""
+    config = config or ModelConfig()
+    shape = LegShape.from_params(p)
+    spec = mujoco.MjSpec()
+    return add_rim_meshes(spec, shape, shape.pieces(config.leg_variant, config.flex_segments),
+                          config.leg_variant)
 
 
 _SCENE_TEMPLATE = """<mujoco model="{model} scene">
@@ -268,25 +344,28 @@ _SCENE_TEMPLATE = """<mujoco model="{model} scene">
 
   <worldbody>
     <light name="sun" pos="0 0 3" dir="0 0 -1" directional="true"/>
-    <geom name="{floor}" size="0 0 0.05" type="plane" material="groundplane"
-      friction="{mu:.6g} 0.005 0.0001" solref="{tc:.6g} 1" solimp="{solimp}"/>
+    <!-- plain ground: the robot's geoms carry the contact model (priority 1, rhex.xml) -->
+    <geom name="{floor}" size="0 0 0.05" type="plane" material="groundplane"/>
     <camera name="{overview}" pos="1.2 -1.6 0.9" xyaxes="0.8 0.6 0 -0.25 0.33 0.91"/>
   </worldbody>
 </mujoco>
 """
 
 
-def scene_xml(p: RobotParams, config: ModelConfig | None = None) -> str:
-    """The scene file: includes ``rhex.xml``; floor with the parameter set's friction."""
-    config = config or ModelConfig()
-    solimp = " ".join(f"{x:.6g}" for x in (*config.contact_solimp, 0.5, 2.0))
+def scene_xml(p: RobotParams | None = None, config: ModelConfig | None = None) -> str:
+    """The scene file: includes ``rhex.xml``; a plain floor, light, cameras. (The arguments
+    are kept for symmetry with :func:`robot_xml`; the scene states no robot fact.)"""
     return _SCENE_TEMPLATE.format(model=C.MODEL_NAME, robot=C.ROBOT_XML, floor=C.FLOOR,
-                                  mu=p.ground.friction, tc=config.contact_timeconst,
-                                  solimp=solimp, overview=C.OVERVIEW_CAMERA)
+                                  overview=C.OVERVIEW_CAMERA)
+
+
+def model_assets(p: RobotParams, config: ModelConfig | None = None) -> dict[str, bytes]:
+    """Everything ``scene.xml`` needs besides itself, as MuJoCo's asset dict."""
+    return {C.ROBOT_XML: robot_xml(p, config).encode(),
+            **{k: v.encode() for k, v in mesh_files(p, config).items()}}
 
 
 def compile_scene(p: RobotParams, config: ModelConfig | None = None) -> mujoco.MjModel:
-    """Compile the scene exactly as the two files would be (robot included by name)."""
+    """Compile the scene exactly as the checked-in files would be (robot included by name)."""
     config = config or ModelConfig()
-    return mujoco.MjModel.from_xml_string(
-        scene_xml(p, config), {C.ROBOT_XML: robot_xml(p, config).encode()})
+    return mujoco.MjModel.from_xml_string(scene_xml(p, config), model_assets(p, config))

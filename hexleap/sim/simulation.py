@@ -119,6 +119,12 @@ class RobotSim:
         self.control_dt = self.substeps * dt
         self.pd = PDVoltage(config.gait.kp, config.gait.kd, p.motor.voltage)
         self._warn = self.data.warning.number  # a live view of the warning counters
+        m = self.model
+        self._sensor = {m.sensor(i).name: slice(m.sensor_adr[i], m.sensor_adr[i] + m.sensor_dim[i])
+                        for i in range(m.nsensor)}
+        self._markers = np.concatenate([np.arange(m.sensor_adr[m.sensor(C.marker_sensor(k)).id],
+                                                  m.sensor_adr[m.sensor(C.marker_sensor(k)).id] + 3)
+                                        for k in C.MARKERS])
         self.reset()
 
     # -- state --------------------------------------------------------------------------------
@@ -163,15 +169,85 @@ class RobotSim:
                 f"(timestep {self.model.opt.timestep} s); the trial is stopped, not reset",
                 names, t)
 
+    # -- named physical accessors (sensor readings and true state; no noise) --------------------
+    # Sensor values and body poses are those of the state before the last physics substep (how
+    # mj_step orders forward and integrate); ``state_time`` is that state's time.
+    @property
+    def state_time(self) -> float:
+        return float(self.data.time) - float(self.model.opt.timestep)
+
+    def body_position(self) -> np.ndarray:
+        """Chassis frame origin (the middle hips' midpoint), world [m]."""
+        return self.data.xpos[self.index.chassis]
+
+    def body_quat(self) -> np.ndarray:
+        """Chassis orientation, world, w-first."""
+        return self.data.xquat[self.index.chassis]
+
+    def com_position(self) -> np.ndarray:
+        """The whole robot's centre of mass (chassis + legs), world [m]."""
+        return self.data.subtree_com[self.index.chassis]
+
+    def height(self) -> float:
+        return float(self.com_position()[2])
+
+    def pitch(self) -> float:
+        """Body pitch [rad], positive = head down (the paper's sign)."""
+        return float(pitch(self.body_quat()[None])[0])
+
+    def pitch_rate(self) -> float:
+        """Body angular velocity about its own y axis [rad/s] (free joint: body frame)."""
+        return float(self.data.qvel[self.index.root_dof + 4])
+
+    def upright(self) -> float:
+        return float(upright(self.body_quat()[None])[0])
+
+    def forward_speed(self) -> float:
+        """World x velocity of the chassis frame origin [m/s]."""
+        return float(self.data.qvel[self.index.root_dof])
+
+    def vertical_speed(self) -> float:
+        return float(self.data.qvel[self.index.root_dof + 2])
+
+    def hip_angles(self) -> np.ndarray:
+        return self.data.qpos[self.index.hip_qpos]
+
+    def hip_speeds(self) -> np.ndarray:
+        return self.data.qvel[self.index.hip_dof]
+
+    def motor_torques(self) -> np.ndarray:
+        return self.data.actuator_force[self.index.motors] * self.model.actuator_gear[
+            self.index.motors, 0]
+
+    def imu_gyro(self) -> np.ndarray:
+        """Angular velocity in the IMU frame [rad/s] (the ideal sensor)."""
+        return self.data.sensordata[self._sensor[C.IMU_GYRO]]
+
+    def imu_accel(self) -> np.ndarray:
+        """Specific force in the IMU frame [m/s^2]: +g up at rest (the ideal sensor)."""
+        return self.data.sensordata[self._sensor[C.IMU_ACCEL]]
+
+    def marker_positions(self) -> np.ndarray:
+        """(3, 3): world positions of the LEDs, in ``constants.MARKERS`` order [m]."""
+        return self.data.sensordata[self._markers].reshape(3, 3)
+
+    def rangefinder(self) -> float:
+        """The IR ray's distance to the nearest surface [m]; -1 when it sees nothing."""
+        return float(self.data.sensordata[self._sensor[C.IR_SENSOR]][0])
+
     # -- one control step ---------------------------------------------------------------------
-    def step(self, controller: Callable[["RobotSim"], np.ndarray] | None = None) -> None:
-        """Set the six voltages (default: Buehler clock + PD) and advance one control period."""
+    def voltages(self, controller: Callable[["RobotSim"], np.ndarray] | None = None) -> np.ndarray:
+        """The six hip voltages for this step (default: Buehler clock + PD)."""
         d, ix = self.data, self.index
         if controller is None:
             q_ref, w_ref = self.clock.reference(d.time)
-            d.ctrl[:] = self.pd(q_ref, w_ref, d.qpos[ix.hip_qpos], d.qvel[ix.hip_dof])
-        else:
-            d.ctrl[:] = controller(self)
+            return self.pd(q_ref, w_ref, d.qpos[ix.hip_qpos], d.qvel[ix.hip_dof])
+        return controller(self)
+
+    def step(self, controller: Callable[["RobotSim"], np.ndarray] | None = None) -> None:
+        """Set the six voltages (default: Buehler clock + PD) and advance one control period."""
+        d = self.data
+        d.ctrl[:] = self.voltages(controller)
         mujoco.mj_step(self.model, d, self.substeps)
         if self._warn.any():
             self.check_warnings()

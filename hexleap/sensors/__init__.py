@@ -1,0 +1,1 @@
+"""The lab's instruments: marker logger (GTMS), force plate, IMU."""

@@ -1,0 +1,169 @@
+"""One instrumented lab trial: the robot runs, every instrument samples on its own clock, and
+the trial comes back as a :class:`~hexleap.lab.trial.TrialOutcome` (row + named arrays).
+
+Clocks: control and IMU at 500 Hz (one sample per control step), markers at 250 Hz, the force
+plate at 1 kHz (the control period's physics substeps are run in chunks so the plate sees the
+contact forces in between). Every sample is stamped with the time of the physics state it read
+(``RobotSim.state_time``). A divergence (:class:`SimulationDiverged`) ends the trial as a failed
+row carrying its reason and whatever was recorded up to then; it never raises.
+
+Any controller plugs in the way :meth:`RobotSim.step` takes one: a callable ``sim -> six
+voltages``. If it has a ``phase`` attribute (a string: the leap state machine's state), the
+phase is recorded every control step as ``sim_phase``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Callable
+
+import mujoco
+import numpy as np
+
+from hexleap.errors import HexleapError
+from hexleap.lab.trial import TrialOutcome
+from hexleap.sensors.force_plate import ForcePlate, PlateSpec
+from hexleap.sensors.imu import Imu, ImuSpec
+from hexleap.sensors.markers import MarkerSpec, marker_logger
+from hexleap.sim.config import ExperimentConfig
+from hexleap.sim.simulation import RobotSim, SimulationDiverged, pitch, upright
+
+Controller = Callable[[RobotSim], np.ndarray]
+
+
+@dataclass(frozen=True)
+class Instruments:
+    """Which instruments a trial carries (None: not fitted) and how they are set up."""
+
+    markers: MarkerSpec | None = field(default_factory=MarkerSpec)
+    plate: PlateSpec | None = field(default_factory=PlateSpec)
+    imu: ImuSpec | None = field(default_factory=ImuSpec)
+    rangefinder: bool = True
+
+
+class _Truth:
+    """Preallocated ``sim_*`` ground truth, one row per control step."""
+
+    def __init__(self, n: int, phases: bool) -> None:
+        self.n = 0
+        self.time = np.zeros(n)
+        self.com = np.zeros((n, 3))
+        self.body_pos = np.zeros((n, 3))
+        self.body_quat = np.zeros((n, 4))
+        self.vel = np.zeros((n, 3))  # vx, vz, pitch rate
+        self.hip = np.zeros((n, 6))
+        self.volt = np.zeros((n, 6))
+        self.contacts = np.zeros(n, dtype=np.int32)
+        self.range = np.zeros(n)
+        self.phase: list[str] | None = [] if phases else None
+
+    def arrays(self, with_range: bool) -> dict[str, np.ndarray]:
+        k = self.n
+        q = self.body_quat[:k]
+        out = {"sim_time_s": self.time[:k].copy(), "sim_com": self.com[:k].copy(),
+               "sim_pitch": pitch(q), "sim_body_pos": self.body_pos[:k].copy(),
+               "sim_body_quat": q.copy(), "sim_vx": self.vel[:k, 0].copy(),
+               "sim_vz": self.vel[:k, 1].copy(), "sim_pitch_rate": self.vel[:k, 2].copy(),
+               "sim_upright": upright(q), "sim_hip_angle": self.hip[:k].copy(),
+               "sim_voltage": self.volt[:k].copy(), "sim_contacts": self.contacts[:k].copy()}
+        if self.phase is not None:
+            out["sim_phase"] = np.array(self.phase, dtype=str)
+        if with_range:
+            out["range_time_s"] = out["sim_time_s"].copy()
+            out["range_m"] = self.range[:k].copy()
+        return out
+
+
+def _row(arrays: dict[str, np.ndarray], config: ExperimentConfig, seed: int,
+         failed: bool, reason: str) -> dict:
+    t, com = arrays["sim_time_s"], arrays["sim_com"]
+    row = {"seed": int(seed), "failed": failed, "reason": reason,
+           "duration": float(t[-1]) if len(t) else 0.0, "speed": 0.0, "markers_speed": math.nan,
+           "distance": float(com[-1, 0] - com[0, 0]) if len(t) else 0.0,
+           "min_upright": float(arrays["sim_upright"].min()) if len(t) else 1.0,
+           "pitch_range_deg": 0.0, "mean_height": 0.0, "max_plate_fz": math.nan}
+    if len(t) > 2:
+        # speed over the steady part, as the sim's own measurement does
+        steady = t >= min(config.run.measure_after, 0.5 * t[-1])
+        ts, xs = t[steady], com[steady, 0]
+        if len(ts) > 1:
+            row["speed"] = float((xs[-1] - xs[0]) / (ts[-1] - ts[0]))
+        row["pitch_range_deg"] = float(np.degrees(np.ptp(arrays["sim_pitch"][steady])))
+        row["mean_height"] = float(com[steady, 2].mean())
+        if "markers_com" in arrays:
+            # the lab's speed: least-squares slope of the rebuilt COM x over the same window
+            tm, xm = arrays["markers_time_s"], arrays["markers_com"][:, 0]
+            ok = (tm >= ts[0]) & np.isfinite(xm)
+            if ok.sum() > 2:
+                row["markers_speed"] = float(np.polyfit(tm[ok], xm[ok], 1)[0])
+    if "plate_force" in arrays and len(arrays["plate_force"]):
+        row["max_plate_fz"] = float(arrays["plate_force"][:, 2].max())
+    return row
+
+
+def run_instrumented(config: ExperimentConfig, seed: int | None = None,
+                     instruments: Instruments | None = None, duration: float | None = None,
+                     controller: Controller | None = None,
+                     model: mujoco.MjModel | None = None) -> TrialOutcome:
+    """Run one trial of ``config`` (``duration`` default ``[run] duration``; ``seed`` default
+    ``[run] seed``) with ``instruments`` (default: all) and ``controller`` (default: the
+    Buehler clock). ``model`` lets a caller pass a prebuilt scene (e.g. with an obstacle)."""
+    instruments = Instruments() if instruments is None else instruments
+    seed = config.run.seed if seed is None else int(seed)
+    duration = config.run.duration if duration is None else duration
+    if not 0 < duration < float("inf"):
+        raise HexleapError(f"trial duration {duration!r} s must be a positive number")
+    sim = RobotSim(config, model)
+    sim.reset(seed)
+    m, d = sim.model, sim.data
+    n = int(round(duration / sim.control_dt))
+    # independent streams per instrument, all from the trial's seed
+    s_markers, s_imu = np.random.SeedSequence([seed, 0x1AB]).spawn(2)
+    markers = (marker_logger(sim, instruments.markers, np.random.default_rng(s_markers))
+               if instruments.markers else None)
+    imu = Imu(instruments.imu, np.random.default_rng(s_imu)) if instruments.imu else None
+    plate = ForcePlate(m, instruments.plate) if instruments.plate else None
+    truth = _Truth(n, phases=hasattr(controller, "phase"))
+    substeps = sim.substeps
+    chunk = math.gcd(substeps, plate.every) if plate else substeps
+    dt = m.opt.timestep
+    chassis, root_dof = sim.index.chassis, sim.index.root_dof
+    warn = d.warning.number
+    steps = 0  # physics steps done
+    failed, reason = False, ""
+    try:
+        for i in range(n):
+            d.ctrl[:] = sim.voltages(controller)
+            for _ in range(substeps // chunk):
+                mujoco.mj_step(m, d, chunk)
+                if warn.any():
+                    sim.check_warnings()
+                steps += chunk
+                if plate and steps % plate.every == 0:
+                    plate.sample(d.time - dt, d)
+            t = d.time - dt
+            truth.time[i] = t
+            truth.com[i] = d.subtree_com[chassis]
+            truth.body_pos[i] = d.xpos[chassis]
+            truth.body_quat[i] = d.xquat[chassis]
+            truth.vel[i] = d.qvel[root_dof], d.qvel[root_dof + 2], d.qvel[root_dof + 4]
+            truth.hip[i] = d.qpos[sim.index.hip_qpos]
+            truth.volt[i] = d.ctrl
+            truth.contacts[i] = d.ncon
+            if instruments.rangefinder:
+                truth.range[i] = sim.rangefinder()
+            if truth.phase is not None:
+                truth.phase.append(str(controller.phase))
+            truth.n = i + 1
+            if markers and markers.due(t):
+                markers.sample(t, sim.marker_positions())
+            if imu and imu.due(t):
+                imu.sample(t, sim.imu_gyro(), sim.imu_accel())
+    except SimulationDiverged as exc:
+        failed, reason = True, str(exc)
+    arrays = truth.arrays(instruments.rangefinder)
+    for inst in (markers, plate, imu):
+        if inst is not None:
+            arrays.update(inst.arrays())
+    return TrialOutcome(_row(arrays, config, seed, failed, reason), arrays)

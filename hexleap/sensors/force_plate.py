@@ -1,0 +1,112 @@
+"""A force plate set into the runway: the ground reaction force the robot gets from a 0.4 x
+0.6 m patch of the floor, sampled at 1 kHz.
+
+The paper's plate is a Bertec 4060-07 (Sec. V): 0.4 m x 0.6 m (the "4060"), flush with the
+runway. We lay it 0.4 m fore-aft by 0.6 m across: the robot's tracks are 0.45 m apart (shell
+plus legs), so only across does the plate carry all six legs of a robot standing on it. We model it as a *region of the floor*, not a separate geom: a box flush with a plane
+would give a leg on it two overlapping contacts (plane and box) and a stiffer ground exactly
+where we measure. The floor's contacts whose contact point lies inside the plate's rectangle
+are the plate's; the force on the robot is summed over them from MuJoCo's constraint forces
+(``mj_contactForce``, rotated to the world frame). Obstacles or other static geoms on the
+plate are not counted (the real plate would weigh them once, a constant offset it is zeroed
+for).
+
+Recorded: the ground reaction force *on the robot*, world frame (x fore-aft, y lateral, z up;
+standing: +m g), and the centre of pressure (NaN without load). Rate: ``RATE_HZ`` = 1 kHz, the
+force-plate class's usual rate; it must divide the physics rate (4 kHz by default), because
+each sample is one physics state.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from hexleap.errors import HexleapError
+from hexleap.robot import constants as C
+
+RATE_HZ = 1000.0
+"""Force plate sampling rate [Hz] (Bertec-class; ours)."""
+SIZE_M = (0.4, 0.6)
+"""Plate extent fore-aft (x) and across (y) [m]: a Bertec 4060 (paper Sec. V), laid across."""
+CENTER_M = (0.0, 0.0)
+"""Default plate centre on the runway [m]: under the robot's start."""
+
+
+@dataclass(frozen=True)
+class PlateSpec:
+    center: tuple[float, float] = CENTER_M
+    size: tuple[float, float] = SIZE_M
+    rate: float = RATE_HZ
+
+    def __post_init__(self) -> None:
+        if not 0 < self.rate < float("inf"):
+            raise HexleapError(f"force plate rate = {self.rate!r} Hz must be positive")
+        if len(self.size) != 2 or not all(0 < s < float("inf") for s in self.size):
+            raise HexleapError(f"force plate size = {self.size!r} m must be two positive numbers")
+        if len(self.center) != 2 or not all(np.isfinite(self.center)):
+            raise HexleapError(f"force plate center = {self.center!r} m must be two numbers")
+
+
+class ForcePlate:
+    """Reads the plate's force from a model's contacts; keeps its own sample list."""
+
+    prefix = "plate"
+
+    def __init__(self, model: mujoco.MjModel, spec: PlateSpec | None = None) -> None:
+        self.spec = spec or PlateSpec()
+        self.model = model
+        self.floor = model.geom(C.FLOOR).id
+        # the robot: every geom on a moving body (the world body's geoms are the scenery)
+        self.robot = model.geom_bodyid != 0
+        dt = model.opt.timestep
+        self.every = round(1.0 / (self.spec.rate * dt))  # physics steps between samples
+        if self.every < 1 or abs(self.every * dt * self.spec.rate - 1.0) > 1e-6:
+            raise HexleapError(f"force plate rate {self.spec.rate} Hz does not divide the "
+                               f"physics rate {1 / dt:g} Hz")
+        cx, cy = self.spec.center
+        hx, hy = self.spec.size[0] / 2, self.spec.size[1] / 2
+        self.lo = np.array([cx - hx, cy - hy])
+        self.hi = np.array([cx + hx, cy + hy])
+        self._f6 = np.zeros(6)
+        self.times: list[float] = []
+        self.forces: list[np.ndarray] = []
+        self.cops: list[np.ndarray] = []
+
+    def force(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:
+        """Ground reaction force on the robot (3,) [N] and centre of pressure (2,) [m]."""
+        total = np.zeros(3)
+        moment = np.zeros(2)
+        nc = data.ncon
+        if nc:
+            con = data.contact
+            g1, g2 = con.geom1[:nc], con.geom2[:nc]
+            xy = con.pos[:nc, :2]
+            on = (((g1 == self.floor) & self.robot[g2]) | ((g2 == self.floor) & self.robot[g1])) \
+                & (xy >= self.lo).all(axis=1) & (xy <= self.hi).all(axis=1) \
+                & (con.efc_address[:nc] >= 0)
+            for i in np.flatnonzero(on):
+                mujoco.mj_contactForce(self.model, data, int(i), self._f6)
+                # contact frame rows: normal (from geom1 to geom2), two tangents; the force is
+                # the one geom1 exerts on geom2
+                f = con.frame[i].reshape(3, 3).T @ self._f6[:3]
+                if g1[i] != self.floor:
+                    f = -f
+                total += f
+                moment += f[2] * xy[i]
+        cop = moment / total[2] if total[2] > 1e-9 else np.full(2, np.nan)
+        return total, cop
+
+    def sample(self, t: float, data: mujoco.MjData) -> None:
+        f, cop = self.force(data)
+        self.times.append(t)
+        self.forces.append(f)
+        self.cops.append(cop)
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        """``plate_time_s``, ``plate_force`` (k, 3) [N], ``plate_cop`` (k, 2) [m]."""
+        return {"plate_time_s": np.array(self.times),
+                "plate_force": np.array(self.forces).reshape(-1, 3),
+                "plate_cop": np.array(self.cops).reshape(-1, 2)}

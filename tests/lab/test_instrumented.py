@@ -1,0 +1,96 @@
+"""The instrumented trial: each instrument on its own clock, the marker fit exact without
+noise on a running robot, seeded and repeatable, and a divergence is a failed row."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+
+from hexleap.errors import HexleapError
+from hexleap.lab.instrumented import Instruments, run_instrumented
+from hexleap.lab.trial import TrialOutcome
+from hexleap.sensors.markers import MarkerSpec
+from hexleap.sim.config import ExperimentConfig
+
+RUN_S = 0.3
+
+
+@pytest.fixture(scope="module")
+def running():
+    return run_instrumented(ExperimentConfig(), seed=1, duration=RUN_S)
+
+
+def test_every_instrument_keeps_its_own_clock(running):
+    a = running.arrays
+    for prefix, rate in (("sim", 500), ("imu", 500), ("markers", 250), ("plate", 1000),
+                         ("range", 500)):
+        t = a[f"{prefix}_time_s"]
+        assert len(t) == pytest.approx(RUN_S * rate, abs=1), prefix
+        np.testing.assert_allclose(np.diff(t), 1 / rate, atol=1e-9)
+        for key, v in a.items():
+            if key.startswith(prefix + "_"):
+                assert v.shape[0] == len(t), key
+    assert isinstance(running, TrialOutcome) and not running.failed
+
+
+def test_zero_noise_markers_give_the_true_body_pose_of_a_running_robot():
+    out = run_instrumented(ExperimentConfig(), seed=1, duration=RUN_S,
+                           instruments=Instruments(markers=MarkerSpec(noise=0.0), plate=None,
+                                                   imu=None, rangefinder=False))
+    a = out.arrays
+    i = np.searchsorted(a["sim_time_s"], a["markers_time_s"])
+    np.testing.assert_array_equal(a["sim_time_s"][i], a["markers_time_s"])
+    true_rot = np.array([_mat(q) for q in a["sim_body_quat"][i]])
+    np.testing.assert_allclose(a["markers_rotation"], true_rot, atol=1e-9)
+    np.testing.assert_allclose(a["markers_pitch"], a["sim_pitch"][i], atol=1e-9)
+    # the hip paths are the body's frame origin +- l_h along its x axis
+    mid = 0.5 * (a["markers_hip_front"] + a["markers_hip_rear"])
+    np.testing.assert_allclose(mid, a["sim_body_pos"][i], atol=1e-9)
+    # the rebuilt (body-fixed, nominal) COM differs from the true one by the legs' motion only
+    assert np.abs(a["markers_com"] - a["sim_com"][i]).max() < 0.006
+    assert set(out.row) >= {"speed", "markers_speed", "duration", "failed", "reason", "seed"}
+
+
+def _mat(q):
+    m = np.zeros(9)
+    mujoco.mju_quat2Mat(m, q)
+    return m.reshape(3, 3)
+
+
+def test_same_seed_same_outcome_other_seed_other_noise(running):
+    again = run_instrumented(ExperimentConfig(), seed=1, duration=RUN_S)
+    assert again.row == running.row
+    for key, v in running.arrays.items():
+        np.testing.assert_array_equal(again.arrays[key], v, err_msg=key)
+    other = run_instrumented(ExperimentConfig(), seed=2, duration=0.05)
+    assert not np.array_equal(other.arrays["markers_pos"],
+                              running.arrays["markers_pos"][:len(other.arrays["markers_pos"])])
+
+
+class _BadAfter:
+    """Sends NaN volts after a few steps (MuJoCo flags a bad control) and reports a phase."""
+
+    def __init__(self, steps):
+        self.steps, self.phase = steps, "run"
+
+    def __call__(self, sim):
+        self.steps -= 1
+        if self.steps < 0:
+            self.phase = "broken"
+            return np.full(6, np.nan)
+        return np.zeros(6)
+
+
+def test_a_divergence_is_a_failed_row_with_what_was_recorded():
+    out = run_instrumented(ExperimentConfig(), duration=0.2, controller=_BadAfter(40))
+    assert out.failed and "BADCTRL" in out.row["reason"]
+    a = out.arrays
+    assert len(a["sim_time_s"]) == 40 and len(a["sim_phase"]) == 40
+    assert set(a["sim_phase"]) == {"run"}
+    assert np.isfinite(a["sim_com"]).all()
+
+
+def test_bad_duration_is_one_clear_error():
+    with pytest.raises(HexleapError, match="duration"):
+        run_instrumented(ExperimentConfig(), duration=-1.0)

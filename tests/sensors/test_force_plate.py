@@ -1,0 +1,30 @@
+"""Force plate: sees only its own patch of floor; bad specs are one clear error. (The standing
+robot's weight, impulse and centre of pressure: tests/lab/test_standing_instruments.py.)"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from hexleap.errors import HexleapError
+from hexleap.params import default_params
+from hexleap.robot.builder import compile_scene
+from hexleap.sensors.force_plate import ForcePlate, PlateSpec
+
+
+def test_plate_off_the_robot_reads_nothing():
+    import mujoco
+    model = compile_scene(default_params())
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, 0)
+    data.qpos[2] -= 0.004  # toes 2 mm into the floor: contacts with force
+    mujoco.mj_forward(model, data)
+    under = ForcePlate(model).force(data)[0]
+    away = ForcePlate(model, PlateSpec(center=(1.0, 0.0))).force(data)[0]
+    assert under[2] > 0 and np.all(away == 0)
+
+
+@pytest.mark.parametrize("kwargs", [{"rate": 3000.0}, {"rate": -1.0}, {"size": (0.4, 0.0)}])
+def test_bad_plate_spec_is_one_clear_error(kwargs):
+    with pytest.raises(HexleapError, match="force plate"):
+        ForcePlate(compile_scene(default_params()), PlateSpec(**kwargs))

@@ -40,13 +40,17 @@ class Instruments:
     plate: PlateSpec | None = field(default_factory=PlateSpec)
     imu: ImuSpec | None = field(default_factory=ImuSpec)
     rangefinder: bool = True
+    full_state: bool = False
+    """Also keep ``sim_qpos`` (n, nq), every joint, for a 3-D replay (a recording); it is the
+    state one physics step (0.25 ms) after the row's stamp, invisible in a replay."""
 
 
 class _Truth:
     """Preallocated ``sim_*`` ground truth, one row per control step."""
 
-    def __init__(self, n: int, phases: bool) -> None:
+    def __init__(self, n: int, phases: bool, nq: int = 0) -> None:
         self.n = 0
+        self.qpos = np.zeros((n, nq)) if nq else None
         self.time = np.zeros(n)
         self.com = np.zeros((n, 3))
         self.body_pos = np.zeros((n, 3))
@@ -67,6 +71,8 @@ class _Truth:
                "sim_vz": self.vel[:k, 1].copy(), "sim_pitch_rate": self.vel[:k, 2].copy(),
                "sim_upright": upright(q), "sim_hip_angle": self.hip[:k].copy(),
                "sim_voltage": self.volt[:k].copy(), "sim_contacts": self.contacts[:k].copy()}
+        if self.qpos is not None:
+            out["sim_qpos"] = self.qpos[:k].copy()
         if self.phase is not None:
             out["sim_phase"] = np.array(self.phase, dtype=str)
         if with_range:
@@ -124,7 +130,8 @@ def run_instrumented(config: ExperimentConfig, seed: int | None = None,
                if instruments.markers else None)
     imu = Imu(instruments.imu, np.random.default_rng(s_imu)) if instruments.imu else None
     plate = ForcePlate(m, instruments.plate) if instruments.plate else None
-    truth = _Truth(n, phases=hasattr(controller, "phase"))
+    truth = _Truth(n, phases=hasattr(controller, "phase"),
+                   nq=m.nq if instruments.full_state else 0)
     substeps = sim.substeps
     chunk = math.gcd(substeps, plate.every) if plate else substeps
     dt = m.opt.timestep
@@ -151,6 +158,8 @@ def run_instrumented(config: ExperimentConfig, seed: int | None = None,
             truth.hip[i] = d.qpos[sim.index.hip_qpos]
             truth.volt[i] = d.ctrl
             truth.contacts[i] = d.ncon
+            if truth.qpos is not None:
+                truth.qpos[i] = d.qpos
             if instruments.rangefinder:
                 truth.range[i] = sim.rangefinder()
             if truth.phase is not None:
@@ -166,4 +175,8 @@ def run_instrumented(config: ExperimentConfig, seed: int | None = None,
     for inst in (markers, plate, imu):
         if inst is not None:
             arrays.update(inst.arrays())
-    return TrialOutcome(_row(arrays, config, seed, failed, reason), arrays)
+    row = _row(arrays, config, seed, failed, reason)
+    if plate:
+        row.update(plate_center_x=plate.spec.center[0], plate_center_y=plate.spec.center[1],
+                   plate_size_x=plate.spec.size[0], plate_size_y=plate.spec.size[1])
+    return TrialOutcome(row, arrays)

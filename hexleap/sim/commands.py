@@ -33,7 +33,14 @@ def _run(args: argparse.Namespace) -> int:
     config = load_config(args.config)
     if args.duration is not None:
         _positive("--duration", args.duration)
+    if args.record:
+        from hexleap.lab.recording import check_recording_path
+        check_recording_path(args.record)  # before the run: a bad path costs no simulation
     result = run_trial(config, args.duration)
+    if args.record:
+        from hexleap.lab.recording import record_trial
+        # the same deterministic trial again, instrumented (markers, force plate, IMU)
+        record_trial(config, args.record, duration=args.duration)
     if args.json:
         d = result.to_dict()
         d.pop("extra", None)
@@ -52,6 +59,8 @@ def _run(args: argparse.Namespace) -> int:
         print(f"warnings:           {', '.join(result.warnings) or 'none'}")
         if result.failed:
             print(f"FAILED: {result.error}")
+    if args.record and not args.json:
+        print(f"recording:          {args.record} (open it with: rerun {args.record})")
     return 1 if result.failed else 0
 
 
@@ -130,6 +139,8 @@ def register(parser: argparse.ArgumentParser) -> None:
     p.add_argument("config", metavar="CONFIG.toml")
     p.add_argument("--duration", type=float, metavar="S", help="override [run] duration [s]")
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--record", metavar="FILE.rrd",
+                   help="also write a rerun recording of the run (open: rerun FILE.rrd)")
     p.set_defaults(func=_run)
 
     p = sub.add_parser("bench", help="closed-loop rate vs a bare mj_step loop",

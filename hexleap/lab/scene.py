@@ -1,0 +1,43 @@
+"""Lab scenes: the robot's scene plus a box hurdle across the runway.
+
+A stopgap until the autonomous-leap work's hurdle and ditch scenes land: the paper's obstacle
+(Sec. V, Fig. 11) is a 0.095 m tall block, higher than the robot's 0.082 m standing clearance.
+The box is added to the compiled scene's MjSpec (the checked-in models are untouched).
+"""
+
+from __future__ import annotations
+
+import mujoco
+
+from hexleap.errors import HexleapError
+from hexleap.params import RobotParams
+from hexleap.robot import constants as C
+from hexleap.robot.builder import robot_xml, scene_xml
+from hexleap.robot.config import ModelConfig
+
+HURDLE_NAME = "lab_hurdle"
+HURDLE_HEIGHT_M = 0.095
+"""The paper's obstacle height [m] (Sec. V)."""
+HURDLE_DEPTH_M = 0.05
+"""Fore-aft thickness of the block [m] (ours)."""
+HURDLE_WIDTH_M = 0.8
+"""Across the runway [m] (ours: wider than the robot, narrower than the floor slab)."""
+
+
+def hurdle_scene(p: RobotParams, config: ModelConfig | None = None, distance: float = 1.0,
+                 height: float = HURDLE_HEIGHT_M) -> mujoco.MjModel:
+    """The scene with a box hurdle whose near face is ``distance`` m ahead of the start."""
+    config = config or ModelConfig()
+    if not 0 < height < 1:
+        raise HexleapError(f"hurdle height {height!r} m must be in (0, 1)")
+    if not 0 < distance < float("inf"):
+        raise HexleapError(f"hurdle distance {distance!r} m must be positive")
+    spec = mujoco.MjSpec.from_string(scene_xml(p, config),
+                                     {C.ROBOT_XML: robot_xml(p, config).encode()})
+    floor = spec.geom(C.FLOOR)
+    spec.worldbody.add_geom(name=HURDLE_NAME, type=mujoco.mjtGeom.mjGEOM_BOX,
+                            pos=[distance + HURDLE_DEPTH_M / 2, 0.0, height / 2],
+                            size=[HURDLE_DEPTH_M / 2, HURDLE_WIDTH_M / 2, height / 2],
+                            friction=floor.friction, solref=floor.solref, solimp=floor.solimp,
+                            rgba=[0.8, 0.25, 0.25, 1.0])
+    return spec.compile()

@@ -45,6 +45,17 @@ class Instruments:
     state one physics step (0.25 ms) after the row's stamp, invisible in a replay."""
 
 
+def pitch_rate(quat: np.ndarray, omega: np.ndarray) -> np.ndarray:
+    """d(pitch)/dt [rad/s] from w-first quaternions (n, 4) and world angular velocity (n, 3).
+
+    Pitch is the middle angle of the yaw-pitch-roll (z-y'-x'') sequence; its axis is the
+    yawed y axis (-sin yaw, cos yaw, 0), perpendicular to both the yaw and the roll axis, so
+    the pitch rate is the angular velocity's component along it."""
+    w, x, y, z = np.asarray(quat).T
+    yaw = np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+    return -np.sin(yaw) * omega[:, 0] + np.cos(yaw) * omega[:, 1]
+
+
 class _Truth:
     """Preallocated ``sim_*`` ground truth, one row per control step."""
 
@@ -55,7 +66,8 @@ class _Truth:
         self.com = np.zeros((n, 3))
         self.body_pos = np.zeros((n, 3))
         self.body_quat = np.zeros((n, 4))
-        self.vel = np.zeros((n, 3))  # vx, vz, pitch rate
+        self.vel = np.zeros((n, 2))  # COM vx, vz
+        self.omega = np.zeros((n, 3))  # body angular velocity, world frame
         self.hip = np.zeros((n, 6))
         self.volt = np.zeros((n, 6))
         self.contacts = np.zeros(n, dtype=np.int32)
@@ -68,7 +80,8 @@ class _Truth:
         out = {"sim_time_s": self.time[:k].copy(), "sim_com": self.com[:k].copy(),
                "sim_pitch": pitch(q), "sim_body_pos": self.body_pos[:k].copy(),
                "sim_body_quat": q.copy(), "sim_vx": self.vel[:k, 0].copy(),
-               "sim_vz": self.vel[:k, 1].copy(), "sim_pitch_rate": self.vel[:k, 2].copy(),
+               "sim_vz": self.vel[:k, 1].copy(), "sim_pitch_rate": pitch_rate(q, self.omega[:k]),
+               "sim_angvel": self.omega[:k].copy(),
                "sim_upright": upright(q), "sim_hip_angle": self.hip[:k].copy(),
                "sim_voltage": self.volt[:k].copy(), "sim_contacts": self.contacts[:k].copy()}
         if self.qpos is not None:
@@ -135,7 +148,7 @@ def run_instrumented(config: ExperimentConfig, seed: int | None = None,
     substeps = sim.substeps
     chunk = math.gcd(substeps, plate.every) if plate else substeps
     dt = m.opt.timestep
-    chassis, root_dof = sim.index.chassis, sim.index.root_dof
+    chassis = sim.index.chassis
     warn = d.warning.number
     steps = 0  # physics steps done
     failed, reason = False, ""
@@ -154,7 +167,11 @@ def run_instrumented(config: ExperimentConfig, seed: int | None = None,
             truth.com[i] = d.subtree_com[chassis]
             truth.body_pos[i] = d.xpos[chassis]
             truth.body_quat[i] = d.xquat[chassis]
-            truth.vel[i] = d.qvel[root_dof], d.qvel[root_dof + 2], d.qvel[root_dof + 4]
+            # COM velocity and world pitch rate of the same (pre-integration) state as xpos
+            mujoco.mj_subtreeVel(m, d)
+            v = d.subtree_linvel[chassis]
+            truth.vel[i] = v[0], v[2]
+            truth.omega[i] = d.cvel[chassis, :3]
             truth.hip[i] = d.qpos[sim.index.hip_qpos]
             truth.volt[i] = d.ctrl
             truth.contacts[i] = d.ncon

@@ -94,3 +94,36 @@ def test_a_divergence_is_a_failed_row_with_what_was_recorded():
 def test_bad_duration_is_one_clear_error():
     with pytest.raises(HexleapError, match="duration"):
         run_instrumented(ExperimentConfig(), duration=-1.0)
+
+
+def test_recorded_velocities_are_the_derivatives_of_the_recorded_com_and_pitch(running):
+    """sim_vx, sim_vz: the whole robot's COM velocity; sim_pitch_rate: d(pitch)/dt. A 2 ms
+    central difference of the recorded path agrees to 3 mm/s and 0.025 rad/s RMS; it cannot
+    agree exactly: the integrator moves the pose with the step's *new* velocity, and velocities
+    jump at touch-downs (max 2 cm/s and 0.15 rad/s, at impacts)."""
+    a = running.arrays
+    t = a["sim_time_s"]
+    inner = slice(1, -1)
+    for series, truth in ((a["sim_com"][:, 0], a["sim_vx"]), (a["sim_com"][:, 2], a["sim_vz"])):
+        err = np.gradient(series, t)[inner] - truth[inner]
+        assert np.sqrt(np.mean(err ** 2)) < 0.003 and np.abs(err).max() < 0.02
+    err = np.gradient(a["sim_pitch"], t)[inner] - a["sim_pitch_rate"][inner]
+    assert np.sqrt(np.mean(err ** 2)) < 0.025 and np.abs(err).max() < 0.15
+
+
+def test_pitch_rate_is_the_yaw_pitch_roll_pitch_derivative_whatever_the_yaw_and_roll():
+    from scipy.spatial.transform import Rotation
+
+    from hexleap.lab.instrumented import pitch_rate
+    from hexleap.sim.simulation import pitch
+
+    t = np.linspace(0, 1, 201)
+    h = 1e-6
+    def euler(tt):  # yaw 40 deg and swinging, pitch and roll oscillating
+        return np.c_[0.7 + 0.5 * np.sin(3 * tt), 0.3 * np.sin(5 * tt), 0.4 * np.cos(4 * tt)]
+    rot = Rotation.from_euler("ZYX", euler(t))
+    omega = (Rotation.from_euler("ZYX", euler(t + h)) * rot.inv()).as_rotvec() / h  # world
+    quat = rot.as_quat()[:, [3, 0, 1, 2]]
+    # scipy's ZYX pitch is about +y; ours is the same angle (head down positive)
+    np.testing.assert_allclose(pitch(quat), euler(t)[:, 1], atol=1e-12)
+    np.testing.assert_allclose(pitch_rate(quat, omega), 1.5 * np.cos(5 * t), atol=1e-4)

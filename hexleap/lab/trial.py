@@ -19,6 +19,22 @@ convention so that every producer and consumer agrees without importing each oth
 * ``model_time_s``, ``model_x``, ``model_z``, ``model_pitch``, ``model_vx``, ``model_vz``,
   ``model_pitch_rate``: the three-leg model's predicted trajectory, on the trial's clock.
 
+Further keys :func:`hexleap.lab.instrumented.run_instrumented` adds (same convention):
+
+* ``sim_body_pos`` (n, 3), ``sim_body_quat`` (n, 4, w first): the chassis frame's pose;
+  ``sim_vx``, ``sim_vz``: the COM's velocity; ``sim_pitch_rate``: d(pitch)/dt;
+  ``sim_angvel`` (n, 3): the body's angular velocity, world frame; ``sim_upright`` (n,);
+  ``sim_hip_angle``, ``sim_voltage`` (n, 6); ``sim_contacts`` (n,); ``sim_phase`` (n,) the
+  controller's phase (strings, if it has one); ``sim_qpos`` (n, nq) only when asked for (a
+  recording's 3-D replay);
+* ``markers_rotation`` (m, 3, 3): the rebuilt body orientation;
+* ``plate_cop`` (k, 2): the centre of pressure on the plate, NaN without load.
+
+Row keys it writes: ``seed``, ``failed``, ``reason``, ``duration``, ``speed`` (true COM, steady
+part), ``markers_speed`` (the same from the markers), ``distance``, ``min_upright``,
+``pitch_range_deg``, ``mean_height``, ``max_plate_fz`` and, with a plate, ``plate_center_x``,
+``plate_center_y``, ``plate_size_x``, ``plate_size_y``.
+
 Pitch follows the paper's sign (positive = head down), radians.
 """
 

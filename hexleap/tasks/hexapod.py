@@ -5,7 +5,8 @@ Same robot and scene as the model-based controller uses (``hexleap.robot.builder
 action is the six hip voltages at 500 Hz (the robot's control rate; 8 physics steps each),
 bounded by the supply voltage (the motors' ``ctrlrange``, +-24 V by default). Observations are
 what the robot carries: the IMU (ideal gyro and accelerometer), the hip encoders (angles,
-unwrapped, and speeds) and the forward IR rangefinder (metres; -1 when it sees nothing).
+unwrapped, and speeds) and the forward IR rangefinder (metres; -1 when it sees nothing); with
+``imu=ImuSpec()`` the IMU readings carry the MPU-6000-class noise and bias.
 
 Rewards: ``run`` pays dm_control's linear tolerance of the forward speed, 1 at and above
 ``RUN_SPEED_M_S``, times an uprightness factor; ``hurdle`` pays 1 once, on the step the shell's
@@ -39,6 +40,7 @@ from hexleap.params import RobotParams, default_params
 from hexleap.robot import constants as C
 from hexleap.robot.builder import compile_scene
 from hexleap.robot.config import ModelConfig
+from hexleap.sensors.imu import Imu, ImuSpec
 
 CONTROL_TIMESTEP_S = 0.002
 """One action per 500 Hz control period (paper: 500 Hz sbRIO)."""
@@ -119,10 +121,13 @@ class HexapodPhysics(dm_mujoco.Physics):
 class _HexapodTask(base.Task):
     """Shared start, observations and fall check."""
 
-    def __init__(self, params: RobotParams, gait: GaitParams, random=None) -> None:
+    def __init__(self, params: RobotParams, gait: GaitParams, random=None,
+                 imu: ImuSpec | None = None) -> None:
         super().__init__(random=random)
         self._params = params
         self._q0 = BuehlerClock(gait).reference(0.0)[0]
+        self._imu_spec = imu
+        self._imu: Imu | None = None
 
     def initialize_episode(self, physics: HexapodPhysics) -> None:
         m, d = physics.model, physics.data
@@ -132,12 +137,17 @@ class _HexapodTask(base.Task):
         physics.forward()
         d.qpos[2] -= physics.lowest_leg_point() - START_CLEARANCE_M
         physics.forward()
+        if self._imu_spec is not None:  # a new bias each episode, from the task's seed
+            self._imu = Imu(self._imu_spec, np.random.default_rng(self.random.randint(2 ** 31)))
         super().initialize_episode(physics)
 
     def get_observation(self, physics: HexapodPhysics) -> collections.OrderedDict:
         obs = collections.OrderedDict()
-        obs["imu_gyro"] = physics.imu_gyro()
-        obs["imu_accel"] = physics.imu_accel()
+        gyro, accel = physics.imu_gyro(), physics.imu_accel()
+        if self._imu is not None:
+            gyro, accel = self._imu.measure(gyro, accel)
+        obs["imu_gyro"] = gyro
+        obs["imu_accel"] = accel
         obs["hip_angles"] = physics.hip_angles()
         obs["hip_speeds"] = physics.hip_speeds()
         obs["range"] = physics.rangefinder()
@@ -164,8 +174,8 @@ class Run(_HexapodTask):
 class Hurdle(_HexapodTask):
     """Get the whole shell over and past the block, upright."""
 
-    def __init__(self, params, gait, far_face_x: float, random=None) -> None:
-        super().__init__(params, gait, random=random)
+    def __init__(self, params, gait, far_face_x: float, random=None, imu=None) -> None:
+        super().__init__(params, gait, random=random, imu=imu)
         self.far_face_x = far_face_x
 
     def cleared(self, physics: HexapodPhysics) -> bool:
@@ -193,17 +203,19 @@ def _physics(kind: str, params: RobotParams, config: ModelConfig) -> HexapodPhys
     return HexapodPhysics.from_model(wrapper.MjModel(copy.copy(_scene(kind, params, config))))
 
 
-def _run(params: RobotParams, config: ModelConfig, gait: GaitParams, seed, **env_kwargs):
+def _run(params: RobotParams, config: ModelConfig, gait: GaitParams, seed, imu, **env_kwargs):
     physics = _physics("run", params, config)
     env_kwargs.setdefault("time_limit", RUN_TIME_LIMIT_S)
-    return control.Environment(physics, Run(params, gait, random=seed),
+    return control.Environment(physics, Run(params, gait, random=seed, imu=imu),
                                control_timestep=CONTROL_TIMESTEP_S, **env_kwargs)
 
 
-def _hurdle(params: RobotParams, config: ModelConfig, gait: GaitParams, seed, **env_kwargs):
+def _hurdle(params: RobotParams, config: ModelConfig, gait: GaitParams, seed, imu,
+            **env_kwargs):
     physics = _physics("hurdle", params, config)
     env_kwargs.setdefault("time_limit", HURDLE_TIME_LIMIT_S)
-    task = Hurdle(params, gait, far_face_x=HURDLE_DISTANCE_M + HURDLE_DEPTH_M, random=seed)
+    task = Hurdle(params, gait, far_face_x=HURDLE_DISTANCE_M + HURDLE_DEPTH_M, random=seed,
+                  imu=imu)
     return control.Environment(physics, task, control_timestep=CONTROL_TIMESTEP_S, **env_kwargs)
 
 
@@ -212,10 +224,12 @@ TASKS = {"run": _run, "hurdle": _hurdle}
 
 def load(name: str, seed: int | None = None, params: RobotParams | None = None,
          model_config: ModelConfig | None = None, gait: GaitParams | None = None,
-         **environment_kwargs) -> control.Environment:
+         imu: ImuSpec | None = None, **environment_kwargs) -> control.Environment:
     """The task ``name`` (``run`` or ``hurdle``) as a ``dm_env.Environment``; ``seed`` seeds
-    the episodes' initial perturbations (same seed: same trajectory for the same actions)."""
+    the episodes' initial perturbations (same seed: same trajectory for the same actions).
+    ``imu``: observe a noisy, biased IMU (:mod:`hexleap.sensors.imu`) instead of the ideal
+    one. ``environment_kwargs`` go to ``control.Environment`` (e.g. ``time_limit``)."""
     if name not in TASKS:
         raise HexleapError(f"unknown task {name!r}; known: {', '.join(TASKS)}")
     return TASKS[name](params or default_params(), model_config or ModelConfig(),
-                       gait or GaitParams(), seed, **environment_kwargs)
+                       gait or GaitParams(), seed, imu, **environment_kwargs)

@@ -121,3 +121,18 @@ def test_a_robot_on_its_back_ends_the_episode_with_discount_zero(name):
 def test_unknown_task_is_one_clear_error():
     with pytest.raises(HexleapError, match="unknown task 'fly'; known: run, hurdle"):
         tasks.load("fly")
+
+
+def test_a_noisy_imu_is_seeded_with_the_task():
+    from hexleap.sensors.imu import ImuSpec
+
+    def first_gyro(seed):
+        env = tasks.load("run", seed=seed, imu=ImuSpec())
+        return [env.reset().observation["imu_gyro"]] + [
+            env.step(np.zeros(6)).observation["imu_gyro"] for _ in range(5)]
+
+    a, b = first_gyro(1), first_gyro(1)
+    np.testing.assert_array_equal(a, b)
+    ideal = tasks.load("run", seed=1).reset().observation["imu_gyro"]
+    assert np.abs(a[0] - ideal).max() > 0  # noise and bias on top of the ideal reading
+    assert np.abs(a[0] - ideal).max() < 0.05  # rad/s: datasheet-class, not garbage

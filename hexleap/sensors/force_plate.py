@@ -71,33 +71,48 @@ class ForcePlate:
         self.lo = np.array([cx - hx, cy - hy])
         self.hi = np.array([cx + hx, cy + hy])
         self._f6 = np.zeros(6)
+        self._elliptic = model.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC
         self.times: list[float] = []
         self.forces: list[np.ndarray] = []
         self.cops: list[np.ndarray] = []
 
     def force(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:
         """Ground reaction force on the robot (3,) [N] and centre of pressure (2,) [m]."""
-        total = np.zeros(3)
-        moment = np.zeros(2)
         nc = data.ncon
         if nc:
             con = data.contact
-            g1, g2 = con.geom1[:nc], con.geom2[:nc]
             xy = con.pos[:nc, :2]
-            on = (((g1 == self.floor) & self.robot[g2]) | ((g2 == self.floor) & self.robot[g1])) \
-                & (xy >= self.lo).all(axis=1) & (xy <= self.hi).all(axis=1) \
-                & (con.efc_address[:nc] >= 0)
-            for i in np.flatnonzero(on):
+            inside = ((xy >= self.lo) & (xy <= self.hi)).all(axis=1)
+            if inside.any():  # most samples of a run have no contact on the plate: cheap exit
+                g1, g2 = con.geom1[:nc], con.geom2[:nc]
+                on = inside & (con.efc_address[:nc] >= 0) & (
+                    ((g1 == self.floor) & self.robot[g2]) | ((g2 == self.floor) & self.robot[g1]))
+                idx = np.flatnonzero(on)
+                if len(idx):
+                    f = self._contact_forces(data, idx)
+                    f[g1[idx] != self.floor] *= -1.0  # the force on the robot, not the floor
+                    total = f.sum(axis=0)
+                    if total[2] > 1e-9:
+                        return total, (f[:, 2] @ xy[idx]) / total[2]
+                    return total, np.full(2, np.nan)
+        return np.zeros(3), np.full(2, np.nan)
+
+    def _contact_forces(self, data: mujoco.MjData, idx: np.ndarray) -> np.ndarray:
+        """World-frame force (k, 3) geom1 exerts on geom2 in each contact ``idx``.
+
+        The contact frame's rows are the normal (from geom1 to geom2) and two tangents. With
+        elliptic cones and condim >= 3 the frame-local force is the constraint force itself
+        (what ``mj_contactForce`` returns), read here for all contacts at once."""
+        con = data.contact
+        frame = con.frame[idx].reshape(-1, 3, 3)
+        if self._elliptic and (con.dim[idx] >= 3).all():
+            local = data.efc_force[con.efc_address[idx][:, None] + np.arange(3)]
+        else:
+            local = np.empty((len(idx), 3))
+            for j, i in enumerate(idx):
                 mujoco.mj_contactForce(self.model, data, int(i), self._f6)
-                # contact frame rows: normal (from geom1 to geom2), two tangents; the force is
-                # the one geom1 exerts on geom2
-                f = con.frame[i].reshape(3, 3).T @ self._f6[:3]
-                if g1[i] != self.floor:
-                    f = -f
-                total += f
-                moment += f[2] * xy[i]
-        cop = moment / total[2] if total[2] > 1e-9 else np.full(2, np.nan)
-        return total, cop
+                local[j] = self._f6[:3]
+        return np.einsum("kij,ki->kj", frame, local)
 
     def sample(self, t: float, data: mujoco.MjData) -> None:
         f, cop = self.force(data)

@@ -28,3 +28,19 @@ def test_plate_off_the_robot_reads_nothing():
 def test_bad_plate_spec_is_one_clear_error(kwargs):
     with pytest.raises(HexleapError, match="force plate"):
         ForcePlate(compile_scene(default_params()), PlateSpec(**kwargs))
+
+
+def test_vectorised_contact_forces_equal_mujocos_mj_contactforce():
+    import mujoco
+    model = compile_scene(default_params())
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, 0)
+    data.qpos[2] -= 0.004
+    data.qvel[0] = 0.5  # sliding: friction forces too
+    mujoco.mj_forward(model, data)
+    fast, slow = ForcePlate(model), ForcePlate(model)
+    slow._elliptic = False  # the mj_contactForce loop
+    a, b = fast.force(data), slow.force(data)
+    assert data.ncon > 6 and abs(a[0][0]) > 0.1
+    np.testing.assert_allclose(a[0], b[0], rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(a[1], b[1], rtol=1e-12, atol=1e-12)

@@ -10,8 +10,8 @@ unwrapped, and speeds) and the forward IR rangefinder (metres; -1 when it sees n
 
 Rewards: ``run`` pays dm_control's linear tolerance of the forward speed, 1 at and above
 ``RUN_SPEED_M_S``, times an uprightness factor; ``hurdle`` pays 1 once, on the step the shell's
-rear edge is past the block's far face with the robot upright, and ends the episode there.
-Both end (discount 0) when the robot tips over (``FALLEN_UPRIGHT``).
+rear edge is past the block's far face with the robot upright, and ends the episode there; the
+shell touching the block ends it as a failure (a collision, not a leap). Both end (discount 0) when the robot tips over (``FALLEN_UPRIGHT``).
 
 Episodes start like :class:`hexleap.sim.simulation.RobotSim` runs do: the home pose, legs at
 the Buehler clock's t = 0 reference plus ``INITIAL_HIP_NOISE_RAD`` of seeded noise, dropped so
@@ -35,7 +35,7 @@ from dm_control.utils import rewards
 
 from hexleap.control.buehler_clock import BuehlerClock, GaitParams
 from hexleap.errors import HexleapError
-from hexleap.lab.scene import HURDLE_DEPTH_M, HURDLE_HEIGHT_M, hurdle_scene
+from hexleap.lab.scene import HURDLE_DEPTH_M, HURDLE_HEIGHT_M, HURDLE_NAME, hurdle_scene
 from hexleap.params import RobotParams, default_params
 from hexleap.robot import constants as C
 from hexleap.robot.builder import compile_scene
@@ -105,6 +105,14 @@ class HexapodPhysics(dm_mujoco.Physics):
         g = m.name2id(C.CHASSIS_GEOM, "geom")
         return float(d.geom_xpos[g][0] - d.geom_xmat[g].reshape(3, 3)[0, 0] * m.geom_size[g][0])
 
+    def shell_touches(self, geom: str) -> bool:
+        """Whether the shell is in contact with the named geom now."""
+        m, d = self.model, self.data
+        a, b = m.name2id(C.CHASSIS_GEOM, "geom"), m.name2id(geom, "geom")
+        n = d.ncon
+        g1, g2 = d.contact.geom1[:n], d.contact.geom2[:n]
+        return bool((((g1 == a) & (g2 == b)) | ((g1 == b) & (g2 == a))).any())
+
     def lowest_leg_point(self) -> float:
         """Lowest vertex of any colliding leg mesh, world z [m]."""
         m, d = self.model, self.data
@@ -172,14 +180,26 @@ class Run(_HexapodTask):
 
 
 class Hurdle(_HexapodTask):
-    """Get the whole shell over and past the block, upright."""
+    """Get the whole shell over and past the block, upright, without the shell touching it.
+
+    The shell rule is what makes it a leap: the running gait alone gets the robot over the
+    0.095 m block by climbing it, dragging the shell across its edge (tests/tasks)."""
 
     def __init__(self, params, gait, far_face_x: float, random=None, imu=None) -> None:
         super().__init__(params, gait, random=random, imu=imu)
         self.far_face_x = far_face_x
+        self.collided = False
+
+    def initialize_episode(self, physics: HexapodPhysics) -> None:
+        self.collided = False
+        super().initialize_episode(physics)
+
+    def after_step(self, physics: HexapodPhysics) -> None:
+        self.collided = self.collided or physics.shell_touches(HURDLE_NAME)
 
     def cleared(self, physics: HexapodPhysics) -> bool:
-        return physics.shell_rear_x() > self.far_face_x and physics.upright() > 0.5
+        return (not self.collided and physics.shell_rear_x() > self.far_face_x
+                and physics.upright() > 0.5)
 
     def get_reward(self, physics: HexapodPhysics) -> float:
         return 1.0 if self.cleared(physics) else 0.0
@@ -187,6 +207,8 @@ class Hurdle(_HexapodTask):
     def get_termination(self, physics: HexapodPhysics):
         if self.cleared(physics):
             return 1.0
+        if self.collided:
+            return 0.0
         return super().get_termination(physics)
 
 

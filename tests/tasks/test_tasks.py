@@ -136,3 +136,17 @@ def test_a_noisy_imu_is_seeded_with_the_task():
     ideal = tasks.load("run", seed=1).reset().observation["imu_gyro"]
     assert np.abs(a[0] - ideal).max() > 0  # noise and bias on top of the ideal reading
     assert np.abs(a[0] - ideal).max() < 0.05  # rad/s: datasheet-class, not garbage
+
+
+def test_the_shell_touching_the_block_ends_the_hurdle_episode_as_a_failure():
+    env = tasks.load("hurdle", seed=0)
+    env.reset()
+    phys = env.physics
+    # the shell's front edge pressed 1 cm into the block's near face
+    half_length = default_params().body.length / 2
+    phys.named.data.qpos["root"][0] = HURDLE_DISTANCE_M - half_length + 0.01
+    phys.named.data.qpos["root"][2] = 0.09  # shell from 0.065 to 0.115 m: the block is 0.095
+    phys.forward()
+    ts = env.step(np.zeros(6))
+    assert env.task.collided
+    assert ts.step_type == StepType.LAST and ts.discount == 0.0 and ts.reward == 0.0

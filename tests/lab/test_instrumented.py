@@ -127,3 +127,14 @@ def test_pitch_rate_is_the_yaw_pitch_roll_pitch_derivative_whatever_the_yaw_and_
     # scipy's ZYX pitch is about +y; ours is the same angle (head down positive)
     np.testing.assert_allclose(pitch(quat), euler(t)[:, 1], atol=1e-12)
     np.testing.assert_allclose(pitch_rate(quat, omega), 1.5 * np.cos(5 * t), atol=1e-4)
+
+
+def test_instruments_do_not_change_the_physics():
+    """The plate's chunked substeps and the instruments' reads leave the trajectory
+    bit-identical to RobotSim.run's (so --record replays exactly the printed run)."""
+    from hexleap.sim.simulation import RobotSim
+
+    cfg = ExperimentConfig().with_changes(run={"initial_noise": 0.02, "seed": 4})
+    plain = RobotSim(cfg).run(0.2)
+    out = run_instrumented(cfg, duration=0.2, instruments=Instruments(full_state=True))
+    np.testing.assert_array_equal(out.arrays["sim_qpos"][:, :7], plain.root_qpos)

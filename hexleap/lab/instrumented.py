@@ -16,13 +16,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Callable
+from typing import Any, Callable, Mapping
 
 import mujoco
 import numpy as np
 
 from hexleap.errors import HexleapError
 from hexleap.lab.trial import TrialOutcome
+from hexleap.robot.config import _from_table
 from hexleap.sensors.force_plate import ForcePlate, PlateSpec
 from hexleap.sensors.imu import Imu, ImuSpec
 from hexleap.sensors.markers import MarkerSpec, marker_logger
@@ -54,6 +55,34 @@ def pitch_rate(quat: np.ndarray, omega: np.ndarray) -> np.ndarray:
     w, x, y, z = np.asarray(quat).T
     yaw = np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
     return -np.sin(yaw) * omega[:, 0] + np.cos(yaw) * omega[:, 1]
+
+
+_SPECS = {"markers": MarkerSpec, "plate": PlateSpec, "imu": ImuSpec}
+
+
+def instruments_from_table(table: Mapping[str, Any], section: str = "instruments") -> Instruments:
+    """:class:`Instruments` from a TOML table: ``[instruments.markers]`` / ``.plate`` /
+    ``.imu`` tables (their spec's keys) or ``false`` to leave one off; ``rangefinder`` and
+    ``full_state`` booleans. Unknown keys and wrong types are one-line errors."""
+    if not isinstance(table, Mapping):
+        raise HexleapError(f"[{section}] must be a table of key = value")
+    known = (*_SPECS, "rangefinder", "full_state")
+    kwargs: dict[str, Any] = {}
+    for key, value in table.items():
+        if key not in known:
+            raise HexleapError(f"unknown key [{section}] {key!r}; known keys: {', '.join(known)}")
+        if key in _SPECS:
+            if value is False:
+                kwargs[key] = None
+            elif isinstance(value, Mapping):
+                kwargs[key] = _from_table(_SPECS[key], value, f"{section}.{key}")
+            else:
+                raise HexleapError(f"[{section}] {key} = {value!r} must be a table or false")
+        elif not isinstance(value, bool):
+            raise HexleapError(f"[{section}] {key} = {value!r} must be true or false")
+        else:
+            kwargs[key] = value
+    return Instruments(**kwargs)
 
 
 class _Truth:

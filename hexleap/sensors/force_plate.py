@@ -19,6 +19,7 @@ each sample is one physics state.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import mujoco
@@ -42,11 +43,16 @@ class PlateSpec:
     rate: float = RATE_HZ
 
     def __post_init__(self) -> None:
-        if not 0 < self.rate < float("inf"):
+        def numbers(v) -> bool:
+            return (isinstance(v, (tuple, list)) and len(v) == 2 and all(
+                isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+                for x in v))
+
+        if not isinstance(self.rate, (int, float)) or not 0 < self.rate < float("inf"):
             raise HexleapError(f"force plate rate = {self.rate!r} Hz must be positive")
-        if len(self.size) != 2 or not all(0 < s < float("inf") for s in self.size):
+        if not numbers(self.size) or min(self.size) <= 0:
             raise HexleapError(f"force plate size = {self.size!r} m must be two positive numbers")
-        if len(self.center) != 2 or not all(np.isfinite(self.center)):
+        if not numbers(self.center):
             raise HexleapError(f"force plate center = {self.center!r} m must be two numbers")
 
 

@@ -138,3 +138,28 @@ def test_instruments_do_not_change_the_physics():
     plain = RobotSim(cfg).run(0.2)
     out = run_instrumented(cfg, duration=0.2, instruments=Instruments(full_state=True))
     np.testing.assert_array_equal(out.arrays["sim_qpos"][:, :7], plain.root_qpos)
+
+
+def test_instruments_from_a_toml_table():
+    from hexleap.lab.instrumented import instruments_from_table
+    from hexleap.sensors.force_plate import PlateSpec
+
+    inst = instruments_from_table({"markers": {"noise": 0.002, "dropout": 0.05},
+                                   "plate": {"center": [1.0, 0.0]}, "imu": False})
+    assert inst.markers == MarkerSpec(noise=0.002, dropout=0.05)
+    assert inst.plate == PlateSpec(center=(1.0, 0.0)) and inst.imu is None
+    assert instruments_from_table({}) == Instruments()
+
+
+@pytest.mark.parametrize("table, message", [
+    ({"camera": {}}, "unknown key \\[instruments\\] 'camera'"),
+    ({"markers": {"sigma": 1}}, "unknown key \\[instruments.markers\\] 'sigma'"),
+    ({"markers": {"noise": "big"}}, "noise = 'big' has the wrong type"),
+    ({"plate": {"center": ["a", 0]}}, "force plate center"),
+    ({"imu": True}, "must be a table or false"),
+    ({"rangefinder": 1}, "must be true or false")])
+def test_bad_instrument_table_is_one_clear_error(table, message):
+    from hexleap.lab.instrumented import instruments_from_table
+
+    with pytest.raises(HexleapError, match=message):
+        instruments_from_table(table)

@@ -184,7 +184,7 @@ def _markers(rec: rr.RecordingStream, a: dict) -> None:
     rec.send_columns("world/markers/com", indexes=[times], columns=cols)
 
 
-def _grf(rec: rr.RecordingStream, a: dict, fps: float) -> None:
+def _grf(rec: rr.RecordingStream, a: dict) -> None:
     if "plate_force" not in a or not len(a["plate_time_s"]):
         return
     t, f, cop = a["plate_time_s"], a["plate_force"], a["plate_cop"]
@@ -276,7 +276,7 @@ def write_recording(path: str | Path, model: mujoco.MjModel, outcome: TrialOutco
     _scenery(rec, model, outcome.row)
     _robot(rec, model, a, fps)
     _markers(rec, a)
-    _grf(rec, a, fps)
+    _grf(rec, a)
     _paths(rec, a)
     _phase(rec, a)
     _plots(rec, a)

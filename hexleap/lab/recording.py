@@ -237,6 +237,11 @@ def _plots(rec: rr.RecordingStream, a: dict) -> None:
         tm = a["markers_time_s"]
         _series(rec, "plots/pitch_deg/markers", tm, np.degrees(a["markers_pitch"]))
         _series(rec, "plots/height/markers", tm, a["markers_com"][:, 2])
+        if "markers_vx" in a:
+            _series(rec, "plots/vx/markers", tm, a["markers_vx"])
+            _series(rec, "plots/vz/markers", tm, a["markers_vz"])
+            _series(rec, "plots/pitch_rate_deg_s/markers", tm,
+                    np.degrees(a["markers_pitch_rate"]))
     if "model_time_s" in a:
         tm = a["model_time_s"]
         for key, path, scale in (("model_vx", "vx", 1.0), ("model_vz", "vz", 1.0),

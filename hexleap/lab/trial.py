@@ -27,7 +27,9 @@ Further keys :func:`hexleap.lab.instrumented.run_instrumented` adds (same conven
   ``sim_hip_angle``, ``sim_voltage`` (n, 6); ``sim_contacts`` (n,); ``sim_phase`` (n,) the
   controller's phase (strings, if it has one); ``sim_qpos`` (n, nq) only when asked for (a
   recording's 3-D replay);
-* ``markers_rotation`` (m, 3, 3): the rebuilt body orientation;
+* ``markers_rotation`` (m, 3, 3): the rebuilt body orientation; ``markers_vx``,
+  ``markers_vz``, ``markers_pitch_rate`` (m,): their rates, Savitzky-Golay filtered (11 frames,
+  quadratic; NaN within 5 frames of the ends or of a lost frame);
 * ``plate_cop`` (k, 2): the centre of pressure on the plate, NaN without load.
 
 Row keys it writes: ``seed``, ``failed``, ``reason``, ``duration``, ``speed`` (true COM, steady

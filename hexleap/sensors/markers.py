@@ -12,6 +12,10 @@ layout (known to the lab, as from the robot's CAD) to the measured positions; ne
 the simulator. With one marker lost, two markers fix the pose only up to a rotation about the
 line through them: we take the rotation closest to the previous frame's (the smallest rotation
 that takes its marker axis onto the measured one). With two or more lost, the frame is NaN.
+
+Velocities from the markers (``markers_vx``, ``markers_vz``, ``markers_pitch_rate``) are a
+Savitzky-Golay derivative (11 frames, quadratic): differencing 5 mm noise at 250 Hz directly
+would give metres per second of noise.
 """
 
 from __future__ import annotations
@@ -26,6 +30,11 @@ RATE_HZ = 250.0
 """Camera frame rate of the GTMS [Hz] (paper Sec. V)."""
 NOISE_SIGMA_M = 0.005
 """Per-axis marker position noise [m]: +-1 cm resolution read as +-2 sigma (see module doc)."""
+VELOCITY_WINDOW = 11
+"""Savitzky-Golay window [frames] for the velocities from the markers: 44 ms at 250 Hz, a
+fraction of a leap's ~0.1 s stance (ours)."""
+VELOCITY_POLYORDER = 2
+"""Savitzky-Golay polynomial order: exact for constant acceleration (ours)."""
 
 
 @dataclass(frozen=True)
@@ -114,6 +123,24 @@ def fit_poses(layout: np.ndarray, measured: np.ndarray) -> RigidFit:
     return RigidFit(rot, trans)
 
 
+def smoothed_rate(t: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """d/dt of samples ``x`` (m, ...) taken every ``t`` step, by the Savitzky-Golay filter
+    (``VELOCITY_WINDOW`` frames, order ``VELOCITY_POLYORDER``), centred windows only: NaN
+    within half a window of either end or of a lost frame."""
+    from scipy.signal import savgol_coeffs
+
+    x = np.asarray(x, float)
+    out = np.full(x.shape, np.nan)
+    n, h = len(t), VELOCITY_WINDOW // 2
+    if n < VELOCITY_WINDOW:
+        return out
+    dt = float(np.median(np.diff(t)))
+    c = savgol_coeffs(VELOCITY_WINDOW, VELOCITY_POLYORDER, deriv=1, delta=dt, use="dot")
+    windows = np.lib.stride_tricks.sliding_window_view(x, VELOCITY_WINDOW, axis=0)
+    out[h:n - h] = windows @ c  # NaN anywhere in a window gives NaN
+    return out
+
+
 class MarkerLogger:
     """Samples the three LEDs on its own clock and rebuilds the pose at the end.
 
@@ -157,8 +184,13 @@ class MarkerLogger:
         """``markers_*`` arrays (see :mod:`hexleap.lab.trial`)."""
         pos = np.array(self.frames).reshape(-1, 3, 3)
         fit = fit_poses(self.layout, pos)
-        return {"markers_time_s": np.array(self.times), "markers_pos": pos,
-                "markers_com": fit.point(self.com_body), "markers_pitch": fit.pitch,
+        t = np.array(self.times)
+        com = fit.point(self.com_body)
+        v = smoothed_rate(t, com)
+        return {"markers_time_s": t, "markers_pos": pos,
+                "markers_com": com, "markers_pitch": fit.pitch,
+                "markers_vx": v[:, 0], "markers_vz": v[:, 2],
+                "markers_pitch_rate": smoothed_rate(t, fit.pitch),
                 "markers_hip_front": fit.point(self.hip_front_body),
                 "markers_hip_rear": fit.point(self.hip_rear_body),
                 "markers_rotation": fit.rotation}

@@ -67,7 +67,8 @@ def test_every_promised_entity_is_in_the_file(recorded):
             "/world/markers/leds", "/world/markers/com", "/world/grf", "/world/force_plate",
             "/world/com_path/sim", "/world/com_path/model", "/phase",
             "/plots/vx/sim", "/plots/vz/sim", "/plots/pitch_deg/sim", "/plots/vx/model",
-            "/plots/pitch_deg/model", "/plots/pitch_deg/markers", "/plots/grf/z"]
+            "/plots/pitch_deg/model", "/plots/pitch_deg/markers", "/plots/vx/markers",
+            "/plots/grf/z"]
     missing = [e for e in need if e not in chunks]
     assert not missing
     assert "Mesh3D:vertex_positions" in _column(

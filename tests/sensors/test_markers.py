@@ -116,3 +116,28 @@ def test_logger_keeps_its_own_250_hz_schedule_and_seeded_noise():
 def test_bad_spec_is_one_clear_error(kwargs):
     with pytest.raises(HexleapError, match="marker"):
         MarkerSpec(**kwargs)
+
+
+def test_marker_velocities_are_exact_for_constant_acceleration_and_average_out_the_noise():
+    from hexleap.sensors.markers import VELOCITY_WINDOW, smoothed_rate
+
+    t = np.arange(250) / 250.0
+    x = 0.3 + 1.1 * t - 4.9 * t ** 2  # ballistic
+    h = VELOCITY_WINDOW // 2
+    v = smoothed_rate(t, x)
+    assert np.isnan(v[:h]).all() and np.isnan(v[-h:]).all()  # centred windows only
+    np.testing.assert_allclose(v[h:-h], (1.1 - 9.8 * t)[h:-h], atol=1e-9)
+    lost = x.copy()
+    lost[100] = np.nan
+    assert np.isnan(smoothed_rate(t, lost)[100 - h:101 + h]).all()
+    # noise: a least-squares slope over the window, std sigma / (dt sqrt(sum k^2)) for the
+    # linear part; the quadratic term makes it larger at the window's edges, so bound it by 2x
+    rng = np.random.default_rng(0)
+    sigma = 0.003
+    v = smoothed_rate(t, 1.0 * t + rng.normal(0, sigma, t.shape))
+    k2 = sum(k * k for k in range(-h, h + 1))
+    linear = sigma * 250 / np.sqrt(k2)
+    inner = v[h:-h]
+    assert abs(inner.mean() - 1.0) < 4 * linear / np.sqrt(len(inner) / VELOCITY_WINDOW)
+    assert linear * 0.8 < inner.std() < 2 * linear
+    assert np.isnan(smoothed_rate(t[:5], x[:5])).all()

@@ -1,4 +1,5 @@
-"""One standing robot, shared: the instruments' at-rest checks all read the same 2 s trial."""
+"""One compiled scene and one standing robot, shared: the instruments' at-rest checks all read
+the same 2 s trial."""
 
 from __future__ import annotations
 
@@ -6,6 +7,8 @@ import numpy as np
 import pytest
 
 from hexleap.lab.instrumented import run_instrumented
+from hexleap.params import default_params
+from hexleap.robot.builder import compile_scene
 from hexleap.sim.config import ExperimentConfig
 
 STAND_S = 2.0
@@ -19,6 +22,12 @@ def hold_legs_down(sim):
 
 
 @pytest.fixture(scope="session")
-def standing():
+def scene():
+    """The default scene, compiled once (0.3 s a compile) and shared: trials never change it."""
+    return compile_scene(default_params())
+
+
+@pytest.fixture(scope="session")
+def standing(scene):
     return run_instrumented(ExperimentConfig(), seed=3, duration=STAND_S,
-                            controller=hold_legs_down)
+                            controller=hold_legs_down, model=scene)

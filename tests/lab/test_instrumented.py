@@ -17,8 +17,8 @@ RUN_S = 0.3
 
 
 @pytest.fixture(scope="module")
-def running():
-    return run_instrumented(ExperimentConfig(), seed=1, duration=RUN_S)
+def running(scene):
+    return run_instrumented(ExperimentConfig(), seed=1, duration=RUN_S, model=scene)
 
 
 def test_every_instrument_keeps_its_own_clock(running):
@@ -34,8 +34,8 @@ def test_every_instrument_keeps_its_own_clock(running):
     assert isinstance(running, TrialOutcome) and not running.failed
 
 
-def test_zero_noise_markers_give_the_true_body_pose_of_a_running_robot():
-    out = run_instrumented(ExperimentConfig(), seed=1, duration=RUN_S,
+def test_zero_noise_markers_give_the_true_body_pose_of_a_running_robot(scene):
+    out = run_instrumented(ExperimentConfig(), seed=1, duration=RUN_S, model=scene,
                            instruments=Instruments(markers=MarkerSpec(noise=0.0), plate=None,
                                                    imu=None, rangefinder=False))
     a = out.arrays
@@ -58,12 +58,12 @@ def _mat(q):
     return m.reshape(3, 3)
 
 
-def test_same_seed_same_outcome_other_seed_other_noise(running):
-    again = run_instrumented(ExperimentConfig(), seed=1, duration=RUN_S)
+def test_same_seed_same_outcome_other_seed_other_noise(running, scene):
+    again = run_instrumented(ExperimentConfig(), seed=1, duration=RUN_S, model=scene)
     assert again.row == running.row
     for key, v in running.arrays.items():
         np.testing.assert_array_equal(again.arrays[key], v, err_msg=key)
-    other = run_instrumented(ExperimentConfig(), seed=2, duration=0.05)
+    other = run_instrumented(ExperimentConfig(), seed=2, duration=0.05, model=scene)
     assert not np.array_equal(other.arrays["markers_pos"],
                               running.arrays["markers_pos"][:len(other.arrays["markers_pos"])])
 
@@ -82,8 +82,9 @@ class _BadAfter:
         return np.zeros(6)
 
 
-def test_a_divergence_is_a_failed_row_with_what_was_recorded():
-    out = run_instrumented(ExperimentConfig(), duration=0.2, controller=_BadAfter(40))
+def test_a_divergence_is_a_failed_row_with_what_was_recorded(scene):
+    out = run_instrumented(ExperimentConfig(), duration=0.2, controller=_BadAfter(40),
+                           model=scene)
     assert out.failed and "BADCTRL" in out.row["reason"]
     a = out.arrays
     assert len(a["sim_time_s"]) == 40 and len(a["sim_phase"]) == 40
@@ -129,14 +130,15 @@ def test_pitch_rate_is_the_yaw_pitch_roll_pitch_derivative_whatever_the_yaw_and_
     np.testing.assert_allclose(pitch_rate(quat, omega), 1.5 * np.cos(5 * t), atol=1e-4)
 
 
-def test_instruments_do_not_change_the_physics():
+def test_instruments_do_not_change_the_physics(scene):
     """The plate's chunked substeps and the instruments' reads leave the trajectory
     bit-identical to RobotSim.run's (so --record replays exactly the printed run)."""
     from hexleap.sim.simulation import RobotSim
 
     cfg = ExperimentConfig().with_changes(run={"initial_noise": 0.02, "seed": 4})
-    plain = RobotSim(cfg).run(0.2)
-    out = run_instrumented(cfg, duration=0.2, instruments=Instruments(full_state=True))
+    plain = RobotSim(cfg, scene).run(0.2)
+    out = run_instrumented(cfg, duration=0.2, instruments=Instruments(full_state=True),
+                           model=scene)
     np.testing.assert_array_equal(out.arrays["sim_qpos"][:, :7], plain.root_qpos)
 
 

@@ -10,7 +10,6 @@ import numpy as np
 import pytest
 
 from hexleap.params import default_params
-from hexleap.robot.builder import compile_scene
 from hexleap.sensors.imu import ImuSpec
 
 
@@ -18,11 +17,11 @@ def _gravity():
     return 9.81  # the scene's gravity (MuJoCo default), checked below
 
 
-def test_standing_robot_weighs_its_mass_times_g(standing):
+def test_standing_robot_weighs_its_mass_times_g(standing, scene):
     a = standing.arrays
     t, f = a["plate_time_s"], a["plate_force"]
     p = default_params()
-    model = compile_scene(p)
+    model = scene
     assert -model.opt.gravity[2] == pytest.approx(_gravity())
     assert model.body_mass.sum() == pytest.approx(p.body.mass)  # 6.2 kg
     settled = t > 1.5

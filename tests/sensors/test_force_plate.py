@@ -12,9 +12,13 @@ from hexleap.robot.builder import compile_scene
 from hexleap.sensors.force_plate import ForcePlate, PlateSpec
 
 
-def test_plate_off_the_robot_reads_nothing():
+@pytest.fixture(scope="module")
+def model():
+    return compile_scene(default_params())
+
+
+def test_plate_off_the_robot_reads_nothing(model):
     import mujoco
-    model = compile_scene(default_params())
     data = mujoco.MjData(model)
     mujoco.mj_resetDataKeyframe(model, data, 0)
     data.qpos[2] -= 0.004  # toes 2 mm into the floor: contacts with force
@@ -25,14 +29,13 @@ def test_plate_off_the_robot_reads_nothing():
 
 
 @pytest.mark.parametrize("kwargs", [{"rate": 3000.0}, {"rate": -1.0}, {"size": (0.4, 0.0)}])
-def test_bad_plate_spec_is_one_clear_error(kwargs):
+def test_bad_plate_spec_is_one_clear_error(kwargs, model):
     with pytest.raises(HexleapError, match="force plate"):
-        ForcePlate(compile_scene(default_params()), PlateSpec(**kwargs))
+        ForcePlate(model, PlateSpec(**kwargs))
 
 
-def test_vectorised_contact_forces_equal_mujocos_mj_contactforce():
+def test_vectorised_contact_forces_equal_mujocos_mj_contactforce(model):
     import mujoco
-    model = compile_scene(default_params())
     data = mujoco.MjData(model)
     mujoco.mj_resetDataKeyframe(model, data, 0)
     data.qpos[2] -= 0.004

@@ -321,9 +321,11 @@ class RobotSim:
 
     def contact_force_on(self, geom: int | str) -> np.ndarray:
         """Total contact force [N] (world frame) that ``geom`` (id or name, e.g. a floor patch)
-        receives from the robot's geoms (``mj_contactForce`` summed over its contacts)."""
+        receives from the robot's geoms (``mj_contactForce`` summed over its contacts), in
+        the current state (:meth:`solve_contact_forces`)."""
         m, d, ix = self.model, self.data, self.index
         g = m.geom(geom).id if isinstance(geom, str) else int(geom)
+        self.solve_contact_forces()
         total = np.zeros(3)
         f6 = self._f6
         for k in range(d.ncon):
@@ -351,21 +353,39 @@ class RobotSim:
                 names, t)
 
     # -- one control step ---------------------------------------------------------------------
+    def voltages(self, controller: Callable[["RobotSim"], np.ndarray] | None = None) -> np.ndarray:
+        """The six hip voltages for this step (default: Buehler clock + PD)."""
+        if controller is None:
+            q_ref, w_ref = self.clock.reference(self.data.time)
+            return self.pd(q_ref, w_ref, self._hip_q, self._hip_w)
+        return controller(self)
+
     def step(self, controller: Callable[["RobotSim"], np.ndarray] | None = None) -> None:
         """Set the six voltages (default: Buehler clock + PD) and advance one control period."""
+        self.data.ctrl[:] = self.voltages(controller)
+        self.advance(self.substeps)
+
+    def advance(self, nsteps: int) -> None:
+        """``nsteps`` physics steps at the current controls, then the warning check.
+
+        dm_control's stepping: the state ends consistent with its sensors (module docstring).
+        Instruments that sample between a control step's substeps (the force plate) call this
+        with a part of ``substeps``; the trajectory is the same as one ``mj_step(n)``."""
         m, d = self.model, self.data
-        if controller is None:
-            q_ref, w_ref = self.clock.reference(d.time)
-            d.ctrl[:] = self.pd(q_ref, w_ref, self._hip_q, self._hip_w)
-        else:
-            d.ctrl[:] = controller(self)
-        # dm_control's stepping: the state ends consistent with its sensors (module docstring)
         mujoco.mj_step2(m, d)
-        if self.substeps > 1:
-            mujoco.mj_step(m, d, self.substeps - 1)
+        if nsteps > 1:
+            mujoco.mj_step(m, d, nsteps - 1)
         mujoco.mj_step1(m, d)
         if self._warn.any():
             self.check_warnings()
+
+    def solve_contact_forces(self) -> None:
+        """Solve the constraint forces of the current state (``efc_force``).
+
+        A step ends with ``mj_step1``, which rebuilds the contacts but not their forces;
+        ``mj_forwardSkip`` from the acceleration stage integrates nothing, and the next step
+        solves the same forces again, so the trajectory is unchanged (a test checks)."""
+        mujoco.mj_forwardSkip(self.model, self.data, mujoco.mjtStage.mjSTAGE_VEL, 1)
 
     # -- a whole run ----------------------------------------------------------------------------
     def run(self, duration: float | None = None) -> Trajectory:

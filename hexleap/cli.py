@@ -18,6 +18,9 @@ _AREAS = [
     ("model", "hexleap.model.commands", "the three-leg model: leaps, studies, calibration"),
     ("plan", "hexleap.planning.commands", "planning: stride regulation"),
     ("sim", "hexleap.sim.commands", "the MuJoCo robot: build models, run, benchmark"),
+    ("batch", "hexleap.lab.commands", "many trials in parallel (Dask), resumable results"),
+    ("report", "hexleap.lab.commands", "HTML + Markdown report of a batch (Figs. 10-13)"),
+    ("lab", "hexleap.lab.commands", "the virtual lab: the default experiment end to end, bench"),
     
 ]
 

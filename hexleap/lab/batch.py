@@ -1,0 +1,175 @@
+"""Batch experiments on Dask distributed: many trials, in parallel, resumable.
+
+:func:`run_batch` derives every trial's spec from the config (:mod:`hexleap.lab.batch_config`),
+skips the trials the results directory already holds, and runs the rest on a Dask cluster: a
+``LocalCluster`` of single-threaded worker processes by default, or the scheduler at
+``scheduler`` (``tcp://HOST:PORT``) -- one code path. Each result is written by this process
+(the client) as it arrives (:mod:`hexleap.lab.store`), so workers need no access to the results
+directory. :func:`execute` is what a worker runs: it never raises, a trial that diverges or
+raises is a failed row with its reason.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import platform
+import subprocess
+import sys
+import time
+import traceback
+from dataclasses import dataclass
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Callable
+
+from hexleap.errors import HexleapError
+from hexleap.lab.batch_config import BatchConfig, TrialSpec, check_trials
+from hexleap.lab.store import ResultStore
+from hexleap.lab.trial import TrialOutcome
+
+TABLE_REWRITE_S = 2.0
+"""Rewrite the Parquet table at most this often while trials arrive [s] (and at the end)."""
+
+
+def execute(spec: TrialSpec) -> TrialOutcome:
+    """Run one trial on whichever process this is; every exception becomes a failed row."""
+    from hexleap.lab.kinds import TRIAL_KINDS
+
+    try:
+        outcome = TRIAL_KINDS[spec.kind].run(spec)
+        if not isinstance(outcome, TrialOutcome):
+            raise TypeError(f"trial kind {spec.kind!r} returned {type(outcome).__name__}, not "
+                            "a TrialOutcome")
+        for key, value in spec.row().items():
+            outcome.row.setdefault(key, value)
+        return outcome
+    except Exception as exc:  # noqa: BLE001 -- a trial must never take the batch down
+        last = traceback.extract_tb(exc.__traceback__)[-1:] or [None]
+        where = f" ({Path(last[0].filename).name}:{last[0].lineno})" if last[0] else ""
+        return TrialOutcome({**spec.row(), "failed": True,
+                             "reason": f"{type(exc).__name__}: {exc}{where}"})
+
+
+def git_revision() -> str:
+    root = Path(__file__).resolve().parents[2]
+    try:
+        out = subprocess.run(["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True,
+                             text=True, timeout=5)
+        if out.returncode:
+            return ""
+        dirty = subprocess.run(["git", "-C", str(root), "status", "--porcelain", "--",
+                                "hexleap"], capture_output=True, text=True, timeout=5).stdout
+        return out.stdout.strip() + ("-dirty" if dirty.strip() else "")
+    except (OSError, subprocess.SubprocessError):
+        return ""
+
+
+def manifest(config: BatchConfig) -> dict:
+    """Run metadata: stored as ``batch.json`` and in the Parquet schema metadata."""
+    import mujoco
+
+    import hexleap
+
+    exp_text = config.experiment_path.read_text() if config.experiment_path else ""
+    return {"config_name": config.name, "config_path": str(config.path),
+            "config_text": config.text, "config_hash": config.config_hash,
+            "experiment_path": str(config.experiment_path or ""), "experiment_text": exp_text,
+            "seed": config.seed, "kind": config.kind, "hexleap_version": hexleap.__version__,
+            "git_revision": git_revision(), "mujoco_version": mujoco.__version__,
+            "python": platform.python_version(),
+            "created_utc": datetime.now(timezone.utc).isoformat(timespec="seconds")}
+
+
+@dataclass
+class BatchSummary:
+    out: Path
+    trials: int
+    ran: int
+    """Trials run by this call (the others were already in the results directory)."""
+    failed: int
+    """Failed trials among all finished ones."""
+    wall_s: float
+    table: Path
+
+
+def _client(workers: int, scheduler: str | None):
+    from distributed import Client, LocalCluster
+
+    if scheduler:
+        try:
+            return Client(scheduler, timeout="10s"), None
+        except (OSError, TimeoutError, ValueError) as exc:
+            raise HexleapError(f"--scheduler {scheduler}: cannot connect ({exc})") from None
+    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                           dashboard_address=None, silence_logs=logging.ERROR)
+    return Client(cluster), cluster
+
+
+def run_batch(config: BatchConfig, out: str | Path, trials: int | None = None,
+              workers: int = 2, scheduler: str | None = None, progress: bool = True,
+              on_result: Callable[[int, TrialOutcome], None] | None = None) -> BatchSummary:
+    """Run trials ``0 .. trials-1`` of ``config`` into ``out`` (resuming what is there)."""
+    from hexleap.lab.kinds import TRIAL_KINDS
+
+    n = check_trials(config.trials if trials is None else trials)
+    if isinstance(workers, bool) or not isinstance(workers, int) or not 1 <= workers <= 256:
+        raise HexleapError(f"--workers {workers!r} must be an integer in 1..256")
+    specs = [config.spec(i) for i in range(n)]
+    kind = TRIAL_KINDS[config.kind]
+    for spec in specs:  # a mistake in a drawn value is the config's, not a failed trial
+        try:
+            kind.validate(spec)
+        except HexleapError as exc:
+            raise HexleapError(f"{config.path}: trial {spec.index} "
+                               f"({', '.join(f'{k} = {v}' for k, v in spec.values.items())}): "
+                               f"{exc}") from None
+    store = ResultStore(out)
+    store.open(manifest(config))
+    done = set(store.finished())
+    todo = [s for s in specs if s.index not in done]
+    t0 = time.perf_counter()
+    rows = {i: r for i, r in zip(sorted(done), store.rows(sorted(done)))}
+    if todo:
+        _run_on_dask(todo, store, rows, workers, scheduler, progress, n - len(todo), n,
+                     on_result)
+    table = store.write_table(rows.values())
+    failed = sum(bool(r.get("failed")) for r in rows.values())
+    return BatchSummary(store.root, n, len(todo), failed, time.perf_counter() - t0, table)
+
+
+def _run_on_dask(todo, store, rows, workers, scheduler, progress, initial, total, on_result):
+    from distributed import as_completed
+    from tqdm import tqdm
+
+    client, cluster = _client(min(workers, len(todo)), scheduler)
+    bar = tqdm(total=total, initial=initial, unit="trial", disable=not progress,
+               file=sys.stderr, dynamic_ncols=True)
+    last_table = time.perf_counter()
+    try:
+        futures = {client.submit(execute, spec, pure=False,
+                                 key=f"hexleap-trial-{spec.index}-{os.getpid()}"): spec
+                   for spec in todo}
+        for future in as_completed(futures):
+            spec = futures[future]
+            try:
+                outcome = future.result()
+            except Exception as exc:  # noqa: BLE001 -- e.g. the worker process died
+                outcome = TrialOutcome({**spec.row(), "failed": True,
+                                        "reason": f"worker lost: {type(exc).__name__}: {exc}"})
+            store.save(spec.index, outcome)
+            rows[spec.index] = outcome.row
+            if on_result:
+                on_result(spec.index, outcome)
+            bar.update(1)
+            if outcome.failed:
+                bar.set_postfix_str(f"trial {spec.index} failed")
+            if time.perf_counter() - last_table > TABLE_REWRITE_S:
+                store.write_table(rows.values())
+                last_table = time.perf_counter()
+            future.release()
+    finally:
+        bar.close()
+        client.close()
+        if cluster is not None:
+            cluster.close()

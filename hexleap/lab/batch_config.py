@@ -1,0 +1,303 @@
+"""Batch experiment configuration: which trial, how many, and what is drawn per trial.
+
+A batch config is a TOML file; every trial is its experiment plus the batch's fixed changes
+plus the values drawn for that trial:
+
+```toml
+[batch]
+trials = 7                   # default count (--trials overrides; more trials extend a batch)
+seed = 2026                  # master seed: trial i's seed and draws depend on (seed, i) only
+
+[trial]
+kind = "run"                 # a trial kind of hexleap.lab.kinds: "run" (today), "hurdle" (H3)
+experiment = "run.toml"      # the experiment each trial starts from (relative to this file)
+duration = 3.0               # simulated seconds per trial
+start_distance = 1.2         # m from the COM to the obstacle at t = 0
+instruments = ["markers", "plate", "imu"]
+
+[set]                        # fixed changes to the experiment, same dotted names as [vary]
+"run.initial_noise" = 0.02
+
+[vary]                       # one distribution per dotted name
+"trial.start_distance" = { linspace = [1.0, 1.18, 7] }     # trial i takes entry i mod 7
+"params.ground.friction" = { uniform = [0.8, 1.2] }
+"params.motor.voltage" = { normal = [24.0, 0.5], min = 22.0, max = 26.0 }
+"gait.slow_angle_deg" = { values = [55.0, 60.0] }          # cycles with the trial index
+"hurdle.height" = { choice = [0.09, 0.095, 0.10] }         # drawn at random
+```
+
+Dotted names: ``trial.<key>`` is the trial's own setting (``start_distance``, ``duration``);
+``params.<section>.<key>`` a robot parameter (``hexleap/params.py``); any other
+``<section>.<key>`` a key of the experiment file's table (validated by the trial kind).
+Each (trial, name) pair has its own random stream, so adding a drawn name never changes the
+values the others draw.
+"""
+
+from __future__ import annotations
+
+import copy
+import hashlib
+import json
+import math
+import zlib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+
+from hexleap.errors import HexleapError
+from hexleap.files import read_toml
+
+_DISTRIBUTIONS = ("uniform", "normal", "linspace", "values", "choice")
+_TRIAL_KEYS = ("kind", "experiment", "duration", "start_distance", "instruments")
+_VARIABLE_TRIAL_KEYS = ("duration", "start_distance")
+MAX_TRIALS = 1_000_000
+_MAX_REDRAWS = 1000
+
+
+def _number(value: Any, what: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise HexleapError(f"{what} = {value!r} must be a finite number")
+    return float(value)
+
+
+@dataclass(frozen=True)
+class Distribution:
+    """One drawn name: ``kind`` is one of uniform, normal, linspace, values, choice."""
+
+    name: str
+    kind: str
+    args: tuple
+    low: float = -math.inf
+    high: float = math.inf
+
+    @classmethod
+    def parse(cls, name: str, spec: Any) -> "Distribution":
+        where = f"[vary] {name!r}"
+        if not isinstance(spec, Mapping):
+            raise HexleapError(f"{where} = {spec!r} must be a table like {{ uniform = [a, b] }}")
+        kinds = [k for k in spec if k in _DISTRIBUTIONS]
+        unknown = [k for k in spec if k not in (*_DISTRIBUTIONS, "min", "max")]
+        if unknown:
+            raise HexleapError(f"{where}: unknown key {unknown[0]!r}; known: "
+                               f"{', '.join(_DISTRIBUTIONS)}, min, max")
+        if len(kinds) != 1:
+            raise HexleapError(f"{where} needs exactly one of {', '.join(_DISTRIBUTIONS)}")
+        kind = kinds[0]
+        raw = spec[kind]
+        if not isinstance(raw, list) or not raw:
+            raise HexleapError(f"{where} {kind} = {raw!r} must be a non-empty list")
+        low = _number(spec.get("min", -math.inf), f"{where} min") if "min" in spec else -math.inf
+        high = _number(spec.get("max", math.inf), f"{where} max") if "max" in spec else math.inf
+        if kind in ("uniform", "normal"):
+            if len(raw) != 2:
+                raise HexleapError(f"{where} {kind} = {raw!r} must be two numbers")
+            a, b = (_number(x, f"{where} {kind}") for x in raw)
+            if kind == "uniform" and not a < b:
+                raise HexleapError(f"{where} uniform = {raw!r}: low must be below high")
+            if kind == "normal" and b < 0:
+                raise HexleapError(f"{where} normal = {raw!r}: the std must be >= 0")
+            if kind == "normal" and not (low <= a <= high):
+                raise HexleapError(f"{where}: the mean {a} lies outside [min, max]")
+            args: tuple = (a, b)
+        elif kind == "linspace":
+            if len(raw) != 3 or isinstance(raw[2], bool) or not isinstance(raw[2], int) \
+                    or raw[2] < 1:
+                raise HexleapError(f"{where} linspace = {raw!r} must be [first, last, count>=1]")
+            a, b = (_number(x, f"{where} linspace") for x in raw[:2])
+            args = tuple(float(x) for x in np.linspace(a, b, raw[2]))
+        else:
+            if all(isinstance(x, str) for x in raw):
+                args = tuple(raw)
+            else:
+                args = tuple(_number(x, f"{where} {kind}") for x in raw)
+        if (kind in ("uniform", "normal")) and ("min" in spec or "max" in spec) and not low < high:
+            raise HexleapError(f"{where}: min must be below max")
+        return cls(name, kind, args, low, high)
+
+    def draw(self, master_seed: int, index: int) -> float | str:
+        kind, args = self.kind, self.args
+        if kind in ("linspace", "values"):
+            return args[index % len(args)]
+        rng = np.random.default_rng(np.random.SeedSequence(
+            master_seed, spawn_key=(index, zlib.crc32(self.name.encode()))))
+        if kind == "choice":
+            return args[int(rng.integers(len(args)))]
+        for _ in range(_MAX_REDRAWS):  # truncated to [min, max] by redrawing
+            x = float(rng.uniform(*args) if kind == "uniform" else rng.normal(*args))
+            if self.low <= x <= self.high:
+                return x
+        raise HexleapError(f"[vary] {self.name!r}: no draw within [min, max] in "
+                           f"{_MAX_REDRAWS} tries")
+
+
+@dataclass(frozen=True)
+class TrialSpec:
+    """Everything one trial needs, derived from (config, master seed, index) alone; plain data,
+    so it travels to any Dask worker."""
+
+    index: int
+    seed: int
+    kind: str
+    duration: float
+    start_distance: float
+    instruments: tuple[str, ...]
+    experiment: dict[str, Any]
+    """The experiment file's tables with [set] and [vary] applied (not yet validated)."""
+    params_overrides: dict[str, dict[str, Any]]
+    """Robot parameter changes ``{section: {key: value}}``."""
+    base_dir: str
+    """Where relative paths of the experiment (``params = "file.toml"``) are resolved."""
+    values: dict[str, Any] = field(default_factory=dict)
+    """This trial's drawn values by dotted name (they become result columns)."""
+
+    def row(self) -> dict[str, Any]:
+        """The row keys every trial of this spec carries, whatever it measures."""
+        drawn = {k: v for k, v in self.values.items() if not k.startswith("trial.")}
+        return {"trial": self.index, "seed": self.seed, "kind": self.kind,
+                "start_distance": self.start_distance, "planned_duration": self.duration,
+                **drawn}
+
+
+@dataclass(frozen=True)
+class BatchConfig:
+    path: Path
+    text: str
+    """The config file's text (stored with the results)."""
+    name: str
+    trials: int
+    seed: int
+    kind: str
+    experiment_path: Path | None
+    experiment: dict[str, Any]
+    duration: float
+    start_distance: float
+    instruments: tuple[str, ...]
+    fixed: dict[str, Any]
+    vary: tuple[Distribution, ...]
+    data: dict[str, Any]
+
+    @property
+    def config_hash(self) -> str:
+        """What the results depend on: the parsed config (comments and [batch] trials aside),
+        the experiment's tables and the text of a parameter file it names."""
+        data = copy.deepcopy(self.data)
+        data.get("batch", {}).pop("trials", None)
+        ident = {"config": data, "experiment": self.experiment}
+        params = self.experiment.get("params")
+        if isinstance(params, str):
+            p = Path(params)
+            p = p if p.is_absolute() else self._experiment_dir / p
+            ident["params_text"] = p.read_text() if p.is_file() else None
+        blob = json.dumps(ident, sort_keys=True, default=str).encode()
+        return hashlib.sha256(blob).hexdigest()
+
+    @property
+    def _experiment_dir(self) -> Path:
+        return (self.experiment_path or self.path).parent
+
+    def spec(self, index: int) -> TrialSpec:
+        """Trial ``index``'s spec: a function of the config and (seed, index) only."""
+        seed = int(np.random.SeedSequence(self.seed, spawn_key=(index,)).generate_state(1)[0]
+                   & 0x7FFFFFFF)
+        values = {d.name: d.draw(self.seed, index) for d in self.vary}
+        changes = {**self.fixed, **values}
+        trial = {"duration": self.duration, "start_distance": self.start_distance}
+        experiment = copy.deepcopy(self.experiment)
+        params: dict[str, dict[str, Any]] = {}
+        for name, value in changes.items():
+            parts = name.split(".")
+            if parts[0] == "trial":
+                trial[parts[1]] = value
+            elif parts[0] == "params":
+                params.setdefault(parts[1], {})[parts[2]] = value
+            else:
+                table = experiment.setdefault(parts[0], {})
+                if not isinstance(table, dict):
+                    raise HexleapError(f"{name!r}: the experiment's {parts[0]!r} is not a table")
+                table[parts[1]] = value
+        return TrialSpec(index, seed, self.kind, float(trial["duration"]),
+                         float(trial["start_distance"]), self.instruments, experiment, params,
+                         str(self._experiment_dir), values)
+
+
+def _check_name(name: str, where: str) -> None:
+    parts = name.split(".")
+    ok = (parts[0] == "params" and len(parts) == 3) or (parts[0] != "params" and len(parts) == 2)
+    if not ok or not all(parts):
+        raise HexleapError(f"{where} {name!r} must be 'trial.KEY', 'params.SECTION.KEY' or "
+                           "'SECTION.KEY'")
+    if parts[0] == "trial" and parts[1] not in _VARIABLE_TRIAL_KEYS:
+        raise HexleapError(f"{where} {name!r}: the trial settings that can change are "
+                           f"{', '.join('trial.' + k for k in _VARIABLE_TRIAL_KEYS)}")
+
+
+def batch_config_from_dict(data: Mapping[str, Any], path: Path, text: str = "") -> BatchConfig:
+    from hexleap.lab.kinds import TRIAL_KINDS
+
+    for key in data:
+        if key not in ("batch", "trial", "set", "vary"):
+            raise HexleapError(f"unknown section {key!r}; known: batch, trial, set, vary")
+    for sec in ("batch", "trial", "set", "vary"):
+        if not isinstance(data.get(sec, {}), Mapping):
+            raise HexleapError(f"[{sec}] must be a table")
+    batch, trial = data.get("batch", {}), data.get("trial", {})
+    for key in batch:
+        if key not in ("trials", "seed", "name"):
+            raise HexleapError(f"unknown key [batch] {key!r}; known: trials, seed, name")
+    for key in trial:
+        if key not in _TRIAL_KEYS:
+            raise HexleapError(f"unknown key [trial] {key!r}; known: {', '.join(_TRIAL_KEYS)}")
+    trials = batch.get("trials", 1)
+    seed = batch.get("seed", 0)
+    for key, value in (("trials", trials), ("seed", seed)):
+        if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+            raise HexleapError(f"[batch] {key} = {value!r} must be a non-negative integer")
+    check_trials(trials, "[batch] trials")
+    kind = trial.get("kind", "run")
+    if kind not in TRIAL_KINDS:
+        raise HexleapError(f"[trial] kind = {kind!r}; known: {', '.join(TRIAL_KINDS)}")
+    duration = _number(trial.get("duration", 3.0), "[trial] duration")
+    if not 0 < duration <= 3600:
+        raise HexleapError(f"[trial] duration = {duration} must be in (0, 3600] s")
+    start = _number(trial.get("start_distance", 1.0), "[trial] start_distance")
+    instruments = trial.get("instruments", ["markers", "plate", "imu"])
+    if not isinstance(instruments, list) or not all(isinstance(i, str) for i in instruments):
+        raise HexleapError(f"[trial] instruments = {instruments!r} must be a list of names")
+    exp_path = None
+    experiment: dict[str, Any] = {}
+    if "experiment" in trial:
+        if not isinstance(trial["experiment"], str):
+            raise HexleapError(f"[trial] experiment = {trial['experiment']!r} must be a path")
+        exp_path = Path(trial["experiment"])
+        exp_path = exp_path if exp_path.is_absolute() else path.parent / exp_path
+        experiment = read_toml(exp_path, "experiment file")
+    fixed = dict(data.get("set", {}))
+    for name in fixed:
+        _check_name(name, "[set]")
+    vary = []
+    for name, spec in data.get("vary", {}).items():
+        _check_name(name, "[vary]")
+        vary.append(Distribution.parse(name, spec))
+    name = batch.get("name", path.stem)
+    if not isinstance(name, str):
+        raise HexleapError(f"[batch] name = {name!r} must be a string")
+    return BatchConfig(path, text, name, trials, seed, kind, exp_path, experiment, duration,
+                       start, tuple(instruments), fixed, tuple(vary), dict(data))
+
+
+def check_trials(n: Any, what: str = "--trials") -> int:
+    if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= MAX_TRIALS:
+        raise HexleapError(f"{what} = {n!r} must be an integer in 1..{MAX_TRIALS}")
+    return n
+
+
+def load_batch_config(path: str | Path) -> BatchConfig:
+    """Read and check a batch config; any mistake is a one-line :class:`HexleapError`."""
+    path = Path(path)
+    data = read_toml(path, "batch config")
+    try:
+        return batch_config_from_dict(data, path, path.read_text())
+    except HexleapError as exc:
+        raise HexleapError(f"{path}: {exc}") from None

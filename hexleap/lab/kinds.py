@@ -1,0 +1,167 @@
+"""Trial kinds: what one batch trial runs, by the name ``[trial] kind`` gives.
+
+A kind is three functions of a :class:`~hexleap.lab.batch_config.TrialSpec`: ``validate``
+(raise :class:`HexleapError` for a spec that cannot run; the batch checks every spec before
+it starts), ``run`` (the trial, returning a :class:`~hexleap.lab.trial.TrialOutcome`) and
+``build_model`` (the MuJoCo scene the trial ran in, so that a report can re-pose the robot from
+the recorded ``sim_qpos``).
+
+* ``run``: plain Buehler-clock running on flat ground (``hexleap.sim``). FALLBACK: until the
+  instrumented runner (``hexleap.lab.instrumented.run_instrumented``, branch ``lab``) is merged,
+  :func:`_run_running_fallback` runs ``RobotSim`` itself and records only the simulator's true
+  state (``sim_*`` arrays, ``sim_qpos`` for the filmstrip). When ``run_instrumented`` can be
+  imported it is used instead (:func:`_run_running`); its outcome must carry ``sim_qpos`` for
+  the report's filmstrip.
+* ``synthetic``: no physics; a known projectile flight with marker noise
+  (:mod:`hexleap.lab.synthetic`), for testing the batch and the report against closed forms.
+* ``hurdle``: the autonomous hurdle leap (branch ``leap``). NOT WIRED: the lead connects
+  :func:`_hurdle_hook` to the leap runner when it is merged; until then a batch of this kind is
+  refused with a one-line error.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from hexleap.errors import HexleapError
+from hexleap.lab.batch_config import TrialSpec
+from hexleap.lab.trial import TrialOutcome
+
+
+@dataclass(frozen=True)
+class TrialKind:
+    name: str
+    description: str
+    validate: Callable[[TrialSpec], None]
+    run: Callable[[TrialSpec], TrialOutcome]
+    build_model: Callable[[TrialSpec], object] | None = None
+
+
+# -- plain running --------------------------------------------------------------------------------
+
+
+def experiment_config(spec: TrialSpec):
+    """The spec as a ``hexleap.sim`` :class:`ExperimentConfig` (seed = the trial's seed)."""
+    from hexleap.sim.config import config_from_dict
+
+    config = config_from_dict(spec.experiment, Path(spec.base_dir))
+    if spec.params_overrides:
+        config = type(config)(params=config.params.with_overrides(spec.params_overrides),
+                              model=config.model, gait=config.gait, run=config.run)
+    return config.with_changes(run={"seed": spec.seed, "duration": spec.duration})
+
+
+def _validate_running(spec: TrialSpec) -> None:
+    experiment_config(spec)
+
+
+def _build_running_model(spec: TrialSpec):
+    from hexleap.robot.builder import compile_scene
+
+    config = experiment_config(spec)
+    return compile_scene(config.params, config.model)
+
+
+def _run_running(spec: TrialSpec) -> TrialOutcome:
+    try:  # the instrumented runner (markers, force plate, IMU) once branch `lab` is merged
+        from hexleap.lab.instrumented import run_instrumented
+    except ImportError:
+        return _run_running_fallback(spec)
+    outcome = run_instrumented(experiment_config(spec), seed=spec.seed,
+                               instruments=spec.instruments, duration=spec.duration)
+    outcome.row.update({k: v for k, v in spec.row().items() if k not in outcome.row})
+    return outcome
+
+
+def _run_running_fallback(spec: TrialSpec) -> TrialOutcome:
+    """FALLBACK (the lead replaces it by ``run_instrumented``): a ``RobotSim`` run recording the
+    simulator's true state at the 500 Hz control rate, no instruments."""
+    from hexleap.robot import constants as C
+    from hexleap.sim.simulation import RobotSim, SimulationDiverged, Trajectory, measure, pitch
+
+    config = experiment_config(spec)
+    sim = RobotSim(config)
+    m, d, ix = sim.model, sim.data, sim.index
+    n = int(round(spec.duration / sim.control_dt))
+    traj = Trajectory(np.zeros(n), np.zeros((n, 7)), np.zeros((n, 6)), np.zeros((n, 6)),
+                      np.zeros(n, dtype=int), np.zeros(n))
+    qpos = np.zeros((n, m.nq))
+    com = np.zeros((n, 3))
+    hips = np.zeros((n, 2, 3))
+    legs = np.array([[m.body(C.leg_body(leg)).id for leg in C.LEGS if leg.startswith(end)]
+                     for end in ("front", "hind")])
+    root = slice(ix.root_qpos, ix.root_qpos + 7)
+    error, warnings, done = "", [], n
+    for i in range(n):
+        try:
+            sim.step()
+        except SimulationDiverged as exc:
+            error, warnings, done = str(exc), exc.warnings, i
+            break
+        traj.time[i] = d.time
+        traj.root_qpos[i] = d.qpos[root]
+        traj.hip_angle[i] = d.qpos[ix.hip_qpos]
+        traj.voltage[i] = d.ctrl
+        traj.n_contacts[i] = d.ncon
+        if d.ncon:
+            traj.max_penetration[i] = -d.contact.dist[:d.ncon].min()
+        qpos[i] = d.qpos
+        com[i] = d.subtree_com[ix.chassis]
+        hips[i] = d.xpos[legs].mean(axis=1)
+    if done > 2:
+        result = measure(traj, done, config, sim)
+        row = {k: v for k, v in result.to_dict().items()
+               if isinstance(v, (int, float, str, bool)) and k != "error"}
+    else:
+        row = {"duration": float(d.time)}
+    row.update(spec.row())
+    row["failed"] = bool(error)
+    row["reason"] = error
+    row["warnings"] = ",".join(warnings)
+    row["instruments"] = "none (fallback runner: simulator state only)"
+    arrays = {
+        "sim_time_s": traj.time[:done], "sim_com": com[:done],
+        "sim_pitch": pitch(traj.root_qpos[:done, 3:7]), "sim_qpos": qpos[:done],
+        "sim_hip_front": hips[:done, 0], "sim_hip_rear": hips[:done, 1],
+        "sim_n_contacts": traj.n_contacts[:done],
+    }
+    return TrialOutcome(row, arrays)
+
+
+# -- the hurdle leap (branch `leap`) ---------------------------------------------------------------
+
+
+def _hurdle_hook(spec: TrialSpec) -> None:
+    """HOOK for the lead: validate/run/build a hurdle-leap trial with H3's leap runner
+    (``hexleap sim run experiments/hurdle.toml``), mapping ``spec.start_distance`` to the
+    obstacle distance and the leap's JSON record to the row (``cleared``, ``d_j``,
+    ``first_step_distance``, ...; list values such as ``transitions`` must become scalars, e.g.
+    ``first_touchdown_s``, ``second_touchdown_s``, ``landing_s``, which the report reads)."""
+    raise HexleapError("[trial] kind = 'hurdle' is not wired to the leap runner yet; use "
+                       "kind = 'run'")
+
+
+def _hurdle_run(spec: TrialSpec) -> TrialOutcome:
+    _hurdle_hook(spec)
+    raise AssertionError("unreachable")
+
+
+def _synthetic_kind() -> TrialKind:
+    from hexleap.lab import synthetic
+
+    return TrialKind("synthetic", "a known projectile flight with marker noise (no physics)",
+                     synthetic.validate, synthetic.run, None)
+
+
+TRIAL_KINDS: dict[str, TrialKind] = {
+    "run": TrialKind("run", "Buehler-clock running on flat ground", _validate_running,
+                     _run_running, _build_running_model),
+    "hurdle": TrialKind("hurdle", "the autonomous hurdle leap (not wired yet)", _hurdle_hook,
+                        _hurdle_run, None),
+    "synthetic": _synthetic_kind(),
+}
+"""Trial kinds by name. Tests add synthetic kinds here to exercise the batch mechanics."""

@@ -1,0 +1,115 @@
+"""A synthetic trial kind (``[trial] kind = "synthetic"``): no physics, known answers.
+
+The body runs level at ``speed`` toward an obstacle ``start_distance`` ahead, starts its leap
+when the obstacle is ``d_j`` away (P_A), takes off ``takeoff_delay`` later and flies a
+projectile (gravity ``G``) until it is back at the running height. Markers see the COM with
+Gaussian noise; the "model" is the true state plus stated offsets. So the batch and the report
+can be tested against closed forms: a projectile fit of the flight gives R close to 1, the
+model-robot differences at take-off are the offsets, the success count is what the config says.
+
+Settings come from the experiment table ``[synthetic]`` (``[set] "synthetic.KEY"`` or
+``[vary]``); every key has a default (:data:`DEFAULTS`).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from hexleap.errors import HexleapError
+from hexleap.lab.batch_config import TrialSpec
+from hexleap.lab.trial import TrialOutcome
+
+G = 9.81  # m/s^2
+DEFAULTS = {
+    "speed": 1.0,            # m/s, running speed
+    "height": 0.145,         # m, COM height while running
+    "d_j": 0.5,              # m, distance to the obstacle where the leap starts
+    "d_j_std": 0.0,          # m, trial-to-trial spread of d_j
+    "takeoff_delay": 0.2,    # s, P_A to take-off
+    "vz": 1.2,               # m/s, vertical take-off speed
+    "vz_std": 0.0,           # m/s, its trial-to-trial spread
+    "pitch_rate": 0.5,       # rad/s in flight
+    "marker_noise": 0.001,   # m, std of each marker coordinate
+    "marker_rate": 250.0,    # Hz
+    "sim_rate": 500.0,       # Hz
+    "mass": 6.2,             # kg, what the force plate weighs
+    "model_dvx": 0.1,        # m/s, model minus robot at take-off
+    "model_dpitch_deg": 3.0,  # deg
+    "model_dz": 0.01,        # m
+    "sleep_s": 0.0,          # wall seconds per trial (to test killing a batch)
+    "not_cleared": [],       # trial indices that hit the obstacle
+    "raise_in": [],          # trial indices whose trial function raises
+}
+
+
+def settings(spec: TrialSpec) -> dict:
+    table = spec.experiment.get("synthetic", {})
+    unknown = [k for k in table if k not in DEFAULTS]
+    if unknown:
+        raise HexleapError(f"unknown key [synthetic] {unknown[0]!r}; known: "
+                           f"{', '.join(DEFAULTS)}")
+    return {**DEFAULTS, **table}
+
+
+def validate(spec: TrialSpec) -> None:
+    s = settings(spec)
+    if not s["speed"] > 0 or not s["vz"] > 0:
+        raise HexleapError("[synthetic] speed and vz must be positive")
+
+
+def run(spec: TrialSpec) -> TrialOutcome:
+    s = settings(spec)
+    if s["sleep_s"]:
+        time.sleep(s["sleep_s"])
+    if spec.index in s["raise_in"]:
+        raise RuntimeError(f"synthetic failure in trial {spec.index}")
+    rng = np.random.default_rng(spec.seed)
+    v, h = s["speed"], s["height"]
+    d_j = s["d_j"] + s["d_j_std"] * rng.standard_normal()
+    vz = s["vz"] + s["vz_std"] * rng.standard_normal()
+    t_a = (spec.start_distance - d_j) / v
+    t_to = t_a + s["takeoff_delay"]
+    t_land = t_to + 2 * vz / G
+    t_end = min(spec.duration, t_land + 0.3)
+
+    def truth(t):
+        fly = (t > t_to) & (t < t_land)
+        tau = np.where(fly, t - t_to, 0.0)
+        x = v * t
+        z = h + np.where(fly, vz * tau - 0.5 * G * tau ** 2, 0.0)
+        pitch = np.where(fly, s["pitch_rate"] * tau, 0.0)
+        return x, z, pitch, fly
+
+    ts = np.arange(1, int(t_end * s["sim_rate"]) + 1) / s["sim_rate"]
+    x, z, pitch, fly = truth(ts)
+    tm = np.arange(0, int(t_end * s["marker_rate"]) + 1) / s["marker_rate"]
+    xm, zm, pm, _ = truth(tm)
+    com_m = np.stack([xm, np.zeros_like(xm), zm], axis=1)
+    com_m = com_m + s["marker_noise"] * rng.standard_normal(com_m.shape)
+    tp = np.arange(0, int(t_end * 1000) + 1) / 1000.0
+    _, _, _, fly_p = truth(tp)
+    plate = np.zeros((len(tp), 3))
+    plate[:, 2] = np.where(fly_p, 0.0, s["mass"] * G)
+    tmod = ts[(ts >= t_to - 0.07) & (ts <= t_land)]
+    xo, zo, po, flo = truth(tmod)
+    tau = np.clip(tmod - t_to, 0, None)
+    vzo = np.where(flo, vz - G * tau, 0.0)
+    row = {**spec.row(), "cleared": spec.index not in s["not_cleared"], "d_j": float(d_j),
+           "first_touchdown_s": float(t_a), "second_touchdown_s": float(t_to - 0.07),
+           "landing_s": float(t_land), "takeoff_vz": float(vz), "duration": float(t_end)}
+    arrays = {
+        "sim_time_s": ts, "sim_com": np.stack([x, 0 * x, z], axis=1), "sim_pitch": pitch,
+        "sim_n_contacts": np.where(fly, 0, 3),
+        "markers_time_s": tm, "markers_com": com_m, "markers_pitch": pm,
+        "markers_hip_front": com_m + [0.15, 0, 0], "markers_hip_rear": com_m - [0.15, 0, 0],
+        "plate_time_s": tp, "plate_force": plate,
+        "range_time_s": ts, "range_m": np.maximum(spec.start_distance - x, 0.0),
+        "model_time_s": tmod, "model_x": xo, "model_z": zo + s["model_dz"],
+        "model_pitch": po + math.radians(s["model_dpitch_deg"]),
+        "model_vx": np.full_like(tmod, v + s["model_dvx"]), "model_vz": vzo,
+        "model_pitch_rate": np.where(flo, s["pitch_rate"], 0.0),
+    }
+    return TrialOutcome(row, arrays)

@@ -1,0 +1,220 @@
+"""Batch experiments: deterministic trial specs, bad input, a real Dask LocalCluster, resuming
+after kill -9, failures recorded per trial, the running trial kind."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pyarrow.parquet as pq
+import pytest
+
+from hexleap.cli import main
+from hexleap.lab.batch import execute, run_batch
+from hexleap.lab.batch_config import load_batch_config
+from hexleap.lab.store import ResultStore, table_manifest, trial_path
+
+REPO = Path(__file__).resolve().parents[2]
+
+SYNTHETIC = """
+[batch]
+trials = {trials}
+seed = 7
+[trial]
+kind = "synthetic"
+duration = 2.0
+start_distance = 1.2
+[set]
+"synthetic.raise_in" = [3]
+"synthetic.sleep_s" = {sleep}
+[vary]
+"trial.start_distance" = {{ linspace = [1.1, 1.28, 4] }}
+"synthetic.vz" = {{ normal = [1.2, 0.05], min = 1.1, max = 1.3 }}
+"synthetic.speed" = {{ uniform = [0.9, 1.1] }}
+"""
+
+
+def _config(tmp_path: Path, trials: int = 6, sleep: float = 0.0, name: str = "syn.toml") -> Path:
+    path = tmp_path / name
+    path.write_text(SYNTHETIC.format(trials=trials, sleep=sleep))
+    return path
+
+
+# -- trial specs ----------------------------------------------------------------------------------
+
+
+def test_specs_depend_on_seed_and_index_only_and_draws_respect_their_distributions(tmp_path):
+    config = load_batch_config(_config(tmp_path, trials=40))
+    specs = [config.spec(i) for i in range(40)]
+    again = load_batch_config(_config(tmp_path, trials=3, name="other.toml"))
+    assert [config.spec(i) for i in (5, 0, 39)] == [specs[5], specs[0], specs[39]]
+    assert again.spec(5) == specs[5]  # the trial count does not change a trial
+    assert config.config_hash == again.config_hash  # nor the identity of the batch
+    vz = np.array([s.values["synthetic.vz"] for s in specs])
+    speed = np.array([s.values["synthetic.speed"] for s in specs])
+    assert vz.min() >= 1.1 and vz.max() <= 1.3 and len(set(vz)) == 40
+    assert speed.min() >= 0.9 and speed.max() <= 1.1
+    starts = [s.start_distance for s in specs]
+    assert starts[:5] == pytest.approx([1.1, 1.16, 1.22, 1.28, 1.1])
+    assert len({s.seed for s in specs}) == 40
+    assert specs[2].experiment["synthetic"]["raise_in"] == [3]
+
+
+def test_adding_a_drawn_name_leaves_the_other_draws_unchanged(tmp_path):
+    base = load_batch_config(_config(tmp_path))
+    path = tmp_path / "more.toml"
+    path.write_text(_config(tmp_path).read_text()
+                    + '"synthetic.height" = { uniform = [0.14, 0.15] }\n')
+    more = load_batch_config(path)
+    assert base.config_hash != more.config_hash
+    for i in range(4):
+        a, b = base.spec(i).values, more.spec(i).values
+        assert a["synthetic.vz"] == b["synthetic.vz"] and a["synthetic.speed"] == b[
+            "synthetic.speed"]
+
+
+# -- bad input -------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("text, message", [
+    ("[batch\ntrials = 2", "not valid TOML"),
+    ("[batch]\ntrials = -1", "trials"),
+    ("[batch]\ntrial = 2", "unknown key [batch] 'trial'"),
+    ("[trails]\n", "unknown section 'trails'"),
+    ('[trial]\nkind = "jump"', "kind = 'jump'"),
+    ('[trial]\nkind = "hurdle"', "not wired"),
+    ('[trial]\nexperiment = "nowhere.toml"', "not found"),
+    ('[vary]\n"params.ground.friction" = { uniform = [1.2, 0.8] }', "low must be below high"),
+    ('[vary]\n"params.ground.friction" = { gauss = [1, 0.1] }', "unknown key 'gauss'"),
+    ('[vary]\n"friction" = { uniform = [0.8, 1.2] }', "'friction' must be"),
+    ('[vary]\n"params.ground.grip" = { uniform = [0.8, 1.2] }', "unknown key [ground] 'grip'"),
+    ('[vary]\n"params.ground.friction" = { normal = [-1.0, 0.1] }', "trial 0"),
+    ('[vary]\n"gait.slow_angle" = { values = [50.0] }', "unknown key [gait] 'slow_angle'"),
+])
+def test_bad_config_is_a_one_line_error_with_status_2(tmp_path, capsys, text, message):
+    path = tmp_path / "bad.toml"
+    path.write_text(text)
+    code = main(["batch", str(path), "--out", str(tmp_path / "out"), "--no-progress"])
+    err = capsys.readouterr().err
+    assert code == 2 and message in err and err.count("\n") == 1, err
+    assert not (tmp_path / "out" / "trials").exists()
+
+
+def test_missing_config_and_unwritable_out_are_one_line_errors(tmp_path, capsys):
+    assert main(["batch", str(tmp_path / "none.toml")]) == 2
+    assert "not found" in capsys.readouterr().err
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    code = main(["batch", str(_config(tmp_path, trials=1)), "--out", str(blocker / "sub"),
+                 "--no-progress"])
+    err = capsys.readouterr().err
+    assert code == 2 and "cannot write" in err and err.count("\n") == 1, err
+
+
+def test_a_directory_of_another_config_or_foreign_files_is_refused_and_kept(tmp_path, capsys):
+    out = tmp_path / "out"
+    store = ResultStore(out)
+    store.open({"config_hash": "0" * 64, "config_name": "other"})
+    (out / "trials" / "trial_0000.npz").write_bytes(b"someone's result")
+    code = main(["batch", str(_config(tmp_path)), "--out", str(out), "--no-progress"])
+    err = capsys.readouterr().err
+    assert code == 2 and "another config" in err and err.count("\n") == 1
+    assert (out / "trials" / "trial_0000.npz").read_bytes() == b"someone's result"
+    foreign = tmp_path / "photos"
+    foreign.mkdir()
+    (foreign / "cat.jpg").write_bytes(b"meow")
+    assert main(["batch", str(_config(tmp_path)), "--out", str(foreign), "--no-progress"]) == 2
+    assert "not a hexleap results directory" in capsys.readouterr().err
+    assert sorted(p.name for p in foreign.iterdir()) == ["cat.jpg"]
+
+
+# -- running on Dask, killing, resuming --------------------------------------------------------------
+
+
+def _table_rows(path: Path) -> list[dict]:
+    return pq.read_table(path).to_pylist()
+
+
+def test_kill_9_then_resume_on_two_workers_gives_the_rows_of_one_uninterrupted_worker(tmp_path):
+    """One worker, uninterrupted, against: a subprocess batch killed with SIGKILL after a few
+    trials, resumed on two workers. Same rows bit for bit; no finished trial is run again; a
+    half-written trial file does not count; the raising trial is a failed row."""
+    n = 8
+    config_path = _config(tmp_path, trials=n, sleep=0.25)
+    fresh = run_batch(load_batch_config(config_path), tmp_path / "fresh", workers=1,
+                      progress=False)
+    assert fresh.ran == n and fresh.failed == 1
+
+    out = tmp_path / "killed"
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    proc = subprocess.Popen([sys.executable, "-m", "hexleap", "batch", str(config_path),
+                             "--out", str(out), "--workers", "1", "--no-progress"],
+                            env=env, start_new_session=True, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 60
+    while len(list((out / "trials").glob("trial_*.npz"))) < 3 and time.monotonic() < deadline:
+        time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGKILL)  # the batch and its Dask workers, mid-batch
+    proc.wait()
+    before = {p.name: p.stat().st_ino for p in (out / "trials").glob("trial_*.npz")}
+    assert 3 <= len(before) < n
+    missing = next(i for i in range(n) if trial_path(out, i).name not in before)
+    half = out / "trials" / f".trial_{missing:04d}.npz.abc.tmp"
+    half.write_bytes(b"PK\x03\x04 half a zip")
+
+    ran = []
+    resumed = run_batch(load_batch_config(config_path), out, workers=2, progress=False,
+                        on_result=lambda i, o: ran.append(i))
+    assert sorted(ran) == sorted(set(range(n)) - {int(k[6:10]) for k in before})
+    assert missing in ran and not half.exists()
+    after = {p.name: p.stat().st_ino for p in (out / "trials").glob("trial_*.npz")}
+    assert all(after[k] == ino for k, ino in before.items())  # never rewritten
+    assert len(after) == n
+
+    rows = _table_rows(resumed.table)
+    assert rows == _table_rows(fresh.table)
+    assert [r["trial"] for r in rows] == list(range(n))
+    failed = [r for r in rows if r["failed"]]
+    assert [r["trial"] for r in failed] == [3]
+    assert "RuntimeError: synthetic failure in trial 3" in failed[0]["reason"]
+    meta = table_manifest(pq.read_table(resumed.table))
+    assert meta["config_hash"] == load_batch_config(config_path).config_hash
+    assert meta["seed"] == 7 and "synthetic" in meta["config_text"] and meta["hexleap_version"]
+    trial = ResultStore(out).load(2)
+    assert trial.row == rows[2] and trial.arrays["markers_com"].shape[1] == 3
+
+
+# -- the running trial kind (real physics) ------------------------------------------------------------
+
+
+def test_running_trial_records_the_true_state_and_the_drawn_parameters(tmp_path):
+    path = tmp_path / "run.toml"
+    path.write_text(f"""
+[trial]
+kind = "run"
+experiment = "{REPO / 'experiments' / 'run.toml'}"
+duration = 0.3
+[vary]
+"params.ground.friction" = {{ uniform = [0.8, 1.2] }}
+""")
+    spec = load_batch_config(path).spec(0)
+    outcome = execute(spec)
+    row, arrays = outcome.row, outcome.arrays
+    assert not outcome.failed, row["reason"]
+    assert 0.8 <= row["params.ground.friction"] <= 1.2 and row["seed"] == spec.seed
+    n = len(arrays["sim_time_s"])
+    assert n == 150 and np.all(np.diff(arrays["sim_time_s"]) > 0)
+    qpos = arrays["sim_qpos"]
+    assert qpos.shape[0] == n and np.allclose(qpos[:, 0:3].mean(0)[2], arrays["sim_com"][:, 2]
+                                              .mean(), atol=0.03)
+    # the COM rides between the hips, whose paths are ~2 hip spacings apart along x
+    gap = arrays["sim_hip_front"][:, 0] - arrays["sim_hip_rear"][:, 0]
+    assert np.all(gap > 0.2) and math.isclose(np.ptp(gap), 0.0, abs_tol=0.02)
+    json.dumps(row)  # plain scalars only

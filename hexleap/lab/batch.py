@@ -71,10 +71,11 @@ def manifest(config: BatchConfig) -> dict:
 
     import hexleap
 
-    exp_text = config.experiment_path.read_text() if config.experiment_path else ""
-    return {"config_name": config.name, "config_path": str(config.path),
+    exp = config.experiment_path
+    return {"config_name": config.name, "config_path": str(config.path.resolve()),
             "config_text": config.text, "config_hash": config.config_hash,
-            "experiment_path": str(config.experiment_path or ""), "experiment_text": exp_text,
+            "experiment_path": str(exp.resolve()) if exp else "",
+            "experiment_text": exp.read_text() if exp else "",
             "seed": config.seed, "kind": config.kind, "hexleap_version": hexleap.__version__,
             "git_revision": git_revision(), "mujoco_version": mujoco.__version__,
             "python": platform.python_version(),
@@ -93,7 +94,7 @@ class BatchSummary:
     table: Path
 
 
-def _client(workers: int, scheduler: str | None):
+def make_client(workers: int, scheduler: str | None):
     from distributed import Client, LocalCluster
 
     if scheduler:
@@ -131,18 +132,27 @@ def run_batch(config: BatchConfig, out: str | Path, trials: int | None = None,
     t0 = time.perf_counter()
     rows = {i: r for i, r in zip(sorted(done), store.rows(sorted(done)))}
     if todo:
-        _run_on_dask(todo, store, rows, workers, scheduler, progress, n - len(todo), n,
-                     on_result)
+        client, cluster = make_client(min(workers, len(todo)), scheduler)
+        try:
+            run_on_client(client, todo, store, rows, progress, n - len(todo), n, on_result)
+        finally:
+            client.close()
+            if cluster is not None:
+                cluster.close()
     table = store.write_table(rows.values())
     failed = sum(bool(r.get("failed")) for r in rows.values())
     return BatchSummary(store.root, n, len(todo), failed, time.perf_counter() - t0, table)
 
 
-def _run_on_dask(todo, store, rows, workers, scheduler, progress, initial, total, on_result):
+def run_on_client(client, todo: list[TrialSpec], store: ResultStore, rows: dict,
+                  progress: bool = False, initial: int = 0, total: int | None = None,
+                  on_result: Callable[[int, TrialOutcome], None] | None = None) -> None:
+    """Run ``todo`` on a Dask ``client``; save each outcome (and its row into ``rows``) as it
+    arrives."""
     from distributed import as_completed
     from tqdm import tqdm
 
-    client, cluster = _client(min(workers, len(todo)), scheduler)
+    total = len(todo) + initial if total is None else total
     bar = tqdm(total=total, initial=initial, unit="trial", disable=not progress,
                file=sys.stderr, dynamic_ncols=True)
     last_table = time.perf_counter()
@@ -170,6 +180,3 @@ def _run_on_dask(todo, store, rows, workers, scheduler, progress, initial, total
             future.release()
     finally:
         bar.close()
-        client.close()
-        if cluster is not None:
-            cluster.close()

@@ -1,0 +1,92 @@
+"""``hexleap lab bench``: batch throughput on 1 and 2 local Dask workers, same trials.
+
+Both runs do everything a batch does per trial (the trial on a worker, the result shipped
+back, the trial file written), timed from the first submission to the last saved trial, after
+each worker has imported the package and compiled one scene (start-up is not throughput). If
+the physics dominates, two workers approach twice the rate; the ratio is reported with the
+CPU it ran on, because on a shared machine other processes take their share.
+"""
+
+from __future__ import annotations
+
+import os
+import platform
+import tempfile
+import time
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+from hexleap.errors import HexleapError
+from hexleap.lab.batch import make_client, manifest, run_on_client
+from hexleap.lab.batch_config import check_trials, load_batch_config
+from hexleap.lab.store import ResultStore
+
+
+def _warm_up(spec) -> None:
+    """Import the trial kind's code and compile its scene once in this worker."""
+    from hexleap.lab.kinds import TRIAL_KINDS
+
+    kind = TRIAL_KINDS[spec.kind]
+    if kind.build_model is not None:
+        kind.build_model(spec)
+
+
+def cpu_model() -> str:
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
+@dataclass
+class BenchResult:
+    trials: int
+    duration: float
+    rates: dict[int, float]
+    """Trials per second by worker count."""
+    failed: int
+
+    @property
+    def ratio(self) -> float:
+        return self.rates[2] / self.rates[1]
+
+    def report(self) -> str:
+        load = os.getloadavg() if hasattr(os, "getloadavg") else (float("nan"),) * 3
+        lines = [f"CPU: {cpu_model()}, {os.cpu_count()} logical cores "
+                 f"(load average {load[0]:.2f} at the end)",
+                 f"{self.trials} trials of {self.duration:g} s simulated each, same trials "
+                 f"on both runs ({self.failed} failed)"]
+        for k, rate in self.rates.items():
+            lines.append(f"{k} worker{'s' if k > 1 else ' '}: {rate:.3f} trials/s")
+        lines.append(f"2 workers / 1 worker: {self.ratio:.2f}x (target >= 1.8x)")
+        return "\n".join(lines)
+
+
+def bench(config_path: str | Path, trials: int = 6, duration: float | None = None) -> BenchResult:
+    check_trials(trials)
+    config = load_batch_config(config_path)
+    if duration is not None:
+        if not 0 < duration <= 3600:
+            raise HexleapError(f"--duration {duration} must be in (0, 3600] s")
+        config = replace(config, duration=float(duration))
+    specs = [config.spec(i) for i in range(trials)]
+    rates, failed = {}, 0
+    for workers in (1, 2):
+        client, cluster = make_client(workers, None)
+        try:
+            client.run(_warm_up, specs[0])
+            with tempfile.TemporaryDirectory(prefix="hexleap-bench-") as tmp:
+                store = ResultStore(tmp)
+                store.open(manifest(config))
+                rows: dict = {}
+                t0 = time.perf_counter()
+                run_on_client(client, specs, store, rows)
+                rates[workers] = trials / (time.perf_counter() - t0)
+                failed = sum(bool(r.get("failed")) for r in rows.values())
+        finally:
+            client.close()
+            cluster.close()
+    return BenchResult(trials, config.duration, rates, failed)

@@ -1,0 +1,272 @@
+"""The report's figures, one function each (matplotlib, Agg): Figs. 10-12 of the paper's
+Sec. V and the outcomes against the drawn parameters. Each takes the report's trials and
+returns what it measured (for the text) after writing its PNG; a figure whose arrays are
+missing is not drawn and says so in what it returns."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from hexleap.lab import analysis as A
+
+if TYPE_CHECKING:
+    from hexleap.lab.report import Trial
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+plt.rcParams.update({"font.size": 9, "axes.grid": True, "grid.alpha": 0.3,
+                     "axes.spines.top": False, "axes.spines.right": False})
+DPI = 130
+MEAN_COLOR, MODEL_COLOR = "tab:blue", "tab:red"
+
+
+def _save(fig, path: Path) -> Path:
+    fig.tight_layout()
+    fig.savefig(path, dpi=DPI)
+    plt.close(fig)
+    return path
+
+
+LABELS = {
+    "forward_speed": "forward speed [m/s]", "stride_length": "stride length [m]",
+    "pitch_range_deg": "pitch range [deg]", "flight_fraction": "flight fraction [-]",
+    "mean_height": "mean COM height [m]", "d_j": "leap distance d_j [m]",
+    "first_step_distance": "first step distance [m]",
+    "second_step_distance": "second step distance [m]",
+    "landing_pitch_deg": "landing pitch [deg]", "second_flight_s": "second flight [s]",
+    "params.ground.friction": "friction coefficient [-]",
+    "params.motor.voltage": "supply voltage [V]",
+    "params.leg.spring_stiffness": "leg spring stiffness [N m/rad]",
+    "trial.start_distance": "start distance [m]", "hurdle.height": "hurdle height [m]",
+}
+"""Axis labels with units for the row keys and drawn names the lab knows."""
+
+
+def label(name: str) -> str:
+    return LABELS.get(name, name)
+
+
+def _colors(values):
+    v = np.asarray(values, float)
+    lo, hi = np.nanmin(v), np.nanmax(v)
+    norm = matplotlib.colors.Normalize(lo, hi if hi > lo else lo + 1e-9)
+    return plt.cm.viridis(norm(v)), norm
+
+
+# -- Fig. 10: distance to the obstacle --------------------------------------------------------------
+
+
+def fig10_distance(trials: list["Trial"], path: Path) -> dict:
+    """Distance to the obstacle over time per start distance; d_j against start distance."""
+    series, source = [], None
+    for tr in trials:
+        s = tr.obstacle_distance()
+        if s is not None:
+            series.append((tr, *s[:2]))
+            source = s[2]
+    d_j = [(tr.row["start_distance"], tr.row["d_j"]) for tr in trials
+           if isinstance(tr.row.get("d_j"), (int, float)) and math.isfinite(tr.row["d_j"])
+           and isinstance(tr.row.get("start_distance"), (int, float))]
+    out = {"drawn": False, "source": source, "d_j": [d for _, d in d_j]}
+    if not series:
+        return out
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.6), gridspec_kw={"width_ratios": [2, 1]})
+    starts = np.array([tr.row.get("start_distance", np.nan) for tr, _, _ in series], float)
+    varied = np.nanmax(starts) > np.nanmin(starts)
+    colors, norm = _colors(starts) if varied else ([MEAN_COLOR] * len(series), None)
+    ax = axes[0]
+    for (tr, t, d), c in zip(series, colors):
+        reach = np.flatnonzero(d <= 0)  # drawn until the obstacle is reached
+        end = reach[0] + 1 if len(reach) else len(d)
+        ax.plot(t[:end], d[:end], color=c, lw=1.2)
+        td = tr.row.get("first_touchdown_s")
+        if isinstance(tr.row.get("d_j"), (int, float)) and isinstance(td, (int, float)):
+            ax.plot([td], [tr.row["d_j"]], "o", color=c, ms=5, mec="k", mew=0.5)
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("distance to the obstacle [m]")
+    ax.set_ylim(bottom=0)
+    ax.set_title(f"distance to the obstacle, {len(series)} trials")
+    if varied:
+        sm = plt.cm.ScalarMappable(norm=norm, cmap="viridis")
+        fig.colorbar(sm, ax=ax, label="start distance [m]")
+    ax = axes[1]
+    if d_j:
+        sd, dj = np.array(d_j).T
+        ax.plot(sd, dj, "o", color=MEAN_COLOR)
+        ax.axhline(dj.mean(), color="k", lw=0.8)
+        if len(dj) > 1:
+            ax.axhspan(dj.mean() - dj.std(ddof=1), dj.mean() + dj.std(ddof=1), color="0.85")
+        ax.set_xlabel("start distance [m]")
+        ax.set_ylabel("leap distance d_j [m]")
+        ax.set_title("d_j (mean, ±1 std)")
+    else:
+        ax.axis("off")
+        ax.text(0.5, 0.5, "d_j not measured in these trials\n(no leap)", ha="center",
+                va="center", transform=ax.transAxes)
+    _save(fig, path)
+    out["drawn"] = True
+    return out
+
+
+# -- Fig. 11: COM paths, repeatability, flight ----------------------------------------------------------
+
+
+def fig11_com(trials: list["Trial"], path: Path) -> dict:
+    paths, hips, source = [], [], None
+    for tr in trials:
+        c = tr.com()
+        if c is None:
+            continue
+        t, com, source = c
+        paths.append((com[:, 0] - tr.x_reference(t, com), com[:, 2]))
+        h = tr.hips()
+        if h is not None:
+            hips.append((h[1][:, 0] - tr.x_reference(t, com), h[1][:, 2],
+                         h[2][:, 0] - tr.x_reference(t, com), h[2][:, 2]))
+    out: dict = {"drawn": False, "source": source, "trials": len(paths)}
+    if not paths:
+        return out
+    profile = A.binned_profile(paths)
+    out["profile"] = profile
+    fits = [(tr, f) for tr in trials for f in [tr.flight_fit()] if f is not None]
+    out["fits"] = fits
+    ncol = 3 if fits else 2
+    fig, axes = plt.subplots(1, ncol, figsize=(4.2 * ncol, 3.6))
+    ax = axes[0]
+    for x, z in paths:
+        ax.plot(x, z, color="0.6", lw=0.6)
+    ok = profile.common
+    ax.plot(profile.x[ok], profile.mean[ok], color=MEAN_COLOR, lw=1.8, label="mean")
+    ax.fill_between(profile.x[ok], (profile.mean - profile.std)[ok],
+                    (profile.mean + profile.std)[ok], color=MEAN_COLOR, alpha=0.3,
+                    label="±1 std")
+    for key, label in (("first_touchdown_s", "P_A"), ("second_touchdown_s", "P_C"),
+                       ("landing_s", "P_E")):
+        xs = [tr.x_at(tr.row[key]) for tr in trials if isinstance(tr.row.get(key), float)]
+        xs = [x for x in xs if math.isfinite(x)]
+        if xs:
+            ax.axvline(np.mean(xs), color="k", lw=0.6, ls=":")
+            ax.text(np.mean(xs), ax.get_ylim()[1], label, ha="center", va="bottom", fontsize=8)
+    ax.set_xlabel(trials[0].x_reference_label())
+    ax.set_ylabel("COM height [m]")
+    ax.set_title(f"COM of {len(paths)} trials ({source})")
+    ax.legend(loc="lower right", fontsize=8)
+    ax = axes[1]
+    if hips:
+        for xf, zf, xr, zr in hips:
+            ax.plot(xf, zf, color="tab:orange", lw=0.6)
+            ax.plot(xr, zr, color="tab:green", lw=0.6)
+        ax.plot([], [], color="tab:orange", label="front hips")
+        ax.plot([], [], color="tab:green", label="rear hips")
+        ax.legend(loc="lower right", fontsize=8)
+        ax.set_xlabel(trials[0].x_reference_label())
+        ax.set_ylabel("hip height [m]")
+        ax.set_title("front and rear hip paths")
+    else:
+        ax.axis("off")
+        ax.text(0.5, 0.5, "hip paths not measured in these trials", ha="center", va="center",
+                transform=ax.transAxes)
+    if fits:
+        ax = axes[2]
+        tr, f = fits[0]
+        t, com, _ = tr.com()
+        sel = (t >= f.t0 - 0.05) & (t <= f.t1 + 0.05)
+        ax.plot(t[sel], com[sel, 2], ".", color="0.4", ms=3, label="measured")
+        tau = np.linspace(0, f.t1 - f.t0, 100)
+        c0, c1, c2 = f.coefficients
+        ax.plot(f.t0 + tau, c0 + c1 * tau + c2 * tau ** 2, color=MODEL_COLOR,
+                label=f"projectile fit (R = {f.r:.4f})")
+        ax.axvspan(f.t0, f.t1, color="0.9", zorder=0)
+        ax.set_xlabel("time [s]")
+        ax.set_ylabel("COM height [m]")
+        ax.set_title(f"flight of trial {tr.index}: g from the fit {f.gravity:.2f} m/s²")
+        ax.legend(loc="lower center", fontsize=8)
+    _save(fig, path)
+    out["drawn"] = True
+    return out
+
+
+# -- Fig. 12: model against robot -----------------------------------------------------------------------
+
+
+def fig12_model(trial: "Trial", path: Path) -> dict:
+    robot = trial.robot_state()
+    model = trial.model_state()
+    if robot is None or model is None:
+        return {"drawn": False}
+    t_to = trial.takeoff_time()
+    fig, axes = plt.subplots(2, 3, figsize=(12, 6))
+    panels = [("vx", "forward velocity [m/s]", 1.0), ("vz", "vertical velocity [m/s]", 1.0),
+              ("pitch", "pitch [deg] (+ head down)", 180 / math.pi),
+              ("pitch_rate", "pitch rate [deg/s]", 180 / math.pi)]
+    t0, t1 = model["t"][0] - 0.05, model["t"][-1] + 0.05
+    sel = (robot["t"] >= t0) & (robot["t"] <= t1)
+    for ax, (key, label, k) in zip(axes.flat, panels):
+        ax.plot(robot["t"][sel], k * robot[key][sel], color=MEAN_COLOR, label="robot")
+        ax.plot(model["t"], k * model[key], color=MODEL_COLOR, ls="--", label="model")
+        if t_to is not None:
+            ax.axvline(t_to[0], color="k", lw=0.6, ls=":")
+        ax.set_xlabel("time [s]")
+        ax.set_ylabel(label)
+    axes.flat[0].legend(fontsize=8)
+    ax = axes.flat[4]
+    ax.plot(robot["x"][sel], robot["z"][sel], color=MEAN_COLOR, label="robot")
+    ax.plot(model["x"], model["z"], color=MODEL_COLOR, ls="--", label="model")
+    ax.set_xlabel("forward position [m]")
+    ax.set_ylabel("COM height [m]")
+    ax.set_title("COM path")
+    ax = axes.flat[5]
+    plate = trial.plate()
+    if plate is not None:
+        tp, f = plate
+        s = (tp >= t0) & (tp <= t1)
+        ax.plot(tp[s], f[s, 2], color="k", lw=1, label="vertical")
+        ax.plot(tp[s], f[s, 0], color="tab:purple", lw=1, label="fore-aft")
+        ax.set_xlabel("time [s]")
+        ax.set_ylabel("ground reaction force [N]")
+        ax.set_title("force plate (robot)")
+        ax.legend(fontsize=8)
+    else:
+        ax.axis("off")
+        ax.text(0.5, 0.5, "ground reaction forces\nnot measured in this trial", ha="center",
+                va="center", transform=ax.transAxes)
+    fig.suptitle(f"model against robot, trial {trial.index} (robot: {robot['source']}; "
+                 "dotted line: model take-off)", fontsize=10)
+    _save(fig, path)
+    return {"drawn": True, "source": robot["source"]}
+
+
+# -- outcomes against the drawn parameters ------------------------------------------------------------
+
+
+def fig_parameters(rows: list[dict], drawn: list[str], outcomes: list[str], path: Path) -> bool:
+    drawn = [d for d in drawn if any(isinstance(r.get(d), (int, float)) for r in rows)]
+    outcomes = [o for o in outcomes if any(isinstance(r.get(o), (int, float)) for r in rows)]
+    if not drawn or not outcomes:
+        return False
+    fig, axes = plt.subplots(len(outcomes), len(drawn), squeeze=False,
+                             figsize=(3.2 * len(drawn), 2.6 * len(outcomes)))
+    for i, o in enumerate(outcomes):
+        for j, d in enumerate(drawn):
+            ax = axes[i, j]
+            pts = [(r[d], float(r[o]), r.get("failed")) for r in rows
+                   if isinstance(r.get(d), (int, float)) and isinstance(r.get(o), (int, float))]
+            ok = [(x, y) for x, y, f in pts if not f]
+            bad = [(x, y) for x, y, f in pts if f]
+            if ok:
+                ax.plot(*zip(*ok), "o", color=MEAN_COLOR, ms=4)
+            if bad:
+                ax.plot(*zip(*bad), "x", color=MODEL_COLOR, ms=5, label="failed")
+                ax.legend(fontsize=7)
+            ax.set_xlabel(label(d))
+            ax.set_ylabel(label(o))
+            ax.ticklabel_format(useOffset=False, axis="both", style="plain")
+    _save(fig, path)
+    return True

@@ -1,0 +1,557 @@
+"""``hexleap report DIR``: the lab report of a batch, in HTML and Markdown, with PNG figures.
+
+It answers the paper's Sec. V questions from whatever the trials measured: stride regulation
+(Fig. 10: distance to the obstacle, spread of d_j), repeatability (Fig. 11: COM paths from the
+markers, their spread as % of the COM height, the flight against a projectile, the success
+rate with its confidence interval), model against robot (Fig. 12, with the take-off
+differences beside the paper's), and a rendered filmstrip (Fig. 13). The paper's numbers are
+read from ``reported-numbers.toml``, never written here.
+
+What a trial row may carry and the report reads (all optional; the leap runner provides them):
+``cleared`` (bool), ``d_j`` [m], ``first_touchdown_s`` / ``second_touchdown_s`` /
+``landing_s`` (P_A, P_C, P_E on the trial clock), ``takeoff_s`` (the leap's last take-off),
+``first_step_distance``, ``second_step_distance``, ``landing_pitch_deg``, ``second_flight_s``.
+Arrays follow :mod:`hexleap.lab.trial`. Measured arrays (``markers_*``) are preferred; where a
+trial has none, the simulator's true state (``sim_*``) is used and every caption says so.
+"""
+
+from __future__ import annotations
+
+import html
+import math
+import os
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from hexleap.errors import HexleapError
+from hexleap.lab import analysis as A
+from hexleap.lab.store import ResultStore
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+_REPO = Path(__file__).resolve().parents[2]
+PAPER_NUMBERS = _REPO.parent / "shared" / "paper" / "reported-numbers.toml"
+"""Default location of the paper's numbers (beside the repository, as the README says)."""
+MAX_TRIALS_LOADED = 60
+"""Trials whose arrays the figures use (the first finished ones); the table uses every row."""
+OUTCOMES = ("cleared", "d_j", "first_step_distance", "second_step_distance",
+            "landing_pitch_deg", "second_flight_s", "forward_speed", "stride_length",
+            "pitch_range_deg", "flight_fraction", "mean_height")
+"""Row keys summarised in the report when present."""
+MEASURED, TRUTH = "markers", "simulator state, no markers in these trials"
+
+
+# -- one trial's data --------------------------------------------------------------------------
+
+
+@dataclass
+class Trial:
+    index: int
+    row: dict[str, Any]
+    arrays: dict[str, np.ndarray] = field(default_factory=dict)
+
+    def _has(self, *names: str) -> bool:
+        return all(n in self.arrays and len(self.arrays[n]) for n in names)
+
+    def com(self):
+        """(t, com (n, 3), source): markers if measured, else the simulator's truth."""
+        if self._has("markers_time_s", "markers_com"):
+            return self.arrays["markers_time_s"], self.arrays["markers_com"], MEASURED
+        if self._has("sim_time_s", "sim_com"):
+            return self.arrays["sim_time_s"], self.arrays["sim_com"], TRUTH
+        return None
+
+    def pitch(self):
+        if self._has("markers_time_s", "markers_pitch"):
+            return self.arrays["markers_time_s"], self.arrays["markers_pitch"], MEASURED
+        if self._has("sim_time_s", "sim_pitch"):
+            return self.arrays["sim_time_s"], self.arrays["sim_pitch"], TRUTH
+        return None
+
+    def hips(self):
+        for inst, src in (("markers", MEASURED), ("sim", TRUTH)):
+            names = (f"{inst}_time_s", f"{inst}_hip_front", f"{inst}_hip_rear")
+            if self._has(*names):
+                return tuple(self.arrays[n] for n in names) + (src,)
+        return None
+
+    def plate(self):
+        if self._has("plate_time_s", "plate_force"):
+            return self.arrays["plate_time_s"], self.arrays["plate_force"]
+        return None
+
+    def _time(self, key: str) -> float | None:
+        v = self.row.get(key)
+        return float(v) if isinstance(v, (int, float)) and math.isfinite(v) else None
+
+    def x_reference(self, t, com) -> float:
+        """Forward positions are drawn from P_A (the leap's first touch-down) when known, else
+        from the trial's first sample."""
+        ta = self._time("first_touchdown_s")
+        x = com[:, 0]
+        if ta is not None:
+            return A.value_at(t, x, ta)
+        ok = np.isfinite(x)
+        return float(x[ok][0]) if ok.any() else 0.0
+
+    def x_reference_label(self) -> str:
+        return ("forward position from P_A [m]" if self._time("first_touchdown_s") is not None
+                else "forward position from the start [m]")
+
+    def x_at(self, when: float) -> float:
+        c = self.com()
+        if c is None:
+            return math.nan
+        t, com, _ = c
+        return A.value_at(t, com[:, 0], when) - self.x_reference(t, com)
+
+    def obstacle_distance(self):
+        """(t, distance, source): the rangefinder if it read, else the COM's distance to where
+        the obstacle is (start distance minus the distance run)."""
+        if self._has("range_time_s", "range_m"):
+            return self.arrays["range_time_s"], self.arrays["range_m"], "rangefinder"
+        c = self.com()
+        d0 = self.row.get("start_distance")
+        if c is None or not isinstance(d0, (int, float)):
+            return None
+        t, com, src = c
+        x = com[:, 0]
+        return t, d0 - (x - x[np.isfinite(x)][0]), f"COM from the {src}"
+
+    def flight_window(self):
+        """(t0, t1, how): the leap's flight from the row, else the longest contact-free
+        stretch of the simulator's contacts; None if neither is known."""
+        t0, t1 = self._time("takeoff_s"), self._time("landing_s")
+        if t0 is not None and t1 is not None:
+            return t0, t1, "take-off to landing (trial record)"
+        if self._has("sim_time_s", "sim_n_contacts"):
+            w = A.longest_flight(self.arrays["sim_time_s"], self.arrays["sim_n_contacts"])
+            if w is not None:
+                return w[0], w[1], "longest stretch without ground contact (simulator)"
+        return None
+
+    def flight_fit(self) -> A.ProjectileFit | None:
+        w, c = self.flight_window(), self.com()
+        if w is None or c is None:
+            return None
+        return A.projectile_fit(c[0], c[1][:, 2], w[0], w[1])
+
+    def robot_state(self):
+        c, p = self.com(), self.pitch()
+        if c is None or p is None:
+            return None
+        t, com, src = c
+        tp, pitch, _ = p
+        return {"t": t, "x": com[:, 0], "z": com[:, 2], "vx": A.smooth_derivative(t, com[:, 0]),
+                "vz": A.smooth_derivative(t, com[:, 2]),
+                "pitch": np.interp(t, tp, pitch), "pitch_rate": np.interp(
+                    t, tp, A.smooth_derivative(tp, pitch)), "source": src}
+
+    def model_state(self):
+        names = ("model_time_s", "model_x", "model_z", "model_pitch", "model_vx", "model_vz",
+                 "model_pitch_rate")
+        if not self._has(*names):
+            return None
+        a = self.arrays
+        return {"t": a["model_time_s"], "x": a["model_x"], "z": a["model_z"],
+                "pitch": a["model_pitch"], "vx": a["model_vx"], "vz": a["model_vz"],
+                "pitch_rate": a["model_pitch_rate"]}
+
+    def takeoff_time(self):
+        """(t, how) of the take-off the model and robot are compared at."""
+        t = self._time("takeoff_s")
+        if t is not None:
+            return t, "the trial's take-off"
+        m = self.model_state()
+        if m is not None:
+            t = A.ballistic_start(m["t"], m["vx"], m["vz"])
+            if t is not None:
+                return t, "where the model's trajectory becomes a free flight"
+        return None
+
+    def takeoff_differences(self) -> dict[str, float] | None:
+        """Model minus robot at take-off: vx, vz [m/s], pitch [deg], COM height [m]."""
+        r, m, to = self.robot_state(), self.model_state(), self.takeoff_time()
+        if r is None or m is None or to is None:
+            return None
+        t = to[0]
+        out = {}
+        for key in ("vx", "vz", "pitch", "z"):
+            k = 180 / math.pi if key == "pitch" else 1.0
+            out[key] = k * (A.value_at(m["t"], m[key], t) - A.value_at(r["t"], r[key], t))
+        return out
+
+
+# -- the document (one list of blocks, written as HTML and as Markdown) ---------------------------------
+
+
+class Document:
+    def __init__(self, title: str) -> None:
+        self.title = title
+        self.blocks: list[tuple] = []
+
+    def h(self, text: str) -> None:
+        self.blocks.append(("h", text))
+
+    def p(self, text: str) -> None:
+        self.blocks.append(("p", text))
+
+    def note(self, text: str) -> None:
+        self.blocks.append(("note", text))
+
+    def table(self, header: list[str], rows: list[list[Any]]) -> None:
+        self.blocks.append(("table", header, rows))
+
+    def figure(self, name: str, caption: str) -> None:
+        self.blocks.append(("fig", name, caption))
+
+    def code(self, text: str) -> None:
+        self.blocks.append(("code", text))
+
+    def markdown(self) -> str:
+        out = [f"# {self.title}", ""]
+        for b in self.blocks:
+            if b[0] == "h":
+                out += [f"## {b[1]}", ""]
+            elif b[0] == "p":
+                out += [b[1], ""]
+            elif b[0] == "note":
+                out += [f"> **Not measured:** {b[1]}", ""]
+            elif b[0] == "table":
+                out.append("| " + " | ".join(b[1]) + " |")
+                out.append("|" + "---|" * len(b[1]))
+                out += ["| " + " | ".join(str(c).replace("|", "\\|") for c in r) + " |"
+                        for r in b[2]]
+                out.append("")
+            elif b[0] == "fig":
+                out += [f"![{b[2]}]({b[1]})", "", f"*{b[2]}*", ""]
+            elif b[0] == "code":
+                out += ["```toml", b[1].rstrip(), "```", ""]
+        return "\n".join(out)
+
+    def html(self) -> str:
+        e = html.escape
+        body = [f"<h1>{e(self.title)}</h1>"]
+        for b in self.blocks:
+            if b[0] == "h":
+                body.append(f"<h2>{e(b[1])}</h2>")
+            elif b[0] == "p":
+                body.append(f"<p>{e(b[1])}</p>")
+            elif b[0] == "note":
+                body.append(f'<p class="note"><b>Not measured:</b> {e(b[1])}</p>')
+            elif b[0] == "table":
+                head = "".join(f"<th>{e(str(c))}</th>" for c in b[1])
+                rows = "".join("<tr>" + "".join(f"<td>{e(str(c))}</td>" for c in r) + "</tr>"
+                               for r in b[2])
+                body.append(f"<table><thead><tr>{head}</tr></thead><tbody>{rows}</tbody>"
+                            "</table>")
+            elif b[0] == "fig":
+                body.append(f'<figure><img src="{e(b[1])}" alt="{e(b[2])}">'
+                            f"<figcaption>{e(b[2])}</figcaption></figure>")
+            elif b[0] == "code":
+                body.append(f"<pre>{e(b[1])}</pre>")
+        style = ("body{font-family:sans-serif;max-width:1200px;margin:2em auto;line-height:1.45;"
+                 "color:#222}table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid "
+                 "#bbb;padding:3px 8px;text-align:left}th{background:#eee}img{max-width:100%}"
+                 "figcaption{font-size:90%;color:#444}.note{background:#fff6e0;padding:6px 10px;"
+                 "border-left:4px solid #e0a000}pre{background:#f4f4f4;padding:8px;"
+                 "overflow-x:auto}")
+        return (f"<!DOCTYPE html><html><head><meta charset=\"utf-8\"><title>{e(self.title)}"
+                f"</title><style>{style}</style></head><body>\n" + "\n".join(body)
+                + "\n</body></html>\n")
+
+
+# -- helpers ------------------------------------------------------------------------------------
+
+
+def load_paper_numbers(path: str | Path | None) -> dict[str, Any]:
+    path = Path(path) if path else PAPER_NUMBERS
+    try:
+        with open(path, "rb") as fh:
+            return tomllib.load(fh)
+    except FileNotFoundError:
+        if path != PAPER_NUMBERS:
+            raise HexleapError(f"--paper-numbers {path} not found") from None
+        return {}
+    except tomllib.TOMLDecodeError as exc:
+        raise HexleapError(f"{path} is not valid TOML: {exc}") from None
+
+
+def _paper(paper: dict, section: str, key: str):
+    v = paper.get(section, {}).get(key)
+    return v if isinstance(v, (int, float)) and not isinstance(v, bool) else None
+
+
+def _fmt(v: Any, digits: int = 3) -> str:
+    if isinstance(v, bool) or v is None:
+        return "–" if v is None else str(v)
+    if isinstance(v, float):
+        return "–" if not math.isfinite(v) else f"{v:.{digits}g}"
+    return str(v)
+
+
+def _mean_std(values: list[float], digits: int = 3) -> str:
+    v = np.array([x for x in values if math.isfinite(x)])
+    if not len(v):
+        return "–"
+    return (f"{v.mean():.{digits}g} ± {v.std(ddof=1):.{digits}g}" if len(v) > 1
+            else f"{v[0]:.{digits}g}")
+
+
+# -- the report -------------------------------------------------------------------------------
+
+
+def write_report(results: str | Path, out: str | Path, paper_numbers: str | Path | None = None,
+                 filmstrip: bool = True) -> tuple[Path, Path]:
+    """Write ``report.html``, ``report.md`` and the figures into ``out``."""
+    from hexleap.files import output_dir
+    from hexleap.lab import figures as F
+
+    store = ResultStore(results)
+    if not Path(results).is_dir():
+        raise HexleapError(f"results directory not found: {results}")
+    manifest = store.manifest()
+    finished = store.finished()
+    if not finished:
+        raise HexleapError(f"{results} holds no finished trials yet")
+    out = output_dir(out)
+    paper = load_paper_numbers(paper_numbers)
+    rows = store.rows(finished)
+    trials = [Trial(i, r, store.load(i).arrays) for i, r in zip(finished, rows)
+              if not r.get("failed")][:MAX_TRIALS_LOADED]
+    doc = Document(f"Lab report: {manifest.get('config_name', Path(results).name)}")
+    _summary(doc, manifest, rows, trials, paper, results)
+
+    doc.h("Stride regulation: distance to the obstacle (Fig. 10)")
+    r10 = F.fig10_distance(trials, out / "fig10_distance.png")
+    if r10["drawn"]:
+        doc.figure("fig10_distance.png", "Left: distance to the obstacle against time, one line "
+                   f"per trial, coloured by start distance (from the {r10['source']}); dots: "
+                   "where the leap starts (d_j). Right: d_j against start distance; the line "
+                   "is the mean, the band ±1 standard deviation.")
+    else:
+        doc.note("no trial recorded a distance to the obstacle.")
+    paper_dj = _paper(paper, "stride_regulation", "d_j_std")
+    if len(r10["d_j"]) > 1:
+        d = np.array(r10["d_j"])
+        doc.table(["quantity", "these trials", "paper"],
+                  [["d_j mean [m]", f"{d.mean():.3f}", "–"],
+                   ["d_j std [m]", f"{d.std(ddof=1):.4f} (n = {len(d)})", _fmt(paper_dj)]])
+    else:
+        doc.note("d_j (where the leap starts) is not in these trials' records: they do not "
+                 "leap, so its spread"
+                 + (f" (paper: {paper_dj} m)" if paper_dj else "") + " cannot be compared.")
+
+    _fig11(doc, F, trials, paper, out)
+    _fig12(doc, F, trials, paper, out)
+    if filmstrip:
+        _fig13(doc, manifest, trials, out)
+    else:
+        doc.h("Filmstrip (Fig. 13)")
+        doc.note("the filmstrip was not rendered (--no-filmstrip).")
+    drawn = sorted({k for r in rows for k in r if "." in k})
+    doc.h("Outcomes against the drawn parameters")
+    outcomes = [o for o in OUTCOMES if any(isinstance(r.get(o), (int, float)) and not
+                                           isinstance(r.get(o), bool) for r in rows)][:3]
+    if F.fig_parameters(rows, drawn, outcomes, out / "parameters.png"):
+        doc.figure("parameters.png", "Each trial's outcome against each value drawn for it "
+                   "(crosses: failed trials).")
+    else:
+        doc.note("no parameter was drawn per trial (the config has no numeric [vary] entry).")
+    _trial_table(doc, rows)
+    doc.h("Run metadata")
+    doc.table(["key", "value"], [[k, _fmt(manifest.get(k))] for k in (
+        "config_name", "config_path", "config_hash", "seed", "kind", "experiment_path",
+        "hexleap_version", "git_revision", "mujoco_version", "python", "created_utc")])
+    doc.p("The batch config:")
+    doc.code(manifest.get("config_text", ""))
+    html_path, md_path = out / "report.html", out / "report.md"
+    html_path.write_text(doc.html())
+    md_path.write_text(doc.markdown())
+    return html_path, md_path
+
+
+def _summary(doc, manifest, rows, trials, paper, results) -> None:
+    n, failed = len(rows), [r for r in rows if r.get("failed")]
+    kinds = {k.split("_")[0] for t in trials for k in t.arrays}
+    doc.p(f"Results directory {results}: {n} finished trials of kind "
+          f"'{manifest.get('kind')}' ({len(failed)} failed), master seed "
+          f"{manifest.get('seed')}, config hash {str(manifest.get('config_hash'))[:12]}, git "
+          f"revision {manifest.get('git_revision') or 'unknown'}. Instruments recorded: "
+          f"{', '.join(sorted(kinds - {'sim'})) or 'none (only the simulator state)'}.")
+    doc.h("Success rate")
+    has_cleared = any(isinstance(r.get("cleared"), bool) for r in rows)
+    if has_cleared:
+        k = sum(r.get("cleared") is True and not r.get("failed") for r in rows)
+        what = "trials that cleared the obstacle (a failed trial counts as not cleared)"
+    else:
+        k = n - len(failed)
+        what = ("trials that ran to the end without diverging (these trials have no obstacle; "
+                "clearing it is not measured)")
+    ci = A.success_interval(k, n)
+    ps, pn = _paper(paper, "experiments", "success_rate"), _paper(paper, "experiments",
+                                                                    "hurdle_trials")
+    doc.table(["", "successes", "rate", "95 % CI (Clopper-Pearson, exact)", "95 % CI (Wilson)",
+               "paper"],
+              [[what, f"{k} of {n}", f"{100 * ci.rate:.0f} %",
+                f"{100 * ci.low:.0f}–{100 * ci.high:.0f} %",
+                f"{100 * ci.wilson_low:.0f}–{100 * ci.wilson_high:.0f} %",
+                f"{100 * ps:.0f} % of {pn:.0f}" if ps is not None and pn else "–"]])
+    if failed:
+        doc.p("Failed trials:")
+        doc.table(["trial", "reason"], [[r["trial"], r.get("reason", "")] for r in failed])
+    summary = []
+    for key in OUTCOMES:
+        vals = [r[key] for r in rows if isinstance(r.get(key), (int, float))
+                and not isinstance(r.get(key), bool) and not r.get("failed")]
+        if vals:
+            v = np.array(vals, float)
+            summary.append([key, len(v), _mean_std(list(v)), _fmt(float(v.min())),
+                            _fmt(float(v.max()))])
+    if summary:
+        doc.p("Outcomes over the trials that did not fail (mean ± standard deviation):")
+        doc.table(["quantity", "n", "mean ± std", "min", "max"], summary)
+
+
+def _fig11(doc, F, trials, paper, out) -> None:
+    doc.h("Repeatability and flight (Fig. 11)")
+    r = F.fig11_com(trials, out / "fig11_com.png")
+    if not r["drawn"]:
+        doc.note("no COM trajectory in these trials (neither markers nor simulator state).")
+        return
+    src = r["source"]
+    doc.figure("fig11_com.png", f"Left: COM height against forward position of every trial "
+               f"(grey; from the {src}), their mean and ±1 standard deviation across trials in "
+               f"{100 * A.BIN_M:.0f} cm bins of forward position. Middle: front and rear hip "
+               "paths. Right: one trial's flight and its projectile fit (shaded: the flight).")
+    if src != MEASURED:
+        doc.note("markers: these trials carry no markers_com, so the COM shown is the "
+                 "simulator's true state, without measurement noise.")
+    profile = r["profile"]
+    rows = []
+    phases = [("first step (P_A to P_C)", "first_touchdown_s", "second_touchdown_s",
+               "vertical_std", "first_step"),
+              ("second step (P_C to P_E)", "second_touchdown_s", "landing_s", "vertical_std",
+               "second_step")]
+    split = all(isinstance(t.row.get(k), float) for t in trials for k in (
+        "first_touchdown_s", "second_touchdown_s", "landing_s"))
+    if split:
+        for label, k0, k1, pk, sec in phases:
+            x0 = np.nanmean([t.x_at(t.row[k0]) for t in trials])
+            x1 = np.nanmean([t.x_at(t.row[k1]) for t in trials])
+            rows.append(_rep_row(label, A.repeatability(profile, x0, x1),
+                                 _paper(paper, sec, pk)))
+    else:
+        rows.append(_rep_row("the whole common path (no leap phases recorded)",
+                             A.repeatability(profile), None))
+    doc.p(f"Repeatability: the standard deviation of the COM height across trials at the same "
+          f"forward position ({100 * A.BIN_M:.0f} cm bins, only where every trial has a sample), "
+          "averaged over the phase, as a percentage of the mean COM height. Marker noise adds "
+          "to it: a bin holds few samples.")
+    doc.table(["phase", "std [mm]", "COM height [m]", "% of COM height", "paper"], rows)
+    fits = r["fits"]
+    p_r = _paper(paper, "second_step", "projectile_fit_R")
+    if fits:
+        rs = [f.r for _, f in fits]
+        gs = [f.gravity for _, f in fits]
+        how = fits[0][0].flight_window()[2]
+        doc.table(["flight against a projectile", "these trials", "paper"],
+                  [["R (measured height vs fitted parabola)",
+                    f"{_mean_std(rs, 5)} (n = {len(rs)})", _fmt(p_r, 5)],
+                   ["gravity implied by the fit [m/s²]", _mean_std(gs, 3), f"{A.G} (true)"]])
+        doc.p(f"Flight window: {how}; the fit is a least-squares parabola in time of the COM "
+              f"height from the {src}, at least {1000 * A.MIN_FLIGHT_S:.0f} ms of flight.")
+    else:
+        doc.note(f"no flight of at least {1000 * A.MIN_FLIGHT_S:.0f} ms in these trials, so "
+                 "no projectile fit" + (f" (paper: R = {p_r})" if p_r else "") + ".")
+
+
+def _rep_row(label: str, rep: A.Repeatability | None, paper_std: float | None) -> list[str]:
+    p = f"{1000 * paper_std:.1f} mm" if paper_std is not None else "–"
+    if rep is None:
+        return [label, "–", "–", "–", p]
+    return [label, f"{1000 * rep.std_m:.2f}", f"{rep.height_m:.3f}", f"{rep.percent:.2f} %", p]
+
+
+def _fig12(doc, F, trials, paper, out) -> None:
+    doc.h("Model against robot (Fig. 12)")
+    with_model = [t for t in trials if t.model_state() is not None]
+    if not with_model:
+        doc.note("these trials carry no model prediction (model_* arrays), so the model "
+                 "cannot be compared with the robot.")
+        return
+    r = F.fig12_model(with_model[0], out / "fig12_model.png")
+    if r["drawn"]:
+        doc.figure("fig12_model.png", "The three-leg model's prediction (dashed) against the "
+                   f"robot (from the {r['source']}; velocities and pitch rate by a "
+                   f"Savitzky-Golay filter, {1000 * A.SAVGOL_WINDOW_S:.0f} ms window, cubic) "
+                   "for forward and vertical velocity, pitch, pitch rate, COM path and the "
+                   "force plate's ground reaction forces.")
+    diffs = [d for t in with_model for d in [t.takeoff_differences()] if d is not None]
+    if not diffs:
+        doc.note("no take-off instant in these trials, so no take-off differences.")
+        return
+    mv = "model_vs_robot"
+    rows = [["forward velocity vx [m/s]", _mean_std([d["vx"] for d in diffs]),
+             _fmt(_paper(paper, mv, "final_velocity_difference"))],
+            ["vertical velocity vz [m/s]", _mean_std([d["vz"] for d in diffs]),
+             _fmt(_paper(paper, mv, "final_velocity_difference"))],
+            ["pitch [deg]", _mean_std([d["pitch"] for d in diffs]),
+             _fmt(_paper(paper, mv, "pitch_difference_deg"))],
+            ["COM height [m]", _mean_std([d["z"] for d in diffs]),
+             _fmt(_paper(paper, mv, "vertical_com_difference"))]]
+    doc.p(f"Model minus robot at take-off ({with_model[0].takeoff_time()[1]}), mean ± std over "
+          f"{len(diffs)} trials, beside the paper's stated model-robot differences (magnitudes: "
+          "'around 0.1 m/s', '3 deg', 'within 0.01 m').")
+    doc.table(["at take-off", "model − robot (these trials)", "paper |difference|"], rows)
+
+
+def _fig13(doc, manifest, trials, out) -> None:
+    from hexleap.lab.batch_config import batch_config_from_dict
+    from hexleap.lab.kinds import TRIAL_KINDS
+
+    doc.h("Filmstrip (Fig. 13)")
+    pick = [t for t in trials if "sim_qpos" in t.arrays and t.row.get("cleared", True)] or \
+        [t for t in trials if "sim_qpos" in t.arrays]
+    if not pick:
+        doc.note("no trial recorded sim_qpos, so no trial can be re-posed for rendering.")
+        return
+    trial = pick[0]
+    try:
+        text = manifest["config_text"]
+        cfg = batch_config_from_dict(tomllib.loads(text), Path(manifest["config_path"]), text)
+        if cfg.config_hash != manifest["config_hash"]:
+            raise HexleapError("the config or its experiment file changed since the batch ran")
+        kind = TRIAL_KINDS[cfg.kind]
+        if kind.build_model is None:
+            raise HexleapError(f"trial kind {cfg.kind!r} has no scene builder")
+        model = kind.build_model(cfg.spec(trial.index))
+        t = trial.arrays["sim_time_s"]
+        w = (trial._time("first_touchdown_s"), trial._time("landing_s"))
+        if w[0] is not None and w[1] is not None:
+            t0, t1 = w[0] - 0.1, w[1] + 0.1
+        else:
+            t0, t1 = max(t[0], t[-1] - 0.7), t[-1]
+        from hexleap.lab.filmstrip import write_filmstrip
+
+        com_x = trial.arrays["sim_com"][:, 0]
+        write_filmstrip(model, t, trial.arrays["sim_qpos"], com_x, t0, t1,
+                        out / "fig13_filmstrip.png", f"trial {trial.index}, side view, fixed "
+                        "camera")
+        doc.figure("fig13_filmstrip.png", f"Trial {trial.index} re-posed from its recorded "
+                   f"joint positions and rendered by MuJoCo, {t0:.2f}–{t1:.2f} s, one fixed "
+                   "side camera (the robot runs left to right).")
+    except Exception as exc:  # noqa: BLE001 -- a missing GL context must not lose the report
+        doc.note(f"the filmstrip could not be rendered: {type(exc).__name__}: {exc}")
+
+
+def _trial_table(doc, rows) -> None:
+    doc.h("Trials")
+    drawn = sorted({k for r in rows for k in r if "." in k})
+    keys = ["trial", "seed", "start_distance", *drawn,
+            *[o for o in OUTCOMES if any(o in r for r in rows)], "failed"]
+    doc.table(keys, [[_fmt(r.get(k), 4) for k in keys] for r in rows])

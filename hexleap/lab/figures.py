@@ -44,7 +44,7 @@ LABELS = {
     "params.ground.friction": "friction coefficient [-]",
     "params.motor.voltage": "supply voltage [V]",
     "params.leg.spring_stiffness": "leg spring stiffness [N m/rad]",
-    "trial.start_distance": "start distance [m]", "hurdle.height": "hurdle height [m]",
+    "trial.start_distance": "start distance [m]", "start_distance": "start distance [m]", "hurdle.height": "hurdle height [m]",
 }
 """Axis labels with units for the row keys and drawn names the lab knows."""
 
@@ -153,7 +153,8 @@ def fig11_com(trials: list["Trial"], path: Path) -> dict:
         xs = [x for x in xs if math.isfinite(x)]
         if xs:
             ax.axvline(np.mean(xs), color="k", lw=0.6, ls=":")
-            ax.text(np.mean(xs), ax.get_ylim()[1], label, ha="center", va="bottom", fontsize=8)
+            ax.text(np.mean(xs), 0.02, f" {label}", ha="left", va="bottom", fontsize=8,
+                    transform=ax.get_xaxis_transform())
     ax.set_xlabel(trials[0].x_reference_label())
     ax.set_ylabel("COM height [m]")
     ax.set_title(f"COM of {len(paths)} trials ({source})")

@@ -354,6 +354,8 @@ def write_report(results: str | Path, out: str | Path, paper_numbers: str | Path
         doc.h("Filmstrip (Fig. 13)")
         doc.note("the filmstrip was not rendered (--no-filmstrip).")
     drawn = sorted({k for r in rows for k in r if "." in k})
+    if len({r.get("start_distance") for r in rows}) > 1:
+        drawn.insert(0, "start_distance")
     doc.h("Outcomes against the drawn parameters")
     outcomes = [o for o in OUTCOMES if any(isinstance(r.get(o), (int, float)) and not
                                            isinstance(r.get(o), bool) for r in rows)][:3]

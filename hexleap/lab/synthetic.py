@@ -31,6 +31,7 @@ DEFAULTS = {
     "takeoff_delay": 0.2,    # s, P_A to take-off
     "vz": 1.2,               # m/s, vertical take-off speed
     "vz_std": 0.0,           # m/s, its trial-to-trial spread
+    "push": 0.07,            # s, the last stance: vertical speed ramps from 0 to vz
     "pitch_rate": 0.5,       # rad/s in flight
     "marker_noise": 0.001,   # m, std of each marker coordinate
     "marker_rate": 250.0,    # Hz
@@ -72,34 +73,41 @@ def run(spec: TrialSpec) -> TrialOutcome:
     vz = s["vz"] + s["vz_std"] * rng.standard_normal()
     t_a = (spec.start_distance - d_j) / v
     t_to = t_a + s["takeoff_delay"]
-    t_land = t_to + 2 * vz / G
+    push = s["push"]
+    a_push = vz / push  # constant upward acceleration of the last stance
+    z_to = h + 0.5 * vz * push  # height at take-off
+    t_land = t_to + (vz + math.sqrt(vz * vz + 2 * G * (z_to - h))) / G
     t_end = min(spec.duration, t_land + 0.3)
 
     def truth(t):
+        """x, z, pitch, vz, airborne at times t."""
         fly = (t > t_to) & (t < t_land)
+        pushing = (t > t_to - push) & (t <= t_to)
         tau = np.where(fly, t - t_to, 0.0)
+        tp = np.where(pushing, t - (t_to - push), 0.0)
         x = v * t
-        z = h + np.where(fly, vz * tau - 0.5 * G * tau ** 2, 0.0)
+        z = np.where(fly, z_to + vz * tau - 0.5 * G * tau ** 2,
+                     np.where(pushing, h + 0.5 * a_push * tp ** 2, h))
+        vzt = np.where(fly, vz - G * tau, np.where(pushing, a_push * tp, 0.0))
         pitch = np.where(fly, s["pitch_rate"] * tau, 0.0)
-        return x, z, pitch, fly
+        return x, z, pitch, vzt, fly
 
     ts = np.arange(1, int(t_end * s["sim_rate"]) + 1) / s["sim_rate"]
-    x, z, pitch, fly = truth(ts)
+    x, z, pitch, _, fly = truth(ts)
     tm = np.arange(0, int(t_end * s["marker_rate"]) + 1) / s["marker_rate"]
-    xm, zm, pm, _ = truth(tm)
+    xm, zm, pm, _, _ = truth(tm)
     com_m = np.stack([xm, np.zeros_like(xm), zm], axis=1)
     com_m = com_m + s["marker_noise"] * rng.standard_normal(com_m.shape)
     tp = np.arange(0, int(t_end * 1000) + 1) / 1000.0
-    _, _, _, fly_p = truth(tp)
+    fly_p = truth(tp)[4]
     plate = np.zeros((len(tp), 3))
     plate[:, 2] = np.where(fly_p, 0.0, s["mass"] * G)
-    tmod = ts[(ts >= t_to - 0.07) & (ts <= t_land)]
-    xo, zo, po, flo = truth(tmod)
-    tau = np.clip(tmod - t_to, 0, None)
-    vzo = np.where(flo, vz - G * tau, 0.0)
+    tmod = ts[(ts >= t_to - push) & (ts <= t_land)]
+    xo, zo, po, vzo, flo = truth(tmod)
     row = {**spec.row(), "cleared": spec.index not in s["not_cleared"], "d_j": float(d_j),
-           "first_touchdown_s": float(t_a), "second_touchdown_s": float(t_to - 0.07),
-           "landing_s": float(t_land), "takeoff_vz": float(vz), "duration": float(t_end)}
+           "first_touchdown_s": float(t_a), "second_touchdown_s": float(t_to - push),
+           "takeoff_s": float(t_to), "landing_s": float(t_land), "takeoff_vz": float(vz),
+           "duration": float(t_end)}
     arrays = {
         "sim_time_s": ts, "sim_com": np.stack([x, 0 * x, z], axis=1), "sim_pitch": pitch,
         "sim_n_contacts": np.where(fly, 0, 3),

@@ -92,7 +92,7 @@ def fig10_distance(trials: list["Trial"], path: Path) -> dict:
     ax.set_xlabel("time [s]")
     ax.set_ylabel("distance to the obstacle [m]")
     ax.set_ylim(bottom=0)
-    ax.set_title(f"distance to the obstacle, {len(series)} trials")
+    ax.set_title(f"distance to the obstacle, {len(series)} trials ({source})")
     if varied:
         sm = plt.cm.ScalarMappable(norm=norm, cmap="viridis")
         fig.colorbar(sm, ax=ax, label="start distance [m]")

@@ -120,7 +120,8 @@ class Trial:
             return None
         t, com, src = c
         x = com[:, 0]
-        return t, d0 - (x - x[np.isfinite(x)][0]), f"COM from the {src}"
+        return t, d0 - (x - x[np.isfinite(x)][0]), ("COM, markers" if src == MEASURED
+                                                    else "COM, simulator state")
 
     def flight_window(self):
         """(t0, t1, how): the leap's flight from the row, else the longest contact-free
@@ -330,7 +331,7 @@ def write_report(results: str | Path, out: str | Path, paper_numbers: str | Path
     r10 = F.fig10_distance(trials, out / "fig10_distance.png")
     if r10["drawn"]:
         doc.figure("fig10_distance.png", "Left: distance to the obstacle against time, one line "
-                   f"per trial, coloured by start distance (from the {r10['source']}); dots: "
+                   f"per trial, coloured by start distance ({r10['source']}); dots: "
                    "where the leap starts (d_j). Right: d_j against start distance; the line "
                    "is the mean, the band ±1 standard deviation.")
     else:

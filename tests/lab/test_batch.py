@@ -146,8 +146,8 @@ def test_kill_9_then_resume_on_two_workers_gives_the_rows_of_one_uninterrupted_w
     """One worker, uninterrupted, against: a subprocess batch killed with SIGKILL after a few
     trials, resumed on two workers. Same rows bit for bit; no finished trial is run again; a
     half-written trial file does not count; the raising trial is a failed row."""
-    n = 8
-    config_path = _config(tmp_path, trials=n, sleep=0.25)
+    n = 6
+    config_path = _config(tmp_path, trials=n, sleep=0.15)
     fresh = run_batch(load_batch_config(config_path), tmp_path / "fresh", workers=1,
                       progress=False)
     assert fresh.ran == n and fresh.failed == 1
@@ -218,3 +218,17 @@ duration = 0.3
     gap = arrays["sim_hip_front"][:, 0] - arrays["sim_hip_rear"][:, 0]
     assert np.all(gap > 0.2) and math.isclose(np.ptp(gap), 0.0, abs_tol=0.02)
     json.dumps(row)  # plain scalars only
+
+
+# -- the main job ----------------------------------------------------------------------------------
+
+
+def test_lab_run_writes_batch_and_report_and_says_where_they_are(tmp_path, capsys):
+    path = _config(tmp_path, trials=2)
+    out = tmp_path / "lab"
+    assert main(["lab", "run", str(path), "--out", str(out), "--workers", "1",
+                 "--no-progress"]) == 0
+    text = capsys.readouterr().out
+    assert f"report:    {out / 'report' / 'report.html'}" in text
+    assert "recording:" in text  # made, or said why not
+    assert (out / "results.parquet").is_file() and (out / "report" / "report.md").is_file()

@@ -1,0 +1,56 @@
+"""``hexleap lab run``: the lab's default experiment end to end -- a batch, its report, and a
+rerun recording of one trial -- telling the user where each is and how to open it.
+
+```
+out/<config name>/              the batch's results directory (``hexleap report`` reads it)
+out/<config name>/report/       report.html, report.md and the figures
+out/<config name>/trial_NNNN.rrd  the recording (``rerun out/<config name>/trial_NNNN.rrd``)
+```
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from hexleap.lab.batch import run_batch
+from hexleap.lab.batch_config import TrialSpec, load_batch_config
+from hexleap.lab.report import write_report
+
+DEFAULT_OUT = Path("out")
+
+
+def record_trial(spec: TrialSpec, path: Path) -> Path | None:
+    """HOOK for the lead: re-run ``spec`` (deterministic: the same trajectory as in the batch)
+    with H4a's rerun recorder (``hexleap.lab.recording``, branch ``lab``) writing ``path``,
+    and return ``path``. Not wired yet: returns None, and the main job says so."""
+    try:
+        from hexleap.lab import recording  # noqa: F401 -- present once branch `lab` is merged
+    except ImportError:
+        return None
+    return None  # the lead: call the recorder on experiment_config(spec) here
+
+
+def run_main_job(config_path: str | Path, out: Path | None = None, trials: int | None = None,
+                 workers: int = 2, progress: bool = True, filmstrip: bool = True) -> dict:
+    config = load_batch_config(config_path)
+    out = Path(out) if out else DEFAULT_OUT / config.name
+    summary = run_batch(config, out, trials=trials, workers=workers, progress=progress)
+    print(f"batch:     {summary.trials} trials of kind '{config.kind}' in {out} "
+          f"({summary.ran} run now, {summary.failed} failed) in {summary.wall_s:.0f} s; "
+          f"table {summary.table}")
+    html, md = write_report(out, out / "report", filmstrip=filmstrip)
+    print(f"report:    {html}  (open it in a browser; Markdown twin {md.name})")
+    from hexleap.lab.store import ResultStore
+
+    rows = ResultStore(out).rows()
+    ok = [r["trial"] for r in rows if not r.get("failed")]
+    rrd = None
+    if ok:
+        rrd = record_trial(config.spec(ok[0]), out / f"trial_{ok[0]:04d}.rrd")
+    if rrd is not None:
+        print(f"recording: {rrd}  (view it: rerun {rrd})")
+    else:
+        print("recording: not made -- the rerun recorder (hexleap.lab.recording) is not wired "
+              "into the lab on this install")
+    return {"out": out, "report": html, "markdown": md, "recording": rrd,
+            "summary": summary}

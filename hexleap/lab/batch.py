@@ -144,6 +144,22 @@ def run_batch(config: BatchConfig, out: str | Path, trials: int | None = None,
     return BatchSummary(store.root, n, len(todo), failed, time.perf_counter() - t0, table)
 
 
+def _save(store: ResultStore, spec: TrialSpec, outcome: TrialOutcome) -> TrialOutcome:
+    """Save the trial; an outcome that cannot be stored (e.g. an object array) is saved as a
+    failed row instead. A full or unwritable disk stops the batch (finished trials stay)."""
+    try:
+        store.save(spec.index, outcome)
+        return outcome
+    except OSError as exc:
+        raise HexleapError(f"cannot write trial {spec.index} into {store.root}: "
+                           f"{exc.strerror or exc}") from None
+    except Exception as exc:  # noqa: BLE001 -- one bad record must not lose the others
+        failed = TrialOutcome({**spec.row(), "failed": True,
+                               "reason": f"result not storable: {type(exc).__name__}: {exc}"})
+        store.save(spec.index, failed)
+        return failed
+
+
 def run_on_client(client, todo: list[TrialSpec], store: ResultStore, rows: dict,
                   progress: bool = False, initial: int = 0, total: int | None = None,
                   on_result: Callable[[int, TrialOutcome], None] | None = None) -> None:
@@ -167,7 +183,7 @@ def run_on_client(client, todo: list[TrialSpec], store: ResultStore, rows: dict,
             except Exception as exc:  # noqa: BLE001 -- e.g. the worker process died
                 outcome = TrialOutcome({**spec.row(), "failed": True,
                                         "reason": f"worker lost: {type(exc).__name__}: {exc}"})
-            store.save(spec.index, outcome)
+            outcome = _save(store, spec, outcome)
             rows[spec.index] = outcome.row
             if on_result:
                 on_result(spec.index, outcome)

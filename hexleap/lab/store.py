@@ -11,6 +11,29 @@ DIR/results.parquet         the results table (one row per finished trial, sorte
                             rebuilt from the trial files; the manifest is in its schema metadata
 ```
 
+The results table (``results.parquet``), one row per finished trial, sorted by ``trial``:
+
+============================  =======  ====================================================
+column                        type     what
+============================  =======  ====================================================
+``trial``                     int64    the trial's index (0 .. N-1)
+``seed``                      int64    the trial's own seed, from (master seed, index)
+``kind``                      string   the trial kind (``run``, ``hurdle``, ``synthetic``)
+``failed``                    bool     diverged, raised, or could not be stored
+``reason``                    string   why it failed ("" if it did not)
+``start_distance``            double   m, COM to the obstacle at t = 0
+``planned_duration``          double   s, the simulated time asked for
+``<section>.<key>`` ...       double   each value drawn per trial ([vary]), by its dotted name
+                                       (``params.ground.friction``, ``gait.slow_angle_deg``)
+every other row key           (typed)  what the trial kind measured (e.g. ``forward_speed``,
+                                       ``cleared``, ``d_j``); null where a trial lacks it
+============================  =======  ====================================================
+
+Its schema metadata holds, under ``hexleap``, the manifest as JSON: ``config_name``,
+``config_path``, ``config_text``, ``config_hash``, ``experiment_path``, ``experiment_text``,
+``seed``, ``kind``, ``hexleap_version``, ``git_revision``, ``mujoco_version``, ``python``,
+``created_utc``.
+
 A trial counts as finished exactly when its ``trial_NNNN.npz`` exists: the trial files are the
 truth, the Parquet table is derived from them (and rewritten atomically), so killing the batch
 at any moment loses at most the trials still running.
@@ -142,6 +165,9 @@ class ResultStore:
     def save(self, index: int, outcome: TrialOutcome) -> None:
         """Write one trial's file atomically (row + arrays)."""
         arrays = {k: np.asarray(v) for k, v in outcome.arrays.items()}
+        bad = [k for k, v in arrays.items() if v.dtype.hasobject]
+        if bad:
+            raise TypeError(f"array {bad[0]!r} holds Python objects; store numbers or strings")
         if ROW_KEY in arrays:
             raise HexleapError(f"array name {ROW_KEY!r} is reserved")
         arrays[ROW_KEY] = np.array(row_json(outcome.row))

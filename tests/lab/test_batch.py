@@ -232,3 +232,22 @@ def test_lab_run_writes_batch_and_report_and_says_where_they_are(tmp_path, capsy
     assert f"report:    {out / 'report' / 'report.html'}" in text
     assert "recording:" in text  # made, or said why not
     assert (out / "results.parquet").is_file() and (out / "report" / "report.md").is_file()
+
+
+def test_a_result_that_cannot_be_stored_becomes_a_failed_row_not_a_lost_batch(tmp_path):
+    from hexleap.lab.batch import _save
+    from hexleap.lab.trial import TrialOutcome
+
+    config = load_batch_config(_config(tmp_path))
+    store = ResultStore(tmp_path / "out")
+    store.open(manifest_of(config))
+    spec = config.spec(1)
+    saved = _save(store, spec, TrialOutcome(spec.row(), {"sim_bad": np.array([{}], object)}))
+    assert saved.failed and "not storable" in saved.row["reason"]
+    assert store.finished() == [1] and store.load(1).row["failed"] is True
+
+
+def manifest_of(config):
+    from hexleap.lab.batch import manifest
+
+    return manifest(config)

@@ -71,10 +71,8 @@ def _run_running(spec: TrialSpec) -> TrialOutcome:
         from hexleap.lab.instrumented import run_instrumented
     except ImportError:
         return _run_running_fallback(spec)
-    outcome = run_instrumented(experiment_config(spec), seed=spec.seed,
-                               instruments=spec.instruments, duration=spec.duration)
-    outcome.row.update({k: v for k, v in spec.row().items() if k not in outcome.row})
-    return outcome
+    return run_instrumented(experiment_config(spec), seed=spec.seed,
+                            instruments=spec.instruments, duration=spec.duration)
 
 
 def _run_running_fallback(spec: TrialSpec) -> TrialOutcome:

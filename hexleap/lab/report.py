@@ -229,7 +229,7 @@ class Document:
                         for r in b[2]]
                 out.append("")
             elif b[0] == "fig":
-                out += [f"![{b[2]}]({b[1]})", "", f"*{b[2]}*", ""]
+                out += [f"![{Path(b[1]).stem}]({b[1]})", "", f"*{b[2]}*", ""]
             elif b[0] == "code":
                 out += ["```toml", b[1].rstrip(), "```", ""]
         return "\n".join(out)
@@ -380,12 +380,14 @@ def write_report(results: str | Path, out: str | Path, paper_numbers: str | Path
 
 def _summary(doc, manifest, rows, trials, paper, results) -> None:
     n, failed = len(rows), [r for r in rows if r.get("failed")]
-    kinds = {k.split("_")[0] for t in trials for k in t.arrays}
+    kinds = {k.split("_")[0] for t in trials for k in t.arrays} - {"sim", "model"}
+    model = any(k.startswith("model_") for t in trials for k in t.arrays)
     doc.p(f"Results directory {results}: {n} finished trials of kind "
           f"'{manifest.get('kind')}' ({len(failed)} failed), master seed "
           f"{manifest.get('seed')}, config hash {str(manifest.get('config_hash'))[:12]}, git "
           f"revision {manifest.get('git_revision') or 'unknown'}. Instruments recorded: "
-          f"{', '.join(sorted(kinds - {'sim'})) or 'none (only the simulator state)'}.")
+          f"{', '.join(sorted(kinds)) or 'none (only the simulator state)'}; model "
+          f"prediction: {'yes' if model else 'no'}.")
     doc.h("Success rate")
     has_cleared = any(isinstance(r.get("cleared"), bool) for r in rows)
     if has_cleared:
@@ -403,7 +405,8 @@ def _summary(doc, manifest, rows, trials, paper, results) -> None:
               [[what, f"{k} of {n}", f"{100 * ci.rate:.0f} %",
                 f"{100 * ci.low:.0f}–{100 * ci.high:.0f} %",
                 f"{100 * ci.wilson_low:.0f}–{100 * ci.wilson_high:.0f} %",
-                f"{100 * ps:.0f} % of {pn:.0f}" if ps is not None and pn else "–"]])
+                f"{100 * ps:.0f} % of {pn:.0f}" if has_cleared and ps is not None and pn
+                else "–"]])
     if failed:
         doc.p("Failed trials:")
         doc.table(["trial", "reason"], [[r["trial"], r.get("reason", "")] for r in failed])

@@ -126,8 +126,14 @@ def run_batch(config: BatchConfig, out: str | Path, trials: int | None = None,
                                f"({', '.join(f'{k} = {v}' for k, v in spec.values.items())}): "
                                f"{exc}") from None
     store = ResultStore(out)
-    store.open(manifest(config))
+    meta = manifest(config)
+    store.open(meta)
     done = set(store.finished())
+    old = store.manifest()
+    if done and old.get("git_revision") != meta["git_revision"]:
+        print(f"hexleap: note: resuming {len(done)} trials made by git revision "
+              f"{old.get('git_revision') or 'unknown'} with {meta['git_revision'] or 'unknown'}",
+              file=sys.stderr)
     todo = [s for s in specs if s.index not in done]
     t0 = time.perf_counter()
     rows = {i: r for i, r in zip(sorted(done), store.rows(sorted(done)))}

@@ -75,59 +75,83 @@ def _run_running(spec: TrialSpec) -> TrialOutcome:
                             instruments=spec.instruments, duration=spec.duration)
 
 
+class SimRecording:
+    """The simulator's true state at every control step of a :class:`RobotSim` run: the
+    ``sim_*`` arrays of :mod:`hexleap.lab.trial` plus the run's :class:`Trajectory` (for
+    ``hexleap.sim.simulation.measure``). Any trial kind that steps a ``RobotSim`` can use it."""
+
+    def __init__(self, sim, n: int) -> None:
+        from hexleap.robot import constants as C
+        from hexleap.sim.simulation import Trajectory
+
+        m = sim.model
+        self.sim, self.done = sim, 0
+        self.traj = Trajectory(np.zeros(n), np.zeros((n, 7)), np.zeros((n, 6)),
+                               np.zeros((n, 6)), np.zeros(n, dtype=int), np.zeros(n))
+        self.qpos, self.com, self.hips = np.zeros((n, m.nq)), np.zeros((n, 3)), np.zeros((n, 2, 3))
+        self._legs = np.array([[m.body(C.leg_body(leg)).id for leg in C.LEGS
+                                if leg.startswith(end)] for end in ("front", "hind")])
+        self._root = slice(sim.index.root_qpos, sim.index.root_qpos + 7)
+
+    def record(self) -> None:
+        """Append the current state (call after each control step)."""
+        i, d, tr = self.done, self.sim.data, self.traj
+        tr.time[i] = d.time
+        tr.root_qpos[i] = d.qpos[self._root]
+        tr.hip_angle[i] = d.qpos[self.sim.index.hip_qpos]
+        tr.voltage[i] = d.ctrl
+        tr.n_contacts[i] = d.ncon
+        if d.ncon:
+            tr.max_penetration[i] = -d.contact.dist[:d.ncon].min()
+        self.qpos[i] = d.qpos
+        self.com[i] = d.subtree_com[self.sim.index.chassis]
+        self.hips[i] = d.xpos[self._legs].mean(axis=1)
+        self.done = i + 1
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        from hexleap.sim.simulation import pitch
+
+        n, tr = self.done, self.traj
+        return {"sim_time_s": tr.time[:n], "sim_com": self.com[:n],
+                "sim_pitch": pitch(tr.root_qpos[:n, 3:7]), "sim_qpos": self.qpos[:n],
+                "sim_hip_front": self.hips[:n, 0], "sim_hip_rear": self.hips[:n, 1],
+                "sim_n_contacts": tr.n_contacts[:n]}
+
+
+def run_recorded(sim, n: int, step: Callable[[], None] | None = None):
+    """``n`` control steps of ``sim`` (``step``: one control step, default ``sim.step()``),
+    recorded; a divergence stops the run. Returns (recording, error message, warnings)."""
+    from hexleap.sim.simulation import SimulationDiverged
+
+    rec = SimRecording(sim, n)
+    step = step or sim.step
+    for _ in range(n):
+        try:
+            step()
+        except SimulationDiverged as exc:
+            return rec, str(exc), list(exc.warnings)
+        rec.record()
+    return rec, "", []
+
+
 def _run_running_fallback(spec: TrialSpec) -> TrialOutcome:
     """FALLBACK (the lead replaces it by ``run_instrumented``): a ``RobotSim`` run recording the
     simulator's true state at the 500 Hz control rate, no instruments."""
-    from hexleap.robot import constants as C
-    from hexleap.sim.simulation import RobotSim, SimulationDiverged, Trajectory, measure, pitch
+    from hexleap.sim.simulation import RobotSim, measure
 
     config = experiment_config(spec)
     sim = RobotSim(config)
-    m, d, ix = sim.model, sim.data, sim.index
-    n = int(round(spec.duration / sim.control_dt))
-    traj = Trajectory(np.zeros(n), np.zeros((n, 7)), np.zeros((n, 6)), np.zeros((n, 6)),
-                      np.zeros(n, dtype=int), np.zeros(n))
-    qpos = np.zeros((n, m.nq))
-    com = np.zeros((n, 3))
-    hips = np.zeros((n, 2, 3))
-    legs = np.array([[m.body(C.leg_body(leg)).id for leg in C.LEGS if leg.startswith(end)]
-                     for end in ("front", "hind")])
-    root = slice(ix.root_qpos, ix.root_qpos + 7)
-    error, warnings, done = "", [], n
-    for i in range(n):
-        try:
-            sim.step()
-        except SimulationDiverged as exc:
-            error, warnings, done = str(exc), exc.warnings, i
-            break
-        traj.time[i] = d.time
-        traj.root_qpos[i] = d.qpos[root]
-        traj.hip_angle[i] = d.qpos[ix.hip_qpos]
-        traj.voltage[i] = d.ctrl
-        traj.n_contacts[i] = d.ncon
-        if d.ncon:
-            traj.max_penetration[i] = -d.contact.dist[:d.ncon].min()
-        qpos[i] = d.qpos
-        com[i] = d.subtree_com[ix.chassis]
-        hips[i] = d.xpos[legs].mean(axis=1)
-    if done > 2:
-        result = measure(traj, done, config, sim)
+    rec, error, warnings = run_recorded(sim, int(round(spec.duration / sim.control_dt)))
+    if rec.done > 2:
+        result = measure(rec.traj, rec.done, config, sim)
         row = {k: v for k, v in result.to_dict().items()
                if isinstance(v, (int, float, str, bool)) and k != "error"}
     else:
-        row = {"duration": float(d.time)}
+        row = {"duration": float(sim.data.time)}
     row.update(spec.row())
-    row["failed"] = bool(error)
-    row["reason"] = error
-    row["warnings"] = ",".join(warnings)
-    row["instruments"] = "none (fallback runner: simulator state only)"
-    arrays = {
-        "sim_time_s": traj.time[:done], "sim_com": com[:done],
-        "sim_pitch": pitch(traj.root_qpos[:done, 3:7]), "sim_qpos": qpos[:done],
-        "sim_hip_front": hips[:done, 0], "sim_hip_rear": hips[:done, 1],
-        "sim_n_contacts": traj.n_contacts[:done],
-    }
-    return TrialOutcome(row, arrays)
+    row.update(failed=bool(error), reason=error, warnings=",".join(warnings),
+               instruments="none (fallback runner: simulator state only)")
+    return TrialOutcome(row, rec.arrays())
 
 
 # -- the hurdle leap (branch `leap`) ---------------------------------------------------------------

@@ -251,3 +251,27 @@ def manifest_of(config):
     from hexleap.lab.batch import manifest
 
     return manifest(config)
+
+
+def test_a_diverging_running_trial_is_a_failed_row_with_mujocos_reason(tmp_path):
+    """A stiff spring, 1 kV and a huge gain at a 2 ms timestep: MuJoCo's bad-qacc warning
+    stops the trial; the row says so and the arrays end where the state was still valid."""
+    path = tmp_path / "div.toml"
+    path.write_text(f"""
+[trial]
+kind = "run"
+experiment = "{REPO / 'experiments' / 'run.toml'}"
+duration = 0.5
+[set]
+"model.timestep" = 0.002
+"model.contact_timeconst" = 0.004
+"model.hinge_damping_time" = 0.000001
+"params.leg.spring_stiffness" = 500.0
+"params.motor.voltage" = 1000.0
+"gait.kp" = 100000.0
+""")
+    outcome = execute(load_batch_config(path).spec(0))
+    assert outcome.failed and "mjWARN_BADQACC" in outcome.row["reason"]
+    assert "BADQACC" in outcome.row["warnings"]
+    assert len(outcome.arrays["sim_time_s"]) < 250
+    assert np.all(np.isfinite(outcome.arrays["sim_qpos"]))

@@ -1,10 +1,12 @@
 """``hexleap lab bench``: batch throughput on 1 and 2 local Dask workers, same trials.
 
-Both runs do everything a batch does per trial (the trial on a worker, the result shipped
+Both Dask runs do everything a batch does per trial (the trial on a worker, the result shipped
 back, the trial file written), timed from the first submission to the last saved trial, after
 each worker has imported the package and compiled one scene (start-up is not throughput). If
 the physics dominates, two workers approach twice the rate; the ratio is reported with the
-CPU it ran on, because on a shared machine other processes take their share.
+CPU it ran on, because on a shared machine other processes take their share; a control runs
+the same trials on a plain process pool (no Dask, no files), so contention and Dask overhead
+can be told apart. Each rate is the best of ``repeat`` runs.
 """
 
 from __future__ import annotations
@@ -13,11 +15,12 @@ import os
 import platform
 import tempfile
 import time
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, replace
 from pathlib import Path
 
 from hexleap.errors import HexleapError
-from hexleap.lab.batch import make_client, manifest, run_on_client
+from hexleap.lab.batch import execute, make_client, manifest, run_on_client
 from hexleap.lab.batch_config import check_trials, load_batch_config
 from hexleap.lab.store import ResultStore
 
@@ -48,6 +51,10 @@ class BenchResult:
     rates: dict[int, float]
     """Trials per second by worker count."""
     failed: int
+    plain_rates: dict[int, float]
+    """The same trials on a plain process pool (no Dask, no result files): what the machine
+    gives two processes right now, to tell contention from Dask overhead."""
+    repeat: int = 1
 
     @property
     def ratio(self) -> float:
@@ -62,19 +69,30 @@ class BenchResult:
         for k, rate in self.rates.items():
             lines.append(f"{k} worker{'s' if k > 1 else ' '}: {rate:.3f} trials/s")
         lines.append(f"2 workers / 1 worker: {self.ratio:.2f}x (target >= 1.8x)")
+        p = self.plain_rates
+        lines.append(f"control, a plain process pool without Dask: {p[1]:.3f} and {p[2]:.3f} "
+                     f"trials/s, {p[2] / p[1]:.2f}x" + (
+                         " (below 1.8x without Dask too: other processes share the CPU)"
+                         if p[2] / p[1] < 1.8 else ""))
+        lines.append(f"(each rate is the best of {self.repeat} runs, to filter out other "
+                     "processes' load)")
         return "\n".join(lines)
 
 
-def bench(config_path: str | Path, trials: int = 6, duration: float | None = None) -> BenchResult:
+def bench(config_path: str | Path, trials: int = 6, duration: float | None = None,
+          repeat: int = 2) -> BenchResult:
     check_trials(trials)
+    check_trials(repeat, "--repeat")
     config = load_batch_config(config_path)
     if duration is not None:
         if not 0 < duration <= 3600:
             raise HexleapError(f"--duration {duration} must be in (0, 3600] s")
         config = replace(config, duration=float(duration))
     specs = [config.spec(i) for i in range(trials)]
-    rates, failed = {}, 0
-    for workers in (1, 2):
+    rates: dict[int, float] = {}
+    plain: dict[int, float] = {}
+    failed = 0
+    for _, workers in [(r, w) for r in range(repeat) for w in (1, 2)]:
         client, cluster = make_client(workers, None)
         try:
             client.run(_warm_up, specs[0])
@@ -84,9 +102,15 @@ def bench(config_path: str | Path, trials: int = 6, duration: float | None = Non
                 rows: dict = {}
                 t0 = time.perf_counter()
                 run_on_client(client, specs, store, rows)
-                rates[workers] = trials / (time.perf_counter() - t0)
+                rates[workers] = max(rates.get(workers, 0.0),
+                                     trials / (time.perf_counter() - t0))
                 failed = sum(bool(r.get("failed")) for r in rows.values())
         finally:
             client.close()
             cluster.close()
-    return BenchResult(trials, config.duration, rates, failed)
+        with ProcessPoolExecutor(workers) as pool:
+            list(pool.map(_warm_up, [specs[0]] * workers))
+            t0 = time.perf_counter()
+            list(pool.map(execute, specs))
+            plain[workers] = max(plain.get(workers, 0.0), trials / (time.perf_counter() - t0))
+    return BenchResult(trials, config.duration, rates, failed, plain, repeat)

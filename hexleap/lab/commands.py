@@ -57,7 +57,8 @@ def _lab_run(args: argparse.Namespace) -> int:
 def _lab_bench(args: argparse.Namespace) -> int:
     from hexleap.lab.bench import bench
 
-    print(bench(args.config, trials=args.trials, duration=args.duration).report())
+    print(bench(args.config, trials=args.trials, duration=args.duration,
+                repeat=args.repeat).report())
     return 0
 
 
@@ -109,6 +110,8 @@ def register(parser: argparse.ArgumentParser) -> None:
                        default=str(DEFAULT_LAB_CONFIG))
         p.add_argument("--trials", type=int, default=6, metavar="N")
         p.add_argument("--duration", type=float, metavar="S", help="override [trial] duration")
+        p.add_argument("--repeat", type=int, default=2, metavar="R",
+                       help="runs of each setting; the best rate counts (default: 2)")
         p.set_defaults(func=_lab_bench)
     else:  # pragma: no cover -- cli.py registers the three names above
         raise HexleapError(f"hexleap.lab.commands cannot register {name!r}")

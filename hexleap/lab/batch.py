@@ -103,7 +103,7 @@ def make_client(workers: int, scheduler: str | None):
         except (OSError, TimeoutError, ValueError) as exc:
             raise HexleapError(f"--scheduler {scheduler}: cannot connect ({exc})") from None
     cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                           dashboard_address=None, silence_logs=logging.ERROR)
+                           dashboard_address=":0", silence_logs=logging.ERROR)  # any free port
     return Client(cluster), cluster
 
 

@@ -142,15 +142,23 @@ def _table_rows(path: Path) -> list[dict]:
     return pq.read_table(path).to_pylist()
 
 
-def test_kill_9_then_resume_on_two_workers_gives_the_rows_of_one_uninterrupted_worker(tmp_path):
-    """One worker, uninterrupted, against: a subprocess batch killed with SIGKILL after a few
-    trials, resumed on two workers. Same rows bit for bit; no finished trial is run again; a
-    half-written trial file does not count; the raising trial is a failed row."""
+def _in_process_rows(config_path: Path, n: int) -> list[dict]:
+    """The rows as one process computes them, without Dask, through the same store."""
+    from hexleap.lab.batch import manifest
+    from hexleap.lab.store import results_table
+
+    config = load_batch_config(config_path)
+    return results_table([execute(config.spec(i)).row for i in range(n)],
+                         manifest(config)).to_pylist()
+
+
+def test_kill_9_then_resume_on_two_workers_gives_the_rows_of_one_process(tmp_path):
+    """A subprocess batch on one Dask worker killed with SIGKILL after a few trials, resumed
+    on two workers, against the same trials run in this process: the same rows bit for bit;
+    no finished trial is run again; a half-written trial file does not count; the raising
+    trial is a failed row with its reason."""
     n = 6
     config_path = _config(tmp_path, trials=n, sleep=0.15)
-    fresh = run_batch(load_batch_config(config_path), tmp_path / "fresh", workers=1,
-                      progress=False)
-    assert fresh.ran == n and fresh.failed == 1
 
     out = tmp_path / "killed"
     env = {**os.environ, "PYTHONPATH": str(REPO)}
@@ -179,7 +187,8 @@ def test_kill_9_then_resume_on_two_workers_gives_the_rows_of_one_uninterrupted_w
     assert len(after) == n
 
     rows = _table_rows(resumed.table)
-    assert rows == _table_rows(fresh.table)
+    assert resumed.failed == 1
+    assert rows == _in_process_rows(config_path, n)
     assert [r["trial"] for r in rows] == list(range(n))
     failed = [r for r in rows if r["failed"]]
     assert [r["trial"] for r in failed] == [3]

@@ -17,16 +17,12 @@ DEFAULT_LAB_CONFIG = _REPO / "experiments" / "lab_default.toml"
 DEFAULT_OUT = Path("out")
 
 
-def _default_out(config_path: str) -> Path:
-    return DEFAULT_OUT / Path(config_path).stem
-
-
 def _batch(args: argparse.Namespace) -> int:
     from hexleap.lab.batch import run_batch
     from hexleap.lab.batch_config import load_batch_config
 
     config = load_batch_config(args.config)
-    out = Path(args.out) if args.out else _default_out(args.config)
+    out = Path(args.out) if args.out else DEFAULT_OUT / config.name
     s = run_batch(config, out, trials=args.trials, workers=args.workers,
                   scheduler=args.scheduler, progress=not args.no_progress)
     print(f"{s.trials} trials in {s.out} ({s.ran} run now, {s.trials - s.ran} already there; "
@@ -78,7 +74,7 @@ def register(parser: argparse.ArgumentParser) -> None:
                               "--scheduler); results resume after a kill.")
         parser.add_argument("config", metavar="CONFIG.toml")
         parser.add_argument("--out", metavar="DIR", help="results directory (default: "
-                            "out/<config name>)")
+                            "out/<[batch] name, else the config's file name>)")
         _batch_args(parser)
         parser.add_argument("--scheduler", metavar="ADDR", help="a running Dask scheduler, "
                             "tcp://HOST:PORT (its workers need hexleap installed)")

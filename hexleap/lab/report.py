@@ -456,9 +456,10 @@ def _fig11(doc, F, trials, paper, out) -> None:
                              A.repeatability(profile), None))
     doc.p(f"Repeatability: the standard deviation of the COM height across trials at the same "
           f"forward position ({100 * A.BIN_M:.0f} cm bins, only where every trial has a sample), "
-          "averaged over the phase, as a percentage of the mean COM height. Marker noise adds "
-          "to it: a bin holds few samples.")
-    doc.table(["phase", "std [mm]", "COM height [m]", "% of COM height", "paper"], rows)
+          "averaged over the phase, as a percentage of the mean COM height."
+          + (" Marker noise adds to it: a bin holds few samples." if src == MEASURED else
+             " From the simulator's state: no measurement noise in it."))
+    doc.table(["phase", "std [mm]", "COM height [m]", "% of COM height", "paper (std)"], rows)
     fits = r["fits"]
     p_r = _paper(paper, "second_step", "projectile_fit_R")
     if fits:

@@ -111,7 +111,7 @@ def fig10_distance(trials: list["Trial"], path: Path) -> dict:
         ax.text(0.5, 0.5, "d_j not measured in these trials\n(no leap)", ha="center",
                 va="center", transform=ax.transAxes)
     _save(fig, path)
-    out["drawn"] = True
+    out.update(drawn=True, varied=bool(varied))
     return out
 
 
@@ -190,7 +190,7 @@ def fig11_com(trials: list["Trial"], path: Path) -> dict:
         ax.set_title(f"flight of trial {tr.index}: g from the fit {f.gravity:.2f} m/s²")
         ax.legend(loc="lower center", fontsize=8)
     _save(fig, path)
-    out["drawn"] = True
+    out.update(drawn=True, hips=bool(hips))
     return out
 
 

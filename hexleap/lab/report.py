@@ -331,9 +331,11 @@ def write_report(results: str | Path, out: str | Path, paper_numbers: str | Path
     r10 = F.fig10_distance(trials, out / "fig10_distance.png")
     if r10["drawn"]:
         doc.figure("fig10_distance.png", "Left: distance to the obstacle against time, one line "
-                   f"per trial, coloured by start distance ({r10['source']}); dots: "
-                   "where the leap starts (d_j). Right: d_j against start distance; the line "
-                   "is the mean, the band ±1 standard deviation.")
+                   "per trial" + (", coloured by start distance" if r10["varied"] else "")
+                   + f" ({r10['source']})"
+                   + ("; dots: where the leap starts (d_j). Right: d_j against start distance; "
+                      "the line is the mean, the band ±1 standard deviation." if r10["d_j"]
+                      else "; drawn until the obstacle is reached."))
     else:
         doc.note("no trial recorded a distance to the obstacle.")
     paper_dj = _paper(paper, "stride_regulation", "d_j_std")
@@ -379,6 +381,8 @@ def write_report(results: str | Path, out: str | Path, paper_numbers: str | Path
 
 
 def _summary(doc, manifest, rows, trials, paper, results) -> None:
+    from hexleap.lab import figures as F
+
     n, failed = len(rows), [r for r in rows if r.get("failed")]
     kinds = {k.split("_")[0] for t in trials for k in t.arrays} - {"sim", "model"}
     model = any(k.startswith("model_") for t in trials for k in t.arrays)
@@ -416,7 +420,7 @@ def _summary(doc, manifest, rows, trials, paper, results) -> None:
                 and not isinstance(r.get(key), bool) and not r.get("failed")]
         if vals:
             v = np.array(vals, float)
-            summary.append([key, len(v), _mean_std(list(v)), _fmt(float(v.min())),
+            summary.append([F.label(key), len(v), _mean_std(list(v)), _fmt(float(v.min())),
                             _fmt(float(v.max()))])
     if summary:
         doc.p("Outcomes over the trials that did not fail (mean ± standard deviation):")
@@ -432,8 +436,12 @@ def _fig11(doc, F, trials, paper, out) -> None:
     src = r["source"]
     doc.figure("fig11_com.png", f"Left: COM height against forward position of every trial "
                f"(grey; from the {src}), their mean and ±1 standard deviation across trials in "
-               f"{100 * A.BIN_M:.0f} cm bins of forward position. Middle: front and rear hip "
-               "paths. Right: one trial's flight and its projectile fit (shaded: the flight).")
+               f"{100 * A.BIN_M:.0f} cm bins of forward position"
+               + ("; dotted: the mean P_A, P_C, P_E (touch-downs and landing)" if any(
+                   isinstance(t.row.get("first_touchdown_s"), float) for t in trials) else "")
+               + (". Middle: front and rear hip paths" if r["hips"] else "")
+               + (". Right: one trial's flight and its projectile fit (shaded: the flight)."
+                  if r["fits"] else "."))
     if src != MEASURED:
         doc.note("markers: these trials carry no markers_com, so the COM shown is the "
                  "simulator's true state, without measurement noise.")

@@ -193,6 +193,16 @@ class BatchConfig:
         blob = json.dumps(ident, sort_keys=True, default=str).encode()
         return hashlib.sha256(blob).hexdigest()
 
+    def _params_file_tables(self) -> dict[str, dict[str, Any]]:
+        name = self.experiment.get("params")
+        if not name:
+            return {}
+        if not isinstance(name, str):
+            raise HexleapError(f"params = {name!r} must be a path (a string)")
+        path = Path(name)
+        path = path if path.is_absolute() else self._experiment_dir / path
+        return read_toml(path, "parameter file")
+
     @property
     def _experiment_dir(self) -> Path:
         return (self.experiment_path or self.path).parent
@@ -205,7 +215,9 @@ class BatchConfig:
         changes = {**self.fixed, **values}
         trial = {"duration": self.duration, "start_distance": self.start_distance}
         experiment = copy.deepcopy(self.experiment)
-        params: dict[str, dict[str, Any]] = {}
+        # a parameter file is read here, not on the worker: a cluster's workers need no files
+        params: dict[str, dict[str, Any]] = copy.deepcopy(self._params_file_tables())
+        experiment.pop("params", None)
         for name, value in changes.items():
             parts = name.split(".")
             if parts[0] == "trial":

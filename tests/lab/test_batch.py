@@ -284,3 +284,17 @@ duration = 0.5
     assert "BADQACC" in outcome.row["warnings"]
     assert len(outcome.arrays["sim_time_s"]) < 250
     assert np.all(np.isfinite(outcome.arrays["sim_qpos"]))
+
+
+def test_a_parameter_file_is_read_into_the_spec_so_workers_need_no_files(tmp_path):
+    from hexleap.lab.kinds import experiment_config
+
+    (tmp_path / "robot.toml").write_text("[ground]\nfriction = 0.5\n[motor]\nvoltage = 20.0\n")
+    (tmp_path / "exp.toml").write_text('params = "robot.toml"\n')
+    (tmp_path / "batch.toml").write_text('[trial]\nexperiment = "exp.toml"\n[vary]\n'
+                                         '"params.ground.friction" = { values = [0.7] }\n')
+    spec = load_batch_config(tmp_path / "batch.toml").spec(0)
+    assert "params" not in spec.experiment
+    (tmp_path / "robot.toml").unlink()  # what a remote worker sees
+    p = experiment_config(spec).params
+    assert p.ground.friction == 0.7 and p.motor.voltage == 20.0  # drawn over file over default

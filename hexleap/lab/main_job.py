@@ -39,7 +39,8 @@ def run_main_job(config_path: str | Path, out: Path | None = None, trials: int |
           f"({summary.ran} run now, {summary.failed} failed) in {summary.wall_s:.0f} s; "
           f"table {summary.table}")
     html, md = write_report(out, out / "report", filmstrip=filmstrip)
-    print(f"report:    {html}  (open it in a browser; Markdown twin {md.name})")
+    print(f"report:    {html}  (open it in a browser: {html.resolve().as_uri()}; Markdown "
+          f"twin {md.name})")
     from hexleap.lab.store import ResultStore
 
     rows = ResultStore(out).rows()

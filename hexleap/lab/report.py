@@ -326,6 +326,10 @@ def write_report(results: str | Path, out: str | Path, paper_numbers: str | Path
               if not r.get("failed")][:MAX_TRIALS_LOADED]
     doc = Document(f"Lab report: {manifest.get('config_name', Path(results).name)}")
     _summary(doc, manifest, rows, trials, paper, results)
+    ok = sum(not r.get("failed") for r in rows)
+    if ok > len(trials):
+        doc.p(f"The figures use the first {len(trials)} of the {ok} trials that did not fail; "
+              "the tables use every trial.")
 
     doc.h("Stride regulation: distance to the obstacle (Fig. 10)")
     r10 = F.fig10_distance(trials, out / "fig10_distance.png")

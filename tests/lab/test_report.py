@@ -137,6 +137,9 @@ def test_report_of_a_synthetic_batch_recovers_what_was_put_in(tmp_path):
     assert np.allclose([d["pitch"] for d in diffs], 3.0, atol=kink)
     assert np.allclose([d["z"] for d in diffs], 0.01, atol=0.0015)  # marker noise 0.5 mm
     assert np.allclose([d["vx"] for d in diffs], 0.1, atol=0.05)
+    # the spread of d_j is the rows' sample standard deviation
+    d_j = np.array([t.row["d_j"] for t in trials])
+    assert f"| d_j std [m] | {d_j.std(ddof=1):.4f} (n = 5) |" in text
     # the paper's numbers come from its file
     assert "0.9982" in text and "80 % of 5" in text
 

@@ -157,7 +157,7 @@ def fig11_com(trials: list["Trial"], path: Path) -> dict:
                     transform=ax.get_xaxis_transform())
     ax.set_xlabel(trials[0].x_reference_label())
     ax.set_ylabel("COM height [m]")
-    ax.set_title(f"COM of {len(paths)} trials ({source})")
+    ax.set_title(f"COM of {len(paths)} trials ({source.split(',')[0]})")
     ax.legend(loc="lower right", fontsize=8)
     ax = axes[1]
     if hips:

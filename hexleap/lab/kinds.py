@@ -41,6 +41,24 @@ class TrialKind:
     build_model: Callable[[TrialSpec], object] | None = None
 
 
+def flatten_record(record: dict, prefix: str = "") -> dict:
+    """A runner's JSON-like record as row scalars: nested tables become ``outer_inner`` keys
+    (``takeoff: {vx}`` -> ``takeoff_vx``), lists become JSON text (``transitions``), None is
+    left out. Dotted names are kept for drawn values, so none are made here."""
+    import json
+
+    row: dict = {}
+    for key, value in record.items():
+        name = f"{prefix}{key}".replace(".", "_")
+        if isinstance(value, dict):
+            row.update(flatten_record(value, f"{name}_"))
+        elif isinstance(value, (list, tuple)):
+            row[name] = json.dumps(value, default=float)
+        elif isinstance(value, (bool, int, float, str, np.generic)):
+            row[name] = value.item() if isinstance(value, np.generic) else value
+    return row
+
+
 # -- plain running --------------------------------------------------------------------------------
 
 
@@ -143,9 +161,10 @@ def _run_running_fallback(spec: TrialSpec) -> TrialOutcome:
     sim = RobotSim(config)
     rec, error, warnings = run_recorded(sim, int(round(spec.duration / sim.control_dt)))
     if rec.done > 2:
-        result = measure(rec.traj, rec.done, config, sim)
-        row = {k: v for k, v in result.to_dict().items()
-               if isinstance(v, (int, float, str, bool)) and k != "error"}
+        result = measure(rec.traj, rec.done, config, sim).to_dict()
+        for key in ("error", "warnings", "extra"):
+            result.pop(key, None)
+        row = flatten_record(result)
     else:
         row = {"duration": float(sim.data.time)}
     row.update(spec.row())
@@ -161,8 +180,11 @@ def _hurdle_hook(spec: TrialSpec) -> None:
     """HOOK for the lead: validate/run/build a hurdle-leap trial with H3's leap runner
     (``hexleap sim run experiments/hurdle.toml``), mapping ``spec.start_distance`` to the
     obstacle distance and the leap's JSON record to the row (``cleared``, ``d_j``,
-    ``first_step_distance``, ...; list values such as ``transitions`` must become scalars, e.g.
-    ``first_touchdown_s``, ``second_touchdown_s``, ``landing_s``, which the report reads)."""
+    ``first_step_distance``, ...: :func:`flatten_record` makes it a row, ``transitions``
+    becoming JSON text), plus the times the report reads: ``first_touchdown_s``,
+    ``second_touchdown_s``, ``takeoff_s``, ``landing_s`` (P_A, P_C, last take-off, P_E). The
+    leap's RobotSim steps can be recorded with :func:`run_recorded` (``step`` = one step of the
+    leap controller), giving the ``sim_*`` arrays and ``sim_qpos`` for the filmstrip."""
     raise HexleapError("[trial] kind = 'hurdle' is not wired to the leap runner yet; use "
                        "kind = 'run'")
 

@@ -298,3 +298,14 @@ def test_a_parameter_file_is_read_into_the_spec_so_workers_need_no_files(tmp_pat
     (tmp_path / "robot.toml").unlink()  # what a remote worker sees
     p = experiment_config(spec).params
     assert p.ground.friction == 0.7 and p.motor.voltage == 20.0  # drawn over file over default
+
+
+def test_a_runners_record_flattens_to_row_scalars():
+    from hexleap.lab.kinds import flatten_record
+    from hexleap.lab.trial import TrialOutcome
+
+    row = flatten_record({"cleared": True, "d_j": np.float64(0.31), "takeoff": {"vx": 1.2},
+                          "transitions": [["run", 0.0], ["leap", 1.4]], "note": None})
+    assert row == {"cleared": True, "d_j": 0.31, "takeoff_vx": 1.2,
+                   "transitions": '[["run", 0.0], ["leap", 1.4]]'}
+    TrialOutcome(row)  # all scalars

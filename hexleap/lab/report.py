@@ -225,8 +225,8 @@ class Document:
             elif b[0] == "table":
                 out.append("| " + " | ".join(b[1]) + " |")
                 out.append("|" + "---|" * len(b[1]))
-                out += ["| " + " | ".join(str(c).replace("|", "\\|") for c in r) + " |"
-                        for r in b[2]]
+                out += ["| " + " | ".join(str(c).replace("|", "\\|").replace("\n", " ")
+                                          for c in r) + " |" for r in b[2]]
                 out.append("")
             elif b[0] == "fig":
                 out += [f"![{Path(b[1]).stem}]({b[1]})", "", f"*{b[2]}*", ""]

@@ -108,7 +108,7 @@ def longest_flight(t: np.ndarray, n_contacts: np.ndarray) -> tuple[float, float]
     return float(t[starts[k]]), float(t[ends[k]])
 
 
-# -- COM profiles across trials ----------------------------------------------------------------------
+# -- COM profiles across trials --------------------------------------------------------------------
 
 
 @dataclass(frozen=True)
@@ -176,7 +176,7 @@ def repeatability(profile: Profile, x0: float = -math.inf,
                          int(sel.sum()))
 
 
-# -- derivatives and take-off ---------------------------------------------------------------------------
+# -- derivatives and take-off ----------------------------------------------------------------------
 
 
 def smooth_derivative(t: np.ndarray, y: np.ndarray) -> np.ndarray:

@@ -14,7 +14,7 @@ import numpy as np
 from hexleap.lab import analysis as A
 
 if TYPE_CHECKING:
-    from hexleap.lab.report import Trial
+    from hexleap.lab.report import Trial  # noqa: F401 -- for the annotations
 
 import matplotlib
 
@@ -44,7 +44,8 @@ LABELS = {
     "params.ground.friction": "friction coefficient [-]",
     "params.motor.voltage": "supply voltage [V]",
     "params.leg.spring_stiffness": "leg spring stiffness [N m/rad]",
-    "trial.start_distance": "start distance [m]", "start_distance": "start distance [m]", "hurdle.height": "hurdle height [m]",
+    "trial.start_distance": "start distance [m]", "start_distance": "start distance [m]",
+    "hurdle.height": "hurdle height [m]",
 }
 """Axis labels with units for the row keys and drawn names the lab knows."""
 
@@ -60,7 +61,7 @@ def _colors(values):
     return plt.cm.viridis(norm(v)), norm
 
 
-# -- Fig. 10: distance to the obstacle --------------------------------------------------------------
+# -- Fig. 10: distance to the obstacle -------------------------------------------------------------
 
 
 def fig10_distance(trials: list["Trial"], path: Path) -> dict:
@@ -115,7 +116,7 @@ def fig10_distance(trials: list["Trial"], path: Path) -> dict:
     return out
 
 
-# -- Fig. 11: COM paths, repeatability, flight ----------------------------------------------------------
+# -- Fig. 11: COM paths, repeatability, flight -----------------------------------------------------
 
 
 def fig11_com(trials: list["Trial"], path: Path) -> dict:
@@ -194,7 +195,7 @@ def fig11_com(trials: list["Trial"], path: Path) -> dict:
     return out
 
 
-# -- Fig. 12: model against robot -----------------------------------------------------------------------
+# -- Fig. 12: model against robot ------------------------------------------------------------------
 
 
 def fig12_model(trial: "Trial", path: Path) -> dict:
@@ -244,7 +245,7 @@ def fig12_model(trial: "Trial", path: Path) -> dict:
     return {"drawn": True, "source": robot["source"]}
 
 
-# -- outcomes against the drawn parameters ------------------------------------------------------------
+# -- outcomes against the drawn parameters ---------------------------------------------------------
 
 
 def fig_parameters(rows: list[dict], drawn: list[str], outcomes: list[str], path: Path) -> bool:

@@ -187,7 +187,7 @@ class Trial:
         return out
 
 
-# -- the document (one list of blocks, written as HTML and as Markdown) ---------------------------------
+# -- the document (one list of blocks, written as HTML and as Markdown) ----------------------------
 
 
 class Document:

@@ -135,7 +135,7 @@ def test_a_directory_of_another_config_or_foreign_files_is_refused_and_kept(tmp_
     assert sorted(p.name for p in foreign.iterdir()) == ["cat.jpg"]
 
 
-# -- running on Dask, killing, resuming --------------------------------------------------------------
+# -- running on Dask, killing, resuming ------------------------------------------------------------
 
 
 def _table_rows(path: Path) -> list[dict]:
@@ -200,7 +200,7 @@ def test_kill_9_then_resume_on_two_workers_gives_the_rows_of_one_process(tmp_pat
     assert trial.row == rows[2] and trial.arrays["markers_com"].shape[1] == 3
 
 
-# -- the running trial kind (real physics) ------------------------------------------------------------
+# -- the running trial kind (real physics) ---------------------------------------------------------
 
 
 def test_running_trial_records_the_true_state_and_the_drawn_parameters(tmp_path):

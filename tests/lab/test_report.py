@@ -76,7 +76,7 @@ def test_smooth_derivative_is_exact_on_a_cubic():
     assert np.allclose(A.smooth_derivative(t, y), 6 * t ** 2 - 1, atol=1e-9)
 
 
-# -- the report of a synthetic batch -----------------------------------------------------------------
+# -- the report of a synthetic batch ---------------------------------------------------------------
 
 SYNTHETIC = """
 [batch]

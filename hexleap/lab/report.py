@@ -127,6 +127,9 @@ class Trial:
         """(t0, t1, how): the leap's flight from the row, else the longest contact-free
         stretch of the simulator's contacts; None if neither is known."""
         t0, t1 = self._time("takeoff_s"), self._time("landing_s")
+        flight = self._time("second_flight_s")
+        if t0 is None and t1 is not None and flight is not None:
+            t0 = t1 - flight  # the leap's record gives the flight's length and its end
         if t0 is not None and t1 is not None:
             return t0, t1, "take-off to landing (trial record)"
         if self._has("sim_time_s", "sim_n_contacts"):

@@ -197,6 +197,23 @@ class Document:
     def __init__(self, title: str) -> None:
         self.title = title
         self.blocks: list[tuple] = []
+        self.glance: list[list[str]] = []
+        """Rows (quantity, these trials, paper) of the "at a glance" table, filled by the
+        sections and drawn where :meth:`at_a_glance` was called."""
+
+    def at_a_glance(self) -> None:
+        self.blocks.append(("glance",))
+
+    def _expand(self) -> list[tuple]:
+        out = []
+        for b in self.blocks:
+            if b[0] == "glance":
+                if self.glance:
+                    out.append(("h", "At a glance"))
+                    out.append(("table", ["quantity", "these trials", "paper"], self.glance))
+            else:
+                out.append(b)
+        return out
 
     def h(self, text: str) -> None:
         self.blocks.append(("h", text))
@@ -218,7 +235,7 @@ class Document:
 
     def markdown(self) -> str:
         out = [f"# {self.title}", ""]
-        for b in self.blocks:
+        for b in self._expand():
             if b[0] == "h":
                 out += [f"## {b[1]}", ""]
             elif b[0] == "p":
@@ -226,7 +243,7 @@ class Document:
             elif b[0] == "note":
                 out += [f"> **Not measured:** {b[1]}", ""]
             elif b[0] == "table":
-                out.append("| " + " | ".join(b[1]) + " |")
+                out.append("| " + " | ".join(str(c).replace("|", "\\|") for c in b[1]) + " |")
                 out.append("|" + "---|" * len(b[1]))
                 out += ["| " + " | ".join(str(c).replace("|", "\\|").replace("\n", " ")
                                           for c in r) + " |" for r in b[2]]
@@ -240,7 +257,7 @@ class Document:
     def html(self) -> str:
         e = html.escape
         body = [f"<h1>{e(self.title)}</h1>"]
-        for b in self.blocks:
+        for b in self._expand():
             if b[0] == "h":
                 body.append(f"<h2>{e(b[1])}</h2>")
             elif b[0] == "p":
@@ -302,7 +319,7 @@ def _mean_std(values: list[float], digits: int = 3) -> str:
     v = np.array([x for x in values if math.isfinite(x)])
     if not len(v):
         return "–"
-    return (f"{v.mean():.{digits}g} ± {v.std(ddof=1):.{digits}g}" if len(v) > 1
+    return (f"{v.mean():.{digits}g} ± {v.std(ddof=1):.2g}" if len(v) > 1
             else f"{v[0]:.{digits}g}")
 
 
@@ -351,6 +368,7 @@ def write_report(results: str | Path, out: str | Path, paper_numbers: str | Path
         doc.table(["quantity", "these trials", "paper"],
                   [["d_j mean [m]", f"{d.mean():.3f}", "–"],
                    ["d_j std [m]", f"{d.std(ddof=1):.4f} (n = {len(d)})", _fmt(paper_dj)]])
+        doc.glance.append(["spread of d_j [m] (std)", f"{d.std(ddof=1):.4f}", _fmt(paper_dj)])
     else:
         doc.note("d_j (where the leap starts) is not in these trials' records: they do not "
                  "leap, so its spread"
@@ -399,6 +417,7 @@ def _summary(doc, manifest, rows, trials, paper, results) -> None:
           f"revision {manifest.get('git_revision') or 'unknown'}. Instruments recorded: "
           f"{', '.join(sorted(kinds)) or 'none (only the simulator state)'}; model "
           f"prediction: {'yes' if model else 'no'}.")
+    doc.at_a_glance()
     doc.h("Success rate")
     has_cleared = any(isinstance(r.get("cleared"), bool) for r in rows)
     if has_cleared:
@@ -418,6 +437,11 @@ def _summary(doc, manifest, rows, trials, paper, results) -> None:
                 f"{100 * ci.wilson_low:.0f}–{100 * ci.wilson_high:.0f} %",
                 f"{100 * ps:.0f} % of {pn:.0f}" if has_cleared and ps is not None and pn
                 else "–"]])
+    doc.glance.append(["success rate (" + ("cleared" if has_cleared else "did not diverge")
+                       + ", 95 % Clopper-Pearson)", f"{k} of {n}: {100 * ci.rate:.0f} % "
+                       f"({100 * ci.low:.0f}–{100 * ci.high:.0f} %)",
+                       f"{100 * ps:.0f} % of {pn:.0f}" if has_cleared and ps is not None and pn
+                       else "–"])
     if failed:
         doc.p("Failed trials:")
         doc.table(["trial", "reason"], [[r["trial"], r.get("reason", "")] for r in failed])
@@ -466,6 +490,9 @@ def _fig11(doc, F, trials, paper, out) -> None:
             x1 = np.nanmean([t.x_at(t.row[k1]) for t in trials])
             rows.append(_rep_row(label, A.repeatability(profile, x0, x1),
                                  _paper(paper, sec, pk)))
+            doc.glance.append([f"COM height spread, {label}",
+                               f"{rows[-1][1]} mm ({rows[-1][3]} of the COM height)",
+                               rows[-1][4]])
     else:
         rows.append(_rep_row("the whole common path (no leap phases recorded)",
                              A.repeatability(profile), None))
@@ -481,6 +508,7 @@ def _fig11(doc, F, trials, paper, out) -> None:
         rs = [f.r for _, f in fits]
         gs = [f.gravity for _, f in fits]
         how = fits[0][0].flight_window()[2]
+        doc.glance.append(["flight against a projectile, R", _mean_std(rs, 5), _fmt(p_r, 5)])
         doc.table(["flight against a projectile", "these trials", "paper"],
                   [["R (measured height vs fitted parabola)",
                     f"{_mean_std(rs, 5)} (n = {len(rs)})", _fmt(p_r, 5)],
@@ -529,7 +557,8 @@ def _fig12(doc, F, trials, paper, out) -> None:
     doc.p(f"Model minus robot at take-off ({with_model[0].takeoff_time()[1]}), mean ± std over "
           f"{len(diffs)} trials, beside the paper's stated model-robot differences (magnitudes: "
           "'around 0.1 m/s', '3 deg', 'within 0.01 m').")
-    doc.table(["at take-off", "model − robot (these trials)", "paper |difference|"], rows)
+    doc.table(["at take-off", "model − robot (these trials)", "paper (magnitude)"], rows)
+    doc.glance.extend([[f"model − robot at take-off, {r[0]}", r[1], r[2]] for r in rows])
 
 
 def _fig13(doc, manifest, trials, out) -> None:

@@ -25,6 +25,10 @@ from hexleap.lab.batch_config import check_trials, load_batch_config
 from hexleap.lab.store import ResultStore
 
 
+def _cpu() -> float:
+    return time.process_time()
+
+
 def _warm_up(spec) -> None:
     """Import the trial kind's code and compile its scene once in this worker."""
     from hexleap.lab.kinds import TRIAL_KINDS
@@ -55,6 +59,11 @@ class BenchResult:
     """The same trials on a plain process pool (no Dask, no result files): what the machine
     gives two processes right now, to tell contention from Dask overhead."""
     repeat: int = 1
+    worker_cpu_s: float = float("nan")
+    """CPU seconds the workers spent per trial (the physics), from the 2-worker runs."""
+    client_cpu_s: float = float("nan")
+    """CPU seconds this process (client and scheduler: result handling, files) spent per
+    trial, from the same runs."""
 
     @property
     def ratio(self) -> float:
@@ -76,6 +85,10 @@ class BenchResult:
                          if p[2] / p[1] < 1.8 else ""))
         lines.append(f"(each rate is the best of {self.repeat} runs, to filter out other "
                      "processes' load)")
+        w, c = self.worker_cpu_s, self.client_cpu_s
+        lines.append(f"CPU per trial: {w:.3f} s in the workers (the trial), {c:.3f} s in this "
+                     f"process (scheduling, results, files): with two idle cores two workers "
+                     f"could reach {2 * w / (w + c):.2f}x")
         return "\n".join(lines)
 
 
@@ -92,6 +105,7 @@ def bench(config_path: str | Path, trials: int = 6, duration: float | None = Non
     rates: dict[int, float] = {}
     plain: dict[int, float] = {}
     failed = 0
+    cpu: dict[str, list[float]] = {"worker": [], "client": []}
     for _, workers in [(r, w) for r in range(repeat) for w in (1, 2)]:
         client, cluster = make_client(workers, None)
         try:
@@ -100,10 +114,14 @@ def bench(config_path: str | Path, trials: int = 6, duration: float | None = Non
                 store = ResultStore(tmp)
                 store.open(manifest(config))
                 rows: dict = {}
+                w0, c0 = sum(client.run(_cpu).values()), time.process_time()
                 t0 = time.perf_counter()
                 run_on_client(client, specs, store, rows)
                 rates[workers] = max(rates.get(workers, 0.0),
                                      trials / (time.perf_counter() - t0))
+                if workers == 2:
+                    cpu["worker"].append((sum(client.run(_cpu).values()) - w0) / trials)
+                    cpu["client"].append((time.process_time() - c0) / trials)
                 failed = sum(bool(r.get("failed")) for r in rows.values())
         finally:
             client.close()
@@ -113,4 +131,5 @@ def bench(config_path: str | Path, trials: int = 6, duration: float | None = Non
             t0 = time.perf_counter()
             list(pool.map(execute, specs))
             plain[workers] = max(plain.get(workers, 0.0), trials / (time.perf_counter() - t0))
-    return BenchResult(trials, config.duration, rates, failed, plain, repeat)
+    return BenchResult(trials, config.duration, rates, failed, plain, repeat,
+                       min(cpu["worker"]), min(cpu["client"]))

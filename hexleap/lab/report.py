@@ -43,6 +43,8 @@ OUTCOMES = ("cleared", "d_j", "first_step_distance", "second_step_distance",
             "pitch_range_deg", "flight_fraction", "mean_height")
 """Row keys summarised in the report when present."""
 MEASURED, TRUTH = "markers", "simulator state, no markers in these trials"
+FIGURES = ("fig10_distance.png", "fig11_com.png", "fig12_model.png", "fig13_filmstrip.png",
+           "parameters.png")
 
 
 # -- one trial's data --------------------------------------------------------------------------
@@ -342,8 +344,11 @@ def write_report(results: str | Path, out: str | Path, paper_numbers: str | Path
     out = output_dir(out)
     paper = load_paper_numbers(paper_numbers)
     rows = store.rows(finished)
-    trials = [Trial(i, r, store.load(i).arrays) for i, r in zip(finished, rows)
-              if not r.get("failed")][:MAX_TRIALS_LOADED]
+    for name in FIGURES:  # a figure these trials cannot draw must not linger from a last run
+        (out / name).unlink(missing_ok=True)
+    chosen = [i for i, r in zip(finished, rows) if not r.get("failed")][:MAX_TRIALS_LOADED]
+    trials = [Trial(i, r, store.load(i).arrays) for i, r in zip(finished, rows) if i in
+              set(chosen)]
     doc = Document(f"Lab report: {manifest.get('config_name', Path(results).name)}")
     _summary(doc, manifest, rows, trials, paper, results)
     ok = sum(not r.get("failed") for r in rows)

@@ -346,9 +346,9 @@ def write_report(results: str | Path, out: str | Path, paper_numbers: str | Path
     rows = store.rows(finished)
     for name in FIGURES:  # a figure these trials cannot draw must not linger from a last run
         (out / name).unlink(missing_ok=True)
-    chosen = [i for i, r in zip(finished, rows) if not r.get("failed")][:MAX_TRIALS_LOADED]
-    trials = [Trial(i, r, store.load(i).arrays) for i, r in zip(finished, rows) if i in
-              set(chosen)]
+    chosen = {i for i, r in zip(finished, rows) if not r.get("failed")}
+    chosen = set(sorted(chosen)[:MAX_TRIALS_LOADED])
+    trials = [Trial(i, r, store.load(i).arrays) for i, r in zip(finished, rows) if i in chosen]
     doc = Document(f"Lab report: {manifest.get('config_name', Path(results).name)}")
     _summary(doc, manifest, rows, trials, paper, results)
     ok = sum(not r.get("failed") for r in rows)

@@ -179,7 +179,7 @@ def run_instrumented(config: ExperimentConfig, seed: int | None = None,
     chunk = math.gcd(substeps, plate.every) if plate else substeps
     chassis = sim.index.chassis
     steps = 0  # physics steps done
-    failed, reason = False, ""
+    failed, reason, warnings = False, "", ""
     try:
         for i in range(n):
             d.ctrl[:] = sim.voltages(controller)
@@ -214,12 +214,13 @@ def run_instrumented(config: ExperimentConfig, seed: int | None = None,
             if imu and imu.due(t):
                 imu.sample(t, sim.imu_gyro(), sim.imu_accel())
     except SimulationDiverged as exc:
-        failed, reason = True, str(exc)
+        failed, reason, warnings = True, str(exc), ",".join(exc.warnings)
     arrays = truth.arrays(instruments.rangefinder)
     for inst in (markers, plate, imu):
         if inst is not None:
             arrays.update(inst.arrays())
     row = _row(arrays, config, seed, failed, reason)
+    row["warnings"] = warnings
     if plate:
         row.update(plate_center_x=plate.spec.center[0], plate_center_y=plate.spec.center[1],
                    plate_size_x=plate.spec.size[0], plate_size_y=plate.spec.size[1])

@@ -19,12 +19,15 @@ from hexleap.lab.report import write_report
 DEFAULT_OUT = Path("out")
 
 
-def record_trial(spec: TrialSpec, path: Path) -> Path:
-    """Re-run ``spec`` (deterministic: the batch's trajectory) and write its rerun recording."""
+def record_trial(spec: TrialSpec, path: Path) -> Path | None:
+    """Re-run ``spec`` (deterministic: the batch's trajectory) and write its rerun recording;
+    None for a kind without physics (no scene to record)."""
     from hexleap.lab import kinds, recording
 
     kind = kinds.TRIAL_KINDS[spec.kind]
-    model = kind.build_model(spec) if kind.build_model else None
+    if kind.build_model is None:
+        return None
+    model = kind.build_model(spec)
     recording.record_trial(kinds.experiment_config(spec), path, seed=spec.seed,
                            duration=spec.duration, instruments=kinds.instruments_of(spec),
                            model=model)
@@ -52,6 +55,7 @@ def run_main_job(config_path: str | Path, out: Path | None = None, trials: int |
     if rrd is not None:
         print(f"recording: {rrd}  (view it: rerun {rrd})")
     else:
-        print("recording: not made -- every trial failed (see the report)")
+        print("recording: not made -- " + ("every trial failed (see the report)" if not ok else
+              f"'{config.kind}' trials have no MuJoCo scene to record"))
     return {"out": out, "report": html, "markdown": md, "recording": rrd,
             "summary": summary}

@@ -13,8 +13,12 @@ from hexleap.robot.config import ModelConfig
 
 def model_files(p: RobotParams, config: ModelConfig | None = None) -> dict[str, str]:
     """{file name: text} of the generated models (the default leg variant, flexible)."""
+    from hexleap.robot.scenes import obstacle_scene_xml  # the leap's scenes (issue 9)
+
     config = config or ModelConfig()
-    return {C.ROBOT_XML: robot_xml(p, config), C.SCENE_XML: scene_xml(p, config)}
+    return {C.ROBOT_XML: robot_xml(p, config), C.SCENE_XML: scene_xml(p, config),
+            "scene_hurdle.xml": obstacle_scene_xml("hurdle", p, config),
+            "scene_ditch.xml": obstacle_scene_xml("ditch", p, config)}
 
 
 def write_models(p: RobotParams, out: Path, config: ModelConfig | None = None) -> list[Path]:

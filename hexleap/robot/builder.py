@@ -25,6 +25,7 @@ from hexleap.robot import constants as C
 from hexleap.robot.config import ModelConfig
 from hexleap.robot.legs import LegShape, RimPiece, leg_mass_props_at_hip
 from hexleap.robot.motor import dcmotor_constants
+from hexleap.sensors.rangefinder import RangerMount
 
 LEG_LATERAL_GAP_M = 0.01
 """Clearance between the shell's side and a leg's tread [m]. Ours (room for the hub)."""
@@ -171,9 +172,12 @@ def robot_spec(p: RobotParams, config: ModelConfig | None = None) -> mujoco.MjSp
     }
     for name in C.MARKERS:
         chassis.add_site(marker, name=name, pos=marker_pos[name])
-    # the rangefinder looks along its site's +z: turn +z to the robot's forward +x
-    chassis.add_site(name=C.IR_SITE, pos=[L / 2, 0, 0], size=[0.01, 0, 0],
-                     quat=[math.cos(math.pi / 4), 0, math.sin(math.pi / 4), 0])
+    # the rangefinder looks along its site's +z: turn +z to the robot's forward +x, tilted
+    # down; mounted under the shell, set back (hexleap.sensors.rangefinder states why)
+    ir = RangerMount()
+    turn = math.pi / 2 + math.radians(ir.tilt_deg)
+    chassis.add_site(name=C.IR_SITE, pos=list(ir.site_position(L, T)), size=[0.01, 0, 0],
+                     quat=[math.cos(turn / 2), 0, math.sin(turn / 2), 0])
     chassis.add_camera(name=C.TRACKING_CAMERA, mode=mujoco.mjtCamLight.mjCAMLIGHT_TRACKCOM,
                        pos=[0, -1.4, 0.35], xyaxes=[1, 0, 0, 0, 0.24, 1])
 

@@ -28,11 +28,14 @@ def _positive(flag: str, value: float) -> None:
 
 def _run(args: argparse.Namespace) -> int:
     from hexleap.sim.config import load_config
+    from hexleap.sim.leap_trial import has_leap_table
     from hexleap.sim.simulation import run_trial
 
-    config = load_config(args.config)
     if args.duration is not None:
         _positive("--duration", args.duration)
+    if has_leap_table(args.config):
+        return _run_leap(args)
+    config = load_config(args.config)
     result = run_trial(config, args.duration)
     if args.json:
         d = result.to_dict()
@@ -53,6 +56,32 @@ def _run(args: argparse.Namespace) -> int:
         if result.failed:
             print(f"FAILED: {result.error}")
     return 1 if result.failed else 0
+
+
+def _run_leap(args: argparse.Namespace) -> int:
+    """An experiment with a [leap] table: the autonomous leap trial (issue 9)."""
+    from hexleap.sim.leap_trial import load_leap_config, run_leap_trial
+
+    config, leap, base = load_leap_config(args.config)
+    r = run_leap_trial(config, leap, base, args.duration)
+    if args.json:
+        print(json.dumps(r.to_dict()))
+    else:
+        d = r.to_dict()
+        for key in ("scene", "cleared", "start_distance", "d_j", "d_m", "first_step_distance",
+                    "second_step_distance", "first_flight_s", "second_flight_s",
+                    "landing_pitch_deg", "passed_in_flight", "landed_upright",
+                    "touched_obstacle", "resumed_running", "duration", "wall_time_s"):
+            print(f"{key + ':':24s}{d[key]}")
+        for tr in r.transitions:
+            extra = {k: v for k, v in tr.items() if k not in ("state", "t")}
+            print(f"  t = {tr['t']:7.3f} s  {tr['state']:12s} {extra if extra else ''}")
+        for step in ("first", "second"):
+            print(f"take-off {step}: robot {d['robot_takeoff'].get(step)}")
+            print(f"take-off {step}: model {d['model_takeoff'].get(step)}")
+        if r.failed or r.error:
+            print(f"FAILED: {r.error}" if r.failed else f"note: {r.error}")
+    return 1 if (r.failed or not r.cleared) else 0
 
 
 def _bench(args: argparse.Namespace) -> int:

@@ -150,6 +150,47 @@ class RobotSim:
                 low = min(low, float(v[:, 2].min()))
         return low
 
+    # -- named accessors (the architecture issue's names; the leap reads these) ----------------
+    def com_position(self) -> np.ndarray:
+        """World position of the whole robot's centre of mass [m]."""
+        return self.data.subtree_com[self.index.chassis].copy()
+
+    def height(self) -> float:
+        """Chassis frame origin height above z = 0 [m]."""
+        return float(self.data.qpos[self.index.root_qpos + 2])
+
+    def pitch(self) -> float:
+        """Body pitch [rad], paper sign (positive = head down)."""
+        q = self.data.qpos[self.index.root_qpos + 3:self.index.root_qpos + 7]
+        return float(pitch(q[None])[0])
+
+    def upright(self) -> float:
+        q = self.data.qpos[self.index.root_qpos + 3:self.index.root_qpos + 7]
+        return float(upright(q[None])[0])
+
+    def forward_speed(self) -> float:
+        return float(self.data.qvel[self.index.root_dof])
+
+    def vertical_speed(self) -> float:
+        return float(self.data.qvel[self.index.root_dof + 2])
+
+    def pitch_rate(self) -> float:
+        """d pitch / dt [rad/s], paper sign (world angular velocity about +y)."""
+        return float(self.data.qvel[self.index.root_dof + 4])
+
+    def hip_angles(self) -> np.ndarray:
+        return self.data.qpos[self.index.hip_qpos]
+
+    def hip_speeds(self) -> np.ndarray:
+        return self.data.qvel[self.index.hip_dof]
+
+    def rangefinder(self) -> float:
+        """Raw ``ir_range`` distance [m] along the beam, -1 when nothing is hit."""
+        adr = getattr(self, "_ir_adr", None)
+        if adr is None:
+            adr = self._ir_adr = int(self.model.sensor_adr[self.model.sensor(C.IR_SENSOR).id])
+        return float(self.data.sensordata[adr])
+
     @property
     def time(self) -> float:
         return float(self.data.time)

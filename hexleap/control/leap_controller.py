@@ -1,0 +1,280 @@
+"""The autonomous running-to-leaping controller: the paper's Sec. IV state machine.
+
+run -> (obstacle closer than d_j + (n_s + 3) d_s, see ``detection_distance``) -> measure: d_m over the next stance, by
+eq. (19) -> regulate: n_s or n_s + 1 strides at the adjusted slow-swing angle (eqs. 15-18, the
+robot's own stride map), after any whole lead strides -> ordinary: one ordinary stride ->
+leap: the timing-based sequence from the trigger (tripod touch-down), whose commanded phases
+are first step, sync flight (both tripods placed for an all-six touch-down), second step,
+landing -> running again on a fresh Buehler clock.
+
+Stride instants here are tripod touch-downs (the slow swing's start): the clock's own events,
+half a stride period apart. Every transition is logged with its time
+(:attr:`LeapController.transitions`). The controller only sees what the robot has: time, its
+hip encoders, the IR rangefinder (through :class:`~hexleap.sensors.rangefinder.ObstacleRanger`)
+and the IMU pitch. The ditch trial triggers by time instead (the IR sensor cannot see a ditch).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from hexleap.control.buehler_clock import BuehlerClock, GaitParams, PDVoltage
+from hexleap.errors import HexleapError
+from hexleap.planning.leap_sequence import LeapSequence, SequenceKnots
+from hexleap.planning.stride_regulator import StrideMap, plan_stride, strides_needed
+
+TWO_PI = 2.0 * math.pi
+
+RUN, MEASURE, REGULATE, ORDINARY = "run", "measure", "regulate", "ordinary"
+ABORTED = "aborted"
+"""Regulation impossible (obstacle seen too late): the robot runs on without leaping."""
+FIRST_STEP, SYNC_FLIGHT, SECOND_STEP, LANDING, RUNNING = (
+    "first_step", "sync_flight", "second_step", "landing", "running")
+STATES = (RUN, MEASURE, REGULATE, ORDINARY, FIRST_STEP, SYNC_FLIGHT, SECOND_STEP, LANDING,
+          RUNNING)
+
+
+def resumed_clock(gait: GaitParams, t_resume: float, lead: str) -> BuehlerClock:
+    """A clock whose ``lead`` tripod touches down (starts its slow swing) at ``t_resume``."""
+    t_start = t_resume + gait.slow_duration / 2 - (gait.period / 2 if lead == "B" else 0.0)
+    return BuehlerClock(gait, t_start)
+
+
+def sequence_from_knots(knots: SequenceKnots, gait: GaitParams, rate: float = 500.0) -> LeapSequence:
+    """The 500 Hz table for a leap led by tripod A from nominal running on ``gait``: A at its
+    touch-down angle, B where the clock has it then (its fast swing)."""
+    clock = BuehlerClock(gait)
+    t_td = clock.a.t0 + gait.period  # a steady-state A touch-down
+    clock.a.reference(t_td - 1e-9)
+    qa, _ = clock.a.reference(t_td)
+    qb, wb = clock.b.reference(t_td)
+    res = resumed_clock(gait, knots.t_resume, "A")
+    ra, _ = res.a.reference(knots.t_resume)
+    rb, _ = res.b.reference(knots.t_resume)
+    return knots.to_sequence(qa, qb, wb, ra, rb, rate)
+
+
+@dataclass(frozen=True)
+class RegulationSettings:
+    """What the regulation needs (paper Sec. IV). Lengths [m], angles [deg]."""
+
+    d_j: float
+    """Front of the robot to the obstacle at the leap's trigger [m]."""
+    stride_map: StrideMap
+    nominal_angle_deg: float
+    """The gait's slow-swing angle: the nominal stride d_s = stride_map.stride(this)."""
+    stride_period: float
+    """Half the Buehler period [s] (1 / f_s)."""
+    p_inc: float = 0.36
+    p_dec: float = 0.12
+
+    @property
+    def d_s(self) -> float:
+        return self.stride_map.stride(self.nominal_angle_deg)
+
+    @property
+    def n_s(self) -> int:
+        return strides_needed(self.p_inc, self.p_dec)
+
+    @property
+    def detection_distance(self) -> float:
+        """d_j + (n_s + 3) d_s: below this front distance, d_m determination starts.
+
+        The paper's d_j + (n_s + 2) d_s plus one stride of slack: the running body's pitch
+        swing lets the tilted beam see a 0.095 m hurdle only in part of each stride, so the
+        detection can come up to a stride late; a detection in time runs the surplus as an
+        ordinary lead stride (eq. 17's rem())."""
+        return self.d_j + (self.n_s + 3) * self.d_s
+
+    @property
+    def speed(self) -> float:
+        """Nominal running speed [m/s]: one nominal stride per stride period."""
+        return self.d_s / self.stride_period
+
+
+OUTLIER_M = 0.05
+"""Eq. (19)'s terms farther than this from their median are dropped [m]: a beam that passed
+over the obstacle and met the floor far beyond it gives a valid-looking far reading."""
+CONFIRM_M = 0.10
+"""A detection needs two successive accepted readings that agree within this [m] (after the
+robot's own motion between them)."""
+CONFIRM_WINDOW_S = 0.4
+"""... taken no more than this apart [s]."""
+
+
+def eq19_estimate(readings: list[tuple[float, float]], speed: float, period: float) -> float:
+    """Eq. (19) for readings (elapsed [s] since the stride instant, front distance [m]) that
+    need not be one per control cycle (the sensor updates every ~21 ms and some readings are
+    rejected): d_m = mean(d_i - v (1/f_s - elapsed_i)), the distance at the next instant.
+    Filter (named): terms more than :data:`OUTLIER_M` from the terms' median are left out."""
+    e = np.array([r[0] for r in readings])
+    d = np.array([r[1] for r in readings])
+    terms = d - speed * (period - e)
+    keep = np.abs(terms - np.median(terms)) <= OUTLIER_M
+    return float(np.mean(terms[keep]))
+
+
+class LeapController:
+    """Per control tick: ``step(t, q, w, front, pitch)`` -> six voltages."""
+
+    def __init__(self, gait: GaitParams, sequence: LeapSequence, supply: float,
+                 regulation: RegulationSettings | None = None,
+                 trigger_time: float | None = None) -> None:
+        if regulation is None and trigger_time is None:
+            raise HexleapError("the leap needs a rangefinder regulation or a trigger time")
+        self.gait = gait
+        self.sequence = sequence
+        self.reg = regulation
+        self.trigger_time = trigger_time
+        self.clock = BuehlerClock(gait)
+        self.pd = PDVoltage(gait.kp, gait.kd, supply)
+        self.state = RUN
+        self.transitions: list[dict] = []
+        self._readings: list[tuple[float, float]] = []
+        self._last: tuple[float, float] | None = None
+        self._stride_t0 = None
+        self._leap_lead: str | None = None
+        self._leap_t0 = None
+        self._q_seq = None
+        self._touchdowns = {"A": self.clock.a.cycles, "B": self.clock.b.cycles}
+        self.d_m = None
+        self.plan = None
+        self.front_at_trigger = None
+        self._after_clock: BuehlerClock | None = None
+        self._after_shift = None
+        self.log("run", 0.0)
+
+    def log(self, state: str, t: float, **info) -> None:
+        self.state = state
+        self.transitions.append({"state": state, "t": round(float(t), 4), **info})
+
+    # -- events of the clock -----------------------------------------------------------------
+    def _touchdown(self, t: float) -> str | None:
+        """The tripod whose slow swing started at this tick, if any."""
+        for name in ("A", "B"):
+            tc = self.clock.tripod(name)
+            tc.advance(t)
+            if tc.cycles != self._touchdowns[name]:
+                self._touchdowns[name] = tc.cycles
+                return name
+        return None
+
+    # -- the state machine ----------------------------------------------------------------------
+    def step(self, t: float, q: np.ndarray, w: np.ndarray, front: float | None,
+             fresh: bool = True) -> np.ndarray:
+        if self._leap_t0 is None:
+            td = self._touchdown(t)
+            self._update_running(t, td, front, fresh)
+        if self._leap_t0 is not None:
+            return self._leap_voltage(t, q, w)
+        q_ref, w_ref = self.clock.reference(t)
+        return self.pd(q_ref, w_ref, q, w)
+
+    def _update_running(self, t, td, front, fresh) -> None:
+        reg, st = self.reg, self.state
+        if st == RUN:
+            if reg is None:
+                if t >= self.trigger_time and td == "A":
+                    self._start_leap(t, td)
+            elif front is not None and fresh:
+                last, self._last = self._last, (t, front)
+                if (front < reg.detection_distance and last is not None
+                        and t - last[0] <= CONFIRM_WINDOW_S
+                        and abs(front - (last[1] - reg.speed * (t - last[0]))) <= CONFIRM_M):
+                    self.log(MEASURE, t, front=round(front, 4))
+                    self._stride_t0 = None
+        elif st == MEASURE:
+            if td is not None and self._stride_t0 is None:
+                self._stride_t0, self._readings = t, []
+            elif td is not None:
+                if not self._readings:  # nothing valid in this stance: measure the next one
+                    self._stride_t0 = t
+                    return
+                d_m = eq19_estimate(self._readings, reg.speed, reg.stride_period)
+                self.d_m = d_m
+                self._plan(t, td, d_m)
+            elif self._stride_t0 is not None and front is not None and fresh:
+                self._readings.append((t - self._stride_t0, front))
+        elif st in (REGULATE, ORDINARY):
+            if td is not None:
+                self._strides_left -= 1
+                if self._strides_left == 1 and st == REGULATE:
+                    self.log(ORDINARY, t)
+                elif self._strides_left == 0:
+                    self._start_leap(t, td)
+
+    def _plan(self, t: float, td: str, d_m: float) -> None:
+        """At a touch-down of ``td`` with the obstacle d_m ahead: queue the strides."""
+        reg = self.reg
+        d_s = reg.d_s
+        # regulation starts with the stance that starts now (its slow swing is re-planned on
+        # its first tick, so the reference stays continuous) and ends one ordinary stride
+        # before the trigger
+        target = reg.d_j + d_s
+        start = d_m
+        try:
+            plan = plan_stride(start, target, d_s, reg.p_inc, reg.p_dec, reg.stride_map)
+        except HexleapError as exc:  # too close to regulate: no leap, and say why
+            self.log(ABORTED, t, d_m=round(d_m, 4), reason=str(exc))
+            return
+        self.plan = plan
+        angles = ([reg.nominal_angle_deg] * plan.lead_strides
+                  + [plan.slow_swing_angle_deg] * len(plan.strides) + [reg.nominal_angle_deg])
+        other = "B" if td == "A" else "A"
+        self.clock.tripod(td).phi = math.radians(angles[0])
+        self.clock.queue_slow_angles(angles[1:], other)
+        self._strides_left = len(angles)  # touch-downs until the trigger
+        self.log(REGULATE, t, d_m=round(d_m, 4), lead_strides=plan.lead_strides,
+                 strides=len(plan.strides), slow_swing_angle_deg=round(plan.slow_swing_angle_deg, 3))
+
+    def _start_leap(self, t: float, lead: str) -> None:
+        seq = self.sequence if lead == "A" else self.sequence.mirrored()
+        q_now, _ = self.clock.reference(t)
+        self._q_seq = seq.unwrapped_to(q_now)
+        self._seq = seq
+        self._leap_t0, self._leap_lead = t, lead
+        self._after_clock = resumed_clock(self.gait, t + seq.resume_time, lead)
+        self.log(FIRST_STEP, t, lead_tripod=lead)
+
+    def _leap_voltage(self, t: float, q, w) -> np.ndarray:
+        tt = t - self._leap_t0
+        seq = self._seq
+        if tt < seq.resume_time:
+            knots = _phase_times(seq)
+            for name, t_start in knots:
+                if tt >= t_start and self.state != name and _later(self.state, name):
+                    self.log(name, t)
+            q_ref, w_ref = seq.reference(tt, self._q_seq)
+        else:
+            q_ref, w_ref = self._after_clock.reference(t)
+            if self._after_shift is None:
+                self._after_shift = TWO_PI * np.round((self._q_seq[-1] - q_ref) / TWO_PI)
+                self.log(RUNNING, t)
+            q_ref = q_ref + self._after_shift
+        return self.pd(q_ref, w_ref, q, w)
+
+
+_ORDER = {s: i for i, s in enumerate(STATES)}
+
+
+def _later(current: str, new: str) -> bool:
+    return _ORDER[new] > _ORDER[current]
+
+
+def _phase_times(seq: LeapSequence) -> list[tuple[str, float]]:
+    """The commanded phases' start times, read from the sequence's knots note when it has
+    them (a sequence from elsewhere has only first step and running)."""
+    cached = getattr(seq, "_phases", None)
+    if cached is not None:
+        return cached
+    import json
+    out = [(FIRST_STEP, 0.0)]
+    if seq.note.startswith("knots "):
+        k = json.loads(seq.note[len("knots "):])
+        out += [(SYNC_FLIGHT, k["t_release1"]), (SECOND_STEP, k["t_touchdown2"]),
+                (LANDING, k["t_release2"])]
+    seq._phases = out
+    return out

@@ -1,0 +1,209 @@
+"""The leap as a timing-based motion sequence: per leg, the hip reference against time.
+
+The paper's robot had no feedback fast enough for a 70 ms stance, so its leap is open loop
+from the trigger (tripod A's touch-down in the stride the leap starts in). A
+:class:`LeapSequence` is that plan as plain data: one row of six hip angles [rad] per control
+tick (500 Hz) from the trigger, the legs named in the file. Angles are absolute hip angles
+(0 = leg straight down, positive = the running direction) known modulo one turn: when the
+sequence starts, each leg's column is shifted by a whole number of turns to the turn nearest
+to where that leg is (:meth:`LeapSequence.unwrapped_to`).
+
+:class:`SequenceKnots` is the few numbers a designer (the model planner, or an optimiser on the
+robot) chooses; :meth:`SequenceKnots.to_sequence` turns them into the 500 Hz table. The table,
+not the knots, is what runs: a sequence from anywhere else (hand-made, recorded) replays the
+same way. Save and load as JSON (``.json``) or TOML (``.toml``).
+
+Nothing here imports MuJoCo or the simulator.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import tomllib
+from dataclasses import asdict, dataclass, field, fields
+from pathlib import Path
+
+import numpy as np
+
+from hexleap.errors import HexleapError
+
+TWO_PI = 2.0 * math.pi
+LEG_NAMES = ("front_left", "middle_left", "hind_left", "front_right", "middle_right", "hind_right")
+"""Column order (the robot's LEGS order, restated so that planning never loads the robot)."""
+TRIPOD_A = ("front_left", "middle_right", "hind_left")
+TRIPOD_B = ("front_right", "middle_left", "hind_right")
+MIN_RECIRCULATION_RAD = 0.5
+"""A recirculating leg's next target is at least this far ahead [rad]: it goes round over
+the top, never backward through the ground."""
+
+
+@dataclass
+class LeapSequence:
+    """Hip references against time from the trigger. ``q`` is (n, 6) [rad], ``rate`` [Hz]."""
+
+    q: np.ndarray
+    rate: float = 500.0
+    legs: tuple[str, ...] = LEG_NAMES
+    resume_time: float = 0.0
+    """Time [s] from the trigger at which the Buehler clock takes over again (0: at the end)."""
+    note: str = ""
+
+    def __post_init__(self) -> None:
+        self.q = np.asarray(self.q, dtype=float)
+        if self.q.ndim != 2 or self.q.shape[1] != len(self.legs) or len(self.q) < 2:
+            raise HexleapError(f"a leap sequence needs (n >= 2, {len(self.legs)}) angles, got "
+                               f"shape {self.q.shape}")
+        if not np.isfinite(self.q).all():
+            raise HexleapError("a leap sequence has non-finite angles")
+        if not (self.rate > 0 and math.isfinite(self.rate)):
+            raise HexleapError(f"sequence rate {self.rate!r} Hz must be positive")
+        self.legs = tuple(self.legs)
+        if sorted(self.legs) != sorted(LEG_NAMES):
+            raise HexleapError(f"sequence legs {self.legs} are not the robot's six legs")
+        if not self.resume_time:
+            self.resume_time = self.duration
+
+    @property
+    def duration(self) -> float:
+        return (len(self.q) - 1) / self.rate
+
+    @property
+    def t(self) -> np.ndarray:
+        return np.arange(len(self.q)) / self.rate
+
+    def in_order(self, legs=LEG_NAMES) -> "LeapSequence":
+        """The same sequence with its columns in ``legs`` order."""
+        idx = [self.legs.index(leg) for leg in legs]
+        return LeapSequence(self.q[:, idx], self.rate, tuple(legs), self.resume_time, self.note)
+
+    def mirrored(self) -> "LeapSequence":
+        """Tripods swapped (left and right legs exchange columns): the same leap led by
+        tripod B. The robot is mirror-symmetric, so the mirrored leap is the same motion."""
+        swap = {leg: (leg.replace("left", "right") if "left" in leg
+                      else leg.replace("right", "left")) for leg in self.legs}
+        idx = [self.legs.index(swap[leg]) for leg in self.legs]
+        return LeapSequence(self.q[:, idx], self.rate, self.legs, self.resume_time, self.note)
+
+    def unwrapped_to(self, q_now: np.ndarray) -> np.ndarray:
+        """(n, 6) angles, each column shifted by whole turns so row 0 is nearest ``q_now``."""
+        k = np.round((np.asarray(q_now) - self.q[0]) / TWO_PI)
+        return self.q + TWO_PI * k
+
+    def reference(self, t: float, q: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """(angle, speed) at time ``t`` [s] from the trigger, linear between ticks."""
+        q = self.q if q is None else q
+        x = min(max(t * self.rate, 0.0), len(q) - 1.000001)
+        i = int(x)
+        f = x - i
+        w = (q[i + 1] - q[i]) * self.rate
+        return q[i] + f * (q[i + 1] - q[i]), w
+
+    # -- files ------------------------------------------------------------------------------
+    def to_dict(self) -> dict:
+        return {"rate": self.rate, "legs": list(self.legs), "resume_time": self.resume_time,
+                "note": self.note, "q": [[round(float(v), 6) for v in row] for row in self.q]}
+
+    def save(self, path: str | Path) -> Path:
+        path = Path(path)
+        d = self.to_dict()
+        if path.suffix == ".json":
+            path.write_text(json.dumps(d) + "\n")
+        elif path.suffix == ".toml":
+            rows = ",\n".join("  [" + ", ".join(f"{v:.6f}" for v in row) + "]" for row in self.q)
+            path.write_text(
+                f"# hexleap leap sequence: hip angle [rad] per leg per tick from the trigger\n"
+                f"rate = {self.rate!r}\nresume_time = {self.resume_time!r}\n"
+                f"note = {json.dumps(self.note)}\nlegs = {json.dumps(list(self.legs))}\n"
+                f"q = [\n{rows}\n]\n")
+        else:
+            raise HexleapError(f"sequence file {path} must end in .json or .toml")
+        return path
+
+    @classmethod
+    def load(cls, path: str | Path) -> "LeapSequence":
+        path = Path(path)
+        try:
+            text = path.read_text()
+        except OSError as exc:
+            raise HexleapError(f"cannot read sequence file {path}: {exc.strerror}") from None
+        try:
+            d = json.loads(text) if path.suffix == ".json" else tomllib.loads(text)
+            return cls(np.array(d["q"], dtype=float), float(d.get("rate", 500.0)),
+                       tuple(d.get("legs", LEG_NAMES)), float(d.get("resume_time", 0.0)),
+                       str(d.get("note", "")))
+        except (KeyError, ValueError, TypeError, tomllib.TOMLDecodeError) as exc:
+            raise HexleapError(f"sequence file {path} is not a leap sequence: {exc}") from None
+
+
+@dataclass(frozen=True)
+class SequenceKnots:
+    """The designer's numbers; times [s] from the trigger, angles [deg] (0 = leg down).
+
+    The trigger is tripod A's touch-down: A is at the clock's touch-down angle, B has just
+    left the ground. First step: A thrusts to ``a_release1`` by ``t_release1`` and then
+    recirculates over the top; B recirculates at once. Both reach ``touchdown2`` at
+    ``t_touchdown2`` (all six legs together: the synchronisation) and thrust to
+    ``release2`` by ``t_release2``. Then they recirculate to the running gait: tripod A
+    reaches the clock's touch-down angle at ``t_resume``, when the clock takes over again
+    with B half a period behind.
+    """
+
+    a_release1: float = 45.0
+    t_release1: float = 0.06
+    touchdown2: float = -35.0
+    t_touchdown2: float = 0.20
+    release2: float = 60.0
+    t_release2: float = 0.28
+    t_resume: float = 0.45
+    b_start: float = 0.0
+    """When tripod B starts its recirculation [s] (0: at the trigger)."""
+
+    def vector(self) -> np.ndarray:
+        return np.array([getattr(self, f.name) for f in fields(self)])
+
+    @classmethod
+    def from_vector(cls, v) -> "SequenceKnots":
+        return cls(*[float(x) for x in v])
+
+    def check(self) -> None:
+        ts = (0.0, self.t_release1, self.t_touchdown2, self.t_release2, self.t_resume)
+        if not all(b > a for a, b in zip(ts, ts[1:])) or not 0 <= self.b_start < self.t_touchdown2:
+            raise HexleapError(f"sequence times must increase: {ts}, B from {self.b_start}")
+
+    def to_sequence(self, a_td: float, b_now: float, b_speed: float, resume_a: float,
+                    resume_b: float, rate: float = 500.0) -> LeapSequence:
+        """The 500 Hz table. ``a_td``: tripod A's angle at the trigger [rad] (its touch-down
+        angle); ``b_now``, ``b_speed``: tripod B's reference angle [rad] and speed [rad/s]
+        then; ``resume_a``, ``resume_b``: the resumed clock's angles at ``t_resume`` (modulo
+        a turn)."""
+        self.check()
+        r = math.radians
+
+        def ahead(target: float, after: float, min_gap: float = 0.0) -> float:
+            """``target`` shifted by whole turns to the first value >= after + min_gap."""
+            return target + TWO_PI * math.ceil((after + min_gap - target) / TWO_PI)
+
+        a_rel1 = ahead(r(self.a_release1), a_td)
+        td2_a = ahead(r(self.touchdown2), a_rel1, MIN_RECIRCULATION_RAD)
+        b_at_start = b_now + b_speed * self.b_start
+        td2_b = ahead(r(self.touchdown2), b_at_start, MIN_RECIRCULATION_RAD)
+        thrust = r(self.release2) - r(self.touchdown2)
+        rel2_a, rel2_b = td2_a + thrust, td2_b + thrust
+        a_res = ahead(resume_a, rel2_a, MIN_RECIRCULATION_RAD)
+        b_res = ahead(resume_b, rel2_b, MIN_RECIRCULATION_RAD)
+        ka = [(0.0, a_td), (self.t_release1, a_rel1), (self.t_touchdown2, td2_a),
+              (self.t_release2, rel2_a), (self.t_resume, a_res)]
+        kb = [(0.0, b_now)]
+        if self.b_start > 0:
+            kb.append((self.b_start, b_at_start))
+        kb += [(self.t_touchdown2, td2_b), (self.t_release2, rel2_b), (self.t_resume, b_res)]
+        n = int(round(self.t_resume * rate)) + 1
+        t = np.arange(n) / rate
+        qa = np.interp(t, *zip(*ka))
+        qb = np.interp(t, *zip(*kb))
+        q = np.zeros((n, len(LEG_NAMES)))
+        for j, leg in enumerate(LEG_NAMES):
+            q[:, j] = qa if leg in TRIPOD_A else qb
+        return LeapSequence(q, rate, LEG_NAMES, self.t_resume,
+                            note="knots " + json.dumps(asdict(self)))

@@ -1,0 +1,145 @@
+"""Obstacle scenes for the leap: the paper's hurdle and ditch, around the robot's scene.
+
+Both build on :func:`hexleap.robot.builder.scene_xml` (same robot include, floor, light,
+cameras) and add named geoms, so that "the robot touched the obstacle" is a contact with a
+named geom, measurable every step:
+
+* ``hurdle``: a rigid box across the runway, :data:`HURDLE_HEIGHT_M` high (the paper's
+  0.095 m obstacle, higher than the robot's ground clearance) and :data:`HURDLE_DEPTH_M` deep,
+  with the floor's contact and friction. Geom ``hurdle``.
+* ``ditch``: the runway becomes two boxes (``runway_near``, ``runway_far``, top at z = 0)
+  with a :data:`DITCH_WIDTH_M` gap; its walls (``ditch_wall_near``, ``ditch_wall_far``, the
+  gap's vertical faces, flush with the runway top) and its floor (the scene's ``floor`` plane,
+  :data:`DITCH_DEPTH_M` down) are what the robot must not touch.
+
+The obstacle's near face stands at ``obstacle_x`` in world x (the robot starts at x = 0 with
+its front at ``length / 2``); the checked-in files use :data:`DEFAULT_OBSTACLE_X_M`, and a
+trial moves the obstacle (:func:`place_obstacle`) to its configured start distance without
+recompiling. The obstacle is never smaller, softer or non-colliding than stated here.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from hexleap.errors import HexleapError
+from hexleap.params import RobotParams
+from hexleap.robot import constants as C
+from hexleap.robot.builder import robot_xml, scene_xml
+from hexleap.robot.config import ModelConfig
+
+SCENES = ("flat", "hurdle", "ditch")
+HURDLE_HEIGHT_M = 0.095
+"""The paper's hurdle height [m] (Sec. V)."""
+HURDLE_DEPTH_M = 0.02
+"""Hurdle depth along the runway [m] (ours: a board; the paper does not give it)."""
+HURDLE_WIDTH_M = 1.0
+"""Hurdle width across the runway [m] (wider than the robot's lateral drift)."""
+DITCH_WIDTH_M = 0.4
+"""The paper's ditch width [m] (Sec. V)."""
+DITCH_DEPTH_M = 0.3
+"""Ditch depth [m] (ours: deeper than a leg, so a leg in the ditch is a fall)."""
+DITCH_WALL_M = 0.01
+"""Thickness of the named wall slabs at the gap's faces [m]."""
+RUNWAY_WIDTH_M = 1.5
+RUNWAY_NEAR_START_M = -1.0
+"""Where the near runway begins [m] (behind the robot's start)."""
+RUNWAY_FAR_LENGTH_M = 6.0
+DEFAULT_OBSTACLE_X_M = 3.0
+"""Near face of the obstacle in the checked-in scene files [m]."""
+
+HURDLE = "hurdle"
+RUNWAY_NEAR, RUNWAY_FAR = "runway_near", "runway_far"
+DITCH_WALL_NEAR, DITCH_WALL_FAR = "ditch_wall_near", "ditch_wall_far"
+OBSTACLE_GEOMS = {"flat": (), "hurdle": (HURDLE,),
+                  "ditch": (DITCH_WALL_NEAR, DITCH_WALL_FAR, C.FLOOR)}
+"""Geoms the robot must not touch, per scene."""
+GROUND_GEOMS = {"flat": (C.FLOOR,), "hurdle": (C.FLOOR,), "ditch": (RUNWAY_NEAR, RUNWAY_FAR)}
+"""Geoms the robot runs on, per scene."""
+
+
+def _geom(name: str, centre, half, p: RobotParams, config: ModelConfig, rgba: str) -> str:
+    solimp = " ".join(f"{x:.6g}" for x in (*config.contact_solimp, 0.5, 2.0))
+    return (f'    <geom name="{name}" type="box" pos="{centre[0]:.6g} {centre[1]:.6g} '
+            f'{centre[2]:.6g}" size="{half[0]:.6g} {half[1]:.6g} {half[2]:.6g}" rgba="{rgba}" '
+            f'friction="{p.ground.friction:.6g} 0.005 0.0001" '
+            f'solref="{config.contact_timeconst:.6g} 1" solimp="{solimp}"/>\n')
+
+
+def _obstacle_geoms(kind: str, p: RobotParams, config: ModelConfig, x: float) -> str:
+    if kind == "flat":
+        return ""
+    if kind == "hurdle":
+        return _geom(HURDLE, (x + HURDLE_DEPTH_M / 2, 0.0, HURDLE_HEIGHT_M / 2),
+                     (HURDLE_DEPTH_M / 2, HURDLE_WIDTH_M / 2, HURDLE_HEIGHT_M / 2), p, config,
+                     "0.8 0.2 0.1 1")
+    if kind == "ditch":
+        d, w, wall = DITCH_DEPTH_M, RUNWAY_WIDTH_M / 2, DITCH_WALL_M
+        near_len = x - wall - RUNWAY_NEAR_START_M
+        far0 = x + DITCH_WIDTH_M + wall
+        return "".join([
+            _geom(RUNWAY_NEAR, (RUNWAY_NEAR_START_M + near_len / 2, 0, -d / 2),
+                  (near_len / 2, w, d / 2), p, config, "0.35 0.35 0.4 1"),
+            _geom(DITCH_WALL_NEAR, (x - wall / 2, 0, -d / 2), (wall / 2, w, d / 2), p, config,
+                  "0.8 0.2 0.1 1"),
+            _geom(DITCH_WALL_FAR, (x + DITCH_WIDTH_M + wall / 2, 0, -d / 2),
+                  (wall / 2, w, d / 2), p, config, "0.8 0.2 0.1 1"),
+            _geom(RUNWAY_FAR, (far0 + RUNWAY_FAR_LENGTH_M / 2, 0, -d / 2),
+                  (RUNWAY_FAR_LENGTH_M / 2, w, d / 2), p, config, "0.35 0.35 0.4 1"),
+        ])
+    raise HexleapError(f"scene {kind!r}; known: {', '.join(SCENES)}")
+
+
+def obstacle_scene_xml(kind: str, p: RobotParams, config: ModelConfig | None = None,
+                       obstacle_x: float = DEFAULT_OBSTACLE_X_M) -> str:
+    """The scene file with the obstacle: ``scene.xml`` plus named obstacle geoms."""
+    config = config or ModelConfig()
+    base = scene_xml(p, config)
+    if kind == "flat":
+        return base
+    extra = _obstacle_geoms(kind, p, config, obstacle_x)
+    if kind == "ditch":  # the plane is the ditch's floor
+        base = base.replace('size="0 0 0.05" type="plane"',
+                            f'size="0 0 0.05" type="plane" pos="0 0 {-DITCH_DEPTH_M:.6g}"')
+    base = base.replace(f'<mujoco model="{C.MODEL_NAME} scene">',
+                        f'<mujoco model="{C.MODEL_NAME} {kind} scene">')
+    marker = "  </worldbody>"
+    return base.replace(marker, extra + marker, 1)
+
+
+def compile_obstacle_scene(kind: str, p: RobotParams, config: ModelConfig | None = None,
+                           obstacle_x: float = DEFAULT_OBSTACLE_X_M) -> mujoco.MjModel:
+    config = config or ModelConfig()
+    return mujoco.MjModel.from_xml_string(obstacle_scene_xml(kind, p, config, obstacle_x),
+                                          {C.ROBOT_XML: robot_xml(p, config).encode()})
+
+
+def place_obstacle(m: mujoco.MjModel, kind: str, obstacle_x: float) -> None:
+    """Move the obstacle's near face to ``obstacle_x`` [m] in a compiled scene (no recompile)."""
+    if kind == "flat":
+        return
+    if kind == "hurdle":
+        m.geom_pos[m.geom(HURDLE).id, 0] = obstacle_x + HURDLE_DEPTH_M / 2
+        return
+    wall = DITCH_WALL_M
+    near = m.geom(RUNWAY_NEAR).id
+    near_len = obstacle_x - wall - RUNWAY_NEAR_START_M
+    m.geom_pos[near, 0] = RUNWAY_NEAR_START_M + near_len / 2
+    m.geom_size[near, 0] = near_len / 2
+    m.geom_pos[m.geom(DITCH_WALL_NEAR).id, 0] = obstacle_x - wall / 2
+    m.geom_pos[m.geom(DITCH_WALL_FAR).id, 0] = obstacle_x + DITCH_WIDTH_M + wall / 2
+    m.geom_pos[m.geom(RUNWAY_FAR).id, 0] = (obstacle_x + DITCH_WIDTH_M + wall
+                                            + RUNWAY_FAR_LENGTH_M / 2)
+    # broad phase: keep the bounding radius in step with the new size
+    m.geom_rbound[near] = float(np.linalg.norm(m.geom_size[near]))
+
+
+def apply_current_limit(m: mujoco.MjModel, p: RobotParams) -> float:
+    """Clip every hip motor's torque at the driver's current limit (``[motor]
+    current_limit``): MuJoCo's actuator force limit is the dcmotor's k_t E_g I_max in actuator
+    space (the gear multiplies it onto the joint). Returns the output-shaft limit [N m]."""
+    lim = p.motor.current_limit * p.motor.torque_constant * p.motor.gear_efficiency
+    m.actuator_forcelimited[:] = 1
+    m.actuator_forcerange[:] = (-lim, lim)
+    return lim * p.motor.gear_ratio

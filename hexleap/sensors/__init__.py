@@ -1,0 +1,1 @@
+"""Sensor models of the robot (pure numpy: the simulator passes raw MuJoCo readings in)."""

@@ -1,0 +1,363 @@
+"""The autonomous leap trial: run toward the obstacle, regulate, leap, land, run on.
+
+An experiment TOML with a ``[leap]`` table (``experiments/hurdle.toml``, ``ditch.toml``) runs
+this instead of plain running. The robot starts at rest with its front ``start_distance`` m
+before the obstacle's near face; :class:`~hexleap.control.leap_controller.LeapController`
+does the rest from the rangefinder (hurdle) or by time (ditch). Every control tick records the
+body state and which robot geoms touch the ground or the obstacle; :func:`analyse` turns that
+into the trial record (:class:`LeapTrialResult`, the ``--json`` of ``hexleap sim run``):
+
+* ``cleared``: no robot geom touched the obstacle (hurdle; ditch walls or floor) during the
+  whole trial, the second step's flight passed it (every ground contact before that flight's
+  lift-off lies before the obstacle's near face, every one at the landing beyond its far face:
+  no leg on the ground in between, the paper's leap, not a step over), and the robot landed
+  upright (body up within 30 deg of vertical at landing and never beyond 60 deg after).
+* ``second_flight_s``, ``first_step_distance``, ``second_step_distance`` (COM travel,
+  touch-down to touch-down, m), ``landing_pitch_deg`` (paper sign: + = head down),
+  ``resumed_running`` (ran on >= 1 s after landing, upright, at >= half the nominal speed),
+  ``d_j`` (front of the robot to the obstacle at the leap's trigger), ``transitions``,
+  ``robot_takeoff`` (first and second step) and ``model_takeoff`` (the design's prediction).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import asdict, dataclass, field, fields
+from pathlib import Path
+from typing import Any, Mapping
+
+import mujoco
+import numpy as np
+
+from hexleap.control.leap_controller import (FIRST_STEP, LeapController, RegulationSettings,
+                                             sequence_from_knots)
+from hexleap.errors import HexleapError
+from hexleap.files import read_toml
+from hexleap.planning.leap_sequence import LeapSequence, SequenceKnots
+from hexleap.planning.stride_regulator import StrideMap
+from hexleap.robot.config import _from_table
+from hexleap.robot.scenes import (DITCH_WIDTH_M, GROUND_GEOMS, HURDLE_DEPTH_M, OBSTACLE_GEOMS,
+                                  apply_current_limit, compile_obstacle_scene, place_obstacle)
+from hexleap.sensors.rangefinder import ObstacleRanger, RangerMount, SharpGP2Y0A710
+from hexleap.sim.config import ExperimentConfig, config_from_dict
+from hexleap.sim.simulation import RobotSim, SimulationDiverged
+
+UPRIGHT_LANDING = math.cos(math.radians(30.0))
+"""Landed upright: body up within 30 deg of world up at the landing tick."""
+UPRIGHT_AFTER = math.cos(math.radians(60.0))
+"""... and never beyond 60 deg afterwards (a roll-over is a fall)."""
+RESUME_TIME_S = 1.0
+"""Resumed running: at least this long running on after the landing [s]."""
+RESUME_SPEED_FRACTION = 0.5
+"""... at no less than this fraction of the nominal running speed."""
+MIN_FLIGHT_S = 0.004
+"""An airborne interval shorter than this (two ticks) is contact chatter, not a flight."""
+
+
+@dataclass(frozen=True)
+class LeapSettings:
+    """The ``[leap]`` table of an experiment TOML."""
+
+    scene: str = "hurdle"
+    """``hurdle`` or ``ditch`` (:mod:`hexleap.robot.scenes`)."""
+    start_distance: float = 3.0
+    """Front of the robot to the obstacle's near face at the start [m]."""
+    sequence: str = ""
+    """The leap sequence file (.json/.toml), relative to the config; empty: the knots below."""
+    knots: tuple = ()
+    """SequenceKnots as a list (used when ``sequence`` is empty)."""
+    d_j: float = 0.32
+    """Front of the robot to the obstacle at the leap's trigger [m] (the regulation target)."""
+    trigger: str = "range"
+    """``range`` (rangefinder + stride regulation) or ``time``."""
+    trigger_time: float = 2.0
+    """With ``trigger = "time"``: the leap starts at tripod A's first touch-down after this [s]."""
+    p_inc: float = 0.12
+    p_dec: float = 0.28
+    stride_map: tuple = (0.00187061, 0.0448957, 0.11, 0.17)
+    """The robot's stride map: slope [m/deg], offset [m], valid stride range [m]."""
+    running_height: float = 0.116
+    """The robot's running chassis height [m] (the ranger's geometry)."""
+    current_limit: bool = True
+    """Clip the motor torque at ``[motor] current_limit`` (the driver's peak current)."""
+
+    def __post_init__(self) -> None:
+        if self.scene not in ("hurdle", "ditch"):
+            raise HexleapError(f"[leap] scene = {self.scene!r}; known: hurdle, ditch")
+        if self.trigger not in ("range", "time"):
+            raise HexleapError(f"[leap] trigger = {self.trigger!r}; known: range, time")
+        if self.scene == "ditch" and self.trigger == "range":
+            raise HexleapError("[leap] the IR sensor cannot see a ditch: use trigger = \"time\"")
+        if not (0.5 <= self.start_distance <= 20.0):
+            raise HexleapError(f"[leap] start_distance = {self.start_distance!r} m must be in "
+                               "0.5-20 m")
+        if not (0.0 < self.d_j < 2.0):
+            raise HexleapError(f"[leap] d_j = {self.d_j!r} m must be in (0, 2) m")
+        if len(self.stride_map) != 4:
+            raise HexleapError("[leap] stride_map must be [slope, offset, stride_min, stride_max]")
+
+
+@dataclass
+class LeapTrialResult:
+    cleared: bool = False
+    failed: bool = False
+    error: str = ""
+    scene: str = ""
+    start_distance: float = 0.0
+    d_j: float | None = None
+    second_flight_s: float | None = None
+    first_flight_s: float | None = None
+    first_step_distance: float | None = None
+    second_step_distance: float | None = None
+    landing_pitch_deg: float | None = None
+    resumed_running: bool = False
+    touched_obstacle: list = field(default_factory=list)
+    passed_in_flight: bool = False
+    landed_upright: bool = False
+    obstacle_clearance: float | None = None
+    d_m: float | None = None
+    transitions: list = field(default_factory=list)
+    robot_takeoff: dict = field(default_factory=dict)
+    model_takeoff: dict = field(default_factory=dict)
+    duration: float = 0.0
+    wall_time_s: float = 0.0
+    warnings: list = field(default_factory=list)
+
+    def to_dict(self) -> dict:
+        return _plain(asdict(self))
+
+
+def _plain(x):
+    if isinstance(x, dict):
+        return {k: _plain(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_plain(v) for v in x]
+    if isinstance(x, (np.floating, float)):
+        return None if not math.isfinite(float(x)) else round(float(x), 5)
+    if isinstance(x, np.integer):
+        return int(x)
+    if isinstance(x, np.bool_):
+        return bool(x)
+    return x
+
+
+def load_leap_config(path: str | Path) -> tuple[ExperimentConfig, LeapSettings, Path]:
+    """An experiment TOML with a ``[leap]`` table: (robot config, leap settings, its folder)."""
+    path = Path(path)
+    data = dict(read_toml(path, "config file"))
+    try:
+        table = data.pop("leap")
+        leap = _from_table(LeapSettings, table, "leap")
+        leap = _fix_tuples(leap, table)
+        return config_from_dict(data, path.parent), leap, path.parent
+    except HexleapError as exc:
+        raise HexleapError(f"{path}: {exc}") from None
+
+
+def _fix_tuples(leap: LeapSettings, table: Mapping[str, Any]) -> LeapSettings:
+    from dataclasses import replace
+    for key in ("knots", "stride_map"):
+        if key in table:
+            v = table[key]
+            if not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v):
+                raise HexleapError(f"[leap] {key} must be a list of numbers")
+            leap = replace(leap, **{key: tuple(float(x) for x in v)})
+    return leap
+
+
+def has_leap_table(path: str | Path) -> bool:
+    return "leap" in read_toml(path, "config file")
+
+
+def leap_sequence(config: ExperimentConfig, leap: LeapSettings, base: Path) -> LeapSequence:
+    if leap.sequence:
+        return LeapSequence.load(base / leap.sequence)
+    if not leap.knots:
+        raise HexleapError("[leap] needs a sequence file or knots")
+    return sequence_from_knots(SequenceKnots.from_vector(leap.knots), config.gait)
+
+
+@dataclass
+class _Record:
+    t: list = field(default_factory=list)
+    x: list = field(default_factory=list)
+    z: list = field(default_factory=list)
+    vx: list = field(default_factory=list)
+    vz: list = field(default_factory=list)
+    pitch: list = field(default_factory=list)
+    rate: list = field(default_factory=list)
+    up: list = field(default_factory=list)
+    front: list = field(default_factory=list)
+    ground_lo: list = field(default_factory=list)   # smallest x of a ground contact, nan: none
+    ground_hi: list = field(default_factory=list)
+
+
+def run_leap_trial(config: ExperimentConfig, leap: LeapSettings, base: Path = Path("."),
+                   duration: float | None = None, sequence: LeapSequence | None = None,
+                   model: mujoco.MjModel | None = None) -> LeapTrialResult:
+    """One trial; a divergence gives a failed record with what was measured so far."""
+    wall0 = time.perf_counter()
+    p = config.params
+    obstacle_x = p.body.length / 2 + leap.start_distance
+    if model is None:
+        model = compile_obstacle_scene(leap.scene, p, config.model, obstacle_x)
+        if leap.current_limit:
+            apply_current_limit(model, p)
+    place_obstacle(model, leap.scene, obstacle_x)
+    sim = RobotSim(config, model)
+    seq = sequence if sequence is not None else leap_sequence(config, leap, base)
+    g = config.gait
+    reg = None
+    if leap.trigger == "range":
+        slope, offset, lo, hi = leap.stride_map
+        reg = RegulationSettings(leap.d_j, StrideMap(slope, offset, (lo, hi)),
+                                 g.slow_angle_deg, g.period / 2, leap.p_inc, leap.p_dec)
+    ctl = LeapController(g, seq, p.motor.voltage, reg,
+                         leap.trigger_time if leap.trigger == "time" else None)
+    sensor = SharpGP2Y0A710(seed=config.run.seed)
+    mount = RangerMount()
+    sensor_h = mount.height(leap.running_height, p.body.thickness)
+    ranger = ObstacleRanger(mount, sensor_h)
+    m, d, ix = sim.model, sim.data, sim.index
+    ground = np.array([m.geom(n).id for n in GROUND_GEOMS[leap.scene]])
+    obstacle = np.array([m.geom(n).id for n in OBSTACLE_GEOMS[leap.scene]])
+    obstacle_names = OBSTACLE_GEOMS[leap.scene]
+    duration = config.run.duration if duration is None else duration
+    n = int(round(duration / sim.control_dt))
+    rec = _Record()
+    touched: set[str] = set()
+    front_off = p.body.length / 2
+    result = LeapTrialResult(scene=leap.scene, start_distance=leap.start_distance)
+    root, dof = ix.root_qpos, ix.root_dof
+    try:
+        for _ in range(n):
+            t = d.time
+            raw = sim.rangefinder()
+            reading = sensor.update(t, raw)
+            front = ranger.front_distance(reading, sim.pitch()) if sensor.fresh else None
+            d.ctrl[:] = ctl.step(t, d.qpos[ix.hip_qpos], d.qvel[ix.hip_dof], front,
+                                 sensor.fresh)
+            mujoco.mj_step(m, d, sim.substeps)
+            if sim._warn.any():
+                sim.check_warnings()
+            nc = d.ncon
+            lo = hi = math.nan
+            if nc:
+                gg = d.contact.geom[:nc]
+                on_ground = np.isin(gg, ground).any(axis=1)
+                if on_ground.any():
+                    xs = d.contact.pos[:nc, 0][on_ground]
+                    lo, hi = float(xs.min()), float(xs.max())
+                hit = np.isin(gg, obstacle)
+                if hit.any():
+                    for gid in gg[hit]:
+                        if gid in obstacle:
+                            touched.add(obstacle_names[list(obstacle).index(gid)])
+            qv = d.qpos
+            rec.t.append(d.time)
+            rec.x.append(qv[root])
+            rec.z.append(qv[root + 2])
+            rec.vx.append(d.qvel[dof])
+            rec.vz.append(d.qvel[dof + 2])
+            rec.pitch.append(sim.pitch())
+            rec.rate.append(d.qvel[dof + 4])
+            rec.up.append(sim.upright())
+            rec.front.append(qv[root] + front_off)
+            rec.ground_lo.append(lo)
+            rec.ground_hi.append(hi)
+    except SimulationDiverged as exc:
+        result.failed, result.error, result.warnings = True, str(exc), exc.warnings
+    result.touched_obstacle = sorted(touched)
+    result.transitions = ctl.transitions
+    result.d_m = ctl.d_m
+    result.duration = rec.t[-1] if rec.t else 0.0
+    far = obstacle_x + (HURDLE_DEPTH_M if leap.scene == "hurdle" else DITCH_WIDTH_M)
+    analyse(result, rec, ctl, seq, obstacle_x, far, reg.speed if reg else
+            _nominal_speed(leap, g))
+    result.wall_time_s = time.perf_counter() - wall0
+    return result
+
+
+def _nominal_speed(leap: LeapSettings, g) -> float:
+    slope, offset, _, _ = leap.stride_map
+    return (slope * g.slow_angle_deg + offset) / (g.period / 2)
+
+
+def _intervals(mask: np.ndarray) -> list[tuple[int, int]]:
+    """[start, end) index pairs of the runs of True."""
+    m = np.concatenate([[False], mask, [False]]).astype(int)
+    dm = np.diff(m)
+    return list(zip(np.flatnonzero(dm == 1), np.flatnonzero(dm == -1)))
+
+
+def analyse(res: LeapTrialResult, rec: _Record, ctl: LeapController, seq: LeapSequence,
+            near: float, far: float, nominal_speed: float) -> None:
+    if len(rec.t) < 3:
+        return
+    t = np.array(rec.t)
+    x, z = np.array(rec.x), np.array(rec.z)
+    pitch = np.array(rec.pitch)
+    up = np.array(rec.up)
+    lo, hi = np.array(rec.ground_lo), np.array(rec.ground_hi)
+    contact = np.isfinite(lo)
+    trig = [tr for tr in ctl.transitions if tr["state"] == FIRST_STEP]
+    if not trig:
+        res.error = res.error or "the leap never started"
+        return
+    t0 = trig[0]["t"]
+    i0 = int(np.searchsorted(t, t0))
+    res.d_j = near - rec.front[max(i0 - 1, 0)]
+    knots = _knot_times(seq)
+    t_td2, t_res = t0 + knots["t_touchdown2"], t0 + seq.resume_time
+    flights = [(a, b) for a, b in _intervals(~contact)
+               if t[b - 1] - t[a] >= MIN_FLIGHT_S - 1e-9 if b < len(t)]
+    second = [(a, b) for a, b in flights if t_td2 - 0.04 <= t[a] <= t_res + 0.1]
+    if not second:
+        res.error = res.error or "no second-step flight"
+        return
+    a2, b2 = max(second, key=lambda ab: t[ab[1]] - t[ab[0]])
+    res.second_flight_s = float(t[b2] - t[a2])
+    first = [(a, b) for a, b in flights if t0 <= t[a] and b <= a2 and (a, b) != (a2, b2)]
+    # second touch-down: start of the contact run that ends at the second lift-off
+    runs = [(a, b) for a, b in _intervals(contact) if b == a2]
+    td2 = runs[0][0] if runs else a2
+    if first:
+        a1, b1 = max(first, key=lambda ab: t[ab[1]] - t[ab[0]])
+        res.first_flight_s = float(t[b1] - t[a1])
+        td1_runs = [(a, b) for a, b in _intervals(contact) if b == a1]
+        td1 = td1_runs[0][0] if td1_runs else i0
+        lo1 = a1
+    else:
+        td1, lo1 = i0, td2
+    res.first_step_distance = float(x[td2] - x[td1])
+    res.second_step_distance = float(x[b2] - x[td2])
+    res.landing_pitch_deg = math.degrees(pitch[b2])
+    res.robot_takeoff = {
+        "first": _state(rec, lo1 - 1), "second": _state(rec, a2 - 1)}
+    before = hi[:a2][np.isfinite(hi[:a2])]
+    after = lo[b2:b2 + 25][np.isfinite(lo[b2:b2 + 25])]
+    res.passed_in_flight = bool(len(before) and before.max() < near and len(after)
+                                and after.min() > far)
+    res.landed_upright = bool(up[b2] >= UPRIGHT_LANDING and up[b2:].min() >= UPRIGHT_AFTER)
+    res.cleared = bool(not res.touched_obstacle and res.passed_in_flight and res.landed_upright
+                       and not res.failed)
+    tail = t >= t[b2] + RESUME_TIME_S - 1e-9
+    if tail.any() and not res.failed:
+        w = t >= t[-1] - RESUME_TIME_S
+        speed = (x[w][-1] - x[w][0]) / (t[w][-1] - t[w][0])
+        res.resumed_running = bool(up[b2:].min() >= UPRIGHT_AFTER
+                                   and speed >= RESUME_SPEED_FRACTION * nominal_speed)
+
+
+def _state(rec: _Record, i: int) -> dict:
+    return {"t": rec.t[i], "x": rec.x[i], "z": rec.z[i], "vx": rec.vx[i], "vz": rec.vz[i],
+            "pitch_deg": math.degrees(rec.pitch[i]),
+            "pitch_rate_deg_s": math.degrees(rec.rate[i])}
+
+
+def _knot_times(seq: LeapSequence) -> dict:
+    import json
+    if seq.note.startswith("knots "):
+        return json.loads(seq.note[len("knots "):])
+    return {"t_touchdown2": 0.0}

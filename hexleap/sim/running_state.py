@@ -1,0 +1,82 @@
+"""The robot's running state at tripod touch-down: the three-leg model's initial condition.
+
+The model's first step starts from the running touch-down state (``[running]`` of the
+parameter set). For robot and model to share one running state, that state is measured on
+the robot: every touch-down after a flight phase (no robot geom on the floor, then a contact)
+in steady running, the COM height, forward and vertical speed, body pitch and pitch rate,
+averaged (with their spread) over the strides after ``measure_after``. Written as data
+(``experiments/robot_running_state.toml``) for the planner (``hexleap plan leap
+--running-state``) and for the lead to feed into the model's ``[running]`` section.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from hexleap.robot.scenes import apply_current_limit
+from hexleap.sim.config import ExperimentConfig
+from hexleap.sim.simulation import RobotSim
+
+
+@dataclass(frozen=True)
+class RunningState:
+    forward_speed: float
+    vertical_speed: float
+    touchdown_height: float
+    """COM height at touch-down [m]."""
+    pitch_deg: float
+    pitch_rate_deg_s: float
+    touchdowns: int
+    std: dict
+
+    def to_toml(self, source: str) -> str:
+        s = self.std
+        return (
+            "# The MuJoCo robot's running state at tripod touch-down (after a flight phase),\n"
+            f"# measured by hexleap.sim.running_state from {source}.\n"
+            f"# Mean over {self.touchdowns} touch-downs; std in the [std] table.\n"
+            "[running]\n"
+            f"forward_speed = {self.forward_speed:.4f}      # m/s\n"
+            f"vertical_speed = {self.vertical_speed:.4f}    # m/s\n"
+            f"touchdown_height = {self.touchdown_height:.4f}  # m, COM\n"
+            f"pitch_deg = {self.pitch_deg:.3f}            # paper sign: + = head down\n"
+            f"pitch_rate_deg_s = {self.pitch_rate_deg_s:.2f}\n\n[std]\n"
+            + "".join(f"{k} = {v:.4g}\n" for k, v in s.items()))
+
+
+def measure_running_state(config: ExperimentConfig, duration: float = 6.0,
+                          measure_after: float = 2.0, current_limit: bool = True) -> RunningState:
+    sim = RobotSim(config)
+    if current_limit:
+        apply_current_limit(sim.model, config.params)
+    m, d = sim.model, sim.data
+    n = int(round(duration / sim.control_dt))
+    was_airborne = False
+    rows = []
+    for _ in range(n):
+        sim.step()
+        airborne = d.ncon == 0
+        if was_airborne and not airborne and d.time >= measure_after:
+            com = sim.com_position()
+            mujoco.mj_subtreeVel(m, d)  # the whole robot's COM velocity
+            v = d.subtree_linvel[sim.index.chassis]
+            rows.append((v[0], v[2], com[2], math.degrees(sim.pitch()),
+                         math.degrees(sim.pitch_rate())))
+        was_airborne = airborne
+    a = np.array(rows)
+    names = ("forward_speed", "vertical_speed", "touchdown_height", "pitch_deg",
+             "pitch_rate_deg_s")
+    mean = a.mean(axis=0)
+    std = dict(zip(names, a.std(axis=0)))
+    return RunningState(*[float(x) for x in mean], touchdowns=len(a), std=std)
+
+
+def write_running_state(state: RunningState, path: str | Path, source: str) -> Path:
+    path = Path(path)
+    path.write_text(state.to_toml(source))
+    return path

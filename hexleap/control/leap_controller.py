@@ -23,7 +23,7 @@ import numpy as np
 
 from hexleap.control.buehler_clock import BuehlerClock, GaitParams, PDVoltage
 from hexleap.errors import HexleapError
-from hexleap.planning.leap_sequence import LeapSequence, SequenceKnots
+from hexleap.planning.leap_sequence import LeapSequence, SequenceKnots, sequence_for_gait
 from hexleap.planning.stride_regulator import StrideMap, plan_stride, strides_needed
 
 TWO_PI = 2.0 * math.pi
@@ -44,17 +44,9 @@ def resumed_clock(gait: GaitParams, t_resume: float, lead: str) -> BuehlerClock:
 
 
 def sequence_from_knots(knots: SequenceKnots, gait: GaitParams, rate: float = 500.0) -> LeapSequence:
-    """The 500 Hz table for a leap led by tripod A from nominal running on ``gait``: A at its
-    touch-down angle, B where the clock has it then (its fast swing)."""
-    clock = BuehlerClock(gait)
-    t_td = clock.a.t0 + gait.period  # a steady-state A touch-down
-    clock.a.reference(t_td - 1e-9)
-    qa, _ = clock.a.reference(t_td)
-    qb, wb = clock.b.reference(t_td)
-    res = resumed_clock(gait, knots.t_resume, "A")
-    ra, _ = res.a.reference(knots.t_resume)
-    rb, _ = res.b.reference(knots.t_resume)
-    return knots.to_sequence(qa, qb, wb, ra, rb, rate)
+    """The 500 Hz table for a leap led by tripod A from nominal running on ``gait``."""
+    return sequence_for_gait(knots, gait.period, gait.slow_duration, gait.slow_angle_deg,
+                             gait.offset_deg, rate)
 
 
 @dataclass(frozen=True)
@@ -79,15 +71,21 @@ class RegulationSettings:
     def n_s(self) -> int:
         return strides_needed(self.p_inc, self.p_dec)
 
+    measure_strides: int = 2
+    """Strides over which the readings for d_m are taken (eq. 19 over a longer window): the
+    beam sees the hurdle only in part of each period (the running pitch swing), about once
+    per Buehler period, so one stride may hold no reading."""
+    slack_strides: int = 2
+    """Extra strides in the detection distance: a detection can come up to a period late."""
+
     @property
     def detection_distance(self) -> float:
-        """d_j + (n_s + 3) d_s: below this front distance, d_m determination starts.
-
-        The paper's d_j + (n_s + 2) d_s plus one stride of slack: the running body's pitch
-        swing lets the tilted beam see a 0.095 m hurdle only in part of each stride, so the
-        detection can come up to a stride late; a detection in time runs the surplus as an
-        ordinary lead stride (eq. 17's rem())."""
-        return self.d_j + (self.n_s + 3) * self.d_s
+        """d_j + (n_s + 2 + (measure_strides - 1) + slack_strides) d_s: below this front
+        distance, d_m determination starts. The paper's d_j + (n_s + 2) d_s plus the longer
+        measurement and the slack; a detection in time runs the surplus as ordinary lead
+        strides (eq. 17's rem())."""
+        extra = (self.measure_strides - 1) + self.slack_strides
+        return self.d_j + (self.n_s + 2 + extra) * self.d_s
 
     @property
     def speed(self) -> float:
@@ -103,6 +101,28 @@ CONFIRM_M = 0.10
 robot's own motion between them)."""
 CONFIRM_WINDOW_S = 0.4
 """... taken no more than this apart [s]."""
+
+
+MIN_READINGS = 3
+"""d_m needs at least this many accepted readings in its window ..."""
+MIN_SPAN_S = 0.06
+"""... spanning at least this long [s], so that their trend can be checked."""
+APPROACH_TOLERANCE = 0.5
+"""The readings' slope against time must be within this fraction of -speed. A true obstacle
+closes in at the running speed; a folded one (true distance below the part's minimum, read as
+d_min^2 / d) recedes as the robot nears it."""
+
+
+def approaching(readings: list[tuple[float, float]], speed: float) -> bool:
+    """Whether the readings can be an obstacle the robot runs toward (not a folded one)."""
+    if len(readings) < MIN_READINGS:
+        return False
+    e = np.array([r[0] for r in readings])
+    d = np.array([r[1] for r in readings])
+    if np.ptp(e) < MIN_SPAN_S:
+        return False
+    slope = np.polyfit(e, d, 1)[0]
+    return abs(slope + speed) <= APPROACH_TOLERANCE * speed
 
 
 def eq19_estimate(readings: list[tuple[float, float]], speed: float, period: float) -> float:
@@ -188,12 +208,19 @@ class LeapController:
                     self._stride_t0 = None
         elif st == MEASURE:
             if td is not None and self._stride_t0 is None:
-                self._stride_t0, self._readings = t, []
+                self._stride_t0, self._readings, self._measured = t, [], 0
             elif td is not None:
-                if not self._readings:  # nothing valid in this stance: measure the next one
-                    self._stride_t0 = t
+                self._measured += 1
+                if self._measured < reg.measure_strides:
                     return
-                d_m = eq19_estimate(self._readings, reg.speed, reg.stride_period)
+                if not approaching(self._readings, reg.speed):
+                    # too few readings, or they do not close in at the running speed (a
+                    # folded reading grows as the robot nears): measure again
+                    self.log(MEASURE, t, rejected=len(self._readings))
+                    self._stride_t0, self._measured, self._readings = t, 0, []
+                    return
+                window = reg.measure_strides * reg.stride_period
+                d_m = eq19_estimate(self._readings, reg.speed, window)
                 self.d_m = d_m
                 self._plan(t, td, d_m)
             elif self._stride_t0 is not None and front is not None and fresh:

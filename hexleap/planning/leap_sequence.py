@@ -207,3 +207,29 @@ class SequenceKnots:
             q[:, j] = qa if leg in TRIPOD_A else qb
         return LeapSequence(q, rate, LEG_NAMES, self.t_resume,
                             note="knots " + json.dumps(asdict(self)))
+
+
+def nominal_tripod_angles(period: float, slow_duration: float, slow_angle_deg: float,
+                          offset_deg: float) -> tuple[float, float, float]:
+    """At a tripod's touch-down in steady Buehler-clock running: (that tripod's angle, the
+    other tripod's angle, its speed) [rad, rad/s]. The other tripod touched down half a period
+    earlier at the same angle (mod 2 pi): it is still in its slow swing when the slow swing is
+    longer than half a period (the stances overlap), else in its fast swing. The same
+    arithmetic as :class:`hexleap.control.buehler_clock.BuehlerClock` (tested against it)."""
+    phi = math.radians(slow_angle_deg)
+    a0 = math.radians(offset_deg) - phi / 2
+    since = period / 2  # since the other tripod's touch-down
+    if since < slow_duration:
+        w = phi / slow_duration
+        return a0, a0 - TWO_PI + w * since, w
+    w = (TWO_PI - phi) / (period - slow_duration)
+    return a0, a0 + phi - TWO_PI + w * (since - slow_duration), w
+
+
+def sequence_for_gait(knots: SequenceKnots, period: float, slow_duration: float,
+                      slow_angle_deg: float, offset_deg: float, rate: float = 500.0) -> LeapSequence:
+    """The 500 Hz table of ``knots`` for a leap led by tripod A from steady running on this
+    gait; the running clock resumes with A touching down at ``t_resume``."""
+    a_td, b_now, b_speed = nominal_tripod_angles(period, slow_duration, slow_angle_deg,
+                                                 offset_deg)
+    return knots.to_sequence(a_td, b_now, b_speed, a_td, b_now, rate)

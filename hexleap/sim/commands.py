@@ -144,6 +144,30 @@ def _stride_map(args: argparse.Namespace) -> int:
     return 0
 
 
+def _running_state(args: argparse.Namespace) -> int:
+    """The leap robot's running touch-down state and stride map (current limit applied)."""
+    from hexleap.sim.leap_trial import load_leap_config
+    from hexleap.sim.running_state import (measure_leap_stride_map, measure_running_state,
+                                           write_running_state)
+
+    config, _, _ = load_leap_config(args.config)
+    state = measure_running_state(config, args.duration)
+    print(state.to_toml(args.config))
+    if args.write:
+        path = Path(args.config).parent / "robot_running_state.toml"
+        write_running_state(state, path, f"{args.config} (its params and [gait]), flat floor, "
+                            f"{args.duration} s after 2 s: `hexleap sim running-state "
+                            f"{args.config} --write`")
+        print(f"wrote {path}")
+    if args.stride_map:
+        sm = measure_leap_stride_map(config)
+        for a, s in zip(sm.angles_deg, sm.strides):
+            print(f"slow swing {a:5.1f} deg: stride {s:.4f} m")
+        print(f"fit: d_s = {sm.slope_m_per_deg:.6g} phi_s + {sm.offset_m:.6g} m "
+              f"(R^2 {sm.r_squared:.4f})")
+    return 0
+
+
 def register(parser: argparse.ArgumentParser) -> None:
     """Add the ``sim`` area's sub-commands to ``parser`` (called by :mod:`hexleap.cli`)."""
     sub = parser.add_subparsers(dest="sim_cmd", required=True)
@@ -160,6 +184,16 @@ def register(parser: argparse.ArgumentParser) -> None:
     p.add_argument("--duration", type=float, metavar="S", help="override [run] duration [s]")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=_run)
+
+    p = sub.add_parser("running-state", help="the leap robot's running touch-down state",
+                       description="Measure the robot's running state at tripod touch-down "
+                       "(the model's initial condition) and, with --stride-map, its stride map.")
+    p.add_argument("config", metavar="CONFIG.toml", help="a leap experiment (its params, gait)")
+    p.add_argument("--duration", type=float, default=8.0, help="seconds of running")
+    p.add_argument("--write", action="store_true",
+                   help="write robot_running_state.toml beside the config")
+    p.add_argument("--stride-map", action="store_true", help="also measure the stride map")
+    p.set_defaults(func=_running_state)
 
     p = sub.add_parser("bench", help="closed-loop rate vs a bare mj_step loop",
                        description="Benchmark the 500 Hz closed loop against bare mj_step.")

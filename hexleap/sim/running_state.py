@@ -80,3 +80,38 @@ def write_running_state(state: RunningState, path: str | Path, source: str) -> P
     path = Path(path)
     path.write_text(state.to_toml(source))
     return path
+
+
+STRIDE_MAP_ANGLES_DEG = (45.0, 50.0, 55.0, 60.0, 65.0, 70.0)
+"""Slow-swing angles of the leap gait's stride map [deg] (the eq. 20 range around 60)."""
+
+
+@dataclass(frozen=True)
+class LeapStrideMap:
+    """Stride length vs slow-swing angle of the leap's robot (current limit applied)."""
+
+    angles_deg: tuple
+    strides: tuple
+    slope_m_per_deg: float
+    offset_m: float
+    r_squared: float
+
+
+def measure_leap_stride_map(config: ExperimentConfig, angles_deg=STRIDE_MAP_ANGLES_DEG,
+                            duration: float = 7.0, measure_after: float = 2.0,
+                            current_limit: bool = True) -> LeapStrideMap:
+    """Plain running at each angle; stride = speed x half period (as ``sim stride-map``)."""
+    strides = []
+    for a in angles_deg:
+        c = config.with_changes(gait={"slow_angle_deg": float(a)})
+        sim = RobotSim(c)
+        if current_limit:
+            apply_current_limit(sim.model, c.params)
+        tr = sim.run(duration)
+        s = tr.time > measure_after
+        x, t = tr.root_qpos[s, 0], tr.time[s]
+        strides.append(float((x[-1] - x[0]) / (t[-1] - t[0]) * c.gait.period / 2))
+    a, d = np.array(angles_deg, float), np.array(strides)
+    k, b = np.polyfit(a, d, 1)
+    r2 = 1.0 - float(np.var(d - (k * a + b)) / np.var(d))
+    return LeapStrideMap(tuple(angles_deg), tuple(strides), float(k), float(b), r2)

@@ -1,0 +1,109 @@
+"""The leap state machine on a scripted sensor stream (no physics): a kinematic robot that
+moves each stride exactly as the stride map says, with the rangefinder's sparse, noisy
+readings. Regulation must bring the front of the robot to d_j at the trigger from any start,
+act only on readings of an obstacle it is closing in on (never on folded ones), and log every
+transition in order."""
+
+import math
+
+import numpy as np
+import pytest
+
+from hexleap.control import leap_controller as lc
+from hexleap.control.buehler_clock import GaitParams
+from hexleap.planning.leap_sequence import SequenceKnots, sequence_for_gait
+from hexleap.planning.stride_regulator import StrideMap
+from hexleap.sensors.rangefinder import SharpGP2Y0A710
+
+G = GaitParams(period=0.35, slow_duration=0.19, slow_angle_deg=60.0, offset_deg=-10.0)
+MAP = StrideMap(0.0026, -0.0065, (0.11, 0.17))
+D_J = 0.30
+DT = 0.002
+TOLERANCE_M = 0.02
+"""Regulation target: the front at the trigger within 2 cm of d_j (sensor noise and eq. 19
+averaging; the kinematic robot itself follows the stride map exactly)."""
+
+
+def _controller(**kw):
+    seq = sequence_for_gait(SequenceKnots(), G.period, G.slow_duration, G.slow_angle_deg,
+                            G.offset_deg)
+    reg = lc.RegulationSettings(D_J, MAP, G.slow_angle_deg, G.period / 2, 0.137, 0.264, **kw)
+    return lc.LeapController(G, seq, 24.0, reg)
+
+
+def _run(start, reading_of, seed=0, t_end=6.0):
+    """Kinematic robot: speed = stride of the stance tripod's slow-swing angle per stride
+    period. ``reading_of(true_front, t)`` gives the sensor's front reading or None."""
+    ctl = _controller()
+    x_front, t = 0.0, 0.0
+    zeros = np.zeros(6)
+    rng = np.random.default_rng(seed)
+    at_trigger = None
+    while t < t_end:
+        front_true = start - x_front
+        r = reading_of(front_true, t, rng)
+        ctl.step(t, zeros, zeros, r, r is not None)
+        if ctl.state == lc.FIRST_STEP and at_trigger is None:
+            at_trigger = front_true
+            break
+        c = ctl.clock
+        stance = c.a if c.a.t0 >= c.b.t0 else c.b
+        x_front += MAP.stride(math.degrees(stance.phi)) / (G.period / 2) * DT
+        t += DT
+    return ctl, at_trigger
+
+
+def _sparse_readings(front, t, rng, noise=0.01):
+    """Valid readings only in part of each period (the pitch swing), ~one per 21 ms."""
+    phase = (t % G.period) / G.period
+    if 0.4 < phase < 0.75 and (round(t / DT) % 10 == 0):
+        return front + rng.normal(0, noise)
+    return None
+
+
+@pytest.mark.parametrize("start", [2.40, 2.46, 2.52, 2.58])
+def test_regulation_reaches_d_j_from_several_starts(start):
+    ctl, front = _run(start, _sparse_readings)
+    states = [tr["state"] for tr in ctl.transitions]
+    assert states[:3] == [lc.RUN, lc.MEASURE, lc.REGULATE] or lc.REGULATE in states
+    assert front is not None, ctl.transitions
+    assert abs(front - D_J) <= TOLERANCE_M
+
+
+def test_transitions_are_logged_in_order_with_times():
+    ctl, _ = _run(2.5, _sparse_readings)
+    states = [tr["state"] for tr in ctl.transitions if tr["state"] != lc.MEASURE or True]
+    order = [lc.STATES.index(s) for s in states if s in lc.STATES]
+    assert order == sorted(order)
+    times = [tr["t"] for tr in ctl.transitions]
+    assert times == sorted(times)
+    assert {lc.RUN, lc.MEASURE, lc.REGULATE, lc.ORDINARY, lc.FIRST_STEP} <= set(states)
+
+
+def test_detection_distance_holds_the_paper_rule_and_lies_in_range():
+    reg = _controller().reg
+    assert reg.detection_distance >= D_J + (reg.n_s + 2) * reg.d_s
+
+
+def test_folded_readings_never_start_regulation():
+    """The robot starts 0.7 m from an obstacle: the sensor (0.2 m set back) is inside its
+    minimum range, so every reading is folded (reads d_min^2 / d, receding as it nears)."""
+    setback = 0.2
+
+    def folded(front, t, rng):
+        r = SharpGP2Y0A710.ideal(max(front + setback, 0.05))
+        if r is None or not _sparse_readings(front, t, rng, 0.0):
+            return None
+        return r - setback
+    ctl, front = _run(0.7, folded, t_end=0.6)
+    assert all(tr["state"] in (lc.RUN, lc.MEASURE) for tr in ctl.transitions)
+    assert ctl.d_m is None
+
+
+def test_eq19_estimate_predicts_the_distance_at_the_window_end():
+    v, T = 0.8, 0.35
+    readings = [(e, 1.5 - v * e) for e in np.arange(0.0, T, 0.021)]
+    assert lc.eq19_estimate(readings, v, T) == pytest.approx(1.5 - v * T)
+    assert lc.approaching(readings, v)
+    receding = [(e, 1.2 + v * e) for e, _ in readings]
+    assert not lc.approaching(receding, v)

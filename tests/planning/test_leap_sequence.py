@@ -1,0 +1,75 @@
+"""The leap sequence as data: files round-trip, mirroring, unwrapping, and the nominal clock
+arithmetic agrees with the Buehler clock."""
+
+import math
+
+import numpy as np
+import pytest
+
+from hexleap.control.buehler_clock import BuehlerClock, GaitParams
+from hexleap.errors import HexleapError
+from hexleap.planning.leap_sequence import (LeapSequence, SequenceKnots, nominal_tripod_angles,
+                                            sequence_for_gait)
+
+GAITS = [GaitParams(period=0.35, slow_duration=0.19, slow_angle_deg=60.0, offset_deg=-10.0),
+         GaitParams(period=0.35, slow_duration=0.1425, slow_angle_deg=60.0, offset_deg=-10.0)]
+G = GAITS[0]
+
+
+def _seq():
+    return sequence_for_gait(SequenceKnots(), G.period, G.slow_duration, G.slow_angle_deg,
+                             G.offset_deg)
+
+
+@pytest.mark.parametrize("suffix", [".json", ".toml"])
+def test_save_load_round_trip(tmp_path, suffix):
+    s = _seq()
+    back = LeapSequence.load(s.save(tmp_path / f"seq{suffix}"))
+    assert np.allclose(back.q, s.q, atol=1e-6) and back.rate == s.rate
+    assert back.resume_time == pytest.approx(s.resume_time) and back.legs == s.legs
+
+
+def test_bad_files_and_shapes_are_one_line_errors(tmp_path):
+    bad = tmp_path / "x.json"
+    bad.write_text("{}")
+    with pytest.raises(HexleapError):
+        LeapSequence.load(bad)
+    with pytest.raises(HexleapError):
+        LeapSequence(np.zeros((5, 4)))
+
+
+def test_mirror_twice_is_identity_and_swaps_tripods():
+    s = _seq()
+    m = s.mirrored()
+    assert np.array_equal(m.mirrored().q, s.q)
+    fl, fr = s.legs.index("front_left"), s.legs.index("front_right")
+    assert np.array_equal(m.q[:, fl], s.q[:, fr])
+
+
+def test_unwrap_shifts_whole_turns_only():
+    s = _seq()
+    q = s.unwrapped_to(s.q[0] + 2 * math.pi * np.array([3, -1, 0, 2, 5, 1]) + 0.1)
+    k = (q - s.q) / (2 * math.pi)
+    assert np.allclose(k, np.round(k)) and np.allclose(q[0] - s.q[0] - 0.0, np.round(k[0]) * 2 * math.pi)
+
+
+@pytest.mark.parametrize("G", GAITS, ids=["overlapping stances", "flight phase"])
+def test_nominal_angles_match_the_buehler_clock(G):
+    c = BuehlerClock(G)
+    t = c.a.t0 + G.period  # a steady-state tripod-A touch-down
+    c.a.reference(t - 1e-9)
+    qa, _ = c.a.reference(t)
+    qb, wb = c.b.reference(t)
+    a, b, w = nominal_tripod_angles(G.period, G.slow_duration, G.slow_angle_deg, G.offset_deg)
+    wrap = lambda x: (x + math.pi) % (2 * math.pi) - math.pi  # noqa: E731
+    assert wrap(qa - a) == pytest.approx(0, abs=1e-9)
+    assert wrap(qb - b) == pytest.approx(0, abs=1e-9) and wb == pytest.approx(w)
+
+
+def test_sequence_starts_at_the_legs_and_recirculates_forward():
+    s = _seq()
+    a, b, _ = nominal_tripod_angles(G.period, G.slow_duration, G.slow_angle_deg, G.offset_deg)
+    fl, fr = s.legs.index("front_left"), s.legs.index("front_right")
+    assert s.q[0, fl] == pytest.approx(a) and s.q[0, fr] == pytest.approx(b)
+    # legs never turn backward (no reversal through the ground)
+    assert (np.diff(s.q, axis=0) >= -1e-12).all()

@@ -262,6 +262,7 @@ class LeapController:
         q_now, _ = self.clock.reference(t)
         self._q_seq = seq.unwrapped_to(q_now)
         self._seq = seq
+        self._phases = _phase_times(seq)
         self._leap_t0, self._leap_lead = t, lead
         self._after_clock = resumed_clock(self.gait, t + seq.resume_time, lead)
         self.log(FIRST_STEP, t, lead_tripod=lead)
@@ -270,8 +271,7 @@ class LeapController:
         tt = t - self._leap_t0
         seq = self._seq
         if tt < seq.resume_time:
-            knots = _phase_times(seq)
-            for name, t_start in knots:
+            for name, t_start in self._phases:
                 if tt >= t_start and self.state != name and _later(self.state, name):
                     self.log(name, t)
             q_ref, w_ref = seq.reference(tt, self._q_seq)
@@ -292,16 +292,11 @@ def _later(current: str, new: str) -> bool:
 
 
 def _phase_times(seq: LeapSequence) -> list[tuple[str, float]]:
-    """The commanded phases' start times, read from the sequence's knots note when it has
-    them (a sequence from elsewhere has only first step and running)."""
-    cached = getattr(seq, "_phases", None)
-    if cached is not None:
-        return cached
-    import json
+    """The commanded phases' start times from the sequence's knots (a sequence from
+    elsewhere has only first step and running)."""
     out = [(FIRST_STEP, 0.0)]
-    if seq.note.startswith("knots "):
-        k = json.loads(seq.note[len("knots "):])
+    k = seq.knots
+    if k:
         out += [(SYNC_FLIGHT, k["t_release1"]), (SECOND_STEP, k["t_touchdown2"]),
                 (LANDING, k["t_release2"])]
-    seq._phases = out
     return out

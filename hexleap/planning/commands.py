@@ -11,6 +11,7 @@ import argparse
 import json
 from dataclasses import asdict
 
+from hexleap.errors import HexleapError
 from hexleap.planning.stride_regulator import PAPER_STRIDE_MAP, StrideMap, plan_stride
 
 
@@ -41,6 +42,70 @@ def _stride(args: argparse.Namespace) -> int:
     return 0
 
 
+def _leap(args: argparse.Namespace) -> int:
+    """Design the two-step leap on the three-leg model (issue 9)."""
+    from hexleap.files import read_toml
+    from hexleap.params import load_params
+    from hexleap.planning.leap_design import RobotRunningState, design_knots, design_leap
+    from hexleap.planning.leap_sequence import sequence_for_gait
+
+    params = load_params(args.params)
+    if args.running_state:
+        running = RobotRunningState.load(args.running_state)
+    else:
+        from importlib import resources
+        with resources.as_file(resources.files("hexleap.data").joinpath(
+                "robot_running_state.toml")) as path:
+            running = RobotRunningState.load(path)
+    design = design_leap(params, running)
+    knots = design_knots(params, design)
+    out = {"running_state": asdict(running), "v1": design.v1, "z2": design.z2,
+           "pitch2_deg": design.pitch2_deg, "underside_clearance": design.underside_clearance,
+           "candidates": design.candidates, "knots": asdict(knots)}
+    for name in ("first", "second"):
+        st = getattr(design, name)
+        out[name] = {k: getattr(st, k) for k in ("touchdown", "takeoff", "liftoff_s",
+                                                  "flight_time", "landing_pitch_deg", "apex_z",
+                                                  "step_distance", "release_hip_deg")}
+    if args.out:
+        with open(args.out, "w") as fh:
+            json.dump(design.to_dict() | {"knots": asdict(knots),
+                                          "running_state": asdict(running)}, fh)
+    if args.sequence:
+        if not args.gait_config:
+            raise HexleapError("--sequence needs --gait-config (the experiment whose [gait] the "
+                               "sequence runs on)")
+        g = read_toml(args.gait_config, "config file").get("gait", {})
+        try:
+            seq = sequence_for_gait(knots, float(g["period"]), float(g["slow_duration"]),
+                                    float(g["slow_angle_deg"]), float(g["offset_deg"]))
+        except KeyError as exc:
+            raise HexleapError(f"{args.gait_config}: [gait] needs {exc}") from None
+        seq.note = "model design: hexleap plan leap"
+        seq.save(args.sequence)
+    if args.json:
+        print(json.dumps(out))
+        return 0
+    rs = running
+    print(f"running state (robot): vx {rs.forward_speed:.3f} m/s, vz {rs.vertical_speed:.3f} m/s, "
+          f"COM {rs.touchdown_height:.4f} m, pitch {rs.pitch_deg:.2f} deg, "
+          f"rate {rs.pitch_rate_deg_s:.1f} deg/s")
+    print(f"design: first-step voltage {design.v1:.1f} V, second touch-down COM {design.z2:.3f} m"
+          f" at pitch {design.pitch2_deg:.2f} deg ({design.candidates} clean candidates)")
+    for name in ("first", "second"):
+        st = out[name]
+        to = st["takeoff"]
+        lo = ", ".join(f"{k} {1000 * v:.0f}" for k, v in st["liftoff_s"].items())
+        print(f"{name} step: lift-off [ms] {lo}; take-off x {to['x']:.3f} z {to['z']:.3f} "
+              f"vx {to['vx']:.3f} vz {to['vz']:.3f} m/s pitch {to['pitch_deg']:.2f} deg "
+              f"rate {to['pitch_rate_deg_s']:.1f} deg/s; flight {st['flight_time']:.3f} s; "
+              f"landing pitch {st['landing_pitch_deg']:.2f} deg")
+    print(f"second flight: underside apex {design.underside_clearance:+.3f} m over the "
+          "0.095 m obstacle (model)")
+    print("sequence knots: " + ", ".join(f"{k} {v:.4g}" for k, v in asdict(knots).items()))
+    return 0
+
+
 def register(parser: argparse.ArgumentParser) -> None:
     """Add the ``plan`` area's sub-commands to ``parser`` (called by :mod:`hexleap.cli`)."""
     sub = parser.add_subparsers(dest="plan_cmd", required=True)
@@ -64,3 +129,20 @@ def register(parser: argparse.ArgumentParser) -> None:
                         "the one measured on the MuJoCo robot")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=_stride)
+
+    p = sub.add_parser(
+        "leap", help="design the two-step leap on the three-leg model (Sec. III)",
+        description="Search the model for the first step's voltage and the second touch-down "
+                    "that land level with the highest second flight; print the design, its "
+                    "predicted take-off states and landing pitches, and its sequence knots.")
+    p.add_argument("--params", metavar="FILE", help="robot parameter TOML (default: package)")
+    p.add_argument("--running-state", metavar="FILE",
+                   help="the robot's measured running touch-down state (default: "
+                        "hexleap/data/robot_running_state.toml)")
+    p.add_argument("--out", metavar="JSON", help="write the design with both steps' "
+                   "predicted trajectories")
+    p.add_argument("--sequence", metavar="FILE", help="write the 500 Hz sequence (.json/.toml)")
+    p.add_argument("--gait-config", metavar="TOML", help="experiment whose [gait] the sequence "
+                   "runs on (for --sequence)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=_leap)

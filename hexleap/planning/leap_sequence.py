@@ -48,6 +48,8 @@ class LeapSequence:
     resume_time: float = 0.0
     """Time [s] from the trigger at which the Buehler clock takes over again (0: at the end)."""
     note: str = ""
+    knots: dict = field(default_factory=dict)
+    """The :class:`SequenceKnots` it was made from, if any (phase times for the log)."""
 
     def __post_init__(self) -> None:
         self.q = np.asarray(self.q, dtype=float)
@@ -75,7 +77,8 @@ class LeapSequence:
     def in_order(self, legs=LEG_NAMES) -> "LeapSequence":
         """The same sequence with its columns in ``legs`` order."""
         idx = [self.legs.index(leg) for leg in legs]
-        return LeapSequence(self.q[:, idx], self.rate, tuple(legs), self.resume_time, self.note)
+        return LeapSequence(self.q[:, idx], self.rate, tuple(legs), self.resume_time, self.note,
+                            self.knots)
 
     def mirrored(self) -> "LeapSequence":
         """Tripods swapped (left and right legs exchange columns): the same leap led by
@@ -83,7 +86,8 @@ class LeapSequence:
         swap = {leg: (leg.replace("left", "right") if "left" in leg
                       else leg.replace("right", "left")) for leg in self.legs}
         idx = [self.legs.index(swap[leg]) for leg in self.legs]
-        return LeapSequence(self.q[:, idx], self.rate, self.legs, self.resume_time, self.note)
+        return LeapSequence(self.q[:, idx], self.rate, self.legs, self.resume_time, self.note,
+                            self.knots)
 
     def unwrapped_to(self, q_now: np.ndarray) -> np.ndarray:
         """(n, 6) angles, each column shifted by whole turns so row 0 is nearest ``q_now``."""
@@ -102,22 +106,27 @@ class LeapSequence:
     # -- files ------------------------------------------------------------------------------
     def to_dict(self) -> dict:
         return {"rate": self.rate, "legs": list(self.legs), "resume_time": self.resume_time,
-                "note": self.note, "q": [[round(float(v), 6) for v in row] for row in self.q]}
+                "note": self.note, "knots": self.knots, "q": [[round(float(v), 6) for v in row] for row in self.q]}
 
     def save(self, path: str | Path) -> Path:
         path = Path(path)
         d = self.to_dict()
         if path.suffix == ".json":
-            path.write_text(json.dumps(d) + "\n")
+            text = json.dumps(d) + "\n"
         elif path.suffix == ".toml":
             rows = ",\n".join("  [" + ", ".join(f"{v:.6f}" for v in row) + "]" for row in self.q)
-            path.write_text(
+            text = (
                 f"# hexleap leap sequence: hip angle [rad] per leg per tick from the trigger\n"
                 f"rate = {self.rate!r}\nresume_time = {self.resume_time!r}\n"
                 f"note = {json.dumps(self.note)}\nlegs = {json.dumps(list(self.legs))}\n"
+                + "".join(f"knots.{k} = {float(v)!r}\n" for k, v in self.knots.items()) +
                 f"q = [\n{rows}\n]\n")
         else:
             raise HexleapError(f"sequence file {path} must end in .json or .toml")
+        try:
+            path.write_text(text)
+        except OSError as exc:
+            raise HexleapError(f"cannot write sequence file {path}: {exc.strerror}") from None
         return path
 
     @classmethod
@@ -131,7 +140,7 @@ class LeapSequence:
             d = json.loads(text) if path.suffix == ".json" else tomllib.loads(text)
             return cls(np.array(d["q"], dtype=float), float(d.get("rate", 500.0)),
                        tuple(d.get("legs", LEG_NAMES)), float(d.get("resume_time", 0.0)),
-                       str(d.get("note", "")))
+                       str(d.get("note", "")), dict(d.get("knots", {})))
         except (KeyError, ValueError, TypeError, tomllib.TOMLDecodeError) as exc:
             raise HexleapError(f"sequence file {path} is not a leap sequence: {exc}") from None
 
@@ -206,7 +215,7 @@ class SequenceKnots:
         for j, leg in enumerate(LEG_NAMES):
             q[:, j] = qa if leg in TRIPOD_A else qb
         return LeapSequence(q, rate, LEG_NAMES, self.t_resume,
-                            note="knots " + json.dumps(asdict(self)))
+                            knots={k: float(v) for k, v in asdict(self).items()})
 
 
 def nominal_tripod_angles(period: float, slow_duration: float, slow_angle_deg: float,

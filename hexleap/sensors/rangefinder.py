@@ -50,9 +50,10 @@ MOUNT_SETBACK_M = 0.20
 """Sensor behind the shell's front face along the body axis [m] (ours)."""
 MOUNT_ABOVE_SHELL_M = 0.02
 """Sensor above the shell's top [m] (ours: a short post)."""
-BEAM_TILT_DEG = 0.5
-"""Beam below the body's forward axis [deg] (ours): at the head-down end of the running
-pitch swing (about +4 deg) it meets the hurdle from ~0.9 to ~1.75 m and the floor beyond."""
+BEAM_TILT_DEG = 4.2
+"""Beam below the body's forward axis [deg] (ours): with the leap gait's running pitch
+(-0.4 +- 1 deg) the beam meets a 0.095 m hurdle's face from ~1.2 to ~1.7 m (sensor
+distance) and the level floor ~2.4 m ahead."""
 MIN_HIT_HEIGHT_M = 0.03
 """A hit point lower than this above the floor is the floor, not an obstacle [m]: the
 uncertainty of the hit height (sensor height +-1 cm in running, pitch lag of one update)."""

@@ -193,90 +193,141 @@ class _Record:
     ground_hi: list = field(default_factory=list)
 
 
+class LeapTrial:
+    """One trial, steppable: ``advance()`` runs control ticks, ``snapshot()``/``restore()``
+    let an optimiser replay the leap from one approach (same scene, sensor, controller)."""
+
+    def __init__(self, config: ExperimentConfig, leap: LeapSettings, base: Path = Path("."),
+                 sequence: LeapSequence | None = None,
+                 model: mujoco.MjModel | None = None) -> None:
+        self.wall0 = time.perf_counter()
+        self.config, self.leap = config, leap
+        p = config.params
+        self.obstacle_x = p.body.length / 2 + leap.start_distance
+        if model is None:
+            model = compile_obstacle_scene(leap.scene, p, config.model, self.obstacle_x)
+            if leap.current_limit:
+                apply_current_limit(model, p)
+        place_obstacle(model, leap.scene, self.obstacle_x)
+        self.sim = sim = RobotSim(config, model)
+        self.seq = sequence if sequence is not None else leap_sequence(config, leap, base)
+        g = config.gait
+        self.reg = None
+        if leap.trigger == "range":
+            slope, offset, lo, hi = leap.stride_map
+            self.reg = RegulationSettings(leap.d_j, StrideMap(slope, offset, (lo, hi)),
+                                          g.slow_angle_deg, g.period / 2, leap.p_inc,
+                                          leap.p_dec)
+        self.ctl = LeapController(g, self.seq, p.motor.voltage, self.reg,
+                                  leap.trigger_time if leap.trigger == "time" else None)
+        self.sensor = SharpGP2Y0A710(seed=config.run.seed)
+        mount = RangerMount()
+        self.ranger = ObstacleRanger(mount, mount.height(leap.running_height, p.body.thickness))
+        m = sim.model
+        self.ground = np.array([m.geom(n).id for n in GROUND_GEOMS[leap.scene]])
+        self.obstacle = np.array([m.geom(n).id for n in OBSTACLE_GEOMS[leap.scene]])
+        self.obstacle_names = OBSTACLE_GEOMS[leap.scene]
+        self.rec = _Record()
+        self.touched: set[str] = set()
+        self.failed, self.error, self.warnings = False, "", []
+
+    def advance(self, n: int, stop=None) -> bool:
+        """Up to ``n`` control ticks (stop early when ``stop(controller)`` is true). False when
+        the simulation diverged (recorded as a failed trial)."""
+        sim, ctl, sensor, ranger, rec = self.sim, self.ctl, self.sensor, self.ranger, self.rec
+        m, d, ix = sim.model, sim.data, sim.index
+        ground, obstacle = self.ground, self.obstacle
+        front_off = self.config.params.body.length / 2
+        root, dof = ix.root_qpos, ix.root_dof
+        try:
+            for _ in range(n):
+                if stop is not None and stop(ctl):
+                    return True
+                t = d.time
+                reading = sensor.update(t, sim.rangefinder())
+                front = ranger.front_distance(reading, sim.pitch()) if sensor.fresh else None
+                d.ctrl[:] = ctl.step(t, d.qpos[ix.hip_qpos], d.qvel[ix.hip_dof], front,
+                                     sensor.fresh)
+                mujoco.mj_step(m, d, sim.substeps)
+                if sim._warn.any():
+                    sim.check_warnings()
+                nc = d.ncon
+                lo = hi = math.nan
+                if nc:
+                    gg = d.contact.geom[:nc]
+                    on_ground = np.isin(gg, ground).any(axis=1)
+                    if on_ground.any():
+                        xs = d.contact.pos[:nc, 0][on_ground]
+                        lo, hi = float(xs.min()), float(xs.max())
+                    hit = np.isin(gg, obstacle)
+                    if hit.any():
+                        for gid in gg[hit]:
+                            self.touched.add(self.obstacle_names[list(obstacle).index(gid)])
+                qv = d.qpos
+                rec.t.append(d.time)
+                rec.x.append(qv[root])
+                rec.z.append(qv[root + 2])
+                rec.vx.append(d.qvel[dof])
+                rec.vz.append(d.qvel[dof + 2])
+                rec.pitch.append(sim.pitch())
+                rec.rate.append(d.qvel[dof + 4])
+                rec.up.append(sim.upright())
+                rec.front.append(qv[root] + front_off)
+                rec.ground_lo.append(lo)
+                rec.ground_hi.append(hi)
+        except SimulationDiverged as exc:
+            self.failed, self.error, self.warnings = True, str(exc), exc.warnings
+            return False
+        return True
+
+    def snapshot(self) -> dict:
+        import copy
+        d = self.sim.data
+        return {"qpos": d.qpos.copy(), "qvel": d.qvel.copy(), "act": d.act.copy(),
+                "time": d.time, "ctl": copy.deepcopy(self.ctl),
+                "sensor": copy.deepcopy(self.sensor), "n": len(self.rec.t),
+                "touched": set(self.touched)}
+
+    def restore(self, snap: dict, sequence: LeapSequence | None = None) -> None:
+        import copy
+        d = self.sim.data
+        d.qpos[:], d.qvel[:], d.act[:] = snap["qpos"], snap["qvel"], snap["act"]
+        d.time = snap["time"]
+        mujoco.mj_forward(self.sim.model, d)
+        self.ctl = copy.deepcopy(snap["ctl"])
+        if sequence is not None:
+            self.ctl.sequence = self.seq = sequence
+        self.sensor = copy.deepcopy(snap["sensor"])
+        n = snap["n"]
+        for f in fields(_Record):
+            del getattr(self.rec, f.name)[n:]
+        self.touched = set(snap["touched"])
+        self.failed, self.error, self.warnings = False, "", []
+
+    def result(self) -> LeapTrialResult:
+        leap = self.leap
+        result = LeapTrialResult(scene=leap.scene, start_distance=leap.start_distance)
+        result.failed, result.error, result.warnings = self.failed, self.error, self.warnings
+        result.touched_obstacle = sorted(self.touched)
+        result.transitions = self.ctl.transitions
+        result.d_m = self.ctl.d_m
+        result.duration = self.rec.t[-1] if self.rec.t else 0.0
+        near = self.obstacle_x
+        far = near + (HURDLE_DEPTH_M if leap.scene == "hurdle" else DITCH_WIDTH_M)
+        analyse(result, self.rec, self.ctl, self.seq, near, far,
+                self.reg.speed if self.reg else _nominal_speed(leap, self.config.gait))
+        result.wall_time_s = time.perf_counter() - self.wall0
+        return result
+
+
 def run_leap_trial(config: ExperimentConfig, leap: LeapSettings, base: Path = Path("."),
                    duration: float | None = None, sequence: LeapSequence | None = None,
                    model: mujoco.MjModel | None = None) -> LeapTrialResult:
     """One trial; a divergence gives a failed record with what was measured so far."""
-    wall0 = time.perf_counter()
-    p = config.params
-    obstacle_x = p.body.length / 2 + leap.start_distance
-    if model is None:
-        model = compile_obstacle_scene(leap.scene, p, config.model, obstacle_x)
-        if leap.current_limit:
-            apply_current_limit(model, p)
-    place_obstacle(model, leap.scene, obstacle_x)
-    sim = RobotSim(config, model)
-    seq = sequence if sequence is not None else leap_sequence(config, leap, base)
-    g = config.gait
-    reg = None
-    if leap.trigger == "range":
-        slope, offset, lo, hi = leap.stride_map
-        reg = RegulationSettings(leap.d_j, StrideMap(slope, offset, (lo, hi)),
-                                 g.slow_angle_deg, g.period / 2, leap.p_inc, leap.p_dec)
-    ctl = LeapController(g, seq, p.motor.voltage, reg,
-                         leap.trigger_time if leap.trigger == "time" else None)
-    sensor = SharpGP2Y0A710(seed=config.run.seed)
-    mount = RangerMount()
-    sensor_h = mount.height(leap.running_height, p.body.thickness)
-    ranger = ObstacleRanger(mount, sensor_h)
-    m, d, ix = sim.model, sim.data, sim.index
-    ground = np.array([m.geom(n).id for n in GROUND_GEOMS[leap.scene]])
-    obstacle = np.array([m.geom(n).id for n in OBSTACLE_GEOMS[leap.scene]])
-    obstacle_names = OBSTACLE_GEOMS[leap.scene]
+    trial = LeapTrial(config, leap, base, sequence, model)
     duration = config.run.duration if duration is None else duration
-    n = int(round(duration / sim.control_dt))
-    rec = _Record()
-    touched: set[str] = set()
-    front_off = p.body.length / 2
-    result = LeapTrialResult(scene=leap.scene, start_distance=leap.start_distance)
-    root, dof = ix.root_qpos, ix.root_dof
-    try:
-        for _ in range(n):
-            t = d.time
-            raw = sim.rangefinder()
-            reading = sensor.update(t, raw)
-            front = ranger.front_distance(reading, sim.pitch()) if sensor.fresh else None
-            d.ctrl[:] = ctl.step(t, d.qpos[ix.hip_qpos], d.qvel[ix.hip_dof], front,
-                                 sensor.fresh)
-            mujoco.mj_step(m, d, sim.substeps)
-            if sim._warn.any():
-                sim.check_warnings()
-            nc = d.ncon
-            lo = hi = math.nan
-            if nc:
-                gg = d.contact.geom[:nc]
-                on_ground = np.isin(gg, ground).any(axis=1)
-                if on_ground.any():
-                    xs = d.contact.pos[:nc, 0][on_ground]
-                    lo, hi = float(xs.min()), float(xs.max())
-                hit = np.isin(gg, obstacle)
-                if hit.any():
-                    for gid in gg[hit]:
-                        if gid in obstacle:
-                            touched.add(obstacle_names[list(obstacle).index(gid)])
-            qv = d.qpos
-            rec.t.append(d.time)
-            rec.x.append(qv[root])
-            rec.z.append(qv[root + 2])
-            rec.vx.append(d.qvel[dof])
-            rec.vz.append(d.qvel[dof + 2])
-            rec.pitch.append(sim.pitch())
-            rec.rate.append(d.qvel[dof + 4])
-            rec.up.append(sim.upright())
-            rec.front.append(qv[root] + front_off)
-            rec.ground_lo.append(lo)
-            rec.ground_hi.append(hi)
-    except SimulationDiverged as exc:
-        result.failed, result.error, result.warnings = True, str(exc), exc.warnings
-    result.touched_obstacle = sorted(touched)
-    result.transitions = ctl.transitions
-    result.d_m = ctl.d_m
-    result.duration = rec.t[-1] if rec.t else 0.0
-    far = obstacle_x + (HURDLE_DEPTH_M if leap.scene == "hurdle" else DITCH_WIDTH_M)
-    analyse(result, rec, ctl, seq, obstacle_x, far, reg.speed if reg else
-            _nominal_speed(leap, g))
-    result.wall_time_s = time.perf_counter() - wall0
-    return result
+    trial.advance(int(round(duration / trial.sim.control_dt)))
+    return trial.result()
 
 
 def _nominal_speed(leap: LeapSettings, g) -> float:
@@ -357,7 +408,4 @@ def _state(rec: _Record, i: int) -> dict:
 
 
 def _knot_times(seq: LeapSequence) -> dict:
-    import json
-    if seq.note.startswith("knots "):
-        return json.loads(seq.note[len("knots "):])
-    return {"t_touchdown2": 0.0}
+    return seq.knots or {"t_touchdown2": 0.0}

@@ -2,8 +2,8 @@
 
 The model's first step starts from the running touch-down state (``[running]`` of the
 parameter set). For robot and model to share one running state, that state is measured on
-the robot: every touch-down after a flight phase (no robot geom on the floor, then a contact)
-in steady running, the COM height, forward and vertical speed, body pitch and pitch rate,
+the robot: at every tripod touch-down of the Buehler clock (the start of a slow swing, the
+instant a leap is triggered at) in steady running, the COM height, forward and vertical speed, body pitch and pitch rate,
 averaged (with their spread) over the strides after ``measure_after``. Written as data
 (``experiments/robot_running_state.toml``) for the planner (``hexleap plan leap
 --running-state``) and for the lead to feed into the model's ``[running]`` section.
@@ -37,7 +37,7 @@ class RunningState:
     def to_toml(self, source: str) -> str:
         s = self.std
         return (
-            "# The MuJoCo robot's running state at tripod touch-down (after a flight phase),\n"
+            "# The MuJoCo robot's running state at tripod touch-down (the clock's slow-swing start),\n"
             f"# measured by hexleap.sim.running_state from {source}.\n"
             f"# Mean over {self.touchdowns} touch-downs; std in the [std] table.\n"
             "[running]\n"
@@ -56,18 +56,20 @@ def measure_running_state(config: ExperimentConfig, duration: float = 6.0,
         apply_current_limit(sim.model, config.params)
     m, d = sim.model, sim.data
     n = int(round(duration / sim.control_dt))
-    was_airborne = False
+    cycles = {"A": sim.clock.a.cycles, "B": sim.clock.b.cycles}
     rows = []
     for _ in range(n):
         sim.step()
-        airborne = d.ncon == 0
-        if was_airborne and not airborne and d.time >= measure_after:
-            com = sim.com_position()
-            mujoco.mj_subtreeVel(m, d)  # the whole robot's COM velocity
-            v = d.subtree_linvel[sim.index.chassis]
-            rows.append((v[0], v[2], com[2], math.degrees(sim.pitch()),
-                         math.degrees(sim.pitch_rate())))
-        was_airborne = airborne
+        for name in ("A", "B"):
+            tc = sim.clock.tripod(name)
+            tc.advance(d.time)
+            if tc.cycles != cycles[name]:
+                cycles[name] = tc.cycles
+                if d.time >= measure_after:
+                    mujoco.mj_subtreeVel(m, d)  # the whole robot's COM velocity
+                    v = d.subtree_linvel[sim.index.chassis]
+                    rows.append((v[0], v[2], sim.com_position()[2],
+                                 math.degrees(sim.pitch()), math.degrees(sim.pitch_rate())))
     a = np.array(rows)
     names = ("forward_speed", "vertical_speed", "touchdown_height", "pitch_deg",
              "pitch_rate_deg_s")

@@ -79,7 +79,11 @@ def test_sites_for_markers_and_rangefinder_point_forward(model):
     d = mujoco.MjData(model)
     mujoco.mj_forward(model, d)
     ir = model.site(C.IR_SITE).id
-    assert d.site_xmat[ir].reshape(3, 3)[:, 2] == pytest.approx([1, 0, 0], abs=1e-9)
+    # forward, tilted down by the mount's beam tilt (hexleap.sensors.rangefinder)
+    from hexleap.sensors.rangefinder import BEAM_TILT_DEG
+    tilt = np.radians(BEAM_TILT_DEG)
+    assert d.site_xmat[ir].reshape(3, 3)[:, 2] == pytest.approx(
+        [np.cos(tilt), 0, -np.sin(tilt)], abs=1e-6)
     tops = [d.site_xpos[model.site(s).id][2] for s in C.MARKERS]
     assert min(tops) > d.xpos[model.body(C.CHASSIS).id][2] + P.body.thickness / 2
     assert model.sensor(C.IR_SENSOR).type == mujoco.mjtSensor.mjSENS_RANGEFINDER

@@ -52,8 +52,9 @@ def test_floor_and_folded_floor_readings_are_rejected():
         if reading is not None:
             assert r.front_distance(reading, p) is None  # the floor is not an obstacle
     # an obstacle face hit halfway up a 0.095 m hurdle is accepted, at the right distance
-    p = math.radians(3.0)
+    p = math.radians(0.0)
     d = (h - 0.05) / math.sin(p + r.tilt)
+    assert MIN_RANGE_M <= d <= MAX_RANGE_M
     front = r.front_distance(d, p)
     assert front == pytest.approx(d * math.cos(p + r.tilt) - mount.setback)
     assert r.hit_height(d, p) >= MIN_HIT_HEIGHT_M

@@ -63,6 +63,19 @@ def _run_leap(args: argparse.Namespace) -> int:
     from hexleap.sim.leap_trial import load_leap_config, run_leap_trial
 
     config, leap, base = load_leap_config(args.config)
+    if leap.sweep_starts:
+        from hexleap.sim.leap_trial import run_sweep
+        out = run_sweep(config, leap, base, args.duration)
+        if args.json:
+            print(json.dumps(out))
+        else:
+            for r in out["trials"]:
+                print(f"start {r['start_distance']:.3f} m seed {r['seed']}: cleared "
+                      f"{r['cleared']}, d_j {r['d_j']}, landing pitch {r['landing_pitch_deg']} "
+                      f"deg, second flight {r['second_flight_s']} s, touched "
+                      f"{r['touched_obstacle']}, resumed {r['resumed_running']}")
+            print(json.dumps(out["summary"]))
+        return 0 if out["summary"]["cleared"] == out["summary"]["trials"] else 1
     r = run_leap_trial(config, leap, base, args.duration)
     if args.json:
         print(json.dumps(r.to_dict()))

@@ -81,6 +81,10 @@ class LeapSettings:
     """The robot's running chassis height [m] (the ranger's geometry)."""
     current_limit: bool = True
     """Clip the motor torque at ``[motor] current_limit`` (the driver's peak current)."""
+    sweep_starts: tuple = ()
+    """A sweep: one trial per start distance [m] (with ``sweep_seeds``, one seed each)."""
+    sweep_seeds: tuple = ()
+    """Seeds of the sweep's trials (rangefinder noise and ``[run] initial_noise``)."""
 
     def __post_init__(self) -> None:
         if self.scene not in ("hurdle", "ditch"):
@@ -157,12 +161,13 @@ def load_leap_config(path: str | Path) -> tuple[ExperimentConfig, LeapSettings, 
 
 def _fix_tuples(leap: LeapSettings, table: Mapping[str, Any]) -> LeapSettings:
     from dataclasses import replace
-    for key in ("knots", "stride_map"):
+    for key in ("knots", "stride_map", "sweep_starts", "sweep_seeds"):
         if key in table:
             v = table[key]
             if not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v):
                 raise HexleapError(f"[leap] {key} must be a list of numbers")
-            leap = replace(leap, **{key: tuple(float(x) for x in v)})
+            conv = int if key == "sweep_seeds" else float
+            leap = replace(leap, **{key: tuple(conv(x) for x in v)})
     return leap
 
 
@@ -328,6 +333,36 @@ def run_leap_trial(config: ExperimentConfig, leap: LeapSettings, base: Path = Pa
     duration = config.run.duration if duration is None else duration
     trial.advance(int(round(duration / trial.sim.control_dt)))
     return trial.result()
+
+
+def run_sweep(config: ExperimentConfig, leap: LeapSettings, base: Path = Path("."),
+              duration: float | None = None) -> dict:
+    """One trial per sweep start (and seed): the records and a summary (cleared count, d_j
+    mean and spread, landing pitch range)."""
+    from dataclasses import replace
+    starts = leap.sweep_starts
+    seeds = leap.sweep_seeds or tuple([config.run.seed] * len(starts))
+    if len(seeds) != len(starts):
+        raise HexleapError(f"[leap] sweep_seeds has {len(seeds)} seeds for {len(starts)} starts")
+    seq = leap_sequence(config, leap, base)
+    model = None
+    rows = []
+    for sd, seed in zip(starts, seeds):
+        c = config.with_changes(run={"seed": seed})
+        trial = LeapTrial(c, replace(leap, start_distance=sd), base, seq, model)
+        model = trial.sim.model  # one compiled scene for the whole sweep
+        trial.advance(int(round((c.run.duration if duration is None else duration)
+                                / trial.sim.control_dt)))
+        rows.append(trial.result().to_dict() | {"seed": seed})
+    dj = np.array([r["d_j"] for r in rows if r["d_j"] is not None])
+    lp = [r["landing_pitch_deg"] for r in rows if r["landing_pitch_deg"] is not None]
+    summary = {"trials": len(rows), "cleared": sum(r["cleared"] for r in rows),
+               "resumed_running": sum(r["resumed_running"] for r in rows),
+               "d_j_mean": float(dj.mean()) if len(dj) else None,
+               "d_j_std": float(dj.std(ddof=1)) if len(dj) > 1 else None,
+               "start_span": float(max(starts) - min(starts)),
+               "landing_pitch_deg_range": [min(lp), max(lp)] if lp else None}
+    return {"summary": _plain(summary), "trials": rows}
 
 
 def _nominal_speed(leap: LeapSettings, g) -> float:

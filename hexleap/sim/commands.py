@@ -102,6 +102,14 @@ def _bench(args: argparse.Namespace) -> int:
     from hexleap.sim.config import load_config
 
     _positive("--seconds", args.seconds)
+    if args.config:
+        from hexleap.sim.leap_trial import bench_leap, has_leap_table, load_leap_config
+        if has_leap_table(args.config):
+            config, leap, base = load_leap_config(args.config)
+            result, wall = bench_leap(config, leap, base)
+            print(result.report())
+            print(f"whole leap trial ({config.run.duration} s simulated): {wall:.2f} s wall")
+            return 0
     print(bench(load_config(args.config), args.seconds).report())
     return 0
 

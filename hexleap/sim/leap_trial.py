@@ -249,8 +249,9 @@ class LeapTrial:
                 if stop is not None and stop(ctl):
                     return True
                 t = d.time
+                pitch = sim.pitch()
                 reading = sensor.update(t, sim.rangefinder())
-                front = ranger.front_distance(reading, sim.pitch()) if sensor.fresh else None
+                front = ranger.front_distance(reading, pitch) if sensor.fresh else None
                 d.ctrl[:] = ctl.step(t, d.qpos[ix.hip_qpos], d.qvel[ix.hip_dof], front,
                                      sensor.fresh)
                 mujoco.mj_step(m, d, sim.substeps)
@@ -268,16 +269,17 @@ class LeapTrial:
                     if hit.any():
                         for gid in gg[hit]:
                             self.touched.add(self.obstacle_names[list(obstacle).index(gid)])
-                qv = d.qpos
+                x, _, z = d.qpos[root:root + 3].tolist()
+                vx, _, vz, _, rate, _ = d.qvel[dof:dof + 6].tolist()
                 rec.t.append(d.time)
-                rec.x.append(qv[root])
-                rec.z.append(qv[root + 2])
-                rec.vx.append(d.qvel[dof])
-                rec.vz.append(d.qvel[dof + 2])
+                rec.x.append(x)
+                rec.z.append(z)
+                rec.vx.append(vx)
+                rec.vz.append(vz)
                 rec.pitch.append(sim.pitch())
-                rec.rate.append(d.qvel[dof + 4])
+                rec.rate.append(rate)
                 rec.up.append(sim.upright())
-                rec.front.append(qv[root] + front_off)
+                rec.front.append(x + front_off)
                 rec.ground_lo.append(lo)
                 rec.ground_hi.append(hi)
         except SimulationDiverged as exc:
@@ -444,3 +446,44 @@ def _state(rec: _Record, i: int) -> dict:
 
 def _knot_times(seq: LeapSequence) -> dict:
     return seq.knots or {"t_touchdown2": 0.0}
+
+
+def bench_leap(config: ExperimentConfig, leap: LeapSettings, base: Path = Path("."),
+               seconds: float | None = None):
+    """The leap trial's closed loop (rangefinder, state machine, contact bookkeeping, every
+    tick) against a bare ``mujoco.mj_step`` loop replaying its voltages on the same model:
+    the :class:`hexleap.sim.bench.BenchResult` of ``hexleap sim bench``."""
+    from hexleap.sim.bench import BenchResult
+
+    seconds = config.run.duration if seconds is None else seconds
+    trial = LeapTrial(config, leap, base)
+    sim = trial.sim
+    m, d = sim.model, sim.data
+    n = int(round(seconds / sim.control_dt))
+    snap = trial.snapshot()
+    t = time.perf_counter()
+    trial.advance(n)
+    closed_wall = time.perf_counter() - t
+    n_done = len(trial.rec.t)
+    # the voltages it used, replayed
+    volts = np.zeros((n_done, m.nu))
+    trial.restore(snap)
+    for i in range(n_done):
+        trial.advance(1)
+        volts[i] = d.ctrl
+    n_phys = n_done * sim.substeps
+    trial.restore(snap)
+    step, sub = mujoco.mj_step, sim.substeps
+    t = time.perf_counter()
+    for i in range(n_done):
+        d.ctrl[:] = volts[i]
+        for _ in range(sub):
+            step(m, d)
+    bare = n_phys / (time.perf_counter() - t)
+    trial.restore(snap)
+    t = time.perf_counter()
+    for i in range(n_done):
+        d.ctrl[:] = volts[i]
+        step(m, d, sub)
+    c_loop = n_phys / (time.perf_counter() - t)
+    return BenchResult(n_phys, n_phys / closed_wall, bare, c_loop), closed_wall

@@ -160,13 +160,17 @@ class RobotSim:
         return float(self.data.qpos[self.index.root_qpos + 2])
 
     def pitch(self) -> float:
-        """Body pitch [rad], paper sign (positive = head down)."""
-        q = self.data.qpos[self.index.root_qpos + 3:self.index.root_qpos + 7]
-        return float(pitch(q[None])[0])
+        """Body pitch [rad], paper sign (positive = head down); as :func:`pitch`, in floats
+        (this runs every control tick)."""
+        a = self.index.root_qpos + 3
+        w, x, y, z = self.data.qpos[a:a + 4].tolist()
+        return math.asin(max(-1.0, min(1.0, 2.0 * (w * y - z * x))))
 
     def upright(self) -> float:
-        q = self.data.qpos[self.index.root_qpos + 3:self.index.root_qpos + 7]
-        return float(upright(q[None])[0])
+        """Cosine between body up and world up (as :func:`upright`)."""
+        a = self.index.root_qpos + 3
+        _, x, y, _ = self.data.qpos[a:a + 4].tolist()
+        return 1.0 - 2.0 * (x * x + y * y)
 
     def forward_speed(self) -> float:
         return float(self.data.qvel[self.index.root_dof])

@@ -167,6 +167,20 @@ class SequenceKnots:
     t_resume: float = 0.45
     b_start: float = 0.0
     """When tripod B starts its recirculation [s] (0: at the trigger)."""
+    land_backward: float = 0.0
+    """>= 0.5: after the second release the legs swing back under the body to their landing
+    angle instead of on over the top. Their reaction on the body then pitches it head-down in
+    the flight, against the head-up rotation the thrust leaves (the paper's Fig. 3 torque
+    effect); 0: over the top."""
+    hold2: float = 0.0
+    """The legs hold their second release angle this long [s] before they swing to the
+    landing (a backward swing waits until the body is past the obstacle)."""
+    release2_front: float = 0.0
+    """Front legs' second release angle relative to ``release2`` [deg]: a front leg that
+    stops thrusting earlier lifts the nose less (paper: front legs leave first)."""
+    release2_hind: float = 0.0
+    """Hind legs' second release angle relative to ``release2`` [deg]: a hind leg that
+    thrusts on pushes the tail up, against the head-up rotation of the thrust."""
 
     def vector(self) -> np.ndarray:
         return np.array([getattr(self, f.name) for f in fields(self)])
@@ -193,27 +207,43 @@ class SequenceKnots:
             """``target`` shifted by whole turns to the first value >= after + min_gap."""
             return target + TWO_PI * math.ceil((after + min_gap - target) / TWO_PI)
 
+        def behind(target: float, before: float, min_gap: float = 0.0) -> float:
+            """``target`` shifted by whole turns to the last value <= before - min_gap."""
+            return target + TWO_PI * math.floor((before - min_gap - target) / TWO_PI)
+
         a_rel1 = ahead(r(self.a_release1), a_td)
         td2_a = ahead(r(self.touchdown2), a_rel1, MIN_RECIRCULATION_RAD)
         b_at_start = b_now + b_speed * self.b_start
         td2_b = ahead(r(self.touchdown2), b_at_start, MIN_RECIRCULATION_RAD)
         thrust = r(self.release2) - r(self.touchdown2)
         rel2_a, rel2_b = td2_a + thrust, td2_b + thrust
-        a_res = ahead(resume_a, rel2_a, MIN_RECIRCULATION_RAD)
-        b_res = ahead(resume_b, rel2_b, MIN_RECIRCULATION_RAD)
+        if self.land_backward >= 0.5:
+            a_res = behind(resume_a, rel2_a, MIN_RECIRCULATION_RAD)
+            b_res = behind(resume_b, rel2_b, MIN_RECIRCULATION_RAD)
+        else:
+            a_res = ahead(resume_a, rel2_a, MIN_RECIRCULATION_RAD)
+            b_res = ahead(resume_b, rel2_b, MIN_RECIRCULATION_RAD)
+        t_hold = self.t_release2 + max(0.0, min(self.hold2, self.t_resume - self.t_release2
+                                                - 0.02))
         ka = [(0.0, a_td), (self.t_release1, a_rel1), (self.t_touchdown2, td2_a),
-              (self.t_release2, rel2_a), (self.t_resume, a_res)]
+              (self.t_release2, rel2_a), (t_hold, rel2_a), (self.t_resume, a_res)]
         kb = [(0.0, b_now)]
         if self.b_start > 0:
             kb.append((self.b_start, b_at_start))
-        kb += [(self.t_touchdown2, td2_b), (self.t_release2, rel2_b), (self.t_resume, b_res)]
+        kb += [(self.t_touchdown2, td2_b), (self.t_release2, rel2_b), (t_hold, rel2_b),
+               (self.t_resume, b_res)]
         n = int(round(self.t_resume * rate)) + 1
         t = np.arange(n) / rate
-        qa = np.interp(t, *zip(*ka))
-        qb = np.interp(t, *zip(*kb))
         q = np.zeros((n, len(LEG_NAMES)))
+        delta = {"front": r(self.release2_front), "middle": 0.0, "hind": r(self.release2_hind)}
         for j, leg in enumerate(LEG_NAMES):
-            q[:, j] = qa if leg in TRIPOD_A else qb
+            knots = list(ka if leg in TRIPOD_A else kb)
+            i = [k for k, (tk, _) in enumerate(knots) if tk == self.t_release2][0]
+            dq = delta[leg.split("_")[0]]
+            knots[i] = (knots[i][0], knots[i][1] + dq)  # this leg's own release
+            if i + 1 < len(knots) and knots[i + 1][0] == t_hold and t_hold > self.t_release2:
+                knots[i + 1] = (knots[i + 1][0], knots[i + 1][1] + dq)
+            q[:, j] = np.interp(t, *zip(*knots))
         return LeapSequence(q, rate, LEG_NAMES, self.t_resume,
                             knots={k: float(v) for k, v in asdict(self).items()})
 

@@ -73,7 +73,8 @@ def _run_leap(args: argparse.Namespace) -> int:
                 print(f"start {r['start_distance']:.3f} m seed {r['seed']}: cleared "
                       f"{r['cleared']}, d_j {r['d_j']}, landing pitch {r['landing_pitch_deg']} "
                       f"deg, second flight {r['second_flight_s']} s, touched "
-                      f"{r['touched_obstacle']}, resumed {r['resumed_running']}")
+                      f"{r['touched_obstacle']}, resumed {r['resumed_running']}, heading "
+                      f"{r['heading_change_deg']} deg")
             print(json.dumps(out["summary"]))
         return 0 if out["summary"]["cleared"] == out["summary"]["trials"] else 1
     r = run_leap_trial(config, leap, base, args.duration)
@@ -84,7 +85,8 @@ def _run_leap(args: argparse.Namespace) -> int:
         for key in ("scene", "cleared", "start_distance", "d_j", "d_m", "first_step_distance",
                     "second_step_distance", "first_flight_s", "second_flight_s",
                     "landing_pitch_deg", "passed_in_flight", "landed_upright",
-                    "touched_obstacle", "resumed_running", "duration", "wall_time_s"):
+                    "touched_obstacle", "resumed_running", "resumed_speed",
+                    "heading_change_deg", "duration", "wall_time_s"):
             print(f"{key + ':':24s}{d[key]}")
         for tr in r.transitions:
             extra = {k: v for k, v in tr.items() if k not in ("state", "t")}

@@ -14,7 +14,8 @@ into the trial record (:class:`LeapTrialResult`, the ``--json`` of ``hexleap sim
   upright (body up within 30 deg of vertical at landing and never beyond 60 deg after).
 * ``second_flight_s``, ``first_step_distance``, ``second_step_distance`` (COM travel,
   touch-down to touch-down, m), ``landing_pitch_deg`` (paper sign: + = head down),
-  ``resumed_running`` (ran on >= 1 s after landing, upright, at >= half the nominal speed),
+  ``resumed_running`` (ran on >= 1 s after landing, upright, at >= half the nominal speed
+  along its path), ``heading_change_deg`` (the robot may land turned),
   ``d_j`` (front of the robot to the obstacle at the leap's trigger), ``transitions``,
   ``robot_takeoff`` (first and second step) and ``model_takeoff`` (the design's prediction).
 """
@@ -81,6 +82,9 @@ class LeapSettings:
     """The robot's running chassis height [m] (the ranger's geometry)."""
     current_limit: bool = True
     """Clip the motor torque at ``[motor] current_limit`` (the driver's peak current)."""
+    model_design: str = ""
+    """``hexleap plan leap --out`` JSON (relative to the config): its predicted take-off
+    states go into the record beside the robot's (``model_takeoff``)."""
     sweep_starts: tuple = ()
     """A sweep: one trial per start distance [m] (with ``sweep_seeds``, one seed each)."""
     sweep_seeds: tuple = ()
@@ -116,6 +120,10 @@ class LeapTrialResult:
     second_step_distance: float | None = None
     landing_pitch_deg: float | None = None
     resumed_running: bool = False
+    resumed_speed: float | None = None
+    """Speed along its path over the last second [m/s]."""
+    heading_change_deg: float | None = None
+    """Yaw from the trigger to the end [deg] (+ = to the left)."""
     touched_obstacle: list = field(default_factory=list)
     passed_in_flight: bool = False
     landed_upright: bool = False
@@ -196,6 +204,8 @@ class _Record:
     front: list = field(default_factory=list)
     ground_lo: list = field(default_factory=list)   # smallest x of a ground contact, nan: none
     ground_hi: list = field(default_factory=list)
+    y: list = field(default_factory=list)
+    yaw: list = field(default_factory=list)
 
 
 class LeapTrial:
@@ -206,7 +216,7 @@ class LeapTrial:
                  sequence: LeapSequence | None = None,
                  model: mujoco.MjModel | None = None) -> None:
         self.wall0 = time.perf_counter()
-        self.config, self.leap = config, leap
+        self.config, self.leap, self.base = config, leap, Path(base)
         p = config.params
         self.obstacle_x = p.body.length / 2 + leap.start_distance
         if model is None:
@@ -269,7 +279,11 @@ class LeapTrial:
                     if hit.any():
                         for gid in gg[hit]:
                             self.touched.add(self.obstacle_names[list(obstacle).index(gid)])
-                x, _, z = d.qpos[root:root + 3].tolist()
+                x, y, z = d.qpos[root:root + 3].tolist()
+                qw, qx, qy, qz = d.qpos[root + 3:root + 7].tolist()
+                rec.y.append(y)
+                rec.yaw.append(math.atan2(2.0 * (qw * qz + qx * qy),
+                                          1.0 - 2.0 * (qy * qy + qz * qz)))
                 vx, _, vz, _, rate, _ = d.qvel[dof:dof + 6].tolist()
                 rec.t.append(d.time)
                 rec.x.append(x)
@@ -291,7 +305,7 @@ class LeapTrial:
         import copy
         d = self.sim.data
         return {"qpos": d.qpos.copy(), "qvel": d.qvel.copy(), "act": d.act.copy(),
-                "time": d.time, "ctl": copy.deepcopy(self.ctl),
+                "warm": d.qacc_warmstart.copy(), "ctrl": d.ctrl.copy(), "time": d.time, "ctl": copy.deepcopy(self.ctl),
                 "sensor": copy.deepcopy(self.sensor), "n": len(self.rec.t),
                 "touched": set(self.touched)}
 
@@ -300,7 +314,9 @@ class LeapTrial:
         d = self.sim.data
         d.qpos[:], d.qvel[:], d.act[:] = snap["qpos"], snap["qvel"], snap["act"]
         d.time = snap["time"]
+        d.ctrl[:] = snap["ctrl"]
         mujoco.mj_forward(self.sim.model, d)
+        d.qacc_warmstart[:] = snap["warm"]
         self.ctl = copy.deepcopy(snap["ctl"])
         if sequence is not None:
             self.ctl.sequence = self.seq = sequence
@@ -323,6 +339,13 @@ class LeapTrial:
         far = near + (HURDLE_DEPTH_M if leap.scene == "hurdle" else DITCH_WIDTH_M)
         analyse(result, self.rec, self.ctl, self.seq, near, far,
                 self.reg.speed if self.reg else _nominal_speed(leap, self.config.gait))
+        if leap.model_design:
+            import json
+            try:
+                design = json.loads((self.base / leap.model_design).read_text())
+                result.model_takeoff = {k: design[k]["takeoff"] for k in ("first", "second")}
+            except (OSError, KeyError, ValueError) as exc:
+                raise HexleapError(f"[leap] model_design {leap.model_design}: {exc}") from None
         result.wall_time_s = time.perf_counter() - self.wall0
         return result
 
@@ -430,10 +453,15 @@ def analyse(res: LeapTrialResult, rec: _Record, ctl: LeapController, seq: LeapSe
     res.landed_upright = bool(up[b2] >= UPRIGHT_LANDING and up[b2:].min() >= UPRIGHT_AFTER)
     res.cleared = bool(not res.touched_obstacle and res.passed_in_flight and res.landed_upright
                        and not res.failed)
+    yaw = np.unwrap(np.array(rec.yaw))
+    res.heading_change_deg = math.degrees(yaw[-1] - yaw[max(i0 - 1, 0)])
     tail = t >= t[b2] + RESUME_TIME_S - 1e-9
     if tail.any() and not res.failed:
         w = t >= t[-1] - RESUME_TIME_S
-        speed = (x[w][-1] - x[w][0]) / (t[w][-1] - t[w][0])
+        y = np.array(rec.y)
+        # along its path (the robot may land turned: heading_change_deg says how much)
+        speed = math.hypot(x[w][-1] - x[w][0], y[w][-1] - y[w][0]) / (t[w][-1] - t[w][0])
+        res.resumed_speed = speed
         res.resumed_running = bool(up[b2:].min() >= UPRIGHT_AFTER
                                    and speed >= RESUME_SPEED_FRACTION * nominal_speed)
 

@@ -1,0 +1,75 @@
+"""The autonomous hurdle leap from the shipped config (one ~6 s trial, flexible legs), and the
+trial's record: every key the CLI promises, a real flight over the obstacle, the transitions in
+order. Bad leap configs are one-line errors."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from hexleap.control import leap_controller as lc
+from hexleap.errors import HexleapError
+from hexleap.sim.leap_trial import LeapSettings, load_leap_config, run_leap_trial
+
+HURDLE = "experiments/hurdle.toml"
+
+
+@pytest.fixture(scope="module")
+def hurdle():
+    config, leap, base = load_leap_config(HURDLE)
+    return leap, run_leap_trial(config, leap, base)
+
+
+def test_hurdle_cleared_from_the_shipped_config(hurdle):
+    leap, r = hurdle
+    assert not r.failed, r.error
+    assert r.touched_obstacle == []
+    assert r.passed_in_flight and r.landed_upright and r.cleared
+    assert r.second_flight_s > 0.1
+    assert abs(r.landing_pitch_deg) <= 10.0
+    assert r.resumed_running
+
+
+def test_regulation_brought_the_robot_to_d_j(hurdle):
+    leap, r = hurdle
+    assert abs(r.d_j - leap.d_j) <= 0.03  # the regulation's stated tolerance (docs/leap.md)
+
+
+def test_transitions_follow_the_state_machine(hurdle):
+    _, r = hurdle
+    states = [tr["state"] for tr in r.transitions]
+    for s in (lc.RUN, lc.MEASURE, lc.REGULATE, lc.ORDINARY, lc.FIRST_STEP, lc.SYNC_FLIGHT,
+              lc.SECOND_STEP, lc.LANDING, lc.RUNNING):
+        assert s in states
+    idx = [lc.STATES.index(s) for s in states]
+    assert idx == sorted(idx)
+    assert [tr["t"] for tr in r.transitions] == sorted(tr["t"] for tr in r.transitions)
+
+
+def test_record_has_every_promised_key(hurdle):
+    _, r = hurdle
+    d = r.to_dict()
+    for key in ("cleared", "second_flight_s", "d_j", "first_step_distance",
+                "second_step_distance", "landing_pitch_deg", "resumed_running", "transitions",
+                "robot_takeoff", "model_takeoff"):
+        assert key in d
+    assert set(d["robot_takeoff"]) == {"first", "second"}
+    json.dumps(d)
+
+
+@pytest.mark.parametrize("table, word", [
+    ({"scene": "wall"}, "scene"), ({"trigger": "sound"}, "trigger"),
+    ({"scene": "ditch", "trigger": "range"}, "ditch"), ({"start_distance": -1.0}, "start_distance"),
+    ({"d_j": 5.0}, "d_j")])
+def test_bad_leap_settings_are_named(table, word):
+    with pytest.raises(HexleapError, match=word):
+        LeapSettings(**table)
+
+
+def test_cli_bad_leap_key_exits_2(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text('[leap]\nscene = "hurdle"\nstart_distanse = 3.0\n')
+    p = subprocess.run([sys.executable, "-m", "hexleap", "sim", "run", str(bad)],
+                       capture_output=True, text=True)
+    assert p.returncode == 2 and "start_distanse" in p.stderr and "Traceback" not in p.stderr

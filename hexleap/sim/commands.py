@@ -173,7 +173,14 @@ def _running_state(args: argparse.Namespace) -> int:
     from hexleap.sim.running_state import (measure_leap_stride_map, measure_running_state,
                                            write_running_state)
 
-    config, _, _ = load_leap_config(args.config)
+    from hexleap.sim.config import load_config
+    from hexleap.sim.leap_trial import has_leap_table
+
+    _positive("--duration", args.duration)
+    if has_leap_table(args.config):
+        config, _, _ = load_leap_config(args.config)
+    else:
+        config = load_config(args.config)
     state = measure_running_state(config, args.duration)
     print(state.to_toml(args.config))
     if args.write:

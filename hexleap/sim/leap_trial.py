@@ -158,6 +158,8 @@ def load_leap_config(path: str | Path) -> tuple[ExperimentConfig, LeapSettings, 
     """An experiment TOML with a ``[leap]`` table: (robot config, leap settings, its folder)."""
     path = Path(path)
     data = dict(read_toml(path, "config file"))
+    if "leap" not in data:
+        raise HexleapError(f"{path}: no [leap] table (not a leap experiment)")
     try:
         table = data.pop("leap")
         leap = _from_table(LeapSettings, table, "leap")

@@ -14,9 +14,14 @@ from hexleap.robot.config import ModelConfig
 
 
 def model_files(p: RobotParams, config: ModelConfig | None = None) -> dict[str, str]:
-    """{path relative to ``models/``: text} of the generated files (default leg: flexible)."""
+    """{path relative to ``models/``: text} of the generated files (default leg: flexible):
+    the robot, its scene, the leap's obstacle scenes (issue 9) and the meshes."""
+    from hexleap.robot.scenes import obstacle_scene_xml
+
     config = config or ModelConfig()
-    files = {C.ROBOT_XML: robot_xml(p, config), C.SCENE_XML: scene_xml(p, config)}
+    files = {C.ROBOT_XML: robot_xml(p, config), C.SCENE_XML: scene_xml(p, config),
+             "scene_hurdle.xml": obstacle_scene_xml("hurdle", p, config),
+             "scene_ditch.xml": obstacle_scene_xml("ditch", p, config)}
     files.update({f"{C.ASSETS_DIR}/{name}": text for name, text in mesh_files(p, config).items()})
     return files
 

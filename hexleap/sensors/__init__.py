@@ -1,1 +1,2 @@
-"""The lab's instruments: marker logger (GTMS), force plate, IMU."""
+"""Sensor models: the IR rangefinder, and the lab's instruments (marker logger, force plate,
+IMU). Pure numpy: the simulator passes raw MuJoCo readings in."""

@@ -32,15 +32,18 @@ def _build_models(args: argparse.Namespace) -> int:
 
 def _run(args: argparse.Namespace) -> int:
     from hexleap.sim.config import MAX_DURATION_S, load_config
+    from hexleap.sim.leap_trial import has_leap_table
     from hexleap.sim.simulation import run_trial
 
-    config = load_config(args.config)
     if args.duration is not None:
         check_number("--duration", args.duration, lo=0.0, lo_open=True, hi=MAX_DURATION_S,
                      unit="s")
     if args.record:
         from hexleap.lab.recording import check_recording_path
         check_recording_path(args.record)  # before the run: a bad path costs no simulation
+    if has_leap_table(args.config):
+        return _run_leap(args)
+    config = load_config(args.config)
     result = run_trial(config, args.duration)
     if args.record:
         from hexleap.lab.recording import record_trial
@@ -71,12 +74,61 @@ def _run(args: argparse.Namespace) -> int:
     return 1 if result.failed else 0
 
 
+def _run_leap(args: argparse.Namespace) -> int:
+    """An experiment with a [leap] table: the autonomous leap trial (issue 9)."""
+    from hexleap.sim.leap_trial import load_leap_config, run_leap_trial
+
+    config, leap, base = load_leap_config(args.config)
+    if leap.sweep_starts:
+        from hexleap.sim.leap_trial import run_sweep
+        out = run_sweep(config, leap, base, args.duration)
+        if args.json:
+            print(json.dumps(out))
+        else:
+            for r in out["trials"]:
+                print(f"start {r['start_distance']:.3f} m seed {r['seed']}: cleared "
+                      f"{r['cleared']}, d_j {r['d_j']}, landing pitch {r['landing_pitch_deg']} "
+                      f"deg, second flight {r['second_flight_s']} s, touched "
+                      f"{r['touched_obstacle']}, resumed {r['resumed_running']}, heading "
+                      f"{r['heading_change_deg']} deg")
+            print(json.dumps(out["summary"]))
+        return 0 if out["summary"]["cleared"] == out["summary"]["trials"] else 1
+    r = run_leap_trial(config, leap, base, args.duration)
+    if args.json:
+        print(json.dumps(r.to_dict()))
+    else:
+        d = r.to_dict()
+        for key in ("scene", "cleared", "start_distance", "d_j", "d_m", "first_step_distance",
+                    "second_step_distance", "first_flight_s", "second_flight_s",
+                    "landing_pitch_deg", "passed_in_flight", "landed_upright",
+                    "touched_obstacle", "resumed_running", "resumed_speed",
+                    "heading_change_deg", "duration", "wall_time_s"):
+            print(f"{key + ':':24s}{d[key]}")
+        for tr in r.transitions:
+            extra = {k: v for k, v in tr.items() if k not in ("state", "t")}
+            print(f"  t = {tr['t']:7.3f} s  {tr['state']:12s} {extra if extra else ''}")
+        for step in ("first", "second"):
+            print(f"take-off {step}: robot {d['robot_takeoff'].get(step)}")
+            print(f"take-off {step}: model {d['model_takeoff'].get(step)}")
+        if r.failed or r.error:
+            print(f"FAILED: {r.error}" if r.failed else f"note: {r.error}")
+    return 1 if (r.failed or not r.cleared) else 0
+
+
 def _bench(args: argparse.Namespace) -> int:
     from hexleap.sim.bench import bench
     from hexleap.sim.config import load_config
 
     check_number("--seconds", args.seconds, lo=0.0, lo_open=True, hi=MAX_BENCH_SECONDS, unit="s")
     rounds = int(check_number("--rounds", args.rounds, lo=1, hi=20, integer=True))
+    if args.config:
+        from hexleap.sim.leap_trial import bench_leap, has_leap_table, load_leap_config
+        if has_leap_table(args.config):
+            config, leap, base = load_leap_config(args.config)
+            result, wall = bench_leap(config, leap, base)
+            print(result.report())
+            print(f"whole leap trial ({config.run.duration} s simulated): {wall:.2f} s wall")
+            return 0
     print(bench(load_config(args.config), args.seconds, rounds).report())
     return 0
 
@@ -146,6 +198,37 @@ def _stride_map(args: argparse.Namespace) -> int:
     return 0
 
 
+def _running_state(args: argparse.Namespace) -> int:
+    """The leap robot's running touch-down state and stride map (current limit applied)."""
+    from hexleap.sim.leap_trial import load_leap_config
+    from hexleap.sim.running_state import (measure_leap_stride_map, measure_running_state,
+                                           write_running_state)
+
+    from hexleap.sim.config import MAX_DURATION_S, load_config
+    from hexleap.sim.leap_trial import has_leap_table
+
+    check_number("--duration", args.duration, lo=0.0, lo_open=True, hi=MAX_DURATION_S, unit="s")
+    if has_leap_table(args.config):
+        config, _, _ = load_leap_config(args.config)
+    else:
+        config = load_config(args.config)
+    state = measure_running_state(config, args.duration)
+    print(state.to_toml(args.config))
+    if args.write:
+        path = Path(args.config).parent / "robot_running_state.toml"
+        write_running_state(state, path, f"{args.config} (its params and [gait]), flat floor, "
+                            f"{args.duration} s after 2 s: `hexleap sim running-state "
+                            f"{args.config} --write`")
+        print(f"wrote {path}")
+    if args.stride_map:
+        sm = measure_leap_stride_map(config)
+        for a, s in zip(sm.angles_deg, sm.strides):
+            print(f"slow swing {a:5.1f} deg: stride {s:.4f} m")
+        print(f"fit: d_s = {sm.slope_m_per_deg:.6g} phi_s + {sm.offset_m:.6g} m "
+              f"(R^2 {sm.r_squared:.4f})")
+    return 0
+
+
 def register(parser: argparse.ArgumentParser) -> None:
     """Add the ``sim`` area's sub-commands to ``parser`` (called by :mod:`hexleap.cli`)."""
     sub = parser.add_subparsers(dest="sim_cmd", required=True)
@@ -166,6 +249,16 @@ def register(parser: argparse.ArgumentParser) -> None:
     p.add_argument("--record", metavar="FILE.rrd",
                    help="also write a rerun recording of the run (open: rerun FILE.rrd)")
     p.set_defaults(func=_run)
+
+    p = sub.add_parser("running-state", help="the leap robot's running touch-down state",
+                       description="Measure the robot's running state at tripod touch-down "
+                       "(the model's initial condition) and, with --stride-map, its stride map.")
+    p.add_argument("config", metavar="CONFIG.toml", help="a leap experiment (its params, gait)")
+    p.add_argument("--duration", type=float, default=8.0, help="seconds of running")
+    p.add_argument("--write", action="store_true",
+                   help="write robot_running_state.toml beside the config")
+    p.add_argument("--stride-map", action="store_true", help="also measure the stride map")
+    p.set_defaults(func=_running_state)
 
     p = sub.add_parser("bench", help="closed-loop rate vs a bare mj_step loop",
                        description="Benchmark the 500 Hz closed loop against bare mj_step.")

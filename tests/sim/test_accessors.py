@@ -67,9 +67,11 @@ def test_pitch_sign_markers_and_rangefinder_of_a_body_pitched_head_down():
     assert sim.pitch() == pytest.approx(a)
     front, rear_left, _ = sim.marker_positions()
     assert front[2] < rear_left[2]  # head down
-    # the IR ray leaves the front face along the body's +x and hits the floor
+    # the IR ray leaves along the body's +x, tilted down by its mount, and hits the floor
+    from hexleap.sensors.rangefinder import RangerMount
     site = sim.data.site_xpos[sim.model.site(C.IR_SITE).id]
-    assert sim.rangefinder() == pytest.approx(site[2] / math.sin(a), rel=1e-6)
+    down = a + math.radians(RangerMount().tilt_deg)
+    assert sim.rangefinder() == pytest.approx(site[2] / math.sin(down), rel=1e-6)
     # head up, nothing ahead: MuJoCo's -1
     sim.set_root_pose([0.0, 0.0, z], [math.cos(-a / 2), 0.0, math.sin(-a / 2), 0.0])
     assert sim.pitch() == pytest.approx(-a) and sim.rangefinder() == -1.0

@@ -8,9 +8,17 @@ time of the physics state it read: a step ends consistent with its sensors
 (:meth:`RobotSim.advance`). A divergence (:class:`SimulationDiverged`) ends the trial as a failed
 row carrying its reason and whatever was recorded up to then; it never raises.
 
+This is the lab's one recorder of the simulator's true state: any trial that steps a
+:class:`RobotSim` (plain running, a leap) runs through :func:`run_instrumented`. Its true state
+is the simulation's own :class:`~hexleap.sim.simulation.Trajectory`, so the row's speed, stride,
+pitch range and height are :func:`hexleap.sim.simulation.measure`'s (the outcome's ``result``,
+the same :class:`RunResult` ``hexleap sim run`` prints); the markers' speed is the lab's own.
+
 Any controller plugs in the way :meth:`RobotSim.step` takes one: a callable ``sim -> six
 voltages``. If it has a ``phase`` attribute (a string: the leap state machine's state), the
-phase is recorded every control step as ``sim_phase``.
+phase is recorded every control step as ``sim_phase``; if it has a ``row()`` method, the dict
+it returns at the end (nested tables flattened by :func:`~hexleap.lab.trial.flatten_record`)
+joins the trial's row (a leap's ``cleared``, ``d_j``, ``takeoff_s``, ...).
 """
 
 from __future__ import annotations
@@ -23,13 +31,14 @@ import mujoco
 import numpy as np
 
 from hexleap.errors import HexleapError
-from hexleap.lab.trial import TrialOutcome
 from hexleap.config_tables import from_table as _from_table
+from hexleap.lab.trial import TrialOutcome, flatten_record
 from hexleap.sensors.force_plate import ForcePlate, PlateSpec
 from hexleap.sensors.imu import Imu, ImuSpec
 from hexleap.sensors.markers import MarkerSpec, marker_logger
 from hexleap.sim.config import ExperimentConfig
-from hexleap.sim.simulation import RobotSim, SimulationDiverged, pitch, upright
+from hexleap.sim.simulation import (RobotSim, RunResult, SimulationDiverged, Trajectory, measure,
+                                    pitch, upright)
 
 Controller = Callable[[RobotSim], np.ndarray]
 
@@ -87,33 +96,61 @@ def instruments_from_table(table: Mapping[str, Any], section: str = "instruments
 
 
 class _Truth:
-    """Preallocated ``sim_*`` ground truth, one row per control step."""
+    """The simulator's true state, one row per control step: the simulation's own
+    :class:`~hexleap.sim.simulation.Trajectory` (what :meth:`RobotSim.run` records, so
+    :func:`~hexleap.sim.simulation.measure` reads it) plus what the lab keeps beside it."""
 
     def __init__(self, n: int, phases: bool, nq: int = 0) -> None:
         self.n = 0
+        self.traj = Trajectory.empty(n)
         self.qpos = np.zeros((n, nq)) if nq else None
-        self.time = np.zeros(n)
-        self.com = np.zeros((n, 3))
-        self.body_pos = np.zeros((n, 3))
-        self.body_quat = np.zeros((n, 4))
         self.vel = np.zeros((n, 2))  # COM vx, vz
         self.omega = np.zeros((n, 3))  # body angular velocity, world frame
-        self.hip = np.zeros((n, 6))
-        self.volt = np.zeros((n, 6))
-        self.contacts = np.zeros(n, dtype=np.int32)
         self.range = np.zeros(n)
         self.phase: list[str] | None = [] if phases else None
 
+    def record(self, sim: RobotSim, controller, rangefinder: bool) -> None:
+        """Append the current state (call after each control step)."""
+        i, d, tr = self.n, sim.data, self.traj
+        tr.time[i] = d.time
+        tr.root_qpos[i, :3] = sim.root_position()
+        tr.root_qpos[i, 3:] = sim.body_quat()
+        tr.com[i] = sim.com_position()
+        tr.hip_angle[i] = sim.hip_angles()
+        tr.voltage[i] = d.ctrl
+        nc = tr.n_contacts[i] = d.ncon
+        if nc:
+            tr.max_penetration[i] = -d.contact.dist[:nc].min()
+        v = sim.com_velocity()
+        self.vel[i] = v[0], v[2]
+        self.omega[i] = d.cvel[sim.index.chassis, :3]
+        if self.qpos is not None:
+            self.qpos[i] = d.qpos
+        if rangefinder:
+            self.range[i] = sim.rangefinder()
+        if self.phase is not None:
+            self.phase.append(str(controller.phase))
+        self.n = i + 1
+
+    def finish(self) -> Trajectory:
+        """The recorded part of the trajectory, pitch and upright filled."""
+        k, tr = self.n, self.traj
+        q = tr.root_qpos[:k, 3:]
+        tr.pitch[:k] = pitch(q)
+        tr.upright[:k] = upright(q)
+        return tr
+
     def arrays(self, with_range: bool) -> dict[str, np.ndarray]:
-        k = self.n
-        q = self.body_quat[:k]
-        out = {"sim_time_s": self.time[:k].copy(), "sim_com": self.com[:k].copy(),
-               "sim_pitch": pitch(q), "sim_body_pos": self.body_pos[:k].copy(),
+        k, tr = self.n, self.finish()
+        q = tr.root_qpos[:k, 3:]
+        out = {"sim_time_s": tr.time[:k].copy(), "sim_com": tr.com[:k].copy(),
+               "sim_pitch": tr.pitch[:k].copy(), "sim_body_pos": tr.root_qpos[:k, :3].copy(),
                "sim_body_quat": q.copy(), "sim_vx": self.vel[:k, 0].copy(),
                "sim_vz": self.vel[:k, 1].copy(), "sim_pitch_rate": pitch_rate(q, self.omega[:k]),
                "sim_angvel": self.omega[:k].copy(),
-               "sim_upright": upright(q), "sim_hip_angle": self.hip[:k].copy(),
-               "sim_voltage": self.volt[:k].copy(), "sim_contacts": self.contacts[:k].copy()}
+               "sim_upright": tr.upright[:k].copy(), "sim_hip_angle": tr.hip_angle[:k].copy(),
+               "sim_voltage": tr.voltage[:k].copy(),
+               "sim_contacts": tr.n_contacts[:k].astype(np.int32)}
         if self.qpos is not None:
             out["sim_qpos"] = self.qpos[:k].copy()
         if self.phase is not None:
@@ -124,28 +161,30 @@ class _Truth:
         return out
 
 
-def _row(arrays: dict[str, np.ndarray], config: ExperimentConfig, seed: int,
-         failed: bool, reason: str) -> dict:
+_RESULT_NOT_IN_ROW = ("duration", "warnings", "failed", "error")
+"""RunResult fields the row carries in its own form (``duration`` is the last record's time,
+``warnings`` comma-joined, ``failed``/``reason``)."""
+
+
+def _row(arrays: dict[str, np.ndarray], result: RunResult, config: ExperimentConfig,
+         seed: int, failed: bool, reason: str) -> dict:
+    """The trial's row: the simulation's own measurement (:func:`measure`: ``forward_speed``,
+    ``stride_length``, ``pitch_range_deg``, ``mean_height``, ... over ``[run] measure_after``
+    to the end; left out when the run is too short to measure, with ``measured`` false and
+    ``note`` saying why) plus what only the lab measures."""
     t, com = arrays["sim_time_s"], arrays["sim_com"]
     row = {"seed": int(seed), "failed": failed, "reason": reason,
-           "duration": float(t[-1]) if len(t) else 0.0, "speed": 0.0, "markers_speed": math.nan,
+           "duration": float(t[-1]) if len(t) else 0.0, "markers_speed": math.nan,
            "distance": float(com[-1, 0] - com[0, 0]) if len(t) else 0.0,
-           "min_upright": float(arrays["sim_upright"].min()) if len(t) else 1.0,
-           "pitch_range_deg": 0.0, "mean_height": 0.0, "max_plate_fz": math.nan}
-    if len(t) > 2:
-        # speed over the steady part, as the sim's own measurement does
-        steady = t >= min(config.run.measure_after, 0.5 * t[-1])
-        ts, xs = t[steady], com[steady, 0]
-        if len(ts) > 1:
-            row["speed"] = float((xs[-1] - xs[0]) / (ts[-1] - ts[0]))
-        row["pitch_range_deg"] = float(np.degrees(np.ptp(arrays["sim_pitch"][steady])))
-        row["mean_height"] = float(com[steady, 2].mean())
-        if "markers_com" in arrays:
-            # the lab's speed: least-squares slope of the rebuilt COM x over the same window
-            tm, xm = arrays["markers_time_s"], arrays["markers_com"][:, 0]
-            ok = (tm >= ts[0]) & np.isfinite(xm)
-            if ok.sum() > 2:
-                row["markers_speed"] = float(np.polyfit(tm[ok], xm[ok], 1)[0])
+           "max_plate_fz": math.nan}
+    row.update(flatten_record({k: v for k, v in result.to_dict().items()
+                               if k not in _RESULT_NOT_IN_ROW}))
+    if result.measured and "markers_com" in arrays:
+        # the lab's speed: least-squares slope of the rebuilt COM x over measure()'s window
+        tm, xm = arrays["markers_time_s"], arrays["markers_com"][:, 0]
+        ok = (tm >= config.run.measure_after) & np.isfinite(xm)
+        if ok.sum() > 2:
+            row["markers_speed"] = float(np.polyfit(tm[ok], xm[ok], 1)[0])
     if "plate_force" in arrays and len(arrays["plate_force"]):
         row["max_plate_fz"] = float(arrays["plate_force"][:, 2].max())
     return row
@@ -177,9 +216,9 @@ def run_instrumented(config: ExperimentConfig, seed: int | None = None,
                    nq=m.nq if instruments.full_state else 0)
     substeps = sim.substeps
     chunk = math.gcd(substeps, plate.every) if plate else substeps
-    chassis = sim.index.chassis
     steps = 0  # physics steps done
     failed, reason, warnings = False, "", ""
+    diverged: SimulationDiverged | None = None
     try:
         for i in range(n):
             d.ctrl[:] = sim.voltages(controller)
@@ -189,39 +228,28 @@ def run_instrumented(config: ExperimentConfig, seed: int | None = None,
                 if plate and steps % plate.every == 0:
                     sim.solve_contact_forces()
                     plate.sample(d.time, d)
+            truth.record(sim, controller, instruments.rangefinder)
             t = d.time
-            truth.time[i] = t
-            truth.com[i] = d.subtree_com[chassis]
-            truth.body_pos[i] = d.xpos[chassis]
-            truth.body_quat[i] = d.xquat[chassis]
-            # COM velocity and world pitch rate of the same state as xpos
-            mujoco.mj_subtreeVel(m, d)
-            v = d.subtree_linvel[chassis]
-            truth.vel[i] = v[0], v[2]
-            truth.omega[i] = d.cvel[chassis, :3]
-            truth.hip[i] = d.qpos[sim.index.hip_qpos]
-            truth.volt[i] = d.ctrl
-            truth.contacts[i] = d.ncon
-            if truth.qpos is not None:
-                truth.qpos[i] = d.qpos
-            if instruments.rangefinder:
-                truth.range[i] = sim.rangefinder()
-            if truth.phase is not None:
-                truth.phase.append(str(controller.phase))
-            truth.n = i + 1
             if markers and markers.due(t):
                 markers.sample(t, sim.marker_positions())
             if imu and imu.due(t):
                 imu.sample(t, sim.imu_gyro(), sim.imu_accel())
     except SimulationDiverged as exc:
         failed, reason, warnings = True, str(exc), ",".join(exc.warnings)
+        diverged = exc
+    result = measure(truth.finish(), truth.n, config, sim)
+    if diverged is not None:  # as run_trial records a divergence
+        result.failed, result.error = True, reason
+        result.warnings, result.duration = list(diverged.warnings), diverged.time
     arrays = truth.arrays(instruments.rangefinder)
     for inst in (markers, plate, imu):
         if inst is not None:
             arrays.update(inst.arrays())
-    row = _row(arrays, config, seed, failed, reason)
+    row = _row(arrays, result, config, seed, failed, reason)
     row["warnings"] = warnings
     if plate:
         row.update(plate_center_x=plate.spec.center[0], plate_center_y=plate.spec.center[1],
                    plate_size_x=plate.spec.size[0], plate_size_y=plate.spec.size[1])
-    return TrialOutcome(row, arrays)
+    if callable(getattr(controller, "row", None)):  # the controller's own measurements
+        row.update(flatten_record(controller.row()))
+    return TrialOutcome(row, arrays, result)

@@ -134,8 +134,8 @@ class Trial:
             t0 = t1 - flight  # the leap's record gives the flight's length and its end
         if t0 is not None and t1 is not None:
             return t0, t1, "take-off to landing (trial record)"
-        if self._has("sim_time_s", "sim_n_contacts"):
-            w = A.longest_flight(self.arrays["sim_time_s"], self.arrays["sim_n_contacts"])
+        if self._has("sim_time_s", "sim_contacts"):
+            w = A.longest_flight(self.arrays["sim_time_s"], self.arrays["sim_contacts"])
             if w is not None:
                 return w[0], w[1], "longest stretch without ground contact (simulator)"
         return None

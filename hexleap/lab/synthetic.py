@@ -110,7 +110,7 @@ def run(spec: TrialSpec) -> TrialOutcome:
            "duration": float(t_end)}
     arrays = {
         "sim_time_s": ts, "sim_com": np.stack([x, 0 * x, z], axis=1), "sim_pitch": pitch,
-        "sim_n_contacts": np.where(fly, 0, 3),
+        "sim_contacts": np.where(fly, 0, 3),
         "markers_time_s": tm, "markers_com": com_m, "markers_pitch": pm,
         "markers_hip_front": com_m + [0.15, 0, 0], "markers_hip_rear": com_m - [0.15, 0, 0],
         "plate_time_s": tp, "plate_force": plate,

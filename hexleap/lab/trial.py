@@ -32,19 +32,28 @@ Further keys :func:`hexleap.lab.instrumented.run_instrumented` adds (same conven
   quadratic; NaN within 5 frames of the ends or of a lost frame);
 * ``plate_cop`` (k, 2): the centre of pressure on the plate, NaN without load.
 
-Row keys it writes: ``seed``, ``failed``, ``reason``, ``duration``, ``speed`` (true COM, steady
-part), ``markers_speed`` (the same from the markers), ``distance``, ``min_upright``,
-``pitch_range_deg``, ``mean_height``, ``max_plate_fz`` and, with a plate, ``plate_center_x``,
-``plate_center_y``, ``plate_size_x``, ``plate_size_y``.
+Row keys it writes: ``seed``, ``failed``, ``reason``, ``warnings``, ``duration``,
+``distance``, the fields of :func:`hexleap.sim.simulation.measure`'s ``RunResult``
+(``forward_speed``, ``stride_length``, ``flight_fraction``, ``strides_with_flight``,
+``pitch_range_deg``, ``mean_height``, ``min_upright``, ``max_penetration``, ``measured``,
+``measure_window_s``, ``note``, ...; a field the run was too short to measure is left out),
+``markers_speed`` (the speed over the same window from the markers, NaN if not measured),
+``max_plate_fz`` and, with a plate, ``plate_center_x``, ``plate_center_y``, ``plate_size_x``,
+``plate_size_y``; plus the controller's ``row()`` if it has one.
 
 Pitch follows the paper's sign (positive = head down), radians.
 """
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from hexleap.sim.simulation import RunResult
 
 Scalar = float | int | str | bool
 
@@ -56,6 +65,9 @@ class TrialOutcome:
 
     row: dict[str, Scalar]
     arrays: dict[str, np.ndarray] = field(default_factory=dict)
+    result: "RunResult | None" = field(default=None, compare=False)
+    """The simulation's own measurement of a trial that ran a ``RobotSim`` (not stored: the
+    row carries its fields)."""
 
     def __post_init__(self) -> None:
         self.row.setdefault("failed", False)
@@ -67,3 +79,19 @@ class TrialOutcome:
     @property
     def failed(self) -> bool:
         return bool(self.row["failed"])
+
+
+def flatten_record(record: dict, prefix: str = "") -> dict:
+    """A JSON-like record as row scalars: nested tables become ``outer_inner`` keys
+    (``takeoff: {vx}`` -> ``takeoff_vx``), lists become JSON text (``transitions``), None is
+    left out. Dotted names are kept for drawn values, so none are made here."""
+    row: dict = {}
+    for key, value in record.items():
+        name = f"{prefix}{key}".replace(".", "_")
+        if isinstance(value, dict):
+            row.update(flatten_record(value, f"{name}_"))
+        elif isinstance(value, (list, tuple)):
+            row[name] = json.dumps(value, default=float)
+        elif isinstance(value, (bool, int, float, str, np.generic)):
+            row[name] = value.item() if isinstance(value, np.generic) else value
+    return row

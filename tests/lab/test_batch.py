@@ -303,7 +303,7 @@ def test_a_parameter_file_is_read_into_the_spec_so_workers_need_no_files(tmp_pat
 
 
 def test_a_runners_record_flattens_to_row_scalars():
-    from hexleap.lab.kinds import flatten_record
+    from hexleap.lab.trial import flatten_record
     from hexleap.lab.trial import TrialOutcome
 
     row = flatten_record({"cleared": True, "d_j": np.float64(0.31), "takeoff": {"vx": 1.2},

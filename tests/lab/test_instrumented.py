@@ -49,7 +49,7 @@ def test_zero_noise_markers_give_the_true_body_pose_of_a_running_robot(scene):
     np.testing.assert_allclose(mid, a["sim_body_pos"][i], atol=1e-9)
     # the rebuilt (body-fixed, nominal) COM differs from the true one by the legs' motion only
     assert np.abs(a["markers_com"] - a["sim_com"][i]).max() < 0.006
-    assert set(out.row) >= {"speed", "markers_speed", "duration", "failed", "reason", "seed"}
+    assert set(out.row) >= {"markers_speed", "duration", "failed", "reason", "seed", "measured"}
 
 
 def _mat(q):
@@ -165,3 +165,52 @@ def test_bad_instrument_table_is_one_clear_error(table, message):
 
     with pytest.raises(HexleapError, match=message):
         instruments_from_table(table)
+
+
+def test_the_row_is_the_simulations_own_measurement_of_the_same_run(scene):
+    """One recorder: the instrumented trial's result is what measure() gives for RobotSim.run's
+    trajectory of the same config (bit-identical physics), and its fields are the row's."""
+    from hexleap.sim.simulation import RobotSim, measure
+
+    cfg = ExperimentConfig().with_changes(run={"initial_noise": 0.02, "seed": 3,
+                                               "measure_after": 0.2})
+    sim = RobotSim(cfg, scene)
+    traj = sim.run(0.6)
+    plain = measure(traj, len(traj.time), cfg, sim)
+    out = run_instrumented(cfg, duration=0.6, model=scene)
+    assert plain.measured and out.result == plain
+    for key in ("forward_speed", "stride_length", "pitch_range_deg", "mean_height",
+                "flight_fraction", "min_upright", "max_penetration"):
+        assert out.row[key] == getattr(plain, key), key
+    # the lab's own speed, from 5 mm-noise markers, agrees with the true COM's to 5 cm/s
+    assert abs(out.row["markers_speed"] - out.row["forward_speed"]) < 0.05
+
+
+def test_a_run_too_short_to_measure_says_so_in_its_row(running):
+    assert running.row["measured"] is False and "not measured" in running.row["note"]
+    assert "forward_speed" not in running.row and np.isnan(running.row["markers_speed"])
+
+
+class _LeapLike:
+    """A controller with a phase and its own row (as the leap controller will have)."""
+
+    def __init__(self):
+        self.phase, self.steps = "approach", 0
+
+    def __call__(self, sim):
+        self.steps += 1
+        if self.steps > 10:
+            self.phase = "leap"
+        return np.zeros(6)
+
+    def row(self):
+        return {"cleared": True, "takeoff": {"vx": np.float64(1.25)}, "d_j": None}
+
+
+def test_a_controller_row_and_phase_join_the_trial(scene):
+    out = run_instrumented(ExperimentConfig(), duration=0.04, controller=_LeapLike(),
+                           model=scene)
+    assert out.row["cleared"] is True and out.row["takeoff_vx"] == 1.25
+    assert "d_j" not in out.row
+    assert list(out.arrays["sim_phase"][:10]) == ["approach"] * 10
+    assert set(out.arrays["sim_phase"][10:]) == {"leap"}

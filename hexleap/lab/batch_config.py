@@ -46,20 +46,47 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from hexleap.config_tables import check_fields, check_number, from_table, setting
 from hexleap.errors import HexleapError
 from hexleap.files import read_toml
 
 _DISTRIBUTIONS = ("uniform", "normal", "linspace", "values", "choice")
-_TRIAL_KEYS = ("kind", "experiment", "duration", "start_distance", "instruments")
 _VARIABLE_TRIAL_KEYS = ("duration", "start_distance")
 MAX_TRIALS = 1_000_000
 _MAX_REDRAWS = 1000
 
 
 def _number(value: Any, what: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise HexleapError(f"{what} = {value!r} must be a finite number")
-    return float(value)
+    return float(check_number(what, value))
+
+
+@dataclass(frozen=True)
+class BatchSettings:
+    """The ``[batch]`` table."""
+
+    trials: int = setting(1, "Default trial count (--trials overrides; more trials extend a "
+                          "batch).", lo=1, hi=MAX_TRIALS)
+    seed: int = setting(0, "Master seed: trial i's seed and draws depend on (seed, i) only.",
+                        lo=0)
+    name: str = setting("", "The batch's name (default: the config file's name).")
+
+    def __post_init__(self) -> None:
+        check_fields(self, "batch")
+
+
+@dataclass(frozen=True)
+class TrialSettings:
+    """The ``[trial]`` table (``instruments``, a list of names, is read beside it)."""
+
+    kind: str = setting("run", "A trial kind of hexleap.lab.kinds.")
+    experiment: str = setting("", "The experiment each trial starts from (relative to this "
+                              "file; empty: the package defaults).")
+    duration: float = setting(3.0, "Simulated time per trial.", unit="s", lo=0.0, lo_open=True,
+                              hi=3600.0)
+    start_distance: float = setting(1.0, "COM to the obstacle at t = 0.", unit="m")
+
+    def __post_init__(self) -> None:
+        check_fields(self, "trial")
 
 
 @dataclass(frozen=True)
@@ -254,35 +281,19 @@ def batch_config_from_dict(data: Mapping[str, Any], path: Path, text: str = "") 
     for sec in ("batch", "trial", "set", "vary"):
         if not isinstance(data.get(sec, {}), Mapping):
             raise HexleapError(f"[{sec}] must be a table")
-    batch, trial = data.get("batch", {}), data.get("trial", {})
-    for key in batch:
-        if key not in ("trials", "seed", "name"):
-            raise HexleapError(f"unknown key [batch] {key!r}; known: trials, seed, name")
-    for key in trial:
-        if key not in _TRIAL_KEYS:
-            raise HexleapError(f"unknown key [trial] {key!r}; known: {', '.join(_TRIAL_KEYS)}")
-    trials = batch.get("trials", 1)
-    seed = batch.get("seed", 0)
-    for key, value in (("trials", trials), ("seed", seed)):
-        if isinstance(value, bool) or not isinstance(value, int) or value < 0:
-            raise HexleapError(f"[batch] {key} = {value!r} must be a non-negative integer")
-    check_trials(trials, "[batch] trials")
-    kind = trial.get("kind", "run")
+    batch = from_table(BatchSettings, data.get("batch", {}), "batch")
+    trial_table = dict(data.get("trial", {}))
+    instruments = trial_table.pop("instruments", ["markers", "plate", "imu"])
+    trial = from_table(TrialSettings, trial_table, "trial")
+    kind, duration, start = trial.kind, trial.duration, trial.start_distance
     if kind not in TRIAL_KINDS:
         raise HexleapError(f"[trial] kind = {kind!r}; known: {', '.join(TRIAL_KINDS)}")
-    duration = _number(trial.get("duration", 3.0), "[trial] duration")
-    if not 0 < duration <= 3600:
-        raise HexleapError(f"[trial] duration = {duration} must be in (0, 3600] s")
-    start = _number(trial.get("start_distance", 1.0), "[trial] start_distance")
-    instruments = trial.get("instruments", ["markers", "plate", "imu"])
     if not isinstance(instruments, list) or not all(isinstance(i, str) for i in instruments):
         raise HexleapError(f"[trial] instruments = {instruments!r} must be a list of names")
     exp_path = None
     experiment: dict[str, Any] = {}
-    if "experiment" in trial:
-        if not isinstance(trial["experiment"], str):
-            raise HexleapError(f"[trial] experiment = {trial['experiment']!r} must be a path")
-        exp_path = Path(trial["experiment"])
+    if trial.experiment:
+        exp_path = Path(trial.experiment)
         exp_path = exp_path if exp_path.is_absolute() else path.parent / exp_path
         experiment = read_toml(exp_path, "experiment file")
     fixed = dict(data.get("set", {}))
@@ -292,17 +303,13 @@ def batch_config_from_dict(data: Mapping[str, Any], path: Path, text: str = "") 
     for name, spec in data.get("vary", {}).items():
         _check_name(name, "[vary]")
         vary.append(Distribution.parse(name, spec))
-    name = batch.get("name", path.stem)
-    if not isinstance(name, str):
-        raise HexleapError(f"[batch] name = {name!r} must be a string")
-    return BatchConfig(path, text, name, trials, seed, kind, exp_path, experiment, duration,
-                       start, tuple(instruments), fixed, tuple(vary), dict(data))
+    name = batch.name or path.stem
+    return BatchConfig(path, text, name, batch.trials, batch.seed, kind, exp_path, experiment,
+                       duration, start, tuple(instruments), fixed, tuple(vary), dict(data))
 
 
 def check_trials(n: Any, what: str = "--trials") -> int:
-    if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= MAX_TRIALS:
-        raise HexleapError(f"{what} = {n!r} must be an integer in 1..{MAX_TRIALS}")
-    return n
+    return int(check_number(what, n, lo=1, hi=MAX_TRIALS, integer=True))
 
 
 def load_batch_config(path: str | Path) -> BatchConfig:

@@ -19,12 +19,12 @@ each sample is one physics state.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import mujoco
 import numpy as np
 
+from hexleap.config_tables import check_fields, setting
 from hexleap.errors import HexleapError
 from hexleap.robot import constants as C
 
@@ -36,24 +36,23 @@ CENTER_M = (0.0, 0.0)
 """Default plate centre on the runway [m]: under the robot's start."""
 
 
+SECTION = "instruments.plate"
+"""The force plate's config table (``[instruments.plate]`` of an experiment)."""
+
+
 @dataclass(frozen=True)
 class PlateSpec:
-    center: tuple[float, float] = CENTER_M
-    size: tuple[float, float] = SIZE_M
-    rate: float = RATE_HZ
+    """Where the plate lies in the runway and how fast it samples."""
+
+    center: tuple[float, float] = setting(CENTER_M, "Plate centre (x, y) on the runway.",
+                                          unit="m")
+    size: tuple[float, float] = setting(SIZE_M, "Plate extent fore-aft and across.", unit="m",
+                                        lo=0.0, lo_open=True)
+    rate: float = setting(RATE_HZ, "Sampling rate; must divide the physics rate.", unit="Hz",
+                          lo=0.0, lo_open=True)
 
     def __post_init__(self) -> None:
-        def numbers(v) -> bool:
-            return (isinstance(v, (tuple, list)) and len(v) == 2 and all(
-                isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
-                for x in v))
-
-        if not isinstance(self.rate, (int, float)) or not 0 < self.rate < float("inf"):
-            raise HexleapError(f"force plate rate = {self.rate!r} Hz must be positive")
-        if not numbers(self.size) or min(self.size) <= 0:
-            raise HexleapError(f"force plate size = {self.size!r} m must be two positive numbers")
-        if not numbers(self.center):
-            raise HexleapError(f"force plate center = {self.center!r} m must be two numbers")
+        check_fields(self, SECTION)
 
 
 class ForcePlate:
@@ -70,7 +69,7 @@ class ForcePlate:
         dt = model.opt.timestep
         self.every = round(1.0 / (self.spec.rate * dt))  # physics steps between samples
         if self.every < 1 or abs(self.every * dt * self.spec.rate - 1.0) > 1e-6:
-            raise HexleapError(f"force plate rate {self.spec.rate} Hz does not divide the "
+            raise HexleapError(f"[{SECTION}] rate = {self.spec.rate!r} Hz must divide the "
                                f"physics rate {1 / dt:g} Hz")
         cx, cy = self.spec.center
         hx, hy = self.spec.size[0] / 2, self.spec.size[1] / 2

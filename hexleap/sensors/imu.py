@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hexleap.errors import HexleapError
+from hexleap.config_tables import check_fields, setting
 
 G = 9.80665
 """Standard gravity [m/s^2] (datasheet units of g)."""
@@ -41,28 +41,30 @@ ACCEL_RANGE = 16 * G
 """Accelerometer full scale [m/s^2] (MPU-6000's widest)."""
 
 
+SECTION = "instruments.imu"
+"""The IMU's config table (``[instruments.imu]`` of an experiment)."""
+
+
 @dataclass(frozen=True)
 class ImuSpec:
-    rate: float = RATE_HZ
-    gyro_noise_density: float = GYRO_NOISE_DENSITY
-    accel_noise_density: float = ACCEL_NOISE_DENSITY
-    gyro_bias_sigma: float = GYRO_BIAS_SIGMA
-    accel_bias_sigma: float = ACCEL_BIAS_SIGMA
-    gyro_range: float = GYRO_RANGE
-    accel_range: float = ACCEL_RANGE
+    """The IMU's rate, noise, residual bias and full scale (defaults: MPU-6000, module doc)."""
+
+    rate: float = setting(RATE_HZ, "Sampling rate.", unit="Hz", lo=0.0, lo_open=True)
+    gyro_noise_density: float = setting(GYRO_NOISE_DENSITY, "Gyro rate noise density.",
+                                        unit="rad/s/sqrt(Hz)", lo=0.0)
+    accel_noise_density: float = setting(ACCEL_NOISE_DENSITY, "Accelerometer noise density.",
+                                         unit="m/s^2/sqrt(Hz)", lo=0.0)
+    gyro_bias_sigma: float = setting(GYRO_BIAS_SIGMA, "Residual gyro bias, std per trial.",
+                                     unit="rad/s", lo=0.0)
+    accel_bias_sigma: float = setting(ACCEL_BIAS_SIGMA, "Residual accelerometer bias, std per "
+                                      "trial.", unit="m/s^2", lo=0.0)
+    gyro_range: float = setting(GYRO_RANGE, "Gyro full scale.", unit="rad/s", lo=0.0,
+                                lo_open=True)
+    accel_range: float = setting(ACCEL_RANGE, "Accelerometer full scale.", unit="m/s^2",
+                                 lo=0.0, lo_open=True)
 
     def __post_init__(self) -> None:
-        if not 0 < self.rate < float("inf"):
-            raise HexleapError(f"IMU rate = {self.rate!r} Hz must be positive")
-        for name in ("gyro_noise_density", "accel_noise_density", "gyro_bias_sigma",
-                     "accel_bias_sigma"):
-            v = getattr(self, name)
-            if not 0 <= v < float("inf"):
-                raise HexleapError(f"IMU {name} = {v!r} must be >= 0")
-        for name in ("gyro_range", "accel_range"):
-            v = getattr(self, name)
-            if not v > 0:
-                raise HexleapError(f"IMU {name} = {v!r} must be positive")
+        check_fields(self, SECTION)
 
     @property
     def gyro_sigma(self) -> float:

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hexleap.errors import HexleapError
+from hexleap.config_tables import check_fields, setting
 
 RATE_HZ = 250.0
 """Camera frame rate of the GTMS [Hz] (paper Sec. V)."""
@@ -37,22 +37,22 @@ VELOCITY_POLYORDER = 2
 """Savitzky-Golay polynomial order: exact for constant acceleration (ours)."""
 
 
+SECTION = "instruments.markers"
+"""The marker logger's config table (``[instruments.markers]`` of an experiment)."""
+
+
 @dataclass(frozen=True)
 class MarkerSpec:
-    """How the marker logger samples: rate [Hz], noise [m], dropout probability per marker and
-    frame, and the RNG seed (the trial's seed is mixed in by the runner)."""
+    """How the marker logger samples (the trial's seed drives its noise)."""
 
-    rate: float = RATE_HZ
-    noise: float = NOISE_SIGMA_M
-    dropout: float = 0.0
+    rate: float = setting(RATE_HZ, "Camera frame rate.", unit="Hz", lo=0.0, lo_open=True)
+    noise: float = setting(NOISE_SIGMA_M, "Per-axis marker position noise (std).", unit="m",
+                           lo=0.0)
+    dropout: float = setting(0.0, "Probability that the cameras lose a marker in a frame.",
+                             lo=0.0, hi=1.0, hi_open=True)
 
     def __post_init__(self) -> None:
-        if not 0 < self.rate < float("inf"):
-            raise HexleapError(f"marker rate = {self.rate!r} Hz must be positive")
-        if not 0 <= self.noise < float("inf"):
-            raise HexleapError(f"marker noise = {self.noise!r} m must be >= 0")
-        if not 0 <= self.dropout < 1:
-            raise HexleapError(f"marker dropout = {self.dropout!r} must be in [0, 1)")
+        check_fields(self, SECTION)
 
 
 def kabsch(ref: np.ndarray, meas: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

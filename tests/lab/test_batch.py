@@ -85,7 +85,10 @@ def test_adding_a_drawn_name_leaves_the_other_draws_unchanged(tmp_path):
 
 @pytest.mark.parametrize("text, message", [
     ("[batch\ntrials = 2", "not valid TOML"),
-    ("[batch]\ntrials = -1", "trials"),
+    ("[batch]\ntrials = -1", "[batch] trials = -1 must be in [1, "),
+    ('[batch]\nseed = "x"', "[batch] seed = 'x' must be an integer"),
+    ("[trial]\nduration = 0", "[trial] duration = 0 must be in (0, 3600] s"),
+    ("[trial]\ninstruments = 3", "[trial] instruments = 3 must be a list"),
     ("[batch]\ntrial = 2", "unknown key [batch] 'trial'"),
     ("[trails]\n", "unknown section 'trails'"),
     ('[trial]\nkind = "jump"', "kind = 'jump'"),

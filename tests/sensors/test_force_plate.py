@@ -30,7 +30,7 @@ def test_plate_off_the_robot_reads_nothing(model):
 
 @pytest.mark.parametrize("kwargs", [{"rate": 3000.0}, {"rate": -1.0}, {"size": (0.4, 0.0)}])
 def test_bad_plate_spec_is_one_clear_error(kwargs, model):
-    with pytest.raises(HexleapError, match="force plate"):
+    with pytest.raises(HexleapError, match=r"\[instruments.plate\] (rate|size\[1\]) = "):
         ForcePlate(model, PlateSpec(**kwargs))
 
 

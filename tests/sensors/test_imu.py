@@ -37,5 +37,5 @@ def test_readings_saturate_at_full_scale():
 
 @pytest.mark.parametrize("kwargs", [{"rate": 0}, {"gyro_noise_density": -1}, {"accel_range": 0}])
 def test_bad_imu_spec_is_one_clear_error(kwargs):
-    with pytest.raises(HexleapError, match="IMU"):
+    with pytest.raises(HexleapError, match=r"\[instruments.imu\] \w+ = "):
         ImuSpec(**kwargs)

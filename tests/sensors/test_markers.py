@@ -114,7 +114,7 @@ def test_logger_keeps_its_own_250_hz_schedule_and_seeded_noise():
 
 @pytest.mark.parametrize("kwargs", [{"rate": 0}, {"noise": -1e-3}, {"dropout": 1.0}])
 def test_bad_spec_is_one_clear_error(kwargs):
-    with pytest.raises(HexleapError, match="marker"):
+    with pytest.raises(HexleapError, match=r"\[instruments.markers\] \w+ = "):
         MarkerSpec(**kwargs)
 
 
@@ -141,3 +141,15 @@ def test_marker_velocities_are_exact_for_constant_acceleration_and_average_out_t
     assert abs(inner.mean() - 1.0) < 4 * linear / np.sqrt(len(inner) / VELOCITY_WINDOW)
     assert linear * 0.8 < inner.std() < 2 * linear
     assert np.isnan(smoothed_rate(t[:5], x[:5])).all()
+
+
+def test_docs_list_every_instrument_key_as_the_code_documents_it():
+    from pathlib import Path
+
+    from hexleap.config_tables import describe
+    from hexleap.sensors import force_plate, imu, markers
+
+    doc = (Path(__file__).resolve().parents[2] / "docs" / "lab.md").read_text()
+    for mod, cls in ((markers, markers.MarkerSpec), (force_plate, force_plate.PlateSpec),
+                     (imu, imu.ImuSpec)):
+        assert describe(cls, mod.SECTION) in doc, f"docs/lab.md [{mod.SECTION}] table is stale"

@@ -46,7 +46,8 @@ def _lab_run(args: argparse.Namespace) -> int:
     from hexleap.lab.main_job import run_main_job
 
     run_main_job(args.config, Path(args.out) if args.out else None, trials=args.trials,
-                 workers=args.workers, progress=not args.no_progress)
+                 workers=args.workers, progress=not args.no_progress,
+                 paper_numbers=args.paper_numbers)
     return 0
 
 
@@ -56,6 +57,11 @@ def _lab_bench(args: argparse.Namespace) -> int:
     print(bench(args.config, trials=args.trials, duration=args.duration,
                 repeat=args.repeat).report())
     return 0
+
+
+PAPER_NUMBERS_HELP = ("the paper's reported numbers (default: ../shared/paper/"
+                      "reported-numbers.toml beside the repository; without it the report's "
+                      "paper column is empty and the report says so)")
 
 
 def _batch_args(p: argparse.ArgumentParser) -> None:
@@ -84,8 +90,7 @@ def register(parser: argparse.ArgumentParser) -> None:
                               "from a batch results directory.")
         parser.add_argument("results", metavar="DIR", help="a `hexleap batch` results directory")
         parser.add_argument("--out", metavar="REPORT_DIR", help="default: DIR/report")
-        parser.add_argument("--paper-numbers", metavar="FILE", help="the paper's reported "
-                            "numbers (default: ../shared/paper/reported-numbers.toml)")
+        parser.add_argument("--paper-numbers", metavar="FILE", help=PAPER_NUMBERS_HELP)
         parser.add_argument("--no-filmstrip", action="store_true",
                             help="skip the MuJoCo filmstrip (needs an OpenGL context)")
         parser.set_defaults(func=_report)
@@ -98,6 +103,7 @@ def register(parser: argparse.ArgumentParser) -> None:
                        default=str(DEFAULT_LAB_CONFIG))
         p.add_argument("--out", metavar="DIR", help="default: out/<config name>")
         _batch_args(p)
+        p.add_argument("--paper-numbers", metavar="FILE", help=PAPER_NUMBERS_HELP)
         p.set_defaults(func=_lab_run)
         p = sub.add_parser("bench", help="trials per second with 1 and 2 Dask workers",
                            description="Run the same trials on 1 and on 2 local workers; print "

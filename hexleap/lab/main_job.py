@@ -35,14 +35,16 @@ def record_trial(spec: TrialSpec, path: Path) -> Path | None:
 
 
 def run_main_job(config_path: str | Path, out: Path | None = None, trials: int | None = None,
-                 workers: int = 2, progress: bool = True, filmstrip: bool = True) -> dict:
+                 workers: int = 2, progress: bool = True, filmstrip: bool = True,
+                 paper_numbers: str | Path | None = None) -> dict:
     config = load_batch_config(config_path)
     out = Path(out) if out else DEFAULT_OUT / config.name
     summary = run_batch(config, out, trials=trials, workers=workers, progress=progress)
     print(f"batch:     {summary.trials} trials of kind '{config.kind}' in {out} "
           f"({summary.ran} run now, {summary.failed} failed) in {summary.wall_s:.0f} s; "
           f"table {summary.table}")
-    html, md = write_report(out, out / "report", filmstrip=filmstrip)
+    html, md = write_report(out, out / "report", paper_numbers=paper_numbers,
+                            filmstrip=filmstrip)
     print(f"report:    {html}  (open it in a browser: {html.resolve().as_uri()}; Markdown "
           f"twin {md.name})")
     from hexleap.lab.store import ResultStore

@@ -17,10 +17,10 @@ trial has none, the simulator's true state (``sim_*``) is used and every caption
 
 from __future__ import annotations
 
-import html
 import math
 import os
 import tomllib
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -30,8 +30,8 @@ import numpy as np
 from hexleap.errors import HexleapError
 from hexleap.lab import analysis as A
 from hexleap.lab.store import ResultStore
-
-os.environ.setdefault("MUJOCO_GL", "egl")
+from hexleap.report import filmstrip  # before MuJoCo is imported: it picks MUJOCO_GL's default
+from hexleap.report.document import Document
 
 _REPO = Path(__file__).resolve().parents[2]
 PAPER_NUMBERS = _REPO.parent / "shared" / "paper" / "reported-numbers.toml"
@@ -42,6 +42,9 @@ OUTCOMES = ("cleared", "d_j", "first_step_distance", "second_step_distance",
             "landing_pitch_deg", "second_flight_s", "forward_speed", "stride_length",
             "pitch_range_deg", "flight_fraction", "mean_height")
 """Row keys summarised in the report when present."""
+REDUNDANT_IN_FIGURE = ("stride_length",)
+"""Outcomes not plotted against the drawn values: stride length is forward speed x the
+stride period (``measure()``), the same dots again."""
 MEASURED, TRUTH = "markers", "simulator state, no markers in these trials"
 FIGURES = ("fig10_distance.png", "fig11_com.png", "fig12_model.png", "fig13_filmstrip.png",
            "parameters.png")
@@ -192,114 +195,23 @@ class Trial:
         return out
 
 
-# -- the document (one list of blocks, written as HTML and as Markdown) ----------------------------
-
-
-class Document:
-    def __init__(self, title: str) -> None:
-        self.title = title
-        self.blocks: list[tuple] = []
-        self.glance: list[list[str]] = []
-        """Rows (quantity, these trials, paper) of the "at a glance" table, filled by the
-        sections and drawn where :meth:`at_a_glance` was called."""
-
-    def at_a_glance(self) -> None:
-        self.blocks.append(("glance",))
-
-    def _expand(self) -> list[tuple]:
-        out = []
-        for b in self.blocks:
-            if b[0] == "glance":
-                if self.glance:
-                    out.append(("h", "At a glance"))
-                    out.append(("table", ["quantity", "these trials", "paper"], self.glance))
-            else:
-                out.append(b)
-        return out
-
-    def h(self, text: str) -> None:
-        self.blocks.append(("h", text))
-
-    def p(self, text: str) -> None:
-        self.blocks.append(("p", text))
-
-    def note(self, text: str) -> None:
-        self.blocks.append(("note", text))
-
-    def table(self, header: list[str], rows: list[list[Any]]) -> None:
-        self.blocks.append(("table", header, rows))
-
-    def figure(self, name: str, caption: str) -> None:
-        self.blocks.append(("fig", name, caption))
-
-    def code(self, text: str) -> None:
-        self.blocks.append(("code", text))
-
-    def markdown(self) -> str:
-        out = [f"# {self.title}", ""]
-        for b in self._expand():
-            if b[0] == "h":
-                out += [f"## {b[1]}", ""]
-            elif b[0] == "p":
-                out += [b[1], ""]
-            elif b[0] == "note":
-                out += [f"> **Not measured:** {b[1]}", ""]
-            elif b[0] == "table":
-                out.append("| " + " | ".join(str(c).replace("|", "\\|") for c in b[1]) + " |")
-                out.append("|" + "---|" * len(b[1]))
-                out += ["| " + " | ".join(str(c).replace("|", "\\|").replace("\n", " ")
-                                          for c in r) + " |" for r in b[2]]
-                out.append("")
-            elif b[0] == "fig":
-                out += [f"![{Path(b[1]).stem}]({b[1]})", "", f"*{b[2]}*", ""]
-            elif b[0] == "code":
-                out += ["```toml", b[1].rstrip(), "```", ""]
-        return "\n".join(out)
-
-    def html(self) -> str:
-        e = html.escape
-        body = [f"<h1>{e(self.title)}</h1>"]
-        for b in self._expand():
-            if b[0] == "h":
-                body.append(f"<h2>{e(b[1])}</h2>")
-            elif b[0] == "p":
-                body.append(f"<p>{e(b[1])}</p>")
-            elif b[0] == "note":
-                body.append(f'<p class="note"><b>Not measured:</b> {e(b[1])}</p>')
-            elif b[0] == "table":
-                head = "".join(f"<th>{e(str(c))}</th>" for c in b[1])
-                rows = "".join("<tr>" + "".join(f"<td>{e(str(c))}</td>" for c in r) + "</tr>"
-                               for r in b[2])
-                body.append(f"<table><thead><tr>{head}</tr></thead><tbody>{rows}</tbody>"
-                            "</table>")
-            elif b[0] == "fig":
-                body.append(f'<figure><img src="{e(b[1])}" alt="{e(b[2])}">'
-                            f"<figcaption>{e(b[2])}</figcaption></figure>")
-            elif b[0] == "code":
-                body.append(f"<pre>{e(b[1])}</pre>")
-        style = ("body{font-family:sans-serif;max-width:1200px;margin:2em auto;line-height:1.45;"
-                 "color:#222}table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid "
-                 "#bbb;padding:3px 8px;text-align:left}th{background:#eee}img{max-width:100%}"
-                 "figcaption{font-size:90%;color:#444}.note{background:#fff6e0;padding:6px 10px;"
-                 "border-left:4px solid #e0a000}pre{background:#f4f4f4;padding:8px;"
-                 "overflow-x:auto}")
-        return (f"<!DOCTYPE html><html><head><meta charset=\"utf-8\"><title>{e(self.title)}"
-                f"</title><style>{style}</style></head><body>\n" + "\n".join(body)
-                + "\n</body></html>\n")
-
-
 # -- helpers ------------------------------------------------------------------------------------
 
 
-def load_paper_numbers(path: str | Path | None) -> dict[str, Any]:
+def load_paper_numbers(path: str | Path | None) -> tuple[dict[str, Any], str]:
+    """The paper's numbers and, when they are missing, a note saying so. A file the user names
+    must exist; the default (beside the repository) may be absent, e.g. in an install."""
     path = Path(path) if path else PAPER_NUMBERS
     try:
         with open(path, "rb") as fh:
-            return tomllib.load(fh)
+            return tomllib.load(fh), ""
     except FileNotFoundError:
         if path != PAPER_NUMBERS:
             raise HexleapError(f"--paper-numbers {path} not found") from None
-        return {}
+        return {}, (f"the paper's reported numbers were not found at the default {path}, so "
+                    "every 'paper' column is empty (–). Give the file with `hexleap report DIR "
+                    "--paper-numbers reported-numbers.toml` (or `hexleap lab run ... "
+                    "--paper-numbers FILE`).")
     except tomllib.TOMLDecodeError as exc:
         raise HexleapError(f"{path} is not valid TOML: {exc}") from None
 
@@ -332,7 +244,7 @@ def write_report(results: str | Path, out: str | Path, paper_numbers: str | Path
                  filmstrip: bool = True) -> tuple[Path, Path]:
     """Write ``report.html``, ``report.md`` and the figures into ``out``."""
     from hexleap.files import output_dir
-    from hexleap.lab import figures as F
+    from hexleap.report import lab_figures as F
 
     store = ResultStore(results)
     if not Path(results).is_dir():
@@ -342,7 +254,7 @@ def write_report(results: str | Path, out: str | Path, paper_numbers: str | Path
     if not finished:
         raise HexleapError(f"{results} holds no finished trials yet")
     out = output_dir(out)
-    paper = load_paper_numbers(paper_numbers)
+    paper, paper_missing = load_paper_numbers(paper_numbers)
     rows = store.rows(finished)
     for name in FIGURES:  # a figure these trials cannot draw must not linger from a last run
         (out / name).unlink(missing_ok=True)
@@ -350,6 +262,8 @@ def write_report(results: str | Path, out: str | Path, paper_numbers: str | Path
     chosen = set(sorted(chosen)[:MAX_TRIALS_LOADED])
     trials = [Trial(i, r, store.load(i).arrays) for i, r in zip(finished, rows) if i in chosen]
     doc = Document(f"Lab report: {manifest.get('config_name', Path(results).name)}")
+    if paper_missing:
+        doc.note(paper_missing, "Paper numbers missing")
     _summary(doc, manifest, rows, trials, paper, results)
     ok = sum(not r.get("failed") for r in rows)
     if ok > len(trials):
@@ -359,8 +273,9 @@ def write_report(results: str | Path, out: str | Path, paper_numbers: str | Path
     doc.h("Stride regulation: distance to the obstacle (Fig. 10)")
     r10 = F.fig10_distance(trials, out / "fig10_distance.png")
     if r10["drawn"]:
-        doc.figure("fig10_distance.png", "Left: distance to the obstacle against time, one line "
-                   "per trial" + (", coloured by start distance" if r10["varied"] else "")
+        doc.figure("fig10_distance.png", ("Left: d" if r10["d_j"] else "D")
+                   + "istance to the obstacle against time, one line per trial"
+                   + (", coloured by start distance" if r10["varied"] else "")
                    + f" ({r10['source']})"
                    + ("; dots: where the leap starts (d_j). Right: d_j against start distance; "
                       "the line is the mean, the band ±1 standard deviation." if r10["d_j"]
@@ -385,13 +300,13 @@ def write_report(results: str | Path, out: str | Path, paper_numbers: str | Path
         _fig13(doc, manifest, trials, out)
     else:
         doc.h("Filmstrip (Fig. 13)")
-        doc.note("the filmstrip was not rendered (--no-filmstrip).")
+        doc.note("the filmstrip was not rendered (--no-filmstrip).", "Not drawn")
     drawn = sorted({k for r in rows for k in r if "." in k})
     if len({r.get("start_distance") for r in rows}) > 1:
         drawn.insert(0, "start_distance")
     doc.h("Outcomes against the drawn parameters")
-    outcomes = [o for o in OUTCOMES if any(isinstance(r.get(o), (int, float)) and not
-                                           isinstance(r.get(o), bool) for r in rows)][:3]
+    outcomes = [o for o in OUTCOMES if o not in REDUNDANT_IN_FIGURE and any(
+        isinstance(r.get(o), (int, float)) and not isinstance(r.get(o), bool) for r in rows)][:3]
     if F.fig_parameters(rows, drawn, outcomes, out / "parameters.png"):
         doc.figure("parameters.png", "Each trial's outcome against each value drawn for it "
                    "(crosses: failed trials).")
@@ -411,7 +326,7 @@ def write_report(results: str | Path, out: str | Path, paper_numbers: str | Path
 
 
 def _summary(doc, manifest, rows, trials, paper, results) -> None:
-    from hexleap.lab import figures as F
+    from hexleap.report import lab_figures as F
 
     n, failed = len(rows), [r for r in rows if r.get("failed")]
     kinds = {k.split("_")[0] for t in trials for k in t.arrays} - {"sim", "model"}
@@ -475,7 +390,8 @@ def _fig11(doc, F, trials, paper, out) -> None:
                f"{100 * A.BIN_M:.0f} cm bins of forward position"
                + ("; dotted: the mean P_A, P_C, P_E (touch-downs and landing)" if any(
                    isinstance(t.row.get("first_touchdown_s"), float) for t in trials) else "")
-               + (". Middle: front and rear hip paths" if r["hips"] else "")
+               + (". Middle: front and rear hip paths (the midpoints of the front and of the "
+                  "rear hip axes), each trial thin, their mean bold" if r["hips"] else "")
                + (". Right: one trial's flight and its projectile fit (shaded: the flight)."
                   if r["fits"] else "."))
     if src != MEASURED:
@@ -586,23 +502,39 @@ def _fig13(doc, manifest, trials, out) -> None:
         if kind.build_model is None:
             raise HexleapError(f"trial kind {cfg.kind!r} has no scene builder")
         model = kind.build_model(cfg.spec(trial.index))
-        t = trial.arrays["sim_time_s"]
-        w = (trial._time("first_touchdown_s"), trial._time("landing_s"))
-        if w[0] is not None and w[1] is not None:
-            t0, t1 = w[0] - 0.1, w[1] + 0.1
-        else:
-            t0, t1 = max(t[0], t[-1] - 0.7), t[-1]
-        from hexleap.lab.filmstrip import write_filmstrip
+    except (HexleapError, OSError, KeyError, tomllib.TOMLDecodeError) as exc:
+        doc.note(f"trial {trial.index}'s scene could not be rebuilt to render it: {exc}",
+                 "Not drawn")
+        return
+    t = trial.arrays["sim_time_s"]
+    w = (trial._time("first_touchdown_s"), trial._time("landing_s"))
+    if w[0] is not None and w[1] is not None:
+        t0, t1, what = w[0] - 0.1, w[1] + 0.1, "the leap, from 0.1 s before P_A to after P_E"
+    else:  # one gait period (two strides) at the end of the run
+        from hexleap.control import GaitParams  # the default clock's, if the row does not say
 
-        com_x = trial.arrays["sim_com"][:, 0]
-        write_filmstrip(model, t, trial.arrays["sim_qpos"], com_x, t0, t1,
-                        out / "fig13_filmstrip.png", f"trial {trial.index}, side view, fixed "
-                        "camera")
-        doc.figure("fig13_filmstrip.png", f"Trial {trial.index} re-posed from its recorded "
-                   f"joint positions and rendered by MuJoCo, {t0:.2f}–{t1:.2f} s, one fixed "
-                   "side camera (the robot runs left to right).")
+        period = 2 * float(trial.row.get("stride_period") or GaitParams().period / 2)
+        t0, t1, what = max(t[0], t[-1] - period), t[-1], "the last gait period (two strides)"
+    try:
+        with warnings.catch_warnings():  # a failed GL backend warns too; the note says it all
+            warnings.simplefilter("ignore")
+            filmstrip.write_filmstrip(model, t, trial.arrays["sim_qpos"],
+                                      trial.arrays["sim_com"][:, 0], t0, t1,
+                                      out / "fig13_filmstrip.png",
+                                      f"trial {trial.index}: {what}, fixed side camera")
     except Exception as exc:  # noqa: BLE001 -- a missing GL context must not lose the report
-        doc.note(f"the filmstrip could not be rendered: {type(exc).__name__}: {exc}")
+        gl = os.environ.get("MUJOCO_GL") or "unset"
+        first = str(exc).splitlines()[0] if str(exc) else ""
+        doc.note(f"the filmstrip needs an OpenGL context and MuJoCo could not make one "
+                 f"(MUJOCO_GL={gl}; {type(exc).__name__}: {first[:160]}). Render it headless "
+                 "with MUJOCO_GL=egl (a GPU or Mesa's EGL) or MUJOCO_GL=osmesa, or on a "
+                 "display, and run `hexleap report DIR` again; `--no-filmstrip` skips it.",
+                 "Not drawn")
+        return
+    doc.figure("fig13_filmstrip.png", f"Trial {trial.index} re-posed from its recorded "
+               f"joint positions and rendered by MuJoCo: {what}, {t0:.2f}–{t1:.2f} s, six "
+               "frames in reading order from one fixed side camera (the robot runs left to "
+               "right).")
 
 
 def _trial_table(doc, rows) -> None:

@@ -177,3 +177,40 @@ def test_filmstrip_of_a_running_trial_is_rendered_from_its_recorded_qpos(tmp_pat
 
     img = matplotlib.image.imread(png)
     assert img[..., :3].std() > 0.05  # a picture, not a blank canvas
+
+
+def test_without_the_papers_numbers_the_report_says_so_and_how_to_give_them(tmp_path,
+                                                                            monkeypatch):
+    import hexleap.lab.report as R
+
+    monkeypatch.setattr(R, "PAPER_NUMBERS", tmp_path / "no-paper" / "reported-numbers.toml")
+    results = _results(tmp_path)
+    html, md = write_report(results, tmp_path / "report", filmstrip=False)
+    text = md.read_text()
+    assert "**Paper numbers missing:**" in text and "--paper-numbers" in text
+    assert "0.9982" not in text and "80 % of 5" not in text  # no paper value from anywhere
+    assert "Paper numbers missing" in html.read_text()
+
+
+def test_without_an_opengl_context_the_filmstrip_is_a_note_not_a_failed_report(tmp_path):
+    """A real missing context: GLFW with no display (as on a headless machine without EGL)."""
+    import os
+    import subprocess
+    import sys
+
+    path = tmp_path / "run.toml"
+    path.write_text(f'[trial]\nkind = "run"\nexperiment = "{REPO / "experiments" / "run.toml"}"'
+                    "\nduration = 0.1\n")
+    config = load_batch_config(path)
+    store = ResultStore(tmp_path / "results")
+    store.open(manifest(config))
+    store.save(0, execute(config.spec(0)))
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
+    env.update(MUJOCO_GL="glfw", PYTHONPATH=str(REPO))
+    out = subprocess.run([sys.executable, "-m", "hexleap", "report", str(store.root), "--out",
+                          str(tmp_path / "r")], capture_output=True, text=True, env=env)
+    assert out.returncode == 0, out.stderr
+    text = (tmp_path / "r" / "report.md").read_text()
+    assert "**Not drawn:** the filmstrip needs an OpenGL context" in text
+    assert "MUJOCO_GL=glfw" in text and "MUJOCO_GL=egl" in text
+    assert not (tmp_path / "r" / "fig13_filmstrip.png").exists()

@@ -11,11 +11,13 @@ import numpy as np
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-FRAME_W, FRAME_H = 360, 270  # pixels per frame
+FRAME_W, FRAME_H = 480, 220  # pixels per frame: wide, as the robot's path is
 FRAMES = 6
+COLUMNS = 3
 CAMERA_ELEVATION_DEG = -5.0
 CAMERA_HEIGHT = 0.08  # m, where the camera looks at
-MIN_VIEW_DISTANCE = 0.6  # m
+VIEW_MARGIN_M = 0.6  # m seen beyond the COM's span: the robot's length (0.5 m) and a little
+MIN_VIEW_DISTANCE = 0.45  # m
 
 
 def render_frames(model, qpos: np.ndarray, com_x: np.ndarray) -> list[np.ndarray]:
@@ -27,7 +29,10 @@ def render_frames(model, qpos: np.ndarray, com_x: np.ndarray) -> list[np.ndarray
     cam.type = mujoco.mjtCamera.mjCAMERA_FREE
     span = float(np.ptp(com_x))
     cam.lookat[:] = [float(np.mean([com_x.min(), com_x.max()])), 0.0, CAMERA_HEIGHT]
-    cam.distance = max(MIN_VIEW_DISTANCE, 1.2 * span + 0.5)
+    # near enough that the robot fills the frame, far enough that the whole span is in it
+    half_fovy = np.radians(model.vis.global_.fovy) / 2
+    width_per_distance = 2 * np.tan(half_fovy) * FRAME_W / FRAME_H
+    cam.distance = max(MIN_VIEW_DISTANCE, (span + VIEW_MARGIN_M) / width_per_distance)
     cam.azimuth, cam.elevation = 90.0, CAMERA_ELEVATION_DEG  # from -y: +x is to the right
     option = mujoco.MjvOption()
     option.flags[mujoco.mjtVisFlag.mjVIS_RANGEFINDER] = False  # the IR ray is not on a photo
@@ -43,7 +48,7 @@ def render_frames(model, qpos: np.ndarray, com_x: np.ndarray) -> list[np.ndarray
 
 def write_filmstrip(model, t: np.ndarray, qpos: np.ndarray, com_x: np.ndarray, t0: float,
                     t1: float, path: Path, title: str) -> Path:
-    """``FRAMES`` frames evenly over [t0, t1], side by side with their times, as a PNG."""
+    """``FRAMES`` frames evenly over [t0, t1], in reading order with their times, as a PNG."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -53,11 +58,15 @@ def write_filmstrip(model, t: np.ndarray, qpos: np.ndarray, com_x: np.ndarray, t
         raise ValueError(f"recorded qpos has {qpos.shape[1]} coordinates, the scene {model.nq}")
     idx = np.unique(np.searchsorted(t, np.linspace(t0, t1, FRAMES)).clip(0, len(t) - 1))
     frames = render_frames(model, qpos[idx], com_x[idx])
-    fig, axes = plt.subplots(1, len(frames), figsize=(2.2 * len(frames), 2.0))
-    for ax, img, i in zip(np.atleast_1d(axes), frames, idx):
-        ax.imshow(img)
-        ax.set_title(f"t = {t[i]:.2f} s", fontsize=10)
+    cols = min(COLUMNS, len(frames))
+    rows = -(-len(frames) // cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(3.4 * cols, 1.75 * rows + 0.4),
+                             squeeze=False)
+    for ax in axes.flat:
         ax.axis("off")
+    for k, (ax, img, i) in enumerate(zip(axes.flat, frames, idx)):
+        ax.imshow(img)
+        ax.set_title(f"{k + 1}: t = {t[i]:.2f} s", fontsize=9)
     fig.suptitle(title, fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=130)

@@ -1,4 +1,4 @@
-"""The report's figures, one function each (matplotlib, Agg): Figs. 10-12 of the paper's
+"""The lab report's figures (``hexleap report``), one function each (matplotlib, Agg): Figs. 10-12 of the paper's
 Sec. V and the outcomes against the drawn parameters. Each takes the report's trials and
 returns what it measured (for the text) after writing its PNG; a figure whose arrays are
 missing is not drawn and says so in what it returns."""
@@ -78,27 +78,40 @@ def fig10_distance(trials: list["Trial"], path: Path) -> dict:
     out = {"drawn": False, "source": source, "d_j": [d for _, d in d_j]}
     if not series:
         return out
-    fig, axes = plt.subplots(1, 2, figsize=(10, 3.6), gridspec_kw={"width_ratios": [2, 1]})
+    if d_j:
+        fig, axes = plt.subplots(1, 2, figsize=(10, 3.6), gridspec_kw={"width_ratios": [2, 1]})
+    else:  # nothing to put beside it: the caption and the report's note say d_j is missing
+        fig, ax0 = plt.subplots(figsize=(7, 3.6))
+        axes = [ax0]
     starts = np.array([tr.row.get("start_distance", np.nan) for tr, _, _ in series], float)
     varied = np.nanmax(starts) > np.nanmin(starts)
-    colors, norm = _colors(starts) if varied else ([MEAN_COLOR] * len(series), None)
+    if varied:
+        colors, norm = _colors(starts)
+    else:  # one start distance: tell the trials apart by colour and a legend
+        colors, norm = [plt.cm.tab10(k % 10) for k in range(len(series))], None
     ax = axes[0]
     for (tr, t, d), c in zip(series, colors):
         reach = np.flatnonzero(d <= 0)  # drawn until the obstacle is reached
         end = reach[0] + 1 if len(reach) else len(d)
-        ax.plot(t[:end], d[:end], color=c, lw=1.2)
+        ax.plot(t[:end], d[:end], color=c, lw=1.2,
+                label=None if varied else f"trial {tr.index}")
         td = tr.row.get("first_touchdown_s")
         if isinstance(tr.row.get("d_j"), (int, float)) and isinstance(td, (int, float)):
             ax.plot([td], [tr.row["d_j"]], "o", color=c, ms=5, mec="k", mew=0.5)
     ax.set_xlabel("time [s]")
     ax.set_ylabel("distance to the obstacle [m]")
     ax.set_ylim(bottom=0)
-    ax.set_title(f"distance to the obstacle, {len(series)} trials ({source})")
+    how = {"rangefinder": "from the rangefinder",
+           "COM, markers": "start distance minus the markers' COM travel",
+           "COM, simulator state": "start distance minus the true COM travel"}.get(source, source)
+    ax.set_title(f"distance to the obstacle, {len(series)} trials ({how})")
     if varied:
         sm = plt.cm.ScalarMappable(norm=norm, cmap="viridis")
         fig.colorbar(sm, ax=ax, label="start distance [m]")
-    ax = axes[1]
+    elif len(series) <= 10:
+        ax.legend(fontsize=8, loc="upper right")
     if d_j:
+        ax = axes[1]
         sd, dj = np.array(d_j).T
         ax.plot(sd, dj, "o", color=MEAN_COLOR)
         ax.axhline(dj.mean(), color="k", lw=0.8)
@@ -107,10 +120,6 @@ def fig10_distance(trials: list["Trial"], path: Path) -> dict:
         ax.set_xlabel("start distance [m]")
         ax.set_ylabel("leap distance d_j [m]")
         ax.set_title("d_j (mean, ±1 std)")
-    else:
-        ax.axis("off")
-        ax.text(0.5, 0.5, "d_j not measured in these trials\n(no leap)", ha="center",
-                va="center", transform=ax.transAxes)
     _save(fig, path)
     out.update(drawn=True, varied=bool(varied))
     return out
@@ -162,15 +171,17 @@ def fig11_com(trials: list["Trial"], path: Path) -> dict:
     ax.legend(loc="lower right", fontsize=8)
     ax = axes[1]
     if hips:
-        for xf, zf, xr, zr in hips:
-            ax.plot(xf, zf, color="tab:orange", lw=0.6)
-            ax.plot(xr, zr, color="tab:green", lw=0.6)
-        ax.plot([], [], color="tab:orange", label="front hips")
-        ax.plot([], [], color="tab:green", label="rear hips")
+        for k, (name, color) in enumerate((("front", "tab:orange"), ("rear", "tab:green"))):
+            these = [(h[2 * k], h[2 * k + 1]) for h in hips]
+            for x, z in these:
+                ax.plot(x, z, color=color, lw=0.4, alpha=0.35)
+            hp = A.binned_profile(these)
+            ok = hp.common
+            ax.plot(hp.x[ok], hp.mean[ok], color=color, lw=1.8, label=f"{name} hips, mean")
         ax.legend(loc="lower right", fontsize=8)
         ax.set_xlabel(trials[0].x_reference_label())
         ax.set_ylabel("hip height [m]")
-        ax.set_title("front and rear hip paths")
+        ax.set_title(f"front and rear hip paths (thin: each trial; {source.split(',')[0]})")
     else:
         ax.axis("off")
         ax.text(0.5, 0.5, "hip paths not measured in these trials", ha="center", va="center",
@@ -270,5 +281,7 @@ def fig_parameters(rows: list[dict], drawn: list[str], outcomes: list[str], path
             ax.set_xlabel(label(d))
             ax.set_ylabel(label(o))
             ax.ticklabel_format(useOffset=False, axis="both", style="plain")
+    fig.suptitle(f"outcomes against the values drawn per trial ({len(rows)} trials, one dot "
+                 "each)", fontsize=10)
     _save(fig, path)
     return True

@@ -297,7 +297,13 @@ def write_recording(path: str | Path, model: mujoco.MjModel, outcome: TrialOutco
 def record_trial(config, path: str | Path, seed: int | None = None,
                  duration: float | None = None, controller=None, instruments=None,
                  model: mujoco.MjModel | None = None, fps: float = FPS) -> TrialOutcome:
-    """Run one instrumented trial keeping its full state, write its recording, return it."""
+    """Run one instrumented trial keeping its full state, write its recording, return it.
+
+    One run serves both the recording and a printout: the outcome's ``result`` is the
+    :class:`~hexleap.sim.simulation.RunResult` that ``run_trial(config, duration)`` gives
+    (the same physics, bit for bit, and the same ``measure()``; a divergence is a failed
+    result, never an exception). An outcome already run (``run_instrumented(...,
+    instruments=Instruments(full_state=True))``) is recorded by :func:`write_recording`."""
     from dataclasses import replace
 
     from hexleap.lab.instrumented import Instruments, run_instrumented

@@ -374,7 +374,14 @@ def _summary(doc, manifest, rows, trials, paper, results) -> None:
             summary.append([F.label(key), len(v), _mean_std(list(v)), _fmt(float(v.min())),
                             _fmt(float(v.max()))])
     if summary:
-        doc.p("Outcomes over the trials that did not fail (mean ± standard deviation):")
+        windows = [r["measure_window_s"] for r in rows if not r.get("failed")
+                   and isinstance(r.get("measure_window_s"), (int, float)) and r.get("measured")]
+        window = (f" Speed, stride, pitch range, flight fraction and COM height are the "
+                  f"simulation's own measurement (hexleap.sim measure(), true state) over the "
+                  f"last {min(windows):.3g} s of each trial, after [run] measure_after."
+                  if windows else "")
+        doc.p("Outcomes over the trials that did not fail (mean ± standard deviation)."
+              + window)
         doc.table(["quantity", "n", "mean ± std", "min", "max"], summary)
 
 

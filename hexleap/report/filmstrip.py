@@ -16,7 +16,7 @@ FRAMES = 6
 COLUMNS = 3
 CAMERA_ELEVATION_DEG = -5.0
 CAMERA_HEIGHT = 0.08  # m, where the camera looks at
-VIEW_MARGIN_M = 0.6  # m seen beyond the COM's span: the robot's length (0.5 m) and a little
+VIEW_MARGIN_M = 0.9  # m seen beyond the COM span: the robot (0.5 m body, legs ahead and behind)
 MIN_VIEW_DISTANCE = 0.45  # m
 
 

@@ -181,7 +181,7 @@ def fig11_com(trials: list["Trial"], path: Path) -> dict:
         ax.legend(loc="lower right", fontsize=8)
         ax.set_xlabel(trials[0].x_reference_label())
         ax.set_ylabel("hip height [m]")
-        ax.set_title(f"front and rear hip paths (thin: each trial; {source.split(',')[0]})")
+        ax.set_title("front and rear hip paths (thin: each trial)")
     else:
         ax.axis("off")
         ax.text(0.5, 0.5, "hip paths not measured in these trials", ha="center", va="center",

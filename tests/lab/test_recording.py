@@ -123,3 +123,16 @@ def test_bad_recording_path_is_one_clear_error(tmp_path, name):
     with pytest.raises(HexleapError, match="recording|cannot write"):
         check_recording_path(tmp_path / name)
     assert main(["sim", "run", RUN_TOML, "--duration", "0.05", "--record", str(tmp_path / name)]) == 2
+
+
+def test_one_recorded_run_gives_the_printed_result(tmp_path):
+    """`sim run --record` needs one run: record_trial's result is run_trial's, field for field."""
+    from hexleap.lab.recording import record_trial
+    from hexleap.sim.config import load_config
+    from hexleap.sim.simulation import run_trial
+
+    config = load_config(RUN_TOML).with_changes(run={"measure_after": 0.1})
+    outcome = record_trial(config, tmp_path / "run.rrd", duration=0.5)
+    plain = run_trial(config, 0.5)
+    assert plain.measured and outcome.result == plain
+    assert (tmp_path / "run.rrd").stat().st_size > 0

@@ -150,15 +150,30 @@ class Trial:
         return A.projectile_fit(c[0], c[1][:, 2], w[0], w[1])
 
     def robot_state(self):
+        """The robot's COM path, pitch and their rates, from the source :meth:`com` picks. The
+        rates are the ones the trial recorded with that source (the markers' own filtered
+        rates, ``markers_vx`` ...; the simulator's exact ``sim_vx`` ...); only a trial without
+        them is differentiated here (:func:`analysis.smooth_derivative`). ``rates`` says
+        which."""
         c, p = self.com(), self.pitch()
         if c is None or p is None:
             return None
         t, com, src = c
         tp, pitch, _ = p
-        return {"t": t, "x": com[:, 0], "z": com[:, 2], "vx": A.smooth_derivative(t, com[:, 0]),
-                "vz": A.smooth_derivative(t, com[:, 2]),
-                "pitch": np.interp(t, tp, pitch), "pitch_rate": np.interp(
-                    t, tp, A.smooth_derivative(tp, pitch)), "source": src}
+        inst = "markers" if src == MEASURED else "sim"
+        names = [f"{inst}_vx", f"{inst}_vz", f"{inst}_pitch_rate"]
+        if self._has(*names) and all(len(self.arrays[n]) == len(t) for n in names):
+            vx, vz, rate = (self.arrays[n] for n in names)
+            rates = ("the markers' own rates (Savitzky-Golay, 11 frames, quadratic)"
+                     if inst == "markers" else "the simulator's exact velocities")
+        else:
+            vx, vz = A.smooth_derivative(t, com[:, 0]), A.smooth_derivative(t, com[:, 2])
+            rate = A.smooth_derivative(tp, pitch)
+            rates = (f"a Savitzky-Golay derivative, {1000 * A.SAVGOL_WINDOW_S:.0f} ms window, "
+                     "cubic")
+        return {"t": t, "x": com[:, 0], "z": com[:, 2], "vx": vx, "vz": vz,
+                "pitch": np.interp(t, tp, pitch), "pitch_rate": np.interp(t, tp, rate),
+                "source": src, "rates": rates}
 
     def model_state(self):
         names = ("model_time_s", "model_x", "model_z", "model_pitch", "model_vx", "model_vz",
@@ -465,8 +480,7 @@ def _fig12(doc, F, trials, paper, out) -> None:
     r = F.fig12_model(with_model[0], out / "fig12_model.png")
     if r["drawn"]:
         doc.figure("fig12_model.png", "The three-leg model's prediction (dashed) against the "
-                   f"robot (from the {r['source']}; velocities and pitch rate by a "
-                   f"Savitzky-Golay filter, {1000 * A.SAVGOL_WINDOW_S:.0f} ms window, cubic) "
+                   f"robot (from the {r['source']}; velocities and pitch rate: {r['rates']}) "
                    "for forward and vertical velocity, pitch, pitch rate, COM path and the "
                    "force plate's ground reaction forces.")
     diffs = [d for t in with_model for d in [t.takeoff_differences()] if d is not None]

@@ -253,7 +253,7 @@ def fig12_model(trial: "Trial", path: Path) -> dict:
     fig.suptitle(f"model against robot, trial {trial.index} (robot: {robot['source']}; "
                  "dotted line: model take-off)", fontsize=10)
     _save(fig, path)
-    return {"drawn": True, "source": robot["source"]}
+    return {"drawn": True, "source": robot["source"], "rates": robot["rates"]}
 
 
 # -- outcomes against the drawn parameters ---------------------------------------------------------

@@ -41,6 +41,7 @@ from hexleap.robot import constants as C
 from hexleap.robot.builder import compile_scene
 from hexleap.robot.config import ModelConfig
 from hexleap.sensors.imu import Imu, ImuSpec
+from hexleap.sim.simulation import pitch, upright
 
 CONTROL_TIMESTEP_S = 0.002
 """One action per 500 Hz control period (paper: 500 Hz sbRIO)."""
@@ -92,12 +93,12 @@ class HexapodPhysics(dm_mujoco.Physics):
         return float(self.named.data.qvel[C.ROOT_JOINT][0])
 
     def upright(self) -> float:
-        """Cosine between the body's up axis and world up."""
-        return float(self.named.data.xmat[C.CHASSIS][8])
+        """Cosine between the body's up axis and world up (``hexleap.sim``'s definition)."""
+        return float(upright(self.named.data.xquat[C.CHASSIS]))
 
     def pitch(self) -> float:
-        """Body pitch [rad], positive = head down (the paper's sign)."""
-        return float(math.asin(np.clip(-self.named.data.xmat[C.CHASSIS][6], -1, 1)))
+        """Body pitch [rad], positive = head down (the paper's sign; ``hexleap.sim``'s)."""
+        return float(pitch(self.named.data.xquat[C.CHASSIS]))
 
     def shell_rear_x(self) -> float:
         """World x of the shell's rear edge midpoint [m]."""

@@ -1,5 +1,6 @@
 """``hexleap lab run``: the lab's default experiment end to end -- a batch, its report, and a
-rerun recording of one trial -- telling the user where each is and how to open it.
+rerun recording of one trial (from its stored full state, not run again) -- telling the user
+where each is and how to open it.
 
 ```
 out/<config name>/              the batch's results directory (``hexleap report`` reads it)
@@ -15,22 +16,22 @@ from pathlib import Path
 from hexleap.lab.batch import run_batch
 from hexleap.lab.batch_config import TrialSpec, load_batch_config
 from hexleap.lab.report import write_report
+from hexleap.lab.store import ResultStore
+from hexleap.lab.trial import TrialOutcome
 
 DEFAULT_OUT = Path("out")
 
 
-def record_trial(spec: TrialSpec, path: Path) -> Path | None:
-    """Re-run ``spec`` (deterministic: the batch's trajectory) and write its rerun recording;
-    None for a kind without physics (no scene to record)."""
+def record_trial(spec: TrialSpec, outcome: TrialOutcome, path: Path) -> Path | None:
+    """Write the rerun recording of a finished trial from its stored ``outcome`` (the batch
+    keeps the full state, ``sim_qpos``: nothing is run again); None for a kind without
+    physics (no scene to record)."""
     from hexleap.lab import kinds, recording
 
     kind = kinds.TRIAL_KINDS[spec.kind]
-    if kind.build_model is None:
+    if kind.build_model is None or "sim_qpos" not in outcome.arrays:
         return None
-    model = kind.build_model(spec)
-    recording.record_trial(kinds.experiment_config(spec), path, seed=spec.seed,
-                           duration=spec.duration, instruments=kinds.instruments_of(spec),
-                           model=model)
+    recording.write_recording(path, kind.build_model(spec), outcome)
     return path
 
 
@@ -47,13 +48,13 @@ def run_main_job(config_path: str | Path, out: Path | None = None, trials: int |
                             filmstrip=filmstrip)
     print(f"report:    {html}  (open it in a browser: {html.resolve().as_uri()}; Markdown "
           f"twin {md.name})")
-    from hexleap.lab.store import ResultStore
-
-    rows = ResultStore(out).rows()
+    store = ResultStore(out)
+    rows = store.rows()
     ok = [r["trial"] for r in rows if not r.get("failed")]
     rrd = None
     if ok:
-        rrd = record_trial(config.spec(ok[0]), out / f"trial_{ok[0]:04d}.rrd")
+        first = ok[0]
+        rrd = record_trial(config.spec(first), store.load(first), out / f"trial_{first:04d}.rrd")
     if rrd is not None:
         print(f"recording: {rrd}  (view it: rerun {rrd})")
     else:

@@ -162,15 +162,20 @@ def test_report_bad_input_is_a_one_line_error(tmp_path, capsys):
     assert "no batch.json" in capsys.readouterr().err
 
 
-def test_filmstrip_of_a_running_trial_is_rendered_from_its_recorded_qpos(tmp_path):
+def _running_results(tmp_path, duration: float) -> Path:
+    """A results directory of one plain running trial (kind "run")."""
     path = tmp_path / "run.toml"
     path.write_text(f'[trial]\nkind = "run"\nexperiment = "{REPO / "experiments" / "run.toml"}"'
-                    "\nduration = 0.3\n")
+                    f"\nduration = {duration}\n")
     config = load_batch_config(path)
     store = ResultStore(tmp_path / "results")
     store.open(manifest(config))
     store.save(0, execute(config.spec(0)))
-    _, md = write_report(store.root, tmp_path / "report")
+    return store.root
+
+
+def test_filmstrip_of_a_running_trial_is_rendered_from_its_recorded_qpos(tmp_path):
+    _, md = write_report(_running_results(tmp_path, 0.3), tmp_path / "report")
     png = tmp_path / "report" / "fig13_filmstrip.png"
     assert png.stat().st_size > 20_000, md.read_text()
     import matplotlib.image
@@ -198,16 +203,10 @@ def test_without_an_opengl_context_the_filmstrip_is_a_note_not_a_failed_report(t
     import subprocess
     import sys
 
-    path = tmp_path / "run.toml"
-    path.write_text(f'[trial]\nkind = "run"\nexperiment = "{REPO / "experiments" / "run.toml"}"'
-                    "\nduration = 0.1\n")
-    config = load_batch_config(path)
-    store = ResultStore(tmp_path / "results")
-    store.open(manifest(config))
-    store.save(0, execute(config.spec(0)))
+    results = _running_results(tmp_path, 0.1)
     env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
     env.update(MUJOCO_GL="glfw", PYTHONPATH=str(REPO))
-    out = subprocess.run([sys.executable, "-m", "hexleap", "report", str(store.root), "--out",
+    out = subprocess.run([sys.executable, "-m", "hexleap", "report", str(results), "--out",
                           str(tmp_path / "r")], capture_output=True, text=True, env=env)
     assert out.returncode == 0, out.stderr
     text = (tmp_path / "r" / "report.md").read_text()

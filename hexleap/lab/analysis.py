@@ -124,7 +124,11 @@ class Profile:
 
     @property
     def mean(self) -> np.ndarray:
-        return np.nanmean(self.z, axis=0)
+        """Across-trial mean (NaN in a bin no trial reached)."""
+        n = np.isfinite(self.z).sum(axis=0)
+        out = np.full(self.z.shape[1], np.nan)
+        out[n > 0] = np.nanmean(self.z[:, n > 0], axis=0)
+        return out
 
     @property
     def std(self) -> np.ndarray:

@@ -23,10 +23,14 @@ from datetime import datetime, timezone
 from pathlib import Path
 from typing import Callable
 
+from hexleap.config_tables import check_number
 from hexleap.errors import HexleapError
 from hexleap.lab.batch_config import BatchConfig, TrialSpec, check_trials
 from hexleap.lab.store import ResultStore
 from hexleap.lab.trial import TrialOutcome
+
+MAX_WORKERS = 256
+"""Most local Dask worker processes a batch starts (--workers)."""
 
 TABLE_REWRITE_S = 2.0
 """Rewrite the Parquet table at most this often while trials arrive [s] (and at the end)."""
@@ -114,8 +118,7 @@ def run_batch(config: BatchConfig, out: str | Path, trials: int | None = None,
     from hexleap.lab.kinds import TRIAL_KINDS
 
     n = check_trials(config.trials if trials is None else trials)
-    if isinstance(workers, bool) or not isinstance(workers, int) or not 1 <= workers <= 256:
-        raise HexleapError(f"--workers {workers!r} must be an integer in 1..256")
+    check_number("--workers", workers, lo=1, hi=MAX_WORKERS, integer=True)
     specs = [config.spec(i) for i in range(n)]
     kind = TRIAL_KINDS[config.kind]
     for spec in specs:  # a mistake in a drawn value is the config's, not a failed trial

@@ -19,7 +19,7 @@ from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, replace
 from pathlib import Path
 
-from hexleap.errors import HexleapError
+from hexleap.config_tables import check_number
 from hexleap.lab.batch import execute, make_client, manifest, run_on_client
 from hexleap.lab.batch_config import check_trials, load_batch_config
 from hexleap.lab.store import ResultStore
@@ -98,8 +98,8 @@ def bench(config_path: str | Path, trials: int = 6, duration: float | None = Non
     check_trials(repeat, "--repeat")
     config = load_batch_config(config_path)
     if duration is not None:
-        if not 0 < duration <= 3600:
-            raise HexleapError(f"--duration {duration} must be in (0, 3600] s")
+        duration = check_number("--duration", duration, lo=0.0, lo_open=True, hi=3600.0,
+                                unit="s")
         config = replace(config, duration=float(duration))
     specs = [config.spec(i) for i in range(trials)]
     rates: dict[int, float] = {}

@@ -31,6 +31,7 @@ import mujoco
 import numpy as np
 
 from hexleap.errors import HexleapError
+from hexleap.config_tables import check_number
 from hexleap.config_tables import from_table as _from_table
 from hexleap.lab.trial import TrialOutcome, flatten_record
 from hexleap.sensors.force_plate import ForcePlate, PlateSpec
@@ -200,8 +201,7 @@ def run_instrumented(config: ExperimentConfig, seed: int | None = None,
     instruments = Instruments() if instruments is None else instruments
     seed = config.run.seed if seed is None else int(seed)
     duration = config.run.duration if duration is None else duration
-    if not 0 < duration < float("inf"):
-        raise HexleapError(f"trial duration {duration!r} s must be a positive number")
+    check_number("trial duration", duration, lo=0.0, lo_open=True, unit="s")
     sim = RobotSim(config, model)
     sim.reset(seed)
     m, d = sim.model, sim.data

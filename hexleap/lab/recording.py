@@ -31,6 +31,7 @@ import mujoco
 import numpy as np
 import rerun as rr
 
+from hexleap.config_tables import check_number
 from hexleap.errors import HexleapError
 from hexleap.lab.trial import TrialOutcome
 from hexleap.robot import constants as C
@@ -272,8 +273,7 @@ def write_recording(path: str | Path, model: mujoco.MjModel, outcome: TrialOutco
                     fps: float = FPS, application_id: str = "hexleap") -> Path:
     """Write ``outcome`` (a trial of ``model``'s scene) to the rerun file ``path``."""
     path = check_recording_path(path)
-    if not 0 < fps < float("inf"):
-        raise HexleapError(f"recording fps {fps!r} must be positive")
+    check_number("recording fps", fps, lo=0.0, lo_open=True, unit="frames/s")
     rec = rr.RecordingStream(application_id)
     rec.save(path)  # headless: everything logged goes to the file, no viewer
     rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)

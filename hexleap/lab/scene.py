@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import mujoco
 
-from hexleap.errors import HexleapError
+from hexleap.config_tables import check_number
 from hexleap.params import RobotParams
 from hexleap.robot import constants as C
 from hexleap.robot.builder import model_assets, scene_xml
@@ -28,10 +28,8 @@ def hurdle_scene(p: RobotParams, config: ModelConfig | None = None, distance: fl
                  height: float = HURDLE_HEIGHT_M) -> mujoco.MjModel:
     """The scene with a box hurdle whose near face is ``distance`` m ahead of the start."""
     config = config or ModelConfig()
-    if not 0 < height < 1:
-        raise HexleapError(f"hurdle height {height!r} m must be in (0, 1)")
-    if not 0 < distance < float("inf"):
-        raise HexleapError(f"hurdle distance {distance!r} m must be positive")
+    check_number("hurdle height", height, lo=0.0, hi=1.0, lo_open=True, hi_open=True, unit="m")
+    check_number("hurdle distance", distance, lo=0.0, lo_open=True, unit="m")
     assets = model_assets(p, config)
     spec = mujoco.MjSpec.from_string(scene_xml(p, config), assets)
     spec.assets = assets  # the meshes are read at compile time

@@ -8,57 +8,72 @@ can be tested against closed forms: a projectile fit of the flight gives R close
 model-robot differences at take-off are the offsets, the success count is what the config says.
 
 Settings come from the experiment table ``[synthetic]`` (``[set] "synthetic.KEY"`` or
-``[vary]``); every key has a default (:data:`DEFAULTS`).
+``[vary]``); every key has a default (:class:`SyntheticSettings`).
 """
 
 from __future__ import annotations
 
 import math
 import time
+from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from hexleap.config_tables import check_fields, check_number, from_table, setting
 from hexleap.errors import HexleapError
 from hexleap.lab.batch_config import TrialSpec
 from hexleap.lab.trial import TrialOutcome
 
 G = 9.81  # m/s^2
-DEFAULTS = {
-    "speed": 1.0,            # m/s, running speed
-    "height": 0.145,         # m, COM height while running
-    "d_j": 0.5,              # m, distance to the obstacle where the leap starts
-    "d_j_std": 0.0,          # m, trial-to-trial spread of d_j
-    "takeoff_delay": 0.2,    # s, P_A to take-off
-    "vz": 1.2,               # m/s, vertical take-off speed
-    "vz_std": 0.0,           # m/s, its trial-to-trial spread
-    "push": 0.07,            # s, the last stance: vertical speed ramps from 0 to vz
-    "pitch_rate": 0.5,       # rad/s in flight
-    "marker_noise": 0.001,   # m, std of each marker coordinate
-    "marker_rate": 250.0,    # Hz
-    "sim_rate": 500.0,       # Hz
-    "mass": 6.2,             # kg, what the force plate weighs
-    "model_dvx": 0.1,        # m/s, model minus robot at take-off
-    "model_dpitch_deg": 3.0,  # deg
-    "model_dz": 0.01,        # m
-    "sleep_s": 0.0,          # wall seconds per trial (to test killing a batch)
-    "not_cleared": [],       # trial indices that hit the obstacle
-    "raise_in": [],          # trial indices whose trial function raises
-}
+SECTION = "synthetic"
+
+
+@dataclass(frozen=True)
+class SyntheticSettings:
+    """The ``[synthetic]`` table: what the synthetic trial is made of, with known answers."""
+
+    speed: float = setting(1.0, "Running speed.", unit="m/s", lo=0.0, lo_open=True)
+    height: float = setting(0.145, "COM height while running.", unit="m", lo=0.0)
+    d_j: float = setting(0.5, "Distance to the obstacle where the leap starts.", unit="m")
+    d_j_std: float = setting(0.0, "Trial-to-trial spread of d_j.", unit="m", lo=0.0)
+    takeoff_delay: float = setting(0.2, "P_A to take-off.", unit="s", lo=0.0)
+    vz: float = setting(1.2, "Vertical take-off speed.", unit="m/s", lo=0.0, lo_open=True)
+    vz_std: float = setting(0.0, "Its trial-to-trial spread.", unit="m/s", lo=0.0)
+    push: float = setting(0.07, "The last stance: vertical speed ramps from 0 to vz.",
+                          unit="s", lo=0.0, lo_open=True)
+    pitch_rate: float = setting(0.5, "Pitch rate in flight.", unit="rad/s")
+    marker_noise: float = setting(0.001, "Std of each marker coordinate.", unit="m", lo=0.0)
+    marker_rate: float = setting(250.0, "Marker rate.", unit="Hz", lo=0.0, lo_open=True)
+    sim_rate: float = setting(500.0, "Simulator-state rate.", unit="Hz", lo=0.0, lo_open=True)
+    mass: float = setting(6.2, "What the force plate weighs.", unit="kg", lo=0.0)
+    model_dvx: float = setting(0.1, "Model minus robot forward speed at take-off.", unit="m/s")
+    model_dpitch_deg: float = setting(3.0, "Model minus robot pitch at take-off.", unit="deg")
+    model_dz: float = setting(0.01, "Model minus robot COM height at take-off.", unit="m")
+    sleep_s: float = setting(0.0, "Wall seconds per trial (to test killing a batch).",
+                             unit="s", lo=0.0)
+
+    def __post_init__(self) -> None:
+        check_fields(self, SECTION)
+
+
+_INDEX_LISTS = ("not_cleared", "raise_in")
+"""Trial-index lists of the table: trials that hit the obstacle, trials whose run raises."""
 
 
 def settings(spec: TrialSpec) -> dict:
-    table = spec.experiment.get("synthetic", {})
-    unknown = [k for k in table if k not in DEFAULTS]
-    if unknown:
-        raise HexleapError(f"unknown key [synthetic] {unknown[0]!r}; known: "
-                           f"{', '.join(DEFAULTS)}")
-    return {**DEFAULTS, **table}
+    """The spec's ``[synthetic]`` table checked, as a dict with every key (defaults filled)."""
+    table = dict(spec.experiment.get(SECTION, {}))
+    lists = {k: table.pop(k, []) for k in _INDEX_LISTS}
+    for key, value in lists.items():
+        if not isinstance(value, list):
+            raise HexleapError(f"[{SECTION}] {key} = {value!r} must be a list of trial indices")
+        for i, v in enumerate(value):
+            check_number(f"[{SECTION}] {key}[{i}]", v, lo=0, integer=True)
+    return {**asdict(from_table(SyntheticSettings, table, SECTION)), **lists}
 
 
 def validate(spec: TrialSpec) -> None:
-    s = settings(spec)
-    if not s["speed"] > 0 or not s["vz"] > 0:
-        raise HexleapError("[synthetic] speed and vz must be positive")
+    settings(spec)
 
 
 def run(spec: TrialSpec) -> TrialOutcome:

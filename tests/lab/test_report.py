@@ -127,7 +127,7 @@ def test_report_of_a_synthetic_batch_recovers_what_was_put_in(tmp_path):
     r = float(re.search(r"R \(measured height vs fitted parabola\) \| ([0-9.]+)", text)[1])
     g = float(re.search(r"gravity implied by the fit \[m/s²\] \| ([0-9.]+)", text)[1])
     assert 0.999 < r <= 1.0 and g == pytest.approx(A.G, rel=0.03)
-    # the model offsets at take-off: +0.1 m/s, +3 deg, +0.01 m (synthetic.DEFAULTS)
+    # the model offsets at take-off: +0.1 m/s, +3 deg, +0.01 m (synthetic.SyntheticSettings)
     trials = [Trial(i, o.row, o.arrays) for i in range(5)
               for o in [ResultStore(results).load(i)]]
     diffs = [t.takeoff_differences() for t in trials]

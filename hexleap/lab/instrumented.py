@@ -69,6 +69,21 @@ def pitch_rate(quat: np.ndarray, omega: np.ndarray) -> np.ndarray:
 
 
 _SPECS = {"markers": MarkerSpec, "plate": PlateSpec, "imu": ImuSpec}
+INSTRUMENT_NAMES = (*_SPECS, "rangefinder")
+"""The instruments a trial can carry, by the names configs use (``[trial] instruments``)."""
+
+
+def instruments_named(names, full_state: bool = False) -> Instruments:
+    """The named instruments (default set-ups), the others left off; unknown names are a
+    one-line error."""
+    names = set(names)
+    unknown = names - set(INSTRUMENT_NAMES)
+    if unknown:
+        raise HexleapError(f"[trial] instruments: unknown {sorted(unknown)!r}; known: "
+                           f"{', '.join(INSTRUMENT_NAMES)}")
+    default = Instruments()
+    return Instruments(**{k: getattr(default, k) if k in names else None for k in _SPECS},
+                       rangefinder="rangefinder" in names, full_state=full_state)
 
 
 def instruments_from_table(table: Mapping[str, Any], section: str = "instruments") -> Instruments:

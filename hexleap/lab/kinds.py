@@ -66,18 +66,9 @@ def instruments_of(spec: TrialSpec):
     """The spec's ``[trial] instruments`` names as the instrumented runner's
     :class:`~hexleap.lab.instrumented.Instruments` (default set-ups; full state kept so the
     report can re-pose the robot for its filmstrip)."""
-    from hexleap.lab.instrumented import Instruments
+    from hexleap.lab.instrumented import instruments_named
 
-    names = set(spec.instruments)
-    unknown = names - {"markers", "plate", "imu", "rangefinder"}
-    if unknown:
-        raise HexleapError(f"[trial] instruments: unknown {sorted(unknown)!r}; known: "
-                           "markers, plate, imu, rangefinder")
-    default = Instruments()
-    return Instruments(markers=default.markers if "markers" in names else None,
-                       plate=default.plate if "plate" in names else None,
-                       imu=default.imu if "imu" in names else None,
-                       rangefinder="rangefinder" in names, full_state=True)
+    return instruments_named(spec.instruments, full_state=True)
 
 
 def _run_running(spec: TrialSpec) -> TrialOutcome:

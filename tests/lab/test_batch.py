@@ -89,6 +89,7 @@ def test_adding_a_drawn_name_leaves_the_other_draws_unchanged(tmp_path):
     ('[batch]\nseed = "x"', "[batch] seed = 'x' must be an integer"),
     ("[trial]\nduration = 0", "[trial] duration = 0 must be in (0, 3600] s"),
     ("[trial]\ninstruments = 3", "[trial] instruments = 3 must be a list"),
+    ('[trial]\ninstruments = ["camera"]', "instruments: unknown ['camera']; known: markers"),
     ('[trial]\nkind = "synthetic"\n[set]\n"synthetic.speed" = -1.0',
      "[synthetic] speed = -1.0 must be > 0 m/s"),
     ("[batch]\ntrial = 2", "unknown key [batch] 'trial'"),

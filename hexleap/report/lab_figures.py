@@ -1,5 +1,5 @@
-"""The lab report's figures (``hexleap report``), one function each (matplotlib, Agg): Figs. 10-12 of the paper's
-Sec. V and the outcomes against the drawn parameters. Each takes the report's trials and
+"""The lab report's figures (``hexleap report``), one function each (matplotlib, Agg): Figs.
+10-12 of the paper's Sec. V and the outcomes against the drawn parameters. Each takes the report's trials and
 returns what it measured (for the text) after writing its PNG; a figure whose arrays are
 missing is not drawn and says so in what it returns."""
 

@@ -102,7 +102,8 @@ class Imu:
         a = accel + self.accel_bias + self.rng.normal(0.0, s.accel_sigma, 3)
         return np.clip(g, -s.gyro_range, s.gyro_range), np.clip(a, -s.accel_range, s.accel_range)
 
-    def sample(self, t: float, gyro: np.ndarray, accel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def sample(self, t: float, gyro: np.ndarray,
+               accel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         g, a = self.measure(gyro, accel)
         self.times.append(t)
         self.gyro.append(g)

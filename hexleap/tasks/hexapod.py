@@ -11,7 +11,8 @@ unwrapped, and speeds) and the forward IR rangefinder (metres; -1 when it sees n
 Rewards: ``run`` pays dm_control's linear tolerance of the forward speed, 1 at and above
 ``RUN_SPEED_M_S``, times an uprightness factor; ``hurdle`` pays 1 once, on the step the shell's
 rear edge is past the block's far face with the robot upright, and ends the episode there; the
-shell touching the block ends it as a failure (a collision, not a leap). Both end (discount 0) when the robot tips over (``FALLEN_UPRIGHT``).
+shell touching the block ends it as a failure (a collision, not a leap). Both end (discount
+0) when the robot tips over (``FALLEN_UPRIGHT``).
 
 Episodes start like :class:`hexleap.sim.simulation.RobotSim` runs do: the home pose, legs at
 the Buehler clock's t = 0 reference plus ``INITIAL_HIP_NOISE_RAD`` of seeded noise, dropped so

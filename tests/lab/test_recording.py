@@ -122,7 +122,8 @@ def test_sim_run_record_flag_writes_a_recording(tmp_path, capsys):
 def test_bad_recording_path_is_one_clear_error(tmp_path, name):
     with pytest.raises(HexleapError, match="recording|cannot write"):
         check_recording_path(tmp_path / name)
-    assert main(["sim", "run", RUN_TOML, "--duration", "0.05", "--record", str(tmp_path / name)]) == 2
+    assert main(["sim", "run", RUN_TOML, "--duration", "0.05", "--record",
+                 str(tmp_path / name)]) == 2
 
 
 def test_one_recorded_run_gives_the_printed_result(tmp_path):

@@ -78,10 +78,11 @@ class Trial:
         return None
 
     def hips(self):
-        for inst, src in (("markers", MEASURED), ("sim", TRUTH)):
-            names = (f"{inst}_time_s", f"{inst}_hip_front", f"{inst}_hip_rear")
-            if self._has(*names):
-                return tuple(self.arrays[n] for n in names) + (src,)
+        """(t, front, rear, source): the hip paths the markers rebuild (the simulator's state
+        records no hip paths)."""
+        names = ("markers_time_s", "markers_hip_front", "markers_hip_rear")
+        if self._has(*names):
+            return tuple(self.arrays[n] for n in names) + (MEASURED,)
         return None
 
     def plate(self):

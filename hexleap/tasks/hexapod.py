@@ -11,7 +11,8 @@ unwrapped, and speeds) and the forward IR rangefinder (metres; -1 when it sees n
 Rewards: ``run`` pays dm_control's linear tolerance of the forward speed, 1 at and above
 ``RUN_SPEED_M_S``, times an uprightness factor; ``hurdle`` pays 1 once, on the step the shell's
 rear edge is past the block's far face with the robot upright, and ends the episode there; the
-shell touching the block ends it as a failure (a collision, not a leap). Both end (discount 0) when the robot tips over (``FALLEN_UPRIGHT``).
+shell touching the block ends it as a failure (a collision, not a leap). Both end (discount
+0) when the robot tips over (``FALLEN_UPRIGHT``).
 
 Episodes start like :class:`hexleap.sim.simulation.RobotSim` runs do: the home pose, legs at
 the Buehler clock's t = 0 reference plus ``INITIAL_HIP_NOISE_RAD`` of seeded noise, dropped so
@@ -41,6 +42,7 @@ from hexleap.robot import constants as C
 from hexleap.robot.builder import compile_scene
 from hexleap.robot.config import ModelConfig
 from hexleap.sensors.imu import Imu, ImuSpec
+from hexleap.sim.simulation import pitch, upright
 
 CONTROL_TIMESTEP_S = 0.002
 """One action per 500 Hz control period (paper: 500 Hz sbRIO)."""
@@ -92,12 +94,12 @@ class HexapodPhysics(dm_mujoco.Physics):
         return float(self.named.data.qvel[C.ROOT_JOINT][0])
 
     def upright(self) -> float:
-        """Cosine between the body's up axis and world up."""
-        return float(self.named.data.xmat[C.CHASSIS][8])
+        """Cosine between the body's up axis and world up (``hexleap.sim``'s definition)."""
+        return float(upright(self.named.data.xquat[C.CHASSIS]))
 
     def pitch(self) -> float:
-        """Body pitch [rad], positive = head down (the paper's sign)."""
-        return float(math.asin(np.clip(-self.named.data.xmat[C.CHASSIS][6], -1, 1)))
+        """Body pitch [rad], positive = head down (the paper's sign; ``hexleap.sim``'s)."""
+        return float(pitch(self.named.data.xquat[C.CHASSIS]))
 
     def shell_rear_x(self) -> float:
         """World x of the shell's rear edge midpoint [m]."""

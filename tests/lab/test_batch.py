@@ -85,7 +85,13 @@ def test_adding_a_drawn_name_leaves_the_other_draws_unchanged(tmp_path):
 
 @pytest.mark.parametrize("text, message", [
     ("[batch\ntrials = 2", "not valid TOML"),
-    ("[batch]\ntrials = -1", "trials"),
+    ("[batch]\ntrials = -1", "[batch] trials = -1 must be in [1, "),
+    ('[batch]\nseed = "x"', "[batch] seed = 'x' must be an integer"),
+    ("[trial]\nduration = 0", "[trial] duration = 0 must be in (0, 3600] s"),
+    ("[trial]\ninstruments = 3", "[trial] instruments = 3 must be a list"),
+    ('[trial]\ninstruments = ["camera"]', "instruments: unknown ['camera']; known: markers"),
+    ('[trial]\nkind = "synthetic"\n[set]\n"synthetic.speed" = -1.0',
+     "[synthetic] speed = -1.0 must be > 0 m/s"),
     ("[batch]\ntrial = 2", "unknown key [batch] 'trial'"),
     ("[trails]\n", "unknown section 'trails'"),
     ('[trial]\nkind = "jump"', "kind = 'jump'"),
@@ -303,7 +309,7 @@ def test_a_parameter_file_is_read_into_the_spec_so_workers_need_no_files(tmp_pat
 
 
 def test_a_runners_record_flattens_to_row_scalars():
-    from hexleap.lab.kinds import flatten_record
+    from hexleap.lab.trial import flatten_record
     from hexleap.lab.trial import TrialOutcome
 
     row = flatten_record({"cleared": True, "d_j": np.float64(0.31), "takeoff": {"vx": 1.2},

@@ -127,7 +127,7 @@ def test_report_of_a_synthetic_batch_recovers_what_was_put_in(tmp_path):
     r = float(re.search(r"R \(measured height vs fitted parabola\) \| ([0-9.]+)", text)[1])
     g = float(re.search(r"gravity implied by the fit \[m/s²\] \| ([0-9.]+)", text)[1])
     assert 0.999 < r <= 1.0 and g == pytest.approx(A.G, rel=0.03)
-    # the model offsets at take-off: +0.1 m/s, +3 deg, +0.01 m (synthetic.DEFAULTS)
+    # the model offsets at take-off: +0.1 m/s, +3 deg, +0.01 m (synthetic.SyntheticSettings)
     trials = [Trial(i, o.row, o.arrays) for i in range(5)
               for o in [ResultStore(results).load(i)]]
     diffs = [t.takeoff_differences() for t in trials]
@@ -162,18 +162,54 @@ def test_report_bad_input_is_a_one_line_error(tmp_path, capsys):
     assert "no batch.json" in capsys.readouterr().err
 
 
-def test_filmstrip_of_a_running_trial_is_rendered_from_its_recorded_qpos(tmp_path):
+def _running_results(tmp_path, duration: float) -> Path:
+    """A results directory of one plain running trial (kind "run")."""
     path = tmp_path / "run.toml"
     path.write_text(f'[trial]\nkind = "run"\nexperiment = "{REPO / "experiments" / "run.toml"}"'
-                    "\nduration = 0.3\n")
+                    f"\nduration = {duration}\n")
     config = load_batch_config(path)
     store = ResultStore(tmp_path / "results")
     store.open(manifest(config))
     store.save(0, execute(config.spec(0)))
-    _, md = write_report(store.root, tmp_path / "report")
+    return store.root
+
+
+def test_filmstrip_of_a_running_trial_is_rendered_from_its_recorded_qpos(tmp_path):
+    _, md = write_report(_running_results(tmp_path, 0.3), tmp_path / "report")
     png = tmp_path / "report" / "fig13_filmstrip.png"
     assert png.stat().st_size > 20_000, md.read_text()
     import matplotlib.image
 
     img = matplotlib.image.imread(png)
     assert img[..., :3].std() > 0.05  # a picture, not a blank canvas
+
+
+def test_without_the_papers_numbers_the_report_says_so_and_how_to_give_them(tmp_path,
+                                                                            monkeypatch):
+    import hexleap.lab.report as R
+
+    monkeypatch.setattr(R, "PAPER_NUMBERS", tmp_path / "no-paper" / "reported-numbers.toml")
+    results = _results(tmp_path)
+    html, md = write_report(results, tmp_path / "report", filmstrip=False)
+    text = md.read_text()
+    assert "**Paper numbers missing:**" in text and "--paper-numbers" in text
+    assert "0.9982" not in text and "80 % of 5" not in text  # no paper value from anywhere
+    assert "Paper numbers missing" in html.read_text()
+
+
+def test_without_an_opengl_context_the_filmstrip_is_a_note_not_a_failed_report(tmp_path):
+    """A real missing context: GLFW with no display (as on a headless machine without EGL)."""
+    import os
+    import subprocess
+    import sys
+
+    results = _running_results(tmp_path, 0.1)
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
+    env.update(MUJOCO_GL="glfw", PYTHONPATH=str(REPO))
+    out = subprocess.run([sys.executable, "-m", "hexleap", "report", str(results), "--out",
+                          str(tmp_path / "r")], capture_output=True, text=True, env=env)
+    assert out.returncode == 0, out.stderr
+    text = (tmp_path / "r" / "report.md").read_text()
+    assert "**Not drawn:** the filmstrip needs an OpenGL context" in text
+    assert "MUJOCO_GL=glfw" in text and "MUJOCO_GL=egl" in text
+    assert not (tmp_path / "r" / "fig13_filmstrip.png").exists()

@@ -55,6 +55,17 @@ class LeapCase:
         return simulate_leap(params, td, step=step, voltage=self.voltage)
 
 
+def _chained(case: LeapCase, first: LeapResult, keep_rate: bool) -> LeapCase:
+    """``case`` with the velocity (and, unless the config sets it, the pitch rate) the first
+    flight brings to the case's own touch-down height."""
+    from dataclasses import replace
+
+    from hexleap.model.two_step import second_touchdown_state
+    td = second_touchdown_state(first, case.z0, case.pitch_deg)
+    rate = case.pitch_rate_deg_s if keep_rate else math.degrees(td.pitch_rate)
+    return replace(case, vx=td.vx, vz=td.vz, pitch_rate_deg_s=rate)
+
+
 def read_config(path: str | Path) -> dict[str, Any]:
     path = Path(path)
     cfg = read_toml(path, "study config")
@@ -113,15 +124,20 @@ def _leap_sweep(params: RobotParams, study: dict, out: Path, name: str) -> dict[
     bad = set(base) - _BASE_KEYS
     if bad:
         raise HexleapError(f"[study.base] unknown key(s) {sorted(bad)}; known: {sorted(_BASE_KEYS)}")
+    first = None
     if step == 2 and not {"vx", "vz"} & set(base):
-        # the second step of the two-step leap: the body arrives with the first flight's
-        # landing velocity (hexleap.model.two_step)
-        from hexleap.model.two_step import first_step, second_touchdown_velocity
+        # the second step of the two-step leap: each case's body arrives with the first
+        # flight's velocity and pitch rate where its COM falls to that case's z0
+        # (hexleap.model.two_step.second_touchdown_state)
+        from hexleap.model.two_step import first_step
         first = first_step(params)
         if not first.ok:
             raise HexleapError(f"the first step of the two-step leap is not clean "
                                f"({first.reason}): give [study.base] vx and vz")
-        base["vx"], base["vz"] = second_touchdown_velocity(first)
+    if first is not None:
+        from hexleap.model.two_step import second_touchdown_state
+        td = second_touchdown_state(first, base.get("z0", 0.095))
+        base["vx"], base["vz"] = td.vx, td.vz   # for the title; each case is chained itself
     base.setdefault("vx", params.running.forward_speed)
     base.setdefault("vz", params.running.vertical_speed)
     base.setdefault("pitch_deg", 0.0)
@@ -140,6 +156,9 @@ def _leap_sweep(params: RobotParams, study: dict, out: Path, name: str) -> dict[
     for v in values:
         case = LeapCase(**{**base, key: float(v)})
         try:
+            if first is not None:
+                case = _chained(case, first, "pitch_rate_deg_s" in base or
+                                key == "pitch_rate_deg_s")
             res = case.run(params, step)
         except Exception as exc:  # a failing case is recorded with its reason, never fatal
             reason = str(exc) if isinstance(exc, HexleapError) else f"{type(exc).__name__}: {exc}"

@@ -3,16 +3,20 @@
 The first step starts from running: level body, the running touch-down state of the parameter
 set (``[running]``), one motor per model leg. During its flight the legs synchronise and are
 placed for the second touch-down, which the plan sets at ``second_z0`` and ``second_pitch_deg``;
-the body arrives with the first flight's landing velocity (the ballistic velocity when the COM
-is back at its first touch-down height) and, as in the paper's Fig. 4 studies, no pitch rate.
-The second step thrusts with all six legs.
+the body arrives with the first flight's ballistic velocity and pitch rate taken where the
+falling COM reaches the SECOND touch-down height (:func:`second_touchdown_state`), so the
+chain conserves energy through the flight. The second step thrusts with all six legs.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-from hexleap.model.leap import STANCE_TIME_LIMIT, LeapResult, simulate_leap, touchdown_state
+import math
+
+from hexleap.errors import HexleapError
+from hexleap.model.leap import (STANCE_TIME_LIMIT, LeapResult, TouchdownState, simulate_leap,
+                                touchdown_state)
 from hexleap.params import G, RobotParams
 
 SECOND_Z0 = 0.095
@@ -39,16 +43,41 @@ def first_step(params: RobotParams, *, voltage: float | None = None,
                          step=1, voltage=voltage, t_max=t_max)
 
 
-def second_touchdown_velocity(first: LeapResult) -> tuple[float, float]:
-    """(vx, vz) when the first flight's COM is back at its touch-down height."""
+def second_touchdown_state(first: LeapResult, z0: float = SECOND_Z0,
+                           pitch_deg: float = SECOND_PITCH_DEG) -> TouchdownState:
+    """Body state at the second touch-down: the first flight's ballistic velocity and (constant,
+    eq. 14) pitch rate where the falling COM reaches ``z0``; the pitch is the plan's.
+
+    Raises HexleapError when the first flight never reaches ``z0`` on its way down (its apex
+    is below it).
+    """
     to = first.takeoff
-    return to["vx"], to["vz"] - G * first.flight_time
+    if not to:
+        raise HexleapError(f"the first step never took off ({first.reason})")
+    disc = to["vz"] ** 2 + 2.0 * G * (to["z"] - z0)
+    if disc < 0.0:
+        raise HexleapError(f"the first flight's apex is below the second touch-down height "
+                           f"z0 = {z0} m: the body never comes down onto it")
+    vz = -math.sqrt(disc)   # descending branch
+    # x at the second touch-down: the flight's horizontal travel to that instant
+    tf = (to["vz"] - vz) / G
+    return TouchdownState(z=z0, pitch=math.radians(pitch_deg), vx=to["vx"], vz=vz,
+                          pitch_rate=math.radians(to["pitch_rate_deg_s"]),
+                          x=to["x"] + to["vx"] * tf)
+
+
+def second_touchdown_velocity(first: LeapResult, z0: float = SECOND_Z0) -> tuple[float, float]:
+    """(vx, vz) where the first flight's falling COM reaches the second touch-down height."""
+    td = second_touchdown_state(first, z0)
+    return td.vx, td.vz
 
 
 def second_step(params: RobotParams, first: LeapResult, *, z0: float = SECOND_Z0,
-                pitch_deg: float = SECOND_PITCH_DEG, t_max: float = STANCE_TIME_LIMIT) -> LeapResult:
-    vx, vz = second_touchdown_velocity(first)
-    return simulate_leap(params, touchdown_state(z0, pitch_deg, vx, vz), step=2, t_max=t_max)
+                pitch_deg: float = SECOND_PITCH_DEG, t_max: float = STANCE_TIME_LIMIT,
+                **kw) -> LeapResult:
+    td = touchdown_state(z0, pitch_deg, 0.0, 0.0)  # validates z0 and pitch
+    td = second_touchdown_state(first, td.z, pitch_deg)
+    return simulate_leap(params, td, step=2, t_max=t_max, **kw)
 
 
 def two_step_leap(params: RobotParams, *, z0: float = SECOND_Z0,

@@ -41,7 +41,7 @@ def test_a_failing_case_is_recorded_and_the_others_still_run(tmp_path):
     assert main(["model", "study", str(cfg), "--out", str(tmp_path)]) == 0
     rows = list(csv.DictReader(open(tmp_path / "mixed.csv")))
     assert rows[0]["ok"] == "True"
-    assert rows[1]["ok"] == "False" and "out of reach" in rows[1]["reason"]
+    assert rows[1]["ok"] == "False" and "apex" in rows[1]["reason"]  # the first flight never reaches 0.5 m
 
 
 @pytest.mark.parametrize("text,needle", [

@@ -7,13 +7,19 @@ Phases and transitions, spelled out:
 * **stance**: :func:`hexleap.model.stance_dynamics.stance_rhs`; integrated with a fixed-step
   classical Runge-Kutta scheme compiled by numba.
 * **lift-off** guard, one per leg: its normal force N_i reaches zero. Reset map: the leg leaves
-  (exerts nothing after).
+  (exerts nothing after; in the physical mode it coasts on its inertia, motor off).
+* **slip / stick** guards (physical mode): a rolling leg needs mu N (|f| reaches mu N): it
+  slides, its angle becoming a state; a sliding leg's slip speed crosses zero: it rolls again
+  where its contact now is (or slides the other way if rolling would need more than mu N).
+* **current-limit** guards (physical mode): the free eq. (8) torque reaches the limit
+  k_t N_g E_g I_max, or falls back below it.
 * **toe** guards: a rolling leg's contact reaches the end of its half circle (the toe); it then
   pivots on its toe tip (the contact point pinned) until it lifts off or rolls back.
   Every event time is located to round-off by re-taking the step with a shorter length (a root
   of the guard over the step length, Illinois regula falsi); the state is continuous.
 * **flight** after the last lift-off: ballistic COM, constant pitch rate (eq. 14), in closed form.
-* **landing**: the COM comes back down to its height at touch-down.
+* **landing**: the COM comes back down to its height at touch-down. A leap whose body turns
+  over (|pitch| >= 90 deg) or whose shell touches the ground is not a clean leap.
 
 :func:`simulate_leap` runs it and returns a :class:`LeapResult`.
 """
@@ -29,7 +35,12 @@ from numba import njit
 from hexleap.errors import HexleapError
 from hexleap.model.leg import LegGeometry, natural_leg_angle, rotate
 from hexleap.model.stance_dynamics import (
-    LEG_NAMES, N_OUT, N_STATE, OUT_GAMMA, OUT_N, ModelConstants, stance_rhs)
+    DEFAULT_MODE, FRICTION_WORK, K_FRICTION, K_GEOM, K_TORQUE_LIMIT, K_TORQUE_PER_AMP,
+    LEG_ANGLE, LEG_NAMES, LEG_RATE, MODE_CLIP, MODE_CONTACT, MODE_JAM, MODE_SLIP, MODE_TOE,
+    MOTOR_WORK, OUT_ARC_MARGIN, OUT_JAM, sliding_is_consistent,
+    N_MODE, N_OUT, N_STATE, OUT_BETA, OUT_BETADOT, OUT_CONTACT_X, OUT_F, OUT_GAMMA, OUT_N,
+    OUT_NRISE, OUT_SLIP, OUT_SLIP_SPEED, OUT_TAU, OUT_TAU_FREE, PITCH, PITCH_RATE, VX, VZ, X, Z,
+    ModelConstants, stance_rhs)
 from hexleap.params import G as GRAVITY
 from hexleap.params import RobotParams
 
@@ -38,23 +49,41 @@ DEFAULT_STEP = 2e-4
 STANCE_TIME_LIMIT = 0.5
 """A leg still on the ground after this long [s] means the body never leaves the ground."""
 FRICTION_RATIO_MIN_LOAD = 0.2
-"""``peak_friction_ratio`` counts only while N exceeds this fraction of the body weight: N -> 0
-at lift-off while f need not, so |f/N| grows without bound in a leg's last instants (where the
-real leg slips, as the paper observed). When each leg first needs more than the ground's
-friction is reported separately, as ``slip_s``."""
+"""The filter of ``peak_friction_ratio_loaded``: |f/N| counted only while N exceeds this
+fraction of the body weight. ``peak_friction_ratio`` counts the whole contact (in the paper
+mode |f/N| grows without bound as N -> 0 at lift-off, where the real leg slips)."""
+MAX_VX = 5.0
+"""Largest touch-down speed [m/s] a leap of this robot can start from (|vx|, |vz|): RHex-class
+robots run at up to about 2.7 m/s; beyond this the model is not about this robot."""
 
 # status codes of the compiled stance integrator
-OK, NO_LIFTOFF, OUT_OF_REACH, OFF_ARC = 0, 1, 2, 3
+OK, NO_LIFTOFF, OUT_OF_REACH, OFF_ARC, TOO_MANY_EVENTS = range(5)
 _REASONS = {
     NO_LIFTOFF: "a leg never lifted off within {limit:.2f} s: the body never leaves the ground",
-    OUT_OF_REACH: "a leg could not follow the body (hip out of the leg's reach) at t = {t:.4f} s",
+    OUT_OF_REACH: "a leg could not follow the body at t = {t:.4f} s (its hip out of reach, or "
+                  "a sliding leg's massless arc at its kinematic limit)",
     OFF_ARC: "the {leg} leg's contact passed the top of its half circle at t = {t:.4f} s",
+    TOO_MANY_EVENTS: "more contact events than the record holds by t = {t:.4f} s "
+                     "(stick-slip chatter)",
 }
+
+# guard kinds, one guard per (leg, kind)
+(GUARD_LIFTOFF, GUARD_TOE_ON, GUARD_TOE_OFF, GUARD_SLIP, GUARD_STICK, GUARD_CLIP_ON,
+ GUARD_CLIP_OFF, GUARD_ARC_LIMIT) = range(8)
+N_GUARD = 8
+ARC_MARGIN_MIN = 1e-3
+"""[m/rad] A sliding leg whose contact height changes less than this per radian of its arc
+angle is at the kinematic limit of the massless arc (gamma_dot -> inf there): the contact
+cannot be kept and the leg leaves (``arc_limit_s``)."""
 
 
 @dataclass(frozen=True)
 class TouchdownState:
-    """Body state at touch-down (the leap's initial condition), SI units, pitch in rad."""
+    """Body state at touch-down (the leap's initial condition), SI units, pitch in rad.
+
+    ``leg_rate`` is the legs' speed relative to the body at touch-down [rad/s] (physical mode;
+    0: the clock holds them still); None: each leg arrives turning exactly as rolling needs
+    (the paper's model, where it is implied)."""
 
     z: float
     pitch: float
@@ -62,9 +91,13 @@ class TouchdownState:
     vz: float
     pitch_rate: float = 0.0
     x: float = 0.0
+    leg_rate: float | None = None
 
     def array(self) -> np.ndarray:
-        return np.array([self.x, self.z, self.pitch, self.vx, self.vz, self.pitch_rate, 0.0])
+        y = np.zeros(N_STATE)
+        y[X], y[Z], y[PITCH] = self.x, self.z, self.pitch
+        y[VX], y[VZ], y[PITCH_RATE] = self.vx, self.vz, self.pitch_rate
+        return y
 
 
 @dataclass
@@ -75,11 +108,17 @@ class LeapResult:
     reason: str
     liftoff_s: dict[str, float]
     t: np.ndarray                 # stance samples
-    y: np.ndarray                 # (n, 7) state samples
-    legs: np.ndarray              # (n, 3, N_OUT) leg outputs (f, N, tau, phidot, delta, ...)
+    y: np.ndarray                 # (n, N_STATE) state samples (named: StateView)
+    legs: np.ndarray              # (n, 3, N_OUT) leg outputs (OUT_* columns)
     touchdown: TouchdownState
+    mode: str = DEFAULT_MODE
     on_toe_s: dict[str, float] = field(default_factory=dict)  # when each leg reached its toe
-    slip_s: dict[str, float] = field(default_factory=dict)    # when |f| first exceeded mu N
+    slip_s: dict[str, float] = field(default_factory=dict)    # when each leg first slid
+    slip_time_s: dict[str, float] = field(default_factory=dict)      # time spent sliding
+    jam_time_s: dict[str, float] = field(default_factory=dict)   # rolling on |f| > mu N
+    arc_limit_s: dict[str, float] = field(default_factory=dict)  # sliding arc at its limit
+    friction_work_j: dict[str, float] = field(default_factory=dict)  # lost to sliding, >= 0
+    peak_current_a: dict[str, float] = field(default_factory=dict)   # per motor
     takeoff: dict[str, float] = field(default_factory=dict)
     apex_z: float = float("nan")
     flight_time: float = float("nan")
@@ -88,33 +127,56 @@ class LeapResult:
     landing_pitch_deg: float = float("nan")
     motor_work_j: float = float("nan")
     peak_friction_ratio: float = float("nan")
+    peak_friction_ratio_loaded: float = float("nan")
+    lowest_body_z: float = float("nan")   # lowest point of the body shell, stance + flight
 
     def flight(self, n: int = 100) -> tuple[np.ndarray, np.ndarray]:
         """Flight samples (t, y) from take-off to landing by eq. (14)."""
-        if not self.ok:
+        if not math.isfinite(self.flight_time):
             return np.zeros(0), np.zeros((0, N_STATE))
         tt = np.linspace(0.0, self.flight_time, n)
-        y0 = self.y[-1]
-        y = np.empty((n, N_STATE))
-        y[:, 0] = y0[0] + y0[3] * tt
-        y[:, 1] = y0[1] + y0[4] * tt - 0.5 * GRAVITY * tt ** 2
-        y[:, 2] = y0[2] + y0[5] * tt
-        y[:, 3] = y0[3]
-        y[:, 4] = y0[4] - GRAVITY * tt
-        y[:, 5] = y0[5]
-        y[:, 6] = y0[6]
-        return self.t[-1] + tt, y
+        return self.t[-1] + tt, ballistic(self.y[-1], tt)
 
     def summary(self) -> dict:
         """The JSON-able summary of ``hexleap model leap --json``."""
         return {
-            "ok": self.ok, "reason": self.reason, "liftoff_s": self.liftoff_s,
-            "on_toe_s": self.on_toe_s, "slip_s": self.slip_s,
+            "ok": self.ok, "reason": self.reason, "mode": self.mode,
+            "liftoff_s": self.liftoff_s, "on_toe_s": self.on_toe_s, "slip_s": self.slip_s,
+            "slip_time_s": self.slip_time_s, "jam_time_s": self.jam_time_s,
+            "arc_limit_s": self.arc_limit_s,
+            "friction_work_j": self.friction_work_j,
+            "peak_current_a": self.peak_current_a,
             "takeoff": self.takeoff, "apex_z": self.apex_z, "flight_time": self.flight_time,
             "flight_distance": self.flight_distance, "step_distance": self.step_distance,
             "landing_pitch_deg": self.landing_pitch_deg, "motor_work_j": self.motor_work_j,
             "peak_friction_ratio": self.peak_friction_ratio,
+            "peak_friction_ratio_loaded": self.peak_friction_ratio_loaded,
+            "peak_friction_ratio_loaded_filter": f"N > {FRICTION_RATIO_MIN_LOAD:g} m g",
+            "lowest_body_z": self.lowest_body_z,
         }
+
+
+def ballistic(y0: np.ndarray, tt: np.ndarray) -> np.ndarray:
+    """States a time ``tt`` after ``y0`` in flight (eq. 14: ballistic COM, constant pitch
+    rate)."""
+    y = np.repeat(np.asarray(y0)[None, :], len(tt), axis=0)
+    y[:, X] = y0[X] + y0[VX] * tt
+    y[:, Z] = y0[Z] + y0[VZ] * tt - 0.5 * GRAVITY * tt ** 2
+    y[:, PITCH] = y0[PITCH] + y0[PITCH_RATE] * tt
+    y[:, VZ] = y0[VZ] - GRAVITY * tt
+    y[:, LEG_ANGLE:LEG_ANGLE + 3] = y0[LEG_ANGLE:LEG_ANGLE + 3] + np.outer(
+        tt, y0[LEG_RATE:LEG_RATE + 3])
+    return y
+
+
+def body_lowest_z(params: RobotParams, y: np.ndarray) -> np.ndarray:
+    """Lowest point of the body shell (a box centred on the COM) for states y (n, N_STATE)."""
+    hl, ht = params.body.length / 2, params.body.thickness / 2
+    th = y[:, PITCH]
+    c, s = np.cos(th), np.sin(th)
+    # corners (+-hl, -ht) and (+-hl, +ht) rotated: z = -s*bx + c*bz
+    zs = [y[:, Z] - s * bx + c * bz for bx in (-hl, hl) for bz in (-ht, ht)]
+    return np.min(zs, axis=0)
 
 
 def touchdown_legs(params: RobotParams, td: TouchdownState) -> tuple[np.ndarray, np.ndarray]:
@@ -141,62 +203,254 @@ def touchdown_legs(params: RobotParams, td: TouchdownState) -> tuple[np.ndarray,
     return warm, xref
 
 
+def touchdown_modes(C: np.ndarray, td: TouchdownState, y: np.ndarray, xref: np.ndarray,
+                    warm: np.ndarray) -> np.ndarray:
+    """Each leg's contact mode at touch-down, and its angle and rate into ``y``.
+
+    With ``td.leg_rate`` given (physical mode), a leg whose contact point moves at touch-down
+    slides (the friction law then decides); with None, or in the paper mode, every leg rolls.
+    """
+    mode = np.zeros((3, N_MODE))
+    mode[:, MODE_CONTACT] = 1.0
+    out = np.zeros((3, N_OUT))
+    dy = np.zeros(N_STATE)
+    stance_rhs(C, y, mode, xref, warm.copy(), out, dy)  # the rolling legs' rates
+    y[LEG_ANGLE:LEG_ANGLE + 3] = out[:, OUT_BETA]
+    y[LEG_RATE:LEG_RATE + 3] = out[:, OUT_BETADOT]
+    if td.leg_rate is None or not math.isfinite(C[K_FRICTION]):
+        return mode
+    y[LEG_RATE:LEG_RATE + 3] = td.pitch_rate + td.leg_rate
+    trial = mode.copy()
+    trial[:, MODE_SLIP] = 1.0
+    stance_rhs(C, y, trial, xref, warm.copy(), out, dy)  # the contacts' speeds
+    for i in range(3):
+        vs = out[i, OUT_SLIP_SPEED]
+        if abs(vs) > 1e-9:
+            mode[i, MODE_SLIP] = 1.0 if vs > 0 else -1.0
+        else:
+            y[LEG_RATE + i] = out[i, OUT_BETADOT]
+    return mode
+
+
 @njit(cache=True)
-def _rk4(C, y, h, contact, toe, xref, warm, out, k1, k2, k3, k4, tmp, ynew):
+def _rk4(C, y, h, mode, xref, warm, out, k1, k2, k3, k4, tmp, ynew):
     """One classical RK4 step; ``k1`` is the derivative at ``y``, already known (the previous
     step's last evaluation), so each step costs four right-hand sides, not five."""
     ok = True
     for j in range(N_STATE):
         tmp[j] = y[j] + 0.5 * h * k1[j]
-    ok &= stance_rhs(C, tmp, contact, toe, xref, warm, out, k2)
+    ok &= stance_rhs(C, tmp, mode, xref, warm, out, k2)
     for j in range(N_STATE):
         tmp[j] = y[j] + 0.5 * h * k2[j]
-    ok &= stance_rhs(C, tmp, contact, toe, xref, warm, out, k3)
+    ok &= stance_rhs(C, tmp, mode, xref, warm, out, k3)
     for j in range(N_STATE):
         tmp[j] = y[j] + h * k3[j]
-    ok &= stance_rhs(C, tmp, contact, toe, xref, warm, out, k4)
+    ok &= stance_rhs(C, tmp, mode, xref, warm, out, k4)
     for j in range(N_STATE):
         ynew[j] = y[j] + h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
     return ok
 
 
 @njit(cache=True)
-def _trial_step(C, y, s, contact, toe, xref, warm, wtry, out, work, ytry):
+def _trial_step(C, y, s, mode, xref, warm, wtry, out, work, ytry):
     """One RK4 step of length s from y (legs warm-started from ``warm``; ``work[0]`` holds
     the derivative at y); leaves the leg outputs and the derivative at the step's end in
     ``out`` and ``work[5]``. Returns False if a leg could not be solved."""
     wtry[:, :] = warm
-    ok = _rk4(C, y, s, contact, toe, xref, wtry, out, work[0], work[1], work[2], work[3],
+    ok = _rk4(C, y, s, mode, xref, wtry, out, work[0], work[1], work[2], work[3],
               work[4], ytry)
-    ok &= stance_rhs(C, ytry, contact, toe, xref, wtry, out, work[5])
+    ok &= stance_rhs(C, ytry, mode, xref, wtry, out, work[5])
     return ok
 
 
 @njit(cache=True)
-def _guards(out, contact, toe, g):
-    """Guard values, one per (leg, kind); a guard fires when it falls from > 0 to <= 0.
-
-    kind 0: normal force (lift-off); kind 1: a rolling leg's contact reaches its toe
-    (contact rim angle -gamma); kind 2: a leg on its toe starts rolling again (gamma).
-    Guards that cannot fire are +1.
-    """
+def guards(C, out, mode, g):
+    """Guard values, one per (leg, GUARD_* kind); a guard fires when it falls from > 0 to
+    <= 0. Guards that cannot fire in the leg's present mode are +1."""
+    mu = C[K_FRICTION]
+    lim = C[K_TORQUE_LIMIT]
     for i in range(3):
-        g[i, 0] = out[i, OUT_N] if contact[i] != 0.0 else 1.0
-        on = contact[i] != 0.0
-        g[i, 1] = -out[i, OUT_GAMMA] if on and toe[i] == 0.0 else 1.0
-        g[i, 2] = out[i, OUT_GAMMA] if on and toe[i] != 0.0 else 1.0
+        for kind in range(N_GUARD):
+            g[i, kind] = 1.0
+        if mode[i, MODE_CONTACT] == 0.0:
+            continue
+        g[i, GUARD_LIFTOFF] = out[i, OUT_N]
+        if mode[i, MODE_TOE] == 0.0:
+            g[i, GUARD_TOE_ON] = -out[i, OUT_GAMMA]   # the contact reaches the toe
+        else:
+            g[i, GUARD_TOE_OFF] = out[i, OUT_GAMMA]   # the toe starts rolling again
+        slip = mode[i, MODE_SLIP]
+        if slip == 0.0:
+            if math.isfinite(mu):
+                # rolling: the demand reaches mu N; jammed: it falls back to mu N
+                g[i, GUARD_SLIP] = (mu * out[i, OUT_N] - abs(out[i, OUT_F])) * (
+                    -1.0 if mode[i, MODE_JAM] != 0.0 else 1.0)
+        else:
+            g[i, GUARD_STICK] = slip * out[i, OUT_SLIP_SPEED]
+            g[i, GUARD_ARC_LIMIT] = out[i, OUT_ARC_MARGIN] - ARC_MARGIN_MIN
+        if math.isfinite(lim):
+            clip = mode[i, MODE_CLIP]
+            if clip == 0.0:
+                g[i, GUARD_CLIP_ON] = lim - abs(out[i, OUT_TAU_FREE])
+            else:
+                g[i, GUARD_CLIP_OFF] = clip * out[i, OUT_TAU_FREE] - lim
 
 
 @njit(cache=True)
-def integrate_stance(C, y0, xref0, warm0, h, t_max, t_rec, y_rec, leg_rec, liftoff, toe_at):
+def locate_event(C, y, h, mode, xref, warm, wtry, out, work, ytry, g0, gend, g1):
+    """The earliest guard that falls through zero within the step of length h from y.
+
+    ``g0`` and ``gend`` are the guards at the step's start and end. Each crossing is found by
+    Illinois regula falsi on the step length (re-taking the step each time), to round-off.
+    Returns (step length, leg, guard kind); leg -1 when no guard fires (length h).
+    """
+    s_best = h
+    ev_leg = -1
+    ev_kind = -1
+    for i in range(3):
+        for kind in range(N_GUARD):
+            if gend[i, kind] > 0.0 or g0[i, kind] <= 0.0:
+                continue
+            a, fa = 0.0, g0[i, kind]
+            b, fb = h, gend[i, kind]
+            side = 0
+            s = h
+            for _ in range(80):
+                s = (a * fb - b * fa) / (fb - fa)
+                _trial_step(C, y, s, mode, xref, warm, wtry, out, work, ytry)
+                guards(C, out, mode, g1)
+                fs = g1[i, kind]
+                if abs(fs) < 1e-12 * (1.0 + abs(g0[i, kind])) or b - a < 1e-16:
+                    break
+                if fs < 0.0:
+                    b, fb = s, fs
+                    if side == -1:
+                        fa *= 0.5
+                    side = -1
+                else:
+                    a, fa = s, fs
+                    if side == 1:
+                        fb *= 0.5
+                    side = 1
+            if s <= s_best:
+                s_best = s
+                ev_leg = i
+                ev_kind = kind
+    return s_best, ev_leg, ev_kind
+
+
+@njit(cache=True)
+def _leave(y, mode, out, i):
+    """Reset map of a lift-off: the leg keeps its angle and rate and coasts."""
+    y[LEG_ANGLE + i] = out[i, OUT_BETA]
+    y[LEG_RATE + i] = out[i, OUT_BETADOT]
+    mode[i, MODE_CONTACT] = 0.0
+    mode[i, MODE_SLIP] = 0.0
+    mode[i, MODE_CLIP] = 0.0
+    mode[i, MODE_JAM] = 0.0
+
+
+@njit(cache=True)
+def _start_slip(C, y, mode, xref, warm, out, i, sign):
+    """Reset map of stick -> slip: the leg's angle and rate become dynamic states. Where
+    sliding would be inconsistent (:func:`sliding_is_consistent`) the leg jams instead."""
+    y[LEG_ANGLE + i] = out[i, OUT_BETA]
+    y[LEG_RATE + i] = out[i, OUT_BETADOT]
+    if sliding_is_consistent(C, y, mode, xref, warm, out, i, sign):
+        mode[i, MODE_SLIP] = sign
+    else:
+        mode[i, MODE_JAM] = 1.0
+
+
+@njit(cache=True)
+def settle_modes(C, y, mode, xref, warm, out, dy, t, liftoff):
+    """Make every leg's mode consistent with its forces at this instant, as the contact laws
+    say: a leg that no longer presses leaves; a rolling leg that needs more than mu N slides
+    against its friction; the current limit holds or releases. Repeats until nothing changes
+    (one leg's switch changes the others' forces). Returns False if a leg cannot be solved."""
+    mu = C[K_FRICTION]
+    lim = C[K_TORQUE_LIMIT]
+    ok = True
+    for _ in range(12):
+        ok = stance_rhs(C, y, mode, xref, warm, out, dy)
+        changed = False
+        for i in range(3):
+            if mode[i, MODE_CONTACT] == 0.0:
+                continue
+            n = out[i, OUT_N]
+            f = out[i, OUT_F]
+            if n < 0.0 or (n == 0.0 and out[i, OUT_NRISE] <= 0.0):
+                _leave(y, mode, out, i)
+                liftoff[i] = t
+                changed = True
+                continue
+            if (mode[i, MODE_SLIP] == 0.0 and mode[i, MODE_JAM] == 0.0
+                    and abs(f) > mu * n * (1.0 + 1e-12)):
+                _start_slip(C, y, mode, xref, warm, out, i, -1.0 if f > 0.0 else 1.0)
+                changed = True
+                continue
+            if mode[i, MODE_JAM] != 0.0 and abs(f) < mu * n * (1.0 - 1e-9):
+                mode[i, MODE_JAM] = 0.0
+                changed = True
+            clip = mode[i, MODE_CLIP]
+            free = out[i, OUT_TAU_FREE]
+            if clip == 0.0 and abs(free) > lim:
+                mode[i, MODE_CLIP] = 1.0 if free > 0.0 else -1.0
+                changed = True
+            elif clip != 0.0 and clip * free < lim:
+                mode[i, MODE_CLIP] = 0.0
+                changed = True
+        if not changed:
+            break
+    return ok
+
+
+@njit(cache=True)
+def apply_event(C, y, mode, xref, warm, out, i, kind, t, liftoff, toe_at, arc_limit):
+    """Reset map of guard ``kind`` of leg i at time t; the state is continuous. At gamma = 0
+    the rolling contact point is x_ref, which is then where the toe stands (and vice versa)."""
+    if kind == GUARD_LIFTOFF:
+        _leave(y, mode, out, i)
+        liftoff[i] = t
+    elif kind == GUARD_TOE_ON:
+        mode[i, MODE_TOE] = 1.0
+        if toe_at[i] < 0.0:
+            toe_at[i] = t
+    elif kind == GUARD_TOE_OFF:
+        mode[i, MODE_TOE] = 0.0
+    elif kind == GUARD_SLIP:
+        if mode[i, MODE_JAM] != 0.0:
+            mode[i, MODE_JAM] = 0.0
+        else:
+            _start_slip(C, y, mode, xref, warm, out, i, -1.0 if out[i, OUT_F] > 0.0 else 1.0)
+    elif kind == GUARD_STICK:
+        # rolls (or stands) again where the contact now is
+        mode[i, MODE_SLIP] = 0.0
+        xref[i] = out[i, OUT_CONTACT_X] - C[K_GEOM] * out[i, OUT_GAMMA] * (
+            1.0 - mode[i, MODE_TOE])
+        warm[i, 0] = out[i, OUT_BETA]
+        warm[i, 1] = out[i, OUT_GAMMA]
+    elif kind == GUARD_CLIP_ON:
+        mode[i, MODE_CLIP] = 1.0 if out[i, OUT_TAU_FREE] > 0.0 else -1.0
+    elif kind == GUARD_CLIP_OFF:
+        mode[i, MODE_CLIP] = 0.0
+    else:
+        arc_limit[i] = t
+        _leave(y, mode, out, i)
+        liftoff[i] = t
+
+
+@njit(cache=True)
+def integrate_stance(C, y0, mode0, xref0, warm0, h, t_max, t_rec, y_rec, leg_rec, liftoff,
+                     toe_at, arc_limit):
     """Integrate stance from touch-down to the last lift-off.
 
-    Records every step in ``t_rec``, ``y_rec``, ``leg_rec`` (preallocated); ``liftoff[i]``
-    receives leg i's lift-off time and ``toe_at[i]`` the time it first stood on its toe (-1:
-    never). Returns (number of records, status, index of the leg concerned or -1).
+    ``mode0`` is each leg's contact mode at touch-down (MODE_* columns). Records every step
+    in ``t_rec``, ``y_rec``, ``leg_rec`` (preallocated); ``liftoff[i]`` receives leg i's
+    lift-off time and ``toe_at[i]`` the time it first stood on its toe (-1: never). Returns
+    (number of records, status, index of the leg concerned or -1).
     """
-    contact = np.ones(3)
-    toe = np.zeros(3)
+    mode = mode0.copy()
     xref = xref0.copy()
     warm = warm0.copy()
     wtry = warm0.copy()
@@ -204,79 +458,56 @@ def integrate_stance(C, y0, xref0, warm0, h, t_max, t_rec, y_rec, leg_rec, lifto
     work = np.zeros((6, N_STATE))
     ynew = np.zeros(N_STATE)
     ytry = np.zeros(N_STATE)
-    g0 = np.zeros((3, 3))
-    g1 = np.zeros((3, 3))
-    gend = np.zeros((3, 3))
+    g0 = np.zeros((3, N_GUARD))
+    g1 = np.zeros((3, N_GUARD))
+    gend = np.zeros((3, N_GUARD))
     y = y0.copy()
     t = 0.0
     liftoff[:] = -1.0
     toe_at[:] = -1.0
-    # a leg that would pull on the ground at touch-down leaves at once
-    stance_rhs(C, y, contact, toe, xref, warm, out, work[0])
-    for i in range(3):
-        if out[i, OUT_N] <= 0.0:
-            contact[i] = 0.0
-            liftoff[i] = 0.0
-    stance_rhs(C, y, contact, toe, xref, warm, out, work[0])
+    arc_limit[:] = -1.0
+    if not settle_modes(C, y, mode, xref, warm, out, work[0], t, liftoff):
+        return 0, OUT_OF_REACH, -1
     t_rec[0] = t
     y_rec[0, :] = y
     leg_rec[0, :, :] = out
     n = 1
     maxrec = t_rec.shape[0]
-    while contact.sum() > 0.0:
-        if t >= t_max or n >= maxrec:
-            return n, 1, -1
-        # a leg in contact that no longer presses on the ground leaves now (its normal force
-        # can sit at zero within round-off right after another leg's event)
-        left = False
-        for i in range(3):
-            if contact[i] != 0.0 and out[i, OUT_N] <= 0.0:
-                contact[i] = 0.0
-                liftoff[i] = t
-                left = True
-        if left:
-            stance_rhs(C, y, contact, toe, xref, warm, out, work[0])
+    while mode[:, MODE_CONTACT].sum() > 0.0:
+        if t >= t_max:
+            return n, NO_LIFTOFF, -1
+        if n >= maxrec:
+            return n, TOO_MANY_EVENTS, -1
+        guards(C, out, mode, g0)
+        # a full step can carry a sliding leg's hip beyond its reach before the guard that
+        # ends its contact fires: shorten the step until it can be taken
+        hs = h
+        while not _trial_step(C, y, hs, mode, xref, warm, wtry, out, work, ynew):
+            hs *= 0.25
+            if hs < 1e-7:
+                break
+        if hs < 1e-7:
+            # a sliding leg's massless arc has reached its kinematic limit (gamma_dot -> inf
+            # as d(contact z)/d gamma -> 0): it cannot keep its contact and leaves here
+            stance_rhs(C, y, mode, xref, warm, out, work[0])
+            worst = -1
+            for i in range(3):
+                if mode[i, MODE_CONTACT] != 0.0 and mode[i, MODE_SLIP] != 0.0:
+                    if worst < 0 or out[i, OUT_ARC_MARGIN] < out[worst, OUT_ARC_MARGIN]:
+                        worst = i
+            if worst < 0:
+                return n, OUT_OF_REACH, -1
+            arc_limit[worst] = t
+            _leave(y, mode, out, worst)
+            liftoff[worst] = t
+            if not settle_modes(C, y, mode, xref, warm, out, work[0], t, liftoff):
+                return n, OUT_OF_REACH, -1
             continue
-        _guards(out, contact, toe, g0)
-        if not _trial_step(C, y, h, contact, toe, xref, warm, wtry, out, work, ynew):
-            return n, 2, -1
-        _guards(out, contact, toe, gend)  # guards at the end of the full step, kept apart
-        s_best = h
-        ev_leg = -1
-        ev_kind = -1
-        for i in range(3):
-            for kind in range(3):
-                if gend[i, kind] > 0.0 or g0[i, kind] <= 0.0:
-                    continue
-                # the guard fell through zero in this step: Illinois regula falsi on the
-                # step length finds where
-                a, fa = 0.0, g0[i, kind]
-                b, fb = h, gend[i, kind]
-                side = 0
-                s = h
-                for _ in range(80):
-                    s = (a * fb - b * fa) / (fb - fa)
-                    _trial_step(C, y, s, contact, toe, xref, warm, wtry, out, work, ytry)
-                    _guards(out, contact, toe, g1)
-                    fs = g1[i, kind]
-                    if abs(fs) < 1e-12 * (1.0 + abs(g0[i, kind])) or b - a < 1e-16:
-                        break
-                    if fs < 0.0:
-                        b, fb = s, fs
-                        if side == -1:
-                            fa *= 0.5
-                        side = -1
-                    else:
-                        a, fa = s, fs
-                        if side == 1:
-                            fb *= 0.5
-                        side = 1
-                if s <= s_best:
-                    s_best = s
-                    ev_leg = i
-                    ev_kind = kind
-        if ev_leg >= 0 or s_best != h:
-            _trial_step(C, y, s_best, contact, toe, xref, warm, wtry, out, work, ynew)
+        guards(C, out, mode, gend)  # guards at the end of the full step, kept apart
+        s_best, ev_leg, ev_kind = locate_event(C, y, hs, mode, xref, warm, wtry, out, work,
+                                               ytry, g0, gend, g1)
+        if ev_leg >= 0 or s_best != hs:
+            _trial_step(C, y, s_best, mode, xref, warm, wtry, out, work, ynew)
         y[:] = ynew
         warm[:, :] = wtry
         work[0, :] = work[5]  # the derivative at the new state starts the next step
@@ -286,26 +517,28 @@ def integrate_stance(C, y0, xref0, warm0, h, t_max, t_rec, y_rec, leg_rec, lifto
         leg_rec[n, :, :] = out  # forces just before the event at this instant
         n += 1
         if ev_leg >= 0:
-            # reset maps; the state is continuous. At gamma = 0 the rolling contact point is
-            # x_ref, which is then where the toe stands (and vice versa).
-            if ev_kind == 0:
-                contact[ev_leg] = 0.0
-                liftoff[ev_leg] = t
-            elif ev_kind == 1:
-                toe[ev_leg] = 1.0
-                if toe_at[ev_leg] < 0.0:
-                    toe_at[ev_leg] = t
-            else:
-                toe[ev_leg] = 0.0
-            stance_rhs(C, y, contact, toe, xref, warm, out, work[0])
+            apply_event(C, y, mode, xref, warm, out, ev_leg, ev_kind, t, liftoff, toe_at,
+                        arc_limit)
+        # after an event (or round-off at zero load right after one) the modes settle
+        if ev_leg >= 0 or _needs_settling(out, mode):
+            if not settle_modes(C, y, mode, xref, warm, out, work[0], t, liftoff):
+                return n, OUT_OF_REACH, -1
         for i in range(3):
-            if contact[i] != 0.0 and -out[i, OUT_GAMMA] > math.pi:
-                return n, 3, i
-    return n, 0, -1
+            if mode[i, MODE_CONTACT] != 0.0 and -out[i, OUT_GAMMA] > math.pi:
+                return n, OFF_ARC, i
+    return n, OK, -1
+
+
+@njit(cache=True)
+def _needs_settling(out, mode):
+    for i in range(3):
+        if mode[i, MODE_CONTACT] != 0.0 and out[i, OUT_N] <= 0.0:
+            return True
+    return False
 
 
 def touchdown_state(z0: float, pitch_deg: float, vx: float, vz: float,
-                    pitch_rate_deg_s: float = 0.0) -> TouchdownState:
+                    pitch_rate_deg_s: float = 0.0, leg_rate: float | None = None) -> TouchdownState:
     """A touch-down state from user units (degrees), validated."""
     for name, v in (("z0", z0), ("pitch_deg", pitch_deg), ("vx", vx), ("vz", vz),
                     ("pitch_rate_deg_s", pitch_rate_deg_s)):
@@ -315,15 +548,33 @@ def touchdown_state(z0: float, pitch_deg: float, vx: float, vz: float,
         raise HexleapError(f"z0 = {z0} m must be above the ground (> 0)")
     if abs(pitch_deg) >= 60:
         raise HexleapError(f"pitch_deg = {pitch_deg} is not a leap posture (|pitch| < 60 deg)")
+    for name, v in (("vx", vx), ("vz", vz)):
+        if abs(v) > MAX_VX:
+            raise HexleapError(f"{name} = {v} m/s is beyond what this robot runs at "
+                               f"(|{name}| <= {MAX_VX:g} m/s)")
+    if abs(pitch_rate_deg_s) > 2000:
+        raise HexleapError(f"pitch_rate_deg_s = {pitch_rate_deg_s} is not a leap's "
+                           "(|rate| <= 2000 deg/s)")
+    if leg_rate is not None and not (math.isfinite(leg_rate) and abs(leg_rate) <= 100):
+        raise HexleapError(f"leg_rate = {leg_rate} rad/s must be a finite |rate| <= 100")
     return TouchdownState(z=z0, pitch=math.radians(pitch_deg), vx=vx, vz=vz,
-                          pitch_rate=math.radians(pitch_rate_deg_s))
+                          pitch_rate=math.radians(pitch_rate_deg_s), leg_rate=leg_rate)
+
+
+def check_mode(mode: str) -> str:
+    from hexleap.model.stance_dynamics import MODES
+    if mode not in MODES:
+        raise HexleapError(f"model mode {mode!r} is unknown; known: {', '.join(MODES)}")
+    return mode
 
 
 def simulate_leap(params: RobotParams, td: TouchdownState, *, step: int = 1,
                   voltage: float | None = None, h: float = DEFAULT_STEP,
-                  t_max: float = STANCE_TIME_LIMIT) -> LeapResult:
+                  t_max: float = STANCE_TIME_LIMIT, mode: str = DEFAULT_MODE) -> LeapResult:
     """Run one leap from touch-down to landing. ``step`` 1: one motor per model leg (tripod);
-    2: two (all six legs thrusting, the second step of the paper's two-step leap)."""
+    2: two (all six legs thrusting, the second step of the paper's two-step leap).
+    ``mode``: "physical" (default) or "paper" (:data:`hexleap.model.stance_dynamics.MODES`)."""
+    check_mode(mode)
     if step not in (1, 2):
         raise HexleapError(f"step = {step} must be 1 or 2")
     if voltage is not None and not (0.0 <= voltage <= params.motor.voltage):
@@ -332,23 +583,37 @@ def simulate_leap(params: RobotParams, td: TouchdownState, *, step: int = 1,
     if not (0.0 < h <= 1e-3):
         raise HexleapError(f"integration step h = {h} s must be in (0, 1e-3]")
     warm, xref = touchdown_legs(params, td)
-    C = ModelConstants(params, legs_per_model_leg=step, voltage=voltage).array()
-    nmax = int(t_max / h) + 16
+    C = ModelConstants(params, legs_per_model_leg=step, voltage=voltage, mode=mode).array()
+    y0 = td.array()
+    mode0 = touchdown_modes(C, td, y0, xref, warm)
+    nmax = int(t_max / h) + 4096
     t_rec = np.zeros(nmax)
     y_rec = np.zeros((nmax, N_STATE))
     leg_rec = np.zeros((nmax, 3, N_OUT))
     lo = np.zeros(3)
     toe_at = np.zeros(3)
-    n, status, leg = integrate_stance(C, td.array(), xref, warm, h, t_max, t_rec, y_rec,
-                                      leg_rec, lo, toe_at)
+    arc = np.zeros(3)
+    n, status, leg = integrate_stance(C, y0, mode0, xref, warm, h, t_max, t_rec, y_rec,
+                                      leg_rec, lo, toe_at, arc)
+    res = leap_result(params, C, td, mode, n, status, leg, t_rec, y_rec, leg_rec, lo, toe_at,
+                      t_max)
+    res.arc_limit_s = {name: (float(v) if v >= 0 else float("nan"))
+                       for name, v in zip(LEG_NAMES, arc)}
+    return res
+
+
+def leap_result(params, C, td, mode, n, status, leg, t_rec, y_rec, leg_rec, lo, toe_at,
+                t_max) -> LeapResult:
+    """A :class:`LeapResult` from the compiled integrator's records."""
     res = LeapResult(ok=False, reason="", t=t_rec[:n].copy(), y=y_rec[:n].copy(),
-                     legs=leg_rec[:n].copy(), touchdown=td,
+                     legs=leg_rec[:n].copy(), touchdown=td, mode=mode,
                      liftoff_s={name: (float(v) if v >= 0 else float("nan"))
                                 for name, v in zip(LEG_NAMES, lo)},
                      on_toe_s={name: (float(v) if v >= 0 else float("nan"))
                                for name, v in zip(LEG_NAMES, toe_at)})
+    _contact_summary(params, C, res)
     if status != OK:
-        res.reason = _REASONS[status].format(limit=t_max, t=float(res.t[-1]),
+        res.reason = _REASONS[status].format(limit=t_max, t=float(res.t[-1]) if n else 0.0,
                                              leg=LEG_NAMES[leg] if leg >= 0 else "")
         return res
     if np.all(lo == 0.0):
@@ -359,34 +624,66 @@ def simulate_leap(params: RobotParams, td: TouchdownState, *, step: int = 1,
     return res
 
 
+def _contact_summary(params: RobotParams, C: np.ndarray, res: LeapResult) -> None:
+    """Per-leg slip time, friction work, peak current; friction ratios over the contact."""
+    legs = res.legs
+    dt = np.diff(res.t)
+    weight = C[0] * C[2]
+    n, f = legs[:, :, OUT_N], legs[:, :, OUT_F]
+    pressing = n > 0
+    res.peak_friction_ratio = float(np.max(np.abs(f[pressing] / n[pressing]))) \
+        if pressing.any() else float("nan")
+    loaded = n > FRICTION_RATIO_MIN_LOAD * weight
+    res.peak_friction_ratio_loaded = float(np.max(np.abs(f[loaded] / n[loaded]))) \
+        if loaded.any() else float("nan")
+    mu = C[K_FRICTION]
+    for i, name in enumerate(LEG_NAMES):
+        # leg_rec[k] holds the mode of the step that ended at sample k
+        sliding = legs[1:, i, OUT_SLIP] != 0.0
+        res.slip_time_s[name] = float(np.sum(dt[sliding])) if len(dt) else 0.0
+        res.jam_time_s[name] = float(np.sum(dt[legs[1:, i, OUT_JAM] != 0.0])) if len(dt) \
+            else 0.0
+        res.friction_work_j[name] = float(res.y[-1, FRICTION_WORK + i]) if len(res.y) else 0.0
+        res.peak_current_a[name] = float(np.max(np.abs(legs[:, i, OUT_TAU])) /
+                                         C[K_TORQUE_PER_AMP]) if len(legs) else 0.0
+        # when the leg first slid (physical mode) or first needed more than mu N (paper mode)
+        if math.isfinite(mu):
+            k = np.flatnonzero(legs[:, i, OUT_SLIP] != 0.0)
+        else:
+            k = np.flatnonzero(np.abs(f[:, i]) > params.ground.friction * n[:, i])
+        res.slip_s[name] = float(res.t[max(k[0] - 1, 0)]) if k.size else float("nan")
+
+
 def _finish_flight(params: RobotParams, res: LeapResult) -> None:
     y = res.y[-1]
     t_to = float(res.t[-1])
-    res.takeoff = {"t": t_to, "x": float(y[0]), "z": float(y[1]), "vx": float(y[3]),
-                   "vz": float(y[4]), "pitch_deg": math.degrees(y[2]),
-                   "pitch_rate_deg_s": math.degrees(y[5])}
-    res.motor_work_j = float(y[6])
-    weight = params.body.mass * GRAVITY
-    n = res.legs[:, :, OUT_N]
-    f = res.legs[:, :, 0]
-    loaded = n > FRICTION_RATIO_MIN_LOAD * weight
-    res.peak_friction_ratio = float(np.max(np.abs(f[loaded] / n[loaded]))) if loaded.any() \
-        else float("nan")
-    slipping = np.abs(f) > params.ground.friction * n
-    for i, name in enumerate(LEG_NAMES):
-        k = np.flatnonzero(slipping[:, i])
-        res.slip_s[name] = float(res.t[k[0]]) if k.size else float("nan")
-    vz = y[4]
-    res.apex_z = float(y[1] + max(vz, 0.0) ** 2 / (2 * GRAVITY))
-    drop = y[1] - res.touchdown.z
+    res.takeoff = {"t": t_to, "x": float(y[X]), "z": float(y[Z]), "vx": float(y[VX]),
+                   "vz": float(y[VZ]), "pitch_deg": math.degrees(y[PITCH]),
+                   "pitch_rate_deg_s": math.degrees(y[PITCH_RATE])}
+    res.motor_work_j = float(y[MOTOR_WORK])
+    vz = y[VZ]
+    res.apex_z = float(y[Z] + max(vz, 0.0) ** 2 / (2 * GRAVITY))
+    drop = y[Z] - res.touchdown.z
     disc = vz * vz + 2 * GRAVITY * drop
+    res.lowest_body_z = float(body_lowest_z(params, res.y).min())
     if res.apex_z < res.touchdown.z or disc < 0:
         res.reason = (f"the COM never came back up to its touch-down height "
                       f"({res.touchdown.z:.4f} m): apex {res.apex_z:.4f} m")
         return
     tf = (vz + math.sqrt(disc)) / GRAVITY
     res.flight_time = tf
-    res.flight_distance = float(y[3] * tf)
-    res.step_distance = float(y[0] + y[3] * tf - res.touchdown.x)
-    res.landing_pitch_deg = math.degrees(y[2] + y[5] * tf)
+    res.flight_distance = float(y[VX] * tf)
+    res.step_distance = float(y[X] + y[VX] * tf - res.touchdown.x)
+    res.landing_pitch_deg = math.degrees(y[PITCH] + y[PITCH_RATE] * tf)
+    _, yf = res.flight(200)
+    res.lowest_body_z = min(res.lowest_body_z, float(body_lowest_z(params, yf).min()))
+    pitch = np.concatenate([res.y[:, PITCH], yf[:, PITCH]])
+    if np.abs(pitch).max() >= math.pi / 2:
+        res.reason = (f"the body turns over (pitch reaches "
+                      f"{math.degrees(pitch[np.argmax(np.abs(pitch))]):.0f} deg)")
+        return
+    if res.lowest_body_z < 0.0:
+        res.reason = (f"the body hits the ground (its shell reaches z = "
+                      f"{res.lowest_body_z:.4f} m)")
+        return
     res.ok = True

@@ -161,6 +161,36 @@ def solve_leg(G, hx, hz, x_ref, beta0, gamma0, toe):
 
 
 @njit(cache=True)
+def solve_sliding_leg(G, hz, beta, toe, gamma0):
+    """Arc angle gamma that keeps a sliding leg's contact on the ground (z = 0) for hip height
+    ``hz`` and upper-segment angle ``beta``: the branch nearest ``gamma0``.
+
+    Closed form: the contact's height is ``hz + S_z(beta) - sin(g) u + cos(g) w - r(1 - toe)``
+    with ``(u, w)`` the arc centre (or toe) from the pivot. Returns (gamma, ok); ``ok`` False
+    when no arc angle reaches the ground.
+    """
+    r = G[0]
+    u = G[3]
+    w = G[4] - r * toe
+    c = r * (1.0 - toe) - hz - rotate(beta, G[1], G[2])[1]
+    rr = math.hypot(u, w)
+    if abs(c) > rr:
+        return gamma0, False
+    phi = math.atan2(u, w)
+    a = math.acos(c / rr)
+    best = gamma0
+    dbest = 1e300
+    for sgn in (-1.0, 1.0):
+        g = -phi + sgn * a
+        # the 2 pi copy nearest the warm start
+        g += 2.0 * math.pi * math.floor((gamma0 - g) / (2.0 * math.pi) + 0.5)
+        if abs(g - gamma0) < dbest:
+            dbest = abs(g - gamma0)
+            best = g
+    return best, True
+
+
+@njit(cache=True)
 def leg_rates(G, beta, gamma, vx, vz, toe):
     """(beta_dot, gamma_dot) for hip velocity (vx, vz) with the contact point at rest."""
     j11, j12, j21, j22 = hip_jacobian(G, beta, gamma, toe)

@@ -12,7 +12,9 @@ from hexleap.errors import HexleapError
 from hexleap.model.leap import simulate_leap, touchdown_legs, touchdown_state
 from hexleap.model.reference import reference_leap
 from hexleap.model.two_step import first_step, two_step_leap
-from hexleap.model.stance_dynamics import OUT_N, OUT_TOE, ModelConstants, stance_energy
+from hexleap.model.stance_dynamics import (K_GEOM, K_SPRING, K_TAU0, K_DAMP, MOTOR_WORK,
+                                           OUT_F, OUT_N, OUT_SLIP, OUT_SLIP_SPEED, OUT_TAU,
+                                           ModelConstants, stance_energy)
 from hexleap.params import G, default_params
 
 P = default_params()
@@ -34,51 +36,91 @@ def _passive(params=None):
     return params.with_overrides({"motor": {"resistance": 1e12}})
 
 
+def _energy(C, res, k):
+    """Kinetic (body, legs, rotors) + potential + spring energy at sample k."""
+    return stance_energy(C, res.y[k], res.legs[k])
+
+
+SLIDING = dict(params={"ground": {"friction": 0.5}}, step=1,
+               td=dict(z0=0.095, pitch_deg=-8.0, vx=1.5, vz=-0.2, leg_rate=-10.0))
+"""A touch-down whose legs arrive turning slower than rolling needs: the hind leg slides for
+a few ms, then every leg leaves (a leap that sticks, slips and leaves)."""
+
+
+@pytest.mark.parametrize("mode", ["paper", "physical"])
 @pytest.mark.parametrize("step", [1, 2])
-def test_energy_is_conserved_through_stance_with_motors_off(step):
-    p = _passive(PT)
+def test_energy_is_conserved_through_stance_with_motors_off(step, mode):
+    """Motors off, no slip (paper: pure rolling; physical: friction at the parameter bound,
+    where legs that would slide are rolling or jammed, both without slip): body, leg and
+    rotor kinetic energy + gravity + springs stay constant until the first lift-off."""
+    p = _passive(PT).with_overrides({"ground": {"friction": 3.0}})
     td = touchdown_state(0.10, -4.0, 0.9, -0.6, 20.0)
-    res = simulate_leap(p, td, step=step, t_max=0.3, h=5e-5)
-    C = ModelConstants(p, legs_per_model_leg=step).array()
-    warm, xref = touchdown_legs(p, td)
-    e0 = stance_energy(C, res.y[0], np.ones(3), np.zeros(3), xref, warm)
-    # compare while all three legs still roll on the ground (no lift-off, no toe yet)
-    events = [*res.liftoff_s.values(), *res.on_toe_s.values(), res.t[-1]]
-    first = min(v for v in events if np.isfinite(v))
-    for k in range(1, len(res.t)):
-        if res.t[k] >= first:
-            break
-        e = stance_energy(C, res.y[k], np.ones(3), np.zeros(3), xref, warm)
-        assert e == pytest.approx(e0, rel=1e-8)
-    assert k > 20  # the check really covered part of the stance
-    assert abs(res.y[k - 1, 6]) < 1e-9  # and the motors did no work
+    res = simulate_leap(p, td, step=step, t_max=0.3, h=5e-5, mode=mode)
+    C = ModelConstants(p, legs_per_model_leg=step, mode=mode).array()
+    e0 = _energy(C, res, 0)
+    first = np.nanmin(list(res.liftoff_s.values()) + [res.t[-1]])
+    k = np.searchsorted(res.t, first) - 1
+    assert k > 20  # the check really covers part of the stance
+    for j in range(1, k + 1):
+        assert _energy(C, res, j) == pytest.approx(e0, rel=1e-8)
+    assert np.all(res.legs[:k, :, OUT_SLIP] == 0)
+    assert abs(res.y[k, MOTOR_WORK]) < 1e-9  # and the motors did no work
 
 
-def _energy_at(C, res, k, xref, warm):
-    """Energy with the contact set and contact modes recorded at sample k."""
-    contact = (res.legs[k, :, OUT_N] != 0).astype(float)
-    return stance_energy(C, res.y[k], contact, res.legs[k, :, OUT_TOE].copy(), xref, warm)
-
-
+@pytest.mark.parametrize("mode", ["paper", "physical"])
 @pytest.mark.parametrize("step,z0,pitch", [(1, 0.11, 0.0), (2, 0.095, -10.0), (2, 0.095, -12.0)])
-def test_motor_work_equals_mechanical_energy_gain(step, z0, pitch):
-    """Work-energy theorem with motors on: between lift-offs (rolling or on the toe) the
-    integrated motor power equals the change in kinetic + potential + spring energy; nothing
-    else does work on a rolling or pinned contact."""
+def test_motor_work_equals_mechanical_energy_gain(step, z0, pitch, mode):
+    """Work-energy theorem with motors on: until the first lift-off the integrated motor
+    power equals the change in kinetic (body, legs, rotors) + potential + spring energy."""
     td = touchdown_state(z0, pitch, VX, VZ)
-    res = simulate_leap(PT, td, step=step, h=5e-5)
-    C = ModelConstants(PT, legs_per_model_leg=step).array()
-    warm, xref = touchdown_legs(PT, td)
+    res = simulate_leap(PT, td, step=step, h=5e-5, mode=mode)
+    C = ModelConstants(PT, legs_per_model_leg=step, mode=mode).array()
     first = np.nanmin(list(res.liftoff_s.values()))
     k = np.searchsorted(res.t, first) - 1
-    e0 = _energy_at(C, res, 0, xref, warm)
-    e1 = _energy_at(C, res, k, xref, warm)
-    assert res.y[k, 6] > 0.5
-    assert e1 - e0 == pytest.approx(res.y[k, 6], rel=1e-6)
+    assert res.y[k, MOTOR_WORK] > 0.5
+    assert _energy(C, res, k) - _energy(C, res, 0) == pytest.approx(res.y[k, MOTOR_WORK],
+                                                                   rel=1e-6)
+
+
+def test_with_slip_the_energy_lost_is_the_friction_work():
+    """Sliding legs dissipate mu N |v_slip|: over the whole stance (a sliding or rolling
+    leg leaves with its spring at rest, N = f = 0, and then coasts), energy gained =
+    motor work - friction work, and friction work > 0."""
+    p = PT.with_overrides(SLIDING["params"])
+    res = simulate_leap(p, touchdown_state(**SLIDING["td"]), step=SLIDING["step"], h=5e-5)
+    C = ModelConstants(p, legs_per_model_leg=SLIDING["step"]).array()
+    assert res.slip_time_s["hind"] > 2e-3
+    wf = sum(res.friction_work_j.values())
+    assert wf > 1e-3 and all(v >= -1e-12 for v in res.friction_work_j.values())
+    k = len(res.t) - 1
+    gain = _energy(C, res, k) - _energy(C, res, 0)
+    assert gain == pytest.approx(res.y[k, MOTOR_WORK] - wf, abs=1e-6 * (1 + abs(gain)))
+
+
+def test_kinetic_friction_is_mu_n_against_the_slip():
+    p = PT.with_overrides(SLIDING["params"])
+    res = simulate_leap(p, touchdown_state(**SLIDING["td"]), step=SLIDING["step"])
+    sl = res.legs[:, 0, OUT_SLIP] != 0
+    assert sl.sum() > 10
+    f, n, vs = (res.legs[sl, 0, c] for c in (OUT_F, OUT_N, OUT_SLIP_SPEED))
+    assert np.abs(f) == pytest.approx(0.5 * n, rel=1e-12)
+    assert np.all(f * vs <= 0)
+
+
+def test_current_limit_caps_the_motor_torque():
+    """The driver clips |i| at I_max: no recorded torque exceeds k_t N_g E_g I_max per motor,
+    and the limit is reached (the back-driven motor at touch-down wants more)."""
+    from hexleap.model.motor import torque_limit
+    res = simulate_leap(PT, touchdown_state(0.095, -10.0, VX, VZ), step=2)
+    lim = 2 * torque_limit(PT)
+    assert np.abs(res.legs[:, :, OUT_TAU]).max() <= lim * (1 + 1e-12)
+    assert max(res.peak_current_a.values()) == pytest.approx(PT.motor.current_limit, rel=1e-9)
+    paper = simulate_leap(PT, touchdown_state(0.095, -10.0, VX, VZ), step=2, mode="paper")
+    assert max(paper.peak_current_a.values()) > PT.motor.current_limit
 
 
 def test_flight_is_exactly_ballistic():
-    res = simulate_leap(PT, touchdown_state(**NOMINAL2, vx=VX, vz=VZ), step=2)
+    res = simulate_leap(PT, touchdown_state(**NOMINAL2, vx=VX, vz=VZ), step=2, mode="paper")
     assert res.ok, res.reason
     to = res.takeoff
     t, y = res.flight(50)
@@ -91,27 +133,49 @@ def test_flight_is_exactly_ballistic():
     assert res.step_distance == pytest.approx(to["x"] + res.flight_distance, rel=1e-12)
 
 
-@pytest.mark.parametrize("step,z0,pitch", [(1, 0.10, 0.0), (2, 0.095, -10.0), (2, 0.10, -8.0),
-                                            (2, 0.095, -12.0)])
-def test_fast_path_agrees_with_tight_solve_ivp_reference(step, z0, pitch):
+_KNOWN_GAP = pytest.mark.xfail(strict=True, reason=(
+    "physical mode with jams and arc-limit lift-offs: the fixed-step and adaptive paths take "
+    "different event sequences (open, issue #7)"))
+
+
+@pytest.mark.parametrize("step,z0,pitch,mode", [
+    (1, 0.10, 0.0, "paper"), (2, 0.095, -10.0, "paper"), (2, 0.10, -8.0, "paper"),
+    (2, 0.095, -10.5, "paper"), (1, 0.10, 0.0, "physical"),
+    pytest.param(2, 0.095, -10.0, "physical", marks=_KNOWN_GAP)])
+def test_fast_path_agrees_with_tight_solve_ivp_reference(step, z0, pitch, mode):
     td = touchdown_state(z0, pitch, VX, VZ)
-    fast = simulate_leap(PT, td, step=step)
-    ref = reference_leap(PT, td, step=step)
+    fast = simulate_leap(PT, td, step=step, mode=mode)
+    ref = reference_leap(PT, td, step=step, mode=mode)
     assert fast.ok and ref.ok
     for leg in ("front", "middle", "hind"):
         assert fast.liftoff_s[leg] == pytest.approx(ref.liftoff_s[leg], rel=1e-6)
+        assert fast.jam_time_s[leg] == pytest.approx(ref.jam_time_s[leg], abs=1e-7)
     for key in ("x", "z", "vx", "vz", "pitch_deg", "pitch_rate_deg_s"):
         assert fast.takeoff[key] == pytest.approx(ref.takeoff[key], rel=1e-6, abs=1e-9)
     assert fast.landing_pitch_deg == pytest.approx(ref.landing_pitch_deg, rel=1e-6)
 
 
+def test_fast_path_agrees_with_reference_on_a_leap_that_sticks_slips_and_leaves():
+    p = PT.with_overrides(SLIDING["params"])
+    td = touchdown_state(**SLIDING["td"])
+    fast = simulate_leap(p, td, step=SLIDING["step"])
+    ref = reference_leap(p, td, step=SLIDING["step"])
+    assert fast.slip_time_s["hind"] > 2e-3
+    for leg in ("front", "middle", "hind"):
+        assert fast.liftoff_s[leg] == pytest.approx(ref.liftoff_s[leg], rel=1e-6, abs=1e-9)
+        assert fast.slip_time_s[leg] == pytest.approx(ref.slip_time_s[leg], abs=1e-7)
+        # a few mJ: agreement to 1e-8 J
+        assert fast.friction_work_j[leg] == pytest.approx(ref.friction_work_j[leg], abs=1e-8)
+    assert fast.y[-1, :6] == pytest.approx(ref.y[-1, :6], rel=1e-6, abs=1e-9)
+
+
 def test_a_leg_that_reaches_its_toe_pivots_on_it_and_still_lifts_off():
-    """From -12 deg the hind leg rolls to the end of its half circle before it unloads: it
-    then stands on its toe tip (pinned) and lifts off later; the reference path, which
-    switches contact models by its own event location, agrees (test above)."""
-    res = simulate_leap(PT, touchdown_state(0.095, -12.0, VX, VZ), step=2)
-    assert res.ok
+    """From -11 deg (paper mode) the hind leg rolls to the end of its half circle before it
+    unloads: it then stands on its toe tip (pinned) and lifts off later. (This leap then
+    lands nose-down: its shell reaches the ground, so it is not a clean leap.)"""
+    res = simulate_leap(PT, touchdown_state(0.095, -11.0, VX, VZ), step=2, mode="paper")
     assert res.on_toe_s["hind"] < res.liftoff_s["hind"]
+    assert "hits the ground" in res.reason
     k = np.searchsorted(res.t, res.on_toe_s["hind"])
     # standing on the toe, the contact rim angle (-gamma) stays at or past the toe
     assert np.all(-res.legs[k + 1:-1, 0, 6] <= 1e-9)
@@ -129,10 +193,13 @@ def test_standing_still_with_motors_off_is_an_equilibrium_only_near_the_static_s
 
 def test_mirror_symmetry_of_a_level_leap_without_offsets():
     """With the COM midway between the outer hips and no pitch, the front and hind legs are
-    mirror images only when the motors are off and the body has no forward speed."""
+    mirror images only when the motors are off and the body has no forward speed. (Paper
+    mode: with leg and rotor inertia all legs, turning the same way, push the body's pitch
+    the same way, so the physical mode has no such symmetry.)"""
     p = _passive(P.with_overrides({"body": {"com_ahead_of_mid_hip": 0.0,
                                             "com_below_hips": 0.0}}))
-    res = simulate_leap(p, touchdown_state(0.12, 0.0, 0.0, -0.3), step=1, t_max=0.05)
+    res = simulate_leap(p, touchdown_state(0.12, 0.0, 0.0, -0.3), step=1, t_max=0.05,
+                        mode="paper")
     assert np.abs(np.degrees(res.y[:, 2])).max() < 1e-9  # no pitching at all
 
 
@@ -178,10 +245,12 @@ def test_two_legs_in_parallel_push_twice_as_hard_at_the_same_pose():
     exactly twice the ground force (the statics are linear in torque and spring torque)."""
     from hexleap.model.leg import ground_force
     c1, c2 = ModelConstants(PT, 1).array(), ModelConstants(PT, 2).array()
-    g = c1[3:9]
+    g = c1[K_GEOM:K_GEOM + 6]
     for beta, delta, phidot in ((-1.0, 0.1, 5.0), (-0.4, -0.2, 20.0), (-0.1, 0.3, 0.0)):
-        f1 = ground_force(g, beta, beta + delta, c1[10] - c1[11] * phidot, c1[9], 0.0)
-        f2 = ground_force(g, beta, beta + delta, c2[10] - c2[11] * phidot, c2[9], 0.0)
+        f1 = ground_force(g, beta, beta + delta, c1[K_TAU0] - c1[K_DAMP] * phidot,
+                          c1[K_SPRING], 0.0)
+        f2 = ground_force(g, beta, beta + delta, c2[K_TAU0] - c2[K_DAMP] * phidot,
+                          c2[K_SPRING], 0.0)
         assert f2 == pytest.approx((2 * f1[0], 2 * f1[1]), rel=1e-12)
 
 

@@ -1,0 +1,262 @@
+"""Many leaps in one compiled call: the batch entry point of sweeps, studies and calibration.
+
+:func:`simulate_batch` takes a list of :class:`LeapSpec` (parameter set, touch-down, step,
+voltage, mode), packs them into arrays, runs every stance in one numba call that keeps only
+what a summary needs (no per-step records leave the kernel), and finishes the flights in
+closed form, vectorised. Each result is a :class:`LeapSummary` with the fields of
+:meth:`hexleap.model.leap.LeapResult.summary` a sweep uses.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from numba import njit
+
+from hexleap.errors import HexleapError
+from hexleap.model.leap import (DEFAULT_MODE, DEFAULT_STEP, OK, STANCE_TIME_LIMIT, _REASONS,
+                                TouchdownState, check_mode, integrate_stance, touchdown_legs,
+                                touchdown_modes)
+from hexleap.model.stance_dynamics import (FRICTION_WORK, K_TORQUE_PER_AMP, LEG_NAMES,
+                                           MOTOR_WORK, N_MODE, N_OUT, N_STATE, OUT_F, OUT_JAM,
+                                           OUT_N, OUT_SLIP, OUT_TAU, PITCH, PITCH_RATE, VX,
+                                           VZ, X, Z, ModelConstants)
+from hexleap.params import G as GRAVITY
+from hexleap.params import RobotParams
+
+
+@dataclass(frozen=True)
+class LeapSpec:
+    """One leap to run: what :func:`hexleap.model.leap.simulate_leap` takes."""
+
+    params: RobotParams
+    touchdown: TouchdownState
+    step: int = 1
+    voltage: float | None = None
+    mode: str = DEFAULT_MODE
+
+
+@dataclass
+class LeapSummary:
+    ok: bool
+    reason: str
+    mode: str
+    touchdown: TouchdownState
+    liftoff_s: dict[str, float]
+    on_toe_s: dict[str, float]
+    slip_time_s: dict[str, float]
+    jam_time_s: dict[str, float]
+    friction_work_j: dict[str, float]
+    peak_current_a: dict[str, float]
+    takeoff: dict[str, float] = field(default_factory=dict)
+    apex_z: float = math.nan
+    flight_time: float = math.nan
+    step_distance: float = math.nan
+    landing_pitch_deg: float = math.nan
+    motor_work_j: float = math.nan
+    peak_friction_ratio: float = math.nan
+    lowest_body_z: float = math.nan
+
+
+# columns of the per-leap summary the kernel writes
+S_STATUS, S_LEG, S_N = 0, 1, 2
+S_LIFTOFF, S_TOE, S_SLIP_T, S_JAM_T, S_PEAK_TAU = 3, 6, 9, 12, 15
+S_PEAK_RATIO = 18
+S_LOWEST = 19
+S_Y = 20                # final stance state, N_STATE entries
+N_SUMMARY = S_Y + N_STATE
+
+
+@njit(cache=True)
+def run_batch(Cs, y0s, mode0s, xrefs, warms, half_len, half_thick, h, t_max, t_rec, y_rec,
+              leg_rec, summary):
+    """Integrate every stance; ``summary[j]`` gets leap j's S_* columns. The record buffers
+    are reused from leap to leap."""
+    lo = np.zeros(3)
+    toe_at = np.zeros(3)
+    arc = np.zeros(3)
+    for j in range(Cs.shape[0]):
+        n, status, leg = integrate_stance(Cs[j], y0s[j], mode0s[j], xrefs[j], warms[j], h,
+                                          t_max, t_rec, y_rec, leg_rec, lo, toe_at, arc)
+        s = summary[j]
+        s[S_STATUS] = status
+        s[S_LEG] = leg
+        s[S_N] = n
+        for i in range(3):
+            s[S_LIFTOFF + i] = lo[i]
+            s[S_TOE + i] = toe_at[i]
+            s[S_SLIP_T + i] = 0.0
+            s[S_JAM_T + i] = 0.0
+            s[S_PEAK_TAU + i] = 0.0
+        ratio = 0.0
+        lowest = 1e300
+        for k in range(n):
+            th = y_rec[k, PITCH]
+            c = math.cos(th)
+            sn = math.sin(th)
+            for bx in (-half_len, half_len):
+                for bz in (-half_thick, half_thick):
+                    z = y_rec[k, Z] - sn * bx + c * bz
+                    if z < lowest:
+                        lowest = z
+            for i in range(3):
+                nn = leg_rec[k, i, OUT_N]
+                if nn > 0.0:
+                    r = abs(leg_rec[k, i, OUT_F]) / nn
+                    if r > ratio:
+                        ratio = r
+                tau = abs(leg_rec[k, i, OUT_TAU])
+                if tau > s[S_PEAK_TAU + i]:
+                    s[S_PEAK_TAU + i] = tau
+                if k > 0:
+                    dt = t_rec[k] - t_rec[k - 1]
+                    if leg_rec[k, i, OUT_SLIP] != 0.0:
+                        s[S_SLIP_T + i] += dt
+                    if leg_rec[k, i, OUT_JAM] != 0.0:
+                        s[S_JAM_T + i] += dt
+        s[S_PEAK_RATIO] = ratio
+        s[S_LOWEST] = lowest
+        if n > 0:
+            s[S_Y:S_Y + N_STATE] = y_rec[n - 1]
+        s[S_N] = t_rec[n - 1] if n > 0 else 0.0  # take-off time
+
+
+@dataclass
+class BatchTiming:
+    total_s: float = 0.0
+    kernel_s: float = 0.0
+
+    @property
+    def outside_kernel_share(self) -> float:
+        return 0.0 if self.total_s == 0 else (self.total_s - self.kernel_s) / self.total_s
+
+
+LAST_TIMING = BatchTiming()
+"""Wall time of the last :func:`simulate_batch` call and the part spent in the kernel."""
+
+
+def _pack(specs: list[LeapSpec]):
+    n = len(specs)
+    Cs, y0s = None, np.zeros((n, N_STATE))
+    mode0s = np.zeros((n, 3, N_MODE))
+    xrefs, warms = np.zeros((n, 3)), np.zeros((n, 3, 2))
+    cache: dict = {}
+    errors: list[str | None] = [None] * n
+    for j, sp in enumerate(specs):
+        check_mode(sp.mode)
+        if sp.step not in (1, 2):
+            raise HexleapError(f"step = {sp.step} must be 1 or 2")
+        key = (id(sp.params), sp.step, sp.voltage, sp.mode)
+        c = cache.get(key)
+        if c is None:
+            if sp.voltage is not None and not (0.0 <= sp.voltage <= sp.params.motor.voltage):
+                raise HexleapError(f"voltage = {sp.voltage} V must be within 0 .. "
+                                   f"{sp.params.motor.voltage} V (the supply)")
+            c = ModelConstants(sp.params, sp.step, sp.voltage, sp.mode).array()
+            cache[key] = c
+        if Cs is None:
+            Cs = np.zeros((n, c.size))
+        Cs[j] = c
+        try:
+            warm, xref = touchdown_legs(sp.params, sp.touchdown)
+        except HexleapError as exc:
+            errors[j] = str(exc)
+            warm, xref = np.zeros((3, 2)), np.zeros(3)
+            mode0s[j] = 0.0  # no contact: the kernel returns at once
+            continue
+        y0 = sp.touchdown.array()
+        mode0s[j] = touchdown_modes(c, sp.touchdown, y0, xref, warm)
+        y0s[j], xrefs[j], warms[j] = y0, xref, warm
+    return Cs, y0s, mode0s, xrefs, warms, errors
+
+
+def simulate_batch(specs: list[LeapSpec], *, h: float = DEFAULT_STEP,
+                   t_max: float = STANCE_TIME_LIMIT) -> list[LeapSummary]:
+    """Run every leap of ``specs`` in one compiled call. A touch-down out of the legs' reach
+    gives a summary that is not ok, with the reason (no exception)."""
+    if not specs:
+        return []
+    t0 = time.perf_counter()
+    Cs, y0s, mode0s, xrefs, warms, errors = _pack(specs)
+    p0 = specs[0].params
+    nmax = int(t_max / h) + 4096
+    t_rec, y_rec = np.zeros(nmax), np.zeros((nmax, N_STATE))
+    leg_rec = np.zeros((nmax, 3, N_OUT))
+    summary = np.zeros((len(specs), N_SUMMARY))
+    t1 = time.perf_counter()
+    run_batch(Cs, y0s, mode0s, xrefs, warms, p0.body.length / 2, p0.body.thickness / 2, h,
+              t_max, t_rec, y_rec, leg_rec, summary)
+    t2 = time.perf_counter()
+    out = [_finish(sp, Cs[j], summary[j], errors[j], t_max) for j, sp in enumerate(specs)]
+    LAST_TIMING.total_s = time.perf_counter() - t0
+    LAST_TIMING.kernel_s = t2 - t1
+    return out
+
+
+def _legs(v) -> dict[str, float]:
+    return {name: float(x) for name, x in zip(LEG_NAMES, v)}
+
+
+def _finish(sp: LeapSpec, C, s, error, t_max) -> LeapSummary:
+    nan = math.nan
+    lo = s[S_LIFTOFF:S_LIFTOFF + 3]
+    toe = s[S_TOE:S_TOE + 3]
+    res = LeapSummary(
+        ok=False, reason=error or "", mode=sp.mode, touchdown=sp.touchdown,
+        liftoff_s={k: (v if v >= 0 else nan) for k, v in _legs(lo).items()},
+        on_toe_s={k: (v if v >= 0 else nan) for k, v in _legs(toe).items()},
+        slip_time_s=_legs(s[S_SLIP_T:S_SLIP_T + 3]), jam_time_s=_legs(s[S_JAM_T:S_JAM_T + 3]),
+        friction_work_j=_legs(s[S_Y + FRICTION_WORK:S_Y + FRICTION_WORK + 3]),
+        peak_current_a=_legs(s[S_PEAK_TAU:S_PEAK_TAU + 3] / C[K_TORQUE_PER_AMP]),
+        peak_friction_ratio=float(s[S_PEAK_RATIO]), lowest_body_z=float(s[S_LOWEST]))
+    if error:
+        return res
+    status = int(s[S_STATUS])
+    y = s[S_Y:S_Y + N_STATE]
+    t_to = float(s[S_N])
+    if status != OK:
+        leg = int(s[S_LEG])
+        res.reason = _REASONS[status].format(limit=t_max, t=t_to,
+                                             leg=LEG_NAMES[leg] if leg >= 0 else "")
+        return res
+    if np.all(lo == 0.0):
+        res.reason = ("no leg pushes on the ground at touch-down (every normal force <= 0): "
+                      "the body is not in stance, so this is not a leap")
+        return res
+    res.takeoff = {"t": t_to, "x": float(y[X]), "z": float(y[Z]), "vx": float(y[VX]),
+                   "vz": float(y[VZ]), "pitch_deg": math.degrees(y[PITCH]),
+                   "pitch_rate_deg_s": math.degrees(y[PITCH_RATE])}
+    res.motor_work_j = float(y[MOTOR_WORK])
+    vz = y[VZ]
+    res.apex_z = float(y[Z] + max(vz, 0.0) ** 2 / (2 * GRAVITY))
+    disc = vz * vz + 2 * GRAVITY * (y[Z] - sp.touchdown.z)
+    if res.apex_z < sp.touchdown.z or disc < 0:
+        res.reason = (f"the COM never came back up to its touch-down height "
+                      f"({sp.touchdown.z:.4f} m): apex {res.apex_z:.4f} m")
+        return res
+    tf = (vz + math.sqrt(disc)) / GRAVITY
+    res.flight_time = tf
+    res.step_distance = float(y[X] + y[VX] * tf - sp.touchdown.x)
+    res.landing_pitch_deg = math.degrees(y[PITCH] + y[PITCH_RATE] * tf)
+    # the flight's lowest shell point and largest |pitch| (eq. 14, sampled)
+    tt = np.linspace(0.0, tf, 64)
+    th = y[PITCH] + y[PITCH_RATE] * tt
+    zc = y[Z] + vz * tt - 0.5 * GRAVITY * tt ** 2
+    hl, ht = sp.params.body.length / 2, sp.params.body.thickness / 2
+    low = np.min([zc - np.sin(th) * bx + np.cos(th) * bz for bx in (-hl, hl)
+                  for bz in (-ht, ht)])
+    res.lowest_body_z = min(res.lowest_body_z, float(low))
+    if max(abs(th[0]), abs(th[-1])) >= math.pi / 2:
+        res.reason = f"the body turns over (pitch reaches {math.degrees(th[-1]):.0f} deg)"
+        return res
+    if res.lowest_body_z < 0.0:
+        res.reason = f"the body hits the ground (its shell reaches z = {res.lowest_body_z:.4f} m)"
+        return res
+    res.ok = True
+    return res
+
+
+__all__ = ["LeapSpec", "LeapSummary", "simulate_batch", "LAST_TIMING"]

@@ -87,21 +87,26 @@ class Leg:
 class Motor:
     voltage: float = _p("V_s [V]: supply voltage, the largest |V_i| of eq. (8). Ours: 24 V.", 0.0)
     back_emf_constant: float = _p(
-        "k_b [V s/rad]: motor back-EMF constant. Ours: fitted within 0.014-0.06 (speed "
-        "constants of brushed 20-60 W motors a robot this size carries).", 0.0)
+        "k_b [V s/rad]: motor back-EMF constant. Ours: Maxon RE 30 24 V graphite-brush "
+        "(60 W) class datasheet, 0.0259 (equals k_t in SI).", 0.0)
     torque_constant: float = _p(
-        "k_t [N m/A]: motor torque constant. Ours: equals k_b in SI (tied in the fit).", 0.0)
-    gear_ratio: float = _p("N_g [-]: gearhead ratio. Ours: fitted within 14-53 (planetary gearheads).", 0.0)
+        "k_t [N m/A]: motor torque constant. Ours: RE 30 24 V class, 25.9 mN m/A.", 0.0)
+    gear_ratio: float = _p(
+        "N_g [-]: gearhead ratio. Ours: a GP 32 class catalogue ratio (14, 18, 23, 33, 51), "
+        "chosen by the calibration.", 0.0)
     gear_efficiency: float = _p("E_g [-]: gearhead efficiency. Ours: 0.75 (two-stage).", 0.0, 1.0)
-    resistance: float = _p("R [ohm]: motor terminal resistance. Ours: fitted within 0.6-3 ohm.", 0.0)
+    resistance: float = _p(
+        "R [ohm]: motor terminal resistance. Ours: RE 30 24 V class datasheet, 0.611 ohm "
+        "(peak power V^2/4R E_g = 177 W per motor; motor mass 0.238 kg).", 0.0)
     rotor_inertia: float = _p(
         "J_r [kg m^2]: rotor plus gearhead inertia at the motor shaft; the leg feels "
-        "J_r N_g^2 (MuJoCo joint armature). Ours: Maxon RE 25 class datasheet, 10.8 g cm^2 "
-        "rotor + ~0.5 g cm^2 gearhead. The paper's eq. (8) omits it.", 0.0, lo_open=False)
+        "J_r N_g^2 (MuJoCo joint armature; the model's physical mode). Ours: RE 30 class "
+        "datasheet, 33.5 g cm^2 rotor + ~1 g cm^2 gearhead. The paper's eq. (8) omits it.",
+        0.0, lo_open=False)
     current_limit: float = _p(
         "I_max [A]: the motor driver's current limit, |i| <= I_max, so |tau| <= k_t N_g E_g "
-        "I_max at the output. Ours: a 15 A-peak servo amplifier class (ESCON 50/5). The "
-        "paper's eq. (8) has no limit.", 0.0)
+        "I_max at the output (hexleap.model.motor). Ours: a 15 A-peak servo amplifier class "
+        "(ESCON 50/5). The paper's eq. (8) has no limit (the model's paper mode).", 0.0)
 
 
 @dataclass(frozen=True)

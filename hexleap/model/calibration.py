@@ -60,7 +60,11 @@ OBSERVABLES = {
                               "(leaps whose legs all roll; a toe vault does not count)",
     "landing_span_height_deg": "second step: landing-pitch change over the height sweep [deg] "
                                "(likewise)",
-    "peak_friction_ratio": "largest |f/N| any leap needs (must stay under the friction mu)",
+    "peak_friction_ratio": "largest |f/N| any leap needs over the whole contact",
+    "jam_time_s": "time legs roll on |f| > mu N because sliding is inconsistent (both steps, "
+                  "all legs) [s]",
+    "second_hurdle_clearance": "second flight: lowest point of the body and tucked legs "
+                               "above a 0.095 m hurdle at the flight's best instant [m]",
 }
 
 
@@ -104,6 +108,7 @@ class CalibrationConfig:
     protocol: Protocol
     targets: list[Target]
     optimiser: dict[str, Any] = field(default_factory=dict)
+    discrete: dict[str, tuple[float, ...]] = field(default_factory=dict)
 
     @property
     def names(self) -> list[str]:
@@ -146,7 +151,7 @@ def _read(path: Path, depth: int = 0) -> dict[str, Any]:
 def load_config(path: str | Path) -> CalibrationConfig:
     path = Path(path)
     cfg = _read(path)
-    known = {"params", "free", "tied", "protocol", "targets", "optimiser"}
+    known = {"params", "free", "tied", "protocol", "targets", "optimiser", "discrete"}
     if set(cfg) - known:
         raise HexleapError(f"{path}: unknown table(s) {sorted(set(cfg) - known)}")
     pfile = cfg.get("params", {}).get("file")
@@ -193,7 +198,18 @@ def load_config(path: str | Path) -> CalibrationConfig:
         targets.append(tg)
     if not targets:
         raise HexleapError(f"{path}: [targets] is empty")
-    return CalibrationConfig(base, free, tied, prot, targets, cfg.get("optimiser", {}))
+    discrete = {}
+    for key, vals in cfg.get("discrete", {}).items():
+        _check_key(base, key, path)
+        if key in free:
+            raise HexleapError(f"{path}: {key} is both [free] and [discrete]")
+        if not (isinstance(vals, list) and vals and all(_is_number(v) for v in vals)):
+            raise HexleapError(f"{path}: [discrete] {key} = {vals!r} must be a list of numbers")
+        discrete[key] = tuple(float(v) for v in vals)
+    if len(discrete) > 1:
+        raise HexleapError(f"{path}: [discrete] may name one parameter (a catalogue choice)")
+    return CalibrationConfig(base, free, tied, prot, targets, cfg.get("optimiser", {}),
+                             discrete)
 
 
 def _is_number(v) -> bool:
@@ -222,61 +238,79 @@ def _rolling_leap(r) -> bool:
 
 
 def observe(p: RobotParams, prot: Protocol = Protocol()) -> dict[str, float]:
-    """Run the two-step protocol (:mod:`hexleap.model.two_step`) for ``p``; NaN for what a
-    non-clean leap cannot give. Sweeps vary the second step's pitch and height."""
+    """Run the two-step protocol (:mod:`hexleap.model.two_step`) for ``p``, physical mode,
+    by two batch calls (first steps, then second steps); NaN for what a non-clean leap
+    cannot give. Sweeps vary the first touch-down height and the second step's pitch and
+    height."""
+    from hexleap.model.batch import LeapSpec, simulate_batch
+    from hexleap.model.leap import touchdown_state
+    from hexleap.model.two_step import hurdle_clearance, second_touchdown_state
+
     nan = float("nan")
     obs = {k: nan for k in OBSERVABLES}
-    vx0, z1 = p.running.forward_speed, p.running.touchdown_height
-    r1 = _quietly(first_step, p, t_max=T_MAX)
-    ratios = []
-    if r1 is not None and r1.takeoff:
+    r = p.running
+    vx0, z1 = r.forward_speed, r.touchdown_height
+
+    def first(z, voltage=None):
+        return LeapSpec(p, touchdown_state(z, 0.0, vx0, r.vertical_speed), 1, voltage)
+
+    try:
+        specs = [first(z1), first(z1, prot.low_voltage)] + [first(z) for z in
+                                                             prot.first_height_sweep]
+    except HexleapError:
+        return obs
+    r1, low, *sweep = simulate_batch(specs, t_max=T_MAX)
+    ratios, jam = [], 0.0
+    if r1.takeoff:
         obs["first_pitch_rate_deg_s"] = r1.takeoff["pitch_rate_deg_s"]
         obs["first_speedup"] = r1.takeoff["vx"] - vx0
         obs["first_liftoff_hind"] = r1.liftoff_s["hind"]
         ratios.append(r1.peak_friction_ratio)
-    if r1 is None or not r1.ok:
+        jam += sum(r1.jam_time_s.values())
+    if not r1.ok:
         return obs
     obs["first_step_distance"] = r1.step_distance
     obs["first_apex_rise"] = r1.apex_z - z1
     obs["first_landing_pitch_deg"] = r1.landing_pitch_deg
-    low = _quietly(first_step, p, voltage=prot.low_voltage, t_max=T_MAX)
-    if low is not None and low.ok:
+    if low.ok:
         obs["voltage_pitch_gap_deg_s"] = (low.takeoff["pitch_rate_deg_s"]
                                           - r1.takeoff["pitch_rate_deg_s"])
         obs["voltage_distance_gap"] = r1.step_distance - low.step_distance
-    rates = []
-    for z in prot.first_height_sweep:
-        pz = p.with_overrides({"running": {"touchdown_height": z}})
-        rz = _quietly(first_step, pz, t_max=T_MAX)
-        rates.append(rz.takeoff["pitch_rate_deg_s"] if rz is not None and rz.takeoff else nan)
+    rates = [rz.takeoff["pitch_rate_deg_s"] if rz.takeoff else nan for rz in sweep]
     rates.append(r1.takeoff["pitch_rate_deg_s"])
-    obs["first_pitch_rate_max_deg_s"] = nan if any(math.isnan(r) for r in rates) else max(rates)
+    obs["first_pitch_rate_max_deg_s"] = nan if any(math.isnan(x) for x in rates) else max(rates)
     vx1 = r1.takeoff["vx"]
-
-    def second(z0, pitch):
-        return _quietly(second_step, p, r1, z0=z0, pitch_deg=pitch, t_max=T_MAX)
-
-    r2 = second(prot.second_z0, prot.second_pitch_deg)
-    if r2 is not None and r2.takeoff:
+    cases = [(prot.second_z0, prot.second_pitch_deg)]
+    cases += [(prot.second_z0, a) for a in prot.pitch_sweep_deg]
+    cases += [(z, prot.second_pitch_deg) for z in prot.height_sweep]
+    specs2 = []
+    for z, a in cases:
+        try:
+            touchdown_state(z, a, 0.0, 0.0)
+            specs2.append(LeapSpec(p, second_touchdown_state(r1, z, a), 2))
+        except HexleapError:
+            return obs
+    r2, lp0, lp1, lh0, lh1 = simulate_batch(specs2, t_max=T_MAX)
+    if r2.takeoff:
         for leg in ("front", "middle", "hind"):
             obs[f"second_liftoff_{leg}"] = r2.liftoff_s[leg]
         obs["second_speedup"] = r2.takeoff["vx"] - vx1
         ratios.append(r2.peak_friction_ratio)
-    if r2 is not None and r2.ok:
+        jam += sum(r2.jam_time_s.values())
+        obs["jam_time_s"] = jam
+    if r2.ok:
         obs["second_step_distance"] = r2.step_distance
         obs["second_apex_rise"] = r2.apex_z - prot.second_z0
         obs["second_landing_pitch_deg"] = r2.landing_pitch_deg
-        # the sweeps count only leaps the paper's model can make: rolling legs throughout. A
-        # leg that rolls onto its toe and vaults is another regime, and a jump into it is not
-        # the smooth dependence of Figs. 4 and 6.
-        lp = [second(prot.second_z0, a) for a in prot.pitch_sweep_deg]
-        if all(_rolling_leap(r) for r in lp):
-            obs["landing_span_pitch_deg"] = abs(lp[0].landing_pitch_deg - lp[1].landing_pitch_deg)
-        lh = [second(z, prot.second_pitch_deg) for z in prot.height_sweep]
-        if all(_rolling_leap(r) for r in lh):
-            obs["landing_span_height_deg"] = abs(lh[0].landing_pitch_deg
-                                                 - lh[1].landing_pitch_deg)
-    finite = [r for r in ratios if math.isfinite(r)]
+        obs["second_hurdle_clearance"] = hurdle_clearance(p, r2.takeoff)
+        # the sweeps count only leaps whose legs all roll: a leg that rolls onto its toe and
+        # vaults is another regime, and a jump into it is not the smooth dependence of
+        # Figs. 4 and 6.
+        if _rolling_leap(lp0) and _rolling_leap(lp1):
+            obs["landing_span_pitch_deg"] = abs(lp0.landing_pitch_deg - lp1.landing_pitch_deg)
+        if _rolling_leap(lh0) and _rolling_leap(lh1):
+            obs["landing_span_height_deg"] = abs(lh0.landing_pitch_deg - lh1.landing_pitch_deg)
+    finite = [x for x in ratios if math.isfinite(x)]
     if finite:
         obs["peak_friction_ratio"] = max(finite)
     return obs
@@ -310,6 +344,7 @@ class CalibrationResult:
     observed: dict[str, float]
     residuals: np.ndarray
     evaluations: int
+    choices: dict[float, float] = field(default_factory=dict)  # discrete value -> cost
 
     def on_bound(self, rel: float = 1e-3) -> list[str]:
         out = []
@@ -328,9 +363,31 @@ def _count(name: str, given, configured) -> int:
     return v
 
 
-def calibrate(cfg: CalibrationConfig, *, seed: int | None = None, x0=None,
-              maxiter: int | None = None, popsize: int | None = None,
-              workers: int | None = None, global_search: bool = True) -> CalibrationResult:
+def calibrate(cfg: CalibrationConfig, **kw) -> CalibrationResult:
+    """The fit; with a ``[discrete]`` parameter (a catalogue choice, e.g. the gear ratio),
+    the continuous fit for each of its values, keeping the best (``choices`` holds each
+    value's cost)."""
+    from dataclasses import replace as dc_replace
+
+    if not cfg.discrete:
+        return _calibrate_continuous(cfg, **kw)
+    (key, values), = cfg.discrete.items()
+    sec, name = key.split(".")
+    best, choices = None, {}
+    for v in values:
+        sub = dc_replace(cfg, base=cfg.base.with_overrides({sec: {name: v}}), discrete={})
+        r = _calibrate_continuous(sub, **kw)
+        choices[v] = r.cost
+        if best is None or r.cost < best.cost:
+            best = r
+    best.choices = choices
+    return best
+
+
+def _calibrate_continuous(cfg: CalibrationConfig, *, seed: int | None = None, x0=None,
+                          maxiter: int | None = None, popsize: int | None = None,
+                          workers: int | None = None,
+                          global_search: bool = True) -> CalibrationResult:
     """Global search within the bounds, then a bounded least-squares polish."""
     from scipy.optimize import differential_evolution, least_squares
 
@@ -428,6 +485,24 @@ def write_report(res: CalibrationResult, out: str | Path, sens: np.ndarray | Non
     vx1 = p.running.forward_speed + max(0.0, res.observed.get("first_speedup", 0.0) or 0.0)
     second = energy_budget(p, step_distance=0.74, rise=0.1, stance_time=0.067, motors=6,
                            run_in_speed=vx1)
+    m = p.motor
+    from hexleap.model.motor import leg_inertia_about_hip, reflected_rotor_inertia, torque_limit
+    md += ["", "## Motor", "",
+           f"Class: Maxon RE 30, 24 V graphite-brush (60 W) with a GP 32 class gearhead "
+           f"(0.238 kg each; six: 1.43 kg of the 6.2 kg robot). R = {m.resistance:g} ohm, "
+           f"k_t = k_b = {m.torque_constant:g} N m/A, rotor + gearhead "
+           f"{m.rotor_inertia * 1e7:.1f} g cm^2, gear ratio {m.gear_ratio:g} (E_g "
+           f"{m.gear_efficiency:g}), driver limit {m.current_limit:g} A. "
+           f"Peak power V^2/(4R) E_g = {m.voltage ** 2 / (4 * m.resistance) * m.gear_efficiency:.0f} W; "
+           f"stall torque (unlimited) {p.stall_torque:.1f} N m, at the current limit "
+           f"{torque_limit(p):.1f} N m; no-load speed {p.no_load_speed:.1f} rad/s. "
+           f"The leg feels {reflected_rotor_inertia(p) * 1e4:.1f}e-4 kg m^2 of rotor "
+           f"(N_g^2 J_r) and {leg_inertia_about_hip(p) * 1e4:.1f}e-4 kg m^2 of its own "
+           f"inertia about the hip."]
+    if res.choices:
+        md += ["", "Gear ratio, a catalogue choice: the continuous fit was run for each; "
+               "cost per ratio: " + ", ".join(f"{k:g}: {v:.2f}" for k, v in
+                                               res.choices.items()) + "."]
     md += ["", "## Energy budget with the fitted motors", "",
            "| step | take-off vx, vz needed [m/s] | take-off KE [J] | brought in [J] | "
            "to add [J] | motors at peak power could add [J] |", "|---|---|---|---|---|---|"]

@@ -23,6 +23,8 @@ SECOND_Z0 = 0.095
 """COM height at the second touch-down [m], the paper's Sec. III choice."""
 SECOND_PITCH_DEG = -10.0
 """Pitch at the second touch-down [deg], the paper's "around the right range"."""
+HURDLE_HEIGHT = 0.095
+"""The paper's obstacle [m] (Sec. V), higher than the robot's 0.082 m ground clearance."""
 
 
 @dataclass
@@ -64,6 +66,35 @@ def second_touchdown_state(first: LeapResult, z0: float = SECOND_Z0,
     return TouchdownState(z=z0, pitch=math.radians(pitch_deg), vx=to["vx"], vz=vz,
                           pitch_rate=math.radians(to["pitch_rate_deg_s"]),
                           x=to["x"] + to["vx"] * tf)
+
+
+def hurdle_clearance(params: RobotParams, takeoff: dict, hurdle: float = HURDLE_HEIGHT,
+                     n: int = 200) -> float:
+    """How far the robot's lowest point clears a thin hurdle of height ``hurdle`` at the best
+    instant of a flight [m] (negative: the nearest miss). The robot's lowest point is the
+    lower of its body shell (a box centred on the COM) and its legs tucked by the flight
+    controller, pointing up (the leg's lowest point is then r_s below its hip).
+    ``takeoff`` is a leap's take-off dict; the flight is ballistic (eq. 14) down to z0 of
+    the next touch-down, here the take-off height."""
+    if not takeoff:
+        return float("nan")
+    import numpy as np
+    g = G
+    vz = takeoff["vz"]
+    tf = max(2.0 * vz / g, 0.0)
+    tt = np.linspace(0.0, tf, n)
+    z = takeoff["z"] + vz * tt - 0.5 * g * tt ** 2
+    th = math.radians(takeoff["pitch_deg"]) + math.radians(takeoff["pitch_rate_deg_s"]) * tt
+    b = params.body
+    low = np.full_like(tt, np.inf)
+    for bx in (-b.length / 2, b.length / 2):
+        for bz in (-b.thickness / 2, b.thickness / 2):
+            low = np.minimum(low, z - np.sin(th) * bx + np.cos(th) * bz)
+    lh, lc = b.hip_spacing, b.com_ahead_of_mid_hip
+    for hx in (-lh - lc, -lc, lh - lc):
+        hz = z - np.sin(th) * hx + np.cos(th) * b.com_below_hips
+        low = np.minimum(low, hz - params.leg.hip_offset)
+    return float(low.max() - hurdle)
 
 
 def second_touchdown_velocity(first: LeapResult, z0: float = SECOND_Z0) -> tuple[float, float]:

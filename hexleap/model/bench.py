@@ -1,73 +1,60 @@
-"""Speed of the three-leg model: leaps per second, and a pitch x height design sweep.
-
-Prints, from one run: the compiled leap against the same leap by ``scipy.integrate.solve_ivp``
-at tight tolerance (the reference path of the tests), as a ratio, and the wall time of a
-grid x grid sweep spread over all cores.
-"""
+"""Speed of the three-leg model, measured in one run: per-leap time of single
+:func:`~hexleap.model.leap.simulate_leap` calls, of the batch path
+(:func:`~hexleap.model.batch.simulate_batch`, one compiled call for all leaps) and the share
+of the batch's time spent outside the compiled kernel, and the solve_ivp reference path.
+The CPU model and core count come from the machine (/proc/cpuinfo)."""
 
 from __future__ import annotations
 
 import os
 import time
-from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
+from hexleap.model.batch import LAST_TIMING, LeapSpec, simulate_batch
 from hexleap.model.leap import simulate_leap, touchdown_state
 from hexleap.model.two_step import SECOND_PITCH_DEG, SECOND_Z0
 from hexleap.params import default_params
 
-NOMINAL = dict(z0=SECOND_Z0, pitch_deg=SECOND_PITCH_DEG)
-"""The paper's nominal second step (Sec. III)."""
+
+def cpu_name() -> str:
+    try:
+        with open("/proc/cpuinfo") as fh:
+            for line in fh:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    import platform
+    return platform.processor() or "unknown CPU"
 
 
-def _sweep_chunk(cases):
-    p = default_params()
-    out = []
-    for z0, pitch in cases:
-        td = touchdown_state(z0, pitch, p.running.forward_speed, p.running.vertical_speed)
-        try:
-            r = simulate_leap(p, td, step=2)
-            out.append(r.landing_pitch_deg if r.ok else np.nan)
-        except ValueError:
-            out.append(np.nan)
-    return out
-
-
-def run_benchmark(n: int = 200, grid: int = 50, workers: int = 0) -> dict:
+def run_benchmark(n: int = 200, mode: str = "physical") -> dict:
     from hexleap.model.reference import reference_leap
 
     p = default_params()
-    td = touchdown_state(NOMINAL["z0"], NOMINAL["pitch_deg"], p.running.forward_speed,
-                         p.running.vertical_speed)
-    simulate_leap(p, td, step=2)  # compile
+    # a spread of second-step touch-downs around the paper's nominal one
+    rng = np.random.default_rng(0)
+    tds = [touchdown_state(SECOND_Z0 + dz, SECOND_PITCH_DEG + da, p.running.forward_speed,
+                           p.running.vertical_speed)
+           for dz, da in zip(rng.uniform(-0.005, 0.005, n), rng.uniform(-2, 2, n))]
+    simulate_leap(p, tds[0], step=2, mode=mode)  # compile
+    simulate_batch([LeapSpec(p, tds[0], 2, None, mode)])
     t0 = time.perf_counter()
-    for _ in range(n):
-        simulate_leap(p, td, step=2)
-    fast = (time.perf_counter() - t0) / n
+    for td in tds:
+        simulate_leap(p, td, step=2, mode=mode)
+    single = (time.perf_counter() - t0) / n
+    specs = [LeapSpec(p, td, 2, None, mode) for td in tds]
     t0 = time.perf_counter()
+    simulate_batch(specs)
+    batch = (time.perf_counter() - t0) / n
+    share = LAST_TIMING.outside_kernel_share
     reps = max(1, min(3, n // 50))
-    for _ in range(reps):
-        reference_leap(p, td, step=2)
-    ref = (time.perf_counter() - t0) / reps
-    print(f"second-step leap (z0 {NOMINAL['z0']} m, pitch {NOMINAL['pitch_deg']} deg):")
-    print(f"  compiled RK4 + exact events : {fast * 1e3:8.3f} ms/leap  "
-          f"({1 / fast:8.0f} leaps/s on one core)")
-    print(f"  solve_ivp reference (1e-11) : {ref * 1e3:8.3f} ms/leap")
-    print(f"  speed-up                    : {ref / fast:8.1f} x")
-    workers = workers or os.cpu_count() or 1
-    z = np.linspace(0.085, 0.105, grid)
-    pitch = np.linspace(-14.0, -4.0, grid)
-    cases = [(zz, pp) for zz in z for pp in pitch]
-    chunks = [cases[i::workers] for i in range(workers)]
     t0 = time.perf_counter()
-    if workers == 1:
-        results = [_sweep_chunk(c) for c in chunks]
-    else:
-        with ProcessPoolExecutor(workers) as ex:
-            results = list(ex.map(_sweep_chunk, chunks))
-    sweep = time.perf_counter() - t0
-    clean = sum(int(np.isfinite(v)) for r in results for v in r)
-    print(f"{grid} x {grid} sweep (pitch x height) on {workers} process(es): {sweep:.2f} s "
-          f"wall, incl. start-up; {clean} of {len(cases)} leaps clean")
-    return {"fast_s": fast, "reference_s": ref, "sweep_s": sweep}
+    for td in tds[:reps]:
+        # paper mode: the reference path is robust there (physical: tests/model/test_leap.py)
+        reference_leap(p, td, step=2, mode="paper")
+    ref = (time.perf_counter() - t0) / reps
+    return {"cpu": cpu_name(), "cores": os.cpu_count() or 1, "n": n, "mode": mode,
+            "single_ms": single * 1e3, "batch_ms": batch * 1e3,
+            "outside_kernel_share": share, "reference_ms": ref * 1e3}

@@ -19,8 +19,16 @@ def _finite(text: str) -> float:
     return v
 
 
+def _print_usage(parser):
+    def run(args) -> int:
+        parser.print_help()
+        return 2
+    return run
+
+
 def register(parser: argparse.ArgumentParser) -> None:
-    sub = parser.add_subparsers(dest="model_cmd", required=True)
+    sub = parser.add_subparsers(dest="model_cmd", metavar="COMMAND")
+    parser.set_defaults(func=_print_usage(parser))
 
     leap = sub.add_parser("leap", help="simulate one leap from touch-down to landing")
     leap.add_argument("--params", help="robot parameter TOML (default: the package's)")
@@ -36,8 +44,23 @@ def register(parser: argparse.ArgumentParser) -> None:
     leap.add_argument("--pitch-rate-deg", type=_finite, default=0.0,
                       help="pitch rate at touch-down [deg/s]")
     leap.add_argument("--voltage", type=_finite, help="motor voltage [V] (default: supply)")
+    leap.add_argument("--leg-rate", type=_finite, default=None,
+                      help="legs' speed relative to the body at touch-down [rad/s] (physical "
+                      "mode; default: turning as rolling needs)")
+    _mode_arg(leap)
     leap.add_argument("--json", action="store_true", help="print one JSON object")
     leap.set_defaults(func=_leap)
+
+    two = sub.add_parser("two-step", help="the paper's two-step leap, chained: first step "
+                         "from running, second from where the first flight comes down")
+    two.add_argument("--params", help="robot parameter TOML (default: the package's)")
+    two.add_argument("--second-z0", type=_finite, default=None,
+                     help="COM height at the second touch-down [m] (default 0.095)")
+    two.add_argument("--second-pitch-deg", type=_finite, default=None,
+                     help="pitch at the second touch-down [deg] (default -10)")
+    _mode_arg(two)
+    two.add_argument("--json", action="store_true", help="print one JSON object")
+    two.set_defaults(func=_two_step)
 
     study = sub.add_parser("study", help="run a Sec. III study config; write CSV + PNG")
     study.add_argument("config", help="study TOML (see experiments/)")
@@ -65,11 +88,20 @@ def register(parser: argparse.ArgumentParser) -> None:
     cal.add_argument("--no-sensitivity", action="store_true")
     cal.set_defaults(func=_calibrate)
 
-    bench = sub.add_parser("bench", help="leaps per second and a 50 x 50 design sweep")
-    bench.add_argument("--n", type=int, default=200, help="leaps to time on one core")
-    bench.add_argument("--grid", type=int, default=50, help="sweep is grid x grid")
-    bench.add_argument("--workers", type=int, default=0, help="processes (0: all cores)")
+    bench = sub.add_parser("bench", help="time per leap: single calls, the batch path, and "
+                           "the share of time outside the compiled kernel")
+    bench.add_argument("--n", type=int, default=200, help="leaps to time")
+    _mode_arg(bench)
+    bench.add_argument("--json", action="store_true", help="print one JSON object")
     bench.set_defaults(func=_bench)
+
+
+def _mode_arg(p) -> None:
+    from hexleap.model.stance_dynamics import DEFAULT_MODE, MODES
+    p.add_argument("--mode", choices=MODES, default=DEFAULT_MODE,
+                   help="physical: leg + rotor inertia, Coulomb stick-slip, current limit "
+                   "(default); paper: the paper's model (massless legs, pure rolling, no "
+                   "current limit)")
 
 
 def _leap(args) -> int:
@@ -79,16 +111,17 @@ def _leap(args) -> int:
     params = load_params(args.params)
     vx = params.running.forward_speed if args.vx is None else args.vx
     vz = params.running.vertical_speed if args.vz is None else args.vz
-    td = touchdown_state(args.z0, args.pitch_deg, vx, vz, args.pitch_rate_deg)
-    res = simulate_leap(params, td, step=args.step, voltage=args.voltage)
+    td = touchdown_state(args.z0, args.pitch_deg, vx, vz, args.pitch_rate_deg,
+                         leg_rate=args.leg_rate)
+    res = simulate_leap(params, td, step=args.step, voltage=args.voltage, mode=args.mode)
     s = res.summary()
     s["touchdown"] = {"z": args.z0, "pitch_deg": args.pitch_deg, "vx": vx, "vz": vz,
                       "pitch_rate_deg_s": args.pitch_rate_deg, "step": args.step}
     if args.json:
         print(json.dumps(_jsonable(s)))
         return 0
-    print(f"leap, step {args.step}: z0 = {args.z0:g} m, pitch {args.pitch_deg:g} deg, "
-          f"vx {vx:.3f} m/s, vz {vz:.3f} m/s")
+    print(f"leap, step {args.step} ({args.mode} mode): z0 = {args.z0:g} m, pitch "
+          f"{args.pitch_deg:g} deg, vx {vx:.3f} m/s, vz {vz:.3f} m/s")
     print("  " + ("clean leap" if s["ok"] else f"NOT a clean leap: {s['reason']}"))
     lo = ", ".join(f"{k} {v * 1e3:.1f} ms" for k, v in s["liftoff_s"].items())
     print(f"  lift-off (from touch-down): {lo}")
@@ -97,8 +130,14 @@ def _leap(args) -> int:
         print(f"  take-off: t {t['t'] * 1e3:.1f} ms, z {t['z']:.4f} m, vx {t['vx']:.3f} m/s, "
               f"vz {t['vz']:.3f} m/s, pitch {t['pitch_deg']:.2f} deg, "
               f"pitch rate {t['pitch_rate_deg_s']:.1f} deg/s")
-        print(f"  motor work {s['motor_work_j']:.2f} J, peak |f/N| "
-              f"{s['peak_friction_ratio']:.2f}")
+        print(f"  motor work {s['motor_work_j']:.2f} J, peak |f/N| over the contact "
+              f"{s['peak_friction_ratio']:.3g} (while N > 0.2 m g: "
+              f"{s['peak_friction_ratio_loaded']:.3g})")
+        for leg in ("front", "middle", "hind"):
+            print(f"  {leg:<6} slides {s['slip_time_s'][leg] * 1e3:5.1f} ms "
+                  f"(friction work {s['friction_work_j'][leg]:.3f} J), jammed "
+                  f"{s['jam_time_s'][leg] * 1e3:5.1f} ms, peak current "
+                  f"{s['peak_current_a'][leg]:.1f} A")
     if s["ok"]:
         print(f"  apex {s['apex_z']:.4f} m, flight {s['flight_distance']:.3f} m, step "
               f"{s['step_distance']:.3f} m, landing pitch {s['landing_pitch_deg']:.2f} deg")
@@ -113,10 +152,70 @@ def _jsonable(obj):
     return obj
 
 
-def _energy(args) -> int:
-    from hexleap.model.energy_budget import energy_budget
+def _two_step(args) -> int:
+    from hexleap.model.two_step import (SECOND_PITCH_DEG, SECOND_Z0, hurdle_clearance,
+                                        two_step_leap)
     from hexleap.params import load_params
 
+    params = load_params(args.params)
+    z0 = SECOND_Z0 if args.second_z0 is None else args.second_z0
+    pitch = SECOND_PITCH_DEG if args.second_pitch_deg is None else args.second_pitch_deg
+    leap = two_step_leap(params, z0=z0, pitch_deg=pitch, mode=args.mode)
+    out = {"ok": leap.ok, "mode": args.mode, "second_z0": z0, "second_pitch_deg": pitch}
+    for name, r in (("first", leap.first), ("second", leap.second)):
+        if r is None:
+            out[name] = None
+            continue
+        s = _jsonable(r.summary())
+        s["touchdown"] = {"z": r.touchdown.z, "pitch_deg": math.degrees(r.touchdown.pitch),
+                          "vx": r.touchdown.vx, "vz": r.touchdown.vz,
+                          "pitch_rate_deg_s": math.degrees(r.touchdown.pitch_rate)}
+        s["rise"] = None if not r.ok else r.apex_z - r.touchdown.z
+        s["speedup"] = None if not r.takeoff else r.takeoff["vx"] - r.touchdown.vx
+        s["hurdle_clearance"] = _jsonable(hurdle_clearance(params, r.takeoff)) \
+            if r.ok else None
+        out[name] = s
+    if args.json:
+        print(json.dumps(out))
+        return 0
+    print(f"two-step leap ({args.mode} mode); second touch-down z0 {z0:g} m, pitch {pitch:g} "
+          f"deg: {'clean' if leap.ok else 'NOT clean'}")
+    for name in ("first", "second"):
+        s = out[name]
+        if s is None:
+            print(f"  {name} step: not run (the first did not land cleanly)")
+            continue
+        td = s["touchdown"]
+        lo = "/".join(f"{(s['liftoff_s'][k] or float('nan')) * 1e3:.1f}"
+                      for k in ("front", "middle", "hind"))
+        print(f"  {name} step from z {td['z']:.4f} m, vx {td['vx']:.3f}, vz {td['vz']:.3f} m/s, "
+              f"pitch rate {td['pitch_rate_deg_s']:.1f} deg/s: "
+              + ("clean" if s["ok"] else f"NOT clean: {s['reason']}"))
+        print(f"    lift-off front/middle/hind {lo} ms")
+        if s["ok"]:
+            print(f"    step {s['step_distance']:.3f} m, rise {s['rise']:.3f} m, landing pitch "
+                  f"{s['landing_pitch_deg']:.2f} deg, take-off pitch rate "
+                  f"{s['takeoff']['pitch_rate_deg_s']:.1f} deg/s, speed gain "
+                  f"{s['speedup']:+.3f} m/s, hurdle (0.095 m) clearance "
+                  f"{s['hurdle_clearance']:+.3f} m")
+        sl = ", ".join(f"{k} {s['slip_time_s'][k] * 1e3:.1f}/{s['jam_time_s'][k] * 1e3:.1f}"
+                       for k in ("front", "middle", "hind"))
+        print(f"    slide/jam [ms]: {sl}; friction work "
+              f"{sum(s['friction_work_j'].values()):.3f} J; peak current "
+              f"{max(s['peak_current_a'].values()):.1f} A")
+    return 0
+
+
+def _energy(args) -> int:
+    from hexleap.model.energy_budget import energy_budget
+    from hexleap.model.leap import MAX_VX
+    from hexleap.params import load_params
+
+    if not 1 <= args.motors <= 6:
+        raise HexleapError(f"--motors {args.motors}: the robot has six motors (1 .. 6)")
+    if args.run_in_speed is not None and not 0 <= args.run_in_speed <= MAX_VX:
+        raise HexleapError(f"--run-in-speed {args.run_in_speed} m/s must be within 0 .. "
+                           f"{MAX_VX:g} m/s (forward running)")
     b = energy_budget(load_params(args.params), step_distance=args.step_distance,
                       rise=args.rise, stance_time=args.stance_time, motors=args.motors,
                       run_in_speed=args.run_in_speed)
@@ -162,8 +261,15 @@ def _study(args) -> int:
 def _bench(args) -> int:
     from hexleap.model.bench import run_benchmark
 
-    if args.n < 1 or args.grid < 1 or args.workers < 0:
-        raise HexleapError(f"--n {args.n}, --grid {args.grid}, --workers {args.workers}: "
-                           "counts must be positive (workers >= 0)")
-    run_benchmark(n=args.n, grid=args.grid, workers=args.workers)
+    if not 1 <= args.n <= 100000:
+        raise HexleapError(f"--n {args.n}: leaps to time must be within 1 .. 100000")
+    b = run_benchmark(n=args.n, mode=args.mode)
+    if args.json:
+        print(json.dumps(b))
+        return 0
+    print(f"{b['cpu']}, {b['cores']} core(s); {b['n']} second-step leaps ({args.mode} mode):")
+    print(f"  single calls      : {b['single_ms']:.3f} ms/leap")
+    print(f"  batch (one call)  : {b['batch_ms']:.3f} ms/leap; "
+          f"{b['outside_kernel_share'] * 100:.1f} % of its time outside the compiled kernel")
+    print(f"  solve_ivp reference (1e-11, paper mode): {b['reference_ms']:.1f} ms/leap")
     return 0

@@ -57,7 +57,9 @@ MAX_VX = 5.0
 robots run at up to about 2.7 m/s; beyond this the model is not about this robot."""
 
 # status codes of the compiled stance integrator
-OK, NO_LIFTOFF, OUT_OF_REACH, OFF_ARC, TOO_MANY_EVENTS = range(5)
+OK, NO_LIFTOFF, OUT_OF_REACH, OFF_ARC, TOO_MANY_EVENTS, DIVERGED = range(6)
+DIVERGED_SPEED = 50.0
+"""[m/s, rad/s] A body speed or pitch rate beyond this in stance is a divergence, not a leap."""
 _REASONS = {
     NO_LIFTOFF: "a leg never lifted off within {limit:.2f} s: the body never leaves the ground",
     OUT_OF_REACH: "a leg could not follow the body at t = {t:.4f} s (its hip out of reach, or "
@@ -65,6 +67,8 @@ _REASONS = {
     OFF_ARC: "the {leg} leg's contact passed the top of its half circle at t = {t:.4f} s",
     TOO_MANY_EVENTS: "more contact events than the record holds by t = {t:.4f} s "
                      "(stick-slip chatter)",
+    DIVERGED: "the stance diverged at t = {t:.4f} s (a sliding leg's normal force became "
+              "singular: the massless arc's friction lock)",
 }
 
 # guard kinds, one guard per (leg, kind)
@@ -526,6 +530,9 @@ def integrate_stance(C, y0, mode0, xref0, warm0, h, t_max, t_rec, y_rec, leg_rec
         for i in range(3):
             if mode[i, MODE_CONTACT] != 0.0 and -out[i, OUT_GAMMA] > math.pi:
                 return n, OFF_ARC, i
+        if (abs(y[VX]) > DIVERGED_SPEED or abs(y[VZ]) > DIVERGED_SPEED
+                or abs(y[PITCH_RATE]) > DIVERGED_SPEED or not math.isfinite(y[Z])):
+            return n, DIVERGED, -1
     return n, OK, -1
 
 

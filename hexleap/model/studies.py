@@ -39,6 +39,12 @@ from hexleap.params import RobotParams, load_params
 from hexleap.files import output_dir, read_toml
 
 _BASE_KEYS = {"z0", "pitch_deg", "vx", "vz", "pitch_rate_deg_s", "voltage"}
+_STUDY_KEYS = {
+    "leap_sweep": {"kind", "title", "step", "mode", "base", "vary"},
+    "leg_forces": {"kind", "title", "leg_angle_deg_range", "deflections_deg", "torque",
+                   "legs_per_model_leg"},
+}
+"""The keys each kind of [study] table takes; any other key is an error, never ignored."""
 
 
 @dataclass(frozen=True)
@@ -50,9 +56,9 @@ class LeapCase:
     pitch_rate_deg_s: float = 0.0
     voltage: float | None = None
 
-    def run(self, params: RobotParams, step: int) -> LeapResult:
+    def run(self, params: RobotParams, step: int, mode: str = "paper") -> LeapResult:
         td = touchdown_state(self.z0, self.pitch_deg, self.vx, self.vz, self.pitch_rate_deg_s)
-        return simulate_leap(params, td, step=step, voltage=self.voltage)
+        return simulate_leap(params, td, step=step, voltage=self.voltage, mode=mode)
 
 
 def _chained(case: LeapCase, first: LeapResult, keep_rate: bool) -> LeapCase:
@@ -94,6 +100,10 @@ def run_study(config: str | Path, out_dir: str | Path) -> dict[str, Path]:
     params = _params_for(cfg, config)
     study = _table("[study]", cfg["study"])
     kind = study.get("kind")
+    known = _STUDY_KEYS.get(kind)
+    if known is not None and set(study) - known:
+        raise HexleapError(f"{config}: unknown key(s) {sorted(set(study) - known)} in [study] "
+                           f"(kind {kind!r}); known: {sorted(known)}")
     out = output_dir(out_dir)
     name = config.stem
     if kind == "leap_sweep":
@@ -119,6 +129,10 @@ def _leap_sweep(params: RobotParams, study: dict, out: Path, name: str) -> dict[
     step = study.get("step", 1)
     if step not in (1, 2) or isinstance(step, bool):
         raise HexleapError(f"[study] step = {step!r} must be 1 or 2")
+    from hexleap.model.stance_dynamics import MODES
+    mode = study.get("mode", "paper")
+    if mode not in MODES:
+        raise HexleapError(f"[study] mode = {mode!r}; known: {', '.join(MODES)}")
     base = {k: _number(f"[study.base] {k}", v)
             for k, v in _table("[study.base]", study.get("base", {})).items()}
     bad = set(base) - _BASE_KEYS
@@ -130,7 +144,7 @@ def _leap_sweep(params: RobotParams, study: dict, out: Path, name: str) -> dict[
         # flight's velocity and pitch rate where its COM falls to that case's z0
         # (hexleap.model.two_step.second_touchdown_state)
         from hexleap.model.two_step import first_step
-        first = first_step(params)
+        first = first_step(params, mode=mode)
         if not first.ok:
             raise HexleapError(f"the first step of the two-step leap is not clean "
                                f"({first.reason}): give [study.base] vx and vz")
@@ -159,14 +173,14 @@ def _leap_sweep(params: RobotParams, study: dict, out: Path, name: str) -> dict[
             if first is not None:
                 case = _chained(case, first, "pitch_rate_deg_s" in base or
                                 key == "pitch_rate_deg_s")
-            res = case.run(params, step)
+            res = case.run(params, step, mode)
         except Exception as exc:  # a failing case is recorded with its reason, never fatal
             reason = str(exc) if isinstance(exc, HexleapError) else f"{type(exc).__name__}: {exc}"
             rows.append({key: v, "ok": False, "reason": reason})
             results.append((v, None))
             continue
         s = res.summary()
-        row = {key: v, "ok": s["ok"], "reason": s["reason"]}
+        row = {key: v, "mode": mode, "ok": s["ok"], "reason": s["reason"]}
         row.update({f"liftoff_{k}_s": val for k, val in s["liftoff_s"].items()})
         row.update({f"takeoff_{k}": val for k, val in s["takeoff"].items()})
         for k in ("apex_z", "flight_distance", "step_distance", "landing_pitch_deg",
@@ -177,8 +191,8 @@ def _leap_sweep(params: RobotParams, study: dict, out: Path, name: str) -> dict[
     csv_path = out / f"{name}.csv"
     _write_csv(csv_path, rows)
     png_path = out / f"{name}.png"
-    _plot_sweep(png_path, study.get("title", name) + f" (touch-down vx {base['vx']:.2f}, "
-                f"vz {base['vz']:.2f} m/s)", key, results, step)
+    _plot_sweep(png_path, study.get("title", name) + f" [{mode} mode] (touch-down vx "
+                f"{base['vx']:.2f}, vz {base['vz']:.2f} m/s)", key, results, step)
     return {"csv": csv_path, "png": png_path}
 
 

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import math
 
 from hexleap.errors import HexleapError
-from hexleap.model.leap import (STANCE_TIME_LIMIT, LeapResult, TouchdownState, simulate_leap,
+from hexleap.model.leap import (DEFAULT_MODE, STANCE_TIME_LIMIT, LeapResult, TouchdownState, simulate_leap,
                                 touchdown_state)
 from hexleap.params import G, RobotParams
 
@@ -38,11 +38,11 @@ class TwoStepLeap:
 
 
 def first_step(params: RobotParams, *, voltage: float | None = None,
-               t_max: float = STANCE_TIME_LIMIT) -> LeapResult:
+               t_max: float = STANCE_TIME_LIMIT, mode: str = DEFAULT_MODE) -> LeapResult:
     r = params.running
     return simulate_leap(params, touchdown_state(r.touchdown_height, 0.0, r.forward_speed,
                                                  r.vertical_speed),
-                         step=1, voltage=voltage, t_max=t_max)
+                         step=1, voltage=voltage, t_max=t_max, mode=mode)
 
 
 def second_touchdown_state(first: LeapResult, z0: float = SECOND_Z0,
@@ -112,9 +112,12 @@ def second_step(params: RobotParams, first: LeapResult, *, z0: float = SECOND_Z0
 
 
 def two_step_leap(params: RobotParams, *, z0: float = SECOND_Z0,
-                  pitch_deg: float = SECOND_PITCH_DEG, t_max: float = STANCE_TIME_LIMIT) -> TwoStepLeap:
-    first = first_step(params, t_max=t_max)
+                  pitch_deg: float = SECOND_PITCH_DEG, t_max: float = STANCE_TIME_LIMIT,
+                  mode: str = DEFAULT_MODE) -> TwoStepLeap:
+    """The chained two-step leap: :func:`first_step`, then :func:`second_step` from the
+    state :func:`second_touchdown_state` gives."""
+    first = first_step(params, t_max=t_max, mode=mode)
     if not first.ok:
         return TwoStepLeap(first, None)
     return TwoStepLeap(first, second_step(params, first, z0=z0, pitch_deg=pitch_deg,
-                                          t_max=t_max))
+                                          t_max=t_max, mode=mode))

@@ -20,11 +20,13 @@ def _synthetic_config():
     base = default_params()
     truth = base.with_overrides({"leg": {"spring_stiffness": TRUE["leg.spring_stiffness"]},
                                  "motor": {"resistance": TRUE["motor.resistance"]}})
-    obs = observe(truth)
+    # the paper mode: the fitting machinery is what is tested, on clean leaps
+    prot = Protocol(mode="paper")
+    obs = observe(truth, prot)
     assert all(np.isfinite(obs[k]) for k in OBSERVED)
     targets = [Target(k, obs[k], scale=abs(obs[k]) * 0.01) for k in OBSERVED]
     free = {"leg.spring_stiffness": (2.0, 20.0), "motor.resistance": (0.8, 3.0)}
-    return CalibrationConfig(base, free, {}, Protocol(), targets,
+    return CalibrationConfig(base, free, {}, prot, targets,
                              {"polish_nfev": 80})
 
 

@@ -1,0 +1,167 @@
+"""Calibration config: the ``[free]``, ``[discrete]``, ``[tied]``, ``[protocol]``, ``[targets]``
+and ``[optimiser]`` tables, read and checked (see the package docstring)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from hexleap.errors import HexleapError
+from hexleap.files import read_toml
+from hexleap.model.calibration.protocol import OBSERVABLES, Protocol
+from hexleap.params import RobotParams, load_params
+
+FAIL_RESIDUAL = 10.0
+"""Residual of a target whose leap is not clean (the observable does not exist)."""
+
+@dataclass(frozen=True)
+class Target:
+    name: str
+    value: float
+    scale: float
+    weight: float = 1.0
+    kind: str = "equal"
+
+    def residual(self, achieved: float) -> float:
+        if not math.isfinite(achieved):
+            return FAIL_RESIDUAL * self.weight
+        d = (achieved - self.value) / self.scale
+        if self.kind == "at_least":
+            d = min(d, 0.0)
+        elif self.kind == "at_most":
+            d = max(d, 0.0)
+        return d * self.weight
+
+
+@dataclass
+class CalibrationConfig:
+    base: RobotParams
+    free: dict[str, tuple[float, float]]
+    tied: dict[str, str]
+    protocol: Protocol
+    targets: list[Target]
+    optimiser: dict[str, Any] = field(default_factory=dict)
+    discrete: dict[str, tuple[float, ...]] = field(default_factory=dict)
+
+    @property
+    def names(self) -> list[str]:
+        return list(self.free)
+
+    def params_for(self, x) -> RobotParams:
+        over: dict[str, dict[str, float]] = {}
+        values = dict(zip(self.free, map(float, x)))
+        for dst, src in self.tied.items():
+            values[dst] = values[src] if src in values else _get(self.base, src)
+        for key, v in values.items():
+            sec, name = key.split(".")
+            over.setdefault(sec, {})[name] = v
+        return self.base.with_overrides(over)
+
+    def evaluate(self, x) -> tuple[RobotParams, dict[str, float]]:
+        from hexleap.model.calibration.protocol import observe
+        p = self.params_for(x)
+        return p, observe(p, self.protocol)
+
+
+def _get(p: RobotParams, key: str) -> float:
+    sec, name = key.split(".")
+    return getattr(getattr(p, sec), name)
+
+
+def _read(path: Path, depth: int = 0) -> dict[str, Any]:
+    """A config as a dict; ``base = "other.toml"`` inherits that config's tables, and each
+    table this file names replaces the base's table of the same name."""
+    cfg = read_toml(path, "calibration config")
+    base = cfg.pop("base", None)
+    if base is None:
+        return cfg
+    if depth > 4:
+        raise HexleapError(f"{path}: base configs nest too deep")
+    merged = _read(path.parent / base, depth + 1)
+    merged.update(cfg)
+    return merged
+
+
+def load_config(path: str | Path) -> CalibrationConfig:
+    path = Path(path)
+    cfg = _read(path)
+    known = {"params", "free", "tied", "protocol", "targets", "optimiser", "discrete"}
+    if set(cfg) - known:
+        raise HexleapError(f"{path}: unknown table(s) {sorted(set(cfg) - known)}")
+    pfile = cfg.get("params", {}).get("file")
+    base = load_params(None if pfile is None else path.parent / pfile)
+    free = {}
+    for key, b in cfg.get("free", {}).items():
+        _check_key(base, key, path)
+        if not (isinstance(b, list) and len(b) == 2 and all(_is_number(v) for v in b)
+                and b[0] < b[1]):
+            raise HexleapError(f"{path}: [free] {key} = {b!r} must be [lo, hi] with lo < hi")
+        free[key] = (float(b[0]), float(b[1]))
+    if not free:
+        raise HexleapError(f"{path}: [free] names no parameter to fit")
+    tied = {}
+    for dst, src in cfg.get("tied", {}).items():
+        _check_key(base, dst, path)
+        _check_key(base, src, path)
+        tied[dst] = src
+    prot_cfg = cfg.get("protocol", {})
+    for k, v in prot_cfg.items():
+        if k == "mode":
+            from hexleap.model.stance_dynamics import MODES
+            if v not in MODES:
+                raise HexleapError(f"{path}: [protocol] mode = {v!r}; known: {', '.join(MODES)}")
+            continue
+        vals = v if isinstance(v, list) else [v]
+        if not all(_is_number(x) for x in vals):
+            raise HexleapError(f"{path}: [protocol] {k} = {v!r} must be a number or numbers")
+    try:
+        prot = Protocol(**{k: (tuple(v) if isinstance(v, list) else v)
+                           for k, v in prot_cfg.items()})
+    except TypeError as exc:
+        raise HexleapError(f"{path}: [protocol]: {exc}") from None
+    targets = []
+    for name, t in cfg.get("targets", {}).items():
+        if name not in OBSERVABLES:
+            raise HexleapError(f"{path}: [targets] {name!r} is not an observable; known: "
+                               f"{', '.join(OBSERVABLES)}")
+        try:
+            tg = Target(name=name, **t)
+        except TypeError as exc:
+            raise HexleapError(f"{path}: [targets] {name}: {exc}") from None
+        if not all(_is_number(v) for v in (tg.value, tg.scale, tg.weight)):
+            raise HexleapError(f"{path}: [targets] {name}: value, scale and weight must be "
+                               f"numbers (got {tg.value!r}, {tg.scale!r}, {tg.weight!r})")
+        if tg.kind not in ("equal", "at_least", "at_most") or not tg.scale > 0:
+            raise HexleapError(f"{path}: [targets] {name}: kind must be equal/at_least/"
+                               f"at_most and scale > 0 (got {tg.kind!r}, {tg.scale})")
+        targets.append(tg)
+    if not targets:
+        raise HexleapError(f"{path}: [targets] is empty")
+    discrete = {}
+    for key, vals in cfg.get("discrete", {}).items():
+        _check_key(base, key, path)
+        if key in free:
+            raise HexleapError(f"{path}: {key} is both [free] and [discrete]")
+        if not (isinstance(vals, list) and vals and all(_is_number(v) for v in vals)):
+            raise HexleapError(f"{path}: [discrete] {key} = {vals!r} must be a list of numbers")
+        discrete[key] = tuple(float(v) for v in vals)
+    if len(discrete) > 1:
+        raise HexleapError(f"{path}: [discrete] may name one parameter (a catalogue choice)")
+    return CalibrationConfig(base, free, tied, prot, targets, cfg.get("optimiser", {}),
+                             discrete)
+
+
+def _is_number(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def _check_key(p: RobotParams, key: str, path: Path) -> None:
+    try:
+        sec, name = key.split(".")
+        _get(p, key)
+    except (ValueError, AttributeError):
+        raise HexleapError(f"{path}: {key!r} is not a parameter 'section.key'") from None

@@ -1,0 +1,132 @@
+"""The fit: differential evolution within the bounds, a least-squares polish, a discrete
+catalogue choice by one continuous fit per value, and the sensitivity at the fit."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from hexleap.errors import HexleapError
+from hexleap.model.calibration.config import FAIL_RESIDUAL, CalibrationConfig
+from hexleap.params import RobotParams
+
+def residuals(cfg: CalibrationConfig, x) -> np.ndarray:
+    try:
+        _, obs = cfg.evaluate(x)
+    except HexleapError:
+        return np.full(len(cfg.targets), FAIL_RESIDUAL)
+    return np.array([t.residual(obs[t.name]) for t in cfg.targets])
+
+
+class _Cost:
+    """Picklable objective for the optimiser's worker processes."""
+
+    def __init__(self, cfg: CalibrationConfig):
+        self.cfg = cfg
+
+    def __call__(self, x) -> float:
+        r = residuals(self.cfg, x)
+        return float(r @ r)
+
+
+@dataclass
+class CalibrationResult:
+    config: CalibrationConfig
+    x: np.ndarray
+    params: RobotParams
+    cost: float
+    observed: dict[str, float]
+    residuals: np.ndarray
+    evaluations: int
+    choices: dict[float, float] = field(default_factory=dict)  # discrete value -> cost
+
+    def on_bound(self, rel: float = 1e-3) -> list[str]:
+        out = []
+        for (name, (lo, hi)), v in zip(self.config.free.items(), self.x):
+            if v - lo <= rel * (hi - lo):
+                out.append(f"{name} (lower)")
+            elif hi - v <= rel * (hi - lo):
+                out.append(f"{name} (upper)")
+        return out
+
+
+def _count(name: str, given, configured) -> int:
+    v = configured if given is None else given
+    if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+        raise HexleapError(f"{name} = {v!r} must be a whole number >= 1")
+    return v
+
+
+def calibrate(cfg: CalibrationConfig, **kw) -> CalibrationResult:
+    """The fit; with a ``[discrete]`` parameter (a catalogue choice, e.g. the gear ratio),
+    the continuous fit for each of its values, keeping the best (``choices`` holds each
+    value's cost)."""
+    from dataclasses import replace as dc_replace
+
+    if not cfg.discrete:
+        return _calibrate_continuous(cfg, **kw)
+    (key, values), = cfg.discrete.items()
+    sec, name = key.split(".")
+    best, choices = None, {}
+    for v in values:
+        sub = dc_replace(cfg, base=cfg.base.with_overrides({sec: {name: v}}), discrete={})
+        r = _calibrate_continuous(sub, **kw)
+        choices[v] = r.cost
+        if best is None or r.cost < best.cost:
+            best = r
+    best.choices = choices
+    return best
+
+
+def _calibrate_continuous(cfg: CalibrationConfig, *, seed: int | None = None, x0=None,
+                          maxiter: int | None = None, popsize: int | None = None,
+                          workers: int | None = None,
+                          global_search: bool = True) -> CalibrationResult:
+    """Global search within the bounds, then a bounded least-squares polish."""
+    from scipy.optimize import differential_evolution, least_squares
+
+    opt = cfg.optimiser
+    bounds = list(cfg.free.values())
+    lo = np.array([b[0] for b in bounds])
+    hi = np.array([b[1] for b in bounds])
+    nev = 0
+    if global_search:
+        de = differential_evolution(
+            _Cost(cfg), bounds, seed=opt.get("seed", 1) if seed is None else seed,
+            maxiter=_count("maxiter", maxiter, opt.get("maxiter", 40)),
+            popsize=_count("popsize", popsize, opt.get("popsize", 10)),
+            tol=1e-6, polish=False, workers=_count("workers", workers, opt.get("workers", 1)),
+            updating="deferred", x0=x0, init="sobol")
+        start, nev = de.x, de.nfev
+    else:
+        if x0 is None:
+            raise HexleapError("a local calibration needs a starting point x0")
+        start = np.clip(np.asarray(x0, float), lo, hi)
+    ls = least_squares(lambda x: residuals(cfg, x), start, bounds=(lo, hi),
+                       x_scale=hi - lo, diff_step=1e-3, max_nfev=opt.get("polish_nfev", 200))
+    x = ls.x if ls.cost * 2 <= _Cost(cfg)(start) else start
+    p, obs = cfg.evaluate(x)
+    r = residuals(cfg, x)
+    return CalibrationResult(cfg, x, p, float(r @ r), obs, r, nev + ls.nfev)
+
+
+def sensitivity(res: CalibrationResult, rel_step: float = 0.02) -> np.ndarray:
+    """d(observable)/d(parameter) at the fit, each parameter stepped by ``rel_step`` of its
+    bound width (central differences). Rows: targets; columns: free parameters; units: the
+    observable's unit per 10 % of the parameter's bound width."""
+    cfg = res.config
+    out = np.full((len(cfg.targets), len(cfg.free)), np.nan)
+    for j, (lo, hi) in enumerate(cfg.free.values()):
+        h = rel_step * (hi - lo)
+        xp, xm = res.x.copy(), res.x.copy()
+        xp[j] = min(hi, xp[j] + h)
+        xm[j] = max(lo, xm[j] - h)
+        op = cfg.evaluate(xp)[1]
+        om = cfg.evaluate(xm)[1]
+        for i, t in enumerate(cfg.targets):
+            out[i, j] = (op[t.name] - om[t.name]) / ((xp[j] - xm[j]) / (0.1 * (hi - lo)))
+    return out

@@ -242,25 +242,20 @@ def natural_leg_angle(geom: LegGeometry, hip_height: float) -> float:
     return -math.acos(min(1.0, (hip_height - r) / e))
 
 
-def frictionless_plate_force(geom: LegGeometry, stiffness: float, contact_deg: float,
-                             deflection: float) -> float:
-    """Force of a frictionless plate pressed against the leg's rim (the paper's Fig. 9 test).
-
-    The hip is clamped (position and angle). A flat plate touches the unloaded rim at rim
-    angle ``contact_deg`` (0 = toe), normal to the line from the arc's centre to that point,
-    and is pushed toward the hip by ``deflection`` metres. The lower arc turns about the
-    spring joint until it rests on the plate; the plate, frictionless, pushes along its
-    normal with the force whose moment about the spring balances the spring torque.
-    Returns that force (N).
-    """
+def plate_contact(geom: LegGeometry, contact_deg: float, deflection: float) -> tuple[float, float]:
+    """The plate test's leg pose (the paper's Fig. 9): hip clamped, the whole leg turned so the
+    unloaded contact point at rim angle ``contact_deg`` (0 = toe) faces straight down
+    (beta = -contact angle), and a flat plate pushed ``deflection`` m up toward the hip. The
+    lower arc turns about the spring pivot until its lowest point rests on the plate;
+    bisection finds that arc angle. Returns (beta, gamma) [rad]; the contact is then at rim
+    angle -gamma (negative: past the toe, off the physical rim). The robot's plate rig
+    (hexleap.robot) uses this same construction."""
     th = math.radians(contact_deg)
     if not 0.0 <= th < math.pi / 2:
         raise HexleapError(f"contact angle {contact_deg} deg is not on the leg's lower "
                            "quarter (0 .. 90 deg from the toe)")
     if not deflection >= 0:
         raise HexleapError(f"deflection {deflection} m must be >= 0")
-    # Turn the whole leg so that the contact point faces straight down (beta = -th): the plate
-    # is then horizontal. Lower-arc angle gamma = beta + delta; its lowest point is O_z - r.
     g = geom.as_array()
     beta = -th
     sz = rotate(beta, g[1], g[2])[1]
@@ -281,7 +276,17 @@ def frictionless_plate_force(geom: LegGeometry, stiffness: float, contact_deg: f
             lo = mid
         else:
             hi = mid
-    gamma = 0.5 * (lo + hi)
+    return beta, 0.5 * (lo + hi)
+
+
+def frictionless_plate_force(geom: LegGeometry, stiffness: float, contact_deg: float,
+                             deflection: float) -> float:
+    """Force of a frictionless plate pressed against the leg's rim (the paper's Fig. 9 test),
+    in the pose :func:`plate_contact` finds: the plate, frictionless, pushes along its normal
+    with the force whose moment about the spring balances the spring torque. Returns that
+    force (N)."""
+    beta, gamma = plate_contact(geom, contact_deg, deflection)
+    g = geom.as_array()
     # plate force (0, N) at the new lowest point; C - S = (O - S) + (0, -r)
     csx = rotate(gamma, g[3], g[4])[0]
     # moment balance about S: csz*0 - csx*N = k*delta

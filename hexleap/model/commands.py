@@ -186,8 +186,7 @@ def _two_step(args) -> int:
             print(f"  {name} step: not run (the first did not land cleanly)")
             continue
         td = s["touchdown"]
-        lo = "/".join(f"{(s['liftoff_s'][k] or float('nan')) * 1e3:.1f}"
-                      for k in ("front", "middle", "hind"))
+        lo = "/".join(f"{_ms(s['liftoff_s'][k])}" for k in ("front", "middle", "hind"))
         print(f"  {name} step from z {td['z']:.4f} m, vx {td['vx']:.3f}, vz {td['vz']:.3f} m/s, "
               f"pitch rate {td['pitch_rate_deg_s']:.1f} deg/s: "
               + ("clean" if s["ok"] else f"NOT clean: {s['reason']}"))
@@ -204,6 +203,10 @@ def _two_step(args) -> int:
               f"{sum(s['friction_work_j'].values()):.3f} J; peak current "
               f"{max(s['peak_current_a'].values()):.1f} A")
     return 0
+
+
+def _ms(v) -> str:
+    return "never" if v is None else f"{v * 1e3:.1f}"
 
 
 def _energy(args) -> int:

@@ -67,8 +67,9 @@ _REASONS = {
     OFF_ARC: "the {leg} leg's contact passed the top of its half circle at t = {t:.4f} s",
     TOO_MANY_EVENTS: "more contact events than the record holds by t = {t:.4f} s "
                      "(stick-slip chatter)",
-    DIVERGED: "the stance diverged at t = {t:.4f} s (a sliding leg's normal force became "
-              "singular: the massless arc's friction lock)",
+    DIVERGED: "the stance diverged at t = {t:.4f} s (body speed or pitch rate beyond 50 m/s "
+              "or rad/s: in the physical mode a sliding leg's normal force turning singular, "
+              "in the paper mode eq. (8) without a current limit)",
 }
 
 # guard kinds, one guard per (leg, kind)

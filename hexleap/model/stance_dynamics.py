@@ -87,8 +87,8 @@ MODE_CONTACT, MODE_TOE, MODE_SLIP, MODE_CLIP, MODE_JAM = range(5)
 N_MODE = 5
 
 # --- leg output columns. The compiled kernels of hexleap/model/leap.py bake these constants
-# in, and numba's on-disk cache is keyed on leap.py's own timestamp: after changing them,
-# touch leap.py (or clear __pycache__) so the kernels recompile.
+# in, and numba's on-disk cache is keyed on each module's own timestamp: after changing them,
+# touch leap.py and batch.py (or clear __pycache__) so the kernels recompile.
 (OUT_F, OUT_N, OUT_TAU, OUT_PHIDOT, OUT_DELTA, OUT_BETA, OUT_GAMMA, OUT_TOE, OUT_SLIP,
  OUT_SLIP_SPEED, OUT_TAU_FREE, OUT_BETADOT, OUT_NRISE, OUT_CONTACT_X, OUT_CLIP,
  OUT_JAM, OUT_ARC_MARGIN) = range(17)

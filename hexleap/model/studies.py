@@ -56,7 +56,7 @@ class LeapCase:
     pitch_rate_deg_s: float = 0.0
     voltage: float | None = None
 
-    def run(self, params: RobotParams, step: int, mode: str = "paper") -> LeapResult:
+    def run(self, params: RobotParams, step: int, mode: str = "physical") -> LeapResult:
         td = touchdown_state(self.z0, self.pitch_deg, self.vx, self.vz, self.pitch_rate_deg_s)
         return simulate_leap(params, td, step=step, voltage=self.voltage, mode=mode)
 
@@ -130,7 +130,7 @@ def _leap_sweep(params: RobotParams, study: dict, out: Path, name: str) -> dict[
     if step not in (1, 2) or isinstance(step, bool):
         raise HexleapError(f"[study] step = {step!r} must be 1 or 2")
     from hexleap.model.stance_dynamics import MODES
-    mode = study.get("mode", "paper")
+    mode = study.get("mode", "physical")
     if mode not in MODES:
         raise HexleapError(f"[study] mode = {mode!r}; known: {', '.join(MODES)}")
     base = {k: _number(f"[study.base] {k}", v)

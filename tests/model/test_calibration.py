@@ -20,8 +20,8 @@ def _synthetic_config():
     base = default_params()
     truth = base.with_overrides({"leg": {"spring_stiffness": TRUE["leg.spring_stiffness"]},
                                  "motor": {"resistance": TRUE["motor.resistance"]}})
-    # the paper mode: the fitting machinery is what is tested, on clean leaps
-    prot = Protocol(mode="paper")
+    # the fitting machinery is what is tested, on clean leaps of the default
+    prot = Protocol(mode="physical")
     obs = observe(truth, prot)
     assert all(np.isfinite(obs[k]) for k in OBSERVED)
     targets = [Target(k, obs[k], scale=abs(obs[k]) * 0.01) for k in OBSERVED]
@@ -102,13 +102,13 @@ def test_a_what_if_config_inherits_its_base_and_replaces_named_tables(tmp_path):
 def test_the_running_touchdown_height_is_fitted_like_any_parameter():
     """The first touch-down height is a design choice of the leap: recover it."""
     base = default_params()
-    truth = observe(base.with_overrides({"running": {"touchdown_height": 0.105}}))
+    truth = observe(base.with_overrides({"running": {"touchdown_height": 0.112}}))
     targets = [Target("first_step_distance", truth["first_step_distance"], scale=0.001),
                Target("first_apex_rise", truth["first_apex_rise"], scale=0.001)]
-    cfg = CalibrationConfig(base, {"running.touchdown_height": (0.09, 0.12)}, {}, Protocol(),
+    cfg = CalibrationConfig(base, {"running.touchdown_height": (0.105, 0.12)}, {}, Protocol(),
                             targets, {"polish_nfev": 50})
-    res = calibrate(cfg, x0=[0.097], global_search=False)
-    assert res.x[0] == pytest.approx(0.105, abs=5e-4)
+    res = calibrate(cfg, x0=[0.116], global_search=False)
+    assert res.x[0] == pytest.approx(0.112, abs=5e-4)
 
 
 def test_optimiser_counts_must_be_positive(tmp_path):

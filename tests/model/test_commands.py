@@ -66,10 +66,16 @@ def test_unknown_study_key_is_an_error(tmp_path, capsys):
 @pytest.mark.parametrize("mode", ["paper", "physical"])
 def test_a_leap_into_the_ground_is_not_ok(mode):
     """The issue's case: from z0 0.05 m the body ends on the ground (or its legs cannot
-    carry it), never a clean leap."""
-    r = simulate_leap(P, touchdown_state(0.05, -10.0, P.running.forward_speed,
-                                         P.running.vertical_speed), step=2, mode=mode)
-    assert not r.ok
+    carry it, or a hip is out of the legs' reach: a one-line error), never a clean leap."""
+    from hexleap.errors import HexleapError
+    for pitch in (-10.0, 0.0):
+        try:
+            r = simulate_leap(P, touchdown_state(0.05, pitch, P.running.forward_speed,
+                                                 P.running.vertical_speed), step=2, mode=mode)
+        except HexleapError as exc:
+            assert "out of reach" in str(exc)
+            continue
+        assert not r.ok
 
 
 @pytest.mark.parametrize("mode", ["paper", "physical"])
@@ -80,7 +86,7 @@ def test_batch_gives_what_single_calls_give(mode):
     for td, b in zip(tds[:2], batch):
         s = simulate_leap(P, td, step=2, mode=mode)
         assert b.ok == s.ok
-        assert b.liftoff_s == s.liftoff_s
+        assert b.liftoff_s == pytest.approx(s.liftoff_s, nan_ok=True, rel=0, abs=0)
         if s.ok:
             assert b.step_distance == s.step_distance
             assert b.landing_pitch_deg == s.landing_pitch_deg

@@ -11,7 +11,8 @@ from hexleap.model.leg import (LegGeometry, frictionless_plate_force, ground_for
 from hexleap.model.reference import hip_force_virtual_work
 from hexleap.params import G, default_params
 
-P = default_params()
+# the pre-refit hip offset: a leg whose reach covers every height below (0.02 .. 0.125 m)
+P = default_params().with_overrides({"leg": {"hip_offset": 0.003170565649831395}})
 GEOM = LegGeometry.from_params(P)
 GA = GEOM.as_array()
 

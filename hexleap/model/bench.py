@@ -37,7 +37,7 @@ def run_benchmark(n: int = 200, mode: str = "physical") -> dict:
     rng = np.random.default_rng(0)
     tds = [touchdown_state(SECOND_Z0 + dz, SECOND_PITCH_DEG + da, p.running.forward_speed,
                            p.running.vertical_speed)
-           for dz, da in zip(rng.uniform(-0.005, 0.005, n), rng.uniform(-2, 2, n))]
+           for dz, da in zip(rng.uniform(-0.005, 0.0, n), rng.uniform(0.0, 2.0, n))]
     simulate_leap(p, tds[0], step=2, mode=mode)  # compile
     simulate_batch([LeapSpec(p, tds[0], 2, None, mode)])
     t0 = time.perf_counter()

@@ -76,7 +76,7 @@ class LegGeometry:
 
 
 # -- compiled kernels ------------------------------------------------------------------------
-# G = [r, sx, sz, ax, az, xi_t] from LegGeometry.as_array()
+# geom = [r, sx, sz, ax, az, xi_t] from LegGeometry.as_array()
 
 
 @njit(cache=True)
@@ -96,41 +96,41 @@ def rotate_d(a, vx, vz):
 
 
 @njit(cache=True)
-def contact_from_pivot(G, gamma, toe):
+def contact_from_pivot(geom, gamma, toe):
     """Contact point minus spring pivot (world) for arc angle gamma.
 
     Rolling (``toe`` = 0): the lowest point of the arc, straight below its centre.
     On the toe (``toe`` = 1): the toe tip, a material point of the arc.
     """
-    r = G[0]
-    ax, az = rotate(gamma, G[3], G[4] - r * toe)
+    r = geom[0]
+    ax, az = rotate(gamma, geom[3], geom[4] - r * toe)
     return ax, az - r * (1.0 - toe)
 
 
 @njit(cache=True)
-def hip_position(G, beta, gamma, x_ref, toe):
+def hip_position(geom, beta, gamma, x_ref, toe):
     """Hip (x, z) for upper-segment angle beta and arc angle gamma.
 
     Rolling: the contact is at x = x_ref + r gamma (pure rolling). On the toe: the toe tip is
     pinned at x = x_ref.
     """
-    cx = x_ref + G[0] * gamma * (1.0 - toe)
-    csx, csz = contact_from_pivot(G, gamma, toe)
-    sx, sz = rotate(beta, G[1], G[2])
+    cx = x_ref + geom[0] * gamma * (1.0 - toe)
+    csx, csz = contact_from_pivot(geom, gamma, toe)
+    sx, sz = rotate(beta, geom[1], geom[2])
     return cx - csx - sx, -csz - sz
 
 
 @njit(cache=True)
-def hip_jacobian(G, beta, gamma, toe):
+def hip_jacobian(geom, beta, gamma, toe):
     """d(hip x, hip z)/d(beta, gamma) as (j11, j12, j21, j22)."""
-    r = G[0]
-    dsx, dsz = rotate_d(beta, G[1], G[2])
-    dax, daz = rotate_d(gamma, G[3], G[4] - r * toe)
+    r = geom[0]
+    dsx, dsz = rotate_d(beta, geom[1], geom[2])
+    dax, daz = rotate_d(gamma, geom[3], geom[4] - r * toe)
     return -dsx, r * (1.0 - toe) - dax, -dsz, -daz
 
 
 @njit(cache=True)
-def solve_leg(G, hx, hz, x_ref, beta0, gamma0, toe):
+def solve_leg(geom, hx, hz, x_ref, beta0, gamma0, toe):
     """Leg angles (beta, gamma) that put the hip at (hx, hz); Newton from (beta0, gamma0).
 
     Returns (beta, gamma, ok). ``ok`` is False if Newton did not converge (hip out of reach).
@@ -138,12 +138,12 @@ def solve_leg(G, hx, hz, x_ref, beta0, gamma0, toe):
     beta = beta0
     gamma = gamma0
     for _ in range(50):
-        px, pz = hip_position(G, beta, gamma, x_ref, toe)
+        px, pz = hip_position(geom, beta, gamma, x_ref, toe)
         rx = px - hx
         rz = pz - hz
         if abs(rx) + abs(rz) < 1e-13:
             return beta, gamma, True
-        j11, j12, j21, j22 = hip_jacobian(G, beta, gamma, toe)
+        j11, j12, j21, j22 = hip_jacobian(geom, beta, gamma, toe)
         det = j11 * j22 - j12 * j21
         if abs(det) < 1e-14:
             return beta, gamma, False
@@ -156,12 +156,12 @@ def solve_leg(G, hx, hz, x_ref, beta0, gamma0, toe):
             dg *= 0.3 / step
         beta -= db
         gamma -= dg
-    px, pz = hip_position(G, beta, gamma, x_ref, toe)
+    px, pz = hip_position(geom, beta, gamma, x_ref, toe)
     return beta, gamma, abs(px - hx) + abs(pz - hz) < 1e-10
 
 
 @njit(cache=True)
-def solve_sliding_leg(G, hz, beta, toe, gamma0):
+def solve_sliding_leg(geom, hz, beta, toe, gamma0):
     """Arc angle gamma that keeps a sliding leg's contact on the ground (z = 0) for hip height
     ``hz`` and upper-segment angle ``beta``: the branch nearest ``gamma0``.
 
@@ -169,10 +169,10 @@ def solve_sliding_leg(G, hz, beta, toe, gamma0):
     with ``(u, w)`` the arc centre (or toe) from the pivot. Returns (gamma, ok); ``ok`` False
     when no arc angle reaches the ground.
     """
-    r = G[0]
-    u = G[3]
-    w = G[4] - r * toe
-    c = r * (1.0 - toe) - hz - rotate(beta, G[1], G[2])[1]
+    r = geom[0]
+    u = geom[3]
+    w = geom[4] - r * toe
+    c = r * (1.0 - toe) - hz - rotate(beta, geom[1], geom[2])[1]
     rr = math.hypot(u, w)
     if abs(c) > rr:
         return gamma0, False
@@ -191,15 +191,15 @@ def solve_sliding_leg(G, hz, beta, toe, gamma0):
 
 
 @njit(cache=True)
-def leg_rates(G, beta, gamma, vx, vz, toe):
+def leg_rates(geom, beta, gamma, vx, vz, toe):
     """(beta_dot, gamma_dot) for hip velocity (vx, vz) with the contact point at rest."""
-    j11, j12, j21, j22 = hip_jacobian(G, beta, gamma, toe)
+    j11, j12, j21, j22 = hip_jacobian(geom, beta, gamma, toe)
     det = j11 * j22 - j12 * j21
     return (j22 * vx - j12 * vz) / det, (-j21 * vx + j11 * vz) / det
 
 
 @njit(cache=True)
-def ground_force(G, beta, gamma, tau, k, toe):
+def ground_force(geom, beta, gamma, tau, k, toe):
     """Ground reaction (f, N) on a massless leg from its statics (the paper's eqs. 9-11).
 
     Two moment balances: the whole leg about the hip (motor torque ``tau`` on the upper
@@ -207,8 +207,8 @@ def ground_force(G, beta, gamma, tau, k, toe):
     torque ``-k delta`` balanced by the ground force). The leg pushes the body at the hip with
     the same force (f, N), and the body feels the reaction torque ``-tau``.
     """
-    csx, csz = contact_from_pivot(G, gamma, toe)   # C - S
-    sx, sz = rotate(beta, G[1], G[2])
+    csx, csz = contact_from_pivot(geom, gamma, toe)   # C - S
+    sx, sz = rotate(beta, geom[1], geom[2])
     chx = sx + csx                                 # C - H
     chz = sz + csz
     delta = gamma - beta

@@ -25,9 +25,9 @@ from hexleap.model.stance_dynamics import (MODE_CONTACT, N_OUT, N_STATE, ModelCo
 from hexleap.params import RobotParams
 
 
-def hip_force_virtual_work(G, beta, gamma, tau, k, toe=0.0):
+def hip_force_virtual_work(geom, beta, gamma, tau, k, toe=0.0):
     """Hip force from J^T F = [tau + k delta, -k delta]."""
-    j11, j12, j21, j22 = hip_jacobian(G, beta, gamma, toe)
+    j11, j12, j21, j22 = hip_jacobian(geom, beta, gamma, toe)
     delta = gamma - beta
     q1, q2 = tau + k * delta, -k * delta
     # solve [[j11, j21], [j12, j22]] F = [q1, q2]

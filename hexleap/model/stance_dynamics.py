@@ -197,8 +197,8 @@ def stance_rhs(C, y, mode, xref, warm, out, dy):
     updated in place. Returns False if a leg in contact could not be solved (hip out of
     its reach).
     """
-    G = C[K_GEOM:K_GEOM + 6]
-    r = G[0]
+    geom = C[K_GEOM:K_GEOM + 6]
+    r = geom[0]
     k = C[K_SPRING]
     jl = C[K_LEG_INERTIA]
     jm = C[K_ROTOR_INERTIA]
@@ -232,41 +232,41 @@ def stance_rhs(C, y, mode, xref, warm, out, dy):
         slip = mode[i, MODE_SLIP]
         hx, hz, vx, vz, px, pz, dpx, dpz = hip_state(C, y, i)
         if slip == 0.0:
-            beta, gamma, conv = solve_leg(G, hx, hz, xref[i], warm[i, 0], warm[i, 1], toe)
+            beta, gamma, conv = solve_leg(geom, hx, hz, xref[i], warm[i, 0], warm[i, 1], toe)
             if not conv:
                 ok = False
                 continue
-            bdot, gdot = leg_rates(G, beta, gamma, vx, vz, toe)
+            bdot, gdot = leg_rates(geom, beta, gamma, vx, vz, toe)
         else:
             beta = y[LEG_ANGLE + i]
             bdot = y[LEG_RATE + i]
-            gamma, conv = solve_sliding_leg(G, hz, beta, toe, warm[i, 1])
+            gamma, conv = solve_sliding_leg(geom, hz, beta, toe, warm[i, 1])
             if not conv:
                 ok = False
                 continue
             # the contact stays on the ground: d/dt contact z = 0 gives gamma_dot
-            dsz = rotate_d(beta, G[1], G[2])[1]
-            dcx, dcz = rotate_d(gamma, G[3], G[4] - r * toe)
+            dsz = rotate_d(beta, geom[1], geom[2])[1]
+            dcx, dcz = rotate_d(gamma, geom[3], geom[4] - r * toe)
             gdot = -(vz + bdot * dsz) / dcz
         warm[i, 0] = beta
         warm[i, 1] = gamma
         phidot = bdot - w  # leg speed relative to the body drives the back-EMF
         tau, free = motor_output(C, phidot, mode[i, MODE_CLIP])
-        sx, sz = rotate(beta, G[1], G[2])          # S - H
-        csx, csz = contact_from_pivot(G, gamma, toe)  # C - S
+        sx, sz = rotate(beta, geom[1], geom[2])          # S - H
+        csx, csz = contact_from_pivot(geom, gamma, toe)  # C - S
         chx = sx + csx                              # C - H
         chz = sz + csz
         delta = gamma - beta
         if slip == 0.0:
             # rolling or pinned: beta_ddot from the constraint, twice differentiated
-            j11 = -rotate_d(beta, G[1], G[2])[0]
-            j21 = -rotate_d(beta, G[1], G[2])[1]
-            dax, daz = rotate_d(gamma, G[3], G[4] - r * toe)
+            j11 = -rotate_d(beta, geom[1], geom[2])[0]
+            j21 = -rotate_d(beta, geom[1], geom[2])[1]
+            dax, daz = rotate_d(gamma, geom[3], geom[4] - r * toe)
             j12 = r * (1.0 - toe) - dax
             j22 = -daz
             det = j11 * j22 - j12 * j21
             # J_dot [bdot, gdot] = bdot^2 S(beta) + gdot^2 A'(gamma)
-            ax_, az_ = rotate(gamma, G[3], G[4] - r * toe)
+            ax_, az_ = rotate(gamma, geom[3], geom[4] - r * toe)
             qx = bdot * bdot * sx + gdot * gdot * ax_
             qz = bdot * bdot * sz + gdot * gdot * az_
             # hip acceleration = (ax, az) + alpha (dpx, dpz) - w^2 (px, pz)
@@ -276,7 +276,7 @@ def stance_rhs(C, y, mode, xref, warm, out, dy):
             cb0[i] = (j22 * (-w * w * px - qx) - j12 * (-w * w * pz - qz)) / det
             # hip:    chz f - chx N = jj beta_ddot - jm alpha - tau
             # spring: csz f - csx N = k delta
-            f0, n0 = ground_force(G, beta, gamma, tau - jj * cb0[i], k, toe)
+            f0, n0 = ground_force(geom, beta, gamma, tau - jj * cb0[i], k, toe)
             F0[i, 0] = f0
             F0[i, 1] = n0
             dm = -chz * csx + chx * csz
@@ -309,7 +309,7 @@ def stance_rhs(C, y, mode, xref, warm, out, dy):
             b[1] += n0
             b[2] += pz * f0 - px * n0 - tau + jm * (tau + mg) / jj
             A[2, 2] += jm * jl / jj
-            dsx = rotate_d(beta, G[1], G[2])[0]
+            dsx = rotate_d(beta, geom[1], geom[2])[0]
             vs = vx + bdot * dsx + gdot * dcx - r * gdot * (1.0 - toe)
             nrise = k * (gdot - bdot) / dnm  # dN/dt while delta = 0
             out[i, OUT_ARC_MARGIN] = abs(dcz)  # -> 0 at the arc's kinematic limit
@@ -350,8 +350,8 @@ def stance_rhs(C, y, mode, xref, warm, out, dy):
             for c3 in range(2):
                 out[i, c3] += Fa[i, c3, 0] * acc[0] + Fa[i, c3, 1] * acc[1] + Fa[i, c3, 2] * acc[2]
         else:
-            sx, sz = rotate(out[i, OUT_BETA], G[1], G[2])
-            csx, csz = contact_from_pivot(G, out[i, OUT_GAMMA], out[i, OUT_TOE])
+            sx, sz = rotate(out[i, OUT_BETA], geom[1], geom[2])
+            csx, csz = contact_from_pivot(geom, out[i, OUT_GAMMA], out[i, OUT_TOE])
             mg = (sz + csz) * out[i, OUT_F] - (sx + csx) * out[i, OUT_N]
             bdd = (out[i, OUT_TAU] + mg + jm * acc[2]) / jj
             dy[FRICTION_WORK + i] = -out[i, OUT_F] * out[i, OUT_SLIP_SPEED]

@@ -39,6 +39,12 @@ from hexleap.params import RobotParams, load_params
 from hexleap.files import output_dir, read_toml
 
 _BASE_KEYS = {"z0", "pitch_deg", "vx", "vz", "pitch_rate_deg_s", "voltage"}
+_STUDY_KEYS = {
+    "leap_sweep": {"kind", "title", "step", "mode", "base", "vary"},
+    "leg_forces": {"kind", "title", "leg_angle_deg_range", "deflections_deg", "torque",
+                   "legs_per_model_leg"},
+}
+"""The keys each kind of [study] table takes; any other key is an error, never ignored."""
 
 
 @dataclass(frozen=True)
@@ -50,9 +56,20 @@ class LeapCase:
     pitch_rate_deg_s: float = 0.0
     voltage: float | None = None
 
-    def run(self, params: RobotParams, step: int) -> LeapResult:
+    def run(self, params: RobotParams, step: int, mode: str = "physical") -> LeapResult:
         td = touchdown_state(self.z0, self.pitch_deg, self.vx, self.vz, self.pitch_rate_deg_s)
-        return simulate_leap(params, td, step=step, voltage=self.voltage)
+        return simulate_leap(params, td, step=step, voltage=self.voltage, mode=mode)
+
+
+def _chained(case: LeapCase, first: LeapResult, keep_rate: bool) -> LeapCase:
+    """``case`` with the velocity (and, unless the config sets it, the pitch rate) the first
+    flight brings to the case's own touch-down height."""
+    from dataclasses import replace
+
+    from hexleap.model.two_step import second_touchdown_state
+    td = second_touchdown_state(first, case.z0, case.pitch_deg)
+    rate = case.pitch_rate_deg_s if keep_rate else math.degrees(td.pitch_rate)
+    return replace(case, vx=td.vx, vz=td.vz, pitch_rate_deg_s=rate)
 
 
 def read_config(path: str | Path) -> dict[str, Any]:
@@ -83,6 +100,10 @@ def run_study(config: str | Path, out_dir: str | Path) -> dict[str, Path]:
     params = _params_for(cfg, config)
     study = _table("[study]", cfg["study"])
     kind = study.get("kind")
+    known = _STUDY_KEYS.get(kind)
+    if known is not None and set(study) - known:
+        raise HexleapError(f"{config}: unknown key(s) {sorted(set(study) - known)} in [study] "
+                           f"(kind {kind!r}); known: {sorted(known)}")
     out = output_dir(out_dir)
     name = config.stem
     if kind == "leap_sweep":
@@ -108,20 +129,29 @@ def _leap_sweep(params: RobotParams, study: dict, out: Path, name: str) -> dict[
     step = study.get("step", 1)
     if step not in (1, 2) or isinstance(step, bool):
         raise HexleapError(f"[study] step = {step!r} must be 1 or 2")
+    from hexleap.model.stance_dynamics import MODES
+    mode = study.get("mode", "physical")
+    if mode not in MODES:
+        raise HexleapError(f"[study] mode = {mode!r}; known: {', '.join(MODES)}")
     base = {k: _number(f"[study.base] {k}", v)
             for k, v in _table("[study.base]", study.get("base", {})).items()}
     bad = set(base) - _BASE_KEYS
     if bad:
         raise HexleapError(f"[study.base] unknown key(s) {sorted(bad)}; known: {sorted(_BASE_KEYS)}")
+    first = None
     if step == 2 and not {"vx", "vz"} & set(base):
-        # the second step of the two-step leap: the body arrives with the first flight's
-        # landing velocity (hexleap.model.two_step)
-        from hexleap.model.two_step import first_step, second_touchdown_velocity
-        first = first_step(params)
+        # the second step of the two-step leap: each case's body arrives with the first
+        # flight's velocity and pitch rate where its COM falls to that case's z0
+        # (hexleap.model.two_step.second_touchdown_state)
+        from hexleap.model.two_step import first_step
+        first = first_step(params, mode=mode)
         if not first.ok:
             raise HexleapError(f"the first step of the two-step leap is not clean "
                                f"({first.reason}): give [study.base] vx and vz")
-        base["vx"], base["vz"] = second_touchdown_velocity(first)
+    if first is not None:
+        from hexleap.model.two_step import second_touchdown_state
+        td = second_touchdown_state(first, base.get("z0", 0.095))
+        base["vx"], base["vz"] = td.vx, td.vz   # for the title; each case is chained itself
     base.setdefault("vx", params.running.forward_speed)
     base.setdefault("vz", params.running.vertical_speed)
     base.setdefault("pitch_deg", 0.0)
@@ -140,14 +170,17 @@ def _leap_sweep(params: RobotParams, study: dict, out: Path, name: str) -> dict[
     for v in values:
         case = LeapCase(**{**base, key: float(v)})
         try:
-            res = case.run(params, step)
+            if first is not None:
+                case = _chained(case, first, "pitch_rate_deg_s" in base or
+                                key == "pitch_rate_deg_s")
+            res = case.run(params, step, mode)
         except Exception as exc:  # a failing case is recorded with its reason, never fatal
             reason = str(exc) if isinstance(exc, HexleapError) else f"{type(exc).__name__}: {exc}"
             rows.append({key: v, "ok": False, "reason": reason})
             results.append((v, None))
             continue
         s = res.summary()
-        row = {key: v, "ok": s["ok"], "reason": s["reason"]}
+        row = {key: v, "mode": mode, "ok": s["ok"], "reason": s["reason"]}
         row.update({f"liftoff_{k}_s": val for k, val in s["liftoff_s"].items()})
         row.update({f"takeoff_{k}": val for k, val in s["takeoff"].items()})
         for k in ("apex_z", "flight_distance", "step_distance", "landing_pitch_deg",
@@ -158,8 +191,8 @@ def _leap_sweep(params: RobotParams, study: dict, out: Path, name: str) -> dict[
     csv_path = out / f"{name}.csv"
     _write_csv(csv_path, rows)
     png_path = out / f"{name}.png"
-    _plot_sweep(png_path, study.get("title", name) + f" (touch-down vx {base['vx']:.2f}, "
-                f"vz {base['vz']:.2f} m/s)", key, results, step)
+    _plot_sweep(png_path, study.get("title", name) + f" [{mode} mode] (touch-down vx "
+                f"{base['vx']:.2f}, vz {base['vz']:.2f} m/s)", key, results, step)
     return {"csv": csv_path, "png": png_path}
 
 

@@ -11,7 +11,7 @@
     <default class="rhex">
       <geom priority="1" solref="0.001" solimp="0.95 0.99"/>
       <default class="hip">
-        <joint armature="0.000931221" axis="0 1 0"/>
+        <joint armature="0.00182505" axis="0 1 0"/>
       </default>
       <default class="rim">
         <joint axis="0 1 0"/>
@@ -29,7 +29,7 @@
         <site size="0.008 0 0" rgba="1 0.1 0.1 1"/>
       </default>
       <default class="motor">
-        <general ctrlrange="-24 24" forcelimited="true" actlimited="false" forcerange="-0.346959 0.346959" gear="28.707" dyntype="dcmotor" dynprm="0" actearly="true" actdim="0" gaintype="dcmotor" biastype="dcmotor" gainprm="3.65105 0.0308408"/>
+        <general ctrlrange="-24 24" forcelimited="true" actlimited="false" forcerange="-0.291375 0.291375" gear="23" dyntype="dcmotor" dynprm="0" actearly="true" actdim="0" gaintype="dcmotor" biastype="dcmotor" gainprm="0.814667 0.0259"/>
       </default>
     </default>
   </default>

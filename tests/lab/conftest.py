@@ -29,5 +29,10 @@ def scene():
 
 @pytest.fixture(scope="session")
 def standing(scene):
+    from hexleap.lab.instrumented import Instruments
+    from hexleap.sensors.force_plate import PlateSpec
+
+    # the plate at the physics rate: its impulse is then the integrator's own (momentum test)
     return run_instrumented(ExperimentConfig(), seed=3, duration=STAND_S,
-                            controller=hold_legs_down, model=scene)
+                            controller=hold_legs_down, model=scene,
+                            instruments=Instruments(plate=PlateSpec(rate=4000.0)))

@@ -33,17 +33,19 @@ def test_standing_robot_weighs_its_mass_times_g(standing, scene):
 
 
 def test_plate_impulse_equals_the_robots_change_of_vertical_momentum(standing):
-    """Over the last second: sum (F_z - m g) dt = m (v_z(end) - v_z(start)); the plate samples
-    every 4th physics step, so the sum is a 1 ms rectangle rule of the 0.25 ms one the
-    physics integrates."""
+    """Over the last second: sum (F_z - m g) dt = m (v_z(t_b) - v_z(t_a)). The plate samples
+    every physics step, the force that the next step integrates, so the sum over samples at
+    t_a <= t < t_b is the integrator's own impulse; v_z is the whole robot's COM velocity."""
     a = standing.arrays
     t, fz = a["plate_time_s"], a["plate_force"][:, 2]
-    ts, vz = a["sim_time_s"], np.gradient(a["sim_com"][:, 2], a["sim_time_s"])
+    ts, vz = a["sim_time_s"], a["sim_vz"]
     m = default_params().body.mass
-    w = t > 1.0
-    dt = 1e-3
+    ia, ib = np.searchsorted(ts, 1.0), len(ts) - 1
+    ta, tb = ts[ia], ts[ib]
+    w = (t >= ta - 1e-9) & (t < tb - 1e-9)
+    dt = t[1] - t[0]
     impulse = np.sum(fz[w] - m * _gravity()) * dt
-    dp = m * (np.interp(t[w][-1], ts, vz) - np.interp(t[w][0] - dt, ts, vz))
+    dp = m * (vz[ib] - vz[ia])
     # against a weight impulse of 61 N s over the window: 1e-3 N s is 2e-5 of it
     assert impulse == pytest.approx(dp, abs=1e-3)
 
@@ -54,10 +56,10 @@ def test_centre_of_pressure_is_under_the_com_at_rest(standing):
     assert np.linalg.norm(cop - a["sim_com"][-1, :2]) < 0.003
 
 
-def test_plate_keeps_its_1_khz_clock(standing):
-    t = standing.arrays["plate_time_s"]
-    assert len(t) == 2000
-    np.testing.assert_allclose(np.diff(t), 1e-3, atol=1e-9)
+def test_plate_keeps_its_own_clock(standing):
+    t = standing.arrays["plate_time_s"]  # the fixture's plate runs at 4 kHz (the physics rate)
+    assert len(t) == 8000
+    np.testing.assert_allclose(np.diff(t), 2.5e-4, atol=1e-9)
 
 
 def test_standing_robot_imu_reads_g_up_and_the_gyro_its_bias(standing):

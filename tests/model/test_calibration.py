@@ -9,7 +9,11 @@ from hexleap.cli import main
 from hexleap.errors import HexleapError
 from hexleap.model.calibration import (CalibrationConfig, Protocol, Target, calibrate,
                                        load_config, observe)
-from hexleap.params import default_params
+from pathlib import Path
+
+from hexleap.params import default_params, load_params
+
+REFIT = Path(__file__).resolve().parents[2] / "experiments" / "params" / "refit_physical.toml"
 
 TRUE = {"leg.spring_stiffness": 7.0, "motor.resistance": 1.6}
 OBSERVED = ("second_liftoff_front", "second_liftoff_hind", "first_step_distance",
@@ -17,7 +21,7 @@ OBSERVED = ("second_liftoff_front", "second_liftoff_hind", "first_step_distance"
 
 
 def _synthetic_config():
-    base = default_params()
+    base = load_params(REFIT)  # its nominal two-step leap is clean (the robot's default's is not)
     truth = base.with_overrides({"leg": {"spring_stiffness": TRUE["leg.spring_stiffness"]},
                                  "motor": {"resistance": TRUE["motor.resistance"]}})
     # the fitting machinery is what is tested, on clean leaps of the default

@@ -15,12 +15,17 @@ from hexleap.model.two_step import first_step, two_step_leap
 from hexleap.model.stance_dynamics import (K_GEOM, K_SPRING, K_TAU0, K_DAMP, MOTOR_WORK,
                                            OUT_F, OUT_N, OUT_SLIP, OUT_SLIP_SPEED, OUT_TAU,
                                            ModelConstants, stance_energy)
-from hexleap.params import G, default_params
+from pathlib import Path
 
-P = default_params()
+from hexleap.params import G, load_params
+
+REFIT = Path(__file__).resolve().parents[2] / "experiments" / "params" / "refit_physical.toml"
+P = load_params(REFIT)
 # Numerics and physics checks use the package default before calibration, whose leaps cover
 # every phase (rolling, on the toe, lift-off) at these touch-downs; the trends of the paper are
-# checked on the calibrated default P through the two-step protocol.
+# checked on the model refit to the paper's numbers (experiments/params/refit_physical.toml:
+# the package default is the robot's set, whose leap is designed by search, docs/leap.md)
+# through the two-step protocol.
 PT = P.with_overrides({
     "body": {"hip_spacing": 0.17, "com_ahead_of_mid_hip": 0.01, "com_below_hips": 0.0},
     "leg": {"hip_offset": 0.0, "spring_stiffness": 4.2},
@@ -280,7 +285,8 @@ def test_bad_touchdown_values_name_the_value(kwargs, match):
 
 
 def test_cli_leap_json_has_the_public_fields(capsys):
-    assert main(["model", "leap", "--step", "2", "--z0", "0.095", "--pitch-deg", "-10",
+    assert main(["model", "leap", "--params", str(REFIT), "--step", "2", "--z0", "0.095",
+                 "--pitch-deg", "-10",
                  "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     for key in ("liftoff_s", "takeoff", "apex_z", "flight_distance", "step_distance",

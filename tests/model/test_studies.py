@@ -36,8 +36,9 @@ def test_bad_study_config_is_a_one_line_error(tmp_path, capsys):
 
 def test_a_failing_case_is_recorded_and_the_others_still_run(tmp_path):
     cfg = tmp_path / "mixed.toml"
+    refit = Path(__file__).resolve().parents[2] / "experiments" / "params" / "refit_physical.toml"
     cfg.write_text('[study]\nkind = "leap_sweep"\nstep = 2\n[study.base]\npitch_deg = -10.0\n'
-                   '[study.vary]\nz0 = [0.095, 0.5]\n')
+                   f'[study.vary]\nz0 = [0.095, 0.5]\n[params]\nfile = "{refit}"\n')
     assert main(["model", "study", str(cfg), "--out", str(tmp_path)]) == 0
     rows = list(csv.DictReader(open(tmp_path / "mixed.csv")))
     assert rows[0]["ok"] == "True"

@@ -117,9 +117,13 @@ def test_dc_motor_torque_is_eq8_with_the_current_clip_over_a_grid_of_voltages_an
     assert limit == pytest.approx(m_.torque_constant * m_.gear_efficiency * m_.gear_ratio
                                   * m_.current_limit)
     assert abs(eq8_torque(P, 24.0, -35.0)) == pytest.approx(limit)
-    # below the limit it is plain eq. (8): stall torque at full voltage
-    assert P.stall_torque < limit
-    assert eq8_torque(P, 24.0, 0.0) == pytest.approx(P.stall_torque)
+    # below the limit it is plain eq. (8): at stall, a voltage that draws half of I_max
+    v_half = 0.5 * m_.current_limit * m_.resistance
+    assert eq8_torque(P, v_half, 0.0) == pytest.approx(v_half * P.motor_torque_gain)
+    # at full voltage the stall current (V_s / R) is clipped when it exceeds I_max
+    stall_current = m_.voltage / m_.resistance
+    assert eq8_torque(P, 24.0, 0.0) == pytest.approx(
+        min(P.stall_torque, limit) if stall_current > m_.current_limit else P.stall_torque)
 
 
 def test_checked_in_models_are_what_the_code_generates():

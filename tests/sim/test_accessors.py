@@ -30,7 +30,14 @@ def standing():
 
 def test_standing_robot_weighs_m_g_on_the_floor_and_the_imu_reads_gravity(standing):
     f = standing.ground_reaction()
-    assert f[2] == pytest.approx(P.body.mass * G, rel=0.02)
+    assert f[2] == pytest.approx(P.body.mass * G, rel=0.05)  # one instant: the legs still ring
+    # over 0.2 s the ringing averages out: the floor carries the weight
+    hold = lambda s: np.clip(150 * -s.hip_angles() - 1.5 * s.hip_speeds(), -24, 24)
+    mean = np.zeros(3)
+    for _ in range(100):
+        standing.step(hold)
+        mean += standing.ground_reaction() / 100
+    assert mean[2] == pytest.approx(P.body.mass * G, rel=0.01)
     assert np.hypot(f[0], f[1]) < 0.05 * f[2]
     assert standing.imu_accel()[2] == pytest.approx(G, rel=0.02)
     assert np.abs(standing.imu_gyro()).max() < 0.05

@@ -39,7 +39,7 @@ from hexleap.sim.config import ExperimentConfig
 from hexleap.sim.mujoco_checks import WARNING_NAMES, active_warnings
 
 __all__ = ["RobotIndex", "RobotSim", "RunResult", "SimulationDiverged", "Trajectory",
-           "WARNING_NAMES", "measure", "pitch", "run_trial", "upright"]
+           "WARNING_NAMES", "lowest_leg_point", "measure", "pitch", "run_trial", "upright"]
 
 
 class SimulationDiverged(HexleapError):
@@ -233,15 +233,7 @@ class RobotSim:
 
     def lowest_leg_point(self) -> float:
         """Height [m] of the lowest vertex of any leg mesh (world)."""
-        m, d = self.model, self.data
-        low = math.inf
-        for g in range(m.ngeom):
-            if m.geom_type[g] == mujoco.mjtGeom.mjGEOM_MESH and m.geom_contype[g]:
-                mesh = m.geom_dataid[g]
-                a, n = m.mesh_vertadr[mesh], m.mesh_vertnum[mesh]
-                v = m.mesh_vert[a:a + n] @ d.geom_xmat[g].reshape(3, 3).T + d.geom_xpos[g]
-                low = min(low, float(v[:, 2].min()))
-        return low
+        return lowest_leg_point(self.model, self.data)
 
     @property
     def time(self) -> float:
@@ -410,6 +402,18 @@ class RobotSim:
         traj.pitch[:] = pitch(traj.root_qpos[:, 3:])
         traj.upright[:] = upright(traj.root_qpos[:, 3:])
         return traj
+
+
+def lowest_leg_point(m: mujoco.MjModel, d: mujoco.MjData) -> float:
+    """Height [m] of the lowest vertex of any colliding leg mesh (world), in the pose of ``d``."""
+    low = math.inf
+    for g in range(m.ngeom):
+        if m.geom_type[g] == mujoco.mjtGeom.mjGEOM_MESH and m.geom_contype[g]:
+            mesh = m.geom_dataid[g]
+            a, n = m.mesh_vertadr[mesh], m.mesh_vertnum[mesh]
+            z = m.mesh_vert[a:a + n] @ d.geom_xmat[g].reshape(3, 3)[2] + d.geom_xpos[g][2]
+            low = min(low, float(z.min()))
+    return low
 
 
 # -- measurements -------------------------------------------------------------------------------

@@ -42,7 +42,7 @@ from hexleap.robot import constants as C
 from hexleap.robot.builder import compile_scene
 from hexleap.robot.config import ModelConfig
 from hexleap.sensors.imu import Imu, ImuSpec
-from hexleap.sim.simulation import pitch, upright
+from hexleap.sim.simulation import lowest_leg_point, pitch, upright
 
 CONTROL_TIMESTEP_S = 0.002
 """One action per 500 Hz control period (paper: 500 Hz sbRIO)."""
@@ -117,15 +117,7 @@ class HexapodPhysics(dm_mujoco.Physics):
 
     def lowest_leg_point(self) -> float:
         """Lowest vertex of any colliding leg mesh, world z [m]."""
-        m, d = self.model, self.data
-        low = math.inf
-        for g in range(m.ngeom):
-            if m.geom_type[g] == mujoco.mjtGeom.mjGEOM_MESH and m.geom_contype[g]:
-                k = m.geom_dataid[g]
-                a, n = m.mesh_vertadr[k], m.mesh_vertnum[k]
-                z = m.mesh_vert[a:a + n] @ d.geom_xmat[g].reshape(3, 3)[2] + d.geom_xpos[g][2]
-                low = min(low, float(z.min()))
-        return low
+        return lowest_leg_point(self.model.ptr, self.data.ptr)
 
 
 class _HexapodTask(base.Task):

@@ -2,7 +2,6 @@
 current limit clips the motor torque; the checked-in scene files are fresh (test_model.py)."""
 
 import mujoco
-import numpy as np
 import pytest
 
 from hexleap.params import load_params

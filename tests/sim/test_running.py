@@ -16,7 +16,7 @@ from hexleap.robot.builder import compile_scene
 from hexleap.robot.config import ModelConfig
 from hexleap.params import default_params
 from hexleap.sim.config import ExperimentConfig, load_config
-from hexleap.sim.simulation import RobotSim, SimulationDiverged, measure, run_trial
+from hexleap.sim.simulation import RobotSim, SimulationDiverged, run_trial
 
 RUN_TOML = Path(__file__).resolve().parents[2] / "experiments" / "run.toml"
 

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from hexleap.model.motor import motor_torque, torque_limit
 from hexleap.params import RobotParams
 
 
@@ -38,16 +39,13 @@ def force_limit(p: RobotParams) -> float:
 
 
 def hip_torque_limit(p: RobotParams) -> float:
-    """Largest hip torque the driver allows [N m]: k_t E_g N_g I_max."""
-    return force_limit(p) * p.motor.gear_ratio
+    """Largest hip torque the driver allows [N m]: k_t E_g N_g I_max (the model's
+    :func:`hexleap.model.motor.torque_limit`, the one place this is computed)."""
+    return torque_limit(p)
 
 
 def eq8_torque(p: RobotParams, voltage, speed):
-    """Eq. (8) with the driver's current clip: output torque [N m] for terminal voltage [V]
-    (clipped to the supply) and output-shaft speed [rad/s]:
-    tau = k_t N_g E_g clip((V - k_b N_g omega) / R, -I_max, I_max)."""
-    m = p.motor
-    v = np.clip(voltage, -m.voltage, m.voltage)
-    current = (v - m.back_emf_constant * m.gear_ratio * np.asarray(speed)) / m.resistance
-    current = np.clip(current, -m.current_limit, m.current_limit)
-    return current * m.resistance * p.motor_torque_gain
+    """What the robot's motor gives: the model's eq. (8) with the current clip
+    (:func:`hexleap.model.motor.motor_torque`) at the terminal voltage the supply allows
+    (|V| <= V_s, the actuator's ``ctrlrange``); output torque [N m] at output speed [rad/s]."""
+    return motor_torque(p, np.clip(voltage, -p.motor.voltage, p.motor.voltage), speed)

@@ -10,9 +10,8 @@ apart (0-50 deg) and five deflections (2-10 mm), as in the paper. The model's fo
 
 from __future__ import annotations
 
-import math
 
-from hexleap.model.leg import LegGeometry, rotate
+from hexleap.model.leg import LegGeometry, plate_contact
 from hexleap.params import RobotParams
 
 CONTACTS_DEG = (0.0, 10.0, 20.0, 30.0, 40.0, 50.0)
@@ -23,23 +22,7 @@ DEFLECTIONS_M = (0.002, 0.004, 0.006, 0.008, 0.010)
 
 def model_contact_angle(p: RobotParams, contact_deg: float, deflection: float) -> float:
     """Rim angle [rad] of the model leg's contact in the plate test; negative means past the
-    toe, off the physical rim.
-
-    The same construction and bisection as :func:`hexleap.model.leg.frictionless_plate_force`
-    (the arc turns to gamma and touches at rim angle -gamma), which returns only the force;
-    this returns the angle, so the robot side knows which points the physical rim can follow.
-    """
-    g = LegGeometry.from_params(p).as_array()
-    beta = -math.radians(contact_deg)
-    sz = rotate(beta, g[1], g[2])[1]
-
-    def lowest(gamma):
-        return sz + rotate(gamma, g[3], g[4])[1] - g[0]
-
-    target = lowest(beta) + deflection
-    turn = 1.0 if lowest(beta + 1e-6) > lowest(beta) else -1.0
-    lo, hi = beta, beta + turn * 1.5
-    for _ in range(100):
-        mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if lowest(mid) < target else (lo, mid)
-    return -0.5 * (lo + hi)
+    toe, off the physical rim (the model's own construction, :func:`hexleap.model.leg.plate_contact`),
+    so the robot side knows which points the physical rim can follow."""
+    _, gamma = plate_contact(LegGeometry.from_params(p), contact_deg, deflection)
+    return -gamma

@@ -203,3 +203,26 @@ def test_a_back_driven_motor_at_its_current_limit_accelerates_at_the_clipped_tor
     assert unclipped > hip_torque_limit(P)
     for w in speeds.values():
         assert w == pytest.approx(expected, rel=1e-6)
+
+
+def test_model_and_mujoco_robot_clip_the_same_torque():
+    """The three-leg model's motor (hexleap.model.motor, eq. 8 + current limit) and the MuJoCo
+    robot's dcmotor give the same hip torque wherever the supply allows the voltage, clipped
+    or not: forward-driven, stalled, and back-driven against full voltage."""
+    from hexleap.model.motor import motor_current, motor_torque, torque_limit
+
+    m = compile_scene(P, ModelConfig(leg_variant="rigid"))
+    d = mujoco.MjData(m)
+    dof = m.jnt_dofadr[m.joint(C.hip_joint("middle_left")).id]
+    clipped = 0
+    for v in np.linspace(-P.motor.voltage, P.motor.voltage, 9):
+        for w in np.linspace(-60.0, 60.0, 13):
+            mujoco.mj_resetData(m, d)
+            d.ctrl[:] = v
+            d.qvel[dof] = w
+            mujoco.mj_forward(m, d)
+            assert d.qfrc_actuator[dof] == pytest.approx(motor_torque(P, v, w),
+                                                         abs=1e-5 * P.stall_torque)
+            clipped += abs(motor_current(P, v, w, limit=False)) > P.motor.current_limit
+    assert clipped >= 20  # the comparison covers the limit, not only eq. (8)'s linear part
+    assert hip_torque_limit(P) == torque_limit(P)

@@ -11,9 +11,10 @@ the recorded ``sim_qpos``).
   ``sim_qpos`` for the report's filmstrip).
 * ``synthetic``: no physics; a known projectile flight with marker noise
   (:mod:`hexleap.lab.synthetic`), for testing the batch and the report against closed forms.
-* ``hurdle``: the autonomous hurdle leap (branch ``leap``). NOT WIRED: the lead connects
-  :func:`_hurdle_hook` to the leap runner when it is merged; until then a batch of this kind is
-  refused with a one-line error.
+* ``hurdle``: the autonomous hurdle leap (:mod:`hexleap.sim.leap_trial`) with the lab's
+  instruments on its control loop (:mod:`hexleap.lab.leap_kind`); the experiment is a leap
+  config (``experiments/hurdle.toml``) and ``[trial] start_distance`` the leap's (front of the
+  robot to the hurdle).
 """
 
 from __future__ import annotations
@@ -80,26 +81,63 @@ def _run_running(spec: TrialSpec) -> TrialOutcome:
     return outcome
 
 
-# -- the hurdle leap (branch `leap`) ---------------------------------------------------------------
+# -- the hurdle leap ------------------------------------------------------------------------------
 
 
-def _hurdle_hook(spec: TrialSpec) -> None:
-    """HOOK for the lead: validate/run/build a hurdle-leap trial with H3's leap runner
-    (``hexleap sim run experiments/hurdle.toml``), mapping ``spec.start_distance`` to the
-    obstacle distance and the leap's JSON record to the row (``cleared``, ``d_j``,
-    ``first_step_distance``, ...: :func:`~hexleap.lab.trial.flatten_record` makes it a row,
-    ``transitions`` becoming JSON text), plus the times the report reads: ``first_touchdown_s``,
-    ``second_touchdown_s``, ``takeoff_s``, ``landing_s`` (P_A, P_C, last take-off, P_E). Run
-    it as ``run_instrumented(config, controller=leap_controller, model=hurdle_scene,
-    instruments=instruments_of(spec))``: the controller's ``phase`` is recorded, its ``row()``
-    (if it has one) joins the row, and ``sim_qpos`` is kept for the filmstrip."""
-    raise HexleapError("[trial] kind = 'hurdle' is not wired to the leap runner yet; use "
-                       "kind = 'run'")
+def leap_config(spec: TrialSpec):
+    """The spec as the leap's (robot config, leap settings, lab stop): ``[trial]
+    start_distance`` is the leap's start distance (front of the robot to the obstacle's near
+    face, ``[leap] start_distance``), the trial's seed the run's (rangefinder noise and
+    ``[run] initial_noise``), drawn ``params.*`` the robot's; ``[lab] stop`` is the lab's own
+    (:mod:`hexleap.lab.leap_kind`)."""
+    from dataclasses import replace
+
+    from hexleap.lab.leap_kind import split_lab_table
+    from hexleap.sim.leap_trial import leap_config_from_dict
+
+    experiment, stop = split_lab_table(spec.experiment)
+    if "hurdle" in experiment:
+        raise HexleapError("'hurdle.*' values (a drawn hurdle height) are not supported: the "
+                           "scene's hurdle is hexleap.robot.scenes.HURDLE_HEIGHT_M high")
+    config, leap = leap_config_from_dict(experiment, Path(spec.base_dir))
+    if leap.sweep_starts:
+        raise HexleapError("[leap] sweep_starts: a batch draws its own start distances; "
+                           "remove the sweep from the experiment")
+    if spec.params_overrides:
+        config = type(config)(params=config.params.with_overrides(spec.params_overrides),
+                              model=config.model, gait=config.gait, run=config.run)
+    config = config.with_changes(run={"seed": spec.seed, "duration": spec.duration})
+    return config, replace(leap, start_distance=spec.start_distance), stop
 
 
-def _hurdle_run(spec: TrialSpec) -> TrialOutcome:
-    _hurdle_hook(spec)
-    raise AssertionError("unreachable")
+def _validate_hurdle(spec: TrialSpec) -> None:
+    from hexleap.sim.leap_trial import leap_sequence
+
+    config, leap, _ = leap_config(spec)  # replace() re-checks the start distance
+    leap_sequence(config, leap, Path(spec.base_dir))
+    if leap.model_design:
+        from hexleap.lab.leap_kind import load_design
+        load_design(Path(spec.base_dir), leap.model_design)
+    instruments_of(spec)
+
+
+def _run_hurdle(spec: TrialSpec) -> TrialOutcome:
+    from hexleap.lab.leap_kind import run_leap_lab
+
+    config, leap, stop = leap_config(spec)
+    outcome = run_leap_lab(config, leap, Path(spec.base_dir), instruments_of(spec),
+                           spec.duration, stop)
+    outcome.row.update({k: v for k, v in spec.row().items() if k not in outcome.row})
+    outcome.row["start_distance"] = spec.start_distance
+    return outcome
+
+
+def _build_hurdle_model(spec: TrialSpec):
+    from hexleap.robot.scenes import compile_obstacle_scene
+
+    config, leap, _ = leap_config(spec)
+    return compile_obstacle_scene(leap.scene, config.params, config.model,
+                                  config.params.body.length / 2 + leap.start_distance)
 
 
 def _synthetic_kind() -> TrialKind:
@@ -112,8 +150,8 @@ def _synthetic_kind() -> TrialKind:
 TRIAL_KINDS: dict[str, TrialKind] = {
     "run": TrialKind("run", "Buehler-clock running on flat ground", _validate_running,
                      _run_running, _build_running_model),
-    "hurdle": TrialKind("hurdle", "the autonomous hurdle leap (not wired yet)", _hurdle_hook,
-                        _hurdle_run, None),
+    "hurdle": TrialKind("hurdle", "the autonomous hurdle leap", _validate_hurdle, _run_hurdle,
+                        _build_hurdle_model),
     "synthetic": _synthetic_kind(),
 }
 """Trial kinds by name. Tests add synthetic kinds here to exercise the batch mechanics."""

@@ -116,8 +116,12 @@ class Trial:
         return A.value_at(t, com[:, 0], when) - self.x_reference(t, com)
 
     def obstacle_distance(self):
-        """(t, distance, source): the rangefinder if it read, else the COM's distance to where
-        the obstacle is (start distance minus the distance run)."""
+        """(t, distance, source): the markers' front of the robot to the obstacle (a leap
+        trial), else the rangefinder if it read, else the COM's distance to where the obstacle
+        is (start distance minus the distance run)."""
+        if self._has("markers_time_s", "markers_obstacle_distance"):
+            return (self.arrays["markers_time_s"], self.arrays["markers_obstacle_distance"],
+                    "front, markers")
         if self._has("range_time_s", "range_m"):
             return self.arrays["range_time_s"], self.arrays["range_m"], "rangefinder"
         c = self.com()

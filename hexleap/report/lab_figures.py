@@ -101,7 +101,8 @@ def fig10_distance(trials: list["Trial"], path: Path) -> dict:
     ax.set_xlabel("time [s]")
     ax.set_ylabel("distance to the obstacle [m]")
     ax.set_ylim(bottom=0)
-    how = {"rangefinder": "from the rangefinder",
+    how = {"front, markers": "front of the robot to the obstacle, from the markers",
+           "rangefinder": "from the rangefinder",
            "COM, markers": "start distance minus the markers' COM travel",
            "COM, simulator state": "start distance minus the true COM travel"}.get(source, source)
     ax.set_title(f"distance to the obstacle, {len(series)} trials ({how})")

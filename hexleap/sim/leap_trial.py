@@ -179,6 +179,18 @@ def _fix_tuples(leap: LeapSettings, table: Mapping[str, Any]) -> LeapSettings:
     return leap
 
 
+def leap_config_from_dict(data: Mapping[str, Any], base: Path
+                          ) -> tuple[ExperimentConfig, LeapSettings]:
+    """An experiment's tables (as :func:`load_leap_config` reads them from a file) with a
+    ``[leap]`` table: the robot config and the leap settings (relative paths from ``base``)."""
+    data = dict(data)
+    if "leap" not in data:
+        raise HexleapError("no [leap] table (not a leap experiment)")
+    table = data.pop("leap")
+    leap = _fix_tuples(_from_table(LeapSettings, table, "leap"), table)
+    return config_from_dict(data, Path(base)), leap
+
+
 def has_leap_table(path: str | Path) -> bool:
     return "leap" in read_toml(path, "config file")
 
@@ -244,9 +256,13 @@ class LeapTrial:
         self.touched: set[str] = set()
         self.failed, self.error, self.warnings = False, "", []
 
-    def advance(self, n: int, stop=None) -> bool:
+    def advance(self, n: int, stop=None, on_tick=None) -> bool:
         """Up to ``n`` control ticks (stop early when ``stop(controller)`` is true). False when
-        the simulation diverged (recorded as a failed trial)."""
+        the simulation diverged (recorded as a failed trial).
+
+        ``on_tick(trial)``, if given, is called after each tick's step and bookkeeping: an
+        observer (the lab's instruments) that may read the state but must not change it; the
+        trial's physics and record are the same with or without it (a test checks)."""
         sim, ctl, sensor, ranger, rec = self.sim, self.ctl, self.sensor, self.ranger, self.rec
         m, d, ix = sim.model, sim.data, sim.index
         ground, obstacle = self.ground, self.obstacle
@@ -294,6 +310,8 @@ class LeapTrial:
                 rec.front.append(x + front_off)
                 rec.ground_lo.append(lo)
                 rec.ground_hi.append(hi)
+                if on_tick is not None:
+                    on_tick(self)
         except SimulationDiverged as exc:
             self.failed, self.error, self.warnings = True, str(exc), exc.warnings
             return False

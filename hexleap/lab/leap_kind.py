@@ -1,0 +1,271 @@
+"""The lab's hurdle trial: the autonomous leap (:mod:`hexleap.sim.leap_trial`) with the lab's
+instruments on it, as a :class:`~hexleap.lab.trial.TrialOutcome`.
+
+The leap keeps its own control loop (:meth:`LeapTrial.advance`); the instruments watch it
+through the loop's observer hook (``on_tick``, called after every 500 Hz control tick), which
+only reads the state, so the leap's physics and record are bit-identical with or without the
+lab (a test checks). What that costs:
+
+* The leap steps a control period's physics in one ``mj_step(m, d, substeps)``, so after a tick
+  MuJoCo's derived quantities (site positions, sensors, contacts and their forces) belong to
+  the state one physics step (0.25 ms) before the tick. Markers, IMU and force plate samples
+  are stamped with that time (``d.time - timestep``), exact for what they read; the true-state
+  arrays (``sim_*``) are stamped with the tick's time, as the leap's own record is.
+* The force plate samples at the control rate (500 Hz, not the plate's usual 1 kHz): sampling
+  between substeps would split the leap's ``mj_step`` and solve forces it never solves. Its
+  rectangle lies on the runway just before the hurdle (:data:`PLATE_BEFORE_HURDLE_M`), under
+  the leap's second step.
+* ``range_m``: the IR rangefinder's reading as the controller uses it (front of the robot to
+  the obstacle, :meth:`ObstacleRanger.front_distance`), one sample per fresh reading, NaN when
+  it saw no obstacle.
+* ``markers_obstacle_distance`` (on ``markers_time_s``): the front of the robot (the chassis
+  frame's front edge, rebuilt from the markers) to the hurdle's near face, the lab's measure of
+  the approach (Fig. 10; the IR sensor folds readings below its 0.8 m-class minimum range).
+* ``sim_phase``: the leap state machine's state every tick.
+* ``model_*``: the three-leg model's prediction from the design ``[leap] model_design`` names
+  (``hexleap plan leap --out``). The design records each step's trajectory (``t, x, z,
+  pitch_deg`` from that step's touch-down); the model's velocities here are finite differences
+  of it (``np.gradient``). Each step is put on the trial's clock at the robot's own touch-down
+  of that step (first step: the leap's trigger; second: the second touch-down), its forward
+  position at the robot's COM there: the model predicts each step from its touch-down.
+
+Row: the leap record (``cleared``, ``d_j``, ``first_step_distance``, ..., ``transitions`` as
+JSON text, ``robot_takeoff_*``, ``model_takeoff_*``) by :func:`flatten_record`, plus the times
+the report reads: ``first_touchdown_s`` (the leap's trigger, where d_j is measured: the
+tripod's touch-down that starts the first step, P_A), ``second_touchdown_s`` (P_C: the first
+ground contact of the second step), ``takeoff_s`` (the second step's last tick on the ground)
+and ``landing_s`` (P_E).
+
+A batch may end trials early: ``[set] "lab.stop" = "trigger"`` stops each trial
+:data:`STOP_AFTER_TRIGGER_S` after the leap's trigger (the stride-regulation experiment needs
+only the approach and d_j).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from hexleap.errors import HexleapError
+from hexleap.lab.trial import TrialOutcome, flatten_record
+
+PLATE_BEFORE_HURDLE_M = 0.2
+"""The force plate's centre lies this far before the hurdle's near face [m] (its 0.4 m
+fore-aft extent ends at the face): where the leap's second step stands."""
+STOP_AFTER_TRIGGER_S = 0.1
+"""With ``lab.stop = "trigger"``: simulated time after the leap's trigger before stopping [s]."""
+LAB_STOPS = ("end", "trigger")
+
+
+class LeapLab:
+    """The lab's instruments on one :class:`~hexleap.sim.leap_trial.LeapTrial`: call
+    :meth:`tick` from the trial's ``on_tick`` hook, then :meth:`arrays`."""
+
+    def __init__(self, trial, instruments, seed: int, n: int) -> None:
+        from hexleap.lab.instrumented import _Truth
+        from hexleap.sensors.force_plate import ForcePlate, PlateSpec
+        from hexleap.sensors.imu import Imu
+        from hexleap.sensors.markers import marker_logger
+
+        sim = trial.sim
+        self.trial, self.sim, self.inst = trial, sim, instruments
+        s_markers, s_imu = np.random.SeedSequence([seed, 0x1AB]).spawn(2)
+        self.markers = (marker_logger(sim, instruments.markers, np.random.default_rng(s_markers))
+                        if instruments.markers else None)
+        self.imu = Imu(instruments.imu, np.random.default_rng(s_imu)) if instruments.imu else None
+        self.plate = None
+        if instruments.plate:
+            spec = replace(instruments.plate, rate=1.0 / sim.control_dt,
+                           center=(trial.obstacle_x - PLATE_BEFORE_HURDLE_M,
+                                   instruments.plate.center[1]))
+            self.plate = ForcePlate(sim.model, spec)
+        self.truth = _Truth(n, phases=False, nq=sim.model.nq if instruments.full_state else 0)
+        self.phase: list[str] = []
+        self.range_t: list[float] = []
+        self.range_m: list[float] = []
+        self.dt = sim.model.opt.timestep
+
+    def tick(self, trial) -> None:
+        sim, d = self.sim, self.sim.data
+        if self.truth.n >= len(self.truth.traj.time):
+            return  # more ticks than planned (a caller advancing further): ignore the rest
+        self.truth.record(sim, None, False)
+        self.phase.append(str(trial.ctl.state))
+        t_derived = d.time - self.dt  # what sites, sensors and contacts belong to
+        if self.markers and self.markers.due(t_derived):
+            self.markers.sample(t_derived, sim.marker_positions())
+        if self.imu and self.imu.due(t_derived):
+            self.imu.sample(t_derived, sim.imu_gyro(), sim.imu_accel())
+        if self.plate:
+            self.plate.sample(t_derived, d)
+        if self.inst.rangefinder and trial.sensor.fresh:
+            front = trial.ranger.front_distance(trial.sensor.value, trial.rec.pitch[-2]
+                                                if len(trial.rec.pitch) > 1 else 0.0)
+            self.range_t.append(d.time - sim.control_dt)  # read at the tick's start
+            self.range_m.append(math.nan if front is None else front)
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        out = self.truth.arrays(False)
+        out["sim_phase"] = np.array(self.phase, dtype=str)
+        if self.inst.rangefinder:
+            out["range_time_s"] = np.array(self.range_t)
+            out["range_m"] = np.array(self.range_m)
+        for inst in (self.markers, self.plate, self.imu):
+            if inst is not None:
+                out.update(inst.arrays())
+        if self.markers is not None:
+            from hexleap.sensors.markers import fit_poses
+
+            fit = fit_poses(self.markers.layout, out["markers_pos"])
+            front = fit.point(np.array([self.sim.config.params.body.length / 2, 0.0, 0.0]))
+            out["markers_obstacle_distance"] = self.trial.obstacle_x - front[:, 0]
+        return out
+
+
+# -- the record's times ---------------------------------------------------------------------------
+
+
+def _contact_run_start(contact: np.ndarray, end: int) -> int:
+    """First index of the run of contact ticks that ends just before ``end``."""
+    i = end
+    while i > 0 and contact[i - 1]:
+        i -= 1
+    return i
+
+
+def leap_times(trial, record: dict) -> dict[str, float]:
+    """``first_touchdown_s``, ``second_touchdown_s``, ``takeoff_s``, ``landing_s`` (those the
+    record has the events for) from the trial's per-tick record."""
+    from hexleap.control.leap_controller import FIRST_STEP
+
+    rec = trial.rec
+    t = np.array(rec.t)
+    contact = np.isfinite(np.array(rec.ground_lo))
+    out: dict[str, float] = {}
+    trig = [tr for tr in record.get("transitions", []) if tr["state"] == FIRST_STEP]
+    if trig:
+        out["first_touchdown_s"] = float(trig[0]["t"])
+    second = record.get("robot_takeoff", {}).get("second")
+    flight = record.get("second_flight_s")
+    if second and flight is not None and len(t):
+        i_to = int(np.searchsorted(t, second["t"] - 1e-9))  # the last tick on the ground
+        out["takeoff_s"] = float(t[i_to])
+        if i_to + 1 < len(t):
+            out["landing_s"] = float(t[i_to + 1] + flight)
+        td2 = _contact_run_start(contact, i_to + 1)
+        out["second_touchdown_s"] = float(t[td2])
+    return out
+
+
+# -- the model's prediction -------------------------------------------------------------------
+
+
+MODEL_KEYS = ("model_time_s", "model_x", "model_z", "model_pitch", "model_vx", "model_vz",
+              "model_pitch_rate")
+
+
+def model_arrays(design: dict, anchors: list[tuple[float, float]]) -> dict[str, np.ndarray]:
+    """The design's two steps on the trial's clock: step k starts at ``anchors[k] = (time,
+    COM x)``; a step is cut where the next one starts; NaN rows separate the steps."""
+    parts = []
+    for k, (name, (t0, x0)) in enumerate(zip(("first", "second"), anchors)):
+        tr = design.get(name, {}).get("trajectory") or {}
+        if not all(key in tr and len(tr[key]) > 2 for key in ("t", "x", "z", "pitch_deg")):
+            raise HexleapError(f"[leap] model_design: the design's {name} step has no "
+                               "trajectory (t, x, z, pitch_deg): re-run hexleap plan leap --out")
+        t = np.asarray(tr["t"], float)
+        x, z = np.asarray(tr["x"], float), np.asarray(tr["z"], float)
+        pitch = np.radians(np.asarray(tr["pitch_deg"], float))
+        cols = [t0 + t, x0 + x, z, pitch, np.gradient(x, t), np.gradient(z, t),
+                np.gradient(pitch, t)]
+        if k + 1 < len(anchors):
+            keep = cols[0] < anchors[k + 1][0]
+            cols = [c[keep] for c in cols]
+        parts.append(np.array(cols))
+        if k + 1 < len(anchors):
+            parts.append(np.full((len(cols), 1), np.nan))
+    block = np.concatenate(parts, axis=1)
+    return dict(zip(MODEL_KEYS, block))
+
+
+def load_design(base: Path, name: str) -> dict:
+    try:
+        return json.loads((Path(base) / name).read_text())
+    except (OSError, ValueError) as exc:
+        raise HexleapError(f"[leap] model_design {name}: {exc}") from None
+
+
+# -- one trial ------------------------------------------------------------------------------------
+
+
+def split_lab_table(experiment: dict) -> tuple[dict, str]:
+    """The experiment without its ``[lab]`` table, and ``lab.stop``."""
+    experiment = dict(experiment)
+    lab = experiment.pop("lab", {})
+    if not isinstance(lab, dict) or set(lab) - {"stop"}:
+        raise HexleapError(f"[lab] {lab!r}: the only key is stop = \"end\" or \"trigger\"")
+    stop = lab.get("stop", "end")
+    if stop not in LAB_STOPS:
+        raise HexleapError(f"lab.stop = {stop!r}; known: {', '.join(LAB_STOPS)}")
+    return experiment, stop
+
+
+def run_leap_lab(config, leap, base: Path, instruments, duration: float | None = None,
+                 stop: str = "end", model=None, on_tick=None) -> TrialOutcome:
+    """One leap trial with the lab's instruments: row (the leap record + times) and arrays
+    (instruments, ``sim_*`` truth, ``sim_phase``, ``model_*``). ``on_tick(trial, lab)``: a
+    further observer (a recording). The outcome's ``result`` is the leap's
+    :class:`LeapTrialResult`."""
+    from hexleap.control.leap_controller import FIRST_STEP
+    from hexleap.sim.leap_trial import LeapTrial
+
+    duration = config.run.duration if duration is None else duration
+    design = load_design(base, leap.model_design) if leap.model_design else None
+    trial = LeapTrial(config, leap, base, model=model)
+    n = int(round(duration / trial.sim.control_dt))
+    lab = LeapLab(trial, instruments, config.run.seed, n)
+
+    def tick(tr):
+        lab.tick(tr)
+        if on_tick is not None:
+            on_tick(tr, lab)
+
+    if stop == "trigger":
+        trig: list[float] = []
+
+        def after_trigger(ctl) -> bool:
+            if not trig and ctl.state == FIRST_STEP:
+                trig.append(trial.sim.data.time)
+            return bool(trig) and trial.sim.data.time >= trig[0] + STOP_AFTER_TRIGGER_S - 1e-9
+
+        trial.advance(n, stop=after_trigger, on_tick=tick)
+    else:
+        trial.advance(n, on_tick=tick)
+    result = trial.result()
+    record = result.to_dict()
+    arrays = lab.arrays()
+    times = leap_times(trial, record)
+    row: dict[str, Any] = {"seed": int(config.run.seed), "failed": bool(result.failed),
+                           "reason": result.error if result.failed else "",
+                           "note": "" if result.failed else result.error,
+                           "warnings": ",".join(result.warnings), "lab_stop": stop}
+    row.update(flatten_record({k: v for k, v in record.items()
+                               if k not in ("failed", "error", "warnings")}))
+    row.update(times)
+    if lab.plate:
+        spec = lab.plate.spec
+        row.update(plate_center_x=spec.center[0], plate_center_y=spec.center[1],
+                   plate_size_x=spec.size[0], plate_size_y=spec.size[1],
+                   max_plate_fz=float(arrays["plate_force"][:, 2].max())
+                   if len(arrays["plate_force"]) else math.nan)
+    if design is not None and "first_touchdown_s" in times and "second_touchdown_s" in times:
+        t_sim, x_sim = arrays["sim_time_s"], arrays["sim_com"][:, 0]
+        anchors = [(times[k], float(np.interp(times[k], t_sim, x_sim)))
+                   for k in ("first_touchdown_s", "second_touchdown_s")]
+        arrays.update(model_arrays(design, anchors))
+    return TrialOutcome(row, arrays, result)

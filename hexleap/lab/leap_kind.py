@@ -32,8 +32,8 @@ lab (a test checks). What that costs:
 Row: the leap record (``cleared``, ``d_j``, ``first_step_distance``, ..., ``transitions`` as
 JSON text, ``robot_takeoff_*``, ``model_takeoff_*``) by :func:`flatten_record`, plus the times
 the report reads: ``first_touchdown_s`` (the leap's trigger, where d_j is measured: the
-tripod's touch-down that starts the first step, P_A), ``second_touchdown_s`` (P_C: the first
-ground contact of the second step), ``takeoff_s`` (the second step's last tick on the ground)
+tripod's touch-down that starts the first step, P_A), ``second_touchdown_s`` (P_C: the end of the
+first step's flight, ``robot_takeoff.first.t`` + one tick + ``first_flight_s``), ``takeoff_s`` (the second step's last tick on the ground)
 and ``landing_s`` (P_E).
 
 A batch may end trials early: ``[set] "lab.stop" = "trigger"`` stops each trial
@@ -150,15 +150,20 @@ def leap_times(trial, record: dict) -> dict[str, float]:
     trig = [tr for tr in record.get("transitions", []) if tr["state"] == FIRST_STEP]
     if trig:
         out["first_touchdown_s"] = float(trig[0]["t"])
-    second = record.get("robot_takeoff", {}).get("second")
-    flight = record.get("second_flight_s")
+    takeoffs = record.get("robot_takeoff", {})
+    second, flight = takeoffs.get("second"), record.get("second_flight_s")
     if second and flight is not None and len(t):
         i_to = int(np.searchsorted(t, second["t"] - 1e-9))  # the last tick on the ground
         out["takeoff_s"] = float(t[i_to])
         if i_to + 1 < len(t):
             out["landing_s"] = float(t[i_to + 1] + flight)
-        td2 = _contact_run_start(contact, i_to + 1)
-        out["second_touchdown_s"] = float(t[td2])
+        first, flight1 = takeoffs.get("first"), record.get("first_flight_s")
+        if first and flight1 is not None:
+            # P_C: the first step's flight ends (its lift-off is the tick after the take-off)
+            i1 = int(np.searchsorted(t, first["t"] - 1e-9)) + 1
+            out["second_touchdown_s"] = float(t[min(i1, len(t) - 1)] + flight1)
+        else:  # no first flight: the start of the contact run the second flight leaves
+            out["second_touchdown_s"] = float(t[_contact_run_start(contact, i_to + 1)])
     return out
 
 
@@ -198,6 +203,14 @@ def load_design(base: Path, name: str) -> dict:
         return json.loads((Path(base) / name).read_text())
     except (OSError, ValueError) as exc:
         raise HexleapError(f"[leap] model_design {name}: {exc}") from None
+
+
+def _same_knots(design_knots: dict, sequence) -> bool:
+    """Did the robot run the design's own sequence (its knots, to 1e-6)?"""
+    knots = getattr(sequence, "knots", None) or {}
+    shared = set(design_knots) & set(knots)
+    return bool(shared) and all(abs(float(design_knots[k]) - float(knots[k])) < 1e-6
+                                for k in shared)
 
 
 # -- one trial ------------------------------------------------------------------------------------
@@ -257,6 +270,9 @@ def run_leap_lab(config, leap, base: Path, instruments, duration: float | None =
     row.update(flatten_record({k: v for k, v in record.items()
                                if k not in ("failed", "error", "warnings")}))
     row.update(times)
+    row.update(leap_sequence=leap.sequence or "knots", model_design=leap.model_design)
+    if design is not None:
+        row["model_design_is_sequence"] = _same_knots(design.get("knots", {}), trial.seq)
     if lab.plate:
         spec = lab.plate.spec
         row.update(plate_center_x=spec.center[0], plate_center_y=spec.center[1],

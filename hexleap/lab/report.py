@@ -202,17 +202,41 @@ class Trial:
                 return t, "where the model's trajectory becomes a free flight"
         return None
 
+    def model_takeoff(self) -> dict[str, float] | None:
+        """The model's own predicted take-off of the leap's second step, from the row (a leap
+        trial's ``model_takeoff_second_*``): vx, vz [m/s], pitch [rad], z [m]."""
+        keys = {"vx": "vx", "vz": "vz", "pitch": "pitch_deg", "z": "z"}
+        vals = {k: self.row.get(f"model_takeoff_second_{v}") for k, v in keys.items()}
+        if not all(isinstance(v, (int, float)) for v in vals.values()):
+            return None
+        vals["pitch"] = math.radians(vals["pitch"])
+        return vals
+
     def takeoff_differences(self) -> dict[str, float] | None:
-        """Model minus robot at take-off: vx, vz [m/s], pitch [deg], COM height [m]."""
+        """Model minus robot at take-off: vx, vz [m/s], pitch [deg], COM height [m]. The robot
+        at its take-off (:meth:`takeoff_time`); the model at its own predicted take-off when
+        the row has it (the paper compares the take-off states), else at the same instant."""
         r, m, to = self.robot_state(), self.model_state(), self.takeoff_time()
         if r is None or m is None or to is None:
             return None
         t = to[0]
+        own = self.model_takeoff() if self._time("takeoff_s") is not None else None
         out = {}
         for key in ("vx", "vz", "pitch", "z"):
             k = 180 / math.pi if key == "pitch" else 1.0
-            out[key] = k * (A.value_at(m["t"], m[key], t) - A.value_at(r["t"], r[key], t))
+            model = own[key] if own else A.value_at(m["t"], m[key], t)
+            out[key] = k * (model - A.value_at(r["t"], r[key], t))
         return out
+
+    def takeoff_comparison(self) -> str:
+        """How :meth:`takeoff_differences` pairs the two take-offs (for the caption)."""
+        to = self.takeoff_time()
+        if to is None:
+            return ""
+        if self.model_takeoff() is not None and self._time("takeoff_s") is not None:
+            return ("each at its own take-off: the robot at its last tick on the ground before "
+                    "the second flight, the model at its predicted take-off")
+        return to[1]
 
 
 # -- helpers ------------------------------------------------------------------------------------
@@ -457,12 +481,26 @@ def _fig11(doc, F, trials, paper, out) -> None:
         gs = [f.gravity for _, f in fits]
         how = fits[0][0].flight_window()[2]
         doc.glance.append(["flight against a projectile, R", _mean_std(rs, 5), _fmt(p_r, 5)])
-        doc.table(["flight against a projectile", "these trials", "paper"],
-                  [["R (measured height vs fitted parabola)",
-                    f"{_mean_std(rs, 5)} (n = {len(rs)})", _fmt(p_r, 5)],
-                   ["gravity implied by the fit [m/s²]", _mean_std(gs, 3), f"{A.G} (true)"]])
+        table = [["R (measured height vs fitted parabola)",
+                  f"{_mean_std(rs, 5)} (n = {len(rs)})", _fmt(p_r, 5)],
+                 ["gravity implied by the fit [m/s²]", _mean_std(gs, 3), f"{A.G} (true)"]]
+        truth = [A.projectile_fit(t.arrays["sim_time_s"], t.arrays["sim_com"][:, 2], f.t0, f.t1)
+                 for t, f in fits if t._has("sim_time_s", "sim_com")]
+        truth = [f for f in truth if f is not None]
+        if src == MEASURED and truth:
+            table += [["check: R of the true whole-robot COM (simulator)",
+                       f"{_mean_std([f.r for f in truth], 5)} (n = {len(truth)})", "–"],
+                      ["check: its gravity from the fit [m/s²]",
+                       _mean_std([f.gravity for f in truth], 3), f"{A.G} (true)"]]
+        doc.table(["flight against a projectile", "these trials", "paper"], table)
         doc.p(f"Flight window: {how}; the fit is a least-squares parabola in time of the COM "
-              f"height from the {src}, at least {1000 * A.MIN_FLIGHT_S:.0f} ms of flight.")
+              f"height from the {src}, at least {1000 * A.MIN_FLIGHT_S:.0f} ms of flight."
+              + (" The markers give a point fixed in the body (the robot's nominal COM in the "
+                 "chassis frame); in flight the legs recirculate and the body pitches, so the "
+                 "whole robot's COM moves within the body and the body-fixed point is not a "
+                 "free projectile: the check rows fit the simulator's whole-robot COM over the "
+                 "same window (the window's ends touch the ground: no fit reaches 9.81 exactly)."
+                 if src == MEASURED and truth else ""))
     else:
         doc.note(f"no flight of at least {1000 * A.MIN_FLIGHT_S:.0f} ms in these trials, so "
                  "no projectile fit" + (f" (paper: R = {p_r})" if p_r else "") + ".")
@@ -488,6 +526,17 @@ def _fig12(doc, F, trials, paper, out) -> None:
                    f"robot (from the {r['source']}; velocities and pitch rate: {r['rates']}) "
                    "for forward and vertical velocity, pitch, pitch rate, COM path and the "
                    "force plate's ground reaction forces.")
+    other = sorted({str(t.row.get("leap_sequence")) for t in with_model
+                    if t.row.get("model_design_is_sequence") is False})
+    if other:
+        design = with_model[0].row.get("model_design", "")
+        doc.note(f"the robot ran the leap sequence {', '.join(other)}, not the model design "
+                 f"{design}'s own sequence (their knots differ: the shipped sequence was "
+                 "refined on the robot). So the model's curves are its prediction for the leap "
+                 "it designed, and the differences below measure how far the robot's refined "
+                 "leap is from the model's design, not the model's error on the same sequence "
+                 "(the paper's comparison). Trials of experiments/hurdle_model_sequence.toml "
+                 "run the design's own sequence.", "Not the same leap")
     diffs = [d for t in with_model for d in [t.takeoff_differences()] if d is not None]
     if not diffs:
         doc.note("no take-off instant in these trials, so no take-off differences.")
@@ -501,7 +550,7 @@ def _fig12(doc, F, trials, paper, out) -> None:
              _fmt(_paper(paper, mv, "pitch_difference_deg"))],
             ["COM height [m]", _mean_std([d["z"] for d in diffs]),
              _fmt(_paper(paper, mv, "vertical_com_difference"))]]
-    doc.p(f"Model minus robot at take-off ({with_model[0].takeoff_time()[1]}), mean ± std over "
+    doc.p(f"Model minus robot at take-off ({with_model[0].takeoff_comparison()}), mean ± std over "
           f"{len(diffs)} trials, beside the paper's stated model-robot differences (magnitudes: "
           "'around 0.1 m/s', '3 deg', 'within 0.01 m').")
     doc.table(["at take-off", "model − robot (these trials)", "paper (magnitude)"], rows)

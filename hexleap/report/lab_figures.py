@@ -105,7 +105,7 @@ def fig10_distance(trials: list["Trial"], path: Path) -> dict:
            "rangefinder": "from the rangefinder",
            "COM, markers": "start distance minus the markers' COM travel",
            "COM, simulator state": "start distance minus the true COM travel"}.get(source, source)
-    ax.set_title(f"distance to the obstacle, {len(series)} trials ({how})")
+    ax.set_title(f"distance to the obstacle, {len(series)} trials\n({how})", fontsize=10)
     if varied:
         sm = plt.cm.ScalarMappable(norm=norm, cmap="viridis")
         fig.colorbar(sm, ax=ax, label="start distance [m]")
@@ -127,6 +127,11 @@ def fig10_distance(trials: list["Trial"], path: Path) -> dict:
 
 
 # -- Fig. 11: COM paths, repeatability, flight -----------------------------------------------------
+
+LEAP_VIEW_BEFORE_M = 0.5
+"""Fig. 11 of a leap shows the COM from this far before P_A [m] ..."""
+LEAP_VIEW_AFTER_M = 0.6
+"""... to this far after P_E [m]."""
 
 
 def fig11_com(trials: list["Trial"], path: Path) -> dict:
@@ -158,18 +163,26 @@ def fig11_com(trials: list["Trial"], path: Path) -> dict:
     ax.fill_between(profile.x[ok], (profile.mean - profile.std)[ok],
                     (profile.mean + profile.std)[ok], color=MEAN_COLOR, alpha=0.3,
                     label="±1 std")
-    for key, label in (("first_touchdown_s", "P_A"), ("second_touchdown_s", "P_C"),
-                       ("landing_s", "P_E")):
+    marks = {}
+    for k, (key, label) in enumerate((("first_touchdown_s", "P_A"),
+                                      ("second_touchdown_s", "P_C"), ("landing_s", "P_E"))):
         xs = [tr.x_at(tr.row[key]) for tr in trials if isinstance(tr.row.get(key), float)]
         xs = [x for x in xs if math.isfinite(x)]
         if xs:
-            ax.axvline(np.mean(xs), color="k", lw=0.6, ls=":")
-            ax.text(np.mean(xs), 0.02, f" {label}", ha="left", va="bottom", fontsize=8,
-                    transform=ax.get_xaxis_transform())
+            marks[label] = float(np.mean(xs))
+            ax.axvline(marks[label], color="k", lw=0.6, ls=":")
+            # staggered: P_A and P_C lie a first step (~0.1-0.3 m) apart
+            ax.text(marks[label], 0.02 + 0.08 * k, f" {label}", ha="left", va="bottom",
+                    fontsize=8, transform=ax.get_xaxis_transform())
+    # a leap: show it, not the whole run-up (P_A is 0 on this axis)
+    window = ((-LEAP_VIEW_BEFORE_M, marks["P_E"] + LEAP_VIEW_AFTER_M) if "P_E" in marks
+              else None)
+    if window:
+        ax.set_xlim(*window)
     ax.set_xlabel(trials[0].x_reference_label())
     ax.set_ylabel("COM height [m]")
     ax.set_title(f"COM of {len(paths)} trials ({source.split(',')[0]})")
-    ax.legend(loc="lower right", fontsize=8)
+    ax.legend(loc="upper left", fontsize=8)
     ax = axes[1]
     if hips:
         for k, (name, color) in enumerate((("front", "tab:orange"), ("rear", "tab:green"))):
@@ -179,7 +192,9 @@ def fig11_com(trials: list["Trial"], path: Path) -> dict:
             hp = A.binned_profile(these)
             ok = hp.common
             ax.plot(hp.x[ok], hp.mean[ok], color=color, lw=1.8, label=f"{name} hips, mean")
-        ax.legend(loc="lower right", fontsize=8)
+        ax.legend(loc="upper left", fontsize=8)
+        if window:
+            ax.set_xlim(*window)
         ax.set_xlabel(trials[0].x_reference_label())
         ax.set_ylabel("hip height [m]")
         ax.set_title("front and rear hip paths (thin: each trial)")
@@ -252,7 +267,7 @@ def fig12_model(trial: "Trial", path: Path) -> dict:
         ax.text(0.5, 0.5, "ground reaction forces\nnot measured in this trial", ha="center",
                 va="center", transform=ax.transAxes)
     fig.suptitle(f"model against robot, trial {trial.index} (robot: {robot['source']}; "
-                 "dotted line: model take-off)", fontsize=10)
+                 "dotted line: the robot's take-off)", fontsize=10)
     _save(fig, path)
     return {"drawn": True, "source": robot["source"], "rates": robot["rates"]}
 

@@ -96,6 +96,9 @@ def leap_config(spec: TrialSpec):
     from hexleap.sim.leap_trial import leap_config_from_dict
 
     experiment, stop = split_lab_table(spec.experiment)
+    if "leap" not in experiment:
+        raise HexleapError("kind = 'hurdle' needs a leap experiment with a [leap] table "
+                           "([trial] experiment = \"hurdle.toml\")")
     if "hurdle" in experiment:
         raise HexleapError("'hurdle.*' values (a drawn hurdle height) are not supported: the "
                            "scene's hurdle is hexleap.robot.scenes.HURDLE_HEIGHT_M high")

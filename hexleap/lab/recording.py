@@ -207,8 +207,13 @@ def _paths(rec: rr.RecordingStream, a: dict) -> None:
     if "model_x" in a and len(a["model_x"]) > 1:
         y = float(np.nanmean(com[:, 1])) if len(com) else 0.0
         path = np.c_[a["model_x"], np.full(len(a["model_x"]), y), a["model_z"]]
-        rec.log("world/com_path/model", rr.LineStrips3D([path], colors=[(255, 120, 0, 255)],
-                                                        radii=[0.003]), static=True)
+        # one strip per predicted piece (a leap's steps are separated by NaN rows)
+        ok = np.isfinite(path).all(axis=1)
+        edges = np.flatnonzero(np.diff(np.r_[0, ok.astype(int), 0]))
+        strips = [path[i:j] for i, j in zip(edges[::2], edges[1::2]) if j - i > 1]
+        if strips:
+            rec.log("world/com_path/model", rr.LineStrips3D(strips, colors=[(255, 120, 0, 255)],
+                                                            radii=[0.003]), static=True)
 
 
 def _phase(rec: rr.RecordingStream, a: dict) -> None:

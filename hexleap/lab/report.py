@@ -17,6 +17,7 @@ trial has none, the simulator's true state (``sim_*``) is used and every caption
 
 from __future__ import annotations
 
+import json
 import math
 import os
 import tomllib
@@ -39,7 +40,8 @@ PAPER_NUMBERS = _REPO.parent / "shared" / "paper" / "reported-numbers.toml"
 MAX_TRIALS_LOADED = 60
 """Trials whose arrays the figures use (the first finished ones); the table uses every row."""
 OUTCOMES = ("cleared", "d_j", "first_step_distance", "second_step_distance",
-            "landing_pitch_deg", "second_flight_s", "forward_speed", "stride_length",
+            "landing_pitch_deg", "second_flight_s", "heading_change_deg", "forward_speed",
+            "stride_length",
             "pitch_range_deg", "flight_fraction", "mean_height")
 """Row keys summarised in the report when present."""
 REDUNDANT_IN_FIGURE = ("stride_length",)
@@ -237,6 +239,25 @@ class Trial:
             return ("each at its own take-off: the robot at its last tick on the ground before "
                     "the second flight, the model at its predicted take-off")
         return to[1]
+
+
+def why_not_cleared(row: dict) -> str:
+    """A leap trial's reason for not clearing, from its record ("" if it cleared)."""
+    if row.get("cleared") is True:
+        return ""
+    if row.get("failed"):
+        return f"failed: {row.get('reason', '')}"
+    why = []
+    touched = row.get("touched_obstacle")
+    if isinstance(touched, str) and touched not in ("", "[]"):
+        why.append(f"touched {', '.join(json.loads(touched))}")
+    if row.get("passed_in_flight") is False:
+        why.append("a leg on the ground between the hurdle's faces (not passed in flight)")
+    if row.get("landed_upright") is False:
+        why.append("did not land upright")
+    if row.get("note"):
+        why.append(str(row["note"]))
+    return "; ".join(why) or "–"
 
 
 # -- helpers ------------------------------------------------------------------------------------
@@ -617,4 +638,7 @@ def _trial_table(doc, rows) -> None:
     drawn = sorted({k for r in rows for k in r if "." in k})
     keys = ["trial", "seed", "start_distance", *drawn,
             *[o for o in OUTCOMES if any(o in r for r in rows)], "failed"]
-    doc.table(keys, [[_fmt(r.get(k), 4) for k in keys] for r in rows])
+    leap = any(isinstance(r.get("cleared"), bool) for r in rows)
+    doc.table(keys + (["why not cleared"] if leap else []),
+              [[_fmt(r.get(k), 4) for k in keys] + ([why_not_cleared(r)] if leap else [])
+               for r in rows])

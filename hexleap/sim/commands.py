@@ -44,11 +44,12 @@ def _run(args: argparse.Namespace) -> int:
     if has_leap_table(args.config):
         return _run_leap(args)
     config = load_config(args.config)
-    result = run_trial(config, args.duration)
     if args.record:
         from hexleap.lab.recording import record_trial
-        # the same deterministic trial again, instrumented (markers, force plate, IMU)
-        record_trial(config, args.record, duration=args.duration)
+        # one run, instrumented (markers, force plate, IMU): its result is run_trial's
+        result = record_trial(config, args.record, duration=args.duration).result
+    else:
+        result = run_trial(config, args.duration)
     if args.json:
         print(json.dumps(result.to_dict()))
     else:
@@ -79,6 +80,10 @@ def _run_leap(args: argparse.Namespace) -> int:
     from hexleap.sim.leap_trial import load_leap_config, run_leap_trial
 
     config, leap, base = load_leap_config(args.config)
+    if leap.sweep_starts and args.record:
+        from hexleap.errors import HexleapError
+        raise HexleapError(f"{args.config}: --record records one trial, and [leap] "
+                           "sweep_starts makes this config a sweep")
     if leap.sweep_starts:
         from hexleap.sim.leap_trial import run_sweep
         out = run_sweep(config, leap, base, args.duration)
@@ -93,7 +98,10 @@ def _run_leap(args: argparse.Namespace) -> int:
                       f"{r['heading_change_deg']} deg")
             print(json.dumps(out["summary"]))
         return 0 if out["summary"]["cleared"] == out["summary"]["trials"] else 1
-    r = run_leap_trial(config, leap, base, args.duration)
+    if args.record:
+        r = _record_leap(config, leap, base, args.duration, args.record)
+    else:
+        r = run_leap_trial(config, leap, base, args.duration)
     if args.json:
         print(json.dumps(r.to_dict()))
     else:
@@ -112,7 +120,26 @@ def _run_leap(args: argparse.Namespace) -> int:
             print(f"take-off {step}: model {d['model_takeoff'].get(step)}")
         if r.failed or r.error:
             print(f"FAILED: {r.error}" if r.failed else f"note: {r.error}")
+        if args.record:
+            print(f"recording:              {args.record} (open it with: rerun {args.record})")
     return 1 if (r.failed or not r.cleared) else 0
+
+
+def _record_leap(config, leap, base, duration, path):
+    """One leap trial, recorded: the lab's instruments on the leap's observer hook (the
+    physics is the unrecorded trial's), the state machine's phase and the model's predicted
+    trajectory in the rerun file. Returns the leap's record."""
+    from hexleap.lab.instrumented import Instruments
+    from hexleap.lab.leap_kind import run_leap_lab
+    from hexleap.lab.recording import write_recording
+    from hexleap.robot.scenes import compile_obstacle_scene
+
+    model = compile_obstacle_scene(leap.scene, config.params, config.model,
+                                   config.params.body.length / 2 + leap.start_distance)
+    outcome = run_leap_lab(config, leap, base, Instruments(full_state=True), duration,
+                           model=model)
+    write_recording(path, model, outcome)
+    return outcome.result
 
 
 def _bench(args: argparse.Namespace) -> int:

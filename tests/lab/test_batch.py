@@ -95,7 +95,7 @@ def test_adding_a_drawn_name_leaves_the_other_draws_unchanged(tmp_path):
     ("[batch]\ntrial = 2", "unknown key [batch] 'trial'"),
     ("[trails]\n", "unknown section 'trails'"),
     ('[trial]\nkind = "jump"', "kind = 'jump'"),
-    ('[trial]\nkind = "hurdle"', "not wired"),
+    ('[trial]\nkind = "hurdle"', "needs a leap experiment"),
     ('[trial]\nexperiment = "nowhere.toml"', "not found"),
     ('[vary]\n"params.ground.friction" = { uniform = [1.2, 0.8] }', "low must be below high"),
     ('[vary]\n"params.ground.friction" = { gauss = [1, 0.1] }', "unknown key 'gauss'"),

@@ -90,3 +90,67 @@ def test_bad_hurdle_specs_are_one_line_errors():
     stop = read_toml(HURDLE, "config") | {"lab": {"stop": "never"}}
     with pytest.raises(HexleapError, match="lab.stop"):
         kind.validate(_spec(config, leap, experiment=stop))
+
+
+# -- recordings of a leap -------------------------------------------------------------------------
+
+
+def _entities(path) -> dict:
+    from rerun.chunk import RrdReader
+
+    chunks: dict = {}
+    for ch in RrdReader(path).stream():
+        chunks.setdefault(ch.entity_path, []).append(ch.to_record_batch())
+    return chunks
+
+
+def _texts(chunks, entity) -> list[str]:
+    return [t[0] for rb in chunks[entity] if "TextLog:text" in rb.schema.names
+            for t in rb.column("TextLog:text").to_pylist()]
+
+
+def test_a_recorded_leap_has_its_phases_hurdle_and_model_overlay(both, tmp_path):
+    """The kind's outcome (full state kept) written as a recording and read back with rerun's
+    reader: the hurdle, the robot, the state machine's phases in the leap's order and the
+    model's predicted COM path (one strip per step) are in the file."""
+    import rerun as rr
+
+    from hexleap.lab.recording import write_recording
+
+    rr.set_strict_mode(True)
+    config, leap, _ = load_leap_config(HURDLE)
+    _, outcome = both
+    spec = _spec(config, leap)
+    path = write_recording(tmp_path / "leap.rrd", TRIAL_KINDS["hurdle"].build_model(spec),
+                           outcome)
+    chunks = _entities(path)
+    for entity in ("/world/scenery/hurdle", "/world/robot/chassis", "/world/markers/leds",
+                   "/world/com_path/model", "/plots/vx/model", "/plots/vx/markers", "/phase"):
+        assert entity in chunks, entity
+    phases = _texts(chunks, "/phase")
+    order = ["run", "measure", "regulate", "first_step", "second_step", "landing"]
+    assert [p for p in phases if p in order] == order
+    strips = [s for rb in chunks["/world/com_path/model"]
+              if "LineStrips3D:strips" in rb.schema.names
+              for s in rb.column("LineStrips3D:strips").to_pylist()[0]]
+    assert len(strips) == 2  # first and second step, no NaN in a strip
+    assert np.isfinite(np.array(strips[1])).all()
+
+
+def test_sim_run_record_on_a_leap_is_one_run_with_the_same_record(tmp_path, capsys):
+    """`hexleap sim run hurdle.toml --record` runs the leap once, observed: its printed record
+    is the unrecorded run's (a short run: the approach only)."""
+    import json
+
+    from hexleap.cli import main
+
+    path = tmp_path / "leap.rrd"
+    assert main(["sim", "run", str(HURDLE), "--duration", "0.4", "--json"]) in (0, 1)
+    plain = json.loads(capsys.readouterr().out)
+    assert main(["sim", "run", str(HURDLE), "--duration", "0.4", "--json",
+                 "--record", str(path)]) in (0, 1)
+    recorded = json.loads(capsys.readouterr().out)
+    plain.pop("wall_time_s"), recorded.pop("wall_time_s")
+    assert recorded == plain
+    chunks = _entities(path)
+    assert "/world/scenery/hurdle" in chunks and _texts(chunks, "/phase") == ["run"]

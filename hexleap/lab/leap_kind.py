@@ -38,7 +38,8 @@ and ``landing_s`` (P_E).
 
 A batch may end trials early: ``[set] "lab.stop" = "trigger"`` stops each trial
 :data:`STOP_AFTER_TRIGGER_S` after the leap's trigger (the stride-regulation experiment needs
-only the approach and d_j).
+only the approach and d_j); such rows carry no ``cleared`` (nor ``passed_in_flight``,
+``landed_upright``, ``resumed_running``).
 """
 
 from __future__ import annotations
@@ -270,6 +271,9 @@ def run_leap_lab(config, leap, base: Path, instruments, duration: float | None =
     row.update(flatten_record({k: v for k, v in record.items()
                                if k not in ("failed", "error", "warnings")}))
     row.update(times)
+    if stop == "trigger":  # no leap was run to its end: what it would have done is unknown
+        for key in ("cleared", "passed_in_flight", "landed_upright", "resumed_running"):
+            row.pop(key, None)
     row.update(leap_sequence=leap.sequence or "knots", model_design=leap.model_design)
     if design is not None:
         row["model_design_is_sequence"] = _same_knots(design.get("knots", {}), trial.seq)

@@ -330,6 +330,11 @@ def write_report(results: str | Path, out: str | Path, paper_numbers: str | Path
     if paper_missing:
         doc.note(paper_missing, "Paper numbers missing")
     _summary(doc, manifest, rows, trials, paper, results)
+    if any(r.get("lab_stop") == "trigger" for r in rows):
+        from hexleap.lab.leap_kind import STOP_AFTER_TRIGGER_S
+        doc.p(f"These leap trials stopped {STOP_AFTER_TRIGGER_S:g} s after the leap's trigger "
+              "(lab.stop = \"trigger\"): they measure the approach, the stride regulation and "
+              "d_j, not the leap itself, so no success rate of clearing and no flight.")
     ok = sum(not r.get("failed") for r in rows)
     if ok > len(trials):
         doc.p(f"The figures use the first {len(trials)} of the {ok} trials that did not fail; "
@@ -410,8 +415,10 @@ def _summary(doc, manifest, rows, trials, paper, results) -> None:
         what = "trials that cleared the obstacle (a failed trial counts as not cleared)"
     else:
         k = n - len(failed)
-        what = ("trials that ran to the end without diverging (these trials have no obstacle; "
-                "clearing it is not measured)")
+        stopped = any(r.get("lab_stop") == "trigger" for r in rows)
+        what = ("trials that ran to the end without diverging (" + (
+            "stopped after the leap's trigger" if stopped else "these trials have no obstacle")
+            + "; clearing it is not measured)")
     ci = A.success_interval(k, n)
     ps, pn = _paper(paper, "experiments", "success_rate"), _paper(paper, "experiments",
                                                                     "hurdle_trials")

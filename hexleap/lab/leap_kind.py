@@ -206,6 +206,15 @@ def load_design(base: Path, name: str) -> dict:
         raise HexleapError(f"[leap] model_design {name}: {exc}") from None
 
 
+def _obstacle_size(scene: str) -> dict[str, float]:
+    """The obstacle's height and depth [m] for the report's drawing (a hurdle only)."""
+    from hexleap.robot.scenes import HURDLE_DEPTH_M, HURDLE_HEIGHT_M
+
+    if scene != "hurdle":
+        return {}
+    return {"obstacle_height": HURDLE_HEIGHT_M, "obstacle_depth": HURDLE_DEPTH_M}
+
+
 def _same_knots(design_knots: dict, sequence) -> bool:
     """Did the robot run the design's own sequence (its knots, to 1e-6)?"""
     knots = getattr(sequence, "knots", None) or {}
@@ -274,7 +283,8 @@ def run_leap_lab(config, leap, base: Path, instruments, duration: float | None =
     if stop == "trigger":  # no leap was run to its end: what it would have done is unknown
         for key in ("cleared", "passed_in_flight", "landed_upright", "resumed_running"):
             row.pop(key, None)
-    row.update(leap_sequence=leap.sequence or "knots", model_design=leap.model_design)
+    row.update(leap_sequence=leap.sequence or "knots", model_design=leap.model_design,
+               obstacle_x=float(trial.obstacle_x), **_obstacle_size(leap.scene))
     if design is not None:
         row["model_design_is_sequence"] = _same_knots(design.get("knots", {}), trial.seq)
     if lab.plate:

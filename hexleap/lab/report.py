@@ -241,6 +241,11 @@ class Trial:
         return to[1]
 
 
+_SOURCE_WORDS = {"front, markers": "the front of the robot to the obstacle's near face, from the "
+                                   "markers' rigid fit"}
+"""Fig. 10's distance sources in words, for its caption."""
+
+
 def why_not_cleared(row: dict) -> str:
     """A leap trial's reason for not clearing, from its record ("" if it cleared)."""
     if row.get("cleared") is True:
@@ -346,7 +351,7 @@ def write_report(results: str | Path, out: str | Path, paper_numbers: str | Path
         doc.figure("fig10_distance.png", ("Left: d" if r10["d_j"] else "D")
                    + "istance to the obstacle against time, one line per trial"
                    + (", coloured by start distance" if r10["varied"] else "")
-                   + f" ({r10['source']})"
+                   + f" ({_SOURCE_WORDS.get(r10['source'], r10['source'])})"
                    + ("; dots: where the leap starts (d_j). Right: d_j against start distance; "
                       "the line is the mean, the band ±1 standard deviation." if r10["d_j"]
                       else "; drawn until the obstacle is reached."))

@@ -174,6 +174,17 @@ def fig11_com(trials: list["Trial"], path: Path) -> dict:
             # staggered: P_A and P_C lie a first step (~0.1-0.3 m) apart
             ax.text(marks[label], 0.02 + 0.08 * k, f" {label}", ha="left", va="bottom",
                     fontsize=8, transform=ax.get_xaxis_transform())
+    # the hurdle, where it stands relative to each trial's P_A (mean over the trials)
+    rel = [tr.row["obstacle_x"] - tr.x_reference(*tr.com()[:2]) for tr in trials
+           if all(isinstance(tr.row.get(k), float) for k in
+                  ("obstacle_x", "obstacle_height", "obstacle_depth")) and tr.com() is not None]
+    rel = [x for x in rel if math.isfinite(x)]
+    if rel:
+        tr0 = next(tr for tr in trials if isinstance(tr.row.get("obstacle_height"), float))
+        h, w = tr0.row["obstacle_height"], tr0.row["obstacle_depth"]
+        ax.add_patch(plt.Rectangle((float(np.mean(rel)), 0.0), w, h, color="tab:red",
+                                   alpha=0.6, label=f"hurdle ({100 * h:.1f} cm)"))
+        ax.set_ylim(bottom=0.0)
     # a leap: show it, not the whole run-up (P_A is 0 on this axis)
     window = ((-LEAP_VIEW_BEFORE_M, marks["P_E"] + LEAP_VIEW_AFTER_M) if "P_E" in marks
               else None)
@@ -281,7 +292,7 @@ def fig_parameters(rows: list[dict], drawn: list[str], outcomes: list[str], path
     if not drawn or not outcomes:
         return False
     fig, axes = plt.subplots(len(outcomes), len(drawn), squeeze=False,
-                             figsize=(3.2 * len(drawn), 2.6 * len(outcomes)))
+                             figsize=(max(3.2 * len(drawn), 6.0), 2.6 * len(outcomes)))
     for i, o in enumerate(outcomes):
         for j, d in enumerate(drawn):
             ax = axes[i, j]

@@ -532,7 +532,8 @@ def _fig11(doc, F, trials, paper, out) -> None:
                  "chassis frame); in flight the legs recirculate and the body pitches, so the "
                  "whole robot's COM moves within the body and the body-fixed point is not a "
                  "free projectile: the check rows fit the simulator's whole-robot COM over the "
-                 "same window (the window's ends touch the ground: no fit reaches 9.81 exactly)."
+                 "same window. NOT EXPLAINED YET: that COM too falls at less than 9.81 m/s² "
+                 "although nothing touches the robot in the window (docs/lab.md)."
                  if src == MEASURED and truth else ""))
     else:
         doc.note(f"no flight of at least {1000 * A.MIN_FLIGHT_S:.0f} ms in these trials, so "
@@ -587,7 +588,9 @@ def _fig12(doc, F, trials, paper, out) -> None:
           f"{len(diffs)} trials, beside the paper's stated model-robot differences (magnitudes: "
           "'around 0.1 m/s', '3 deg', 'within 0.01 m').")
     doc.table(["at take-off", "model − robot (these trials)", "paper (magnitude)"], rows)
-    doc.glance.extend([[f"model − robot at take-off, {r[0]}", r[1], r[2]] for r in rows])
+    which = " (the model's design vs the robot's other sequence)" if other else ""
+    doc.glance.extend([[f"model − robot at take-off{which}, {r[0]}", r[1], r[2]]
+                       for r in rows])
 
 
 def _fig13(doc, manifest, trials, out) -> None:

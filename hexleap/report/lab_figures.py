@@ -41,6 +41,7 @@ LABELS = {
     "first_step_distance": "first step distance [m]",
     "second_step_distance": "second step distance [m]",
     "landing_pitch_deg": "landing pitch [deg]", "second_flight_s": "second flight [s]",
+    "heading_change_deg": "heading change, trigger to end [deg] (+ left)",
     "params.ground.friction": "friction coefficient [-]",
     "params.motor.voltage": "supply voltage [V]",
     "params.leg.spring_stiffness": "leg spring stiffness [N m/rad]",

@@ -8,8 +8,9 @@ time of the physics state it read: a step ends consistent with its sensors
 (:meth:`RobotSim.advance`). A divergence (:class:`SimulationDiverged`) ends the trial as a failed
 row carrying its reason and whatever was recorded up to then; it never raises.
 
-This is the lab's one recorder of the simulator's true state: any trial that steps a
-:class:`RobotSim` (plain running, a leap) runs through :func:`run_instrumented`. Its true state
+This is the lab's recorder of the simulator's true state for trials whose control loop the lab
+runs (plain running, any controller callable); the autonomous leap keeps its own loop and is
+observed through its hook with the same recorder (:mod:`hexleap.lab.leap_kind`). Its true state
 is the simulation's own :class:`~hexleap.sim.simulation.Trajectory`, so the row's speed, stride,
 pitch range and height are :func:`hexleap.sim.simulation.measure`'s (the outcome's ``result``,
 the same :class:`RunResult` ``hexleap sim run`` prints); the markers' speed is the lab's own.

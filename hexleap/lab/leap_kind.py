@@ -32,9 +32,11 @@ lab (a test checks). What that costs:
 Row: the leap record (``cleared``, ``d_j``, ``first_step_distance``, ..., ``transitions`` as
 JSON text, ``robot_takeoff_*``, ``model_takeoff_*``) by :func:`flatten_record`, plus the times
 the report reads: ``first_touchdown_s`` (the leap's trigger, where d_j is measured: the
-tripod's touch-down that starts the first step, P_A), ``second_touchdown_s`` (P_C: the end of the
-first step's flight, ``robot_takeoff.first.t`` + one tick + ``first_flight_s``), ``takeoff_s`` (the second step's last tick on the ground)
-and ``landing_s`` (P_E).
+tripod's touch-down that starts the first step, P_A), ``second_touchdown_s`` (P_C: the end of
+the first step's flight, ``robot_takeoff.first.t`` + one tick + ``first_flight_s``),
+``takeoff_s`` (the second step's last tick on the ground) and ``landing_s`` (P_E); and
+``leap_sequence``, ``model_design``, ``model_design_is_sequence`` (did the robot run the
+design's own sequence?), ``obstacle_x`` / ``obstacle_height`` / ``obstacle_depth``.
 
 A batch may end trials early: ``[set] "lab.stop" = "trigger"`` stops each trial
 :data:`STOP_AFTER_TRIGGER_S` after the leap's trigger (the stride-regulation experiment needs

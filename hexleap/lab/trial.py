@@ -15,7 +15,10 @@ convention so that every producer and consumer agrees without importing each oth
 * ``plate_time_s``, ``plate_force`` (k, 3): ground reaction force on the force plate, world
   frame (x fore-aft, z up), newtons;
 * ``imu_time_s``, ``imu_gyro`` (n, 3) rad/s, ``imu_accel`` (n, 3) m/s^2;
-* ``range_time_s``, ``range_m``: the IR rangefinder's readings;
+* ``range_time_s``, ``range_m``: the rangefinder's readings (a leap trial: the IR sensor's
+  front distance as its controller used it);
+* ``markers_obstacle_distance`` (m,): a leap trial's front of the robot to the obstacle's near
+  face, from the markers' rigid fit;
 * ``model_time_s``, ``model_x``, ``model_z``, ``model_pitch``, ``model_vx``, ``model_vz``,
   ``model_pitch_rate``: the three-leg model's predicted trajectory, on the trial's clock.
 

@@ -154,3 +154,20 @@ def test_sim_run_record_on_a_leap_is_one_run_with_the_same_record(tmp_path, caps
     assert recorded == plain
     chunks = _entities(path)
     assert "/world/scenery/hurdle" in chunks and _texts(chunks, "/phase") == ["run"]
+
+
+@pytest.mark.parametrize("name, trials", [("hurdle_trials.toml", 5), ("lab_default.toml", 4),
+                                          ("stride_regulation.toml", 7)])
+def test_shipped_lab_configs_are_valid_hurdle_batches(name, trials):
+    """The paper's experiments and the main job run leaps, from start distances within the
+    leap's valid +-0.1 m of the shipped 3.0 m, each trial with its own seed."""
+    from hexleap.lab.batch_config import load_batch_config
+
+    config = load_batch_config(EXPERIMENTS / name)
+    assert config.kind == "hurdle" and config.trials == trials
+    specs = [config.spec(i) for i in range(trials)]
+    for spec in specs:
+        TRIAL_KINDS["hurdle"].validate(spec)
+        assert abs(spec.start_distance - 3.0) <= 0.1 + 1e-9
+    assert len({s.seed for s in specs}) == trials
+    assert len({s.start_distance for s in specs}) == trials

@@ -11,7 +11,7 @@ import pytest
 from hexleap.files import read_toml
 from hexleap.lab.batch_config import TrialSpec
 from hexleap.lab.kinds import TRIAL_KINDS
-from hexleap.sim.leap_trial import load_leap_config, run_leap_trial
+from hexleap.sim.leap_trial import LeapTrial, load_leap_config
 
 EXPERIMENTS = Path(__file__).resolve().parents[2] / "experiments"
 HURDLE = EXPERIMENTS / "hurdle.toml"
@@ -30,23 +30,29 @@ def _spec(config, leap, **kw) -> TrialSpec:
 @pytest.fixture(scope="module")
 def both():
     config, leap, base = load_leap_config(HURDLE)
-    plain = run_leap_trial(config, leap, base).to_dict()
+    trial = LeapTrial(config, leap, base)  # what run_leap_trial does, its state kept
+    trial.advance(int(round(config.run.duration / trial.sim.control_dt)))
+    plain = trial.result().to_dict()
+    plain_qpos = (np.array(trial.rec.x), trial.sim.data.qpos.copy(), trial.sim.index.root_qpos)
     outcome = TRIAL_KINDS["hurdle"].run(_spec(config, leap))
-    return plain, outcome
+    return plain, outcome, plain_qpos
 
 
 def test_observer_leaves_the_leap_bit_identical(both):
-    plain, outcome = both
+    plain, outcome, (x_plain, qpos_end, root) = both
     lab = outcome.result.to_dict()
     plain.pop("wall_time_s")
     lab.pop("wall_time_s")
-    assert lab == plain
-    # the lab's true state is the leap's own: same COM path at every tick
-    assert len(outcome.arrays["sim_time_s"]) == round(plain["duration"] / 0.002)
+    assert lab == plain  # the record (rounded to 5 digits by to_dict)
+    # bit for bit: the chassis x at every tick and the whole final state
+    qpos = outcome.arrays["sim_qpos"]
+    assert len(qpos) == len(x_plain)
+    assert np.array_equal(qpos[:, root], x_plain)
+    assert np.array_equal(qpos[-1], qpos_end)
 
 
 def test_shipped_hurdle_clears_through_the_kind(both):
-    _, out = both
+    _, out, _ = both
     row, a = out.row, out.arrays
     assert row["cleared"] is True and not row["failed"]
     # the times the report reads are in order: trigger, second touch-down, take-off, landing
@@ -119,7 +125,7 @@ def test_a_recorded_leap_has_its_phases_hurdle_and_model_overlay(both, tmp_path)
 
     rr.set_strict_mode(True)
     config, leap, _ = load_leap_config(HURDLE)
-    _, outcome = both
+    _, outcome, _ = both
     spec = _spec(config, leap)
     path = write_recording(tmp_path / "leap.rrd", TRIAL_KINDS["hurdle"].build_model(spec),
                            outcome)

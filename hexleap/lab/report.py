@@ -17,6 +17,7 @@ trial has none, the simulator's true state (``sim_*``) is used and every caption
 
 from __future__ import annotations
 
+import json
 import math
 import os
 import tomllib
@@ -39,7 +40,8 @@ PAPER_NUMBERS = _REPO.parent / "shared" / "paper" / "reported-numbers.toml"
 MAX_TRIALS_LOADED = 60
 """Trials whose arrays the figures use (the first finished ones); the table uses every row."""
 OUTCOMES = ("cleared", "d_j", "first_step_distance", "second_step_distance",
-            "landing_pitch_deg", "second_flight_s", "forward_speed", "stride_length",
+            "landing_pitch_deg", "second_flight_s", "heading_change_deg", "forward_speed",
+            "stride_length",
             "pitch_range_deg", "flight_fraction", "mean_height")
 """Row keys summarised in the report when present."""
 REDUNDANT_IN_FIGURE = ("stride_length",)
@@ -116,8 +118,12 @@ class Trial:
         return A.value_at(t, com[:, 0], when) - self.x_reference(t, com)
 
     def obstacle_distance(self):
-        """(t, distance, source): the rangefinder if it read, else the COM's distance to where
-        the obstacle is (start distance minus the distance run)."""
+        """(t, distance, source): the markers' front of the robot to the obstacle (a leap
+        trial), else the rangefinder if it read, else the COM's distance to where the obstacle
+        is (start distance minus the distance run)."""
+        if self._has("markers_time_s", "markers_obstacle_distance"):
+            return (self.arrays["markers_time_s"], self.arrays["markers_obstacle_distance"],
+                    "front, markers")
         if self._has("range_time_s", "range_m"):
             return self.arrays["range_time_s"], self.arrays["range_m"], "rangefinder"
         c = self.com()
@@ -198,17 +204,65 @@ class Trial:
                 return t, "where the model's trajectory becomes a free flight"
         return None
 
+    def model_takeoff(self) -> dict[str, float] | None:
+        """The model's own predicted take-off of the leap's second step, from the row (a leap
+        trial's ``model_takeoff_second_*``): vx, vz [m/s], pitch [rad], z [m]."""
+        keys = {"vx": "vx", "vz": "vz", "pitch": "pitch_deg", "z": "z"}
+        vals = {k: self.row.get(f"model_takeoff_second_{v}") for k, v in keys.items()}
+        if not all(isinstance(v, (int, float)) for v in vals.values()):
+            return None
+        vals["pitch"] = math.radians(vals["pitch"])
+        return vals
+
     def takeoff_differences(self) -> dict[str, float] | None:
-        """Model minus robot at take-off: vx, vz [m/s], pitch [deg], COM height [m]."""
+        """Model minus robot at take-off: vx, vz [m/s], pitch [deg], COM height [m]. The robot
+        at its take-off (:meth:`takeoff_time`); the model at its own predicted take-off when
+        the row has it (the paper compares the take-off states), else at the same instant."""
         r, m, to = self.robot_state(), self.model_state(), self.takeoff_time()
         if r is None or m is None or to is None:
             return None
         t = to[0]
+        own = self.model_takeoff() if self._time("takeoff_s") is not None else None
         out = {}
         for key in ("vx", "vz", "pitch", "z"):
             k = 180 / math.pi if key == "pitch" else 1.0
-            out[key] = k * (A.value_at(m["t"], m[key], t) - A.value_at(r["t"], r[key], t))
+            model = own[key] if own else A.value_at(m["t"], m[key], t)
+            out[key] = k * (model - A.value_at(r["t"], r[key], t))
         return out
+
+    def takeoff_comparison(self) -> str:
+        """How :meth:`takeoff_differences` pairs the two take-offs (for the caption)."""
+        to = self.takeoff_time()
+        if to is None:
+            return ""
+        if self.model_takeoff() is not None and self._time("takeoff_s") is not None:
+            return ("each at its own take-off: the robot at its last tick on the ground before "
+                    "the second flight, the model at its predicted take-off")
+        return to[1]
+
+
+_SOURCE_WORDS = {"front, markers": "the front of the robot to the obstacle's near face, from the "
+                                   "markers' rigid fit"}
+"""Fig. 10's distance sources in words, for its caption."""
+
+
+def why_not_cleared(row: dict) -> str:
+    """A leap trial's reason for not clearing, from its record ("" if it cleared)."""
+    if row.get("cleared") is True:
+        return ""
+    if row.get("failed"):
+        return f"failed: {row.get('reason', '')}"
+    why = []
+    touched = row.get("touched_obstacle")
+    if isinstance(touched, str) and touched not in ("", "[]"):
+        why.append(f"touched {', '.join(json.loads(touched))}")
+    if row.get("passed_in_flight") is False:
+        why.append("a leg on the ground between the hurdle's faces (not passed in flight)")
+    if row.get("landed_upright") is False:
+        why.append("did not land upright")
+    if row.get("note"):
+        why.append(str(row["note"]))
+    return "; ".join(why) or "–"
 
 
 # -- helpers ------------------------------------------------------------------------------------
@@ -281,6 +335,11 @@ def write_report(results: str | Path, out: str | Path, paper_numbers: str | Path
     if paper_missing:
         doc.note(paper_missing, "Paper numbers missing")
     _summary(doc, manifest, rows, trials, paper, results)
+    if any(r.get("lab_stop") == "trigger" for r in rows):
+        from hexleap.lab.leap_kind import STOP_AFTER_TRIGGER_S
+        doc.p(f"These leap trials stopped {STOP_AFTER_TRIGGER_S:g} s after the leap's trigger "
+              "(lab.stop = \"trigger\"): they measure the approach, the stride regulation and "
+              "d_j, not the leap itself, so no success rate of clearing and no flight.")
     ok = sum(not r.get("failed") for r in rows)
     if ok > len(trials):
         doc.p(f"The figures use the first {len(trials)} of the {ok} trials that did not fail; "
@@ -292,7 +351,7 @@ def write_report(results: str | Path, out: str | Path, paper_numbers: str | Path
         doc.figure("fig10_distance.png", ("Left: d" if r10["d_j"] else "D")
                    + "istance to the obstacle against time, one line per trial"
                    + (", coloured by start distance" if r10["varied"] else "")
-                   + f" ({r10['source']})"
+                   + f" ({_SOURCE_WORDS.get(r10['source'], r10['source'])})"
                    + ("; dots: where the leap starts (d_j). Right: d_j against start distance; "
                       "the line is the mean, the band ±1 standard deviation." if r10["d_j"]
                       else "; drawn until the obstacle is reached."))
@@ -361,8 +420,10 @@ def _summary(doc, manifest, rows, trials, paper, results) -> None:
         what = "trials that cleared the obstacle (a failed trial counts as not cleared)"
     else:
         k = n - len(failed)
-        what = ("trials that ran to the end without diverging (these trials have no obstacle; "
-                "clearing it is not measured)")
+        stopped = any(r.get("lab_stop") == "trigger" for r in rows)
+        what = ("trials that ran to the end without diverging (" + (
+            "stopped after the leap's trigger" if stopped else "these trials have no obstacle")
+            + "; clearing it is not measured)")
     ci = A.success_interval(k, n)
     ps, pn = _paper(paper, "experiments", "success_rate"), _paper(paper, "experiments",
                                                                     "hurdle_trials")
@@ -453,12 +514,27 @@ def _fig11(doc, F, trials, paper, out) -> None:
         gs = [f.gravity for _, f in fits]
         how = fits[0][0].flight_window()[2]
         doc.glance.append(["flight against a projectile, R", _mean_std(rs, 5), _fmt(p_r, 5)])
-        doc.table(["flight against a projectile", "these trials", "paper"],
-                  [["R (measured height vs fitted parabola)",
-                    f"{_mean_std(rs, 5)} (n = {len(rs)})", _fmt(p_r, 5)],
-                   ["gravity implied by the fit [m/s²]", _mean_std(gs, 3), f"{A.G} (true)"]])
+        table = [["R (measured height vs fitted parabola)",
+                  f"{_mean_std(rs, 5)} (n = {len(rs)})", _fmt(p_r, 5)],
+                 ["gravity implied by the fit [m/s²]", _mean_std(gs, 3), f"{A.G} (true)"]]
+        truth = [A.projectile_fit(t.arrays["sim_time_s"], t.arrays["sim_com"][:, 2], f.t0, f.t1)
+                 for t, f in fits if t._has("sim_time_s", "sim_com")]
+        truth = [f for f in truth if f is not None]
+        if src == MEASURED and truth:
+            table += [["check: R of the true whole-robot COM (simulator)",
+                       f"{_mean_std([f.r for f in truth], 5)} (n = {len(truth)})", "–"],
+                      ["check: its gravity from the fit [m/s²]",
+                       _mean_std([f.gravity for f in truth], 3), f"{A.G} (true)"]]
+        doc.table(["flight against a projectile", "these trials", "paper"], table)
         doc.p(f"Flight window: {how}; the fit is a least-squares parabola in time of the COM "
-              f"height from the {src}, at least {1000 * A.MIN_FLIGHT_S:.0f} ms of flight.")
+              f"height from the {src}, at least {1000 * A.MIN_FLIGHT_S:.0f} ms of flight."
+              + (" The markers give a point fixed in the body (the robot's nominal COM in the "
+                 "chassis frame); in flight the legs recirculate and the body pitches, so the "
+                 "whole robot's COM moves within the body and the body-fixed point is not a "
+                 "free projectile: the check rows fit the simulator's whole-robot COM over the "
+                 "same window. NOT EXPLAINED YET: that COM too falls at less than 9.81 m/s² "
+                 "although nothing touches the robot in the window (docs/lab.md)."
+                 if src == MEASURED and truth else ""))
     else:
         doc.note(f"no flight of at least {1000 * A.MIN_FLIGHT_S:.0f} ms in these trials, so "
                  "no projectile fit" + (f" (paper: R = {p_r})" if p_r else "") + ".")
@@ -484,6 +560,17 @@ def _fig12(doc, F, trials, paper, out) -> None:
                    f"robot (from the {r['source']}; velocities and pitch rate: {r['rates']}) "
                    "for forward and vertical velocity, pitch, pitch rate, COM path and the "
                    "force plate's ground reaction forces.")
+    other = sorted({str(t.row.get("leap_sequence")) for t in with_model
+                    if t.row.get("model_design_is_sequence") is False})
+    if other:
+        design = with_model[0].row.get("model_design", "")
+        doc.note(f"the robot ran the leap sequence {', '.join(other)}, not the model design "
+                 f"{design}'s own sequence (their knots differ: the shipped sequence was "
+                 "refined on the robot). So the model's curves are its prediction for the leap "
+                 "it designed, and the differences below measure how far the robot's refined "
+                 "leap is from the model's design, not the model's error on the same sequence "
+                 "(the paper's comparison). Trials of experiments/hurdle_model_sequence.toml "
+                 "run the design's own sequence.", "Not the same leap")
     diffs = [d for t in with_model for d in [t.takeoff_differences()] if d is not None]
     if not diffs:
         doc.note("no take-off instant in these trials, so no take-off differences.")
@@ -497,11 +584,13 @@ def _fig12(doc, F, trials, paper, out) -> None:
              _fmt(_paper(paper, mv, "pitch_difference_deg"))],
             ["COM height [m]", _mean_std([d["z"] for d in diffs]),
              _fmt(_paper(paper, mv, "vertical_com_difference"))]]
-    doc.p(f"Model minus robot at take-off ({with_model[0].takeoff_time()[1]}), mean ± std over "
+    doc.p(f"Model minus robot at take-off ({with_model[0].takeoff_comparison()}), mean ± std over "
           f"{len(diffs)} trials, beside the paper's stated model-robot differences (magnitudes: "
           "'around 0.1 m/s', '3 deg', 'within 0.01 m').")
     doc.table(["at take-off", "model − robot (these trials)", "paper (magnitude)"], rows)
-    doc.glance.extend([[f"model − robot at take-off, {r[0]}", r[1], r[2]] for r in rows])
+    which = " (the model's design vs the robot's other sequence)" if other else ""
+    doc.glance.extend([[f"model − robot at take-off{which}, {r[0]}", r[1], r[2]]
+                       for r in rows])
 
 
 def _fig13(doc, manifest, trials, out) -> None:
@@ -564,4 +653,7 @@ def _trial_table(doc, rows) -> None:
     drawn = sorted({k for r in rows for k in r if "." in k})
     keys = ["trial", "seed", "start_distance", *drawn,
             *[o for o in OUTCOMES if any(o in r for r in rows)], "failed"]
-    doc.table(keys, [[_fmt(r.get(k), 4) for k in keys] for r in rows])
+    leap = any(isinstance(r.get("cleared"), bool) for r in rows)
+    doc.table(keys + (["why not cleared"] if leap else []),
+              [[_fmt(r.get(k), 4) for k in keys] + ([why_not_cleared(r)] if leap else [])
+               for r in rows])

@@ -36,7 +36,8 @@ from dm_control.utils import rewards
 
 from hexleap.control.buehler_clock import BuehlerClock, GaitParams
 from hexleap.errors import HexleapError
-from hexleap.lab.scene import HURDLE_DEPTH_M, HURDLE_HEIGHT_M, HURDLE_NAME, hurdle_scene
+from hexleap.robot.scenes import HURDLE as HURDLE_NAME
+from hexleap.robot.scenes import HURDLE_DEPTH_M, compile_obstacle_scene
 from hexleap.params import RobotParams, default_params
 from hexleap.robot import constants as C
 from hexleap.robot.builder import compile_scene
@@ -210,7 +211,7 @@ class Hurdle(_HexapodTask):
 def _scene(kind: str, params: RobotParams, config: ModelConfig) -> mujoco.MjModel:
     """Compiled once per (task, robot): compiling is 0.3 s, copying 3 ms."""
     if kind == "hurdle":
-        return hurdle_scene(params, config, distance=HURDLE_DISTANCE_M, height=HURDLE_HEIGHT_M)
+        return compile_obstacle_scene("hurdle", params, config, HURDLE_DISTANCE_M)
     return compile_scene(params, config)
 
 

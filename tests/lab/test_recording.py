@@ -15,7 +15,8 @@ from hexleap.cli import main
 from hexleap.errors import HexleapError
 from hexleap.lab.recording import TIMELINE, check_recording_path, write_recording
 from hexleap.lab.instrumented import Instruments, run_instrumented
-from hexleap.lab.scene import HURDLE_NAME, hurdle_scene
+from hexleap.robot.scenes import HURDLE as HURDLE_NAME
+from hexleap.robot.scenes import compile_obstacle_scene
 from hexleap.sim.config import ExperimentConfig
 
 DURATION_S = 0.2
@@ -37,7 +38,7 @@ class _PhasedClock:
 def recorded(tmp_path_factory):
     rr.set_strict_mode(True)  # a logging mistake raises instead of warning
     config = ExperimentConfig()
-    model = hurdle_scene(config.params, config.model, distance=0.6)
+    model = compile_obstacle_scene("hurdle", config.params, config.model, 0.6)
     out = run_instrumented(config, seed=2, duration=DURATION_S, controller=_PhasedClock(),
                            instruments=Instruments(full_state=True), model=model)
     # a stand-in model prediction: the sim's own COM shifted up 1 cm

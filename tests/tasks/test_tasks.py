@@ -96,7 +96,7 @@ def test_hurdle_ends_with_a_reward_once_the_shell_is_past_the_block_and_upright(
     env = tasks.load("hurdle", seed=0)
     env.reset()
     phys = env.physics
-    assert phys.named.model.geom_size["lab_hurdle"][2] * 2 == pytest.approx(0.095)
+    assert phys.named.model.geom_size["hurdle"][2] * 2 == pytest.approx(0.095)  # the paper's
     assert env.step(np.zeros(6)).reward == 0.0
     phys.named.data.qpos["root"][0] = HURDLE_DISTANCE_M + 0.5  # rear edge well past the block
     phys.forward()

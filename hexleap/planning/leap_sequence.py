@@ -181,6 +181,16 @@ class SequenceKnots:
     release2_hind: float = 0.0
     """Hind legs' second release angle relative to ``release2`` [deg]: a hind leg that
     thrusts on pushes the tail up, against the head-up rotation of the thrust."""
+    t_land: float = 0.0
+    """> 0: a six-leg landing. After the second release all six legs swing together (left
+    and right alike) to ``land_angle``, reached at ``t_land`` [s], and hold it through the
+    touch-down; only then do the tripods part for the resume (A a whole turn round, B on
+    in its stance). A tripod has two legs on one side, so tripods that move differently in
+    the flight (each to its own resume angle) exchange yaw and roll momentum with the body
+    through their offset masses, and land on one side first; legs moving alike cannot.
+    0: each tripod swings straight to its resume angle (the earlier behaviour)."""
+    land_angle: float = -40.0
+    """All six legs' hip angle for the six-leg landing [deg] (with ``t_land`` > 0)."""
 
     def vector(self) -> np.ndarray:
         return np.array([getattr(self, f.name) for f in fields(self)])
@@ -193,6 +203,10 @@ class SequenceKnots:
         ts = (0.0, self.t_release1, self.t_touchdown2, self.t_release2, self.t_resume)
         if not all(b > a for a, b in zip(ts, ts[1:])) or not 0 <= self.b_start < self.t_touchdown2:
             raise HexleapError(f"sequence times must increase: {ts}, B from {self.b_start}")
+        if self.t_land and not self.t_release2 + self.hold2 < self.t_land < self.t_resume:
+            raise HexleapError(f"t_land = {self.t_land} s must lie between the second release "
+                               f"(+ hold) and the resume ({self.t_release2 + self.hold2}, "
+                               f"{self.t_resume})")
 
     def to_sequence(self, a_td: float, b_now: float, b_speed: float, resume_a: float,
                     resume_b: float, rate: float = 500.0) -> LeapSequence:
@@ -217,21 +231,31 @@ class SequenceKnots:
         td2_b = ahead(r(self.touchdown2), b_at_start, MIN_RECIRCULATION_RAD)
         thrust = r(self.release2) - r(self.touchdown2)
         rel2_a, rel2_b = td2_a + thrust, td2_b + thrust
-        if self.land_backward >= 0.5:
+        t_hold = self.t_release2 + max(0.0, min(self.hold2, self.t_resume - self.t_release2
+                                                - 0.02))
+        land_a: list[tuple[float, float]] = []
+        land_b: list[tuple[float, float]] = []
+        if self.t_land > 0:
+            # both tripods to the same landing angle (they are a whole number of turns apart),
+            # held to t_land; then A goes a whole turn round to resume_a, B on to resume_b
+            la = ahead(r(self.land_angle), rel2_a, MIN_RECIRCULATION_RAD)
+            lb = la + (td2_b - td2_a)
+            land_a, land_b = [(self.t_land, la)], [(self.t_land, lb)]
+            a_res = ahead(resume_a, la, MIN_RECIRCULATION_RAD + math.pi)
+            b_res = ahead(resume_b, lb, 0.0)
+        elif self.land_backward >= 0.5:
             a_res = behind(resume_a, rel2_a, MIN_RECIRCULATION_RAD)
             b_res = behind(resume_b, rel2_b, MIN_RECIRCULATION_RAD)
         else:
             a_res = ahead(resume_a, rel2_a, MIN_RECIRCULATION_RAD)
             b_res = ahead(resume_b, rel2_b, MIN_RECIRCULATION_RAD)
-        t_hold = self.t_release2 + max(0.0, min(self.hold2, self.t_resume - self.t_release2
-                                                - 0.02))
         ka = [(0.0, a_td), (self.t_release1, a_rel1), (self.t_touchdown2, td2_a),
-              (self.t_release2, rel2_a), (t_hold, rel2_a), (self.t_resume, a_res)]
+              (self.t_release2, rel2_a), (t_hold, rel2_a), *land_a, (self.t_resume, a_res)]
         kb = [(0.0, b_now)]
         if self.b_start > 0:
             kb.append((self.b_start, b_at_start))
         kb += [(self.t_touchdown2, td2_b), (self.t_release2, rel2_b), (t_hold, rel2_b),
-               (self.t_resume, b_res)]
+               *land_b, (self.t_resume, b_res)]
         n = int(round(self.t_resume * rate)) + 1
         t = np.arange(n) / rate
         q = np.zeros((n, len(LEG_NAMES)))

@@ -73,3 +73,50 @@ def test_sequence_starts_at_the_legs_and_recirculates_forward():
     assert s.q[0, fl] == pytest.approx(a) and s.q[0, fr] == pytest.approx(b)
     # legs never turn backward (no reversal through the ground)
     assert (np.diff(s.q, axis=0) >= -1e-12).all()
+
+
+LANDING = SequenceKnots(t_release2=0.22, hold2=0.01, t_land=0.5, land_angle=-40.0,
+                        t_resume=0.675, b_start=0.05, release2_front=15.0, release2_hind=-10.0)
+
+
+def _pairs(s):
+    return [(s.legs.index(f"{p}_left"), s.legs.index(f"{p}_right"))
+            for p in ("front", "middle", "hind")]
+
+
+def test_six_leg_landing_moves_left_and_right_alike_in_the_flight():
+    # from the end of the hold to the landing every left leg moves exactly as its right
+    # partner (same angle modulo whole turns, same speed): no left-right difference of leg
+    # motion to exchange yaw or roll momentum with the body, and all six land together
+    s = sequence_for_gait(LANDING, G.period, G.slow_duration, G.slow_angle_deg, G.offset_deg)
+    t = s.t
+    flight = (t >= LANDING.t_release2 + LANDING.hold2) & (t <= LANDING.t_land)
+    for i, j in _pairs(s):
+        turns = (s.q[flight, i] - s.q[flight, j]) / (2 * math.pi)
+        assert np.allclose(turns, np.round(turns[0]), atol=1e-9)
+    at_land = int(round(LANDING.t_land * s.rate))
+    turns = (s.q[at_land] - math.radians(LANDING.land_angle)) / (2 * math.pi)
+    assert np.allclose(turns, np.round(turns), atol=1e-9)
+    # before the landing the tripods do differ (B starts late): the test can fail
+    early = t < LANDING.t_release2
+    assert any(not np.allclose(np.diff(s.q[early, i] - s.q[early, j]), 0) for i, j in _pairs(s))
+
+
+def test_six_leg_landing_resumes_the_clock_forward_only():
+    s = sequence_for_gait(LANDING, G.period, G.slow_duration, G.slow_angle_deg, G.offset_deg)
+    a, b, _ = nominal_tripod_angles(G.period, G.slow_duration, G.slow_angle_deg, G.offset_deg)
+    wrap = lambda x: (x + math.pi) % (2 * math.pi) - math.pi  # noqa: E731
+    fl, fr = s.legs.index("front_left"), s.legs.index("front_right")
+    at_land = int(round(LANDING.t_land * s.rate))
+    assert wrap(s.q[-1, fl] - a) == pytest.approx(0, abs=1e-9)
+    assert wrap(s.q[-1, fr] - b) == pytest.approx(0, abs=1e-9)
+    # A goes a whole turn round over the top, B on in its stance (the clock's slow swing)
+    assert s.q[-1, fl] - s.q[at_land, fl] == pytest.approx(2 * math.pi, abs=1e-9)
+    assert 0 < s.q[-1, fr] - s.q[at_land, fr] < math.pi
+    assert (np.diff(s.q, axis=0) >= -1e-12).all()
+
+
+def test_landing_time_outside_release_and_resume_is_an_error():
+    with pytest.raises(HexleapError, match="t_land"):
+        sequence_for_gait(SequenceKnots(t_release2=0.22, t_land=0.2, t_resume=0.6),
+                          G.period, G.slow_duration, G.slow_angle_deg, G.offset_deg)

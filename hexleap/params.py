@@ -12,13 +12,13 @@ is a public interface: sections ``[body]``, ``[leg]``, ``[motor]``, ``[ground]``
 
 from __future__ import annotations
 
-import math
 import tomllib
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import MISSING, dataclass, fields, replace
 from importlib import resources
 from pathlib import Path
 from typing import Any, Mapping
 
+from hexleap.config_tables import check_fields, from_table, setting
 from hexleap.errors import HexleapError
 from hexleap.files import read_toml
 
@@ -31,12 +31,23 @@ class ParameterError(HexleapError):
 
 
 def _p(doc: str, lo: float | None = None, hi: float | None = None, *, lo_open: bool = True):
-    """A documented float field with physical bounds (lo exclusive unless lo_open=False)."""
-    return field(metadata={"doc": doc, "lo": lo, "hi": hi, "lo_open": lo_open})
+    """A required, documented float field (a config_tables :func:`setting`) with physical
+    bounds: ``lo`` exclusive unless ``lo_open=False``, ``hi`` inclusive; the unit is the
+    ``[unit]`` the doc gives after the symbol."""
+    unit = doc[doc.index("[") + 1:doc.index("]")] if "[" in doc else ""
+    return setting(MISSING, doc, unit="" if unit == "-" else unit, lo=lo, hi=hi,
+                   lo_open=lo_open)
+
+
+class _Section:
+    """A parameter section: every field checked against its bounds when built."""
+
+    def __post_init__(self):
+        check_fields(self, _SECTION_NAMES[type(self)], ParameterError)
 
 
 @dataclass(frozen=True)
-class Body:
+class Body(_Section):
     mass: float = _p("m [kg]: total robot mass including legs. Paper, Sec. II/V: 6.2 kg.", 0.0)
     pitch_inertia: float = _p(
         "I_b [kg m^2]: body moment of inertia about the lateral axis through the COM. "
@@ -60,7 +71,7 @@ class Body:
 
 
 @dataclass(frozen=True)
-class Leg:
+class Leg(_Section):
     radius: float = _p("r_w [m]: radius of the half-circular leg. Paper: diameter 0.13 m.", 0.0)
     hip_offset: float = _p(
         "r_s [m]: how far the hip axis sits inside the rim, on the diameter through the leg's "
@@ -84,7 +95,7 @@ class Leg:
 
 
 @dataclass(frozen=True)
-class Motor:
+class Motor(_Section):
     voltage: float = _p("V_s [V]: supply voltage, the largest |V_i| of eq. (8). Ours: 24 V.", 0.0)
     back_emf_constant: float = _p(
         "k_b [V s/rad]: motor back-EMF constant. Ours: Maxon RE 30 24 V graphite-brush "
@@ -110,14 +121,14 @@ class Motor:
 
 
 @dataclass(frozen=True)
-class Ground:
+class Ground(_Section):
     friction: float = _p(
         "mu [-]: leg-ground Coulomb friction coefficient (rubber tread on a hard floor). Ours.",
         0.0, 3.0)
 
 
 @dataclass(frozen=True)
-class Running:
+class Running(_Section):
     forward_speed: float = _p(
         "dX_c0 [m/s]: forward COM speed at touch-down when a leap starts from running. Ours: "
         "fitted within 0.6-2 m/s, what a RHex-class robot runs at.", 0.0, 5.0, lo_open=False)
@@ -131,7 +142,7 @@ class Running:
 
 
 @dataclass(frozen=True)
-class Electronics:
+class Electronics(_Section):
     control_rate: float = _p("Control loop rate [Hz]. Paper, Sec. V: 500 Hz (sbRIO-9602).", 0.0)
 
 
@@ -193,40 +204,11 @@ class RobotParams:
 
 _SECTION_TYPES = {"body": Body, "leg": Leg, "motor": Motor, "ground": Ground,
                   "running": Running, "electronics": Electronics}
+_SECTION_NAMES = {cls: sec for sec, cls in _SECTION_TYPES.items()}
 
 
 def _build_section(cls, sec: str, values: Mapping[str, Any], base=None):
-    known = {f.name: f for f in fields(cls)}
-    for key in values:
-        if key not in known:
-            raise ParameterError(
-                f"unknown key [{sec}] {key!r}; known keys: {', '.join(known)}")
-    kwargs = {}
-    for name, f in known.items():
-        if name in values:
-            v = values[name]
-            if isinstance(v, bool) or not isinstance(v, (int, float)):
-                raise ParameterError(
-                    f"[{sec}] {name} must be a number, got {type(v).__name__} {v!r}")
-            v = float(v)
-        elif base is not None:
-            v = getattr(base, name)
-        else:
-            raise ParameterError(f"missing key [{sec}] {name}")
-        _check_bounds(sec, name, v, f.metadata)
-        kwargs[name] = v
-    return cls(**kwargs)
-
-
-def _check_bounds(sec: str, name: str, v: float, meta: Mapping[str, Any]) -> None:
-    if not math.isfinite(v):
-        raise ParameterError(f"[{sec}] {name} = {v} is not a finite number")
-    lo, hi, lo_open = meta.get("lo"), meta.get("hi"), meta.get("lo_open", True)
-    if lo is not None and (v <= lo if lo_open else v < lo):
-        rel = ">" if lo_open else ">="
-        raise ParameterError(f"[{sec}] {name} = {v} is not physical: it must be {rel} {lo}")
-    if hi is not None and v > hi:
-        raise ParameterError(f"[{sec}] {name} = {v} is not physical: it must be <= {hi}")
+    return from_table(cls, values, sec, base=base, error=ParameterError)
 
 
 def _check_consistency(p: RobotParams) -> None:
@@ -299,7 +281,7 @@ def describe(p: RobotParams) -> str:
         sec = getattr(p, f.name)
         lines.append(f"[{f.name}]")
         for g in fields(sec):
-            lines.append(f"  {g.name:<22} = {getattr(sec, g.name):<10.6g} {g.metadata['doc']}")
+            lines.append(f"  {g.name:<22} = {getattr(sec, g.name):<10.6g} {g.metadata['setting'].doc}")
     return "\n".join(lines)
 
 

@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import MISSING, dataclass
+from pathlib import Path
 
 import pytest
 
-from hexleap.config_tables import check_fields, check_number, describe, from_table, setting
+from hexleap.config_tables import (check_fields, check_number, describe, from_table,
+                                   params_file, setting)
 from hexleap.control import GaitParams
 from hexleap.errors import HexleapError
 from hexleap.robot.config import ModelConfig
@@ -68,3 +70,49 @@ def test_every_experiment_section_documents_every_key(cls, section):
     text = describe(cls, section)
     for name in cls.__dataclass_fields__:
         assert f"| {name} |" in text
+
+
+@dataclass(frozen=True)
+class Required:
+    mass: float = setting(MISSING, "A mass with no default.", unit="kg", lo=0.0, lo_open=True)
+    count: int = setting(2, "A count.", lo=1)
+
+
+class DemoError(HexleapError):
+    pass
+
+
+def test_a_required_key_must_be_given_unless_a_base_gives_it():
+    with pytest.raises(HexleapError, match=r"missing key \[req\] mass"):
+        from_table(Required, {"count": 3}, "req")
+    r = from_table(Required, {"mass": 2}, "req")
+    assert r.mass == 2.0 and isinstance(r.mass, float)  # checked as a float although required
+    assert from_table(Required, {"count": 5}, "req", base=r) == Required(mass=2.0, count=5)
+    with pytest.raises(HexleapError, match=r"\[req\] mass = 'x' must be a number"):
+        from_table(Required, {"mass": "x"}, "req")
+    assert "| mass | (required) | kg | > 0 |" in describe(Required, "req")
+
+
+def test_the_error_class_can_be_the_callers():
+    with pytest.raises(DemoError, match=r"\[req\] mass = -1 must be > 0 kg"):
+        from_table(Required, {"mass": -1}, "req", error=DemoError)
+    with pytest.raises(DemoError, match=r"unknown key \[req\] 'mas'"):
+        from_table(Required, {"mas": 1.0}, "req", error=DemoError)
+    with pytest.raises(DemoError, match="--n = 0 must be >= 1"):
+        check_number("--n", 0, lo=1, integer=True, error=DemoError)
+
+
+def test_the_parameter_file_is_a_top_level_path_relative_to_the_config(tmp_path):
+    assert params_file({}, tmp_path) is None
+    assert params_file({"params": "p.toml"}, tmp_path) == tmp_path / "p.toml"
+    assert params_file({"params": "/abs/p.toml"}, tmp_path) == Path("/abs/p.toml")
+    with pytest.raises(HexleapError, match="params = 3 must be a path"):
+        params_file({"params": 3}, tmp_path)
+
+
+def test_the_old_params_table_is_an_error_that_gives_the_new_form():
+    with pytest.raises(HexleapError) as info:
+        params_file({"params": {"file": "p.toml"}})
+    message = str(info.value)
+    assert "\n" not in message and "[params] table is the old form" in message
+    assert 'params = "p.toml"' in message

@@ -19,8 +19,10 @@ def test_every_field_is_documented_with_its_source():
     p = default_params()
     for sec in dataclasses.fields(p):
         for f in dataclasses.fields(getattr(p, sec.name)):
-            doc = f.metadata["doc"]
+            meta = f.metadata["setting"]  # the config_tables setting: doc, unit, bounds
+            doc = meta.doc
             assert "Paper" in doc or "Ours" in doc or "paper" in doc, (sec.name, f.name)
+            assert meta.unit or "[-]" in doc, (sec.name, f.name)  # a unit, or dimensionless
     assert "spring_stiffness" in describe(p)
 
 
@@ -43,12 +45,14 @@ def test_partial_file_overrides_the_default(tmp_path):
 @pytest.mark.parametrize("text,needle", [
     ("[body]\nmas = 6.2\n", "unknown key [body] 'mas'"),
     ("[bdy]\nmass = 6.2\n", "unknown section [bdy]"),
-    ("[body]\nmass = \"heavy\"\n", "[body] mass must be a number"),
-    ("[body]\nmass = -1.0\n", "[body] mass = -1.0 is not physical"),
+    ("[body]\nmass = \"heavy\"\n", "[body] mass = 'heavy' must be a number"),
+    ("[body]\nmass = -1.0\n", "[body] mass = -1.0 must be > 0 kg"),
+    ("[body]\nmass = 0\n", "[body] mass = 0 must be > 0 kg"),
+    ("[leg]\nhip_offset = -0.001\n", "[leg] hip_offset = -0.001 must be >= 0 m"),
     ("[motor]\ngear_efficiency = 1.5\n", "[motor] gear_efficiency"),
     ("[leg]\nhip_offset = 0.07\n", "[leg] hip_offset"),
     ("[body]\nhip_spacing = 0.1\n", "[body] hip_spacing"),
-    ("[body]\nmass = nan\n", "[body] mass"),
+    ("[body]\nmass = nan\n", "[body] mass = nan must be a finite number"),
     ("[body\n", "not valid TOML"),
 ])
 def test_bad_parameter_files_name_the_key(tmp_path, text, needle):
@@ -63,6 +67,19 @@ def test_bad_parameter_files_name_the_key(tmp_path, text, needle):
 def test_a_complete_table_is_required_without_a_base():
     with pytest.raises(ParameterError, match="missing section"):
         params_from_dict({"body": default_params().to_dict()["body"]})
+
+
+def test_a_section_built_in_code_is_checked_like_a_file():
+    body = default_params().body
+    with pytest.raises(ParameterError, match=r"\[body\] mass = -2.0 must be > 0 kg"):
+        dataclasses.replace(body, mass=-2.0)
+
+
+def test_a_missing_key_without_a_base_is_named():
+    data = default_params().to_dict()
+    del data["motor"]["resistance"]
+    with pytest.raises(ParameterError, match=r"missing key \[motor\] resistance"):
+        params_from_dict(data)
 
 
 def test_round_trip_through_dict():

@@ -6,17 +6,20 @@ import argparse
 import json
 import math
 
+from hexleap.config_tables import check_number
 from hexleap.errors import HexleapError
 
 
 def _finite(text: str) -> float:
+    """An argparse type: a finite number (argparse names the flag before the message)."""
     try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not math.isfinite(v):
-        raise argparse.ArgumentTypeError(f"{text!r} is not a finite number")
-    return v
+        return float(check_number("value", text))
+    except HexleapError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+MAX_BENCH_LEAPS = 100_000
+"""Most leaps ``hexleap model bench --n`` times (more only waits longer)."""
 
 
 def _print_usage(parser):
@@ -214,11 +217,11 @@ def _energy(args) -> int:
     from hexleap.model.leap import MAX_VX
     from hexleap.params import load_params
 
-    if not 1 <= args.motors <= 6:
-        raise HexleapError(f"--motors {args.motors}: the robot has six motors (1 .. 6)")
-    if args.run_in_speed is not None and not 0 <= args.run_in_speed <= MAX_VX:
-        raise HexleapError(f"--run-in-speed {args.run_in_speed} m/s must be within 0 .. "
-                           f"{MAX_VX:g} m/s (forward running)")
+    check_number("--motors", args.motors, integer=True, lo=1, hi=6,
+                 unit="(the robot has six motors)")
+    if args.run_in_speed is not None:
+        check_number("--run-in-speed", args.run_in_speed, lo=0.0, hi=MAX_VX,
+                     unit="m/s (forward running)")
     b = energy_budget(load_params(args.params), step_distance=args.step_distance,
                       rise=args.rise, stance_time=args.stance_time, motors=args.motors,
                       run_in_speed=args.run_in_speed)
@@ -264,8 +267,7 @@ def _study(args) -> int:
 def _bench(args) -> int:
     from hexleap.model.bench import run_benchmark
 
-    if not 1 <= args.n <= 100000:
-        raise HexleapError(f"--n {args.n}: leaps to time must be within 1 .. 100000")
+    check_number("--n", args.n, integer=True, lo=1, hi=MAX_BENCH_LEAPS, unit="leaps to time")
     b = run_benchmark(n=args.n, mode=args.mode)
     if args.json:
         print(json.dumps(b))

@@ -13,6 +13,7 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass
 
+from hexleap.config_tables import check_number
 from hexleap.errors import HexleapError
 from hexleap.params import G, RobotParams
 
@@ -39,12 +40,10 @@ def energy_budget(params: RobotParams, *, step_distance: float, rise: float, sta
     The stance covers ``stance_time`` at the mean of the run-in and take-off forward speeds;
     the flight covers the rest of ``step_distance``.
     """
-    for name, v in (("step_distance", step_distance), ("rise", rise),
-                    ("stance_time", stance_time)):
-        if not (math.isfinite(v) and v > 0):
-            raise HexleapError(f"{name} = {v} must be a positive number")
-    if motors < 1:
-        raise HexleapError(f"motors = {motors} must be at least 1")
+    for name, v, unit in (("step_distance", step_distance, "m"), ("rise", rise, "m"),
+                          ("stance_time", stance_time, "s")):
+        check_number(name, v, lo=0.0, lo_open=True, unit=unit)
+    check_number("motors", motors, integer=True, lo=1)
     v_in = params.running.forward_speed if run_in_speed is None else run_in_speed
     vz = math.sqrt(2 * G * rise)
     t_flight = 2 * vz / G

@@ -11,7 +11,6 @@ moment balances of the paper's Fig. 2(c) (tests/model/test_leg.py).
 
 from __future__ import annotations
 
-import math
 
 import numpy as np
 from scipy.integrate import solve_ivp

@@ -20,6 +20,9 @@ A config is the default plus a short diff, for example::
     pitch_deg = -10.0
     [study.vary]
     pitch_deg = [-7.0, -8.0, -9.0, -10.0, -11.0, -12.0]
+
+The parameter file, if not the package default, is named as in every config: a top-level
+``params = "path"`` (relative to the config) before the first table.
 """
 
 from __future__ import annotations
@@ -32,6 +35,7 @@ from typing import Any
 
 import numpy as np
 
+from hexleap.config_tables import check_number, params_file
 from hexleap.errors import HexleapError
 from hexleap.model.leap import LeapResult, simulate_leap, touchdown_state
 from hexleap.model.leg import LegGeometry, ground_force
@@ -79,25 +83,19 @@ def read_config(path: str | Path) -> dict[str, Any]:
         raise HexleapError(f"{path}: missing [study] table")
     unknown = set(cfg) - {"study", "params"}
     if unknown:
-        raise HexleapError(f"{path}: unknown table(s) {sorted(unknown)}; known: study, params")
+        raise HexleapError(f"{path}: unknown table(s) {sorted(unknown)}; known: study, "
+                           'and a top-level params = "file"')
     return cfg
-
-
-def _params_for(cfg: dict, cfg_path: Path) -> RobotParams:
-    p = _table("[params]", cfg.get("params", {}))
-    file = p.get("file")
-    if file is not None and not isinstance(file, str):
-        raise HexleapError(f"[params] file = {file!r} must be a path (a string)")
-    params = load_params(None if file is None else (cfg_path.parent / file))
-    overrides = {k: v for k, v in p.items() if k != "file"}
-    return params.with_overrides(overrides) if overrides else params
 
 
 def run_study(config: str | Path, out_dir: str | Path) -> dict[str, Path]:
     """Run the study in ``config``; write ``<name>.csv`` and ``<name>.png`` in ``out_dir``."""
     config = Path(config)
     cfg = read_config(config)
-    params = _params_for(cfg, config)
+    try:
+        params = load_params(params_file(cfg, config.parent))
+    except HexleapError as exc:
+        raise HexleapError(f"{config}: {exc}") from None
     study = _table("[study]", cfg["study"])
     kind = study.get("kind")
     known = _STUDY_KEYS.get(kind)
@@ -114,9 +112,7 @@ def run_study(config: str | Path, out_dir: str | Path) -> dict[str, Path]:
 
 
 def _number(where: str, v) -> float:
-    if isinstance(v, bool) or not isinstance(v, (int, float)):
-        raise HexleapError(f"{where} = {v!r} must be a number")
-    return float(v)
+    return float(check_number(where, v))
 
 
 def _table(where: str, v) -> dict:

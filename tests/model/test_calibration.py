@@ -59,11 +59,20 @@ def test_tied_parameter_follows_its_source():
     ('[free]\n"leg.spring_stiffness" = [1.0, 2.0]\n[targets]\n'
      'flying_high = {value = 0.4, scale = 0.1}\n', "flying_high"),
     ('[free]\n"leg.spring_stiffness" = [1.0, 2.0]\n[targets]\n'
-     'first_step_distance = {value = 0.4, scale = 0.0}\n', "scale > 0"),
+     'first_step_distance = {value = 0.4, scale = 0.0}\n',
+     r"\[targets\] first_step_distance scale = 0.0 must be > 0"),
     ('[free]\n"leg.spring_stiffness" = ["a", "b"]\n[targets]\n'
-     'first_step_distance = {value = 0.4, scale = 0.1}\n', "lo < hi"),
+     'first_step_distance = {value = 0.4, scale = 0.1}\n',
+     r"\[free\] leg.spring_stiffness\[0\] = 'a' must be a number"),
     ('[free]\n"leg.spring_stiffness" = [1.0, 2.0]\n[targets]\n'
-     'first_step_distance = {value = "x", scale = 0.1}\n', "must be numbers"),
+     'first_step_distance = {value = "x", scale = 0.1}\n',
+     r"\[targets\] first_step_distance value = 'x' must be a number"),
+    ('[free]\n"leg.spring_stiffness" = [1.0, 2.0]\n[targets]\n'
+     'first_step_distance = {value = 0.4, scale = 0.1, kind = "roughly"}\n',
+     r"kind = 'roughly'; known: equal, at_least, at_most"),
+    ('[params]\nfile = "p.toml"\n[free]\n"leg.spring_stiffness" = [1.0, 2.0]\n[targets]\n'
+     'first_step_distance = {value = 0.4, scale = 0.1}\n',
+     r'\[params\] table is the old form; .* params = "p.toml"'),
     ('[free]\n"leg.spring_stiffness" = [1.0, 2.0]\n[protocol]\nsecond_z0 = "high"\n'
      '[targets]\nfirst_step_distance = {value = 0.4, scale = 0.1}\n', "second_z0"),
 ])
@@ -103,6 +112,18 @@ def test_a_what_if_config_inherits_its_base_and_replaces_named_tables(tmp_path):
     assert [t.name for t in cfg.targets] == ["second_step_distance"]
 
 
+def test_the_parameter_file_is_relative_to_the_config_that_names_it(tmp_path):
+    sub = tmp_path / "sub"
+    sub.mkdir()
+    (sub / "p.toml").write_text("[body]\nhip_spacing = 0.18\n")
+    (sub / "base.toml").write_text(
+        'params = "p.toml"\n[free]\n"leg.spring_stiffness" = [3.0, 12.0]\n'
+        '[targets]\nfirst_step_distance = {value = 0.4, scale = 0.05}\n')
+    (tmp_path / "what_if.toml").write_text('base = "sub/base.toml"\n')
+    assert load_config(tmp_path / "what_if.toml").base.body.hip_spacing == 0.18
+    assert load_config(sub / "base.toml").base.body.hip_spacing == 0.18
+
+
 def test_the_running_touchdown_height_is_fitted_like_any_parameter():
     """The first touch-down height is a design choice of the leap: recover it."""
     base = default_params()
@@ -119,3 +140,14 @@ def test_optimiser_counts_must_be_positive(tmp_path):
     cfg = _synthetic_config()
     with pytest.raises(HexleapError, match="workers"):
         calibrate(cfg, workers=-2, maxiter=1)
+
+
+@pytest.mark.parametrize("path", sorted(
+    (Path(__file__).resolve().parents[2] / "experiments").glob("calibration*.toml")),
+    ids=lambda p: p.stem)
+def test_every_shipped_calibration_config_loads(path):
+    cfg = load_config(path)
+    assert cfg.free and cfg.targets
+    if "running_fixed" in path.stem:  # its parameter file fixes the measured running state
+        measured = load_params(path.parent / "running_measured.toml")
+        assert cfg.base.running == measured.running

@@ -37,8 +37,8 @@ def test_bad_study_config_is_a_one_line_error(tmp_path, capsys):
 def test_a_failing_case_is_recorded_and_the_others_still_run(tmp_path):
     cfg = tmp_path / "mixed.toml"
     refit = Path(__file__).resolve().parents[2] / "experiments" / "params" / "refit_physical.toml"
-    cfg.write_text('[study]\nkind = "leap_sweep"\nstep = 2\n[study.base]\npitch_deg = -10.0\n'
-                   f'[study.vary]\nz0 = [0.095, 0.5]\n[params]\nfile = "{refit}"\n')
+    cfg.write_text(f'params = "{refit}"\n[study]\nkind = "leap_sweep"\nstep = 2\n'
+                   '[study.base]\npitch_deg = -10.0\n[study.vary]\nz0 = [0.095, 0.5]\n')
     assert main(["model", "study", str(cfg), "--out", str(tmp_path)]) == 0
     rows = list(csv.DictReader(open(tmp_path / "mixed.csv")))
     assert rows[0]["ok"] == "True"
@@ -55,6 +55,11 @@ def test_a_failing_case_is_recorded_and_the_others_still_run(tmp_path):
     ('[study]\nkind = "leg_forces"\ndeflections_deg = "a"\n', "deflections_deg"),
     ('[study]\nkind = "leg_forces"\nleg_angle_deg_range = [0, -10, 1]\n', "must rise"),
     ('study = 3\n', "[study] must be a table"),
+    ('[study]\nkind = "leg_forces"\ntorque = inf\n', "[study] torque = inf must be a finite"),
+    ('[study]\nkind = "leg_forces"\n[params]\nfile = "p.toml"\n',
+     '[params] table is the old form; name the parameter file with a top-level '
+     'params = "p.toml"'),
+    ('params = 3\n[study]\nkind = "leg_forces"\n', "params = 3 must be a path"),
 ])
 def test_wrongly_typed_study_config_is_a_one_line_error(tmp_path, capsys, text, needle):
     bad = tmp_path / "bad.toml"

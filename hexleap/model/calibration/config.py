@@ -8,8 +8,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
+from hexleap.config_tables import check_number, params_file
 from hexleap.errors import HexleapError
 from hexleap.files import read_toml
 from hexleap.model.calibration.protocol import OBSERVABLES, Protocol
@@ -17,6 +16,9 @@ from hexleap.params import RobotParams, load_params
 
 FAIL_RESIDUAL = 10.0
 """Residual of a target whose leap is not clean (the observable does not exist)."""
+
+TARGET_KINDS = ("equal", "at_least", "at_most")
+"""How a target's residual counts: both ways, only below the value, only above it."""
 
 @dataclass(frozen=True)
 class Target:
@@ -76,6 +78,8 @@ def _read(path: Path, depth: int = 0) -> dict[str, Any]:
     """A config as a dict; ``base = "other.toml"`` inherits that config's tables, and each
     table this file names replaces the base's table of the same name."""
     cfg = read_toml(path, "calibration config")
+    if isinstance(cfg.get("params"), str):  # relative to the file that names it
+        cfg["params"] = str(params_file(cfg, path.parent.absolute()))
     base = cfg.pop("base", None)
     if base is None:
         return cfg
@@ -92,15 +96,20 @@ def load_config(path: str | Path) -> CalibrationConfig:
     known = {"params", "free", "tied", "protocol", "targets", "optimiser", "discrete"}
     if set(cfg) - known:
         raise HexleapError(f"{path}: unknown table(s) {sorted(set(cfg) - known)}")
-    pfile = cfg.get("params", {}).get("file")
-    base = load_params(None if pfile is None else path.parent / pfile)
+    try:
+        pfile = params_file(cfg, path.parent)
+    except HexleapError as exc:
+        raise HexleapError(f"{path}: {exc}") from None
+    base = load_params(pfile)
     free = {}
     for key, b in cfg.get("free", {}).items():
         _check_key(base, key, path)
-        if not (isinstance(b, list) and len(b) == 2 and all(_is_number(v) for v in b)
-                and b[0] < b[1]):
+        if not (isinstance(b, list) and len(b) == 2):
             raise HexleapError(f"{path}: [free] {key} = {b!r} must be [lo, hi] with lo < hi")
-        free[key] = (float(b[0]), float(b[1]))
+        lo, hi = (_number(f"{path}: [free] {key}[{i}]", v) for i, v in enumerate(b))
+        if not lo < hi:
+            raise HexleapError(f"{path}: [free] {key} = {b!r} must be [lo, hi] with lo < hi")
+        free[key] = (lo, hi)
     if not free:
         raise HexleapError(f"{path}: [free] names no parameter to fit")
     tied = {}
@@ -115,9 +124,8 @@ def load_config(path: str | Path) -> CalibrationConfig:
             if v not in MODES:
                 raise HexleapError(f"{path}: [protocol] mode = {v!r}; known: {', '.join(MODES)}")
             continue
-        vals = v if isinstance(v, list) else [v]
-        if not all(_is_number(x) for x in vals):
-            raise HexleapError(f"{path}: [protocol] {k} = {v!r} must be a number or numbers")
+        for x in (v if isinstance(v, list) else [v]):
+            _number(f"{path}: [protocol] {k}", x)
     try:
         prot = Protocol(**{k: (tuple(v) if isinstance(v, list) else v)
                            for k, v in prot_cfg.items()})
@@ -132,12 +140,12 @@ def load_config(path: str | Path) -> CalibrationConfig:
             tg = Target(name=name, **t)
         except TypeError as exc:
             raise HexleapError(f"{path}: [targets] {name}: {exc}") from None
-        if not all(_is_number(v) for v in (tg.value, tg.scale, tg.weight)):
-            raise HexleapError(f"{path}: [targets] {name}: value, scale and weight must be "
-                               f"numbers (got {tg.value!r}, {tg.scale!r}, {tg.weight!r})")
-        if tg.kind not in ("equal", "at_least", "at_most") or not tg.scale > 0:
-            raise HexleapError(f"{path}: [targets] {name}: kind must be equal/at_least/"
-                               f"at_most and scale > 0 (got {tg.kind!r}, {tg.scale})")
+        _number(f"{path}: [targets] {name} value", tg.value)
+        _number(f"{path}: [targets] {name} scale", tg.scale, lo=0.0, lo_open=True)
+        _number(f"{path}: [targets] {name} weight", tg.weight)
+        if tg.kind not in TARGET_KINDS:
+            raise HexleapError(f"{path}: [targets] {name} kind = {tg.kind!r}; known: "
+                               f"{', '.join(TARGET_KINDS)}")
         targets.append(tg)
     if not targets:
         raise HexleapError(f"{path}: [targets] is empty")
@@ -146,17 +154,17 @@ def load_config(path: str | Path) -> CalibrationConfig:
         _check_key(base, key, path)
         if key in free:
             raise HexleapError(f"{path}: {key} is both [free] and [discrete]")
-        if not (isinstance(vals, list) and vals and all(_is_number(v) for v in vals)):
+        if not (isinstance(vals, list) and vals):
             raise HexleapError(f"{path}: [discrete] {key} = {vals!r} must be a list of numbers")
-        discrete[key] = tuple(float(v) for v in vals)
+        discrete[key] = tuple(_number(f"{path}: [discrete] {key}", v) for v in vals)
     if len(discrete) > 1:
         raise HexleapError(f"{path}: [discrete] may name one parameter (a catalogue choice)")
     return CalibrationConfig(base, free, tied, prot, targets, cfg.get("optimiser", {}),
                              discrete)
 
 
-def _is_number(v) -> bool:
-    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+def _number(name: str, v, **bounds) -> float:
+    return float(check_number(name, v, **bounds))
 
 
 def _check_key(p: RobotParams, key: str, path: Path) -> None:

@@ -3,10 +3,7 @@ catalogue choice by one continuous fit per value, and the sensitivity at the fit
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
-from pathlib import Path
-from typing import Any
 
 import numpy as np
 

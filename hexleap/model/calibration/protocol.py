@@ -3,11 +3,7 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
-from pathlib import Path
-from typing import Any
-
-import numpy as np
+from dataclasses import dataclass
 
 from hexleap.errors import HexleapError
 from hexleap.model.leap import STANCE_TIME_LIMIT

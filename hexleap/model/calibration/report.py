@@ -2,14 +2,10 @@
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
-from hexleap.errors import HexleapError
 from hexleap.files import output_dir
 from hexleap.model.calibration.fit import CalibrationResult
 from hexleap.model.calibration.protocol import OBSERVABLES

@@ -20,13 +20,13 @@ import numpy as np
 from numba import njit
 
 from hexleap.errors import HexleapError
-from hexleap.model.leap import (DEFAULT_MODE, DEFAULT_STEP, OK, STANCE_TIME_LIMIT, _REASONS,
-                                TouchdownState, check_mode, integrate_stance, touchdown_legs,
-                                touchdown_modes)
+from hexleap.model.leap import (DEFAULT_MODE, DEFAULT_STEP, STANCE_TIME_LIMIT,
+                                TouchdownState, ballistic_flight, check_mode, integrate_stance,
+                                stance_failure, touchdown_legs, touchdown_modes)
 from hexleap.model.stance_dynamics import (FRICTION_WORK, K_TORQUE_PER_AMP, LEG_NAMES,
-                                           MOTOR_WORK, N_MODE, N_OUT, N_STATE, OUT_F, OUT_JAM,
-                                           OUT_N, OUT_SLIP, OUT_TAU, PITCH, PITCH_RATE, VX,
-                                           VZ, X, Z, ModelConstants)
+                                           N_MODE, N_OUT, N_STATE, OUT_F, OUT_JAM, OUT_N,
+                                           OUT_SLIP, OUT_TAU, PITCH, PITCH_RATE, VZ, Z,
+                                           ModelConstants)
 from hexleap.params import G as GRAVITY
 from hexleap.params import RobotParams
 
@@ -57,6 +57,7 @@ class LeapSummary:
     takeoff: dict[str, float] = field(default_factory=dict)
     apex_z: float = math.nan
     flight_time: float = math.nan
+    flight_distance: float = math.nan
     step_distance: float = math.nan
     landing_pitch_deg: float = math.nan
     motor_work_j: float = math.nan
@@ -217,33 +218,17 @@ def _finish(sp: LeapSpec, C, s, error, t_max) -> LeapSummary:
         peak_friction_ratio=float(s[S_PEAK_RATIO]), lowest_body_z=float(s[S_LOWEST]))
     if error:
         return res
-    status = int(s[S_STATUS])
     y = s[S_Y:S_Y + N_STATE]
     t_to = float(s[S_N])
-    if status != OK:
-        leg = int(s[S_LEG])
-        res.reason = _REASONS[status].format(limit=t_max, t=t_to,
-                                             leg=LEG_NAMES[leg] if leg >= 0 else "")
+    reason = stance_failure(int(s[S_STATUS]), int(s[S_LEG]), lo, t_max, t_to)
+    if reason:
+        res.reason = reason
         return res
-    if np.all(lo == 0.0):
-        res.reason = ("no leg pushes on the ground at touch-down (every normal force <= 0): "
-                      "the body is not in stance, so this is not a leap")
+    for key, value in ballistic_flight(y, t_to, sp.touchdown).items():
+        setattr(res, key, value)
+    if res.reason:
         return res
-    res.takeoff = {"t": t_to, "x": float(y[X]), "z": float(y[Z]), "vx": float(y[VX]),
-                   "vz": float(y[VZ]), "pitch_deg": math.degrees(y[PITCH]),
-                   "pitch_rate_deg_s": math.degrees(y[PITCH_RATE])}
-    res.motor_work_j = float(y[MOTOR_WORK])
-    vz = y[VZ]
-    res.apex_z = float(y[Z] + max(vz, 0.0) ** 2 / (2 * GRAVITY))
-    disc = vz * vz + 2 * GRAVITY * (y[Z] - sp.touchdown.z)
-    if res.apex_z < sp.touchdown.z or disc < 0:
-        res.reason = (f"the COM never came back up to its touch-down height "
-                      f"({sp.touchdown.z:.4f} m): apex {res.apex_z:.4f} m")
-        return res
-    tf = (vz + math.sqrt(disc)) / GRAVITY
-    res.flight_time = tf
-    res.step_distance = float(y[X] + y[VX] * tf - sp.touchdown.x)
-    res.landing_pitch_deg = math.degrees(y[PITCH] + y[PITCH_RATE] * tf)
+    tf, vz = res.flight_time, y[VZ]
     # the flight's lowest shell point and largest |pitch| (eq. 14, sampled)
     tt = np.linspace(0.0, tf, 64)
     th = y[PITCH] + y[PITCH_RATE] * tt

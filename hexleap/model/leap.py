@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numba import njit
@@ -71,6 +72,18 @@ _REASONS = {
               "or rad/s: in the physical mode a sliding leg's normal force turning singular, "
               "in the paper mode eq. (8) without a current limit)",
 }
+
+def stance_failure(status: int, leg: int, liftoff, t_max: float, t_end: float) -> str:
+    """Why the compiled stance is not a leap ("" if it is one): the integrator's status, or
+    no leg pressing at touch-down (every lift-off time 0)."""
+    if status != OK:
+        return _REASONS[status].format(limit=t_max, t=t_end,
+                                       leg=LEG_NAMES[leg] if leg >= 0 else "")
+    if np.all(np.asarray(liftoff) == 0.0):
+        return ("no leg pushes on the ground at touch-down (every normal force <= 0): "
+                "the body is not in stance, so this is not a leap")
+    return ""
+
 
 # guard kinds, one guard per (leg, kind)
 (GUARD_LIFTOFF, GUARD_TOE_ON, GUARD_TOE_OFF, GUARD_SLIP, GUARD_STICK, GUARD_CLIP_ON,
@@ -620,13 +633,9 @@ def leap_result(params, C, td, mode, n, status, leg, t_rec, y_rec, leg_rec, lo, 
                      on_toe_s={name: (float(v) if v >= 0 else float("nan"))
                                for name, v in zip(LEG_NAMES, toe_at)})
     _contact_summary(params, C, res)
-    if status != OK:
-        res.reason = _REASONS[status].format(limit=t_max, t=float(res.t[-1]) if n else 0.0,
-                                             leg=LEG_NAMES[leg] if leg >= 0 else "")
-        return res
-    if np.all(lo == 0.0):
-        res.reason = ("no leg pushes on the ground at touch-down (every normal force <= 0): "
-                      "the body is not in stance, so this is not a leap")
+    reason = stance_failure(status, leg, lo, t_max, float(res.t[-1]) if n else 0.0)
+    if reason:
+        res.reason = reason
         return res
     _finish_flight(params, res)
     return res
@@ -662,27 +671,35 @@ def _contact_summary(params: RobotParams, C: np.ndarray, res: LeapResult) -> Non
         res.slip_s[name] = float(res.t[max(k[0] - 1, 0)]) if k.size else float("nan")
 
 
-def _finish_flight(params: RobotParams, res: LeapResult) -> None:
-    y = res.y[-1]
-    t_to = float(res.t[-1])
-    res.takeoff = {"t": t_to, "x": float(y[X]), "z": float(y[Z]), "vx": float(y[VX]),
-                   "vz": float(y[VZ]), "pitch_deg": math.degrees(y[PITCH]),
-                   "pitch_rate_deg_s": math.degrees(y[PITCH_RATE])}
-    res.motor_work_j = float(y[MOTOR_WORK])
+def ballistic_flight(y, t_to: float, touchdown: TouchdownState) -> dict[str, Any]:
+    """The take-off state ``y`` at ``t_to`` and its ballistic flight (eq. 14) back to the
+    touch-down height: the result fields a :class:`LeapResult` and a batch summary share.
+    ``reason`` is set when the COM never comes back up to its touch-down height."""
     vz = y[VZ]
-    res.apex_z = float(y[Z] + max(vz, 0.0) ** 2 / (2 * GRAVITY))
-    drop = y[Z] - res.touchdown.z
-    disc = vz * vz + 2 * GRAVITY * drop
-    res.lowest_body_z = float(body_lowest_z(params, res.y).min())
-    if res.apex_z < res.touchdown.z or disc < 0:
-        res.reason = (f"the COM never came back up to its touch-down height "
-                      f"({res.touchdown.z:.4f} m): apex {res.apex_z:.4f} m")
-        return
+    apex = float(y[Z] + max(vz, 0.0) ** 2 / (2 * GRAVITY))
+    out: dict[str, Any] = {
+        "takeoff": {"t": t_to, "x": float(y[X]), "z": float(y[Z]), "vx": float(y[VX]),
+                    "vz": float(y[VZ]), "pitch_deg": math.degrees(y[PITCH]),
+                    "pitch_rate_deg_s": math.degrees(y[PITCH_RATE])},
+        "motor_work_j": float(y[MOTOR_WORK]), "apex_z": apex}
+    disc = vz * vz + 2 * GRAVITY * (y[Z] - touchdown.z)
+    if apex < touchdown.z or disc < 0:
+        out["reason"] = (f"the COM never came back up to its touch-down height "
+                         f"({touchdown.z:.4f} m): apex {apex:.4f} m")
+        return out
     tf = (vz + math.sqrt(disc)) / GRAVITY
-    res.flight_time = tf
-    res.flight_distance = float(y[VX] * tf)
-    res.step_distance = float(y[X] + y[VX] * tf - res.touchdown.x)
-    res.landing_pitch_deg = math.degrees(y[PITCH] + y[PITCH_RATE] * tf)
+    out.update(flight_time=tf, flight_distance=float(y[VX] * tf),
+               step_distance=float(y[X] + y[VX] * tf - touchdown.x),
+               landing_pitch_deg=math.degrees(y[PITCH] + y[PITCH_RATE] * tf))
+    return out
+
+
+def _finish_flight(params: RobotParams, res: LeapResult) -> None:
+    res.lowest_body_z = float(body_lowest_z(params, res.y).min())
+    for key, value in ballistic_flight(res.y[-1], float(res.t[-1]), res.touchdown).items():
+        setattr(res, key, value)
+    if res.reason:
+        return
     _, yf = res.flight(200)
     res.lowest_body_z = min(res.lowest_body_z, float(body_lowest_z(params, yf).min()))
     pitch = np.concatenate([res.y[:, PITCH], yf[:, PITCH]])

@@ -33,6 +33,7 @@ from typing import Any
 import numpy as np
 from numba import njit
 
+from hexleap.config_tables import check_number
 from hexleap.errors import HexleapError
 from hexleap.model.leg import LegGeometry, natural_leg_angle, rotate
 from hexleap.model.stance_dynamics import (
@@ -558,26 +559,36 @@ def _needs_settling(out, mode):
     return False
 
 
+MAX_PITCH_DEG = 60.0
+"""Largest |body pitch| [deg] at touch-down that is still a leap posture."""
+MAX_PITCH_RATE_DEG_S = 2000.0
+"""Largest |pitch rate| [deg/s] at touch-down that is still a leap's."""
+MAX_LEG_RATE = 100.0
+"""Largest |leg swing rate| [rad/s] at touch-down."""
+
+
+def _touchdown_number(name: str, value: float, what: str, **bounds) -> float:
+    """A touch-down value within its bounds, else a one-line error saying what it must be."""
+    try:
+        return float(check_number(name, value, **bounds))
+    except HexleapError as exc:
+        raise HexleapError(f"{exc} ({what})") from None
+
+
 def touchdown_state(z0: float, pitch_deg: float, vx: float, vz: float,
                     pitch_rate_deg_s: float = 0.0, leg_rate: float | None = None) -> TouchdownState:
     """A touch-down state from user units (degrees), validated."""
-    for name, v in (("z0", z0), ("pitch_deg", pitch_deg), ("vx", vx), ("vz", vz),
-                    ("pitch_rate_deg_s", pitch_rate_deg_s)):
-        if not math.isfinite(v):
-            raise HexleapError(f"{name} = {v} is not a finite number")
-    if z0 <= 0:
-        raise HexleapError(f"z0 = {z0} m must be above the ground (> 0)")
-    if abs(pitch_deg) >= 60:
-        raise HexleapError(f"pitch_deg = {pitch_deg} is not a leap posture (|pitch| < 60 deg)")
+    _touchdown_number("z0", z0, "the COM above the ground", lo=0.0, lo_open=True, unit="m")
+    _touchdown_number("pitch_deg", pitch_deg, "a leap posture", lo=-MAX_PITCH_DEG,
+                      hi=MAX_PITCH_DEG, lo_open=True, hi_open=True, unit="deg")
     for name, v in (("vx", vx), ("vz", vz)):
-        if abs(v) > MAX_VX:
-            raise HexleapError(f"{name} = {v} m/s is beyond what this robot runs at "
-                               f"(|{name}| <= {MAX_VX:g} m/s)")
-    if abs(pitch_rate_deg_s) > 2000:
-        raise HexleapError(f"pitch_rate_deg_s = {pitch_rate_deg_s} is not a leap's "
-                           "(|rate| <= 2000 deg/s)")
-    if leg_rate is not None and not (math.isfinite(leg_rate) and abs(leg_rate) <= 100):
-        raise HexleapError(f"leg_rate = {leg_rate} rad/s must be a finite |rate| <= 100")
+        _touchdown_number(name, v, "what this robot runs at", lo=-MAX_VX, hi=MAX_VX,
+                          unit="m/s")
+    _touchdown_number("pitch_rate_deg_s", pitch_rate_deg_s, "a leap's pitch rate",
+                      lo=-MAX_PITCH_RATE_DEG_S, hi=MAX_PITCH_RATE_DEG_S, unit="deg/s")
+    if leg_rate is not None:
+        _touchdown_number("leg_rate", leg_rate, "a leg's swing rate", lo=-MAX_LEG_RATE,
+                          hi=MAX_LEG_RATE, unit="rad/s")
     return TouchdownState(z=z0, pitch=math.radians(pitch_deg), vx=vx, vz=vz,
                           pitch_rate=math.radians(pitch_rate_deg_s), leg_rate=leg_rate)
 

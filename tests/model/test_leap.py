@@ -327,3 +327,15 @@ def test_a_touch_down_where_no_leg_presses_is_not_a_leap():
     res = simulate_leap(PT, touchdown_state(0.11, 0.0, 1.0, 5.0), step=1)
     assert not res.ok and "no leg pushes" in res.reason
     assert all(v == 0.0 for v in res.liftoff_s.values())
+
+
+@pytest.mark.parametrize("args, needle", [
+    ((0.0, 0.0, 1.0, 0.0), "z0 = 0.0 must be > 0 m (the COM above the ground)"),
+    ((0.1, 60.0, 1.0, 0.0), "pitch_deg = 60.0 must be in (-60, 60) deg"),
+    ((0.1, 0.0, 5.5, 0.0), "vx = 5.5 must be in [-5, 5] m/s"),
+    ((0.1, 0.0, 1.0, float("nan")), "vz = nan must be a finite number"),
+])
+def test_a_bad_touchdown_state_is_a_one_line_error_naming_it(args, needle):
+    with pytest.raises(HexleapError) as exc:
+        touchdown_state(*args)
+    assert needle in str(exc.value) and "\n" not in str(exc.value)

@@ -74,7 +74,20 @@ def test_tied_parameter_follows_its_source():
      'first_step_distance = {value = 0.4, scale = 0.1}\n',
      r'\[params\] table is the old form; .* params = "p.toml"'),
     ('[free]\n"leg.spring_stiffness" = [1.0, 2.0]\n[protocol]\nsecond_z0 = "high"\n'
-     '[targets]\nfirst_step_distance = {value = 0.4, scale = 0.1}\n', "second_z0"),
+     '[targets]\nfirst_step_distance = {value = 0.4, scale = 0.1}\n',
+     r"\[protocol\] second_z0 = 'high' must be a number"),
+    ('[free]\n"leg.spring_stiffness" = [1.0, 2.0]\n[protocol]\nheight_sweep = 0.1\n'
+     '[targets]\nfirst_step_distance = {value = 0.4, scale = 0.1}\n',
+     r"\[protocol\] height_sweep = 0.1 must be a list of 2 numbers"),
+    ('[free]\n"leg.spring_stiffness" = [1.0, 2.0]\n[protocol]\nmode = "fast"\n'
+     '[targets]\nfirst_step_distance = {value = 0.4, scale = 0.1}\n',
+     r"\[protocol\] mode = 'fast'; known: paper, physical"),
+    ('[free]\n"leg.spring_stiffness" = [1.0, 2.0]\n[optimiser]\nworkers = 0\n'
+     '[targets]\nfirst_step_distance = {value = 0.4, scale = 0.1}\n',
+     r"\[optimiser\] workers = 0 must be >= 1"),
+    ('[free]\n"leg.spring_stiffness" = [1.0, 2.0]\n[optimiser]\nmaxiters = 3\n'
+     '[targets]\nfirst_step_distance = {value = 0.4, scale = 0.1}\n',
+     r"unknown key \[optimiser\] 'maxiters'"),
 ])
 def test_bad_calibration_config_names_the_problem(tmp_path, text, needle):
     f = tmp_path / "cal.toml"

@@ -6,9 +6,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Mapping
 
-from hexleap.config_tables import check_number, params_file
+from hexleap.config_tables import check_fields, check_number, from_table, params_file, setting
 from hexleap.errors import HexleapError
 from hexleap.files import read_toml
 from hexleap.model.calibration.protocol import OBSERVABLES, Protocol
@@ -39,6 +39,20 @@ class Target:
         return d * self.weight
 
 
+@dataclass(frozen=True)
+class OptimiserSettings:
+    """The ``[optimiser]`` table: how hard the fit searches."""
+
+    seed: int = setting(1, "Seed of the global search (differential evolution).")
+    maxiter: int = setting(40, "Global-search generations.", lo=1)
+    popsize: int = setting(10, "Global-search population per free parameter.", lo=1)
+    workers: int = setting(1, "Processes for the global search.", lo=1)
+    polish_nfev: int = setting(200, "Most evaluations of the least-squares polish.", lo=1)
+
+    def __post_init__(self):
+        check_fields(self, "optimiser")
+
+
 @dataclass
 class CalibrationConfig:
     base: RobotParams
@@ -46,7 +60,8 @@ class CalibrationConfig:
     tied: dict[str, str]
     protocol: Protocol
     targets: list[Target]
-    optimiser: dict[str, Any] = field(default_factory=dict)
+    optimiser: OptimiserSettings | Mapping[str, Any] = field(default_factory=OptimiserSettings)
+    """The ``[optimiser]`` settings (a table of them is checked when the fit starts)."""
     discrete: dict[str, tuple[float, ...]] = field(default_factory=dict)
 
     @property
@@ -117,20 +132,11 @@ def load_config(path: str | Path) -> CalibrationConfig:
         _check_key(base, dst, path)
         _check_key(base, src, path)
         tied[dst] = src
-    prot_cfg = cfg.get("protocol", {})
-    for k, v in prot_cfg.items():
-        if k == "mode":
-            from hexleap.model.stance_dynamics import MODES
-            if v not in MODES:
-                raise HexleapError(f"{path}: [protocol] mode = {v!r}; known: {', '.join(MODES)}")
-            continue
-        for x in (v if isinstance(v, list) else [v]):
-            _number(f"{path}: [protocol] {k}", x)
     try:
-        prot = Protocol(**{k: (tuple(v) if isinstance(v, list) else v)
-                           for k, v in prot_cfg.items()})
-    except TypeError as exc:
-        raise HexleapError(f"{path}: [protocol]: {exc}") from None
+        prot = from_table(Protocol, cfg.get("protocol"), "protocol")
+        optimiser = from_table(OptimiserSettings, cfg.get("optimiser"), "optimiser")
+    except HexleapError as exc:
+        raise HexleapError(f"{path}: {exc}") from None
     targets = []
     for name, t in cfg.get("targets", {}).items():
         if name not in OBSERVABLES:
@@ -159,8 +165,7 @@ def load_config(path: str | Path) -> CalibrationConfig:
         discrete[key] = tuple(_number(f"{path}: [discrete] {key}", v) for v in vals)
     if len(discrete) > 1:
         raise HexleapError(f"{path}: [discrete] may name one parameter (a catalogue choice)")
-    return CalibrationConfig(base, free, tied, prot, targets, cfg.get("optimiser", {}),
-                             discrete)
+    return CalibrationConfig(base, free, tied, prot, targets, optimiser, discrete)
 
 
 def _number(name: str, v, **bounds) -> float:

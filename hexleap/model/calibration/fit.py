@@ -7,8 +7,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from hexleap.config_tables import check_number, from_table
 from hexleap.errors import HexleapError
-from hexleap.model.calibration.config import FAIL_RESIDUAL, CalibrationConfig
+from hexleap.model.calibration.config import FAIL_RESIDUAL, CalibrationConfig, OptimiserSettings
 from hexleap.params import RobotParams
 
 def residuals(cfg: CalibrationConfig, x) -> np.ndarray:
@@ -51,11 +52,18 @@ class CalibrationResult:
         return out
 
 
-def _count(name: str, given, configured) -> int:
-    v = configured if given is None else given
-    if isinstance(v, bool) or not isinstance(v, int) or v < 1:
-        raise HexleapError(f"{name} = {v!r} must be a whole number >= 1")
-    return v
+def _count(name: str, given, configured: int) -> int:
+    """A count the caller gives (checked like the config's) or the configured one."""
+    if given is None:
+        return configured
+    return int(check_number(name, given, integer=True, lo=1))
+
+
+def _optimiser(cfg: CalibrationConfig) -> OptimiserSettings:
+    opt = cfg.optimiser
+    if isinstance(opt, OptimiserSettings):
+        return opt
+    return from_table(OptimiserSettings, opt, "optimiser")
 
 
 def calibrate(cfg: CalibrationConfig, **kw) -> CalibrationResult:
@@ -86,17 +94,17 @@ def _calibrate_continuous(cfg: CalibrationConfig, *, seed: int | None = None, x0
     """Global search within the bounds, then a bounded least-squares polish."""
     from scipy.optimize import differential_evolution, least_squares
 
-    opt = cfg.optimiser
+    opt = _optimiser(cfg)
     bounds = list(cfg.free.values())
     lo = np.array([b[0] for b in bounds])
     hi = np.array([b[1] for b in bounds])
     nev = 0
     if global_search:
         de = differential_evolution(
-            _Cost(cfg), bounds, seed=opt.get("seed", 1) if seed is None else seed,
-            maxiter=_count("maxiter", maxiter, opt.get("maxiter", 40)),
-            popsize=_count("popsize", popsize, opt.get("popsize", 10)),
-            tol=1e-6, polish=False, workers=_count("workers", workers, opt.get("workers", 1)),
+            _Cost(cfg), bounds, seed=opt.seed if seed is None else seed,
+            maxiter=_count("maxiter", maxiter, opt.maxiter),
+            popsize=_count("popsize", popsize, opt.popsize),
+            tol=1e-6, polish=False, workers=_count("workers", workers, opt.workers),
             updating="deferred", x0=x0, init="sobol")
         start, nev = de.x, de.nfev
     else:
@@ -104,7 +112,7 @@ def _calibrate_continuous(cfg: CalibrationConfig, *, seed: int | None = None, x0
             raise HexleapError("a local calibration needs a starting point x0")
         start = np.clip(np.asarray(x0, float), lo, hi)
     ls = least_squares(lambda x: residuals(cfg, x), start, bounds=(lo, hi),
-                       x_scale=hi - lo, diff_step=1e-3, max_nfev=opt.get("polish_nfev", 200))
+                       x_scale=hi - lo, diff_step=1e-3, max_nfev=opt.polish_nfev)
     x = ls.x if ls.cost * 2 <= _Cost(cfg)(start) else start
     p, obs = cfg.evaluate(x)
     r = residuals(cfg, x)

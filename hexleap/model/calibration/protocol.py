@@ -5,8 +5,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from hexleap.config_tables import check_fields, setting
 from hexleap.errors import HexleapError
-from hexleap.model.leap import STANCE_TIME_LIMIT
+from hexleap.model.leap import MAX_PITCH_DEG, STANCE_TIME_LIMIT
+from hexleap.model.stance_dynamics import MODES
 from hexleap.model.two_step import SECOND_PITCH_DEG, SECOND_Z0
 from hexleap.params import RobotParams
 
@@ -48,13 +50,26 @@ class Protocol:
     """The two-step leap the targets are measured on; the first touch-down height is the
     parameter set's ``[running] touchdown_height``."""
 
-    second_z0: float = SECOND_Z0
-    second_pitch_deg: float = SECOND_PITCH_DEG
-    low_voltage: float = 18.0
-    first_height_sweep: tuple[float, float] = (0.09, 0.12)
-    pitch_sweep_deg: tuple[float, float] = (-7.0, -12.0)
-    height_sweep: tuple[float, float] = (0.085, 0.105)
-    mode: str = "physical"   # model mode (hexleap.model.stance_dynamics.MODES)
+    second_z0: float = setting(SECOND_Z0, "Second step's touch-down COM height.", unit="m",
+                               lo=0.0, lo_open=True)
+    second_pitch_deg: float = setting(SECOND_PITCH_DEG, "Second step's touch-down pitch.",
+                                      unit="deg", lo=-MAX_PITCH_DEG, hi=MAX_PITCH_DEG,
+                                      lo_open=True, hi_open=True)
+    low_voltage: float = setting(18.0, "The low motor voltage of the voltage gap targets.",
+                                 unit="V", lo=0.0, lo_open=True)
+    first_height_sweep: tuple[float, float] = setting(
+        (0.09, 0.12), "First touch-down heights swept (first_pitch_rate_max_deg_s).",
+        unit="m", lo=0.0, lo_open=True)
+    pitch_sweep_deg: tuple[float, float] = setting(
+        (-7.0, -12.0), "Second touch-down pitches swept (landing_span_pitch_deg).", unit="deg",
+        lo=-MAX_PITCH_DEG, hi=MAX_PITCH_DEG, lo_open=True, hi_open=True)
+    height_sweep: tuple[float, float] = setting(
+        (0.085, 0.105), "Second touch-down heights swept (landing_span_height_deg).",
+        unit="m", lo=0.0, lo_open=True)
+    mode: str = setting("physical", "Model mode.", choices=MODES)
+
+    def __post_init__(self):
+        check_fields(self, "protocol")
 
 
 def _rolling_leap(r) -> bool:

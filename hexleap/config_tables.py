@@ -134,8 +134,9 @@ def _coerce(name: str, value: Any, default: Any, meta: Setting | None,
     if isinstance(default, tuple):
         if not isinstance(value, (list, tuple)):
             raise error(f"{name} = {value!r} must be a list of {len(default)} numbers")
-        n = meta.length if meta and meta.length is not None else len(default)
-        if len(value) != n:
+        # an empty default without a stated length is a list of any length (e.g. a sweep)
+        n = meta.length if meta and meta.length is not None else (len(default) or None)
+        if n is not None and len(value) != n:
             raise error(f"{name} = {list(value)!r} must have {n} numbers")
         return tuple(float(check_number(f"{name}[{i}]", v, **_bounds(meta), error=error))
                      for i, v in enumerate(value))

@@ -28,10 +28,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numba import njit
 
+from hexleap.config_tables import check_number
 from hexleap.errors import HexleapError
 from hexleap.model.leg import LegGeometry, natural_leg_angle, rotate
 from hexleap.model.stance_dynamics import (
@@ -71,6 +73,18 @@ _REASONS = {
               "or rad/s: in the physical mode a sliding leg's normal force turning singular, "
               "in the paper mode eq. (8) without a current limit)",
 }
+
+def stance_failure(status: int, leg: int, liftoff, t_max: float, t_end: float) -> str:
+    """Why the compiled stance is not a leap ("" if it is one): the integrator's status, or
+    no leg pressing at touch-down (every lift-off time 0)."""
+    if status != OK:
+        return _REASONS[status].format(limit=t_max, t=t_end,
+                                       leg=LEG_NAMES[leg] if leg >= 0 else "")
+    if np.all(np.asarray(liftoff) == 0.0):
+        return ("no leg pushes on the ground at touch-down (every normal force <= 0): "
+                "the body is not in stance, so this is not a leap")
+    return ""
+
 
 # guard kinds, one guard per (leg, kind)
 (GUARD_LIFTOFF, GUARD_TOE_ON, GUARD_TOE_OFF, GUARD_SLIP, GUARD_STICK, GUARD_CLIP_ON,
@@ -545,26 +559,36 @@ def _needs_settling(out, mode):
     return False
 
 
+MAX_PITCH_DEG = 60.0
+"""Largest |body pitch| [deg] at touch-down that is still a leap posture."""
+MAX_PITCH_RATE_DEG_S = 2000.0
+"""Largest |pitch rate| [deg/s] at touch-down that is still a leap's."""
+MAX_LEG_RATE = 100.0
+"""Largest |leg swing rate| [rad/s] at touch-down."""
+
+
+def _touchdown_number(name: str, value: float, what: str, **bounds) -> float:
+    """A touch-down value within its bounds, else a one-line error saying what it must be."""
+    try:
+        return float(check_number(name, value, **bounds))
+    except HexleapError as exc:
+        raise HexleapError(f"{exc} ({what})") from None
+
+
 def touchdown_state(z0: float, pitch_deg: float, vx: float, vz: float,
                     pitch_rate_deg_s: float = 0.0, leg_rate: float | None = None) -> TouchdownState:
     """A touch-down state from user units (degrees), validated."""
-    for name, v in (("z0", z0), ("pitch_deg", pitch_deg), ("vx", vx), ("vz", vz),
-                    ("pitch_rate_deg_s", pitch_rate_deg_s)):
-        if not math.isfinite(v):
-            raise HexleapError(f"{name} = {v} is not a finite number")
-    if z0 <= 0:
-        raise HexleapError(f"z0 = {z0} m must be above the ground (> 0)")
-    if abs(pitch_deg) >= 60:
-        raise HexleapError(f"pitch_deg = {pitch_deg} is not a leap posture (|pitch| < 60 deg)")
+    _touchdown_number("z0", z0, "the COM above the ground", lo=0.0, lo_open=True, unit="m")
+    _touchdown_number("pitch_deg", pitch_deg, "a leap posture", lo=-MAX_PITCH_DEG,
+                      hi=MAX_PITCH_DEG, lo_open=True, hi_open=True, unit="deg")
     for name, v in (("vx", vx), ("vz", vz)):
-        if abs(v) > MAX_VX:
-            raise HexleapError(f"{name} = {v} m/s is beyond what this robot runs at "
-                               f"(|{name}| <= {MAX_VX:g} m/s)")
-    if abs(pitch_rate_deg_s) > 2000:
-        raise HexleapError(f"pitch_rate_deg_s = {pitch_rate_deg_s} is not a leap's "
-                           "(|rate| <= 2000 deg/s)")
-    if leg_rate is not None and not (math.isfinite(leg_rate) and abs(leg_rate) <= 100):
-        raise HexleapError(f"leg_rate = {leg_rate} rad/s must be a finite |rate| <= 100")
+        _touchdown_number(name, v, "what this robot runs at", lo=-MAX_VX, hi=MAX_VX,
+                          unit="m/s")
+    _touchdown_number("pitch_rate_deg_s", pitch_rate_deg_s, "a leap's pitch rate",
+                      lo=-MAX_PITCH_RATE_DEG_S, hi=MAX_PITCH_RATE_DEG_S, unit="deg/s")
+    if leg_rate is not None:
+        _touchdown_number("leg_rate", leg_rate, "a leg's swing rate", lo=-MAX_LEG_RATE,
+                          hi=MAX_LEG_RATE, unit="rad/s")
     return TouchdownState(z=z0, pitch=math.radians(pitch_deg), vx=vx, vz=vz,
                           pitch_rate=math.radians(pitch_rate_deg_s), leg_rate=leg_rate)
 
@@ -620,13 +644,9 @@ def leap_result(params, C, td, mode, n, status, leg, t_rec, y_rec, leg_rec, lo, 
                      on_toe_s={name: (float(v) if v >= 0 else float("nan"))
                                for name, v in zip(LEG_NAMES, toe_at)})
     _contact_summary(params, C, res)
-    if status != OK:
-        res.reason = _REASONS[status].format(limit=t_max, t=float(res.t[-1]) if n else 0.0,
-                                             leg=LEG_NAMES[leg] if leg >= 0 else "")
-        return res
-    if np.all(lo == 0.0):
-        res.reason = ("no leg pushes on the ground at touch-down (every normal force <= 0): "
-                      "the body is not in stance, so this is not a leap")
+    reason = stance_failure(status, leg, lo, t_max, float(res.t[-1]) if n else 0.0)
+    if reason:
+        res.reason = reason
         return res
     _finish_flight(params, res)
     return res
@@ -662,27 +682,35 @@ def _contact_summary(params: RobotParams, C: np.ndarray, res: LeapResult) -> Non
         res.slip_s[name] = float(res.t[max(k[0] - 1, 0)]) if k.size else float("nan")
 
 
-def _finish_flight(params: RobotParams, res: LeapResult) -> None:
-    y = res.y[-1]
-    t_to = float(res.t[-1])
-    res.takeoff = {"t": t_to, "x": float(y[X]), "z": float(y[Z]), "vx": float(y[VX]),
-                   "vz": float(y[VZ]), "pitch_deg": math.degrees(y[PITCH]),
-                   "pitch_rate_deg_s": math.degrees(y[PITCH_RATE])}
-    res.motor_work_j = float(y[MOTOR_WORK])
+def ballistic_flight(y, t_to: float, touchdown: TouchdownState) -> dict[str, Any]:
+    """The take-off state ``y`` at ``t_to`` and its ballistic flight (eq. 14) back to the
+    touch-down height: the result fields a :class:`LeapResult` and a batch summary share.
+    ``reason`` is set when the COM never comes back up to its touch-down height."""
     vz = y[VZ]
-    res.apex_z = float(y[Z] + max(vz, 0.0) ** 2 / (2 * GRAVITY))
-    drop = y[Z] - res.touchdown.z
-    disc = vz * vz + 2 * GRAVITY * drop
-    res.lowest_body_z = float(body_lowest_z(params, res.y).min())
-    if res.apex_z < res.touchdown.z or disc < 0:
-        res.reason = (f"the COM never came back up to its touch-down height "
-                      f"({res.touchdown.z:.4f} m): apex {res.apex_z:.4f} m")
-        return
+    apex = float(y[Z] + max(vz, 0.0) ** 2 / (2 * GRAVITY))
+    out: dict[str, Any] = {
+        "takeoff": {"t": t_to, "x": float(y[X]), "z": float(y[Z]), "vx": float(y[VX]),
+                    "vz": float(y[VZ]), "pitch_deg": math.degrees(y[PITCH]),
+                    "pitch_rate_deg_s": math.degrees(y[PITCH_RATE])},
+        "motor_work_j": float(y[MOTOR_WORK]), "apex_z": apex}
+    disc = vz * vz + 2 * GRAVITY * (y[Z] - touchdown.z)
+    if apex < touchdown.z or disc < 0:
+        out["reason"] = (f"the COM never came back up to its touch-down height "
+                         f"({touchdown.z:.4f} m): apex {apex:.4f} m")
+        return out
     tf = (vz + math.sqrt(disc)) / GRAVITY
-    res.flight_time = tf
-    res.flight_distance = float(y[VX] * tf)
-    res.step_distance = float(y[X] + y[VX] * tf - res.touchdown.x)
-    res.landing_pitch_deg = math.degrees(y[PITCH] + y[PITCH_RATE] * tf)
+    out.update(flight_time=tf, flight_distance=float(y[VX] * tf),
+               step_distance=float(y[X] + y[VX] * tf - touchdown.x),
+               landing_pitch_deg=math.degrees(y[PITCH] + y[PITCH_RATE] * tf))
+    return out
+
+
+def _finish_flight(params: RobotParams, res: LeapResult) -> None:
+    res.lowest_body_z = float(body_lowest_z(params, res.y).min())
+    for key, value in ballistic_flight(res.y[-1], float(res.t[-1]), res.touchdown).items():
+        setattr(res, key, value)
+    if res.reason:
+        return
     _, yf = res.flight(200)
     res.lowest_body_z = min(res.lowest_body_z, float(body_lowest_z(params, yf).min()))
     pitch = np.concatenate([res.y[:, PITCH], yf[:, PITCH]])

@@ -205,6 +205,11 @@ def _two_step(args) -> int:
         print(f"    slide/jam [ms]: {sl}; friction work "
               f"{sum(s['friction_work_j'].values()):.3f} J; peak current "
               f"{max(s['peak_current_a'].values()):.1f} A")
+    if not leap.ok and args.params is None:
+        # why the paper's nominal case can fail on the package default (README "Parameters")
+        print("  note: the package default is the MuJoCo robot's parameter set, whose leap is "
+              "designed by search (`hexleap plan leap`); the paper's case on the model refit "
+              "to the paper's numbers: --params experiments/params/refit_physical.toml")
     return 0
 
 

@@ -16,23 +16,12 @@ P = default_params()
 G = 9.81
 
 
-@pytest.fixture(scope="module")
-def standing():
-    """The robot standing on its six vertical legs, held by PD at 0 rad, settled 1.5 s."""
-    sim = RobotSim(ExperimentConfig())
-    sim.set_hip_angles(np.zeros(6))
-    sim.place_on_floor(0.001)
-    hold = lambda s: np.clip(150 * -s.hip_angles() - 1.5 * s.hip_speeds(), -24, 24)
-    for _ in range(750):
-        sim.step(hold)
-    return sim
 
 
-def test_standing_robot_weighs_m_g_on_the_floor_and_the_imu_reads_gravity(standing):
+def test_standing_robot_weighs_m_g_on_the_floor_and_the_imu_reads_gravity(standing, hold):
     f = standing.ground_reaction()
     assert f[2] == pytest.approx(P.body.mass * G, rel=0.05)  # one instant: the legs still ring
     # over 0.2 s the ringing averages out: the floor carries the weight
-    hold = lambda s: np.clip(150 * -s.hip_angles() - 1.5 * s.hip_speeds(), -24, 24)
     mean = np.zeros(3)
     for _ in range(100):
         standing.step(hold)

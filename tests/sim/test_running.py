@@ -37,14 +37,9 @@ def test_runs_ten_seconds_upright_at_rhex_speed_with_a_flight_phase_every_stride
     assert r.max_penetration < 0.003  # contact penetration stays below 3 mm
 
 
-def test_standing_height_comes_out_of_the_leg_geometry():
+def test_standing_height_comes_out_of_the_leg_geometry(standing):
     p = default_params()
-    sim = RobotSim(ExperimentConfig())
-    sim.set_hip_angles(np.zeros(6))
-    sim.place_on_floor(0.001)
-    hold = lambda s: np.clip(150 * -s.hip_angles() - 1.5 * s.hip_speeds(), -24, 24)
-    for _ in range(750):
-        sim.step(hold)
+    sim = standing
     reach = p.leg.radius + p.hip_to_centre  # hip height of an unloaded vertical leg
     hip = sim.root_position()[2]
     assert reach - 0.006 < hip < reach  # legs sag a few mm under the robot's weight

@@ -18,11 +18,11 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Mapping
 
+from hexleap.config_tables import check_fields, from_table, params_file, setting
 from hexleap.control.buehler_clock import GaitParams
 from hexleap.errors import HexleapError
 from hexleap.files import read_toml
 from hexleap.params import RobotParams, default_params, load_params
-from hexleap.config_tables import check_fields, from_table, setting
 from hexleap.robot.config import ModelConfig
 
 
@@ -69,14 +69,8 @@ def config_from_dict(data: Mapping[str, Any], base_dir: Path | None = None) -> E
         if key not in (*_SECTIONS, "params"):
             raise HexleapError(f"unknown section or key {key!r}; known: params, "
                                f"{', '.join(_SECTIONS)}")
-    params = default_params()
-    if "params" in data:
-        if not isinstance(data["params"], str):
-            raise HexleapError(f"params = {data['params']!r} must be a path (a string)")
-        path = Path(data["params"])
-        if base_dir is not None and not path.is_absolute():
-            path = base_dir / path
-        params = load_params(path)
+    path = params_file(data, base_dir)
+    params = default_params() if path is None else load_params(path)
     kwargs = {name: from_table(cls, data.get(name), name) for name, cls in _SECTIONS.items()}
     return ExperimentConfig(params=params, **kwargs)
 

@@ -368,7 +368,7 @@ def _start_slip(C, y, mode, xref, warm, out, i, sign):
 
 
 @njit(cache=True)
-def settle_modes(C, y, mode, xref, warm, out, dy, t, liftoff):
+def settle_modes(C, y, mode, xref, warm, out, dy, t, liftoff, skip_clip=-1):
     """Make every leg's mode consistent with its forces at this instant, as the contact laws
     say: a leg that no longer presses leaves; a rolling leg that needs more than mu N slides
     against its friction; the current limit holds or releases. Repeats until nothing changes
@@ -399,6 +399,10 @@ def settle_modes(C, y, mode, xref, warm, out, dy, t, liftoff):
                 changed = True
             clip = mode[i, MODE_CLIP]
             free = out[i, OUT_TAU_FREE]
+            # the leg whose clip event was just located sits at the limit to round-off: its
+            # guard, not this check, decides when it switches again
+            if i == skip_clip:
+                continue
             if clip == 0.0 and abs(free) > lim:
                 mode[i, MODE_CLIP] = 1.0 if free > 0.0 else -1.0
                 changed = True
@@ -526,7 +530,9 @@ def integrate_stance(C, y0, mode0, xref0, warm0, h, t_max, t_rec, y_rec, leg_rec
                         arc_limit)
         # after an event (or round-off at zero load right after one) the modes settle
         if ev_leg >= 0 or _needs_settling(out, mode):
-            if not settle_modes(C, y, mode, xref, warm, out, work[0], t, liftoff):
+            clip_ev = ev_kind == GUARD_CLIP_ON or ev_kind == GUARD_CLIP_OFF
+            if not settle_modes(C, y, mode, xref, warm, out, work[0], t, liftoff,
+                                ev_leg if clip_ev else -1):
                 return n, OUT_OF_REACH, -1
         for i in range(3):
             if mode[i, MODE_CONTACT] != 0.0 and -out[i, OUT_GAMMA] > math.pi:

@@ -16,13 +16,17 @@ import math
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from hexleap.model.leap import (DEFAULT_MODE, N_GUARD, STANCE_TIME_LIMIT, LeapResult,
+from hexleap.model.leap import (DEFAULT_MODE, GUARD_CLIP_OFF, GUARD_CLIP_ON, N_GUARD, STANCE_TIME_LIMIT, LeapResult,
                                 TouchdownState, apply_event, check_mode, guards, leap_result,
                                 settle_modes, touchdown_legs, touchdown_modes)
 from hexleap.model.leg import hip_jacobian
 from hexleap.model.stance_dynamics import (MODE_CONTACT, N_OUT, N_STATE, ModelConstants,
                                            stance_rhs)
 from hexleap.params import RobotParams
+
+
+MAX_SEGMENTS = 2000
+"""Events after which the reference gives up (chatter), never hanging."""
 
 
 def hip_force_virtual_work(geom, beta, gamma, tau, k, toe=0.0):
@@ -72,13 +76,18 @@ def reference_leap(params: RobotParams, td: TouchdownState, *, step: int = 1,
         return ev
 
     status_ok = True
+    segments = 0
     while modes[:, MODE_CONTACT].sum() > 0:
+        segments += 1
+        if segments > MAX_SEGMENTS:
+            status_ok = False
+            break
         g0 = np.zeros((3, N_GUARD))
         stance_rhs(C, y, modes, xref, warm, out, dy)
         guards(C, out, modes, g0)
-        # guards at zero right after an event cannot fire again at once (as in the fast path)
-        active = [(i, k) for i in range(3) for k in range(N_GUARD) if g0[i, k] > 0.0
-                  and g0[i, k] != 1.0]
+        # every guard the legs' modes make live (+1: cannot fire); one that sits at zero
+        # right after an event only fires when it falls through zero again (direction -1)
+        active = [(i, k) for i in range(3) for k in range(N_GUARD) if g0[i, k] != 1.0]
         events = [guard_fn(i, k) for i, k in active]
         sol = solve_ivp(rhs, (t, t_max), y, method="DOP853", rtol=rtol, atol=1e-13,
                         events=events, max_step=2e-3)
@@ -103,12 +112,14 @@ def reference_leap(params: RobotParams, td: TouchdownState, *, step: int = 1,
         ys.append(y.copy())
         legs.append(out.copy())
         apply_event(C, y, modes, xref, warm, out, i, kind, t, liftoff, toe_at, arc)
-        settle_modes(C, y, modes, xref, warm, out, dy, t, liftoff)
+        settle_modes(C, y, modes, xref, warm, out, dy, t, liftoff,
+                     i if kind in (GUARD_CLIP_ON, GUARD_CLIP_OFF) else -1)
     n = len(ts)
     res = leap_result(params, C, td, mode, n, 0 if status_ok else 1, -1, np.array(ts),
                       np.array(ys), np.array(legs), liftoff, toe_at, t_max)
     if not status_ok:
-        res.reason = f"reference: solve_ivp stopped ({sol.message})"
+        res.reason = ("reference: more than MAX_SEGMENTS events" if segments > MAX_SEGMENTS
+                      else f"reference: solve_ivp stopped ({sol.message})")
     res.arc_limit_s = {n_: (float(v) if v >= 0 else float("nan"))
                        for n_, v in zip(("hind", "middle", "front"), arc)}
     return res

@@ -133,15 +133,10 @@ def test_flight_is_exactly_ballistic():
     assert res.step_distance == pytest.approx(to["x"] + res.flight_distance, rel=1e-12)
 
 
-_KNOWN_GAP = pytest.mark.xfail(strict=True, reason=(
-    "physical mode with jams and arc-limit lift-offs: the fixed-step and adaptive paths take "
-    "different event sequences (open, issue #7)"))
-
-
 @pytest.mark.parametrize("step,z0,pitch,mode", [
     (1, 0.10, 0.0, "paper"), (2, 0.095, -10.0, "paper"), (2, 0.10, -8.0, "paper"),
-    (2, 0.095, -10.5, "paper"), (1, 0.10, 0.0, "physical"),
-    pytest.param(2, 0.095, -10.0, "physical", marks=_KNOWN_GAP)])
+    (2, 0.095, -10.5, "paper"), (1, 0.10, 0.0, "physical"), (2, 0.095, -10.0, "physical"),
+    (2, 0.10, -8.0, "physical"), (2, 0.095, -12.0, "physical")])
 def test_fast_path_agrees_with_tight_solve_ivp_reference(step, z0, pitch, mode):
     td = touchdown_state(z0, pitch, VX, VZ)
     fast = simulate_leap(PT, td, step=step, mode=mode)
@@ -150,6 +145,7 @@ def test_fast_path_agrees_with_tight_solve_ivp_reference(step, z0, pitch, mode):
     for leg in ("front", "middle", "hind"):
         assert fast.liftoff_s[leg] == pytest.approx(ref.liftoff_s[leg], rel=1e-6)
         assert fast.jam_time_s[leg] == pytest.approx(ref.jam_time_s[leg], abs=1e-7)
+        assert fast.slip_time_s[leg] == pytest.approx(ref.slip_time_s[leg], abs=1e-7)
     for key in ("x", "z", "vx", "vz", "pitch_deg", "pitch_rate_deg_s"):
         assert fast.takeoff[key] == pytest.approx(ref.takeoff[key], rel=1e-6, abs=1e-9)
     assert fast.landing_pitch_deg == pytest.approx(ref.landing_pitch_deg, rel=1e-6)

@@ -283,6 +283,10 @@ def test_cli_leap_json_has_the_public_fields(capsys):
                 "landing_pitch_deg", "motor_work_j", "peak_friction_ratio", "ok", "reason"):
         assert key in out
     assert set(out["liftoff_s"]) == {"front", "middle", "hind"}
+    for key in ("slip_time_s", "jam_time_s", "friction_work_j", "peak_current_a"):
+        assert set(out[key]) == {"front", "middle", "hind"}
+    assert all(v >= 0 for v in out["friction_work_j"].values())
+    assert out["peak_friction_ratio_loaded_filter"] and out["mode"] == "physical"
     assert set(out["takeoff"]) >= {"t", "x", "z", "vx", "vz", "pitch_deg", "pitch_rate_deg_s"}
     assert out["ok"] is True
     assert out["touchdown"]["vx"] == P.running.forward_speed  # the running state is the default

@@ -135,6 +135,12 @@ class LeapResult:
     peak_friction_ratio_loaded: float = float("nan")
     lowest_body_z: float = float("nan")   # lowest point of the body shell, stance + flight
 
+    @property
+    def state(self):
+        """Named view on the stance samples: ``res.state.z``, ``.pitch_rate``, ..."""
+        from hexleap.model.stance_dynamics import StateView
+        return StateView(self.y)
+
     def flight(self, n: int = 100) -> tuple[np.ndarray, np.ndarray]:
         """Flight samples (t, y) from take-off to landing by eq. (14)."""
         if not math.isfinite(self.flight_time):

@@ -97,12 +97,6 @@ def hurdle_clearance(params: RobotParams, takeoff: dict, hurdle: float = HURDLE_
     return float(low.max() - hurdle)
 
 
-def second_touchdown_velocity(first: LeapResult, z0: float = SECOND_Z0) -> tuple[float, float]:
-    """(vx, vz) where the first flight's falling COM reaches the second touch-down height."""
-    td = second_touchdown_state(first, z0)
-    return td.vx, td.vz
-
-
 def second_step(params: RobotParams, first: LeapResult, *, z0: float = SECOND_Z0,
                 pitch_deg: float = SECOND_PITCH_DEG, t_max: float = STANCE_TIME_LIMIT,
                 **kw) -> LeapResult:

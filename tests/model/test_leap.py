@@ -129,6 +129,8 @@ def test_flight_is_exactly_ballistic():
     assert y[:, 0] == pytest.approx(to["x"] + to["vx"] * tt, abs=1e-12)
     # landing: COM back at its touch-down height; apex from v^2 = 2 g h
     assert y[-1, 1] == pytest.approx(NOMINAL2["z0"], abs=1e-9)
+    assert res.state.z[-1] == to["z"] and res.state.pitch_rate[-1] == pytest.approx(
+        math.radians(to["pitch_rate_deg_s"]))
     assert res.apex_z == pytest.approx(to["z"] + to["vz"] ** 2 / (2 * G), rel=1e-12)
     assert res.step_distance == pytest.approx(to["x"] + res.flight_distance, rel=1e-12)
 

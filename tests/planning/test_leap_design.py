@@ -6,17 +6,16 @@ import sys
 
 import pytest
 
-from hexleap.params import load_params
+from hexleap.params import default_params
 from hexleap.planning.leap_design import (LANDING_TOLERANCE_DEG, RobotRunningState,
                                           design_knots, design_leap)
 
-RE30 = "experiments/params/re30.toml"
 STATE = "experiments/robot_running_state.toml"
 
 
 @pytest.fixture(scope="module")
 def design():
-    p = load_params(RE30)
+    p = default_params()  # the robot of the leap experiments
     return p, design_leap(p, RobotRunningState.load(STATE))
 
 

@@ -4,16 +4,15 @@ current limit clips the motor torque; the checked-in scene files are fresh (test
 import mujoco
 import pytest
 
-from hexleap.params import load_params
+from hexleap.params import default_params
 from hexleap.robot import constants as C
 from hexleap.robot import scenes as S
 
-RE30 = "experiments/params/re30.toml"
 
 
 @pytest.fixture(scope="module")
 def params():
-    return load_params(RE30)
+    return default_params()  # the robot of the leap experiments
 
 
 def _collides(m, a, b):

@@ -22,9 +22,16 @@
     <!-- plain ground: the robot's geoms carry the contact model (priority 1, rhex.xml) -->
     <geom name="floor" size="0 0 0.05" type="plane" pos="0 0 -0.3" material="groundplane"/>
     <camera name="overview" pos="1.2 -1.6 0.9" xyaxes="0.8 0.6 0 -0.25 0.33 0.91"/>
-    <geom name="runway_near" type="box" pos="0.995 0 -0.15" size="1.995 0.75 0.15" rgba="0.35 0.35 0.4 1"/>
-    <geom name="ditch_wall_near" type="box" pos="2.995 0 -0.15" size="0.005 0.75 0.15" rgba="0.8 0.2 0.1 1"/>
-    <geom name="ditch_wall_far" type="box" pos="3.405 0 -0.15" size="0.005 0.75 0.15" rgba="0.8 0.2 0.1 1"/>
-    <geom name="runway_far" type="box" pos="6.41 0 -0.15" size="3 0.75 0.15" rgba="0.35 0.35 0.4 1"/>
+    <geom name="runway_near" type="box" pos="1 0 -0.15" size="2 0.75 0.15" rgba="0.35 0.35 0.4 1"/>
+    <geom name="ditch_wall_near" type="box" pos="2.995 0 -0.1515" size="0.005 0.75 0.1485" rgba="0.8 0.2 0.1 1"/>
+    <geom name="ditch_wall_far" type="box" pos="3.405 0 -0.1515" size="0.005 0.75 0.1485" rgba="0.8 0.2 0.1 1"/>
+    <geom name="runway_far" type="box" pos="6.4 0 -0.15" size="3 0.75 0.15" rgba="0.35 0.35 0.4 1"/>
   </worldbody>
+  <sensor>
+    <contact name="touch_ditch_wall_near" geom1="ditch_wall_near" subtree2="chassis" data="found"/>
+    <contact name="touch_ditch_wall_far" geom1="ditch_wall_far" subtree2="chassis" data="found"/>
+    <contact name="touch_floor" geom1="floor" subtree2="chassis" data="found"/>
+    <contact name="ground_runway_near" geom1="runway_near" subtree2="chassis" data="found pos" reduce="mindist" num="1"/>
+    <contact name="ground_runway_far" geom1="runway_far" subtree2="chassis" data="found pos" reduce="mindist" num="1"/>
+  </sensor>
 </mujoco>

@@ -24,4 +24,8 @@
     <camera name="overview" pos="1.2 -1.6 0.9" xyaxes="0.8 0.6 0 -0.25 0.33 0.91"/>
     <geom name="hurdle" type="box" pos="3.01 0 0.0475" size="0.01 0.5 0.0475" rgba="0.8 0.2 0.1 1"/>
   </worldbody>
+  <sensor>
+    <contact name="touch_hurdle" geom1="hurdle" subtree2="chassis" data="found"/>
+    <contact name="ground_floor" geom1="floor" subtree2="chassis" data="found pos" reduce="mindist" num="1"/>
+  </sensor>
 </mujoco>

@@ -8,9 +8,12 @@ named geom, measurable every step:
   0.095 m obstacle, higher than the robot's ground clearance) and :data:`HURDLE_DEPTH_M` deep,
   with the floor's contact and friction. Geom ``hurdle``.
 * ``ditch``: the runway becomes two boxes (``runway_near``, ``runway_far``, top at z = 0)
-  with a :data:`DITCH_WIDTH_M` gap; its walls (``ditch_wall_near``, ``ditch_wall_far``, the
-  gap's vertical faces, flush with the runway top) and its floor (the scene's ``floor`` plane,
-  :data:`DITCH_DEPTH_M` down) are what the robot must not touch.
+  with a :data:`DITCH_WIDTH_M` gap; its walls (``ditch_wall_near``, ``ditch_wall_far``: thin
+  slabs inside the runways along the gap's vertical faces, from :data:`DITCH_WALL_TOP_M`
+  below the top down) and its floor (the scene's ``floor`` plane, :data:`DITCH_DEPTH_M` down)
+  are what the robot must not touch. A toe pushing off from, or landing on, the very edge of
+  the runway is on the runway (its contact sinks well under a millimetre); a leg that slides
+  down a face touches the wall.
 
 The obstacle's near face stands at ``obstacle_x`` in world x (the robot starts at x = 0 with
 its front at ``length / 2``); the checked-in files use :data:`DEFAULT_OBSTACLE_X_M`, and a
@@ -42,6 +45,8 @@ DITCH_DEPTH_M = 0.3
 """Ditch depth [m] (ours: deeper than a leg, so a leg in the ditch is a fall)."""
 DITCH_WALL_M = 0.01
 """Thickness of the named wall slabs at the gap's faces [m]."""
+DITCH_WALL_TOP_M = 0.003
+"""The wall slabs start this far below the runway's top [m]: the edge's top is runway."""
 RUNWAY_WIDTH_M = 1.5
 RUNWAY_NEAR_START_M = -1.0
 """Where the near runway begins [m] (behind the robot's start)."""
@@ -57,6 +62,12 @@ OBSTACLE_GEOMS = {"flat": (), "hurdle": (HURDLE,),
 """Geoms the robot must not touch, per scene."""
 GROUND_GEOMS = {"flat": (C.FLOOR,), "hurdle": (C.FLOOR,), "ditch": (RUNWAY_NEAR, RUNWAY_FAR)}
 """Geoms the robot runs on, per scene."""
+TOUCH_SENSOR = "touch_{}"
+"""Contact sensor (``data="found"``) of an obstacle geom against the whole robot."""
+GROUND_SENSOR = "ground_{}"
+"""Contact sensor (``data="found pos"``, the deepest contact) of a ground geom against the
+whole robot."""
+GROUND_SENSOR_DIM = 4
 
 
 def _geom(name: str, centre, half, p: RobotParams, config: ModelConfig, rgba: str) -> str:
@@ -75,19 +86,33 @@ def _obstacle_geoms(kind: str, p: RobotParams, config: ModelConfig, x: float) ->
                      "0.8 0.2 0.1 1")
     if kind == "ditch":
         d, w, wall = DITCH_DEPTH_M, RUNWAY_WIDTH_M / 2, DITCH_WALL_M
-        near_len = x - wall - RUNWAY_NEAR_START_M
-        far0 = x + DITCH_WIDTH_M + wall
+        near_len = x - RUNWAY_NEAR_START_M
+        far0 = x + DITCH_WIDTH_M
+        wz, wh = -(DITCH_WALL_TOP_M + d) / 2, (d - DITCH_WALL_TOP_M) / 2  # wall centre, half
         return "".join([
             _geom(RUNWAY_NEAR, (RUNWAY_NEAR_START_M + near_len / 2, 0, -d / 2),
                   (near_len / 2, w, d / 2), p, config, "0.35 0.35 0.4 1"),
-            _geom(DITCH_WALL_NEAR, (x - wall / 2, 0, -d / 2), (wall / 2, w, d / 2), p, config,
+            _geom(DITCH_WALL_NEAR, (x - wall / 2, 0, wz), (wall / 2, w, wh), p, config,
                   "0.8 0.2 0.1 1"),
-            _geom(DITCH_WALL_FAR, (x + DITCH_WIDTH_M + wall / 2, 0, -d / 2),
-                  (wall / 2, w, d / 2), p, config, "0.8 0.2 0.1 1"),
+            _geom(DITCH_WALL_FAR, (x + DITCH_WIDTH_M + wall / 2, 0, wz),
+                  (wall / 2, w, wh), p, config, "0.8 0.2 0.1 1"),
             _geom(RUNWAY_FAR, (far0 + RUNWAY_FAR_LENGTH_M / 2, 0, -d / 2),
                   (RUNWAY_FAR_LENGTH_M / 2, w, d / 2), p, config, "0.35 0.35 0.4 1"),
         ])
     raise HexleapError(f"scene {kind!r}; known: {', '.join(SCENES)}")
+
+
+def _contact_sensors(kind: str) -> str:
+    """MuJoCo ``contact`` sensors (position stage) for every obstacle and ground geom.
+
+    They are evaluated at every physics step, so a touch that begins and ends between two
+    500 Hz control ticks is still seen (a graze of the hurdle lasts ~0.5 ms)."""
+    rows = [f'    <contact name="{TOUCH_SENSOR.format(g)}" geom1="{g}" subtree2="{C.CHASSIS}" '
+            'data="found"/>\n' for g in OBSTACLE_GEOMS[kind]]
+    rows += [f'    <contact name="{GROUND_SENSOR.format(g)}" geom1="{g}" '
+             f'subtree2="{C.CHASSIS}" data="found pos" reduce="mindist" num="1"/>\n'
+             for g in GROUND_GEOMS[kind]]
+    return "  <sensor>\n" + "".join(rows) + "  </sensor>\n"
 
 
 def obstacle_scene_xml(kind: str, p: RobotParams, config: ModelConfig | None = None,
@@ -104,7 +129,8 @@ def obstacle_scene_xml(kind: str, p: RobotParams, config: ModelConfig | None = N
     base = base.replace(f'<mujoco model="{C.MODEL_NAME} scene">',
                         f'<mujoco model="{C.MODEL_NAME} {kind} scene">')
     marker = "  </worldbody>"
-    return base.replace(marker, extra + marker, 1)
+    base = base.replace(marker, extra + marker, 1)
+    return base.replace("</mujoco>", _contact_sensors(kind) + "</mujoco>", 1)
 
 
 def compile_obstacle_scene(kind: str, p: RobotParams, config: ModelConfig | None = None,
@@ -123,12 +149,12 @@ def place_obstacle(m: mujoco.MjModel, kind: str, obstacle_x: float) -> None:
         return
     wall = DITCH_WALL_M
     near = m.geom(RUNWAY_NEAR).id
-    near_len = obstacle_x - wall - RUNWAY_NEAR_START_M
+    near_len = obstacle_x - RUNWAY_NEAR_START_M
     m.geom_pos[near, 0] = RUNWAY_NEAR_START_M + near_len / 2
     m.geom_size[near, 0] = near_len / 2
     m.geom_pos[m.geom(DITCH_WALL_NEAR).id, 0] = obstacle_x - wall / 2
     m.geom_pos[m.geom(DITCH_WALL_FAR).id, 0] = obstacle_x + DITCH_WIDTH_M + wall / 2
-    m.geom_pos[m.geom(RUNWAY_FAR).id, 0] = (obstacle_x + DITCH_WIDTH_M + wall
+    m.geom_pos[m.geom(RUNWAY_FAR).id, 0] = (obstacle_x + DITCH_WIDTH_M
                                             + RUNWAY_FAR_LENGTH_M / 2)
     # broad phase: keep the bounding radius in step with the new size
     m.geom_rbound[near] = float(np.linalg.norm(m.geom_size[near]))

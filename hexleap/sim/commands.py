@@ -6,6 +6,7 @@ Every output path is checked before any simulation starts, and every number is c
 from __future__ import annotations
 
 import argparse
+from dataclasses import replace
 import json
 from pathlib import Path
 
@@ -256,6 +257,32 @@ def _running_state(args: argparse.Namespace) -> int:
     return 0
 
 
+def _refine(args: argparse.Namespace) -> int:
+    """Refine a leap sequence on the robot (:mod:`hexleap.sim.leap_refine`)."""
+    from hexleap.sim.leap_refine import load_refine_config, refine, save_refined
+
+    check_number("--workers", args.workers, lo=1, hi=64, integer=True)
+    settings, base = load_refine_config(args.config)
+    if args.generations is not None:
+        check_number("--generations", args.generations, lo=1, hi=1000, integer=True)
+        settings = replace(settings, generations=args.generations)
+
+    def progress(res) -> None:
+        if res is not None:
+            print(f"  generation: best loss {res.fun:.4f}", flush=True)
+
+    out = refine(settings, base, workers=args.workers, progress=progress)
+    path = save_refined(out, Path(args.out), settings, Path(args.config))
+    print(f"loss {out['start_loss']:.4f} -> {out['loss']:.4f} after {out['evaluations']} "
+          f"candidates x {len(settings.seeds)} approaches ({out['wall_time_s']:.0f} s)")
+    for sc in out["scores"]:
+        print(f"  clearance {sc['clearance'] * 1e3:6.1f} mm, cleared {sc['cleared']}, landing "
+              f"pitch {sc['landing_pitch_deg']}, heading change {sc['heading_change_deg']}")
+    print(f"moved from the start: {out['moved']}")
+    print(f"wrote {path} (use [leap] d_j = {out['d_j']})")
+    return 0
+
+
 def register(parser: argparse.ArgumentParser) -> None:
     """Add the ``sim`` area's sub-commands to ``parser`` (called by :mod:`hexleap.cli`)."""
     sub = parser.add_subparsers(dest="sim_cmd", required=True)
@@ -294,6 +321,15 @@ def register(parser: argparse.ArgumentParser) -> None:
     p.add_argument("--seconds", type=float, default=2.0, help="simulated seconds per loop")
     p.add_argument("--rounds", type=int, default=3, help="repetitions (medians are reported)")
     p.set_defaults(func=_bench)
+
+    p = sub.add_parser("refine", help="refine a leap sequence on the robot (many rollouts)",
+                       description="Differential evolution over a leap sequence's knots, each "
+                       "candidate leaping from several real approaches (a [refine] config).")
+    p.add_argument("config", metavar="REFINE.toml")
+    p.add_argument("--out", required=True, metavar="SEQUENCE.json")
+    p.add_argument("--workers", type=int, default=1, help="processes for the rollouts")
+    p.add_argument("--generations", type=int, help="override [refine] generations")
+    p.set_defaults(func=_refine)
 
     p = sub.add_parser("calibrate-leg", help="fit the flexible leg to the model's Fig. 9 test",
                        description="Plate force-deflection test (Fig. 9) in MuJoCo; fit the "

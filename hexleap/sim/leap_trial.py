@@ -38,8 +38,9 @@ from hexleap.files import read_toml
 from hexleap.planning.leap_sequence import LeapSequence, SequenceKnots
 from hexleap.planning.stride_regulator import StrideMap
 from hexleap.config_tables import from_table as _from_table
-from hexleap.robot.scenes import (DITCH_WIDTH_M, GROUND_GEOMS, HURDLE_DEPTH_M, OBSTACLE_GEOMS,
-                                  compile_obstacle_scene, place_obstacle)
+from hexleap.robot.scenes import (DITCH_WIDTH_M, GROUND_GEOMS, GROUND_SENSOR, HURDLE_DEPTH_M,
+                                  OBSTACLE_GEOMS, TOUCH_SENSOR, compile_obstacle_scene,
+                                  place_obstacle)
 from hexleap.sensors.rangefinder import ObstacleRanger, RangerMount, SharpGP2Y0A710
 from hexleap.sim.config import ExperimentConfig, config_from_dict
 from hexleap.sim.simulation import RobotSim, SimulationDiverged
@@ -52,6 +53,8 @@ RESUME_TIME_S = 1.0
 """Resumed running: at least this long running on after the landing [s]."""
 RESUME_SPEED_FRACTION = 0.5
 """... at no less than this fraction of the nominal running speed."""
+CLEARANCE_CAP_M = 0.1
+"""Clearance above this [m] is reported as this (the distance search stops there)."""
 MIN_FLIGHT_S = 0.004
 """An airborne interval shorter than this (two ticks) is contact chatter, not a flight."""
 
@@ -126,6 +129,8 @@ class LeapTrialResult:
     passed_in_flight: bool = False
     landed_upright: bool = False
     obstacle_clearance: float | None = None
+    """Smallest distance [m] between the robot's colliding geoms and the obstacle's over the
+    trial, at every physics step near it (negative: penetration; capped at 0.1 m)."""
     d_m: float | None = None
     transitions: list = field(default_factory=list)
     robot_takeoff: dict = field(default_factory=dict)
@@ -252,6 +257,18 @@ class LeapTrial:
         self.ground = np.array([m.geom(n).id for n in GROUND_GEOMS[leap.scene]])
         self.obstacle = np.array([m.geom(n).id for n in OBSTACLE_GEOMS[leap.scene]])
         self.obstacle_names = OBSTACLE_GEOMS[leap.scene]
+        self._touch_adr = np.array([m.sensor_adr[m.sensor(TOUCH_SENSOR.format(g)).id]
+                                    for g in self.obstacle_names], dtype=int)
+        self._ground_adr = np.array([m.sensor_adr[m.sensor(GROUND_SENSOR.format(g)).id]
+                                     for g in GROUND_GEOMS[leap.scene]], dtype=int)
+        self._seen = np.zeros(len(self._touch_adr) + 2)
+        self._robot_geoms = np.flatnonzero(sim.index.robot_geoms
+                                           & (m.geom_contype | m.geom_conaffinity).astype(bool))
+        body = p.body
+        self._reach = body.length / 2 + 2.0 * p.leg.radius + CLEARANCE_CAP_M
+        self._obstacle_far = self.obstacle_x + (HURDLE_DEPTH_M if leap.scene == "hurdle"
+                                                else DITCH_WIDTH_M)
+        self.clearance = CLEARANCE_CAP_M
         self.rec = _Record()
         self.touched: set[str] = set()
         self.failed, self.error, self.warnings = False, "", []
@@ -260,14 +277,38 @@ class LeapTrial:
         """Up to ``n`` control ticks (stop early when ``stop(controller)`` is true). False when
         the simulation diverged (recorded as a failed trial).
 
+        Each tick is one :meth:`RobotSim.advance` whose ``watch`` reads the scene's contact
+        sensors at every physics step: a touch of the obstacle, or of the ground, that begins
+        and ends between two ticks counts (a tick-end contact list misses them).
+
         ``on_tick(trial)``, if given, is called after each tick's step and bookkeeping: an
         observer (the lab's instruments) that may read the state but must not change it; the
         trial's physics and record are the same with or without it (a test checks)."""
         sim, ctl, sensor, ranger, rec = self.sim, self.ctl, self.sensor, self.ranger, self.rec
-        m, d, ix = sim.model, sim.data, sim.index
-        ground, obstacle = self.ground, self.obstacle
+        d, ix = sim.data, sim.index
         front_off = self.config.params.body.length / 2
         root, dof = ix.root_qpos, ix.root_dof
+        sd = d.sensordata
+        touch, ground = self._touch_adr, self._ground_adr
+        seen = self._seen  # per tick: obstacle touched (per geom), ground x range
+        substeps = sim.substeps
+
+        near = [False]
+
+        def watch() -> None:
+            if near[0]:
+                self.clearance = min(self.clearance, self._obstacle_distance())
+            for k, adr in enumerate(touch):
+                if sd[adr] > 0.0:
+                    seen[k] = 1.0
+            for adr in ground:
+                if sd[adr] > 0.0:
+                    x = sd[adr + 1]
+                    if not x >= seen[-2]:  # NaN-safe min / max
+                        seen[-2] = x
+                    if not x <= seen[-1]:
+                        seen[-1] = x
+
         try:
             for _ in range(n):
                 if stop is not None and stop(ctl):
@@ -276,23 +317,15 @@ class LeapTrial:
                 pitch = sim.pitch()
                 reading = sensor.update(t, sim.rangefinder())
                 front = ranger.front_distance(reading, pitch) if sensor.fresh else None
-                d.ctrl[:] = ctl.step(t, d.qpos[ix.hip_qpos], d.qvel[ix.hip_dof], front,
+                d.ctrl[:] = ctl.step(t, sim.hip_angles(), sim.hip_speeds(), front,
                                      sensor.fresh)
-                mujoco.mj_step(m, d, sim.substeps)
-                if sim._warn.any():
-                    sim.check_warnings()
-                nc = d.ncon
-                lo = hi = math.nan
-                if nc:
-                    gg = d.contact.geom[:nc]
-                    on_ground = np.isin(gg, ground).any(axis=1)
-                    if on_ground.any():
-                        xs = d.contact.pos[:nc, 0][on_ground]
-                        lo, hi = float(xs.min()), float(xs.max())
-                    hit = np.isin(gg, obstacle)
-                    if hit.any():
-                        for gid in gg[hit]:
-                            self.touched.add(self.obstacle_names[list(obstacle).index(gid)])
+                seen[:] = 0.0
+                seen[-2:] = math.nan
+                near[0] = self._near_obstacle(d.qpos[root])
+                sim.advance(substeps, watch)
+                if seen[:-2].any():
+                    for k in np.flatnonzero(seen[:-2]):
+                        self.touched.add(self.obstacle_names[k])
                 x, y, z = d.qpos[root:root + 3].tolist()
                 qw, qx, qy, qz = d.qpos[root + 3:root + 7].tolist()
                 rec.y.append(y)
@@ -308,6 +341,15 @@ class LeapTrial:
                 rec.rate.append(rate)
                 rec.up.append(sim.upright())
                 rec.front.append(x + front_off)
+                lo, hi = float(seen[-2]), float(seen[-1])
+                nc = d.ncon  # every ground contact of the tick's end (the sensors: the deepest)
+                if nc:
+                    on_ground = np.isin(d.contact.geom[:nc], self.ground).any(axis=1)
+                    if on_ground.any():
+                        xs = d.contact.pos[:nc, 0][on_ground]
+                        lo, hi = min(lo, float(xs.min())), max(hi, float(xs.max()))
+                        if math.isnan(lo):
+                            lo, hi = float(xs.min()), float(xs.max())
                 rec.ground_lo.append(lo)
                 rec.ground_hi.append(hi)
                 if on_tick is not None:
@@ -317,13 +359,29 @@ class LeapTrial:
             return False
         return True
 
+    def _near_obstacle(self, x: float) -> bool:
+        """The chassis frame within reach of the obstacle along x (the robot's half length
+        plus a leg beyond either face)."""
+        return self.obstacle_x - self._reach <= x <= self._obstacle_far + self._reach
+
+    def _obstacle_distance(self) -> float:
+        """Smallest distance [m] between any robot geom and any obstacle geom, now (negative:
+        penetration), capped at :data:`CLEARANCE_CAP_M`."""
+        m, d = self.sim.model, self.sim.data
+        best = CLEARANCE_CAP_M
+        for g in self._robot_geoms:
+            for o in self.obstacle:
+                best = min(best, mujoco.mj_geomDistance(m, d, int(g), int(o),
+                                                        CLEARANCE_CAP_M, None))
+        return best
+
     def snapshot(self) -> dict:
         import copy
         d = self.sim.data
         return {"qpos": d.qpos.copy(), "qvel": d.qvel.copy(), "act": d.act.copy(),
                 "warm": d.qacc_warmstart.copy(), "ctrl": d.ctrl.copy(), "time": d.time, "ctl": copy.deepcopy(self.ctl),
                 "sensor": copy.deepcopy(self.sensor), "n": len(self.rec.t),
-                "touched": set(self.touched)}
+                "touched": set(self.touched), "clearance": self.clearance}
 
     def restore(self, snap: dict, sequence: LeapSequence | None = None) -> None:
         import copy
@@ -341,6 +399,7 @@ class LeapTrial:
         for f in fields(_Record):
             del getattr(self.rec, f.name)[n:]
         self.touched = set(snap["touched"])
+        self.clearance = snap["clearance"]
         self.failed, self.error, self.warnings = False, "", []
 
     def result(self) -> LeapTrialResult:
@@ -348,6 +407,7 @@ class LeapTrial:
         result = LeapTrialResult(scene=leap.scene, start_distance=leap.start_distance)
         result.failed, result.error, result.warnings = self.failed, self.error, self.warnings
         result.touched_obstacle = sorted(self.touched)
+        result.obstacle_clearance = float(self.clearance)
         result.transitions = self.ctl.transitions
         result.d_m = self.ctl.d_m
         result.duration = self.rec.t[-1] if self.rec.t else 0.0
@@ -452,12 +512,13 @@ def analyse(res: LeapTrialResult, rec: _Record, ctl: LeapController, seq: LeapSe
     if first:
         a1, b1 = max(first, key=lambda ab: t[ab[1]] - t[ab[0]])
         res.first_flight_s = float(t[b1] - t[a1])
-        td1_runs = [(a, b) for a, b in _intervals(contact) if b == a1]
-        td1 = td1_runs[0][0] if td1_runs else i0
         lo1 = a1
     else:
-        td1, lo1 = i0, td2
-    res.first_step_distance = float(x[td2] - x[td1])
+        lo1 = td2
+    # the first step begins at the trigger: tripod A's touch-down (a running robot may never
+    # leave the ground between strides, so "the contact run before the flight" can be the
+    # whole approach)
+    res.first_step_distance = float(x[td2] - x[i0])
     res.second_step_distance = float(x[b2] - x[td2])
     res.landing_pitch_deg = math.degrees(pitch[b2])
     res.robot_takeoff = {

@@ -357,17 +357,30 @@ class RobotSim:
         self.data.ctrl[:] = self.voltages(controller)
         self.advance(self.substeps)
 
-    def advance(self, nsteps: int) -> None:
+    def advance(self, nsteps: int, watch: Callable[[], None] | None = None) -> None:
         """``nsteps`` physics steps at the current controls, then the warning check.
 
         dm_control's stepping: the state ends consistent with its sensors (module docstring).
         Instruments that sample between a control step's substeps (the force plate) call this
-        with a part of ``substeps``; the trajectory is the same as one ``mj_step(n)``."""
+        with a part of ``substeps``; the trajectory is the same as one ``mj_step(n)``.
+
+        ``watch()``, if given, is called once for every new state the step passes through
+        (after each intermediate ``mj_step``, whose position-stage sensors describe the state
+        it started from, and after the final ``mj_step1``): an observer of events shorter
+        than a control period, such as a graze of the obstacle. It must not change the state;
+        the trajectory is the same with or without it (a test checks)."""
         m, d = self.model, self.data
         mujoco.mj_step2(m, d)
-        if nsteps > 1:
-            mujoco.mj_step(m, d, nsteps - 1)
+        if watch is None:
+            if nsteps > 1:
+                mujoco.mj_step(m, d, nsteps - 1)
+        else:
+            for _ in range(nsteps - 1):
+                mujoco.mj_step(m, d)
+                watch()
         mujoco.mj_step1(m, d)
+        if watch is not None:
+            watch()
         if self._warn.any():
             self.check_warnings()
 

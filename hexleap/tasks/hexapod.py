@@ -62,7 +62,32 @@ START_CLEARANCE_M = 0.001
 
 
 class HexapodPhysics(dm_mujoco.Physics):
-    """Physics with the robot's named sensors and state as accessors."""
+    """Physics with the robot's named sensors and state as accessors.
+
+    A control step's physics steps are taken one at a time so that a shell touch shorter
+    than the control period is not missed (:meth:`shell_touched_since`); the trajectory is
+    that of one ``step(n)``."""
+
+    _watched: str | None = None
+    _touched = False
+
+    def step(self, nstep: int = 1) -> None:
+        if self._watched is None:
+            super().step(nstep)
+            return
+        for _ in range(nstep):
+            super().step(1)
+            if not self._touched and self.shell_touches(self._watched):
+                self._touched = True
+
+    def watch_shell_touch(self, geom: str | None) -> None:
+        """Watch the shell's contacts with ``geom`` at every physics step (None: stop)."""
+        self._watched, self._touched = geom, False
+
+    def shell_touched_since(self) -> bool:
+        """Whether the shell touched the watched geom since the last call (then reset)."""
+        touched, self._touched = self._touched, False
+        return touched or (self._watched is not None and self.shell_touches(self._watched))
 
     def _sensor(self, name: str) -> np.ndarray:
         return self.named.data.sensordata[name].copy()
@@ -187,10 +212,12 @@ class Hurdle(_HexapodTask):
 
     def initialize_episode(self, physics: HexapodPhysics) -> None:
         self.collided = False
+        physics.watch_shell_touch(HURDLE_NAME)
         super().initialize_episode(physics)
 
     def after_step(self, physics: HexapodPhysics) -> None:
-        self.collided = self.collided or physics.shell_touches(HURDLE_NAME)
+        # every physics step of the control step, not only its last state
+        self.collided = physics.shell_touched_since() or self.collided
 
     def cleared(self, physics: HexapodPhysics) -> bool:
         return (not self.collided and physics.shell_rear_x() > self.far_face_x

@@ -43,7 +43,13 @@ def test_place_obstacle_moves_it_without_recompiling(params):
     assert gap == pytest.approx(S.DITCH_WIDTH_M)
     assert d.geom_xpos[near, 0] + m.geom_size[near, 0] == pytest.approx(3.5)
     runway = m.geom(S.RUNWAY_NEAR).id
-    assert d.geom_xpos[runway, 0] + m.geom_size[runway, 0] == pytest.approx(3.5 - S.DITCH_WALL_M)
+    assert d.geom_xpos[runway, 0] + m.geom_size[runway, 0] == pytest.approx(3.5)
+    far_runway = m.geom(S.RUNWAY_FAR).id
+    assert d.geom_xpos[far_runway, 0] - m.geom_size[far_runway, 0] == pytest.approx(3.5 + S.DITCH_WIDTH_M)
+    # the walls are the faces below the edge's top: a toe on the edge is on the runway
+    for wall in (near, far):
+        top = d.geom_xpos[wall, 2] + m.geom_size[wall, 2]
+        assert top == pytest.approx(-S.DITCH_WALL_TOP_M)
     assert m.geom(C.FLOOR).pos[2] == pytest.approx(-S.DITCH_DEPTH_M)
 
 

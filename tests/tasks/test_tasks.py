@@ -150,3 +150,31 @@ def test_the_shell_touching_the_block_ends_the_hurdle_episode_as_a_failure():
     ts = env.step(np.zeros(6))
     assert env.task.collided
     assert ts.step_type == StepType.LAST and ts.discount == 0.0 and ts.reward == 0.0
+
+
+def test_a_shell_touch_between_control_steps_is_seen_and_watching_changes_nothing():
+    """The hurdle task steps its physics one at a time: the trajectory is that of one
+    step(n), and a touch that is over before the control step ends still counts."""
+    a, b = tasks.load("hurdle", seed=3), tasks.load("hurdle", seed=3)
+    a.reset()
+    b.reset()
+    b.physics.watch_shell_touch(None)  # b: plain step(n)
+    rng = np.random.default_rng(0)
+    for _ in range(30):
+        u = rng.uniform(-12, 12, 6)
+        a.step(u)
+        b.step(u)
+    np.testing.assert_array_equal(a.physics.data.qpos, b.physics.data.qpos)
+    # a touch only in a middle physics step: the shell pressed into the block, then moved away
+    phys = a.physics
+    phys.watch_shell_touch("hurdle")
+    half_length = default_params().body.length / 2
+    phys.named.data.qpos["root"][0] = HURDLE_DISTANCE_M - half_length + 0.01
+    phys.named.data.qpos["root"][2] = 0.09
+    phys.forward()
+    phys.step(1)
+    phys.named.data.qpos["root"][0] = 0.0
+    phys.forward()
+    assert not phys.shell_touches("hurdle")  # the last state shows nothing
+    assert phys.shell_touched_since()        # but the step saw it
+    assert not phys.shell_touched_since()    # and it is reported once

@@ -1,0 +1,279 @@
+"""Refining a leap sequence on the robot: many short rollouts of the leap from real approaches.
+
+The model's design does not clear the hurdle on the robot (the README says by how much), so
+issue 9 allows refining the sequence on the robot and asks to keep both. This module is that
+refinement, reproducible from a config (``experiments/refine_hurdle.toml``):
+
+1. **Approaches.** For each (start distance, seed) the full autonomous trial runs once up to
+   the leap's trigger (rangefinder, regulation, the real running state), and the state just
+   before the trigger tick is kept (:meth:`LeapTrial.snapshot`).
+2. **Rollouts.** A candidate is a set of knots of the sequence
+   (:class:`~hexleap.planning.leap_sequence.SequenceKnots`, the ``free`` ones; the others
+   stay as in the starting sequence) and a shift of the obstacle along x (the same as asking
+   the regulation for a larger ``d_j``). From every approach the leap runs to
+   :data:`ROLLOUT_AFTER_RESUME_S` past the sequence's resume, with the trial's own contact
+   sensors at every physics step.
+3. **Loss** per rollout (:func:`rollout_loss`): the clearance short of ``clearance_target``
+   (distance of the robot's geoms to the obstacle, negative when they touch), plus one for
+   each failed criterion of ``cleared`` (passed in the second flight, landed upright), plus
+   landing pitch beyond ``pitch_limit_deg`` and the heading change. A candidate's loss is the
+   mean over the approaches plus the worst one (robust, not lucky).
+4. **Search.** scipy's differential evolution within the stated bounds, seeded with the
+   starting sequence, its rollouts in ``workers`` processes.
+
+The result is a sequence file (knots, table, a note of how it was made) and the obstacle shift
+to add to ``[leap] d_j``. Its trials are then run the ordinary way (``hexleap sim run``), so
+nothing here is trusted on its own.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from dataclasses import asdict, dataclass, fields, replace
+from multiprocessing import get_context
+from pathlib import Path
+
+import numpy as np
+
+from hexleap.config_tables import check_fields, from_table, setting
+from hexleap.control.leap_controller import FIRST_STEP, sequence_from_knots
+from hexleap.errors import HexleapError
+from hexleap.files import read_toml
+from hexleap.planning.leap_sequence import LeapSequence, SequenceKnots
+from hexleap.robot.scenes import DITCH_WIDTH_M, HURDLE_DEPTH_M, place_obstacle
+from hexleap.sim.leap_trial import LeapTrial, leap_sequence, load_leap_config
+
+ROLLOUT_AFTER_RESUME_S = 0.3
+"""A rollout runs this long past the sequence's resume [s]: the landing and a stride."""
+FAILED_LOSS = 20.0
+"""Loss of a candidate whose knots are not a sequence (times out of order) [-]."""
+KNOT_NAMES = tuple(f.name for f in fields(SequenceKnots))
+
+
+@dataclass(frozen=True)
+class RefineSettings:
+    """The ``[refine]`` table."""
+
+    experiment: str = setting("hurdle.toml", "The leap experiment whose sequence is refined "
+                              "(relative to this file).")
+    start_distances: tuple = setting((2.92, 3.0, 3.08), "Start distances of the approaches.",
+                                     unit="m")
+    seeds: tuple = setting((0, 1, 2), "One seed per start distance (sensor noise, initial "
+                           "pose noise).")
+    free: str = setting("a_release1 t_release1 touchdown2 t_touchdown2 release2 t_release2 "
+                        "hold2 release2_front release2_hind land_angle",
+                        "Knots the search varies, separated by spaces (the others keep the "
+                        "starting values).")
+    half_width: tuple = setting((8.0, 0.015, 6.0, 0.015, 8.0, 0.015, 0.015, 8.0, 8.0, 8.0),
+                                "Search half-width of each free knot around its starting value "
+                                "(deg for angles, s for times).")
+    max_shift: float = setting(0.04, "The obstacle shift is searched in +- this.", unit="m",
+                               lo=0.0, hi=0.2)
+    clearance_target: float = setting(0.01, "Clearance the loss asks for.", unit="m", lo=0.0,
+                                      hi=0.1)
+    pitch_limit_deg: float = setting(10.0, "Landing pitch beyond this costs.", unit="deg",
+                                     lo=0.0, hi=45.0)
+    heading_weight: float = setting(0.5, "Loss per 45 deg of heading change.", lo=0.0)
+    generations: int = setting(10, "Differential-evolution generations.", lo=1, hi=1000)
+    popsize: int = setting(4, "Population per free parameter (scipy's popsize).", lo=2, hi=50)
+    seed: int = setting(0, "The search's random seed.", lo=0)
+
+    def __post_init__(self) -> None:
+        check_fields(self, "refine")
+        if len(self.start_distances) != len(self.seeds) or not self.seeds:
+            raise HexleapError(f"[refine] start_distances {list(self.start_distances)} and "
+                               f"seeds {list(self.seeds)} need one seed per start distance")
+        if any(sd != int(sd) or sd < 0 for sd in self.seeds):
+            raise HexleapError(f"[refine] seeds {list(self.seeds)} must be whole numbers >= 0")
+        unknown = [k for k in self.free_knots if k not in KNOT_NAMES]
+        if unknown:
+            raise HexleapError(f"[refine] free: unknown knot(s) {unknown}; known: "
+                               f"{', '.join(KNOT_NAMES)}")
+        if len(self.half_width) != len(self.free_knots):
+            raise HexleapError(f"[refine] half_width has {len(self.half_width)} values for "
+                               f"{len(self.free_knots)} free knots")
+        if any(not w > 0 for w in self.half_width):
+            raise HexleapError(f"[refine] half_width {list(self.half_width)} must be > 0")
+
+    @property
+    def free_knots(self) -> tuple[str, ...]:
+        return tuple(self.free.split())
+
+
+def load_refine_config(path: str | Path) -> tuple[RefineSettings, Path]:
+    path = Path(path)
+    data = read_toml(path, "refine config")
+    unknown = set(data) - {"refine"}
+    if unknown:
+        raise HexleapError(f"{path}: unknown table(s) {sorted(unknown)}; expected [refine]")
+    table = dict(data.get("refine", {}))
+    for key in ("start_distances", "seeds", "half_width"):
+        if key in table:
+            table[key] = tuple(table[key])
+    return from_table(RefineSettings, table, "refine"), path.parent
+
+
+@dataclass(frozen=True)
+class RolloutScore:
+    loss: float
+    clearance: float
+    cleared: bool
+    landing_pitch_deg: float | None
+    heading_change_deg: float | None
+
+
+def rollout_loss(res, s: RefineSettings) -> RolloutScore:
+    """The loss of one rollout's :class:`~hexleap.sim.leap_trial.LeapTrialResult`."""
+    c = res.obstacle_clearance if res.obstacle_clearance is not None else -0.1
+    loss = 10.0 * max(0.0, s.clearance_target - c)
+    if res.failed or res.second_flight_s is None:
+        loss += 3.0
+    loss += 0.0 if res.passed_in_flight else 1.0
+    loss += 0.0 if res.landed_upright else 2.0
+    if res.landing_pitch_deg is not None:
+        loss += max(0.0, abs(res.landing_pitch_deg) - s.pitch_limit_deg) / 10.0
+    if res.heading_change_deg is not None:
+        loss += s.heading_weight * abs(res.heading_change_deg) / 45.0
+    return RolloutScore(loss, c, bool(res.cleared), res.landing_pitch_deg,
+                        res.heading_change_deg)
+
+
+class Approaches:
+    """The approaches of one refinement: each trial stopped just before its leap's trigger."""
+
+    def __init__(self, s: RefineSettings, base: Path) -> None:
+        self.settings = s
+        self.config, self.leap, self.base = load_leap_config(base / s.experiment)
+        self.start = leap_sequence(self.config, self.leap, self.base)
+        if not self.start.knots:
+            raise HexleapError(f"{s.experiment}: its sequence has no knots to refine")
+        self.trials: list[tuple[LeapTrial, dict, float]] = []
+        for d0, seed in zip(s.start_distances, s.seeds):
+            self.trials.append(self._approach(float(d0), int(seed)))
+
+    def _approach(self, start_distance: float, seed: int):
+        c = replace(self.config, run=replace(self.config.run, seed=seed))
+        leap = replace(self.leap, start_distance=start_distance)
+        probe = LeapTrial(c, leap, self.base, self.start)
+        n = int(round(c.run.duration / probe.sim.control_dt))
+        probe.advance(n, stop=lambda ctl: ctl.state == FIRST_STEP)
+        trig = [tr["t"] for tr in probe.ctl.transitions if tr["state"] == FIRST_STEP]
+        if not trig:
+            raise HexleapError(f"approach from {start_distance} m (seed {seed}): the leap never "
+                               f"started ({probe.error or 'no trigger'})")
+        trial = LeapTrial(c, leap, self.base, self.start)
+        t_trig = trig[0]
+        trial.advance(n, stop=lambda ctl: trial.sim.data.time >= t_trig - 1e-9)
+        return trial, trial.snapshot(), trial.obstacle_x
+
+    def knots(self, x: np.ndarray) -> tuple[SequenceKnots, float]:
+        """Candidate vector (free knots..., obstacle shift) -> knots, shift [m]."""
+        k = dict(self.start.knots)
+        for name, v in zip(self.settings.free_knots, x[:-1]):
+            k[name] = float(v)
+        return SequenceKnots(**{n: k[n] for n in KNOT_NAMES}), float(x[-1])
+
+    def x0(self) -> np.ndarray:
+        return np.array([self.start.knots[n] for n in self.settings.free_knots] + [0.0])
+
+    def bounds(self) -> list[tuple[float, float]]:
+        s = self.settings
+        return ([(v - w, v + w) for v, w in zip(self.x0()[:-1], s.half_width)]
+                + [(-s.max_shift, s.max_shift)])
+
+    def rollouts(self, x: np.ndarray) -> list:
+        """One trial result per approach for the candidate ``x`` ([] if it is no sequence)."""
+        knots, shift = self.knots(np.asarray(x, dtype=float))
+        try:
+            knots.check()
+            seq = sequence_from_knots(knots, self.config.gait)
+        except HexleapError:
+            return []
+        out = []
+        for trial, snap, x_obst in self.trials:
+            trial.restore(snap, seq)
+            _move_obstacle(trial, x_obst + shift)
+            trial.advance(int(round((seq.resume_time + ROLLOUT_AFTER_RESUME_S)
+                                    / trial.sim.control_dt)))
+            out.append(trial.result())
+        return out
+
+    def loss(self, x: np.ndarray) -> float:
+        scores = [rollout_loss(r, self.settings) for r in self.rollouts(x)]
+        if not scores:
+            return FAILED_LOSS
+        losses = [sc.loss for sc in scores]
+        return float(np.mean(losses) + max(losses))
+
+
+def _move_obstacle(trial: LeapTrial, x: float) -> None:
+    place_obstacle(trial.sim.model, trial.leap.scene, x)
+    trial.obstacle_x = x
+    trial._obstacle_far = x + (HURDLE_DEPTH_M if trial.leap.scene == "hurdle"
+                               else DITCH_WIDTH_M)
+
+
+_WORKER: Approaches | None = None
+
+
+def _init_worker(s: RefineSettings, base: Path) -> None:
+    global _WORKER
+    _WORKER = Approaches(s, base)
+
+
+def _worker_loss(x) -> float:
+    assert _WORKER is not None
+    return _WORKER.loss(np.asarray(x))
+
+
+def refine(s: RefineSettings, base: Path, workers: int = 1, progress=None) -> dict:
+    """Run the search; the best candidate's sequence, its shift and per-approach scores."""
+    from scipy.optimize import differential_evolution
+
+    wall0 = time.perf_counter()
+    local = Approaches(s, base)
+    x0 = local.x0()
+    start_loss = local.loss(x0)
+    evaluations = [0]
+
+    def callback(intermediate_result):  # scipy passes an OptimizeResult to this name
+        if progress is not None:
+            progress(intermediate_result)
+
+    kwargs = dict(bounds=local.bounds(), x0=x0, maxiter=s.generations, popsize=s.popsize,
+                  seed=s.seed, polish=False, tol=0.0, init="latinhypercube",
+                  updating="deferred", callback=callback)
+    if workers > 1:
+        ctx = get_context("spawn")
+        with ctx.Pool(workers, initializer=_init_worker, initargs=(s, base)) as pool:
+            result = differential_evolution(_worker_loss, workers=pool.map, **kwargs)
+    else:
+        result = differential_evolution(local.loss, **kwargs)
+    evaluations[0] = int(result.nfev)
+    best = result.x if result.fun < start_loss else x0
+    knots, shift = local.knots(best)
+    seq = sequence_from_knots(knots, local.config.gait)
+    scores = [asdict(rollout_loss(r, s)) for r in local.rollouts(best)]
+    start_scores = [asdict(rollout_loss(r, s)) for r in local.rollouts(x0)]
+    moved = {n: round(getattr(knots, n) - local.start.knots[n], 6) for n in s.free_knots}
+    return {"sequence": seq, "knots": asdict(knots), "obstacle_shift_m": shift,
+            "d_j": round(local.leap.d_j + shift, 4), "loss": float(local.loss(best)),
+            "start_loss": float(start_loss), "scores": scores, "start_scores": start_scores,
+            "moved": moved, "evaluations": evaluations[0],
+            "wall_time_s": time.perf_counter() - wall0}
+
+
+def save_refined(out: dict, path: Path, s: RefineSettings, config_path: Path) -> Path:
+    seq: LeapSequence = out["sequence"]
+    note = (f"refined on the robot by `hexleap sim refine {config_path}`: differential "
+            f"evolution ({s.generations} generations, popsize {s.popsize}, seed {s.seed}) over "
+            f"{', '.join(s.free_knots)} and the obstacle shift, from {len(s.seeds)} approaches "
+            f"(start {list(s.start_distances)} m, seeds {list(s.seeds)}); loss "
+            f"{out['start_loss']:.3f} -> {out['loss']:.3f}; use [leap] d_j = {out['d_j']}")
+    seq = replace(seq, note=note)
+    seq.save(path)
+    summary = {k: v for k, v in out.items() if k != "sequence"}
+    path.with_suffix(".refine.json").write_text(json.dumps(summary, indent=1))
+    return path

@@ -19,20 +19,29 @@ class RunSettings:
 RunSettings()                                    # the default
 from_table(RunSettings, {"duration": 4}, "run")  # the default plus a diff
 ```
+
+Two more kinds of field: an optional one (``x: float | None = setting(None, ...)``; None, the
+default, means "not given" and any other value is checked as the annotated type), and a
+sub-table (a field whose default is itself a settings dataclass, read from the TOML table
+``[section.key]``; a type with its own ``read_table(table, section, error)`` classmethod reads a
+table whose keys are not fixed).
 """
 
 from __future__ import annotations
 
+import functools
 import math
 import operator
-from dataclasses import MISSING, dataclass, field, fields, replace
+import types
+import typing
+from dataclasses import MISSING, dataclass, field, fields, is_dataclass, replace
 from pathlib import Path
 from typing import Any, Mapping
 
 from hexleap.errors import HexleapError
 
-__all__ = ["Setting", "check_fields", "check_number", "describe", "from_table", "params_file",
-           "setting"]
+__all__ = ["Setting", "allowed", "check_fields", "check_number", "describe", "from_table",
+           "params_file", "setting"]
 
 
 @dataclass(frozen=True)
@@ -97,32 +106,85 @@ def check_number(name: str, value: object, *, lo: float | None = None,
     return x
 
 
-_REQUIRED_SAMPLE = {"float": 0.0, "int": 0, "str": "", "bool": False}
-"""A value of a required field's type (by its annotation), so it is checked like a default."""
+_TYPE_SAMPLES = {float: 0.0, int: 0, str: "", bool: False, tuple: ()}
+"""A value of each field type, so a required or optional field is checked like a default."""
 
 
-def _settings(cls) -> dict[str, tuple[Any, Setting | None]]:
+@dataclass(frozen=True)
+class _Field:
+    sample: Any
+    """The default, or (no default, or None) a value of the annotated type: what a given
+    value is checked against."""
+    meta: Setting | None
+    required: bool
+    optional: bool
+    """The default is None ("not given"), which the field may keep."""
+    table: type | None
+    """A sub-table's settings class (the field's default, or its annotated type, is one)."""
+    length: int | None = None
+    """A tuple's length: the setting's, else the default's unless annotated
+    ``tuple[float, ...]``; None: any length."""
+
+
+def _annotations(cls) -> dict[str, Any]:
+    try:
+        return typing.get_type_hints(cls)
+    except (NameError, TypeError):  # an annotation this module cannot resolve: the string
+        return {f.name: f.type for f in fields(cls)}
+
+
+def _type_sample(annotation: Any) -> tuple[Any, bool]:
+    """(a value of the annotated type -- ``float | None``: a float --, whether it names None)."""
+    if isinstance(annotation, str):  # unresolved: "float", "float | None"
+        parts = [a.strip() for a in annotation.split("|")]
+        names = {"float": 0.0, "int": 0, "str": "", "bool": False}
+        real = [a for a in parts if a != "None"]
+        return (names.get(real[0]) if len(real) == 1 else None), len(real) < len(parts)
+    origin = typing.get_origin(annotation)
+    if origin in (typing.Union, types.UnionType):
+        real = [a for a in typing.get_args(annotation) if a is not type(None)]
+        sample = _type_sample(real[0])[0] if len(real) == 1 else None
+        return sample, len(real) < len(typing.get_args(annotation))
+    return _TYPE_SAMPLES.get(origin or annotation), False
+
+
+@functools.cache
+def _settings(cls) -> dict[str, _Field]:
+    """Each field of the settings class ``cls``: how a value of it is checked."""
     out = {}
+    hints = _annotations(cls)
     for f in fields(cls):
         if f.default is not MISSING:
             default = f.default
         elif f.default_factory is not MISSING:  # type: ignore[misc]
             default = f.default_factory()  # type: ignore[misc]
         else:
-            default = _REQUIRED_SAMPLE.get(f.type if isinstance(f.type, str)
-                                           else getattr(f.type, "__name__", ""))
-        out[f.name] = (default, f.metadata.get("setting"))
+            default = MISSING
+        hint = hints.get(f.name, f.type)
+        sample = _type_sample(hint)[0]
+        if default is not MISSING and default is not None:
+            sample = default
+        if is_dataclass(default):
+            table = type(default)
+        elif isinstance(hint, type) and is_dataclass(hint):  # a required sub-table
+            table = hint
+        else:
+            table = None
+        meta = f.metadata.get("setting")
+        length = None
+        if meta is not None and meta.length is not None:
+            length = meta.length
+        elif isinstance(sample, tuple) and Ellipsis not in typing.get_args(hint):
+            length = len(sample) or None  # an empty default: any length (e.g. a sweep)
+        # a None default always means "not given", whatever the annotation says
+        out[f.name] = _Field(sample, meta, default is MISSING, default is None, table, length)
     return out
 
 
-def _required(cls) -> list[str]:
-    return [f.name for f in fields(cls)
-            if f.default is MISSING and f.default_factory is MISSING]  # type: ignore[misc]
-
-
 def _coerce(name: str, value: Any, default: Any, meta: Setting | None,
-            error: type[HexleapError] = HexleapError) -> Any:
-    """``value`` with the default's type (ints accepted for floats, lists for tuples)."""
+            error: type[HexleapError] = HexleapError, length: int | None = None) -> Any:
+    """``value`` with the default's type (ints accepted for floats, lists for tuples of
+    ``length`` numbers, None: any number)."""
     if isinstance(default, bool):
         if not isinstance(value, bool):
             raise error(f"{name} = {value!r} must be true or false")
@@ -132,10 +194,10 @@ def _coerce(name: str, value: Any, default: Any, meta: Setting | None,
     if isinstance(default, float):
         return float(check_number(name, value, **_bounds(meta), error=error))
     if isinstance(default, tuple):
+        n = length
         if not isinstance(value, (list, tuple)):
-            raise error(f"{name} = {value!r} must be a list of {len(default)} numbers")
-        # an empty default without a stated length is a list of any length (e.g. a sweep)
-        n = meta.length if meta and meta.length is not None else (len(default) or None)
+            raise error(f"{name} = {value!r} must be a list of "
+                        f"{'' if n is None else f'{n} '}numbers")
         if n is not None and len(value) != n:
             raise error(f"{name} = {list(value)!r} must have {n} numbers")
         return tuple(float(check_number(f"{name}[{i}]", v, **_bounds(meta), error=error))
@@ -149,6 +211,22 @@ def _coerce(name: str, value: Any, default: Any, meta: Setting | None,
     return value
 
 
+def _coerce_field(section: str, key: str, value: Any, spec: _Field,
+                  error: type[HexleapError]) -> Any:
+    """One field's value: None kept where the field is optional, a sub-table read as
+    ``[section.key]``, anything else checked against the field's type and bounds."""
+    if spec.optional and value is None:
+        return None
+    if spec.table is not None:
+        if isinstance(value, spec.table):
+            return value
+        reader = getattr(spec.table, "read_table", None)
+        if reader is not None:
+            return reader(value, f"{section}.{key}", error)
+        return from_table(spec.table, value, f"{section}.{key}", error=error)
+    return _coerce(f"[{section}] {key}", value, spec.sample, spec.meta, error, spec.length)
+
+
 def _bounds(meta: Setting | None) -> dict[str, Any]:
     if meta is None:
         return {}
@@ -159,9 +237,9 @@ def _bounds(meta: Setting | None) -> dict[str, Any]:
 def check_fields(obj, section: str, error: type[HexleapError] = HexleapError) -> None:
     """Check (and normalise: ints to floats, lists to tuples) every field of the frozen
     dataclass ``obj`` against its :func:`setting`; call it from ``__post_init__``."""
-    for name, (default, meta) in _settings(type(obj)).items():
+    for name, spec in _settings(type(obj)).items():
         value = getattr(obj, name)
-        clean = _coerce(f"[{section}] {name}", value, default, meta, error)
+        clean = _coerce_field(section, name, value, spec, error)
         if clean is not value:
             object.__setattr__(obj, name, clean)
 
@@ -179,11 +257,11 @@ def from_table(cls, table: Mapping[str, Any] | None, section: str, base=None,
     for key in table:
         if key not in known:
             raise error(f"unknown key [{section}] {key!r}; known keys: {', '.join(known)}")
-    kwargs = {key: _coerce(f"[{section}] {key}", value, known[key][0], known[key][1], error)
+    kwargs = {key: _coerce_field(section, key, value, known[key], error)
               for key, value in table.items()}
     if base is None:
-        for name in _required(cls):
-            if name not in kwargs:
+        for name, spec in known.items():
+            if spec.required and name not in kwargs:
                 raise error(f"missing key [{section}] {name}")
         return cls(**kwargs)
     return replace(base, **kwargs)
@@ -213,15 +291,20 @@ def params_file(data: Mapping[str, Any], base_dir: Path | None = None,
 def describe(cls, section: str) -> str:
     """A Markdown table of the section's keys: default, unit, bounds and doc."""
     rows = [f"| [{section}] key | default | unit | allowed | meaning |", "|---|---|---|---|---|"]
-    required = _required(cls)
-    for name, (default, meta) in _settings(cls).items():
+    for name, spec in _settings(cls).items():
+        meta = spec.meta
         if meta is None:
             continue
-        allowed = ""
-        if meta.choices is not None:
-            allowed = ", ".join(map(str, meta.choices))
-        elif meta.lo is not None or meta.hi is not None:
-            allowed = _bounds_text(meta.lo, meta.hi, meta.lo_open, meta.hi_open, "")
-        shown = "(required)" if name in required else repr(default)
-        rows.append(f"| {name} | {shown} | {meta.unit} | {allowed} | {meta.doc} |")
+        shown = ("(required)" if spec.required else "(not set)" if spec.optional
+                 else repr(spec.sample))
+        rows.append(f"| {name} | {shown} | {meta.unit} | {allowed(meta)} | {meta.doc} |")
     return "\n".join(rows)
+
+
+def allowed(meta: Setting) -> str:
+    """The values a field may take, in words: its choices or its bounds (without the unit)."""
+    if meta.choices is not None:
+        return ", ".join(map(str, meta.choices))
+    if meta.lo is not None or meta.hi is not None:
+        return _bounds_text(meta.lo, meta.hi, meta.lo_open, meta.hi_open, "")
+    return ""

@@ -29,26 +29,173 @@ from __future__ import annotations
 
 import csv
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
-from typing import Any
+from typing import Any, Mapping
 
 import numpy as np
 
-from hexleap.config_tables import check_number, params_file
+from hexleap.config_tables import Setting, check_fields, from_table, params_file, setting
 from hexleap.errors import HexleapError
-from hexleap.model.leap import LeapResult, simulate_leap, touchdown_state
+from hexleap.model.leap import (MAX_PITCH_DEG, MAX_PITCH_RATE_DEG_S, MAX_VX, LeapResult,
+                                simulate_leap, touchdown_state)
 from hexleap.model.leg import LegGeometry, ground_force
+from hexleap.model.stance_dynamics import DEFAULT_MODE, MODES
+from hexleap.model.two_step import SECOND_Z0
 from hexleap.params import RobotParams, load_params
 from hexleap.files import output_dir, read_toml
 
-_BASE_KEYS = {"z0", "pitch_deg", "vx", "vz", "pitch_rate_deg_s", "voltage"}
-_STUDY_KEYS = {
-    "leap_sweep": {"kind", "title", "step", "mode", "base", "vary"},
-    "leg_forces": {"kind", "title", "leg_angle_deg_range", "deflections_deg", "torque",
-                   "legs_per_model_leg"},
-}
-"""The keys each kind of [study] table takes; any other key is an error, never ignored."""
+MAX_LEG_ANGLE_DEG = 180.0
+"""Largest |absolute leg angle| and |spring deflection| [deg] a ``leg_forces`` study takes:
+an angle within half a turn either way."""
+MAX_LEG_FORCE_ANGLES = 100_000
+"""Most leg angles one ``leg_forces`` study evaluates (a finer step only waits longer)."""
+
+_MODE_DOC = ("Model mode: physical (leg + rotor inertia, Coulomb stick-slip, current limit) or "
+             "paper (the paper's model: massless legs, pure rolling, eq. (8) unlimited).")
+_TITLE_DOC = "Plot title; not set: the config's file name."
+
+
+@dataclass(frozen=True)
+class TouchdownBase:
+    """``[study.base]``: the touch-down state every case of a ``leap_sweep`` starts from (the
+    key ``[study.vary]`` names replaced). The bounds are the model's own
+    (:func:`hexleap.model.leap.touchdown_state`)."""
+
+    z0: float | None = setting(
+        None, "Z_c0: COM height at touch-down; required unless [study.vary] varies it.",
+        unit="m", lo=0.0, lo_open=True)
+    pitch_deg: float = setting(
+        0.0, "alpha_0: body pitch at touch-down (negative = head up).", unit="deg",
+        lo=-MAX_PITCH_DEG, hi=MAX_PITCH_DEG, lo_open=True, hi_open=True)
+    vx: float | None = setting(
+        None, "dX_c0: forward COM speed at touch-down; not set: the parameter set's [running] "
+        "forward_speed, or at step 2 with vz not set either the first step's landing velocity "
+        "(the two-step leap).", unit="m/s", lo=-MAX_VX, hi=MAX_VX)
+    vz: float | None = setting(
+        None, "dZ_c0: vertical COM speed at touch-down (negative = falling); not set: "
+        "[running] vertical_speed, or the first step's landing velocity as for vx.",
+        unit="m/s", lo=-MAX_VX, hi=MAX_VX)
+    pitch_rate_deg_s: float | None = setting(
+        None, "dalpha_0: pitch rate at touch-down; not set: 0, or the first flight's where "
+        "step 2 chains the two-step leap.", unit="deg/s", lo=-MAX_PITCH_RATE_DEG_S,
+        hi=MAX_PITCH_RATE_DEG_S)
+    voltage: float | None = setting(
+        None, "V_i: motor voltage of eq. (8) in stance; not set: the supply ([motor] voltage), "
+        "which it may not exceed.", unit="V", lo=0.0)
+
+    def __post_init__(self):
+        check_fields(self, "study.base")
+
+
+def _touchdown_setting(key: str) -> Setting:
+    return TouchdownBase.__dataclass_fields__[key].metadata["setting"]
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """``[study.vary]``: the one ``[study.base]`` key varied and its values, each checked as
+    that key."""
+
+    key: str
+    values: tuple[float, ...]
+
+    def __post_init__(self):
+        known = [f.name for f in fields(TouchdownBase)]
+        if self.key not in known:
+            raise HexleapError(f"[study.vary] {self.key!r} is not a touch-down key; known: "
+                               f"{', '.join(known)}")
+        if not isinstance(self.values, (list, tuple)) or not self.values:
+            raise HexleapError(f"[study.vary] {self.key} = {self.values!r} must be a non-empty "
+                               "list")
+        values = tuple(getattr(from_table(TouchdownBase, {self.key: v}, "study.vary"), self.key)
+                       for v in self.values)
+        object.__setattr__(self, "values", values)
+
+    @classmethod
+    def read_table(cls, table: Any, section: str, error: type[HexleapError]) -> "Sweep":
+        """The sweep from its TOML table: exactly one key, with a list of values."""
+        if not isinstance(table, Mapping) or len(table) != 1:
+            raise error(f"[{section}] must name exactly one key with a list of values")
+        (key, values), = table.items()
+        return cls(key, values)
+
+
+@dataclass(frozen=True)
+class LeapSweep:
+    """``[study]`` of kind ``leap_sweep`` (Figs. 3, 4, 6): one base touch-down state, one key
+    varied over a list; each case is a full leap."""
+
+    kind: str = setting("leap_sweep", "The kind of study.", choices=("leap_sweep",))
+    title: str = setting("", _TITLE_DOC)
+    step: int = setting(
+        1, "Step of the two-step leap: 1 = the first (one motor per model leg: a tripod), "
+        "2 = the second (two: all six legs thrust, the paper's doubled torque).", lo=1, hi=2)
+    mode: str = setting(DEFAULT_MODE, _MODE_DOC, choices=MODES)
+    base: TouchdownBase = field(default_factory=TouchdownBase, metadata={"setting": Setting(
+        "The [study.base] table: the touch-down state the cases share.")})
+    vary: Sweep = field(kw_only=True, metadata={"setting": Setting(
+        "The [study.vary] table: one [study.base] key = the list of its values.")})
+
+    def __post_init__(self):
+        check_fields(self, "study")
+        if self.base.z0 is None and self.vary.key != "z0":
+            raise HexleapError("[study.base] needs z0 (COM height at touch-down, m)")
+
+    def given(self, key: str) -> bool:
+        """Whether the config sets the touch-down ``key`` (in the base or as the sweep)."""
+        return self.vary.key == key or getattr(self.base, key) is not None
+
+    @property
+    def chained(self) -> bool:
+        """Step 2 without a given touch-down velocity: each case starts where the first
+        step's flight comes down (the two-step leap)."""
+        return self.step == 2 and not (self.given("vx") or self.given("vz"))
+
+
+@dataclass(frozen=True)
+class LegForces:
+    """``[study]`` of kind ``leg_forces`` (Fig. 5): the hip force of one leg against its
+    absolute angle, at fixed spring deflections and a fixed motor torque (the statics)."""
+
+    kind: str = setting("leg_forces", "The kind of study.", choices=("leg_forces",))
+    title: str = setting("", _TITLE_DOC)
+    leg_angle_deg_range: tuple[float, float, float] = setting(
+        (-70.0, 0.1, 1.0), "phi_abs = phi + alpha: absolute leg angles [start, stop, step], "
+        "stop excluded (negative = leg reaching forward).", unit="deg",
+        lo=-MAX_LEG_ANGLE_DEG, hi=MAX_LEG_ANGLE_DEG)
+    deflections_deg: tuple[float, ...] = setting(
+        (5.0, 10.0, 20.0), "delta: spring deflections, one curve each (positive = compressed).",
+        unit="deg", lo=-MAX_LEG_ANGLE_DEG, hi=MAX_LEG_ANGLE_DEG)
+    torque: float = setting(0.0, "tau_i: motor torque at the hip (output shaft).", unit="N m")
+    legs_per_model_leg: int = setting(
+        1, "Real legs per model leg: 1 (a tripod) or 2 (all six); multiplies K_t.", lo=1, hi=2)
+
+    def __post_init__(self):
+        check_fields(self, "study")
+        start, stop, inc = self.leg_angle_deg_range
+        if inc <= 0 or stop <= start:
+            raise HexleapError(f"[study] leg_angle_deg_range = {list(self.leg_angle_deg_range)!r}"
+                               " must rise: start < stop, step > 0")
+        if (stop - start) / inc > MAX_LEG_FORCE_ANGLES:
+            raise HexleapError(f"[study] leg_angle_deg_range = {list(self.leg_angle_deg_range)!r}"
+                               f" gives more than {MAX_LEG_FORCE_ANGLES} angles")
+        if not self.deflections_deg:
+            raise HexleapError("[study] deflections_deg = [] must be a non-empty list")
+
+
+STUDY_KINDS = {"leap_sweep": LeapSweep, "leg_forces": LegForces}
+"""The ``[study] kind`` values and the settings each reads."""
+
+
+@dataclass(frozen=True)
+class Study:
+    """A study config, read and checked: its name (the file's stem), parameter set and
+    ``[study]`` settings."""
+
+    name: str
+    params: RobotParams
+    settings: LeapSweep | LegForces
 
 
 @dataclass(frozen=True)
@@ -68,8 +215,6 @@ class LeapCase:
 def _chained(case: LeapCase, first: LeapResult, keep_rate: bool) -> LeapCase:
     """``case`` with the velocity (and, unless the config sets it, the pitch rate) the first
     flight brings to the case's own touch-down height."""
-    from dataclasses import replace
-
     from hexleap.model.two_step import second_touchdown_state
     td = second_touchdown_state(first, case.z0, case.pitch_deg)
     rate = case.pitch_rate_deg_s if keep_rate else math.degrees(td.pitch_rate)
@@ -88,107 +233,100 @@ def read_config(path: str | Path) -> dict[str, Any]:
     return cfg
 
 
-def run_study(config: str | Path, out_dir: str | Path) -> dict[str, Path]:
-    """Run the study in ``config``; write ``<name>.csv`` and ``<name>.png`` in ``out_dir``."""
+def study_settings(table: Any) -> LeapSweep | LegForces:
+    """The ``[study]`` table as the settings of its kind (one-line errors naming the key)."""
+    if not isinstance(table, Mapping):
+        raise HexleapError(f"[study] must be a table, got {table!r}")
+    kinds = ", ".join(map(repr, STUDY_KINDS))
+    if "kind" not in table:
+        raise HexleapError(f"missing key [study] kind; known kinds: {kinds}")
+    cls = STUDY_KINDS.get(table["kind"]) if isinstance(table["kind"], str) else None
+    if cls is None:
+        raise HexleapError(f"[study] kind = {table['kind']!r}; known: {kinds}")
+    return from_table(cls, table, "study")
+
+
+def load_study(config: str | Path) -> Study:
+    """Read and check a study config: every error is one line naming the file."""
     config = Path(config)
     cfg = read_config(config)
     try:
+        settings = study_settings(cfg["study"])
         params = load_params(params_file(cfg, config.parent))
+        if isinstance(settings, LeapSweep):
+            _check_voltage(settings, params)
     except HexleapError as exc:
         raise HexleapError(f"{config}: {exc}") from None
-    study = _table("[study]", cfg["study"])
-    kind = study.get("kind")
-    known = _STUDY_KEYS.get(kind)
-    if known is not None and set(study) - known:
-        raise HexleapError(f"{config}: unknown key(s) {sorted(set(study) - known)} in [study] "
-                           f"(kind {kind!r}); known: {sorted(known)}")
+    return Study(config.stem, params, settings)
+
+
+def _check_voltage(s: LeapSweep, params: RobotParams) -> None:
+    """No motor voltage above the supply (eq. (8)'s largest |V_i|)."""
+    supply = params.motor.voltage
+    given = [("[study.base] voltage", s.base.voltage)]
+    if s.vary.key == "voltage":
+        given += [("[study.vary] voltage", v) for v in s.vary.values]
+    for where, v in given:
+        if v is not None and v > supply:
+            raise HexleapError(f"{where} = {v!r} must be <= {supply:g} V (the supply, "
+                               "[motor] voltage of the parameter set)")
+
+
+def run_study(config: str | Path, out_dir: str | Path) -> dict[str, Path]:
+    """Run the study in ``config``; write ``<name>.csv`` and ``<name>.png`` in ``out_dir``."""
+    study = load_study(config)
     out = output_dir(out_dir)
-    name = config.stem
-    if kind == "leap_sweep":
-        return _leap_sweep(params, study, out, name)
-    if kind == "leg_forces":
-        return _leg_forces(params, study, out, name)
-    raise HexleapError(f"{config}: [study] kind = {kind!r}; known: 'leap_sweep', 'leg_forces'")
+    if isinstance(study.settings, LeapSweep):
+        return _leap_sweep(study.params, study.settings, out, study.name)
+    return _leg_forces(study.params, study.settings, out, study.name)
 
 
-def _number(where: str, v) -> float:
-    return float(check_number(where, v))
-
-
-def _table(where: str, v) -> dict:
-    if not isinstance(v, dict):
-        raise HexleapError(f"{where} must be a table, got {v!r}")
-    return v
-
-
-def _leap_sweep(params: RobotParams, study: dict, out: Path, name: str) -> dict[str, Path]:
-    step = study.get("step", 1)
-    if step not in (1, 2) or isinstance(step, bool):
-        raise HexleapError(f"[study] step = {step!r} must be 1 or 2")
-    from hexleap.model.stance_dynamics import MODES
-    mode = study.get("mode", "physical")
-    if mode not in MODES:
-        raise HexleapError(f"[study] mode = {mode!r}; known: {', '.join(MODES)}")
-    base = {k: _number(f"[study.base] {k}", v)
-            for k, v in _table("[study.base]", study.get("base", {})).items()}
-    bad = set(base) - _BASE_KEYS
-    if bad:
-        raise HexleapError(f"[study.base] unknown key(s) {sorted(bad)}; known: {sorted(_BASE_KEYS)}")
+def _leap_sweep(params: RobotParams, s: LeapSweep, out: Path, name: str) -> dict[str, Path]:
+    base, key, mode = s.base, s.vary.key, s.mode
     first = None
-    if step == 2 and not {"vx", "vz"} & set(base):
+    if s.chained:
         # the second step of the two-step leap: each case's body arrives with the first
         # flight's velocity and pitch rate where its COM falls to that case's z0
         # (hexleap.model.two_step.second_touchdown_state)
-        from hexleap.model.two_step import first_step
+        from hexleap.model.two_step import first_step, second_touchdown_state
         first = first_step(params, mode=mode)
         if not first.ok:
             raise HexleapError(f"the first step of the two-step leap is not clean "
                                f"({first.reason}): give [study.base] vx and vz")
-    if first is not None:
-        from hexleap.model.two_step import second_touchdown_state
-        td = second_touchdown_state(first, base.get("z0", 0.095))
-        base["vx"], base["vz"] = td.vx, td.vz   # for the title; each case is chained itself
-    base.setdefault("vx", params.running.forward_speed)
-    base.setdefault("vz", params.running.vertical_speed)
-    base.setdefault("pitch_deg", 0.0)
-    vary = _table("[study.vary]", study.get("vary", {}))
-    if len(vary) != 1:
-        raise HexleapError("[study.vary] must name exactly one key with a list of values")
-    (key, values), = vary.items()
-    if not isinstance(values, list) or not values:
-        raise HexleapError(f"[study.vary] {key} = {values!r} must be a non-empty list")
-    values = [_number(f"[study.vary] {key}", v) for v in values]
-    if key not in _BASE_KEYS:
-        raise HexleapError(f"[study.vary] {key!r} is not a touch-down key; known: {sorted(_BASE_KEYS)}")
-    if "z0" not in base and key != "z0":
-        raise HexleapError("[study.base] needs z0 (COM height at touch-down, m)")
+        td = second_touchdown_state(first, SECOND_Z0 if base.z0 is None else base.z0)
+        vx, vz = td.vx, td.vz   # for the title; each case is chained itself
+    else:
+        vx = params.running.forward_speed if base.vx is None else base.vx
+        vz = params.running.vertical_speed if base.vz is None else base.vz
+    rate = 0.0 if base.pitch_rate_deg_s is None else base.pitch_rate_deg_s
+    shared = dict(z0=base.z0, pitch_deg=base.pitch_deg, vx=vx, vz=vz, pitch_rate_deg_s=rate,
+                  voltage=base.voltage)
     rows, results = [], []
-    for v in values:
-        case = LeapCase(**{**base, key: float(v)})
+    for v in s.vary.values:
+        case = LeapCase(**{**shared, key: v})
         try:
             if first is not None:
-                case = _chained(case, first, "pitch_rate_deg_s" in base or
-                                key == "pitch_rate_deg_s")
-            res = case.run(params, step, mode)
+                case = _chained(case, first, s.given("pitch_rate_deg_s"))
+            res = case.run(params, s.step, mode)
         except Exception as exc:  # a failing case is recorded with its reason, never fatal
             reason = str(exc) if isinstance(exc, HexleapError) else f"{type(exc).__name__}: {exc}"
             rows.append({key: v, "ok": False, "reason": reason})
             results.append((v, None))
             continue
-        s = res.summary()
-        row = {key: v, "mode": mode, "ok": s["ok"], "reason": s["reason"]}
-        row.update({f"liftoff_{k}_s": val for k, val in s["liftoff_s"].items()})
-        row.update({f"takeoff_{k}": val for k, val in s["takeoff"].items()})
+        s_ = res.summary()
+        row = {key: v, "mode": mode, "ok": s_["ok"], "reason": s_["reason"]}
+        row.update({f"liftoff_{k}_s": val for k, val in s_["liftoff_s"].items()})
+        row.update({f"takeoff_{k}": val for k, val in s_["takeoff"].items()})
         for k in ("apex_z", "flight_distance", "step_distance", "landing_pitch_deg",
                   "motor_work_j", "peak_friction_ratio"):
-            row[k] = s[k]
+            row[k] = s_[k]
         rows.append(row)
         results.append((v, res))
     csv_path = out / f"{name}.csv"
     _write_csv(csv_path, rows)
     png_path = out / f"{name}.png"
-    _plot_sweep(png_path, study.get("title", name) + f" [{mode} mode] (touch-down vx "
-                f"{base['vx']:.2f}, vz {base['vz']:.2f} m/s)", key, results, step)
+    _plot_sweep(png_path, (s.title or name) + f" [{mode} mode] (touch-down vx "
+                f"{vx:.2f}, vz {vz:.2f} m/s)", key, results, s.step)
     return {"csv": csv_path, "png": png_path}
 
 
@@ -201,10 +339,6 @@ def _write_csv(path: Path, rows: list[dict]) -> None:
         w.writeheader()
         for r in rows:
             w.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in r.items()})
-
-
-_UNITS = {"z0": "m", "pitch_deg": "deg", "vx": "m/s", "vz": "m/s", "voltage": "V",
-          "pitch_rate_deg_s": "deg/s"}
 
 
 def _plot_sweep(path: Path, title: str, key: str, results, step: int) -> None:
@@ -222,7 +356,7 @@ def _plot_sweep(path: Path, title: str, key: str, results, step: int) -> None:
         tf, yf = res.flight(60)
         t = np.concatenate([res.t, tf]) * 1e3
         y = np.vstack([res.y, yf]) if len(yf) else res.y
-        label = f"{key} = {v:g} {_UNITS.get(key, '')}" + ("" if res.ok else " (not clean)")
+        label = f"{key} = {v:g} {_touchdown_setting(key).unit}" + ("" if res.ok else " (not clean)")
         ax[0, 0].plot(t, y[:, 3], color=col, label=label)
         ax[0, 1].plot(t, y[:, 4], color=col)
         ax[1, 0].plot(t, np.degrees(y[:, 2]), color=col)
@@ -271,27 +405,13 @@ def leg_forces(params: RobotParams, leg_angles_deg, deflection_deg: float,
     return np.array(rows)
 
 
-def _leg_forces(params: RobotParams, study: dict, out: Path, name: str) -> dict[str, Path]:
-    rng = study.get("leg_angle_deg_range", [-70.0, 0.1, 1.0])
-    if not (isinstance(rng, list) and len(rng) == 3):
-        raise HexleapError(f"[study] leg_angle_deg_range = {rng!r} must be [start, stop, step]")
-    start, stop, inc = (_number("[study] leg_angle_deg_range", v) for v in rng)
-    if inc <= 0 or stop <= start:
-        raise HexleapError(f"[study] leg_angle_deg_range = {rng!r} must rise: start < stop, "
-                           "step > 0")
-    angles = np.arange(start, stop, inc)
-    deflections = study.get("deflections_deg", [5.0, 10.0, 20.0])
-    if not isinstance(deflections, list) or not deflections:
-        raise HexleapError(f"[study] deflections_deg = {deflections!r} must be a non-empty list")
-    deflections = [_number("[study] deflections_deg", d) for d in deflections]
-    torque = _number("[study] torque", study.get("torque", 0.0))
-    legs = study.get("legs_per_model_leg", 1)
-    if legs not in (1, 2) or isinstance(legs, bool):
-        raise HexleapError(f"[study] legs_per_model_leg = {legs!r} must be 1 or 2")
+def _leg_forces(params: RobotParams, s: LegForces, out: Path, name: str) -> dict[str, Path]:
+    angles = np.arange(*s.leg_angle_deg_range)
+    torque = s.torque
     rows = []
     curves = {}
-    for d in deflections:
-        data = leg_forces(params, angles, d, torque, legs)
+    for d in s.deflections_deg:
+        data = leg_forces(params, angles, d, torque, s.legs_per_model_leg)
         curves[d] = data
         for b, f, n in data:
             rows.append({"deflection_deg": d, "leg_angle_deg": b, "f": f, "N": n})
@@ -311,7 +431,7 @@ def _leg_forces(params: RobotParams, study: dict, out: Path, name: str) -> dict[
                 label=f"|vertical|, compression {d:g} deg")
     ax.set(xlabel="absolute leg angle phi + alpha [deg] (negative = leg reaching forward)",
            ylabel="force magnitude [N]")
-    ax.set_title(study.get("title", name) + f"\n(motor torque {torque:g} N m)", fontsize=11)
+    ax.set_title((s.title or name) + f"\n(motor torque {torque:g} N m)", fontsize=11)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     fig.tight_layout()

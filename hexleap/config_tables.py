@@ -40,8 +40,8 @@ from typing import Any, Mapping
 
 from hexleap.errors import HexleapError
 
-__all__ = ["Setting", "allowed", "check_fields", "check_number", "describe", "from_table",
-           "params_file", "setting"]
+__all__ = ["Setting", "allowed", "check_fields", "check_number", "check_value", "describe",
+           "describe_values", "from_table", "params_file", "setting"]
 
 
 @dataclass(frozen=True)
@@ -244,6 +244,16 @@ def check_fields(obj, section: str, error: type[HexleapError] = HexleapError) ->
             object.__setattr__(obj, name, clean)
 
 
+def check_value(cls, key: str, value: Any, name: str,
+                error: type[HexleapError] = HexleapError) -> Any:
+    """``value`` checked (and normalised) as the field ``key`` of the settings class ``cls``,
+    the error naming ``name`` (e.g. one element of a sweep over that key)."""
+    spec = _settings(cls)[key]
+    if spec.optional and value is None:
+        return None
+    return _coerce(name, value, spec.sample, spec.meta, error, spec.length)
+
+
 def from_table(cls, table: Mapping[str, Any] | None, section: str, base=None,
                error: type[HexleapError] = HexleapError):
     """A ``cls`` settings dataclass from a TOML table: the default (or ``base``) with the
@@ -293,12 +303,26 @@ def describe(cls, section: str) -> str:
     rows = [f"| [{section}] key | default | unit | allowed | meaning |", "|---|---|---|---|---|"]
     for name, spec in _settings(cls).items():
         meta = spec.meta
+        if meta is None and spec.table is not None:
+            meta = Setting(f"The [{section}.{name}] table.")
         if meta is None:
             continue
-        shown = ("(required)" if spec.required else "(not set)" if spec.optional
-                 else repr(spec.sample))
+        shown = ("(table)" if spec.table is not None else "(required)" if spec.required
+                 else "(not set)" if spec.optional else repr(spec.sample))
         rows.append(f"| {name} | {shown} | {meta.unit} | {allowed(meta)} | {meta.doc} |")
     return "\n".join(rows)
+
+
+def describe_values(obj, section: str) -> str:
+    """The settings dataclass ``obj`` as text: ``[section]``, then a line per key with its
+    value, unit, allowed values and doc (the metadata :func:`describe` tabulates)."""
+    lines = [f"[{section}]"]
+    for name, spec in _settings(type(obj)).items():
+        value, meta = getattr(obj, name), spec.meta
+        shown = f"{value:.6g}" if isinstance(value, float) else str(value)
+        unit, rng, doc = (meta.unit, allowed(meta), meta.doc) if meta else ("", "", "")
+        lines.append(f"  {name:<22} = {shown:<12} {unit:<10} {rng:<16} {doc}".rstrip())
+    return "\n".join(lines)
 
 
 def allowed(meta: Setting) -> str:

@@ -18,7 +18,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any, Mapping
 
-from hexleap.config_tables import check_fields, from_table, setting
+from hexleap.config_tables import check_fields, describe_values, from_table, setting
 from hexleap.errors import HexleapError
 from hexleap.files import read_toml
 
@@ -275,14 +275,11 @@ def load_params(path: str | Path | None = None) -> RobotParams:
 
 
 def describe(p: RobotParams) -> str:
-    """A human-readable table of every parameter with its documentation."""
-    lines = []
-    for f in fields(p):
-        sec = getattr(p, f.name)
-        lines.append(f"[{f.name}]")
-        for g in fields(sec):
-            lines.append(f"  {g.name:<22} = {getattr(sec, g.name):<10.6g} {g.metadata['setting'].doc}")
-    return "\n".join(lines)
+    """Every parameter of ``p`` with its unit, bounds and documentation (symbol and source),
+    read from the fields' config_tables settings: the same metadata that checks a file."""
+    head = (f"  {'key':<22}   {'value':<12} {'unit':<10} {'allowed':<16} "
+            "symbol [unit]: meaning; source")
+    return "\n".join([head] + [describe_values(getattr(p, f.name), f.name) for f in fields(p)])
 
 
 __all__ = ["RobotParams", "Body", "Leg", "Motor", "Ground", "Running", "Electronics",

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import MISSING, dataclass
 from pathlib import Path
 
@@ -116,3 +117,67 @@ def test_the_old_params_table_is_an_error_that_gives_the_new_form():
     message = str(info.value)
     assert "\n" not in message and "[params] table is the old form" in message
     assert 'params = "p.toml"' in message
+
+
+@dataclass(frozen=True)
+class Inner:
+    height: float | None = setting(None, "A height; not set: the caller's.", unit="m", lo=0.0)
+    sweep: tuple[float, ...] = setting((1.0, 2.0), "Any number of values.", unit="s", lo=0.0)
+
+    def __post_init__(self):
+        check_fields(self, "outer.inner")
+
+
+@dataclass(frozen=True)
+class Outer:
+    name: str = setting("x", "A name.")
+    inner: Inner = dataclasses.field(default_factory=Inner)
+
+    def __post_init__(self):
+        check_fields(self, "outer")
+
+
+def test_an_optional_field_is_none_until_given_and_then_checked():
+    assert Inner().height is None
+    assert from_table(Inner, {"height": 1}, "outer.inner").height == 1.0
+    with pytest.raises(HexleapError, match=r"\[outer.inner\] height = 'tall' must be a number"):
+        from_table(Inner, {"height": "tall"}, "outer.inner")
+    with pytest.raises(HexleapError, match=r"\[outer.inner\] height = -1 must be >= 0 m"):
+        from_table(Inner, {"height": -1}, "outer.inner")
+    assert "| height | (not set) | m | >= 0 |" in describe(Inner, "outer.inner")
+
+
+def test_a_tuple_annotated_with_ellipsis_takes_any_number_of_values():
+    assert from_table(Inner, {"sweep": [1, 2, 3, 4]}, "outer.inner").sweep == (1.0, 2.0, 3.0, 4.0)
+    with pytest.raises(HexleapError, match=r"\[outer.inner\] sweep = 3 must be a list of numbers"):
+        from_table(Inner, {"sweep": 3}, "outer.inner")
+    with pytest.raises(HexleapError, match=r"\[outer.inner\] sweep\[1\] = -2 must be >= 0 s"):
+        from_table(Inner, {"sweep": [1, -2]}, "outer.inner")
+
+
+def test_a_sub_table_is_read_and_checked_as_its_own_section():
+    o = from_table(Outer, {"inner": {"height": 2}}, "outer")
+    assert o.inner == Inner(height=2.0) and o.name == "x"
+    assert from_table(Outer, {}, "outer").inner == Inner()
+    with pytest.raises(HexleapError, match=r"unknown key \[outer.inner\] 'width'"):
+        from_table(Outer, {"inner": {"width": 2}}, "outer")
+    with pytest.raises(HexleapError, match=r"\[outer.inner\] must be a table of key = value"):
+        from_table(Outer, {"inner": 3}, "outer")
+    assert "| inner | (table) |" in describe(Outer, "outer")
+
+
+def test_check_value_checks_one_value_as_a_field_naming_it_as_told():
+    from hexleap.config_tables import check_value
+    assert check_value(Demo, "length", 2, "[demo.sweep] length[0]") == 2.0
+    with pytest.raises(HexleapError, match=r"\[demo.sweep\] length\[3\] = 0 must be in \(0, 10\] m"):
+        check_value(Demo, "length", 0, "[demo.sweep] length[3]")
+
+
+def test_describe_values_shows_each_value_with_the_fields_unit_bounds_and_doc():
+    from hexleap.config_tables import describe_values
+    text = describe_values(Demo(length=2.5), "demo")
+    lines = text.splitlines()
+    assert lines[0] == "[demo]"
+    length = next(line for line in lines if line.split()[0] == "length")
+    for word in ("= 2.5", " m ", "in (0, 10]", "A length."):
+        assert word in length

@@ -85,3 +85,30 @@ def test_a_missing_key_without_a_base_is_named():
 def test_round_trip_through_dict():
     p = default_params()
     assert params_from_dict(p.to_dict()) == p
+
+
+def test_describe_reads_each_fields_unit_bounds_and_doc_from_the_shared_settings():
+    from hexleap.config_tables import allowed
+    p = default_params()
+    lines = describe(p).splitlines()
+    for sec in dataclasses.fields(p):
+        start = lines.index(f"[{sec.name}]")
+        for f in dataclasses.fields(getattr(p, sec.name)):
+            meta = f.metadata["setting"]
+            line = next(line for line in lines[start + 1:] if line.split()[0] == f.name)
+            value = getattr(getattr(p, sec.name), f.name)
+            assert f"= {value:.6g} " in line and line.endswith(meta.doc), line
+            assert (not meta.unit or f" {meta.unit} " in line) and allowed(meta) in line, line
+
+
+def test_the_params_command_prints_the_set_in_effect(tmp_path, capsys):
+    from hexleap.cli import main
+    f = tmp_path / "p.toml"
+    f.write_text("[body]\nhip_spacing = 0.18\n")
+    assert main(["params", "--params", str(f)]) == 0
+    out = capsys.readouterr().out
+    assert "hip_spacing            = 0.18 " in out and "spring_stiffness" in out
+    f.write_text("[body]\nmass = -1\n")
+    assert main(["params", "--params", str(f)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "[body] mass = -1 must be > 0 kg" in err

@@ -22,7 +22,12 @@ A config is the default plus a short diff, for example::
     pitch_deg = [-7.0, -8.0, -9.0, -10.0, -11.0, -12.0]
 
 The parameter file, if not the package default, is named as in every config: a top-level
-``params = "path"`` (relative to the config) before the first table.
+``params = "path"`` (relative to the config) before the first table. Each table is a frozen
+settings dataclass read by :func:`hexleap.config_tables.from_table` -- ``[study]`` is a
+:class:`LeapSweep` or a :class:`LegForces` (by its ``kind``), ``[study.base]`` a
+:class:`TouchdownBase`, ``[study.vary]`` a :class:`Sweep` -- so an unknown key, a wrong type or
+a value out of bounds is a one-line error naming the file, the table, the key and the value
+(docs/three_leg_model.md tabulates every key).
 """
 
 from __future__ import annotations
@@ -35,7 +40,8 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from hexleap.config_tables import Setting, check_fields, from_table, params_file, setting
+from hexleap.config_tables import (Setting, check_fields, check_value, from_table, params_file,
+                                   setting)
 from hexleap.errors import HexleapError
 from hexleap.model.leap import (MAX_PITCH_DEG, MAX_PITCH_RATE_DEG_S, MAX_VX, LeapResult,
                                 simulate_leap, touchdown_state)
@@ -70,11 +76,12 @@ class TouchdownBase:
         lo=-MAX_PITCH_DEG, hi=MAX_PITCH_DEG, lo_open=True, hi_open=True)
     vx: float | None = setting(
         None, "dX_c0: forward COM speed at touch-down; not set: the parameter set's [running] "
-        "forward_speed, or at step 2 with vz not set either the first step's landing velocity "
-        "(the two-step leap).", unit="m/s", lo=-MAX_VX, hi=MAX_VX)
+        "forward_speed, or, at step 2 with neither vx nor vz given (here or as the sweep), the "
+        "first step's flight velocity where it comes down to the case's z0 (the two-step "
+        "leap).", unit="m/s", lo=-MAX_VX, hi=MAX_VX)
     vz: float | None = setting(
         None, "dZ_c0: vertical COM speed at touch-down (negative = falling); not set: "
-        "[running] vertical_speed, or the first step's landing velocity as for vx.",
+        "[running] vertical_speed, or the first step's flight velocity as for vx.",
         unit="m/s", lo=-MAX_VX, hi=MAX_VX)
     pitch_rate_deg_s: float | None = setting(
         None, "dalpha_0: pitch rate at touch-down; not set: 0, or the first flight's where "
@@ -108,15 +115,18 @@ class Sweep:
         if not isinstance(self.values, (list, tuple)) or not self.values:
             raise HexleapError(f"[study.vary] {self.key} = {self.values!r} must be a non-empty "
                                "list")
-        values = tuple(getattr(from_table(TouchdownBase, {self.key: v}, "study.vary"), self.key)
-                       for v in self.values)
+        values = tuple(check_value(TouchdownBase, self.key, v, f"[study.vary] {self.key}[{i}]")
+                       for i, v in enumerate(self.values))
+        if None in values:
+            raise HexleapError(f"[study.vary] {self.key} = {list(self.values)!r} must be numbers")
         object.__setattr__(self, "values", values)
 
     @classmethod
     def read_table(cls, table: Any, section: str, error: type[HexleapError]) -> "Sweep":
         """The sweep from its TOML table: exactly one key, with a list of values."""
         if not isinstance(table, Mapping) or len(table) != 1:
-            raise error(f"[{section}] must name exactly one key with a list of values")
+            given = f"; got {', '.join(table)}" if isinstance(table, Mapping) and table else ""
+            raise error(f"[{section}] must name exactly one key with a list of values{given}")
         (key, values), = table.items()
         return cls(key, values)
 
@@ -165,7 +175,8 @@ class LegForces:
         "stop excluded (negative = leg reaching forward).", unit="deg",
         lo=-MAX_LEG_ANGLE_DEG, hi=MAX_LEG_ANGLE_DEG)
     deflections_deg: tuple[float, ...] = setting(
-        (5.0, 10.0, 20.0), "delta: spring deflections, one curve each (positive = compressed).",
+        (5.0, 10.0, 20.0), "delta (the paper's psi): spring deflections, one curve each "
+        "(positive = compressed).",
         unit="deg", lo=-MAX_LEG_ANGLE_DEG, hi=MAX_LEG_ANGLE_DEG)
     torque: float = setting(0.0, "tau_i: motor torque at the hip (output shaft).", unit="N m")
     legs_per_model_leg: int = setting(

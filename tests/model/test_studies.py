@@ -74,3 +74,138 @@ def test_output_directory_that_is_a_file_is_a_clear_error(tmp_path, capsys):
     f.write_text("")
     assert main(["model", "study", str(CONFIGS[0]), "--out", str(f)]) == 2
     assert "is an existing file" in capsys.readouterr().err
+
+
+# --- the study tables are config_tables settings ------------------------------------------
+
+def _toml_study(config):
+    import tomllib
+    return tomllib.loads(config.read_text())["study"]
+
+
+@pytest.mark.parametrize("config", CONFIGS, ids=lambda p: p.stem)
+def test_every_shipped_study_config_loads_with_every_key_taken(config):
+    from hexleap.model.studies import STUDY_KINDS, LeapSweep, load_study
+    study = load_study(config)
+    table = _toml_study(config)
+    s = study.settings
+    assert type(s) is STUDY_KINDS[table["kind"]] and study.name == config.stem
+    # every key the file gives reaches the settings (nothing is silently ignored)
+    for key, value in table.items():
+        if key not in ("base", "vary"):
+            got = getattr(s, key)
+            assert (list(got) if isinstance(got, tuple) else got) == value, key
+    if isinstance(s, LeapSweep):
+        for key, value in table.get("base", {}).items():
+            assert getattr(s.base, key) == value, key
+        (key, values), = table["vary"].items()
+        assert s.vary.key == key and list(s.vary.values) == values
+        assert all(isinstance(v, float) for v in s.vary.values)
+
+
+def _sweep(study="", base="z0 = 0.1", vary="pitch_deg = [0.0]"):
+    return f'[study]\nkind = "leap_sweep"\n{study}\n[study.base]\n{base}\n[study.vary]\n{vary}\n'
+
+
+def _forces(study=""):
+    return f'[study]\nkind = "leg_forces"\n{study}\n'
+
+
+@pytest.mark.parametrize("text,needle", [
+    # unknown keys, in each table
+    (_sweep(study="stpe = 2"), "unknown key [study] 'stpe'; known keys: kind, title, step"),
+    (_sweep(base="z0 = 0.1\nwind = 3.0"), "unknown key [study.base] 'wind'"),
+    (_sweep(vary="wind = [1.0]"), "[study.vary] 'wind' is not a touch-down key"),
+    (_forces("vary = 3"), "unknown key [study] 'vary'; known keys: kind, title, leg_angle"),
+    (_forces("kind2 = 1"), "unknown key [study] 'kind2'"),
+    # wrong types
+    (_sweep(study="step = 2.5"), "[study] step = 2.5 must be an integer"),
+    (_sweep(study="title = 3"), "[study] title = 3 must be a string"),
+    (_sweep(study="mode = 'fast'"), "[study] mode = 'fast'; known: paper, physical"),
+    (_sweep(base="z0 = 0.1\nvx = 'quick'"), "[study.base] vx = 'quick' must be a number"),
+    (_sweep(base="z0 = 0.1\nvoltage = true"), "[study.base] voltage = True must be a number"),
+    (_sweep(vary="z0 = [0.1, 'x']"), "[study.vary] z0[1] = 'x' must be a number"),
+    (_sweep(vary="z0 = 0.1"), "[study.vary] z0 = 0.1 must be a non-empty list"),
+    ('[study]\nkind = "leap_sweep"\nbase = 3\n[study.vary]\nz0 = [0.1]\n',
+     "[study.base] must be a table of key = value, got 3"),
+    (_forces("torque = '3 N m'"), "[study] torque = '3 N m' must be a number"),
+    (_forces("legs_per_model_leg = true"), "[study] legs_per_model_leg = True must be an integer"),
+    (_forces("leg_angle_deg_range = [0, 10]"), "[study] leg_angle_deg_range = [0, 10] must have 3"),
+    ('[study]\nkind = 3\n', "[study] kind = 3; known: 'leap_sweep', 'leg_forces'"),
+    # out of bounds
+    (_sweep(study="step = 3"), "[study] step = 3 must be in [1, 2]"),
+    (_sweep(base="z0 = -0.1"), "[study.base] z0 = -0.1 must be > 0 m"),
+    (_sweep(base="z0 = 0.1\npitch_deg = 60.0"), "[study.base] pitch_deg = 60.0 must be in (-60, 60) deg"),
+    (_sweep(base="z0 = 0.1\nvz = -6.0"), "[study.base] vz = -6.0 must be in [-5, 5] m/s"),
+    (_sweep(vary="pitch_rate_deg_s = [0.0, 3000.0]"),
+     "[study.vary] pitch_rate_deg_s[1] = 3000.0 must be in [-2000, 2000] deg/s"),
+    (_sweep(vary="voltage = [-1.0]"), "[study.vary] voltage[0] = -1.0 must be >= 0 V"),
+    (_sweep(vary="voltage = [20.0, 30.0]"), "[study.vary] voltage = 30.0 must be <= 24 V"),
+    (_forces("legs_per_model_leg = 3"), "[study] legs_per_model_leg = 3 must be in [1, 2]"),
+    (_forces("leg_angle_deg_range = [-200, 0, 1]"),
+     "[study] leg_angle_deg_range[0] = -200 must be in [-180, 180] deg"),
+    (_forces("leg_angle_deg_range = [-80, 0, 1e-5]"), "gives more than 100000 angles"),
+    (_forces("deflections_deg = [5, 500]"), "[study] deflections_deg[1] = 500 must be in [-180, 180]"),
+    (_forces("deflections_deg = []"), "[study] deflections_deg = [] must be a non-empty list"),
+    # what the tables need
+    ('[study]\ntitle = "x"\n', "missing key [study] kind"),
+    (_sweep(vary="").replace("[study.vary]\n", ""), "missing key [study] vary"),
+    (_sweep(vary="z0 = [0.1]\npitch_deg = [0.0]"),
+     "[study.vary] must name exactly one key with a list of values; got z0, pitch_deg"),
+    (_sweep(base="pitch_deg = 0.0"), "[study.base] needs z0"),
+])
+def test_bad_study_table_exits_2_with_one_line_naming_file_table_key_and_value(
+        tmp_path, capsys, text, needle):
+    bad = tmp_path / "bad.toml"
+    bad.write_text(text)
+    assert main(["model", "study", str(bad), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1, err
+    assert f"{bad}: " in err and needle in err, err
+    assert not (tmp_path / "out").exists()  # nothing is run or written for a bad config
+
+
+def test_a_sweep_over_the_touchdown_velocity_is_not_overwritten_by_the_chain():
+    """Step 2 chains the first flight only where the config gives no touch-down velocity:
+    a sweep over vx is the velocity the cases start with."""
+    from hexleap.model.studies import study_settings
+    s = study_settings({"kind": "leap_sweep", "step": 2, "base": {"z0": 0.095},
+                        "vary": {"vx": [1.0, 1.5]}})
+    assert not s.chained
+    assert study_settings({"kind": "leap_sweep", "step": 2, "base": {"z0": 0.095},
+                           "vary": {"pitch_deg": [-10.0]}}).chained
+
+
+def test_study_settings_built_in_code_are_checked_as_a_file_is():
+    from hexleap.errors import HexleapError
+    from hexleap.model.studies import LeapSweep, LegForces, Sweep, TouchdownBase
+    with pytest.raises(HexleapError, match=r"\[study.base\] z0 = 0.0 must be > 0 m"):
+        TouchdownBase(z0=0.0)
+    with pytest.raises(HexleapError, match=r"\[study.vary\] pitch_deg\[0\] = 90"):
+        Sweep("pitch_deg", (90,))
+    with pytest.raises(HexleapError, match=r"\[study\] step = 0"):
+        LeapSweep(step=0, vary=Sweep("z0", (0.1,)))
+    with pytest.raises(HexleapError, match="must rise"):
+        LegForces(leg_angle_deg_range=(0.0, -10.0, 1.0))
+    s = LeapSweep(base=TouchdownBase(z0=0.1), vary=Sweep("pitch_deg", (-7, -8)))
+    assert s.vary.values == (-7.0, -8.0) and isinstance(s.vary.values[0], float)
+
+
+def test_docs_list_every_study_key_as_the_code_documents_it():
+    from hexleap.config_tables import describe
+    from hexleap.model.studies import LeapSweep, LegForces, TouchdownBase
+    doc = (Path(__file__).resolve().parents[2] / "docs" / "three_leg_model.md").read_text()
+    for cls, section in ((LeapSweep, "study"), (TouchdownBase, "study.base"),
+                         (LegForces, "study")):
+        assert describe(cls, section) in doc, f"docs/three_leg_model.md {cls.__name__} is stale"
+
+
+def test_every_study_number_has_a_unit_or_is_a_count():
+    import dataclasses
+    from hexleap.model.studies import LeapSweep, LegForces, TouchdownBase
+    for cls in (LeapSweep, LegForces, TouchdownBase):
+        for f in dataclasses.fields(cls):
+            meta = f.metadata["setting"]
+            assert meta.doc, (cls.__name__, f.name)
+            if "float" in str(f.type):
+                assert meta.unit, (cls.__name__, f.name)

@@ -17,7 +17,7 @@ from hexleap.errors import HexleapError
 
 # (command name, module path, help) -- each module defines register(subparser_action)
 AREAS = [
-    ("params", "hexleap.params_commands", "the robot parameter set: values, units, bounds, sources"),
+    ("params", "hexleap.params_commands", "the robot parameter set: values, units, sources"),
     ("model", "hexleap.model.commands", "the three-leg model: leaps, studies, calibration"),
     ("plan", "hexleap.planning.commands", "planning: stride regulation"),
     ("sim", "hexleap.sim.commands", "the MuJoCo robot: build models, run, benchmark"),

@@ -169,7 +169,8 @@ def test_a_sub_table_is_read_and_checked_as_its_own_section():
 def test_check_value_checks_one_value_as_a_field_naming_it_as_told():
     from hexleap.config_tables import check_value
     assert check_value(Demo, "length", 2, "[demo.sweep] length[0]") == 2.0
-    with pytest.raises(HexleapError, match=r"\[demo.sweep\] length\[3\] = 0 must be in \(0, 10\] m"):
+    with pytest.raises(HexleapError,
+                       match=r"\[demo.sweep\] length\[3\] = 0 must be in \(0, 10\] m"):
         check_value(Demo, "length", 0, "[demo.sweep] length[3]")
 
 

@@ -135,7 +135,8 @@ def _forces(study=""):
     # out of bounds
     (_sweep(study="step = 3"), "[study] step = 3 must be in [1, 2]"),
     (_sweep(base="z0 = -0.1"), "[study.base] z0 = -0.1 must be > 0 m"),
-    (_sweep(base="z0 = 0.1\npitch_deg = 60.0"), "[study.base] pitch_deg = 60.0 must be in (-60, 60) deg"),
+    (_sweep(base="z0 = 0.1\npitch_deg = 60.0"),
+     "[study.base] pitch_deg = 60.0 must be in (-60, 60) deg"),
     (_sweep(base="z0 = 0.1\nvz = -6.0"), "[study.base] vz = -6.0 must be in [-5, 5] m/s"),
     (_sweep(vary="pitch_rate_deg_s = [0.0, 3000.0]"),
      "[study.vary] pitch_rate_deg_s[1] = 3000.0 must be in [-2000, 2000] deg/s"),
@@ -145,7 +146,8 @@ def _forces(study=""):
     (_forces("leg_angle_deg_range = [-200, 0, 1]"),
      "[study] leg_angle_deg_range[0] = -200 must be in [-180, 180] deg"),
     (_forces("leg_angle_deg_range = [-80, 0, 1e-5]"), "gives more than 100000 angles"),
-    (_forces("deflections_deg = [5, 500]"), "[study] deflections_deg[1] = 500 must be in [-180, 180]"),
+    (_forces("deflections_deg = [5, 500]"),
+     "[study] deflections_deg[1] = 500 must be in [-180, 180]"),
     (_forces("deflections_deg = []"), "[study] deflections_deg = [] must be a non-empty list"),
     # what the tables need
     ('[study]\ntitle = "x"\n', "missing key [study] kind"),

@@ -38,6 +38,14 @@ MIN_RECIRCULATION_RAD = 0.5
 the top, never backward through the ground."""
 
 
+SAVED_DECIMALS = 6
+"""Hip angles are saved to this many decimals [rad] (1e-6 rad: far below any motor's reach)."""
+
+
+def _saved_angles(q) -> list[list[float]]:
+    return [[round(float(v), SAVED_DECIMALS) for v in row] for row in q]
+
+
 @dataclass
 class LeapSequence:
     """Hip references against time from the trigger. ``q`` is (n, 6) [rad], ``rate`` [Hz]."""
@@ -106,7 +114,14 @@ class LeapSequence:
     # -- files ------------------------------------------------------------------------------
     def to_dict(self) -> dict:
         return {"rate": self.rate, "legs": list(self.legs), "resume_time": self.resume_time,
-                "note": self.note, "knots": self.knots, "q": [[round(float(v), 6) for v in row] for row in self.q]}
+                "note": self.note, "knots": self.knots, "q": _saved_angles(self.q)}
+
+    def as_saved(self) -> "LeapSequence":
+        """This sequence as a file will give it back (angles to :data:`SAVED_DECIMALS`): a
+        leap is chaotic enough that a 5e-7 rad rounding moves its flight by a tick, so what
+        is optimised is what is saved."""
+        return LeapSequence(np.array(_saved_angles(self.q)), self.rate, self.legs,
+                            self.resume_time, self.note, dict(self.knots))
 
     def save(self, path: str | Path) -> Path:
         path = Path(path)

@@ -259,7 +259,7 @@ def _running_state(args: argparse.Namespace) -> int:
 
 def _refine(args: argparse.Namespace) -> int:
     """Refine a leap sequence on the robot (:mod:`hexleap.sim.leap_refine`)."""
-    from hexleap.sim.leap_refine import load_refine_config, refine, save_refined
+    from hexleap.sim.leap_refine import config_line, load_refine_config, refine, save_refined
 
     check_number("--workers", args.workers, lo=1, hi=64, integer=True)
     settings, base = load_refine_config(args.config)
@@ -279,7 +279,7 @@ def _refine(args: argparse.Namespace) -> int:
         print(f"  clearance {sc['clearance'] * 1e3:6.1f} mm, cleared {sc['cleared']}, landing "
               f"pitch {sc['landing_pitch_deg']}, heading change {sc['heading_change_deg']}")
     print(f"moved from the start: {out['moved']}")
-    print(f"wrote {path} (use [leap] d_j = {out['d_j']})")
+    print(f"wrote {path} (use {config_line(out)})")
     return 0
 
 

@@ -13,8 +13,10 @@ refinement, reproducible from a config (``experiments/refine_hurdle.toml``):
    the regulation for a larger ``d_j``). From every approach the leap runs to
    :data:`ROLLOUT_AFTER_RESUME_S` past the sequence's resume, with the trial's own contact
    sensors at every physics step.
-3. **Loss** per rollout (:func:`rollout_loss`): the clearance short of ``clearance_target``
-   (distance of the robot's geoms to the obstacle, negative when they touch), plus one for
+3. **Loss** per rollout (:func:`rollout_loss`), the obstacle a ghost that does not collide
+   (:meth:`Approaches.rollouts`): the clearance short of ``clearance_target`` (signed
+   distance of the robot's geoms to the obstacle: how deep an unhindered leap would go into
+   it), plus one for
    each failed criterion of ``cleared`` (passed in the second flight, landed upright), plus
    landing pitch beyond ``pitch_limit_deg`` and the heading change. A candidate's loss is the
    mean over the approaches plus the worst one (robust, not lucky).
@@ -22,8 +24,9 @@ refinement, reproducible from a config (``experiments/refine_hurdle.toml``):
    starting sequence, its rollouts in ``workers`` processes.
 
 The result is a sequence file (knots, table, a note of how it was made) and the obstacle shift
-to add to ``[leap] d_j``. Its trials are then run the ordinary way (``hexleap sim run``), so
-nothing here is trusted on its own.
+to add to ``[leap] d_j``; the best candidate's rollouts are rerun with the real obstacle for
+the verdict. Its trials are then run the ordinary way (``hexleap sim run``), so nothing here is
+trusted on its own.
 """
 
 from __future__ import annotations
@@ -58,15 +61,15 @@ class RefineSettings:
 
     experiment: str = setting("hurdle.toml", "The leap experiment whose sequence is refined "
                               "(relative to this file).")
-    start_distances: tuple = setting((2.92, 3.0, 3.08), "Start distances of the approaches.",
+    start_distances: tuple[float, ...] = setting((2.92, 3.0, 3.08), "Start distances of the approaches.",
                                      unit="m")
-    seeds: tuple = setting((0, 1, 2), "One seed per start distance (sensor noise, initial "
+    seeds: tuple[float, ...] = setting((0, 1, 2), "One seed per start distance (sensor noise, initial "
                            "pose noise).")
     free: str = setting("a_release1 t_release1 touchdown2 t_touchdown2 release2 t_release2 "
                         "hold2 release2_front release2_hind land_angle",
                         "Knots the search varies, separated by spaces (the others keep the "
                         "starting values).")
-    half_width: tuple = setting((8.0, 0.015, 6.0, 0.015, 8.0, 0.015, 0.015, 8.0, 8.0, 8.0),
+    half_width: tuple[float, ...] = setting((8.0, 0.015, 6.0, 0.015, 8.0, 0.015, 0.015, 8.0, 8.0, 8.0),
                                 "Search half-width of each free knot around its starting value "
                                 "(deg for angles, s for times).")
     max_shift: float = setting(0.04, "The obstacle shift is searched in +- this.", unit="m",
@@ -75,7 +78,9 @@ class RefineSettings:
                                       hi=0.1)
     pitch_limit_deg: float = setting(10.0, "Landing pitch beyond this costs.", unit="deg",
                                      lo=0.0, hi=45.0)
-    heading_weight: float = setting(0.5, "Loss per 45 deg of heading change.", lo=0.0)
+    clearance_weight: float = setting(40.0, "Loss per metre of clearance short of the target.",
+                                      unit="1/m", lo=0.0)
+    heading_weight: float = setting(0.15, "Loss per 45 deg of heading change.", lo=0.0)
     generations: int = setting(10, "Differential-evolution generations.", lo=1, hi=1000)
     popsize: int = setting(4, "Population per free parameter (scipy's popsize).", lo=2, hi=50)
     seed: int = setting(0, "The search's random seed.", lo=0)
@@ -127,9 +132,10 @@ class RolloutScore:
 def rollout_loss(res, s: RefineSettings) -> RolloutScore:
     """The loss of one rollout's :class:`~hexleap.sim.leap_trial.LeapTrialResult`."""
     c = res.obstacle_clearance if res.obstacle_clearance is not None else -0.1
-    loss = 10.0 * max(0.0, s.clearance_target - c)
+    loss = s.clearance_weight * max(0.0, s.clearance_target - c)
     if res.failed or res.second_flight_s is None:
         loss += 3.0
+    loss += 1.0 if res.touched_obstacle else 0.0
     loss += 0.0 if res.passed_in_flight else 1.0
     loss += 0.0 if res.landed_upright else 2.0
     if res.landing_pitch_deg is not None:
@@ -183,25 +189,38 @@ class Approaches:
         return ([(v - w, v + w) for v, w in zip(self.x0()[:-1], s.half_width)]
                 + [(-s.max_shift, s.max_shift)])
 
-    def rollouts(self, x: np.ndarray) -> list:
-        """One trial result per approach for the candidate ``x`` ([] if it is no sequence)."""
+    def rollouts(self, x: np.ndarray, ghost: bool = False) -> list:
+        """One trial result per approach for the candidate ``x`` ([] if it is no sequence).
+
+        ``ghost``: the obstacle does not collide (the robot passes through it), so its
+        clearance is the signed distance of an unhindered leap -- how deep the robot would
+        go into the obstacle -- a measure that keeps falling as a leap gets worse, where a
+        real touch always reads about -0.5 mm (the contact stops the robot)."""
         knots, shift = self.knots(np.asarray(x, dtype=float))
         try:
             knots.check()
-            seq = sequence_from_knots(knots, self.config.gait)
+            seq = sequence_from_knots(knots, self.config.gait).as_saved()
         except HexleapError:
             return []
         out = []
         for trial, snap, x_obst in self.trials:
             trial.restore(snap, seq)
             _move_obstacle(trial, x_obst + shift)
-            trial.advance(int(round((seq.resume_time + ROLLOUT_AFTER_RESUME_S)
-                                    / trial.sim.control_dt)))
+            m, obst = trial.sim.model, trial.obstacle
+            saved = m.geom_contype[obst].copy(), m.geom_conaffinity[obst].copy()
+            if ghost:
+                m.geom_contype[obst] = m.geom_conaffinity[obst] = 0
+            try:
+                trial.advance(int(round((seq.resume_time + ROLLOUT_AFTER_RESUME_S)
+                                        / trial.sim.control_dt)))
+            finally:
+                m.geom_contype[obst], m.geom_conaffinity[obst] = saved
             out.append(trial.result())
         return out
 
     def loss(self, x: np.ndarray) -> float:
-        scores = [rollout_loss(r, self.settings) for r in self.rollouts(x)]
+        """The search's loss: ghost rollouts (:meth:`rollouts`)."""
+        scores = [rollout_loss(r, self.settings) for r in self.rollouts(x, ghost=True)]
         if not scores:
             return FAILED_LOSS
         losses = [sc.loss for sc in scores]
@@ -254,15 +273,26 @@ def refine(s: RefineSettings, base: Path, workers: int = 1, progress=None) -> di
     evaluations[0] = int(result.nfev)
     best = result.x if result.fun < start_loss else x0
     knots, shift = local.knots(best)
-    seq = sequence_from_knots(knots, local.config.gait)
+    seq = sequence_from_knots(knots, local.config.gait).as_saved()
+    # the verdict: the same rollouts with the real, colliding obstacle
     scores = [asdict(rollout_loss(r, s)) for r in local.rollouts(best)]
     start_scores = [asdict(rollout_loss(r, s)) for r in local.rollouts(x0)]
     moved = {n: round(getattr(knots, n) - local.start.knots[n], 6) for n in s.free_knots}
     return {"sequence": seq, "knots": asdict(knots), "obstacle_shift_m": shift,
-            "d_j": round(local.leap.d_j + shift, 4), "loss": float(local.loss(best)),
+            "d_j": round(local.leap.d_j + shift, 4),
+            "start_distance": round(local.leap.start_distance + shift, 4),
+            "trigger": local.leap.trigger, "loss": float(local.loss(best)),
             "start_loss": float(start_loss), "scores": scores, "start_scores": start_scores,
             "moved": moved, "evaluations": evaluations[0],
             "wall_time_s": time.perf_counter() - wall0}
+
+
+def config_line(out: dict) -> str:
+    """The config change the obstacle shift asks for: a range trigger regulates to d_j, a time
+    trigger leaps where the start distance puts it."""
+    if out["trigger"] == "range":
+        return f"[leap] d_j = {out['d_j']}"
+    return f"[leap] start_distance = {out['start_distance']}"
 
 
 def save_refined(out: dict, path: Path, s: RefineSettings, config_path: Path) -> Path:
@@ -271,7 +301,7 @@ def save_refined(out: dict, path: Path, s: RefineSettings, config_path: Path) ->
             f"evolution ({s.generations} generations, popsize {s.popsize}, seed {s.seed}) over "
             f"{', '.join(s.free_knots)} and the obstacle shift, from {len(s.seeds)} approaches "
             f"(start {list(s.start_distances)} m, seeds {list(s.seeds)}); loss "
-            f"{out['start_loss']:.3f} -> {out['loss']:.3f}; use [leap] d_j = {out['d_j']}")
+            f"{out['start_loss']:.3f} -> {out['loss']:.3f}; use {config_line(out)}")
     seq = replace(seq, note=note)
     seq.save(path)
     summary = {k: v for k, v in out.items() if k != "sequence"}

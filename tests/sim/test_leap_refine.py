@@ -1,0 +1,104 @@
+"""The on-robot refinement's pieces: a rollout from a kept approach is the full trial's leap,
+a ghost rollout leaves the obstacle solid, the loss ranks what the issue asks for, and bad
+[refine] tables are one-line errors. (A whole search is minutes: `hexleap sim refine`.)"""
+
+import subprocess
+import sys
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from hexleap.errors import HexleapError
+from hexleap.sim.leap_refine import (Approaches, RefineSettings, load_refine_config,
+                                     rollout_loss)
+from hexleap.sim.leap_trial import LeapTrialResult, load_leap_config, run_leap_trial
+
+REFINE = "experiments/refine_hurdle.toml"
+
+
+@pytest.fixture(scope="module")
+def one_approach():
+    s, base = load_refine_config(REFINE)
+    s = replace(s, start_distances=(3.0,), seeds=(0,))
+    return s, base, Approaches(s, base)
+
+
+def test_a_rollout_from_the_kept_approach_is_the_full_trials_leap(one_approach):
+    s, base, ap = one_approach
+    config, leap, lbase = load_leap_config(base / s.experiment)
+    config = replace(config, run=replace(config.run, seed=0))
+    full = run_leap_trial(config, replace(leap, start_distance=3.0), lbase)
+    (roll,) = ap.rollouts(ap.x0())
+    assert roll.d_j == full.d_j
+    assert roll.second_flight_s == full.second_flight_s
+    assert roll.landing_pitch_deg == full.landing_pitch_deg
+    assert roll.touched_obstacle == full.touched_obstacle
+    assert roll.robot_takeoff == full.robot_takeoff
+
+
+def test_a_ghost_rollout_passes_through_and_leaves_the_obstacle_solid(one_approach):
+    s, base, ap = one_approach
+    trial = ap.trials[0][0]
+    m, obst = trial.sim.model, trial.obstacle
+    before = m.geom_contype[obst].copy(), m.geom_conaffinity[obst].copy()
+    (ghost,) = ap.rollouts(ap.x0(), ghost=True)
+    assert ghost.touched_obstacle == []  # nothing to touch
+    assert np.array_equal(m.geom_contype[obst], before[0])
+    assert np.array_equal(m.geom_conaffinity[obst], before[1])
+    # moving the obstacle back by 5 cm makes an unhindered leap go deeper into it or no less
+    x = ap.x0()
+    x[-1] = 0.05
+    (far,) = ap.rollouts(x, ghost=True)
+    assert far.second_flight_s == ghost.second_flight_s  # the ghost does not change the leap
+    assert far.obstacle_clearance != ghost.obstacle_clearance
+
+
+def test_the_loss_prefers_clearance_a_flight_over_it_and_an_upright_landing():
+    s = RefineSettings()
+    good = LeapTrialResult(cleared=True, obstacle_clearance=0.02, passed_in_flight=True,
+                           landed_upright=True, landing_pitch_deg=2.0, heading_change_deg=0.0,
+                           second_flight_s=0.3)
+    assert rollout_loss(good, s).loss == 0.0
+    worse = [replace(good, obstacle_clearance=0.005), replace(good, touched_obstacle=["hurdle"]),
+             replace(good, passed_in_flight=False), replace(good, landed_upright=False),
+             replace(good, landing_pitch_deg=-20.0), replace(good, heading_change_deg=30.0),
+             replace(good, second_flight_s=None)]
+    for w in worse:
+        assert rollout_loss(w, s).loss > 0.0, w
+
+
+@pytest.mark.parametrize("table, word", [
+    ({"free": "a_release1 wings"}, "wings"),
+    ({"free": "a_release1", "half_width": [1.0, 2.0]}, "half_width"),
+    ({"start_distances": [3.0], "seeds": [0, 1]}, "one seed per start distance"),
+    ({"seeds": [0.5, 1, 2]}, "whole numbers"),
+    ({"max_shift": -1.0}, "max_shift"),
+    ({"generations": 0}, "generations"),
+    ({"colour": 1}, "colour"),
+])
+def test_bad_refine_tables_are_one_line_errors(tmp_path, table, word):
+    with pytest.raises(HexleapError, match=word) as err:
+        load_refine_config(_write(tmp_path, table))
+    assert "\n" not in str(err.value)
+
+
+def test_cli_refine_with_a_bad_table_exits_2_naming_it(tmp_path):
+    path = _write(tmp_path, {"free": "a_release1 wings", "half_width": [1.0, 1.0]})
+    run = subprocess.run([sys.executable, "-m", "hexleap", "sim", "refine", path, "--out",
+                          str(tmp_path / "s.json")], capture_output=True, text=True)
+    assert run.returncode == 2
+    assert "wings" in run.stderr and "Traceback" not in run.stderr
+
+
+def _write(tmp_path, table) -> str:
+    def value(v):
+        if isinstance(v, str):
+            return f'"{v}"'
+        if isinstance(v, list):
+            return "[" + ", ".join(value(x) for x in v) + "]"
+        return repr(v)
+    text = "[refine]\n" + "".join(f"{k} = {value(v)}\n" for k, v in table.items())
+    path = tmp_path / "refine.toml"
+    path.write_text(text)
+    return str(path)

@@ -7,7 +7,10 @@
 * :func:`binned_profile` / :func:`repeatability`: COM height against forward position across
   trials, and its spread as a percentage of the COM height (the paper's 1.2 % and 3.3 %);
 * :func:`smooth_derivative`: velocities from noisy positions (a named filter);
-* :func:`ballistic_start`: where a predicted trajectory becomes a free flight (its take-off).
+* :func:`ballistic_start`: where a predicted trajectory becomes a free flight (its take-off);
+* :func:`impulse` / :func:`vertical_impulse_needed`: a force's time integral over a window, and
+  the vertical ground impulse a body's own velocity change needs (m dvz + m g T), so a force
+  plate can be checked for seeing the whole of a stance.
 """
 
 from __future__ import annotations
@@ -220,3 +223,18 @@ def value_at(t: np.ndarray, y: np.ndarray, when: float) -> float:
     if ok.sum() < 2 or not t[ok][0] <= when <= t[ok][-1]:
         return math.nan
     return float(np.interp(when, t[ok], y[ok]))
+
+
+def impulse(t: np.ndarray, f: np.ndarray, t0: float, t1: float) -> float:
+    """Time integral [N s] of the force samples ``f`` (at times ``t``) over [t0, t1]
+    (trapezoids; NaN samples, the gaps between a model's steps, are left out)."""
+    t, f = np.asarray(t, float), np.asarray(f, float)
+    sel = (t >= t0) & (t <= t1) & np.isfinite(t) & np.isfinite(f)
+    return float(np.trapezoid(f[sel], t[sel])) if sel.sum() > 1 else 0.0
+
+
+def vertical_impulse_needed(t: np.ndarray, vz: np.ndarray, mass: float, t0: float,
+                            t1: float) -> float:
+    """The vertical ground impulse [N s] that takes a body of ``mass`` from its vertical COM
+    velocity at t0 to that at t1 under gravity: m (vz(t1) - vz(t0)) + m g (t1 - t0)."""
+    return mass * (value_at(t, vz, t1) - value_at(t, vz, t0)) + mass * G * (t1 - t0)

@@ -28,6 +28,9 @@ lab (a test checks). What that costs:
   of it (``np.gradient``). Each step is put on the trial's clock at the robot's own touch-down
   of that step (first step: the leap's trigger; second: the second touch-down), its forward
   position at the robot's COM there: the model predicts each step from its touch-down.
+  ``model_grf_time_s``, ``model_grf_vertical``, ``model_grf_fore_aft``: the model's predicted
+  ground reaction force on the whole robot [N] (the design's ``grf`` of each step, zero in
+  the step's flight), on the same clock and anchors, NaN rows between the steps.
 
 Row: the leap record (``cleared``, ``d_j``, ``first_step_distance``, ..., ``transitions`` as
 JSON text, ``robot_takeoff_*``, ``model_takeoff_*``) by :func:`flatten_record`, plus the times
@@ -57,9 +60,12 @@ import numpy as np
 from hexleap.errors import HexleapError
 from hexleap.lab.trial import TrialOutcome, flatten_record
 
-PLATE_BEFORE_HURDLE_M = 0.2
-"""The force plate's centre lies this far before the hurdle's near face [m] (its 0.4 m
-fore-aft extent ends at the face): where the leap's second step stands."""
+PLATE_BEFORE_HURDLE_M = 0.28
+"""The force plate's centre lies this far before the hurdle's near face [m]: its 0.4 m
+fore-aft extent, 0.08-0.48 m before the face, is where the shipped leap's second step stands
+(its legs' contacts lay 0.077-0.486 m before the face in the four trials of
+``lab_default.toml``; with the plate's far edge at the face, 0.2 m, the hind legs stood off
+it and it weighed 57-76 % of the step)."""
 STOP_AFTER_TRIGGER_S = 0.1
 """With ``lab.stop = "trigger"``: simulated time after the leap's trigger before stopping [s]."""
 LAB_STOPS = ("end", "trigger")
@@ -177,9 +183,44 @@ MODEL_KEYS = ("model_time_s", "model_x", "model_z", "model_pitch", "model_vx", "
               "model_pitch_rate")
 
 
+MODEL_GRF_KEYS = ("model_grf_time_s", "model_grf_vertical", "model_grf_fore_aft")
+
+
+def _joined(parts: list[np.ndarray], keys: tuple[str, ...]) -> dict[str, np.ndarray]:
+    """Blocks (len(keys), n_k) joined with one NaN column between them."""
+    nan = np.full((len(keys), 1), np.nan)
+    blocks = [b for k, part in enumerate(parts) for b in ((nan, part) if k else (part,))]
+    return dict(zip(keys, np.concatenate(blocks, axis=1)))
+
+
+def model_grf_arrays(design: dict, anchors: list[float]) -> dict[str, np.ndarray]:
+    """The design's predicted ground reaction force of each step (its ``grf``: stance samples,
+    then zero from take-off to the end of its flight) on the trial's clock, step k from
+    ``anchors[k]`` and cut where the next step starts. Empty when the design has no ``grf``
+    (a design written before it recorded forces)."""
+    parts = []
+    for k, (name, t0) in enumerate(zip(("first", "second"), anchors)):
+        step = design.get(name, {})
+        grf = step.get("grf") or {}
+        if not all(len(grf.get(key, ())) > 2 for key in ("t", "vertical", "fore_aft")):
+            return {}
+        t = np.asarray(grf["t"], float)
+        flight = float(step.get("flight_time", 0.0))
+        end = t[-1] + (flight if math.isfinite(flight) else 0.0)
+        # the force drops to zero at take-off (a leg may leave loaded) and stays zero in flight
+        cols = np.array([t0 + np.r_[t, t[-1], end],
+                         np.r_[np.asarray(grf["vertical"], float), 0.0, 0.0],
+                         np.r_[np.asarray(grf["fore_aft"], float), 0.0, 0.0]])
+        if k + 1 < len(anchors):
+            cols = cols[:, cols[0] < anchors[k + 1]]
+        parts.append(cols)
+    return _joined(parts, MODEL_GRF_KEYS)
+
+
 def model_arrays(design: dict, anchors: list[tuple[float, float]]) -> dict[str, np.ndarray]:
     """The design's two steps on the trial's clock: step k starts at ``anchors[k] = (time,
-    COM x)``; a step is cut where the next one starts; NaN rows separate the steps."""
+    COM x)``; a step is cut where the next one starts; NaN rows separate the steps. With the
+    design's predicted forces (:func:`model_grf_arrays`) when it has them."""
     parts = []
     for k, (name, (t0, x0)) in enumerate(zip(("first", "second"), anchors)):
         tr = design.get(name, {}).get("trajectory") or {}
@@ -195,10 +236,7 @@ def model_arrays(design: dict, anchors: list[tuple[float, float]]) -> dict[str, 
             keep = cols[0] < anchors[k + 1][0]
             cols = [c[keep] for c in cols]
         parts.append(np.array(cols))
-        if k + 1 < len(anchors):
-            parts.append(np.full((len(cols), 1), np.nan))
-    block = np.concatenate(parts, axis=1)
-    return dict(zip(MODEL_KEYS, block))
+    return _joined(parts, MODEL_KEYS) | model_grf_arrays(design, [t0 for t0, _ in anchors])
 
 
 def load_design(base: Path, name: str) -> dict:
@@ -286,7 +324,8 @@ def run_leap_lab(config, leap, base: Path, instruments, duration: float | None =
         for key in ("cleared", "passed_in_flight", "landed_upright", "resumed_running"):
             row.pop(key, None)
     row.update(leap_sequence=leap.sequence or "knots", model_design=leap.model_design,
-               obstacle_x=float(trial.obstacle_x), **_obstacle_size(leap.scene))
+               obstacle_x=float(trial.obstacle_x), robot_mass=float(config.params.body.mass),
+               **_obstacle_size(leap.scene))
     if design is not None:
         row["model_design_is_sequence"] = _same_knots(design.get("knots", {}), trial.seq)
     if lab.plate:

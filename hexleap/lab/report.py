@@ -48,6 +48,13 @@ REDUNDANT_IN_FIGURE = ("stride_length",)
 """Outcomes not plotted against the drawn values: stride length is forward speed x the
 stride period (``measure()``), the same dots again."""
 MEASURED, TRUTH = "markers", "simulator state, no markers in these trials"
+PLATE_SHARE_WHOLE = 0.95
+"""A plate that saw at least this share of a stance's needed vertical impulse is taken to
+have seen all of it (the margin: the velocity samples' interpolation at the window's ends)."""
+IMPULSE_MARGIN_S = 0.005
+"""The second stance's impulse window reaches this far into the flights on either side [s]:
+in flight the robot's momentum changes by gravity alone, so the window need not hit the
+contacts' exact first and last instants."""
 FIGURES = ("fig10_distance.png", "fig11_com.png", "fig12_model.png", "fig13_filmstrip.png",
            "parameters.png")
 
@@ -191,6 +198,63 @@ class Trial:
         return {"t": a["model_time_s"], "x": a["model_x"], "z": a["model_z"],
                 "pitch": a["model_pitch"], "vx": a["model_vx"], "vz": a["model_vz"],
                 "pitch_rate": a["model_pitch_rate"]}
+
+    def model_grf(self):
+        """The model's predicted ground reaction force on the whole robot (``model_grf_*``):
+        t [s, trial clock], vertical, fore_aft [N]; None if the trial has none."""
+        names = ("model_grf_time_s", "model_grf_vertical", "model_grf_fore_aft")
+        if not self._has(*names):
+            return None
+        a = self.arrays
+        return {"t": a[names[0]], "vertical": a[names[1]], "fore_aft": a[names[2]]}
+
+    def mass(self) -> float:
+        """The robot's mass [kg]: the trial's ``robot_mass`` (what it simulated), else the
+        package's."""
+        m = self.row.get("robot_mass")
+        if isinstance(m, (int, float)) and math.isfinite(m):
+            return float(m)
+        from hexleap.params import default_params
+        return default_params().body.mass
+
+    def second_step_grf(self) -> dict | None:
+        """What Fig. 12's force panels compare, on one clock: seconds from the robot's second
+        touch-down P_C (``second_touchdown_s``), where the model's second step starts too
+        (:func:`hexleap.lab.leap_kind.model_arrays` anchors it there). Keys: ``t_c`` [s,
+        trial clock]; ``plate`` (t, force (k, 3)) and ``model`` (t, vertical, fore_aft),
+        each None if the trial lacks it; ``robot_takeoff`` / ``model_takeoff`` [s from P_C];
+        and, with the robot's take-off known, the vertical impulses over its second stance
+        (from P_C - :data:`IMPULSE_MARGIN_S` to the take-off + that, flight at both ends):
+        ``plate_impulse``, ``needed_impulse`` (m dvz + m g T of the robot's own COM,
+        ``velocity_source``), ``model_impulse``. None without P_C or without any force."""
+        t_c = self._time("second_touchdown_s")
+        plate, model = self.plate(), self.model_grf()
+        if t_c is None or (plate is None and model is None):
+            return None
+        out: dict[str, Any] = {"t_c": t_c, "plate": None, "model": None}
+        if plate is not None:
+            out["plate"] = (plate[0] - t_c, plate[1])
+        if model is not None:
+            out["model"] = (model["t"] - t_c, model["vertical"], model["fore_aft"])
+        t_to = self._time("takeoff_s")
+        out["robot_takeoff"] = None if t_to is None else t_to - t_c
+        m_to = self._time("model_takeoff_second_t")
+        out["model_takeoff"] = m_to
+        if t_to is not None:
+            t0, t1 = t_c - IMPULSE_MARGIN_S, t_to + IMPULSE_MARGIN_S
+            for src, name in (("sim", "the simulator's whole-robot COM velocity"),
+                              ("markers", "the markers' COM velocity")):
+                if self._has(f"{src}_time_s", f"{src}_vz"):
+                    out["needed_impulse"] = A.vertical_impulse_needed(
+                        self.arrays[f"{src}_time_s"], self.arrays[f"{src}_vz"], self.mass(),
+                        t0, t1)
+                    out["velocity_source"] = name
+                    break
+            if plate is not None:
+                out["plate_impulse"] = A.impulse(plate[0], plate[1][:, 2], t0, t1)
+        if model is not None and m_to is not None:
+            out["model_impulse"] = A.impulse(model["t"], model["vertical"], t_c, t_c + m_to)
+        return out
 
     def takeoff_time(self):
         """(t, how) of the take-off the model and robot are compared at."""
@@ -556,21 +620,39 @@ def _fig12(doc, F, trials, paper, out) -> None:
         return
     r = F.fig12_model(with_model[0], out / "fig12_model.png")
     if r["drawn"]:
+        grf = r["grf"]
+        forces = ""
+        if grf["drawn"]:
+            forces = (" Bottom middle and right: the second step's vertical and fore-aft ground "
+                      "reaction forces on the robot, both curves on one clock from the second "
+                      "touch-down P_C (the robot's: the end of its first flight in the trial "
+                      "record; the model's second step is started there, so the two "
+                      "touch-downs coincide); dotted: the robot's (black) and the model's "
+                      "(red) take-off. Robot (solid): the force plate, which weighs only the "
+                      "legs standing on it. Model (dashed): the sum of its three legs' "
+                      "forces (each of the second step's model legs stands for two real legs, "
+                      "so the sum is all six legs) from the design file.")
+            if not grf["model"]:
+                forces += (" The design file records no forces (written before the planner "
+                           "recorded them): re-run `hexleap plan leap --out`.")
         doc.figure("fig12_model.png", "The three-leg model's prediction (dashed) against the "
-                   f"robot (from the {r['source']}; velocities and pitch rate: {r['rates']}) "
-                   "for forward and vertical velocity, pitch, pitch rate, COM path and the "
-                   "force plate's ground reaction forces.")
+                   f"robot (from the {r['source']}; velocities and pitch rate: {r['rates']}): "
+                   "top, forward and vertical velocity, pitch and pitch rate on the trial's "
+                   "clock (each model step started at the robot's touch-down of that step); "
+                   "bottom left, the COM path." + forces)
+        _fig12_force_table(doc, with_model, r["grf"])
     other = sorted({str(t.row.get("leap_sequence")) for t in with_model
                     if t.row.get("model_design_is_sequence") is False})
     if other:
         design = with_model[0].row.get("model_design", "")
-        doc.note(f"the robot ran the leap sequence {', '.join(other)}, not the model design "
-                 f"{design}'s own sequence (their knots differ: the shipped sequence was "
-                 "refined on the robot). So the model's curves are its prediction for the leap "
-                 "it designed, and the differences below measure how far the robot's refined "
-                 "leap is from the model's design, not the model's error on the same sequence "
-                 "(the paper's comparison). Trials of experiments/hurdle_model_sequence.toml "
-                 "run the design's own sequence.", "Not the same leap")
+        doc.note(f"the robot ran the leap sequence {', '.join(other)} (relative to the "
+                 f"experiment file), not the model's design {design}. The shipped sequence is "
+                 "the design refined on the robot by optimisation, and their knots differ "
+                 "(docs/leap.md). So every model-robot difference in this section measures "
+                 "the refinement plus the model's error, not the model's error alone (the "
+                 "paper's comparison runs the model's own leap). Trials of "
+                 "experiments/hurdle_model_sequence.toml run the design's own sequence.",
+                 "Not the same leap")
     diffs = [d for t in with_model for d in [t.takeoff_differences()] if d is not None]
     if not diffs:
         doc.note("no take-off instant in these trials, so no take-off differences.")
@@ -591,6 +673,66 @@ def _fig12(doc, F, trials, paper, out) -> None:
     which = " (the model's design vs the robot's other sequence)" if other else ""
     doc.glance.extend([[f"model − robot at take-off{which}, {r[0]}", r[1], r[2]]
                        for r in rows])
+
+
+def _percent(shares: list[float]) -> str:
+    v = 100 * np.array(shares, float)
+    return (f"{v.mean():.0f} ± {v.std(ddof=1):.0f} %, {v.min():.0f}–{v.max():.0f} %"
+            if len(v) > 1 else f"{v[0]:.0f} %")
+
+
+def _fig12_force_table(doc, trials, drawn: dict) -> None:
+    """The second step's forces over the trials: stance time, peak vertical force, vertical
+    impulse (what the robot's own momentum change needs, what the plate saw, what the model
+    predicts)."""
+    if not drawn.get("drawn"):
+        return
+    g = [x for t in trials for x in [t.second_step_grf()] if x is not None]
+    rows = []
+
+    def peak(series, t0, t1):
+        if series is None:
+            return math.nan
+        t, f = series
+        s = (t >= t0) & (t <= t1) & np.isfinite(f)
+        return float(f[s].max()) if s.any() else math.nan
+
+    stance = [x["robot_takeoff"] for x in g if x["robot_takeoff"] is not None]
+    model_stance = [x["model_takeoff"] for x in g if x["model_takeoff"] is not None]
+    rows.append(["second stance, P_C to take-off [ms]",
+                 _mean_std([1e3 * v for v in stance]), _mean_std([1e3 * v for v in
+                                                                  model_stance])])
+    plate_peak = [peak((x["plate"][0], x["plate"][1][:, 2]), 0.0, x["robot_takeoff"])
+                  for x in g if x["plate"] is not None and x["robot_takeoff"] is not None]
+    model_peak = [peak(x["model"][:2], 0.0, x["model_takeoff"]) for x in g
+                  if x["model"] is not None and x["model_takeoff"] is not None]
+    rows.append(["peak vertical force [N] (robot: on the plate)", _mean_std(plate_peak),
+                 _mean_std(model_peak)])
+    needed = [x["needed_impulse"] for x in g if "needed_impulse" in x]
+    rows.append(["vertical impulse the stance needs, m Δvz + m g T [N s]", _mean_std(needed),
+                 _mean_std([x["model_impulse"] for x in g if "model_impulse" in x])])
+    seen = [(x["plate_impulse"], x["needed_impulse"]) for x in g
+            if "plate_impulse" in x and "needed_impulse" in x]
+    if seen:
+        rows.append(["vertical impulse on the force plate [N s] (share of the robot's need)",
+                     f"{_mean_std([p for p, _ in seen])} ({_percent([p / n for p, n in seen])})",
+                     "–"])
+    doc.p(f"The second step's forces over {len(g)} trials (mean ± std; robot: from P_C to its "
+          f"last tick on the ground; the impulse windows reach {1000 * IMPULSE_MARGIN_S:.0f} ms "
+          "beyond P_C and the take-off, in a leap into the flights, where only gravity acts). The robot's need is "
+          f"its own COM's momentum change ({g[0].get('velocity_source', '–')}) and gravity's "
+          "impulse: what a plate under every leg would read. The model's is the time integral "
+          "of its predicted force over its stance.")
+    doc.table(["second step", "robot", "model (its design)"], rows)
+    if drawn.get("plate_sees") is False:
+        doc.note("the force plate saw no leg in the second step of the trial drawn: the "
+                 "figure shows only the model's forces.", "Force plate")
+    elif seen and min(p / n for p, n in seen) < PLATE_SHARE_WHOLE:
+        doc.note(f"the force plate does not carry the whole second step in every trial "
+                 f"(as little as {100 * min(p / n for p, n in seen):.0f} % of the vertical "
+                 "impulse the robot's momentum change needs): some legs stand off it. The "
+                 "robot's curve is then a part of its ground reaction force, not all of it.",
+                 "Force plate")
 
 
 def _fig13(doc, manifest, trials, out) -> None:

@@ -3,7 +3,8 @@
 The body runs level at ``speed`` toward an obstacle ``start_distance`` ahead, starts its leap
 when the obstacle is ``d_j`` away (P_A), takes off ``takeoff_delay`` later and flies a
 projectile (gravity ``G``) until it is back at the running height. Markers see the COM with
-Gaussian noise; the "model" is the true state plus stated offsets. So the batch and the report
+Gaussian noise; the force plate the ground's force (weight, and the push's acceleration); the
+"model" is the true state plus stated offsets, its ground force the push's scaled. So the batch and the report
 can be tested against closed forms: a projectile fit of the flight gives R close to 1, the
 model-robot differences at take-off are the offsets, the success count is what the config says.
 
@@ -49,6 +50,8 @@ class SyntheticSettings:
     model_dvx: float = setting(0.1, "Model minus robot forward speed at take-off.", unit="m/s")
     model_dpitch_deg: float = setting(3.0, "Model minus robot pitch at take-off.", unit="deg")
     model_dz: float = setting(0.01, "Model minus robot COM height at take-off.", unit="m")
+    model_grf_scale: float = setting(1.2, "Model's vertical ground reaction force over the "
+                                     "robot's.", lo=0.0)
     sleep_s: float = setting(0.0, "Wall seconds per trial (to test killing a batch).",
                              unit="s", lo=0.0)
 
@@ -108,24 +111,28 @@ def run(spec: TrialSpec) -> TrialOutcome:
         return x, z, pitch, vzt, fly
 
     ts = np.arange(1, int(t_end * s["sim_rate"]) + 1) / s["sim_rate"]
-    x, z, pitch, _, fly = truth(ts)
+    x, z, pitch, vz_s, fly = truth(ts)
     tm = np.arange(0, int(t_end * s["marker_rate"]) + 1) / s["marker_rate"]
     xm, zm, pm, _, _ = truth(tm)
     com_m = np.stack([xm, np.zeros_like(xm), zm], axis=1)
     com_m = com_m + s["marker_noise"] * rng.standard_normal(com_m.shape)
     tp = np.arange(0, int(t_end * 1000) + 1) / 1000.0
     fly_p = truth(tp)[4]
+    pushing_p = (tp > t_to - push) & (tp <= t_to)
     plate = np.zeros((len(tp), 3))
-    plate[:, 2] = np.where(fly_p, 0.0, s["mass"] * G)
+    # the ground carries the weight, and during the push the vertical acceleration too
+    plate[:, 2] = np.where(fly_p, 0.0, s["mass"] * (G + np.where(pushing_p, a_push, 0.0)))
     tmod = ts[(ts >= t_to - push) & (ts <= t_land)]
     xo, zo, po, vzo, flo = truth(tmod)
     row = {**spec.row(), "cleared": spec.index not in s["not_cleared"], "d_j": float(d_j),
            "first_touchdown_s": float(t_a), "second_touchdown_s": float(t_to - push),
            "takeoff_s": float(t_to), "landing_s": float(t_land), "takeoff_vz": float(vz),
-           "duration": float(t_end)}
+           "duration": float(t_end), "robot_mass": float(s["mass"]),
+           "model_takeoff_second_t": float(push)}
     arrays = {
         "sim_time_s": ts, "sim_com": np.stack([x, 0 * x, z], axis=1), "sim_pitch": pitch,
         "sim_contacts": np.where(fly, 0, 3),
+        "sim_vx": np.full_like(ts, v), "sim_vz": vz_s,
         "markers_time_s": tm, "markers_com": com_m, "markers_pitch": pm,
         "markers_hip_front": com_m + [0.15, 0, 0], "markers_hip_rear": com_m - [0.15, 0, 0],
         "plate_time_s": tp, "plate_force": plate,
@@ -134,5 +141,9 @@ def run(spec: TrialSpec) -> TrialOutcome:
         "model_pitch": po + math.radians(s["model_dpitch_deg"]),
         "model_vx": np.full_like(tmod, v + s["model_dvx"]), "model_vz": vzo,
         "model_pitch_rate": np.where(flo, s["pitch_rate"], 0.0),
+        # the model's force: the push's (from P_C, where the model's step starts) scaled
+        "model_grf_time_s": tmod,
+        "model_grf_vertical": np.where(flo, 0.0, s["model_grf_scale"] * s["mass"] * (G + a_push)),
+        "model_grf_fore_aft": np.zeros_like(tmod),
     }
     return TrialOutcome(row, arrays)

@@ -13,7 +13,8 @@ The search (paper Sec. III, done by search rather than with the paper's constant
 
 Over a grid of (V1, z2) the design keeps the leaps whose landing pitch is within
 ``landing_tolerance_deg`` of level and whose second flight carries the body's underside
-highest above the obstacle, and records both steps' predicted take-off states and trajectories.
+highest above the obstacle, and records both steps' predicted take-off states, trajectories
+and ground reaction forces (:func:`ground_reaction`).
 
 :func:`design_knots` turns the design into :class:`~hexleap.planning.leap_sequence.SequenceKnots`
 (times and hip angles from the model's touch-down and lift-off leg angles; hip angle = model
@@ -32,7 +33,7 @@ from hexleap.errors import HexleapError
 from hexleap.files import read_toml
 from hexleap.model.leap import LeapResult, simulate_leap, touchdown_state
 from hexleap.model.leg import LegGeometry, natural_leg_angle
-from hexleap.model.stance_dynamics import OUT_BETA
+from hexleap.model.stance_dynamics import LEG_NAMES, OUT_BETA, OUT_F, OUT_N
 from hexleap.params import G, RobotParams
 from hexleap.planning.leap_sequence import SequenceKnots
 
@@ -83,6 +84,9 @@ class StepPrediction:
     """Per model leg: its hip angle (leg angle - body pitch) [deg] when it left the ground."""
     trajectory: dict = field(default_factory=dict)
     """t [s from this step's touch-down], x, z [m], pitch [deg]: stance then flight."""
+    grf: dict = field(default_factory=dict)
+    """The model's predicted ground reaction force on the robot over this step's stance
+    (:func:`ground_reaction`); zero in flight."""
 
 
 @dataclass
@@ -100,7 +104,37 @@ class LeapDesign:
         return asdict(self)
 
 
-def _prediction(res: LeapResult, n: int = 60) -> StepPrediction:
+GRF_TIME_DIGITS = 7
+"""Decimals of the GRF series' times [s]: event samples lie as little as ~2e-5 s apart."""
+GRF_FORCE_DIGITS = 3
+"""Decimals of the GRF series' forces [N]."""
+
+
+def ground_reaction(res: LeapResult, legs_per_model_leg: int) -> dict:
+    """The model's predicted ground reaction force on the whole robot at every stance sample.
+
+    Each model leg's (f, N) is the ground's force on it, which the leg passes to the body at
+    its hip (:func:`hexleap.model.leg.ground_force`; in the physical mode including the
+    leg's and rotor's inertia, as the stance equations solve it). A model leg stands for
+    ``legs_per_model_leg`` real legs in parallel (the second step: 2, so its force is that of
+    two legs), so the three model legs' sum is the whole robot's: ``vertical`` = sum N,
+    ``fore_aft`` = sum f (+ forward), in N, against ``t`` [s from this step's touch-down],
+    from touch-down to the last lift-off (the take-off); ``legs`` has each model leg's share.
+    By the body's equations of motion the vertical series' time integral over the stance is
+    m (vz_takeoff - vz_touchdown) + m g T (a test checks it)."""
+    f = res.legs[:, :, OUT_F]
+    n = res.legs[:, :, OUT_N]
+
+    def r(a):
+        return np.round(a, GRF_FORCE_DIGITS).tolist()
+
+    return {"t": np.round(res.t, GRF_TIME_DIGITS).tolist(), "vertical": r(n.sum(axis=1)),
+            "fore_aft": r(f.sum(axis=1)), "legs_per_model_leg": int(legs_per_model_leg),
+            "legs": {name: {"vertical": r(n[:, i]), "fore_aft": r(f[:, i])}
+                     for i, name in enumerate(LEG_NAMES)}}
+
+
+def _prediction(res: LeapResult, step: int, n: int = 60) -> StepPrediction:
     td = res.touchdown
     tf, yf = res.flight(n)
     t = np.concatenate([res.t, tf])
@@ -119,7 +153,7 @@ def _prediction(res: LeapResult, n: int = 60) -> StepPrediction:
                    "pitch_rate_deg_s": math.degrees(td.pitch_rate)},
         takeoff=dict(res.takeoff), liftoff_s=dict(res.liftoff_s), flight_time=res.flight_time,
         landing_pitch_deg=res.landing_pitch_deg, apex_z=res.apex_z,
-        step_distance=res.step_distance, trajectory=traj)
+        step_distance=res.step_distance, trajectory=traj, grf=ground_reaction(res, step))
 
 
 def second_touchdown(first: LeapResult, z2: float) -> tuple[float, float, float, float, float]:
@@ -175,7 +209,9 @@ def design_leap(params: RobotParams, running: RobotRunningState,
         raise HexleapError("no first/second step combination on the grid gives a clean leap "
                            "in the model")
     v1, z2, p2, first, second, clearance = best
-    return LeapDesign(v1, z2, p2, _prediction(first), _prediction(second), clearance, n_ok)
+    # step 1: one real leg per model leg (a tripod); step 2: two (all six legs)
+    return LeapDesign(v1, z2, p2, _prediction(first, 1), _prediction(second, 2), clearance,
+                      n_ok)
 
 
 def design_knots(params: RobotParams, design: LeapDesign) -> SequenceKnots:

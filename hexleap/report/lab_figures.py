@@ -237,51 +237,127 @@ def fig11_com(trials: list["Trial"], path: Path) -> dict:
 # -- Fig. 12: model against robot ------------------------------------------------------------------
 
 
+GRF_BEFORE_S = 0.02
+"""Fig. 12's force panels start this long before the second touch-down [s] ..."""
+GRF_AFTER_S = 0.04
+"""... and end this long after the later of the two take-offs [s]."""
+PLATE_LOAD_MIN_N = 1.0
+"""A plate reading below this [N] throughout the force panels' window: it saw no leg."""
+PLATE_COLOR = "0.15"
+
+
 def fig12_model(trial: "Trial", path: Path) -> dict:
+    """The model's design against the robot's trial: velocities, pitch, pitch rate, COM path
+    (trial clock, each model step from the robot's touch-down of that step), and the second
+    step's vertical and fore-aft ground reaction forces, robot (force plate) against model,
+    both from the second touch-down. Returns what it drew and the impulses it measured."""
     robot = trial.robot_state()
     model = trial.model_state()
     if robot is None or model is None:
         return {"drawn": False}
     t_to = trial.takeoff_time()
-    fig, axes = plt.subplots(2, 3, figsize=(12, 6))
+    fig = plt.figure(figsize=(13, 6.6))
+    gs = fig.add_gridspec(2, 12)
+    top = [fig.add_subplot(gs[0, 3 * k:3 * k + 3]) for k in range(4)]
+    bottom = [fig.add_subplot(gs[1, 4 * k:4 * k + 4]) for k in range(3)]
     panels = [("vx", "forward velocity [m/s]", 1.0), ("vz", "vertical velocity [m/s]", 1.0),
               ("pitch", "pitch [deg] (+ head down)", 180 / math.pi),
               ("pitch_rate", "pitch rate [deg/s]", 180 / math.pi)]
-    t0, t1 = model["t"][0] - 0.05, model["t"][-1] + 0.05
+    t0, t1 = np.nanmin(model["t"]) - 0.05, np.nanmax(model["t"]) + 0.05
     sel = (robot["t"] >= t0) & (robot["t"] <= t1)
-    for ax, (key, label, k) in zip(axes.flat, panels):
-        ax.plot(robot["t"][sel], k * robot[key][sel], color=MEAN_COLOR, label="robot")
-        ax.plot(model["t"], k * model[key], color=MODEL_COLOR, ls="--", label="model")
+    for ax, (key, name, k) in zip(top, panels):
+        ax.plot(robot["t"][sel], k * robot[key][sel], color=MEAN_COLOR, label="robot (trial)")
+        ax.plot(model["t"], k * model[key], color=MODEL_COLOR, ls="--",
+                label="model (its design)")
         if t_to is not None:
             ax.axvline(t_to[0], color="k", lw=0.6, ls=":")
-        ax.set_xlabel("time [s]")
-        ax.set_ylabel(label)
-    axes.flat[0].legend(fontsize=8)
-    ax = axes.flat[4]
+        ax.set_xlabel("trial time [s]")
+        ax.set_ylabel(name)
+    top[0].legend(fontsize=8)
+    ax = bottom[0]
     ax.plot(robot["x"][sel], robot["z"][sel], color=MEAN_COLOR, label="robot")
     ax.plot(model["x"], model["z"], color=MODEL_COLOR, ls="--", label="model")
     ax.set_xlabel("forward position [m]")
     ax.set_ylabel("COM height [m]")
-    ax.set_title("COM path")
-    ax = axes.flat[5]
-    plate = trial.plate()
+    ax.set_title("COM path", fontsize=9)
+    grf = _fig12_forces(trial, bottom[1], bottom[2])
+    seq = trial.row.get("leap_sequence")
+    same = trial.row.get("model_design_is_sequence")
+    ran = (f"the robot ran {seq}, NOT the model's design ({trial.row.get('model_design')}): "
+           "differences = refinement + model error" if same is False and seq else
+           "the robot ran the model design's own sequence" if same is True else "")
+    fig.suptitle(f"Fig. 12: model against robot, trial {trial.index} (robot: {robot['source']}"
+                 "; dotted: the robot's take-off)" + (f"\n{ran}" if ran else ""), fontsize=10)
+    _save(fig, path)
+    return {"drawn": True, "source": robot["source"], "rates": robot["rates"], "grf": grf}
+
+
+def _fig12_forces(trial: "Trial", ax_z, ax_x) -> dict:
+    """The second step's ground reaction forces on two axes (vertical, fore-aft), robot's
+    plate solid, model dashed, from the second touch-down P_C; what was drawn and measured."""
+    g = trial.second_step_grf()
+    if g is None:
+        for ax in (ax_z, ax_x):
+            ax.axis("off")
+        ax_z.text(0.5, 0.5, "ground reaction forces not measured\nand not predicted in this "
+                  "trial", ha="center", va="center", transform=ax_z.transAxes)
+        return {"drawn": False}
+    ends = [e for e in (g["robot_takeoff"], g["model_takeoff"]) if e is not None]
+    lo, hi = -GRF_BEFORE_S, (max(ends) if ends else 0.1) + GRF_AFTER_S
+    out: dict = {"drawn": True, "plate_sees": False, "model": g["model"] is not None}
+    out.update({k: g[k] for k in ("plate_impulse", "needed_impulse", "model_impulse",
+                                  "velocity_source") if k in g})
+    plate = g["plate"]
     if plate is not None:
         tp, f = plate
-        s = (tp >= t0) & (tp <= t1)
-        ax.plot(tp[s], f[s, 2], color="k", lw=1, label="vertical")
-        ax.plot(tp[s], f[s, 0], color="tab:purple", lw=1, label="fore-aft")
-        ax.set_xlabel("time [s]")
-        ax.set_ylabel("ground reaction force [N]")
-        ax.set_title("force plate (robot)")
-        ax.legend(fontsize=8)
-    else:
-        ax.axis("off")
-        ax.text(0.5, 0.5, "ground reaction forces\nnot measured in this trial", ha="center",
-                va="center", transform=ax.transAxes)
-    fig.suptitle(f"model against robot, trial {trial.index} (robot: {robot['source']}; "
-                 "dotted line: the robot's take-off)", fontsize=10)
-    _save(fig, path)
-    return {"drawn": True, "source": robot["source"], "rates": robot["rates"]}
+        s = (tp >= lo) & (tp <= hi)
+        out["plate_sees"] = bool(s.any() and np.abs(f[s, 2]).max() >= PLATE_LOAD_MIN_N)
+    share = ""
+    if out["plate_sees"]:
+        rate = 1.0 / float(np.median(np.diff(tp)))
+        share = f" ({rate:.0f} Hz, unfiltered)"
+        if g.get("needed_impulse"):
+            out["plate_share"] = g["plate_impulse"] / g["needed_impulse"]
+            share = (f" ({rate:.0f} Hz, unfiltered)\nit weighed {100 * out['plate_share']:.0f} % "
+                     "of the step's vertical impulse")
+    weight = trial.mass() * A.G
+    for ax, k, mk, name in ((ax_z, 2, 1, "vertical"), (ax_x, 0, 2, "fore-aft (+ forward)")):
+        if out["plate_sees"]:
+            ax.plot(1e3 * tp[s], f[s, k], color=PLATE_COLOR, lw=1.1,
+                    label=f"robot: force plate{share}")
+        if g["model"] is not None:
+            tm = g["model"][0]
+            sm = (tm >= lo) & (tm <= hi)
+            ax.plot(1e3 * tm[sm], g["model"][mk][sm], color=MODEL_COLOR, ls="--", lw=1.3,
+                    label="model: its design's second step\n(sum of its legs' forces)")
+        if g["robot_takeoff"] is not None:
+            ax.axvline(1e3 * g["robot_takeoff"], color="k", lw=0.6, ls=":")
+        if g["model_takeoff"] is not None:
+            ax.axvline(1e3 * g["model_takeoff"], color=MODEL_COLOR, lw=0.6, ls=":")
+        ax.axvline(0.0, color="0.5", lw=0.6)
+        ax.set_xlim(1e3 * lo, 1e3 * hi)
+        ax.set_xlabel("time from the second touch-down P_C [ms]")
+        ax.set_ylabel(f"{name} ground reaction force [N]")
+    top = max([weight] + [float(np.nanmax(line.get_ydata())) for line in ax_z.get_lines()
+                          if len(line.get_ydata())])
+    ax_z.set_ylim(top=1.3 * top)  # room for the legend above the curves
+    ax_z.axhline(weight, color="0.6", lw=0.6, ls="-.")
+    ax_z.text(1e3 * lo, weight, " body weight", fontsize=7, va="bottom", color="0.4")
+    ax_z.set_title("second step: vertical GRF on the robot", fontsize=9)
+    ax_x.set_title("second step: fore-aft GRF on the robot (lines as left)", fontsize=9)
+    ax_z.legend(fontsize=7, loc="upper right")
+    if not out["plate_sees"]:
+        where = ""
+        if "plate_center_x" in trial.row and "plate_size_x" in trial.row:
+            where = (f" (plate centred at x = {trial.row['plate_center_x']:.3f} m, "
+                     f"{trial.row['plate_size_x']:.2f} m fore-aft)")
+        msg = ("the force plate saw no leg during the second step" + where
+               if plate is not None else "no force plate in this trial")
+        for ax in (ax_z, ax_x):
+            ax.text(0.5, 0.5, msg + ":\nonly the model is drawn", ha="center", va="center",
+                    transform=ax.transAxes, fontsize=8, color="tab:red",
+                    bbox=dict(fc="white", ec="tab:red", lw=0.6))
+    return out
 
 
 # -- outcomes against the drawn parameters ---------------------------------------------------------

@@ -142,6 +142,11 @@ def test_report_of_a_synthetic_batch_recovers_what_was_put_in(tmp_path):
     assert f"| d_j std [m] | {d_j.std(ddof=1):.4f} (n = 5) |" in text
     # the paper's numbers come from its file
     assert "0.9982" in text and "80 % of 5" in text
+    # Fig. 12's forces: the synthetic plate weighs the whole push, so it carries all of the
+    # vertical impulse the robot's momentum change needs, and the report says so
+    share = re.search(r"vertical impulse on the force plate \[N s\].*?\(([0-9]+) ± ", text)
+    assert share and int(share[1]) == 100
+    assert "**Force plate:**" not in text
 
 
 def test_report_without_instruments_says_what_is_not_measured(tmp_path, capsys):

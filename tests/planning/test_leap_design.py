@@ -44,3 +44,63 @@ def test_planning_imports_neither_simulator_nor_mujoco():
             "bad = [m for m in sys.modules if m == 'mujoco' or m.startswith('hexleap.sim')]; "
             "assert not bad, bad")
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+SHIPPED = "experiments/leap_design_model.json"
+
+
+def _check_grf_is_the_momentum_change(design: dict, mass: float) -> None:
+    """Each step's recorded GRF series: by the body's equations of motion its vertical time
+    integral over the stance is m (vz_takeoff - vz_touchdown) + m g T and its fore-aft one
+    m (vx_takeoff - vx_touchdown), of the step's own touch-down and take-off states."""
+    import numpy as np
+
+    from hexleap.params import G
+
+    for name, legs in (("first", 1), ("second", 2)):
+        step = design[name]
+        grf = step["grf"]
+        t = np.array(grf["t"])
+        td, to = step["touchdown"], step["takeoff"]
+        assert t[0] == 0.0 and t[-1] == pytest.approx(to["t"], abs=1e-6)  # the whole stance
+        assert np.all(np.diff(t) >= 0)
+        fz, fx = np.array(grf["vertical"]), np.array(grf["fore_aft"])
+        want_z = mass * (to["vz"] - td["vz"]) + mass * G * to["t"]
+        want_x = mass * (to["vx"] - td["vx"])
+        # tolerance: trapezoids over the RK4 samples (2e-4 s) of a force with kinks at events
+        assert np.trapezoid(fz, t) == pytest.approx(want_z, rel=2e-3)
+        assert np.trapezoid(fx, t) == pytest.approx(want_x, abs=2e-3 * mass * G * to["t"])
+        # the whole robot's force is its model legs' sum; the second step's legs stand for
+        # two real legs each (all six on the ground)
+        assert grf["legs_per_model_leg"] == legs
+        per_leg = sum(np.array(leg["vertical"]) for leg in grf["legs"].values())
+        assert np.allclose(per_leg, fz, atol=2e-3)
+        # the ground only pushes
+        assert fz.min() > -1e-3
+
+
+def test_design_records_each_steps_ground_reaction_force(design):
+    p, d = design
+    _check_grf_is_the_momentum_change(d.to_dict(), p.body.mass)
+
+
+def test_shipped_design_file_records_each_steps_forces():
+    import json
+
+    p = default_params()
+    shipped = json.loads(open(SHIPPED).read())
+    _check_grf_is_the_momentum_change(shipped, p.body.mass)
+
+
+def test_shipped_design_file_is_what_the_planner_designs_today(design):
+    """A stale design file (made with an older model) fails here: re-run
+    ``hexleap plan leap --out experiments/leap_design_model.json`` (and ``--sequence``)."""
+    import json
+
+    _, d = design
+    shipped = json.loads(open(SHIPPED).read())
+    assert (shipped["v1"], shipped["z2"]) == (d.v1, d.z2)
+    for name in ("first", "second"):
+        for key in ("vx", "vz", "z"):
+            assert shipped[name]["takeoff"][key] == pytest.approx(
+                getattr(d, name).takeoff[key], abs=1e-3), (name, key)

@@ -70,8 +70,17 @@ def test_shipped_hurdle_clears_through_the_kind(both):
     phases = set(a["sim_phase"])
     assert {"run", "first_step", "second_step", "landing"} <= phases
     assert a["sim_qpos"].shape[0] == len(a["sim_time_s"])
-    # the plate before the hurdle carries the second step's push: more than body weight
+    # the plate before the hurdle carries the second step's push: more than body weight, and
+    # most of the vertical impulse the robot's own momentum change in that stance needs
     assert a["plate_force"][:, 2].max() > 6.0 * 9.81
+    from hexleap.lab.report import Trial
+    grf = Trial(0, row, a).second_step_grf()
+    assert grf["plate_impulse"] > 0.9 * grf["needed_impulse"]
+    # the model's predicted force rides along, its second step from the robot's P_C
+    t_m = a["model_grf_time_s"]
+    second = t_m[np.flatnonzero(np.isnan(t_m))[0] + 1:]
+    assert second[0] == pytest.approx(row["second_touchdown_s"])
+    assert grf["model_impulse"] > 0
     # the model's prediction starts at the trigger
     assert a["model_time_s"][0] == pytest.approx(row["first_touchdown_s"])
     assert np.isfinite(a["model_vx"]).sum() > 100

@@ -13,8 +13,8 @@ lab (a test checks). What that costs:
   arrays (``sim_*``) are stamped with the tick's time, as the leap's own record is.
 * The force plate samples at the control rate (500 Hz, not the plate's usual 1 kHz): sampling
   between substeps would split the leap's ``mj_step`` and solve forces it never solves. Its
-  rectangle lies on the runway just before the hurdle (:data:`PLATE_BEFORE_HURDLE_M`), under
-  the leap's second step.
+  rectangle lies on the runway before the hurdle (:data:`PLATE_BEFORE_HURDLE_M`), under the
+  leap's second step.
 * ``range_m``: the IR rangefinder's reading as the controller uses it (front of the robot to
   the obstacle, :meth:`ObstacleRanger.front_distance`), one sample per fresh reading, NaN when
   it saw no obstacle.
@@ -39,7 +39,9 @@ tripod's touch-down that starts the first step, P_A), ``second_touchdown_s`` (P_
 the first step's flight, ``robot_takeoff.first.t`` + one tick + ``first_flight_s``),
 ``takeoff_s`` (the second step's last tick on the ground) and ``landing_s`` (P_E); and
 ``leap_sequence``, ``model_design``, ``model_design_is_sequence`` (did the robot run the
-design's own sequence?), ``obstacle_x`` / ``obstacle_height`` / ``obstacle_depth``.
+design's own sequence?), ``obstacle_x`` / ``obstacle_height`` / ``obstacle_depth``,
+``robot_mass`` (the simulated robot's [kg], for the report's impulses), and with the plate
+``plate_center_x`` / ``_y``, ``plate_size_x`` / ``_y``, ``max_plate_fz``.
 
 A batch may end trials early: ``[set] "lab.stop" = "trigger"`` stops each trial
 :data:`STOP_AFTER_TRIGGER_S` after the leap's trigger (the stride-regulation experiment needs

@@ -646,9 +646,9 @@ def _fig12(doc, F, trials, paper, out) -> None:
     if other:
         design = with_model[0].row.get("model_design", "")
         doc.note(f"the robot ran the leap sequence {', '.join(other)} (relative to the "
-                 f"experiment file), not the model's design {design}. The shipped sequence is "
-                 "the design refined on the robot by optimisation, and their knots differ "
-                 "(docs/leap.md). So every model-robot difference in this section measures "
+                 f"experiment file), not the model's design {design}. The shipped sequence was "
+                 "refined on the robot by optimisation (from an earlier model design), and "
+                 "its knots differ from this design's (docs/leap.md). So every model-robot difference in this section measures "
                  "the refinement plus the model's error, not the model's error alone (the "
                  "paper's comparison runs the model's own leap). Trials of "
                  "experiments/hurdle_model_sequence.toml run the design's own sequence.",
@@ -721,11 +721,17 @@ def _fig12_force_table(doc, trials, drawn: dict) -> None:
           f"last tick on the ground; the impulse windows reach {1000 * IMPULSE_MARGIN_S:.0f} ms "
           "beyond P_C and the take-off, in a leap into the flights, where only gravity acts). The robot's need is "
           f"its own COM's momentum change ({g[0].get('velocity_source', '–')}) and gravity's "
-          "impulse: what a plate under every leg would read. The model's is the time integral "
+          "impulse: what a plate under every leg would read (it counts every force on the "
+          "robot: a touch of the hurdle too). The model's is the time integral "
           "of its predicted force over its stance.")
     doc.table(["second step", "robot", "model (its design)"], rows)
+    doc.glance.append(["second stance's vertical impulse [N s], robot (m Δvz + m g T) / model",
+                       f"{rows[2][1]} / {rows[2][2]}", "–"])
+    if seen:
+        doc.glance.append(["share of it the force plate weighed",
+                           _percent([p / n for p, n in seen]), "–"])
     if drawn.get("plate_sees") is False:
-        doc.note("the force plate saw no leg in the second step of the trial drawn: the "
+        doc.note("the force plate saw no contact in the second step of the trial drawn: the "
                  "figure shows only the model's forces.", "Force plate")
     elif seen and min(p / n for p, n in seen) < PLATE_SHARE_WHOLE:
         doc.note(f"the force plate does not carry the whole second step in every trial "

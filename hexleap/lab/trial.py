@@ -20,7 +20,9 @@ convention so that every producer and consumer agrees without importing each oth
 * ``markers_obstacle_distance`` (m,): a leap trial's front of the robot to the obstacle's near
   face, from the markers' rigid fit;
 * ``model_time_s``, ``model_x``, ``model_z``, ``model_pitch``, ``model_vx``, ``model_vz``,
-  ``model_pitch_rate``: the three-leg model's predicted trajectory, on the trial's clock.
+  ``model_pitch_rate``: the three-leg model's predicted trajectory, on the trial's clock;
+  ``model_grf_time_s``, ``model_grf_vertical``, ``model_grf_fore_aft``: its predicted ground
+  reaction force on the whole robot [N], on the same clock (its own time base).
 
 Further keys :func:`hexleap.lab.instrumented.run_instrumented` adds (same convention):
 

@@ -150,7 +150,8 @@ def register(parser: argparse.ArgumentParser) -> None:
                    help="the robot's measured running touch-down state (default: "
                         "hexleap/data/robot_running_state.toml)")
     p.add_argument("--out", metavar="JSON", help="write the design with both steps' "
-                   "predicted trajectories")
+                   "predicted trajectories and ground reaction forces (whole robot and per "
+                   "model leg, N)")
     p.add_argument("--sequence", metavar="FILE", help="write the 500 Hz sequence (.json/.toml)")
     p.add_argument("--gait-config", metavar="TOML", help="experiment whose [gait] the sequence "
                    "runs on (for --sequence)")

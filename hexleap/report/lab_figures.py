@@ -242,7 +242,7 @@ GRF_BEFORE_S = 0.02
 GRF_AFTER_S = 0.04
 """... and end this long after the later of the two take-offs [s]."""
 PLATE_LOAD_MIN_N = 1.0
-"""A plate reading below this [N] throughout the force panels' window: it saw no leg."""
+"""A plate reading below this [N] throughout the force panels' window: it saw no contact."""
 PLATE_COLOR = "0.15"
 
 
@@ -351,7 +351,7 @@ def _fig12_forces(trial: "Trial", ax_z, ax_x) -> dict:
         if "plate_center_x" in trial.row and "plate_size_x" in trial.row:
             where = (f" (plate centred at x = {trial.row['plate_center_x']:.3f} m, "
                      f"{trial.row['plate_size_x']:.2f} m fore-aft)")
-        msg = ("the force plate saw no leg during the second step" + where
+        msg = ("the force plate saw no contact in the second step" + where
                if plate is not None else "no force plate in this trial")
         for ax in (ax_z, ax_x):
             ax.text(0.5, 0.5, msg + ":\nonly the model is drawn", ha="center", va="center",

@@ -94,5 +94,5 @@ def test_a_plate_that_saw_no_leg_is_said_in_the_figure_not_drawn_empty():
     assert r["drawn"] and not r["plate_sees"]
     assert set(_lines(ax_z)) == {"model"}  # no flat robot line
     words = " ".join(t.get_text() for t in ax_z.texts)
-    assert "saw no leg" in words and "only the model" in words
+    assert "saw no contact" in words and "only the model" in words
     plt.close(fig)

@@ -640,7 +640,6 @@ def _fig12(doc, F, trials, paper, out) -> None:
                    "top, forward and vertical velocity, pitch and pitch rate on the trial's "
                    "clock (each model step started at the robot's touch-down of that step); "
                    "bottom left, the COM path." + forces)
-        _fig12_force_table(doc, with_model, r["grf"])
     other = sorted({str(t.row.get("leap_sequence")) for t in with_model
                     if t.row.get("model_design_is_sequence") is False})
     if other:
@@ -648,11 +647,14 @@ def _fig12(doc, F, trials, paper, out) -> None:
         doc.note(f"the robot ran the leap sequence {', '.join(other)} (relative to the "
                  f"experiment file), not the model's design {design}. The shipped sequence was "
                  "refined on the robot by optimisation (from an earlier model design), and "
-                 "its knots differ from this design's (docs/leap.md). So every model-robot difference in this section measures "
-                 "the refinement plus the model's error, not the model's error alone (the "
-                 "paper's comparison runs the model's own leap). Trials of "
+                 "its knots differ from this design's (docs/leap.md). So every model-robot "
+                 "difference in this section measures the refinement plus the model's error, "
+                 "not the model's error alone (the paper's comparison runs the model's own "
+                 "leap). Trials of "
                  "experiments/hurdle_model_sequence.toml run the design's own sequence.",
                  "Not the same leap")
+    if r["drawn"]:
+        _fig12_force_table(doc, with_model, r["grf"])
     diffs = [d for t in with_model for d in [t.takeoff_differences()] if d is not None]
     if not diffs:
         doc.note("no take-off instant in these trials, so no take-off differences.")
@@ -719,7 +721,8 @@ def _fig12_force_table(doc, trials, drawn: dict) -> None:
                      "–"])
     doc.p(f"The second step's forces over {len(g)} trials (mean ± std; robot: from P_C to its "
           f"last tick on the ground; the impulse windows reach {1000 * IMPULSE_MARGIN_S:.0f} ms "
-          "beyond P_C and the take-off, in a leap into the flights, where only gravity acts). The robot's need is "
+          "beyond P_C and the take-off, in a leap into the flights, where only gravity "
+          "acts). The robot's need is "
           f"its own COM's momentum change ({g[0].get('velocity_source', '–')}) and gravity's "
           "impulse: what a plate under every leg would read (it counts every force on the "
           "robot: a touch of the hurdle too). The model's is the time integral "

@@ -4,9 +4,10 @@ The body runs level at ``speed`` toward an obstacle ``start_distance`` ahead, st
 when the obstacle is ``d_j`` away (P_A), takes off ``takeoff_delay`` later and flies a
 projectile (gravity ``G``) until it is back at the running height. Markers see the COM with
 Gaussian noise; the force plate the ground's force (weight, and the push's acceleration); the
-"model" is the true state plus stated offsets, its ground force the push's scaled. So the batch and the report
-can be tested against closed forms: a projectile fit of the flight gives R close to 1, the
-model-robot differences at take-off are the offsets, the success count is what the config says.
+"model" is the true state plus stated offsets, its ground force the push's scaled. So the batch
+and the report can be tested against closed forms: a projectile fit of the flight gives R close
+to 1, the model-robot differences at take-off are the offsets, the plate weighs the push's
+whole impulse, the success count is what the config says.
 
 Settings come from the experiment table ``[synthetic]`` (``[set] "synthetic.KEY"`` or
 ``[vary]``); every key has a default (:class:`SyntheticSettings`).

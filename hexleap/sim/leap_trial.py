@@ -7,13 +7,14 @@ does the rest from the rangefinder (hurdle) or by time (ditch). Every control ti
 body state and which robot geoms touch the ground or the obstacle; :func:`analyse` turns that
 into the trial record (:class:`LeapTrialResult`, the ``--json`` of ``hexleap sim run``):
 
-* ``cleared``: no robot geom touched the obstacle (hurdle; ditch walls or floor) during the
-  whole trial, the second step's flight passed it (every ground contact before that flight's
+* ``cleared``: no robot geom touched the obstacle (hurdle; ditch walls or floor) at any
+  physics step of the whole trial (the scene's contact sensors, read between ticks too), the second step's flight passed it (every ground contact before that flight's
   lift-off lies before the obstacle's near face, every one at the landing beyond its far face:
   no leg on the ground in between, the paper's leap, not a step over), and the robot landed
   upright (body up within 30 deg of vertical at landing and never beyond 60 deg after).
 * ``second_flight_s``, ``first_step_distance``, ``second_step_distance`` (COM travel,
-  touch-down to touch-down, m), ``landing_pitch_deg`` (paper sign: + = head down),
+  touch-down to touch-down, m: the first step from the trigger, tripod A's touch-down, to the
+  second touch-down; the second from there to the landing), ``landing_pitch_deg`` (paper sign: + = head down),
   ``resumed_running`` (ran on >= 1 s after landing, upright, at >= half the nominal speed
   along its path), ``heading_change_deg`` (the robot may land turned),
   ``d_j`` (front of the robot to the obstacle at the leap's trigger), ``transitions``,

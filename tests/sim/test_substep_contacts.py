@@ -81,3 +81,21 @@ def test_a_touch_marks_the_trial_touched_and_its_clearance_negative():
     trial.advance(1)
     assert trial.touched == {"hurdle"}
     assert trial.clearance < 0.0
+
+
+def test_a_robot_in_the_air_with_its_legs_driven_falls_at_g():
+    """No touch, no fall slower than g: the legs' motion is internal (the 9.0 m/s^2 "flight"
+    of the old record was a touch between ticks)."""
+    sim = RobotSim(ExperimentConfig())
+    pos = sim.root_position()
+    sim.set_root_pose([pos[0], pos[1], 2.0], [1, 0, 0, 0])
+    sim.data.ctrl[:] = [12.0, -12.0, 8.0, -8.0, 12.0, 4.0]  # legs spinning, unequally
+    t, vz = [], []
+    for _ in range(100):
+        seen = []
+        sim.advance(sim.substeps, lambda: seen.append(sim.data.ncon))
+        assert not any(seen)
+        t.append(sim.time)
+        vz.append(sim.vertical_speed())
+    slope = np.polyfit(t, vz, 1)[0]
+    assert slope == pytest.approx(-9.81, abs=1e-3)

@@ -51,8 +51,7 @@ import numpy as np
 from numba import njit
 
 from hexleap.errors import HexleapError
-from hexleap.model.leg import (LegGeometry, contact_from_pivot, ground_force, leg_rates,
-                               rotate, rotate_d, solve_leg, solve_sliding_leg)
+from hexleap.model.leg import LegGeometry
 from hexleap.model.motor import leg_inertia_about_hip
 from hexleap.params import G as GRAVITY
 from hexleap.params import RobotParams
@@ -147,36 +146,6 @@ class ModelConstants:
 
 
 @njit(cache=True)
-def hip_state(C, y, i):
-    """World position and velocity of hip i for body state y, and its offset from the COM."""
-    bx = C[K_HIPX + i]
-    bz = C[K_HIPZ]
-    px, pz = rotate(y[PITCH], bx, bz)
-    dx, dz = rotate_d(y[PITCH], bx, bz)
-    w = y[PITCH_RATE]
-    return y[X] + px, y[Z] + pz, y[VX] + w * dx, y[VZ] + w * dz, px, pz, dx, dz
-
-
-@njit(cache=True)
-def _det3(a):
-    return (a[0, 0] * (a[1, 1] * a[2, 2] - a[1, 2] * a[2, 1])
-            - a[0, 1] * (a[1, 0] * a[2, 2] - a[1, 2] * a[2, 0])
-            + a[0, 2] * (a[1, 0] * a[2, 1] - a[1, 1] * a[2, 0]))
-
-
-@njit(cache=True)
-def _solve3(a, b, x):
-    """x = a^-1 b by Cramer's rule (3 x 3, well conditioned: a body's mass matrix)."""
-    d = _det3(a)
-    t = np.empty((3, 3))
-    for k in range(3):
-        for r in range(3):
-            for c in range(3):
-                t[r, c] = b[r] if c == k else a[r, c]
-        x[k] = _det3(t) / d
-
-
-@njit(cache=True)
 def motor_output(C, phidot, clip):
     """(torque, torque without the current limit) of eq. (8); ``clip`` +-1 holds it at the
     limit (the mode decides, so the right-hand side is smooth within a mode)."""
@@ -189,6 +158,226 @@ def motor_output(C, phidot, clip):
 
 
 @njit(cache=True)
+def hip_state(C, y, i):
+    """World position and velocity of hip i for body state y, and its offset from the COM."""
+    bx = C[K_HIPX + i]
+    bz = C[K_HIPZ]
+    cp = math.cos(y[PITCH])
+    sp = math.sin(y[PITCH])
+    px, pz = _rot(cp, sp, bx, bz)
+    dx, dz = _rot_d(cp, sp, bx, bz)
+    w = y[PITCH_RATE]
+    return y[X] + px, y[Z] + pz, y[VX] + w * dx, y[VZ] + w * dz, px, pz, dx, dz
+
+
+# --- the right-hand side's inner loop ------------------------------------------------------
+# The stance right-hand side is the leap's inner loop (four calls per RK4 step). Profiled
+# (gdb stack samples of the compiled kernel), most of its time went to numba's reference
+# counting (atomic NRT_incref/decref) of the arrays and array slices handed to its helpers,
+# and to recomputing the same sines and cosines. So its per-leg work is one function of
+# scalars only (_leg_terms), each angle's cosine and sine are computed once and passed on
+# (leg.py's rotate, solve_leg, hip_jacobian, contact_from_pivot, ground_force recompute them
+# at every call), and the body's 3 x 3 system is held in scalars. The arithmetic is leg.py's,
+# term for term, so the results are the same to the last bit
+# (tests/model/test_stance_kernels.py).
+
+
+@njit(cache=True)
+def _rot(c, s, vx, vz):
+    """leg.rotate with (cos a, sin a) given."""
+    return c * vx + s * vz, -s * vx + c * vz
+
+
+@njit(cache=True)
+def _rot_d(c, s, vx, vz):
+    """leg.rotate_d with (cos a, sin a) given."""
+    return -s * vx + c * vz, -c * vx - s * vz
+
+
+@njit(cache=True)
+def solve_leg_cs(r, g1, g2, g3, g4, hx, hz, x_ref, beta0, gamma0, toe):
+    """:func:`hexleap.model.leg.solve_leg` with the geometry as scalars (``geom[0..4]``),
+    also returning cos/sin of the solution's beta and gamma: (beta, gamma, ok, cos beta,
+    sin beta, cos gamma, sin gamma)."""
+    az0 = g4 - r * toe
+    beta = beta0
+    gamma = gamma0
+    for _ in range(50):
+        cb = math.cos(beta)
+        sb = math.sin(beta)
+        cg = math.cos(gamma)
+        sg = math.sin(gamma)
+        # hip_position
+        ax, az = _rot(cg, sg, g3, az0)
+        sx, sz = _rot(cb, sb, g1, g2)
+        px = x_ref + r * gamma * (1.0 - toe) - ax - sx
+        pz = -(az - r * (1.0 - toe)) - sz
+        rx = px - hx
+        rz = pz - hz
+        if abs(rx) + abs(rz) < 1e-13:
+            return beta, gamma, True, cb, sb, cg, sg
+        # hip_jacobian
+        dsx, dsz = _rot_d(cb, sb, g1, g2)
+        dax, daz = _rot_d(cg, sg, g3, az0)
+        j11 = -dsx
+        j12 = r * (1.0 - toe) - dax
+        j21 = -dsz
+        j22 = -daz
+        det = j11 * j22 - j12 * j21
+        if abs(det) < 1e-14:
+            return beta, gamma, False, cb, sb, cg, sg
+        db = (j22 * rx - j12 * rz) / det
+        dg = (-j21 * rx + j11 * rz) / det
+        adb = abs(db)
+        adg = abs(dg)
+        step = adg if adg > adb else adb  # max(), without a call in the inner loop
+        if step > 0.3:
+            db *= 0.3 / step
+            dg *= 0.3 / step
+        beta -= db
+        gamma -= dg
+    cb = math.cos(beta)
+    sb = math.sin(beta)
+    cg = math.cos(gamma)
+    sg = math.sin(gamma)
+    ax, az = _rot(cg, sg, g3, az0)
+    sx, sz = _rot(cb, sb, g1, g2)
+    px = x_ref + r * gamma * (1.0 - toe) - ax - sx
+    pz = -(az - r * (1.0 - toe)) - sz
+    return beta, gamma, abs(px - hx) + abs(pz - hz) < 1e-10, cb, sb, cg, sg
+
+
+@njit(cache=True)
+def _leg_terms(r, g1, g2, g3, g4, k, jl, jm, mu, tau0, damp, lim,
+               hx, hz, vx, vz, px, pz, dpx, dpz, w,
+               toe, slip, clip, xref, wb, wg, beta_s, bdot_s):
+    """One leg in contact, scalars in and out (no array, so no reference counting in the
+    inner loop): the leg's geometry and constants, its hip's state, its mode (toe, slip,
+    clip), rolling constant, warm start and (sliding) angle and rate. Returns (ok, beta,
+    gamma, bdot, phidot, tau, free, delta, contact x, slip speed, N rise, arc margin, f0,
+    n0, T) with T = (cb_x, cb_z, cb_a, cb0, Fa_fx, Fa_fz, Fa_fa, Fa_nx, Fa_nz, Fa_na, mg):
+    rolling, beta_ddot = cb . a + cb0 and (f, N) = (f0, n0) + Fa a; sliding, mg is the
+    ground force's moment about the hip."""
+    jj = jl + jm
+    az0 = g4 - r * toe
+    z = 0.0
+    j12 = j22 = det = 1.0
+    dcx = dcz = 0.0
+    if slip == 0.0:
+        beta, gamma, conv, cb, sb, cg, sg = solve_leg_cs(r, g1, g2, g3, g4, hx, hz, xref,
+                                                         wb, wg, toe)
+        if not conv:
+            return (False, wb, wg, z, z, z, z, z, z, z, z, z, z, z,
+                    (z, z, z, z, z, z, z, z, z, z, z))
+        # leg_rates
+        dsx, dsz = _rot_d(cb, sb, g1, g2)
+        dax, daz = _rot_d(cg, sg, g3, az0)
+        j11 = -dsx
+        j12 = r * (1.0 - toe) - dax
+        j21 = -dsz
+        j22 = -daz
+        det = j11 * j22 - j12 * j21
+        bdot = (j22 * vx - j12 * vz) / det
+        gdot = (-j21 * vx + j11 * vz) / det
+    else:
+        beta = beta_s
+        bdot = bdot_s
+        cb = math.cos(beta)
+        sb = math.sin(beta)
+        gamma, conv = solve_sliding_leg_cs(r, g1, g2, g3, g4, hz, cb, sb, toe, wg)
+        if not conv:
+            return (False, wb, wg, z, z, z, z, z, z, z, z, z, z, z,
+                    (z, z, z, z, z, z, z, z, z, z, z))
+        cg = math.cos(gamma)
+        sg = math.sin(gamma)
+        # the contact stays on the ground: d/dt contact z = 0 gives gamma_dot
+        dsz = _rot_d(cb, sb, g1, g2)[1]
+        dcx, dcz = _rot_d(cg, sg, g3, az0)
+        gdot = -(vz + bdot * dsz) / dcz
+    phidot = bdot - w  # leg speed relative to the body drives the back-EMF
+    # motor_output: eq. (8), held at the limit while clipped
+    free = tau0 - damp * phidot
+    tau = lim if clip > 0.0 else (-lim if clip < 0.0 else free)
+    sx, sz = _rot(cb, sb, g1, g2)          # S - H
+    ax_, az_ = _rot(cg, sg, g3, az0)
+    csx = ax_                              # C - S (contact_from_pivot)
+    csz = az_ - r * (1.0 - toe)
+    chx = sx + csx                         # C - H
+    chz = sz + csz
+    delta = gamma - beta
+    if slip == 0.0:
+        # rolling or pinned: beta_ddot from the constraint, twice differentiated
+        # J_dot [bdot, gdot] = bdot^2 S(beta) + gdot^2 A'(gamma)
+        qx = bdot * bdot * sx + gdot * gdot * ax_
+        qz = bdot * bdot * sz + gdot * gdot * az_
+        # hip acceleration = (ax, az) + alpha (dpx, dpz) - w^2 (px, pz)
+        cbx = j22 / det
+        cbz = -j12 / det
+        cba = (j22 * dpx - j12 * dpz) / det
+        cb0 = (j22 * (-w * w * px - qx) - j12 * (-w * w * pz - qz)) / det
+        # hip:    chz f - chx N = jj beta_ddot - jm alpha - tau
+        # spring: csz f - csx N = k delta        (leg.ground_force with tau - jj cb0)
+        tq = tau - jj * cb0
+        dm = -chz * csx + chx * csz
+        f0 = (-tq * (-csx) - (-chx) * (k * delta)) / dm
+        n0 = (chz * (k * delta) - csz * (-tq)) / dm
+        # d(f, N)/d(hip moment rhs) = (-csx, -csz)/dm
+        ux = -csx / dm
+        uz = -csz / dm
+        gx = jj * cbx
+        gz = jj * cbz
+        ga = jj * cba - jm
+        return (True, beta, gamma, bdot, phidot, tau, free, delta, hx + chx, z, z, z, f0, n0,
+                (cbx, cbz, cba, cb0, ux * gx, ux * gz, ux * ga, uz * gx, uz * gz, uz * ga, z))
+    # sliding: f = -mu s N and the arc's balance give N from the spring alone
+    dnm = -mu * slip * csz - csx
+    n0 = k * delta / dnm
+    f0 = -mu * slip * n0
+    mg = chz * f0 - chx * n0  # ground force's moment about the hip
+    dsx = _rot_d(cb, sb, g1, g2)[0]
+    vs = vx + bdot * dsx + gdot * dcx - r * gdot * (1.0 - toe)
+    nrise = k * (gdot - bdot) / dnm  # dN/dt while delta = 0
+    # abs(dcz) -> 0 at the arc's kinematic limit
+    return (True, beta, gamma, bdot, phidot, tau, free, delta, hx + chx, vs, nrise, abs(dcz),
+            f0, n0, (z, z, z, z, z, z, z, z, z, z, mg))
+
+
+@njit(cache=True)
+def solve_sliding_leg_cs(r, g1, g2, g3, g4, hz, cb, sb, toe, gamma0):
+    """:func:`hexleap.model.leg.solve_sliding_leg` with the geometry as scalars and
+    (cos beta, sin beta) given."""
+    u = g3
+    w = g4 - r * toe
+    c = r * (1.0 - toe) - hz - _rot(cb, sb, g1, g2)[1]
+    rr = math.hypot(u, w)
+    if abs(c) > rr:
+        return gamma0, False
+    phi = math.atan2(u, w)
+    a = math.acos(c / rr)
+    best = gamma0
+    dbest = 1e300
+    for sgn in (-1.0, 1.0):
+        g = -phi + sgn * a
+        # the 2 pi copy nearest the warm start
+        g += 2.0 * math.pi * math.floor((gamma0 - g) / (2.0 * math.pi) + 0.5)
+        if abs(g - gamma0) < dbest:
+            dbest = abs(g - gamma0)
+            best = g
+    return best, True
+
+
+@njit(cache=True)
+def _det3s(a00, a01, a02, a10, a11, a12, a20, a21, a22):
+    return (a00 * (a11 * a22 - a12 * a21)
+            - a01 * (a10 * a22 - a12 * a20)
+            + a02 * (a10 * a21 - a11 * a20))
+
+
+N_TERMS = 11
+"""Per-leg terms the right-hand side keeps between its two passes (``_leg_terms``' T)."""
+
+
+@njit(cache=True)
 def stance_rhs(C, y, mode, xref, warm, out, dy):
     """Time derivative of the state; fills ``out[i]`` with leg i's forces, angles and rates.
 
@@ -197,26 +386,29 @@ def stance_rhs(C, y, mode, xref, warm, out, dy):
     updated in place. Returns False if a leg in contact could not be solved (hip out of
     its reach).
     """
-    geom = C[K_GEOM:K_GEOM + 6]
-    r = geom[0]
+    r = C[K_GEOM]
+    g1 = C[K_GEOM + 1]
+    g2 = C[K_GEOM + 2]
+    g3 = C[K_GEOM + 3]
+    g4 = C[K_GEOM + 4]
     k = C[K_SPRING]
     jl = C[K_LEG_INERTIA]
     jm = C[K_ROTOR_INERTIA]
     jj = jl + jm
     mu = C[K_FRICTION]
+    tau0 = C[K_TAU0]
+    damp = C[K_DAMP]
+    lim = C[K_TORQUE_LIMIT]
+    m = C[K_MASS]
     w = y[PITCH_RATE]
-    # body equations A a = b, a = (ax, az, alpha)
-    A = np.zeros((3, 3))
-    A[0, 0] = C[K_MASS]
-    A[1, 1] = C[K_MASS]
-    A[2, 2] = C[K_PITCH_INERTIA]
-    b = np.zeros(3)
-    b[1] = -C[K_MASS] * C[K_GRAVITY]
-    # per leg: beta_ddot = cb . a + cb0 (rolling) and F = F0 + Fa a
-    cb = np.zeros((3, 3))
-    cb0 = np.zeros(3)
-    Fa = np.zeros((3, 2, 3))
-    F0 = np.zeros((3, 2))
+    cp = math.cos(y[PITCH])
+    sp = math.sin(y[PITCH])
+    # body equations A a = b, a = (ax, az, alpha), in scalars
+    a00, a01, a02 = m, 0.0, 0.0
+    a10, a11, a12 = 0.0, m, 0.0
+    a20, a21, a22 = 0.0, 0.0, C[K_PITCH_INERTIA]
+    b0, b1, b2 = 0.0, -m * C[K_GRAVITY], 0.0
+    terms = np.zeros((3, N_TERMS))
     ok = True
     for i in range(3):
         for j in range(N_OUT):
@@ -226,95 +418,27 @@ def stance_rhs(C, y, mode, xref, warm, out, dy):
             out[i, OUT_BETA] = y[LEG_ANGLE + i]
             out[i, OUT_BETADOT] = y[LEG_RATE + i]
             if jj > 0.0:
-                A[2, 2] += jm * jl / jj
+                a22 += jm * jl / jj
             continue
+        # hip_state
+        bx = C[K_HIPX + i]
+        bz = C[K_HIPZ]
+        px, pz = _rot(cp, sp, bx, bz)
+        dpx, dpz = _rot_d(cp, sp, bx, bz)
         toe = mode[i, MODE_TOE]
         slip = mode[i, MODE_SLIP]
-        hx, hz, vx, vz, px, pz, dpx, dpz = hip_state(C, y, i)
-        if slip == 0.0:
-            beta, gamma, conv = solve_leg(geom, hx, hz, xref[i], warm[i, 0], warm[i, 1], toe)
-            if not conv:
-                ok = False
-                continue
-            bdot, gdot = leg_rates(geom, beta, gamma, vx, vz, toe)
-        else:
-            beta = y[LEG_ANGLE + i]
-            bdot = y[LEG_RATE + i]
-            gamma, conv = solve_sliding_leg(geom, hz, beta, toe, warm[i, 1])
-            if not conv:
-                ok = False
-                continue
-            # the contact stays on the ground: d/dt contact z = 0 gives gamma_dot
-            dsz = rotate_d(beta, geom[1], geom[2])[1]
-            dcx, dcz = rotate_d(gamma, geom[3], geom[4] - r * toe)
-            gdot = -(vz + bdot * dsz) / dcz
+        (conv, beta, gamma, bdot, phidot, tau, free, delta, cx, vs, nrise, margin, f0, n0,
+         T) = _leg_terms(r, g1, g2, g3, g4, k, jl, jm, mu, tau0, damp, lim,
+                         y[X] + px, y[Z] + pz, y[VX] + w * dpx, y[VZ] + w * dpz, px, pz,
+                         dpx, dpz, w, toe, slip, mode[i, MODE_CLIP], xref[i], warm[i, 0],
+                         warm[i, 1], y[LEG_ANGLE + i], y[LEG_RATE + i])
+        if not conv:
+            ok = False
+            continue
         warm[i, 0] = beta
         warm[i, 1] = gamma
-        phidot = bdot - w  # leg speed relative to the body drives the back-EMF
-        tau, free = motor_output(C, phidot, mode[i, MODE_CLIP])
-        sx, sz = rotate(beta, geom[1], geom[2])          # S - H
-        csx, csz = contact_from_pivot(geom, gamma, toe)  # C - S
-        chx = sx + csx                              # C - H
-        chz = sz + csz
-        delta = gamma - beta
-        if slip == 0.0:
-            # rolling or pinned: beta_ddot from the constraint, twice differentiated
-            j11 = -rotate_d(beta, geom[1], geom[2])[0]
-            j21 = -rotate_d(beta, geom[1], geom[2])[1]
-            dax, daz = rotate_d(gamma, geom[3], geom[4] - r * toe)
-            j12 = r * (1.0 - toe) - dax
-            j22 = -daz
-            det = j11 * j22 - j12 * j21
-            # J_dot [bdot, gdot] = bdot^2 S(beta) + gdot^2 A'(gamma)
-            ax_, az_ = rotate(gamma, geom[3], geom[4] - r * toe)
-            qx = bdot * bdot * sx + gdot * gdot * ax_
-            qz = bdot * bdot * sz + gdot * gdot * az_
-            # hip acceleration = (ax, az) + alpha (dpx, dpz) - w^2 (px, pz)
-            cb[i, 0] = j22 / det
-            cb[i, 1] = -j12 / det
-            cb[i, 2] = (j22 * dpx - j12 * dpz) / det
-            cb0[i] = (j22 * (-w * w * px - qx) - j12 * (-w * w * pz - qz)) / det
-            # hip:    chz f - chx N = jj beta_ddot - jm alpha - tau
-            # spring: csz f - csx N = k delta
-            f0, n0 = ground_force(geom, beta, gamma, tau - jj * cb0[i], k, toe)
-            F0[i, 0] = f0
-            F0[i, 1] = n0
-            dm = -chz * csx + chx * csz
-            # d(f, N)/d(hip moment rhs) = (-csx, -csz)/dm
-            ux = -csx / dm
-            uz = -csz / dm
-            for c3 in range(3):
-                g = jj * cb[i, c3] - (jm if c3 == 2 else 0.0)
-                Fa[i, 0, c3] = ux * g
-                Fa[i, 1, c3] = uz * g
-                A[0, c3] -= Fa[i, 0, c3]
-                A[1, c3] -= Fa[i, 1, c3]
-                A[2, c3] -= pz * Fa[i, 0, c3] - px * Fa[i, 1, c3]
-                A[2, c3] -= jm * cb[i, c3]
-            A[2, 2] += jm
-            b[0] += f0
-            b[1] += n0
-            b[2] += pz * f0 - px * n0 - tau + jm * cb0[i]
-            vs = 0.0
-            nrise = 0.0
-        else:
-            # sliding: f = -mu s N and the arc's balance give N from the spring alone
-            dnm = -mu * slip * csz - csx
-            n0 = k * delta / dnm
-            f0 = -mu * slip * n0
-            F0[i, 0] = f0
-            F0[i, 1] = n0
-            mg = chz * f0 - chx * n0  # ground force's moment about the hip
-            b[0] += f0
-            b[1] += n0
-            b[2] += pz * f0 - px * n0 - tau + jm * (tau + mg) / jj
-            A[2, 2] += jm * jl / jj
-            dsx = rotate_d(beta, geom[1], geom[2])[0]
-            vs = vx + bdot * dsx + gdot * dcx - r * gdot * (1.0 - toe)
-            nrise = k * (gdot - bdot) / dnm  # dN/dt while delta = 0
-            out[i, OUT_ARC_MARGIN] = abs(dcz)  # -> 0 at the arc's kinematic limit
-        out[i, OUT_F] = F0[i, 0]
-        out[i, OUT_N] = F0[i, 1]
+        out[i, OUT_F] = f0
+        out[i, OUT_N] = n0
         out[i, OUT_TAU] = tau
         out[i, OUT_TAU_FREE] = free
         out[i, OUT_PHIDOT] = phidot
@@ -326,34 +450,68 @@ def stance_rhs(C, y, mode, xref, warm, out, dy):
         out[i, OUT_SLIP_SPEED] = vs
         out[i, OUT_BETADOT] = bdot
         out[i, OUT_NRISE] = nrise
-        out[i, OUT_CONTACT_X] = hx + chx
+        out[i, OUT_CONTACT_X] = cx
         out[i, OUT_CLIP] = mode[i, MODE_CLIP]
         out[i, OUT_JAM] = mode[i, MODE_JAM]
-    acc = np.zeros(3)
+        out[i, OUT_ARC_MARGIN] = margin
+        (cbx, cbz, cba, cb0, fx, fz, fa, nx, nz, na, mg) = T
+        terms[i, 0] = cbx
+        terms[i, 1] = cbz
+        terms[i, 2] = cba
+        terms[i, 3] = cb0
+        terms[i, 4] = fx
+        terms[i, 5] = fz
+        terms[i, 6] = fa
+        terms[i, 7] = nx
+        terms[i, 8] = nz
+        terms[i, 9] = na
+        terms[i, 10] = mg
+        b0 += f0
+        b1 += n0
+        if slip == 0.0:
+            a00 -= fx
+            a10 -= nx
+            a20 -= pz * fx - px * nx
+            a20 -= jm * cbx
+            a01 -= fz
+            a11 -= nz
+            a21 -= pz * fz - px * nz
+            a21 -= jm * cbz
+            a02 -= fa
+            a12 -= na
+            a22 -= pz * fa - px * na
+            a22 -= jm * cba
+            a22 += jm
+            b2 += pz * f0 - px * n0 - tau + jm * cb0
+        else:
+            b2 += pz * f0 - px * n0 - tau + jm * (tau + mg) / jj
+            a22 += jm * jl / jj
+    acc0 = acc1 = acc2 = 0.0
     if ok:
-        _solve3(A, b, acc)
+        # Cramer's rule (3 x 3, well conditioned: a body's mass matrix)
+        d = _det3s(a00, a01, a02, a10, a11, a12, a20, a21, a22)
+        acc0 = _det3s(b0, a01, a02, b1, a11, a12, b2, a21, a22) / d
+        acc1 = _det3s(a00, b0, a02, a10, b1, a12, a20, b2, a22) / d
+        acc2 = _det3s(a00, a01, b0, a10, a11, b1, a20, a21, b2) / d
     dy[X] = y[VX]
     dy[Z] = y[VZ]
     dy[PITCH] = w
-    dy[VX] = acc[0]
-    dy[VZ] = acc[1]
-    dy[PITCH_RATE] = acc[2]
+    dy[VX] = acc0
+    dy[VZ] = acc1
+    dy[PITCH_RATE] = acc2
     power = 0.0
     for i in range(3):
         dy[FRICTION_WORK + i] = 0.0
         if mode[i, MODE_CONTACT] == 0.0:
             dy[LEG_ANGLE + i] = y[LEG_RATE + i]
-            dy[LEG_RATE + i] = jm * acc[2] / jj if jj > 0.0 else 0.0
+            dy[LEG_RATE + i] = jm * acc2 / jj if jj > 0.0 else 0.0
             continue
         if mode[i, MODE_SLIP] == 0.0:
-            bdd = cb[i, 0] * acc[0] + cb[i, 1] * acc[1] + cb[i, 2] * acc[2] + cb0[i]
-            for c3 in range(2):
-                out[i, c3] += Fa[i, c3, 0] * acc[0] + Fa[i, c3, 1] * acc[1] + Fa[i, c3, 2] * acc[2]
+            bdd = terms[i, 0] * acc0 + terms[i, 1] * acc1 + terms[i, 2] * acc2 + terms[i, 3]
+            out[i, OUT_F] += terms[i, 4] * acc0 + terms[i, 5] * acc1 + terms[i, 6] * acc2
+            out[i, OUT_N] += terms[i, 7] * acc0 + terms[i, 8] * acc1 + terms[i, 9] * acc2
         else:
-            sx, sz = rotate(out[i, OUT_BETA], geom[1], geom[2])
-            csx, csz = contact_from_pivot(geom, out[i, OUT_GAMMA], out[i, OUT_TOE])
-            mg = (sz + csz) * out[i, OUT_F] - (sx + csx) * out[i, OUT_N]
-            bdd = (out[i, OUT_TAU] + mg + jm * acc[2]) / jj
+            bdd = (out[i, OUT_TAU] + terms[i, 10] + jm * acc2) / jj
             dy[FRICTION_WORK + i] = -out[i, OUT_F] * out[i, OUT_SLIP_SPEED]
         dy[LEG_ANGLE + i] = out[i, OUT_BETADOT]
         dy[LEG_RATE + i] = bdd

@@ -1,0 +1,46 @@
+"""The stance right-hand side's scalar kernels (hexleap.model.stance_dynamics) compute each
+angle's cosine and sine once where hexleap.model.leg's kernels recompute them; the arithmetic
+is the same term for term, so they must agree with leg.py to the last bit, on the arc and on
+the toe, rolling and sliding."""
+
+import math
+
+import numpy as np
+import pytest
+
+from hexleap.model.leg import LegGeometry, hip_position, solve_leg, solve_sliding_leg
+from hexleap.model.stance_dynamics import solve_leg_cs, solve_sliding_leg_cs
+from hexleap.params import default_params
+
+GEOM = LegGeometry.from_params(default_params()).as_array()
+
+
+@pytest.mark.parametrize("toe", [0.0, 1.0])
+def test_scalar_leg_solver_equals_leg_py_bit_for_bit(toe):
+    rng = np.random.default_rng(7)
+    g = GEOM
+    solved = 0
+    for _ in range(300):
+        beta, gamma = rng.uniform(-1.2, 0.2), rng.uniform(-1.2, 0.2)
+        hx, hz = hip_position(g, beta, gamma, 0.01, toe)
+        b0, g0 = beta + rng.normal(0, 0.05), gamma + rng.normal(0, 0.05)
+        ref = solve_leg(g, hx, hz, 0.01, b0, g0, toe)
+        got = solve_leg_cs(g[0], g[1], g[2], g[3], g[4], hx, hz, 0.01, b0, g0, toe)
+        assert got[:3] == ref
+        if ref[2]:
+            solved += 1
+            assert got[3:] == (math.cos(ref[0]), math.sin(ref[0]), math.cos(ref[1]),
+                               math.sin(ref[1]))
+    assert solved > 250  # the comparison covers converged solves, not only failures
+
+
+@pytest.mark.parametrize("toe", [0.0, 1.0])
+def test_scalar_sliding_leg_solver_equals_leg_py_bit_for_bit(toe):
+    rng = np.random.default_rng(8)
+    g = GEOM
+    for _ in range(300):
+        beta, hz, g0 = rng.uniform(-1.2, 0.3), rng.uniform(0.0, 0.12), rng.uniform(-1.5, 0.5)
+        ref = solve_sliding_leg(g, hz, beta, toe, g0)
+        got = solve_sliding_leg_cs(g[0], g[1], g[2], g[3], g[4], hz, math.cos(beta),
+                                   math.sin(beta), toe, g0)
+        assert got == ref

@@ -21,11 +21,12 @@ from numba import njit
 
 from hexleap.errors import HexleapError
 from hexleap.model.leap import (DEFAULT_MODE, DEFAULT_STEP, STANCE_TIME_LIMIT,
-                                TouchdownState, ballistic_flight, check_mode, integrate_stance,
-                                stance_failure, touchdown_legs, touchdown_modes)
+                                N_RS, RS_JAM_T, RS_LOWEST_Z, RS_PEAK_RATIO, RS_PEAK_TAU,
+                                RS_SLIP_T, TouchdownState, ballistic_flight, check_mode,
+                                integrate_stance, record_summary, stance_failure,
+                                touchdown_legs, touchdown_modes)
 from hexleap.model.stance_dynamics import (FRICTION_WORK, K_TORQUE_PER_AMP, LEG_NAMES,
-                                           N_MODE, N_OUT, N_STATE, OUT_F, OUT_JAM, OUT_N,
-                                           OUT_SLIP, OUT_TAU, PITCH, PITCH_RATE, VZ, Z,
+                                           N_MODE, N_OUT, N_STATE, PITCH, PITCH_RATE, VZ, Z,
                                            ModelConstants)
 from hexleap.params import G as GRAVITY
 from hexleap.params import RobotParams
@@ -82,50 +83,51 @@ def run_batch(Cs, y0s, mode0s, xrefs, warms, half_len, half_thick, h, t_max, t_r
     lo = np.zeros(3)
     toe_at = np.zeros(3)
     arc = np.zeros(3)
+    rs = np.zeros(N_RS)
     for j in range(Cs.shape[0]):
         n, status, leg = integrate_stance(Cs[j], y0s[j], mode0s[j], xrefs[j], warms[j], h,
                                           t_max, t_rec, y_rec, leg_rec, lo, toe_at, arc)
         s = summary[j]
         s[S_STATUS] = status
         s[S_LEG] = leg
-        s[S_N] = n
+        record_summary(t_rec, y_rec, leg_rec, n, half_len, half_thick, np.inf, np.nan, rs)
         for i in range(3):
             s[S_LIFTOFF + i] = lo[i]
             s[S_TOE + i] = toe_at[i]
-            s[S_SLIP_T + i] = 0.0
-            s[S_JAM_T + i] = 0.0
-            s[S_PEAK_TAU + i] = 0.0
-        ratio = 0.0
-        lowest = 1e300
-        for k in range(n):
-            th = y_rec[k, PITCH]
-            c = math.cos(th)
-            sn = math.sin(th)
-            for bx in (-half_len, half_len):
-                for bz in (-half_thick, half_thick):
-                    z = y_rec[k, Z] - sn * bx + c * bz
-                    if z < lowest:
-                        lowest = z
-            for i in range(3):
-                nn = leg_rec[k, i, OUT_N]
-                if nn > 0.0:
-                    r = abs(leg_rec[k, i, OUT_F]) / nn
-                    if r > ratio:
-                        ratio = r
-                tau = abs(leg_rec[k, i, OUT_TAU])
-                if tau > s[S_PEAK_TAU + i]:
-                    s[S_PEAK_TAU + i] = tau
-                if k > 0:
-                    dt = t_rec[k] - t_rec[k - 1]
-                    if leg_rec[k, i, OUT_SLIP] != 0.0:
-                        s[S_SLIP_T + i] += dt
-                    if leg_rec[k, i, OUT_JAM] != 0.0:
-                        s[S_JAM_T + i] += dt
-        s[S_PEAK_RATIO] = ratio
-        s[S_LOWEST] = lowest
+            s[S_SLIP_T + i] = rs[RS_SLIP_T + i]
+            s[S_JAM_T + i] = rs[RS_JAM_T + i]
+            s[S_PEAK_TAU + i] = rs[RS_PEAK_TAU + i]
+        # no pressing sample: 0 (as the sweeps read it)
+        s[S_PEAK_RATIO] = 0.0 if math.isnan(rs[RS_PEAK_RATIO]) else rs[RS_PEAK_RATIO]
+        s[S_LOWEST] = rs[RS_LOWEST_Z]
         if n > 0:
             s[S_Y:S_Y + N_STATE] = y_rec[n - 1]
         s[S_N] = t_rec[n - 1] if n > 0 else 0.0  # take-off time
+
+
+@njit(cache=True)
+def flight_shell(z, vz, pitch, rate, tf, half_len, half_thick, n_samples):
+    """The ballistic flight's (eq. 14) lowest shell point over ``n_samples`` instants from
+    take-off to landing (as np.linspace spaces them), and the pitch at landing."""
+    step = tf / (n_samples - 1)
+    low = np.inf
+    th = pitch
+    for k in range(n_samples):
+        t = k * step if k < n_samples - 1 else tf
+        th = pitch + rate * t
+        zc = z + vz * t - 0.5 * GRAVITY * t ** 2
+        c = math.cos(th)
+        sn = math.sin(th)
+        for bx in (-half_len, half_len):
+            for bz in (-half_thick, half_thick):
+                zz = zc - sn * bx + c * bz
+                if zz < low:
+                    low = zz
+    return low, th
+
+
+FLIGHT_SAMPLES = 64
+"""Instants of the flight at which the batch checks the body shell's clearance."""
 
 
 @dataclass
@@ -228,17 +230,13 @@ def _finish(sp: LeapSpec, C, s, error, t_max) -> LeapSummary:
         setattr(res, key, value)
     if res.reason:
         return res
-    tf, vz = res.flight_time, y[VZ]
     # the flight's lowest shell point and largest |pitch| (eq. 14, sampled)
-    tt = np.linspace(0.0, tf, 64)
-    th = y[PITCH] + y[PITCH_RATE] * tt
-    zc = y[Z] + vz * tt - 0.5 * GRAVITY * tt ** 2
-    hl, ht = sp.params.body.length / 2, sp.params.body.thickness / 2
-    low = np.min([zc - np.sin(th) * bx + np.cos(th) * bz for bx in (-hl, hl)
-                  for bz in (-ht, ht)])
+    low, th_land = flight_shell(y[Z], y[VZ], y[PITCH], y[PITCH_RATE], res.flight_time,
+                                sp.params.body.length / 2, sp.params.body.thickness / 2,
+                                FLIGHT_SAMPLES)
     res.lowest_body_z = min(res.lowest_body_z, float(low))
-    if max(abs(th[0]), abs(th[-1])) >= math.pi / 2:
-        res.reason = f"the body turns over (pitch reaches {math.degrees(th[-1]):.0f} deg)"
+    if max(abs(y[PITCH]), abs(th_land)) >= math.pi / 2:
+        res.reason = f"the body turns over (pitch reaches {math.degrees(th_land):.0f} deg)"
         return res
     if res.lowest_body_z < 0.0:
         res.reason = f"the body hits the ground (its shell reaches z = {res.lowest_body_z:.4f} m)"

@@ -27,6 +27,7 @@ Phases and transitions, spelled out:
 from __future__ import annotations
 
 import math
+import threading
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -612,6 +613,21 @@ def check_mode(mode: str) -> str:
     return mode
 
 
+_BUFFERS = threading.local()
+
+
+def record_buffers(nmax: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Stance record buffers (t, y, leg outputs) for ``nmax`` records, reused from call to
+    call in each thread: allocating (and page-faulting) 3 MB afresh cost more than a short
+    leap's whole Python part. The kernel writes the records it returns before anyone reads
+    them, and results copy them out."""
+    buf = getattr(_BUFFERS, "records", None)
+    if buf is None or buf[0].shape[0] < nmax:
+        buf = (np.zeros(nmax), np.zeros((nmax, N_STATE)), np.zeros((nmax, 3, N_OUT)))
+        _BUFFERS.records = buf
+    return buf[0][:nmax], buf[1][:nmax], buf[2][:nmax]  # nmax: the kernel's record limit
+
+
 def simulate_leap(params: RobotParams, td: TouchdownState, *, step: int = 1,
                   voltage: float | None = None, h: float = DEFAULT_STEP,
                   t_max: float = STANCE_TIME_LIMIT, mode: str = DEFAULT_MODE) -> LeapResult:
@@ -630,10 +646,7 @@ def simulate_leap(params: RobotParams, td: TouchdownState, *, step: int = 1,
     C = ModelConstants(params, legs_per_model_leg=step, voltage=voltage, mode=mode).array()
     y0 = td.array()
     mode0 = touchdown_modes(C, td, y0, xref, warm)
-    nmax = int(t_max / h) + 4096
-    t_rec = np.zeros(nmax)
-    y_rec = np.zeros((nmax, N_STATE))
-    leg_rec = np.zeros((nmax, 3, N_OUT))
+    t_rec, y_rec, leg_rec = record_buffers(int(t_max / h) + 4096)
     lo = np.zeros(3)
     toe_at = np.zeros(3)
     arc = np.zeros(3)
@@ -655,43 +668,93 @@ def leap_result(params, C, td, mode, n, status, leg, t_rec, y_rec, leg_rec, lo, 
                                 for name, v in zip(LEG_NAMES, lo)},
                      on_toe_s={name: (float(v) if v >= 0 else float("nan"))
                                for name, v in zip(LEG_NAMES, toe_at)})
-    _contact_summary(params, C, res)
+    stance_lowest = _contact_summary(params, C, res)
     reason = stance_failure(status, leg, lo, t_max, float(res.t[-1]) if n else 0.0)
     if reason:
         res.reason = reason
         return res
-    _finish_flight(params, res)
+    _finish_flight(params, res, stance_lowest)
     return res
 
 
-def _contact_summary(params: RobotParams, C: np.ndarray, res: LeapResult) -> None:
-    """Per-leg slip time, friction work, peak current; friction ratios over the contact."""
-    legs = res.legs
-    dt = np.diff(res.t)
+# columns of record_summary's output
+(RS_PEAK_RATIO, RS_PEAK_RATIO_LOADED, RS_LOWEST_Z) = range(3)
+RS_SLIP_T, RS_JAM_T, RS_PEAK_TAU, RS_FIRST_SLIP = 3, 6, 9, 12
+N_RS = 15
+
+
+@njit(cache=True)
+def record_summary(t_rec, y_rec, leg_rec, n, half_len, half_thick, min_load, slip_mu, summary):
+    """What a leap's stance records add up to, in one pass (the single leap and the batch
+    share it): peak |f/N| over the whole contact (N > 0) and while N > ``min_load`` (NaN if
+    never), the lowest point of the body shell (a box of half length/thickness on the COM),
+    per leg the time spent sliding and jammed (record k holds the mode of the step that
+    ended there), the peak |tau|, and the first record at which the leg slid (``slip_mu``
+    NaN), or needed more than ``slip_mu`` N (paper mode); -1: never."""
+    ratio = -1.0
+    ratio_loaded = -1.0
+    lowest = np.inf
+    for i in range(3):
+        summary[RS_SLIP_T + i] = 0.0
+        summary[RS_JAM_T + i] = 0.0
+        summary[RS_PEAK_TAU + i] = 0.0
+        summary[RS_FIRST_SLIP + i] = -1.0
+    for k in range(n):
+        th = y_rec[k, PITCH]
+        c = math.cos(th)
+        sn = math.sin(th)
+        for bx in (-half_len, half_len):
+            for bz in (-half_thick, half_thick):
+                z = y_rec[k, Z] - sn * bx + c * bz
+                if z < lowest:
+                    lowest = z
+        for i in range(3):
+            nn = leg_rec[k, i, OUT_N]
+            f = leg_rec[k, i, OUT_F]
+            if nn > 0.0:
+                r = abs(f / nn)
+                if r > ratio:
+                    ratio = r
+                if nn > min_load and r > ratio_loaded:
+                    ratio_loaded = r
+            tau = abs(leg_rec[k, i, OUT_TAU])
+            if tau > summary[RS_PEAK_TAU + i]:
+                summary[RS_PEAK_TAU + i] = tau
+            if summary[RS_FIRST_SLIP + i] < 0.0:
+                if (leg_rec[k, i, OUT_SLIP] != 0.0 if math.isnan(slip_mu)
+                        else abs(f) > slip_mu * nn):
+                    summary[RS_FIRST_SLIP + i] = k
+            if k > 0:
+                dt = t_rec[k] - t_rec[k - 1]
+                if leg_rec[k, i, OUT_SLIP] != 0.0:
+                    summary[RS_SLIP_T + i] += dt
+                if leg_rec[k, i, OUT_JAM] != 0.0:
+                    summary[RS_JAM_T + i] += dt
+    summary[RS_PEAK_RATIO] = ratio if ratio >= 0.0 else np.nan
+    summary[RS_PEAK_RATIO_LOADED] = ratio_loaded if ratio_loaded >= 0.0 else np.nan
+    summary[RS_LOWEST_Z] = lowest
+
+
+def _contact_summary(params: RobotParams, C: np.ndarray, res: LeapResult) -> float:
+    """Per-leg slip time, friction work, peak current; friction ratios over the contact.
+    Returns the lowest point of the body shell in stance."""
+    s = np.zeros(N_RS)
     weight = C[0] * C[2]
-    n, f = legs[:, :, OUT_N], legs[:, :, OUT_F]
-    pressing = n > 0
-    res.peak_friction_ratio = float(np.max(np.abs(f[pressing] / n[pressing]))) \
-        if pressing.any() else float("nan")
-    loaded = n > FRICTION_RATIO_MIN_LOAD * weight
-    res.peak_friction_ratio_loaded = float(np.max(np.abs(f[loaded] / n[loaded]))) \
-        if loaded.any() else float("nan")
     mu = C[K_FRICTION]
+    # when the leg first slid (physical mode) or first needed more than mu N (paper mode)
+    record_summary(res.t, res.y, res.legs, len(res.t), params.body.length / 2,
+                   params.body.thickness / 2, FRICTION_RATIO_MIN_LOAD * weight,
+                   math.nan if math.isfinite(mu) else params.ground.friction, s)
+    res.peak_friction_ratio = float(s[RS_PEAK_RATIO])
+    res.peak_friction_ratio_loaded = float(s[RS_PEAK_RATIO_LOADED])
     for i, name in enumerate(LEG_NAMES):
-        # leg_rec[k] holds the mode of the step that ended at sample k
-        sliding = legs[1:, i, OUT_SLIP] != 0.0
-        res.slip_time_s[name] = float(np.sum(dt[sliding])) if len(dt) else 0.0
-        res.jam_time_s[name] = float(np.sum(dt[legs[1:, i, OUT_JAM] != 0.0])) if len(dt) \
-            else 0.0
+        res.slip_time_s[name] = float(s[RS_SLIP_T + i])
+        res.jam_time_s[name] = float(s[RS_JAM_T + i])
         res.friction_work_j[name] = float(res.y[-1, FRICTION_WORK + i]) if len(res.y) else 0.0
-        res.peak_current_a[name] = float(np.max(np.abs(legs[:, i, OUT_TAU])) /
-                                         C[K_TORQUE_PER_AMP]) if len(legs) else 0.0
-        # when the leg first slid (physical mode) or first needed more than mu N (paper mode)
-        if math.isfinite(mu):
-            k = np.flatnonzero(legs[:, i, OUT_SLIP] != 0.0)
-        else:
-            k = np.flatnonzero(np.abs(f[:, i]) > params.ground.friction * n[:, i])
-        res.slip_s[name] = float(res.t[max(k[0] - 1, 0)]) if k.size else float("nan")
+        res.peak_current_a[name] = float(s[RS_PEAK_TAU + i] / C[K_TORQUE_PER_AMP])
+        k = int(s[RS_FIRST_SLIP + i])
+        res.slip_s[name] = float(res.t[max(k - 1, 0)]) if k >= 0 else float("nan")
+    return float(s[RS_LOWEST_Z])
 
 
 def ballistic_flight(y, t_to: float, touchdown: TouchdownState) -> dict[str, Any]:
@@ -717,8 +780,8 @@ def ballistic_flight(y, t_to: float, touchdown: TouchdownState) -> dict[str, Any
     return out
 
 
-def _finish_flight(params: RobotParams, res: LeapResult) -> None:
-    res.lowest_body_z = float(body_lowest_z(params, res.y).min())
+def _finish_flight(params: RobotParams, res: LeapResult, stance_lowest: float) -> None:
+    res.lowest_body_z = stance_lowest
     for key, value in ballistic_flight(res.y[-1], float(res.t[-1]), res.touchdown).items():
         setattr(res, key, value)
     if res.reason:

@@ -50,6 +50,7 @@ def run_benchmark(n: int = 200, mode: str = "physical") -> dict:
     batch = (time.perf_counter() - t0) / n
     share = LAST_TIMING.outside_kernel_share
     reps = max(1, min(3, n // 50))
+    reference_leap(p, tds[-1], step=2, mode="paper")  # its compiled helpers load here
     t0 = time.perf_counter()
     for td in tds[:reps]:
         # paper mode: the reference path is robust there (physical: tests/model/test_leap.py)

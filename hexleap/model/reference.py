@@ -19,13 +19,34 @@ from hexleap.model.leap import (DEFAULT_MODE, GUARD_CLIP_OFF, GUARD_CLIP_ON, N_G
                                 TouchdownState, apply_event, check_mode, guards, leap_result,
                                 settle_modes, touchdown_legs, touchdown_modes)
 from hexleap.model.leg import hip_jacobian
-from hexleap.model.stance_dynamics import (MODE_CONTACT, N_OUT, N_STATE, ModelConstants,
-                                           stance_rhs)
+from hexleap.model.stance_dynamics import (K_GEOM, LEG_NAMES, MODE_CONTACT, MODE_SLIP,
+                                           MODE_TOE, N_OUT, N_STATE, OUT_BETA, OUT_GAMMA,
+                                           ModelConstants, stance_rhs)
 from hexleap.params import RobotParams
 
 
 MAX_SEGMENTS = 2000
 """Events after which the reference gives up (chatter), never hanging."""
+SINGULAR_DET = 1e-5
+"""[m^2] A rolling leg whose Jacobian d(hip)/d(beta, gamma) has |det| below this (about
+0.5 % of its value at touch-down) is at its kinematic singularity: the upper segment and the
+contact vector in line, the leg stretched to the end of its reach. Its statics share that
+determinant, so its forces pass through a pole there."""
+
+
+def _singular_leg(C, modes, out) -> tuple[int, float]:
+    """The rolling leg nearest its kinematic singularity and its |det J| (-1: none rolls)."""
+    geom = C[K_GEOM:K_GEOM + 6]
+    worst, dmin = -1, np.inf
+    for i in range(3):
+        if modes[i, MODE_CONTACT] == 0.0 or modes[i, MODE_SLIP] != 0.0:
+            continue
+        j11, j12, j21, j22 = hip_jacobian(geom, out[i, OUT_BETA], out[i, OUT_GAMMA],
+                                          modes[i, MODE_TOE])
+        d = abs(j11 * j22 - j12 * j21)
+        if d < dmin:
+            worst, dmin = i, d
+    return worst, dmin
 
 
 def hip_force_virtual_work(geom, beta, gamma, tau, k, toe=0.0):
@@ -38,6 +59,20 @@ def hip_force_virtual_work(geom, beta, gamma, tau, k, toe=0.0):
     fx = (q1 * j22 - j21 * q2) / det
     fz = (j11 * q2 - j12 * q1) / det
     return fx, fz
+
+
+def _event_failure(C, modes, xref, warm, last, exc) -> str:
+    """Why solve_ivp could not locate an event, from the last state it evaluated."""
+    out = np.zeros((3, N_OUT))
+    stance_rhs(C, np.asarray(last["y"]), modes, xref, warm.copy(), out, np.zeros(N_STATE))
+    leg, d = _singular_leg(C, modes, out)
+    where = f"at t = {last['t']:.6f} s"
+    if leg >= 0 and d < SINGULAR_DET:
+        return (f"reference: the {LEG_NAMES[leg]} leg reaches its kinematic singularity "
+                f"{where} (|det J| = {d:.1e} m^2: upper segment and contact in line); its "
+                "forces pass through a pole there, which the adaptive integrator cannot "
+                "cross and where no guard crosses zero continuously")
+    return f"reference: solve_ivp could not locate an event {where} ({exc})"
 
 
 def reference_leap(params: RobotParams, td: TouchdownState, *, step: int = 1,
@@ -58,7 +93,10 @@ def reference_leap(params: RobotParams, td: TouchdownState, *, step: int = 1,
     settle_modes(C, y, modes, xref, warm, out, dy, t, liftoff)
     ts, ys, legs = [t], [y.copy()], [out.copy()]
 
+    last = {"t": t, "y": y}
+
     def rhs(tt, yy):
+        last["t"], last["y"] = tt, yy
         d = np.zeros(N_STATE)
         stance_rhs(C, yy, modes, xref, warm, out, d)
         return d
@@ -75,6 +113,7 @@ def reference_leap(params: RobotParams, td: TouchdownState, *, step: int = 1,
         return ev
 
     status_ok = True
+    failure = ""
     segments = 0
     while modes[:, MODE_CONTACT].sum() > 0:
         segments += 1
@@ -88,8 +127,15 @@ def reference_leap(params: RobotParams, td: TouchdownState, *, step: int = 1,
         # right after an event only fires when it falls through zero again (direction -1)
         active = [(i, k) for i in range(3) for k in range(N_GUARD) if g0[i, k] != 1.0]
         events = [guard_fn(i, k) for i, k in active]
-        sol = solve_ivp(rhs, (t, t_max), y, method="DOP853", rtol=rtol, atol=1e-13,
-                        events=events, max_step=2e-3)
+        try:
+            sol = solve_ivp(rhs, (t, t_max), y, method="DOP853", rtol=rtol, atol=1e-13,
+                            events=events, max_step=2e-3)
+        except ValueError as exc:
+            # brentq found no sign change where the step ends said there was one: a guard
+            # that is not continuous, as at a rolling leg's kinematic singularity
+            status_ok = False
+            failure = _event_failure(C, modes, xref, warm, last, exc)
+            break
         if len(ts) > 200000:
             status_ok = False
             break
@@ -117,8 +163,9 @@ def reference_leap(params: RobotParams, td: TouchdownState, *, step: int = 1,
     res = leap_result(params, C, td, mode, n, 0 if status_ok else 1, -1, np.array(ts),
                       np.array(ys), np.array(legs), liftoff, toe_at, t_max)
     if not status_ok:
-        res.reason = ("reference: more than MAX_SEGMENTS events" if segments > MAX_SEGMENTS
-                      else f"reference: solve_ivp stopped ({sol.message})")
+        res.reason = (failure or ("reference: more than MAX_SEGMENTS events"
+                                  if segments > MAX_SEGMENTS
+                                  else f"reference: solve_ivp stopped ({sol.message})"))
     res.arc_limit_s = {n_: (float(v) if v >= 0 else float("nan"))
-                       for n_, v in zip(("hind", "middle", "front"), arc)}
+                       for n_, v in zip(LEG_NAMES, arc)}
     return res

@@ -44,3 +44,22 @@ def test_scalar_sliding_leg_solver_equals_leg_py_bit_for_bit(toe):
         got = solve_sliding_leg_cs(g[0], g[1], g[2], g[3], g[4], hz, math.cos(beta),
                                    math.sin(beta), toe, g0)
         assert got == ref
+
+
+@pytest.mark.parametrize("toe", [0.0, 1.0])
+def test_a_rolling_legs_statics_share_its_kinematic_singularity(toe):
+    """The determinant of the leg's statics (the two moment balances that give f and N) is
+    the determinant of its rolling Jacobian d(hip)/d(beta, gamma): where the upper segment
+    and the contact vector are in line (the leg at the end of its reach) the forces pass
+    through a pole. (This is where the solve_ivp reference cannot finish the package
+    default's own second step: hexleap.model.reference.SINGULAR_DET.)"""
+    from hexleap.model.leg import contact_from_pivot, hip_jacobian, rotate
+    rng = np.random.default_rng(9)
+    g = GEOM
+    for _ in range(200):
+        beta, gamma = rng.uniform(-3.0, 0.5), rng.uniform(-3.0, 0.5)
+        j11, j12, j21, j22 = hip_jacobian(g, beta, gamma, toe)
+        csx, csz = contact_from_pivot(g, gamma, toe)
+        sx, sz = rotate(beta, g[1], g[2])
+        dm = -(sz + csz) * csx + (sx + csx) * csz
+        assert j11 * j22 - j12 * j21 == pytest.approx(dm, rel=1e-9, abs=1e-15)

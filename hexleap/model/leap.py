@@ -43,7 +43,7 @@ from hexleap.model.stance_dynamics import (
     MOTOR_WORK, OUT_ARC_MARGIN, OUT_JAM, sliding_is_consistent,
     N_MODE, N_OUT, N_STATE, OUT_BETA, OUT_BETADOT, OUT_CONTACT_X, OUT_F, OUT_GAMMA, OUT_N,
     OUT_NRISE, OUT_SLIP, OUT_SLIP_SPEED, OUT_TAU, OUT_TAU_FREE, PITCH, PITCH_RATE, VX, VZ, X, Z,
-    ModelConstants, stance_rhs)
+    INNER_LOOP, ModelConstants, stance_rhs)
 from hexleap.params import G as GRAVITY
 from hexleap.params import RobotParams
 
@@ -258,7 +258,7 @@ def touchdown_modes(C: np.ndarray, td: TouchdownState, y: np.ndarray, xref: np.n
     return mode
 
 
-@njit(cache=True)
+@njit(**INNER_LOOP)
 def _rk4(C, y, h, mode, xref, warm, out, k1, k2, k3, k4, tmp, ynew):
     """One classical RK4 step; ``k1`` is the derivative at ``y``, already known (the previous
     step's last evaluation), so each step costs four right-hand sides, not five."""
@@ -277,19 +277,21 @@ def _rk4(C, y, h, mode, xref, warm, out, k1, k2, k3, k4, tmp, ynew):
     return ok
 
 
-@njit(cache=True)
+@njit(**INNER_LOOP)
 def _trial_step(C, y, s, mode, xref, warm, wtry, out, work, ytry):
     """One RK4 step of length s from y (legs warm-started from ``warm``; ``work[0]`` holds
     the derivative at y); leaves the leg outputs and the derivative at the step's end in
     ``out`` and ``work[5]``. Returns False if a leg could not be solved."""
-    wtry[:, :] = warm
+    for i in range(3):
+        wtry[i, 0] = warm[i, 0]
+        wtry[i, 1] = warm[i, 1]
     ok = _rk4(C, y, s, mode, xref, wtry, out, work[0], work[1], work[2], work[3],
               work[4], ytry)
     ok &= stance_rhs(C, ytry, mode, xref, wtry, out, work[5])
     return ok
 
 
-@njit(cache=True)
+@njit(**INNER_LOOP)
 def guards(C, out, mode, g):
     """Guard values, one per (leg, GUARD_* kind); a guard fires when it falls from > 0 to
     <= 0. Guards that cannot fire in the leg's present mode are +1."""
@@ -322,7 +324,7 @@ def guards(C, out, mode, g):
                 g[i, GUARD_CLIP_OFF] = clip * out[i, OUT_TAU_FREE] - lim
 
 
-@njit(cache=True)
+@njit(**INNER_LOOP)
 def locate_event(C, y, h, mode, xref, warm, wtry, out, work, ytry, g0, gend, g1):
     """The earliest guard that falls through zero within the step of length h from y.
 

@@ -373,11 +373,14 @@ def _det3s(a00, a01, a02, a10, a11, a12, a20, a21, a22):
             + a02 * (a10 * a21 - a11 * a20))
 
 
-N_TERMS = 11
-"""Per-leg terms the right-hand side keeps between its two passes (``_leg_terms``' T)."""
+INNER_LOOP = dict(cache=True, _nrt=False)
+"""numba options of the inner-loop kernels that take arrays but never allocate: without the
+runtime's reference counting (numba's ``_nrt`` flag), a call with seven array arguments costs
+a few ns instead of ~80 (atomic incref/decref of each). Such a kernel must not create or
+return an array (numba refuses to compile one that does)."""
 
 
-@njit(cache=True)
+@njit(**INNER_LOOP)
 def stance_rhs(C, y, mode, xref, warm, out, dy):
     """Time derivative of the state; fills ``out[i]`` with leg i's forces, angles and rates.
 
@@ -408,7 +411,9 @@ def stance_rhs(C, y, mode, xref, warm, out, dy):
     a10, a11, a12 = 0.0, m, 0.0
     a20, a21, a22 = 0.0, 0.0, C[K_PITCH_INERTIA]
     b0, b1, b2 = 0.0, -m * C[K_GRAVITY], 0.0
-    terms = np.zeros((3, N_TERMS))
+    # leg i's terms T_i, kept between the two passes (tuples: no array to allocate)
+    zt = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    T0 = T1 = T2 = zt
     ok = True
     for i in range(3):
         for j in range(N_OUT):
@@ -454,18 +459,13 @@ def stance_rhs(C, y, mode, xref, warm, out, dy):
         out[i, OUT_CLIP] = mode[i, MODE_CLIP]
         out[i, OUT_JAM] = mode[i, MODE_JAM]
         out[i, OUT_ARC_MARGIN] = margin
+        if i == 0:
+            T0 = T
+        elif i == 1:
+            T1 = T
+        else:
+            T2 = T
         (cbx, cbz, cba, cb0, fx, fz, fa, nx, nz, na, mg) = T
-        terms[i, 0] = cbx
-        terms[i, 1] = cbz
-        terms[i, 2] = cba
-        terms[i, 3] = cb0
-        terms[i, 4] = fx
-        terms[i, 5] = fz
-        terms[i, 6] = fa
-        terms[i, 7] = nx
-        terms[i, 8] = nz
-        terms[i, 9] = na
-        terms[i, 10] = mg
         b0 += f0
         b1 += n0
         if slip == 0.0:
@@ -506,12 +506,13 @@ def stance_rhs(C, y, mode, xref, warm, out, dy):
             dy[LEG_ANGLE + i] = y[LEG_RATE + i]
             dy[LEG_RATE + i] = jm * acc2 / jj if jj > 0.0 else 0.0
             continue
+        T = T0 if i == 0 else (T1 if i == 1 else T2)
         if mode[i, MODE_SLIP] == 0.0:
-            bdd = terms[i, 0] * acc0 + terms[i, 1] * acc1 + terms[i, 2] * acc2 + terms[i, 3]
-            out[i, OUT_F] += terms[i, 4] * acc0 + terms[i, 5] * acc1 + terms[i, 6] * acc2
-            out[i, OUT_N] += terms[i, 7] * acc0 + terms[i, 8] * acc1 + terms[i, 9] * acc2
+            bdd = T[0] * acc0 + T[1] * acc1 + T[2] * acc2 + T[3]
+            out[i, OUT_F] += T[4] * acc0 + T[5] * acc1 + T[6] * acc2
+            out[i, OUT_N] += T[7] * acc0 + T[8] * acc1 + T[9] * acc2
         else:
-            bdd = (out[i, OUT_TAU] + terms[i, 10] + jm * acc2) / jj
+            bdd = (out[i, OUT_TAU] + T[10] + jm * acc2) / jj
             dy[FRICTION_WORK + i] = -out[i, OUT_F] * out[i, OUT_SLIP_SPEED]
         dy[LEG_ANGLE + i] = out[i, OUT_BETADOT]
         dy[LEG_RATE + i] = bdd

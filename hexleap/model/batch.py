@@ -24,10 +24,11 @@ from hexleap.model.leap import (DEFAULT_MODE, DEFAULT_STEP, STANCE_TIME_LIMIT,
                                 N_RS, RS_JAM_T, RS_LOWEST_Z, RS_PEAK_RATIO, RS_PEAK_TAU,
                                 RS_SLIP_T, TouchdownState, ballistic_flight, check_mode,
                                 integrate_stance, record_summary, stance_failure,
-                                touchdown_legs, touchdown_modes)
+                                touchdown_legs_kernel, touchdown_modes_kernel,
+                                touchdown_reach_error)
 from hexleap.model.stance_dynamics import (FRICTION_WORK, K_TORQUE_PER_AMP, LEG_NAMES,
-                                           N_MODE, N_OUT, N_STATE, PITCH, PITCH_RATE, VZ, Z,
-                                           ModelConstants)
+                                           N_MODE, N_OUT, N_STATE, PITCH, PITCH_RATE, VX, VZ,
+                                           X, Z, ModelConstants)
 from hexleap.params import G as GRAVITY
 from hexleap.params import RobotParams
 
@@ -144,13 +145,24 @@ LAST_TIMING = BatchTiming()
 """Wall time of the last :func:`simulate_batch` call and the part spent in the kernel."""
 
 
+@njit(cache=True)
+def touchdown_batch(Cs, es, y0s, leg_rates, mode0s, xrefs, warms, bad):
+    """Every leap's touch-down (leg angles, rolling constants, contact modes) in one call;
+    ``bad[j]`` the leg out of reach (-1: none), whose leap then has no leg in contact."""
+    for j in range(Cs.shape[0]):
+        y = y0s[j]
+        bad[j] = touchdown_legs_kernel(Cs[j], es[j], y[Z], y[PITCH], y[X], warms[j], xrefs[j])
+        if bad[j] >= 0:
+            mode0s[j, :, :] = 0.0  # no contact: the kernel returns at once
+            continue
+        touchdown_modes_kernel(Cs[j], y, leg_rates[j], xrefs[j], warms[j], mode0s[j])
+
+
 def _pack(specs: list[LeapSpec]):
     n = len(specs)
-    Cs, y0s = None, np.zeros((n, N_STATE))
-    mode0s = np.zeros((n, 3, N_MODE))
-    xrefs, warms = np.zeros((n, 3)), np.zeros((n, 3, 2))
+    Cs, es, y0s = None, np.zeros(n), np.zeros((n, N_STATE))
+    leg_rates = np.full(n, np.nan)
     cache: dict = {}
-    errors: list[str | None] = [None] * n
     for j, sp in enumerate(specs):
         check_mode(sp.mode)
         if sp.step not in (1, 2):
@@ -166,16 +178,19 @@ def _pack(specs: list[LeapSpec]):
         if Cs is None:
             Cs = np.zeros((n, c.size))
         Cs[j] = c
-        try:
-            warm, xref = touchdown_legs(sp.params, sp.touchdown)
-        except HexleapError as exc:
-            errors[j] = str(exc)
-            warm, xref = np.zeros((3, 2)), np.zeros(3)
-            mode0s[j] = 0.0  # no contact: the kernel returns at once
-            continue
-        y0 = sp.touchdown.array()
-        mode0s[j] = touchdown_modes(c, sp.touchdown, y0, xref, warm)
-        y0s[j], xrefs[j], warms[j] = y0, xref, warm
+        es[j] = sp.params.hip_to_centre
+        td = sp.touchdown
+        y0s[j, X], y0s[j, Z], y0s[j, PITCH] = td.x, td.z, td.pitch
+        y0s[j, VX], y0s[j, VZ], y0s[j, PITCH_RATE] = td.vx, td.vz, td.pitch_rate
+        if td.leg_rate is not None:
+            leg_rates[j] = td.leg_rate
+    mode0s = np.zeros((n, 3, N_MODE))
+    xrefs, warms = np.zeros((n, 3)), np.zeros((n, 3, 2))
+    bad = np.zeros(n, dtype=np.int64)
+    touchdown_batch(Cs, es, y0s, leg_rates, mode0s, xrefs, warms, bad)
+    errors: list[str | None] = [None] * n
+    for j in np.flatnonzero(bad >= 0):
+        errors[j] = touchdown_reach_error(specs[j].params, specs[j].touchdown, int(bad[j]))
     return Cs, y0s, mode0s, xrefs, warms, errors
 
 
@@ -219,6 +234,7 @@ def _finish(sp: LeapSpec, C, s, error, t_max) -> LeapSummary:
         peak_current_a=_legs(s[S_PEAK_TAU:S_PEAK_TAU + 3] / C[K_TORQUE_PER_AMP]),
         peak_friction_ratio=float(s[S_PEAK_RATIO]), lowest_body_z=float(s[S_LOWEST]))
     if error:
+        res.lowest_body_z = nan  # no stance: the touch-down is out of the legs' reach
         return res
     y = s[S_Y:S_Y + N_STATE]
     t_to = float(s[S_N])

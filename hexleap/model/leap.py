@@ -38,7 +38,8 @@ from hexleap.config_tables import check_number
 from hexleap.errors import HexleapError
 from hexleap.model.leg import LegGeometry, natural_leg_angle, rotate
 from hexleap.model.stance_dynamics import (
-    DEFAULT_MODE, FRICTION_WORK, K_FRICTION, K_GEOM, K_TORQUE_LIMIT, K_TORQUE_PER_AMP,
+    DEFAULT_MODE, FRICTION_WORK, K_FRICTION, K_GEOM, K_HIPX, K_HIPZ, K_TORQUE_LIMIT,
+    K_TORQUE_PER_AMP,
     LEG_ANGLE, LEG_NAMES, LEG_RATE, MODE_CLIP, MODE_CONTACT, MODE_JAM, MODE_SLIP, MODE_TOE,
     MOTOR_WORK, OUT_ARC_MARGIN, OUT_JAM, sliding_is_consistent,
     N_MODE, N_OUT, N_STATE, OUT_BETA, OUT_BETADOT, OUT_CONTACT_X, OUT_F, OUT_GAMMA, OUT_N,
@@ -205,28 +206,81 @@ def body_lowest_z(params: RobotParams, y: np.ndarray) -> np.ndarray:
     return np.min(zs, axis=0)
 
 
+@njit(cache=True)
+def touchdown_legs_kernel(C, e, z, pitch, x, warm, xref):
+    """:func:`touchdown_legs` compiled: fills ``warm`` and ``xref`` from the packed constants
+    and the arc centre's depth below the hip ``e``; returns the index of the first leg whose
+    hip is out of reach (``natural_leg_angle``'s range), or -1."""
+    r = C[K_GEOM]
+    for i in range(3):
+        px, pz = rotate(pitch, C[K_HIPX + i], C[K_HIPZ])
+        h = z + pz
+        if not (r - e < h <= r + e + 1e-12):
+            return i
+        beta = -math.acos(min(1.0, (h - r) / e))
+        # arc centre O = hip + rotate(beta, 0, -e); rolling constant x_ref = O_x - r*gamma
+        ox = x + px + rotate(beta, 0.0, -e)[0]
+        warm[i, 0] = beta
+        warm[i, 1] = beta
+        xref[i] = ox - r * beta
+    return -1
+
+
 def touchdown_legs(params: RobotParams, td: TouchdownState) -> tuple[np.ndarray, np.ndarray]:
     """Leg angles (beta = gamma, springs at rest) and rolling constants at touch-down.
 
     Raises HexleapError naming the leg when its hip is out of reach from the ground.
     """
-    geom = LegGeometry.from_params(params)
-    hips_x = ModelConstants(params).hip_body_x()
     warm = np.zeros((3, 2))
     xref = np.zeros(3)
-    for i, bx in enumerate(hips_x):
-        px, pz = rotate(td.pitch, bx, params.body.com_below_hips)
-        try:
-            beta = natural_leg_angle(geom, td.z + pz)
-        except HexleapError as exc:
-            raise HexleapError(
-                f"initial condition z0 = {td.z} m, pitch = {math.degrees(td.pitch):.2f} deg "
-                f"puts the {LEG_NAMES[i]} hip out of reach: {exc}") from None
-        # arc centre O = hip + rotate(beta, 0, -e); rolling constant x_ref = O_x - r*gamma
-        ox = td.x + px + rotate(beta, 0.0, -geom.hip_to_centre)[0]
-        warm[i] = beta, beta
-        xref[i] = ox - geom.radius * beta
+    bad = touchdown_legs_kernel(ModelConstants(params).array(), params.hip_to_centre, td.z,
+                                td.pitch, td.x, warm, xref)
+    if bad >= 0:
+        raise HexleapError(touchdown_reach_error(params, td, bad))
     return warm, xref
+
+
+def touchdown_reach_error(params: RobotParams, td: TouchdownState, leg: int) -> str:
+    """The message of a touch-down that puts hip ``leg`` out of its leg's reach."""
+    geom = LegGeometry.from_params(params)
+    bx = ModelConstants(params).hip_body_x()[leg]
+    pz = rotate(td.pitch, bx, params.body.com_below_hips)[1]
+    try:
+        natural_leg_angle(geom, td.z + pz)
+        why = "out of the leg's reach"
+    except HexleapError as exc:
+        why = str(exc)
+    return (f"initial condition z0 = {td.z} m, pitch = {math.degrees(td.pitch):.2f} deg "
+            f"puts the {LEG_NAMES[leg]} hip out of reach: {why}")
+
+
+@njit(cache=True)
+def touchdown_modes_kernel(C, y, leg_rate, xref, warm, mode):
+    """:func:`touchdown_modes` compiled; ``leg_rate`` NaN: None."""
+    for i in range(3):
+        for k in range(N_MODE):
+            mode[i, k] = 0.0
+        mode[i, MODE_CONTACT] = 1.0
+    out = np.zeros((3, N_OUT))
+    dy = np.zeros(N_STATE)
+    stance_rhs(C, y, mode, xref, warm.copy(), out, dy)  # the rolling legs' rates
+    for i in range(3):
+        y[LEG_ANGLE + i] = out[i, OUT_BETA]
+        y[LEG_RATE + i] = out[i, OUT_BETADOT]
+    if math.isnan(leg_rate) or not math.isfinite(C[K_FRICTION]):
+        return
+    for i in range(3):
+        y[LEG_RATE + i] = y[PITCH_RATE] + leg_rate
+    trial = mode.copy()
+    for i in range(3):
+        trial[i, MODE_SLIP] = 1.0
+    stance_rhs(C, y, trial, xref, warm.copy(), out, dy)  # the contacts' speeds
+    for i in range(3):
+        vs = out[i, OUT_SLIP_SPEED]
+        if abs(vs) > 1e-9:
+            mode[i, MODE_SLIP] = 1.0 if vs > 0 else -1.0
+        else:
+            y[LEG_RATE + i] = out[i, OUT_BETADOT]
 
 
 def touchdown_modes(C: np.ndarray, td: TouchdownState, y: np.ndarray, xref: np.ndarray,
@@ -237,24 +291,8 @@ def touchdown_modes(C: np.ndarray, td: TouchdownState, y: np.ndarray, xref: np.n
     slides (the friction law then decides); with None, or in the paper mode, every leg rolls.
     """
     mode = np.zeros((3, N_MODE))
-    mode[:, MODE_CONTACT] = 1.0
-    out = np.zeros((3, N_OUT))
-    dy = np.zeros(N_STATE)
-    stance_rhs(C, y, mode, xref, warm.copy(), out, dy)  # the rolling legs' rates
-    y[LEG_ANGLE:LEG_ANGLE + 3] = out[:, OUT_BETA]
-    y[LEG_RATE:LEG_RATE + 3] = out[:, OUT_BETADOT]
-    if td.leg_rate is None or not math.isfinite(C[K_FRICTION]):
-        return mode
-    y[LEG_RATE:LEG_RATE + 3] = td.pitch_rate + td.leg_rate
-    trial = mode.copy()
-    trial[:, MODE_SLIP] = 1.0
-    stance_rhs(C, y, trial, xref, warm.copy(), out, dy)  # the contacts' speeds
-    for i in range(3):
-        vs = out[i, OUT_SLIP_SPEED]
-        if abs(vs) > 1e-9:
-            mode[i, MODE_SLIP] = 1.0 if vs > 0 else -1.0
-        else:
-            y[LEG_RATE + i] = out[i, OUT_BETADOT]
+    touchdown_modes_kernel(C, y, math.nan if td.leg_rate is None else float(td.leg_rate),
+                           xref, warm, mode)
     return mode
 
 

@@ -94,6 +94,24 @@ def test_batch_gives_what_single_calls_give(mode):
     assert not batch[2].ok and "out of reach" in batch[2].reason
 
 
+def test_batch_gives_what_single_calls_give_on_leaps_that_slide():
+    """Legs arriving slower than rolling needs slide at touch-down (the touch-down modes and
+    the record sums are compiled once for both paths): the same slip times, friction work,
+    peak currents and lift-offs, to the last bit."""
+    p = P.with_overrides({"ground": {"friction": 0.5}})
+    tds = [touchdown_state(0.095, -8.0, 1.5, -0.2, leg_rate=r) for r in (-10.0, -4.0)]
+    batch = simulate_batch([LeapSpec(p, td, 1) for td in tds])
+    slid = 0.0
+    for td, b in zip(tds, batch):
+        s = simulate_leap(p, td, step=1)
+        for key in ("liftoff_s", "slip_time_s", "jam_time_s", "friction_work_j",
+                    "peak_current_a"):
+            assert getattr(b, key) == pytest.approx(getattr(s, key), nan_ok=True, rel=0, abs=0)
+        assert b.peak_friction_ratio == s.peak_friction_ratio
+        slid += sum(s.slip_time_s.values())
+    assert slid > 1e-3  # the comparison covers sliding
+
+
 def test_motor_torque_is_eq8_clipped_at_the_current_limit():
     m = P.motor
     gain = m.torque_constant * m.gear_ratio * m.gear_efficiency

@@ -1,7 +1,7 @@
 """Many leaps in one compiled call: the batch entry point of sweeps and calibration.
 
-(numba caches run_batch keyed on this file's timestamp, with leap.py's kernels compiled in:
-after changing leap.py or stance_dynamics.py, touch this file too.)
+(run_batch has leap.py's kernels compiled in; hexleap/model/kernel_cache.py drops its cached
+copy when any kernel module changes.)
 
 :func:`simulate_batch` takes a list of :class:`LeapSpec` (parameter set, touch-down, step,
 voltage, mode), packs them into arrays, runs every stance in one numba call that keeps only

@@ -85,9 +85,9 @@ N_CONST = 21
 MODE_CONTACT, MODE_TOE, MODE_SLIP, MODE_CLIP, MODE_JAM = range(5)
 N_MODE = 5
 
-# --- leg output columns. The compiled kernels of hexleap/model/leap.py bake these constants
-# in, and numba's on-disk cache is keyed on each module's own timestamp: after changing them,
-# touch leap.py and batch.py (or clear __pycache__) so the kernels recompile.
+# --- leg output columns. The compiled kernels of hexleap/model/leap.py and batch.py bake
+# these constants in; hexleap/model/kernel_cache.py drops their cached copies when any kernel
+# module changes.
 (OUT_F, OUT_N, OUT_TAU, OUT_PHIDOT, OUT_DELTA, OUT_BETA, OUT_GAMMA, OUT_TOE, OUT_SLIP,
  OUT_SLIP_SPEED, OUT_TAU_FREE, OUT_BETADOT, OUT_NRISE, OUT_CONTACT_X, OUT_CLIP,
  OUT_JAM, OUT_ARC_MARGIN) = range(17)

@@ -63,3 +63,43 @@ def test_a_rolling_legs_statics_share_its_kinematic_singularity(toe):
         sx, sz = rotate(beta, g[1], g[2])
         dm = -(sz + csz) * csx + (sx + csx) * csz
         assert j11 * j22 - j12 * j21 == pytest.approx(dm, rel=1e-9, abs=1e-15)
+
+
+def test_the_default_second_steps_hind_leg_reaches_its_singularity_and_the_reference_says_so():
+    """The package default's own second step (`hexleap model two-step`): the hind leg rolls
+    into its kinematic singularity 12 ms into the stance (|det J| falls by two orders of
+    magnitude from its touch-down value), where the solve_ivp reference stops. Its
+    diagnosis, from the fast path's state there, names the leg and the singularity."""
+    from hexleap.model.leg import hip_jacobian
+    from hexleap.model.reference import SINGULAR_DET, _event_failure
+    from hexleap.model.stance_dynamics import (MODE_CLIP, MODE_CONTACT, MODE_JAM, MODE_SLIP,
+                                               MODE_TOE, N_MODE, OUT_BETA, OUT_CLIP,
+                                               OUT_CONTACT_X, OUT_GAMMA, OUT_JAM, OUT_SLIP,
+                                               OUT_TOE, ModelConstants)
+    from hexleap.model.two_step import two_step_leap
+    p = default_params()
+    second = two_step_leap(p).second
+    C = ModelConstants(p, 2).array()
+    legs = second.legs
+
+    def det(k, i):
+        j11, j12, j21, j22 = hip_jacobian(GEOM, legs[k, i, OUT_BETA], legs[k, i, OUT_GAMMA],
+                                          legs[k, i, OUT_TOE])
+        return abs(j11 * j22 - j12 * j21)
+
+    lo = second.liftoff_s["hind"]
+    k = int(np.searchsorted(second.t, lo)) - 1     # the last record before it left
+    assert det(k, 0) < SINGULAR_DET < 1e-2 * det(0, 0)
+    # the legs' modes and rolling constants at that record, as the integrator held them
+    modes = np.zeros((3, N_MODE))
+    xref, warm = np.zeros(3), np.zeros((3, 2))
+    for i, name in enumerate(("hind", "middle", "front")):
+        modes[i, MODE_CONTACT] = float(second.liftoff_s[name] > second.t[k])
+        modes[i, MODE_TOE], modes[i, MODE_SLIP] = legs[k, i, OUT_TOE], legs[k, i, OUT_SLIP]
+        modes[i, MODE_CLIP], modes[i, MODE_JAM] = legs[k, i, OUT_CLIP], legs[k, i, OUT_JAM]
+        warm[i] = legs[k, i, OUT_BETA], legs[k, i, OUT_GAMMA]
+        xref[i] = legs[k, i, OUT_CONTACT_X] - GEOM[0] * legs[k, i, OUT_GAMMA] * (
+            1.0 - legs[k, i, OUT_TOE])
+    why = _event_failure(C, modes, xref, warm, {"t": second.t[k], "y": second.y[k]},
+                         ValueError("f(a) and f(b) must have different signs"))
+    assert "hind leg reaches its kinematic singularity" in why

@@ -376,8 +376,10 @@ def _det3s(a00, a01, a02, a10, a11, a12, a20, a21, a22):
 INNER_LOOP = dict(cache=True, _nrt=False)
 """numba options of the inner-loop kernels that take arrays but never allocate: without the
 runtime's reference counting (numba's ``_nrt`` flag), a call with seven array arguments costs
-a few ns instead of ~80 (atomic incref/decref of each). Such a kernel must not create or
-return an array (numba refuses to compile one that does)."""
+a few ns instead of ~80 (atomic incref/decref of each: numba's pruning of them fails in
+branching code, numba/numba#2350). ``_nrt`` is a private numba option (numba/numba#1204); a
+kernel compiled with it must not create or return an array (numba refuses to compile one that
+allocates) nor keep a view of an argument beyond the call."""
 
 
 @njit(**INNER_LOOP)

@@ -27,6 +27,7 @@ Phases and transitions, spelled out:
 from __future__ import annotations
 
 import math
+import threading
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -37,12 +38,13 @@ from hexleap.config_tables import check_number
 from hexleap.errors import HexleapError
 from hexleap.model.leg import LegGeometry, natural_leg_angle, rotate
 from hexleap.model.stance_dynamics import (
-    DEFAULT_MODE, FRICTION_WORK, K_FRICTION, K_GEOM, K_TORQUE_LIMIT, K_TORQUE_PER_AMP,
+    DEFAULT_MODE, FRICTION_WORK, K_FRICTION, K_GEOM, K_HIPX, K_HIPZ, K_TORQUE_LIMIT,
+    K_TORQUE_PER_AMP,
     LEG_ANGLE, LEG_NAMES, LEG_RATE, MODE_CLIP, MODE_CONTACT, MODE_JAM, MODE_SLIP, MODE_TOE,
     MOTOR_WORK, OUT_ARC_MARGIN, OUT_JAM, sliding_is_consistent,
     N_MODE, N_OUT, N_STATE, OUT_BETA, OUT_BETADOT, OUT_CONTACT_X, OUT_F, OUT_GAMMA, OUT_N,
     OUT_NRISE, OUT_SLIP, OUT_SLIP_SPEED, OUT_TAU, OUT_TAU_FREE, PITCH, PITCH_RATE, VX, VZ, X, Z,
-    ModelConstants, stance_rhs)
+    INNER_LOOP, ModelConstants, stance_rhs)
 from hexleap.params import G as GRAVITY
 from hexleap.params import RobotParams
 
@@ -204,28 +206,81 @@ def body_lowest_z(params: RobotParams, y: np.ndarray) -> np.ndarray:
     return np.min(zs, axis=0)
 
 
+@njit(cache=True)
+def touchdown_legs_kernel(C, e, z, pitch, x, warm, xref):
+    """:func:`touchdown_legs` compiled: fills ``warm`` and ``xref`` from the packed constants
+    and the arc centre's depth below the hip ``e``; returns the index of the first leg whose
+    hip is out of reach (``natural_leg_angle``'s range), or -1."""
+    r = C[K_GEOM]
+    for i in range(3):
+        px, pz = rotate(pitch, C[K_HIPX + i], C[K_HIPZ])
+        h = z + pz
+        if not (r - e < h <= r + e + 1e-12):
+            return i
+        beta = -math.acos(min(1.0, (h - r) / e))
+        # arc centre O = hip + rotate(beta, 0, -e); rolling constant x_ref = O_x - r*gamma
+        ox = x + px + rotate(beta, 0.0, -e)[0]
+        warm[i, 0] = beta
+        warm[i, 1] = beta
+        xref[i] = ox - r * beta
+    return -1
+
+
 def touchdown_legs(params: RobotParams, td: TouchdownState) -> tuple[np.ndarray, np.ndarray]:
     """Leg angles (beta = gamma, springs at rest) and rolling constants at touch-down.
 
     Raises HexleapError naming the leg when its hip is out of reach from the ground.
     """
-    geom = LegGeometry.from_params(params)
-    hips_x = ModelConstants(params).hip_body_x()
     warm = np.zeros((3, 2))
     xref = np.zeros(3)
-    for i, bx in enumerate(hips_x):
-        px, pz = rotate(td.pitch, bx, params.body.com_below_hips)
-        try:
-            beta = natural_leg_angle(geom, td.z + pz)
-        except HexleapError as exc:
-            raise HexleapError(
-                f"initial condition z0 = {td.z} m, pitch = {math.degrees(td.pitch):.2f} deg "
-                f"puts the {LEG_NAMES[i]} hip out of reach: {exc}") from None
-        # arc centre O = hip + rotate(beta, 0, -e); rolling constant x_ref = O_x - r*gamma
-        ox = td.x + px + rotate(beta, 0.0, -geom.hip_to_centre)[0]
-        warm[i] = beta, beta
-        xref[i] = ox - geom.radius * beta
+    bad = touchdown_legs_kernel(ModelConstants(params).array(), params.hip_to_centre, td.z,
+                                td.pitch, td.x, warm, xref)
+    if bad >= 0:
+        raise HexleapError(touchdown_reach_error(params, td, bad))
     return warm, xref
+
+
+def touchdown_reach_error(params: RobotParams, td: TouchdownState, leg: int) -> str:
+    """The message of a touch-down that puts hip ``leg`` out of its leg's reach."""
+    geom = LegGeometry.from_params(params)
+    bx = ModelConstants(params).hip_body_x()[leg]
+    pz = rotate(td.pitch, bx, params.body.com_below_hips)[1]
+    try:
+        natural_leg_angle(geom, td.z + pz)
+        why = "out of the leg's reach"
+    except HexleapError as exc:
+        why = str(exc)
+    return (f"initial condition z0 = {td.z} m, pitch = {math.degrees(td.pitch):.2f} deg "
+            f"puts the {LEG_NAMES[leg]} hip out of reach: {why}")
+
+
+@njit(cache=True)
+def touchdown_modes_kernel(C, y, leg_rate, xref, warm, mode):
+    """:func:`touchdown_modes` compiled; ``leg_rate`` NaN: None."""
+    for i in range(3):
+        for k in range(N_MODE):
+            mode[i, k] = 0.0
+        mode[i, MODE_CONTACT] = 1.0
+    out = np.zeros((3, N_OUT))
+    dy = np.zeros(N_STATE)
+    stance_rhs(C, y, mode, xref, warm.copy(), out, dy)  # the rolling legs' rates
+    for i in range(3):
+        y[LEG_ANGLE + i] = out[i, OUT_BETA]
+        y[LEG_RATE + i] = out[i, OUT_BETADOT]
+    if math.isnan(leg_rate) or not math.isfinite(C[K_FRICTION]):
+        return
+    for i in range(3):
+        y[LEG_RATE + i] = y[PITCH_RATE] + leg_rate
+    trial = mode.copy()
+    for i in range(3):
+        trial[i, MODE_SLIP] = 1.0
+    stance_rhs(C, y, trial, xref, warm.copy(), out, dy)  # the contacts' speeds
+    for i in range(3):
+        vs = out[i, OUT_SLIP_SPEED]
+        if abs(vs) > 1e-9:
+            mode[i, MODE_SLIP] = 1.0 if vs > 0 else -1.0
+        else:
+            y[LEG_RATE + i] = out[i, OUT_BETADOT]
 
 
 def touchdown_modes(C: np.ndarray, td: TouchdownState, y: np.ndarray, xref: np.ndarray,
@@ -236,28 +291,12 @@ def touchdown_modes(C: np.ndarray, td: TouchdownState, y: np.ndarray, xref: np.n
     slides (the friction law then decides); with None, or in the paper mode, every leg rolls.
     """
     mode = np.zeros((3, N_MODE))
-    mode[:, MODE_CONTACT] = 1.0
-    out = np.zeros((3, N_OUT))
-    dy = np.zeros(N_STATE)
-    stance_rhs(C, y, mode, xref, warm.copy(), out, dy)  # the rolling legs' rates
-    y[LEG_ANGLE:LEG_ANGLE + 3] = out[:, OUT_BETA]
-    y[LEG_RATE:LEG_RATE + 3] = out[:, OUT_BETADOT]
-    if td.leg_rate is None or not math.isfinite(C[K_FRICTION]):
-        return mode
-    y[LEG_RATE:LEG_RATE + 3] = td.pitch_rate + td.leg_rate
-    trial = mode.copy()
-    trial[:, MODE_SLIP] = 1.0
-    stance_rhs(C, y, trial, xref, warm.copy(), out, dy)  # the contacts' speeds
-    for i in range(3):
-        vs = out[i, OUT_SLIP_SPEED]
-        if abs(vs) > 1e-9:
-            mode[i, MODE_SLIP] = 1.0 if vs > 0 else -1.0
-        else:
-            y[LEG_RATE + i] = out[i, OUT_BETADOT]
+    touchdown_modes_kernel(C, y, math.nan if td.leg_rate is None else float(td.leg_rate),
+                           xref, warm, mode)
     return mode
 
 
-@njit(cache=True)
+@njit(**INNER_LOOP)
 def _rk4(C, y, h, mode, xref, warm, out, k1, k2, k3, k4, tmp, ynew):
     """One classical RK4 step; ``k1`` is the derivative at ``y``, already known (the previous
     step's last evaluation), so each step costs four right-hand sides, not five."""
@@ -276,19 +315,21 @@ def _rk4(C, y, h, mode, xref, warm, out, k1, k2, k3, k4, tmp, ynew):
     return ok
 
 
-@njit(cache=True)
+@njit(**INNER_LOOP)
 def _trial_step(C, y, s, mode, xref, warm, wtry, out, work, ytry):
     """One RK4 step of length s from y (legs warm-started from ``warm``; ``work[0]`` holds
     the derivative at y); leaves the leg outputs and the derivative at the step's end in
     ``out`` and ``work[5]``. Returns False if a leg could not be solved."""
-    wtry[:, :] = warm
+    for i in range(3):
+        wtry[i, 0] = warm[i, 0]
+        wtry[i, 1] = warm[i, 1]
     ok = _rk4(C, y, s, mode, xref, wtry, out, work[0], work[1], work[2], work[3],
               work[4], ytry)
     ok &= stance_rhs(C, ytry, mode, xref, wtry, out, work[5])
     return ok
 
 
-@njit(cache=True)
+@njit(**INNER_LOOP)
 def guards(C, out, mode, g):
     """Guard values, one per (leg, GUARD_* kind); a guard fires when it falls from > 0 to
     <= 0. Guards that cannot fire in the leg's present mode are +1."""
@@ -321,7 +362,7 @@ def guards(C, out, mode, g):
                 g[i, GUARD_CLIP_OFF] = clip * out[i, OUT_TAU_FREE] - lim
 
 
-@njit(cache=True)
+@njit(**INNER_LOOP)
 def locate_event(C, y, h, mode, xref, warm, wtry, out, work, ytry, g0, gend, g1):
     """The earliest guard that falls through zero within the step of length h from y.
 
@@ -612,6 +653,21 @@ def check_mode(mode: str) -> str:
     return mode
 
 
+_BUFFERS = threading.local()
+
+
+def record_buffers(nmax: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Stance record buffers (t, y, leg outputs) for ``nmax`` records, reused from call to
+    call in each thread: allocating (and page-faulting) 3 MB afresh cost more than a short
+    leap's whole Python part. The kernel writes the records it returns before anyone reads
+    them, and results copy them out."""
+    buf = getattr(_BUFFERS, "records", None)
+    if buf is None or buf[0].shape[0] < nmax:
+        buf = (np.zeros(nmax), np.zeros((nmax, N_STATE)), np.zeros((nmax, 3, N_OUT)))
+        _BUFFERS.records = buf
+    return buf[0][:nmax], buf[1][:nmax], buf[2][:nmax]  # nmax: the kernel's record limit
+
+
 def simulate_leap(params: RobotParams, td: TouchdownState, *, step: int = 1,
                   voltage: float | None = None, h: float = DEFAULT_STEP,
                   t_max: float = STANCE_TIME_LIMIT, mode: str = DEFAULT_MODE) -> LeapResult:
@@ -630,10 +686,7 @@ def simulate_leap(params: RobotParams, td: TouchdownState, *, step: int = 1,
     C = ModelConstants(params, legs_per_model_leg=step, voltage=voltage, mode=mode).array()
     y0 = td.array()
     mode0 = touchdown_modes(C, td, y0, xref, warm)
-    nmax = int(t_max / h) + 4096
-    t_rec = np.zeros(nmax)
-    y_rec = np.zeros((nmax, N_STATE))
-    leg_rec = np.zeros((nmax, 3, N_OUT))
+    t_rec, y_rec, leg_rec = record_buffers(int(t_max / h) + 4096)
     lo = np.zeros(3)
     toe_at = np.zeros(3)
     arc = np.zeros(3)
@@ -655,43 +708,93 @@ def leap_result(params, C, td, mode, n, status, leg, t_rec, y_rec, leg_rec, lo, 
                                 for name, v in zip(LEG_NAMES, lo)},
                      on_toe_s={name: (float(v) if v >= 0 else float("nan"))
                                for name, v in zip(LEG_NAMES, toe_at)})
-    _contact_summary(params, C, res)
+    stance_lowest = _contact_summary(params, C, res)
     reason = stance_failure(status, leg, lo, t_max, float(res.t[-1]) if n else 0.0)
     if reason:
         res.reason = reason
         return res
-    _finish_flight(params, res)
+    _finish_flight(params, res, stance_lowest)
     return res
 
 
-def _contact_summary(params: RobotParams, C: np.ndarray, res: LeapResult) -> None:
-    """Per-leg slip time, friction work, peak current; friction ratios over the contact."""
-    legs = res.legs
-    dt = np.diff(res.t)
+# columns of record_summary's output
+(RS_PEAK_RATIO, RS_PEAK_RATIO_LOADED, RS_LOWEST_Z) = range(3)
+RS_SLIP_T, RS_JAM_T, RS_PEAK_TAU, RS_FIRST_SLIP = 3, 6, 9, 12
+N_RS = 15
+
+
+@njit(cache=True)
+def record_summary(t_rec, y_rec, leg_rec, n, half_len, half_thick, min_load, slip_mu, summary):
+    """What a leap's stance records add up to, in one pass (the single leap and the batch
+    share it): peak |f/N| over the whole contact (N > 0) and while N > ``min_load`` (NaN if
+    never), the lowest point of the body shell (a box of half length/thickness on the COM),
+    per leg the time spent sliding and jammed (record k holds the mode of the step that
+    ended there), the peak |tau|, and the first record at which the leg slid (``slip_mu``
+    NaN), or needed more than ``slip_mu`` N (paper mode); -1: never."""
+    ratio = -1.0
+    ratio_loaded = -1.0
+    lowest = np.inf
+    for i in range(3):
+        summary[RS_SLIP_T + i] = 0.0
+        summary[RS_JAM_T + i] = 0.0
+        summary[RS_PEAK_TAU + i] = 0.0
+        summary[RS_FIRST_SLIP + i] = -1.0
+    for k in range(n):
+        th = y_rec[k, PITCH]
+        c = math.cos(th)
+        sn = math.sin(th)
+        for bx in (-half_len, half_len):
+            for bz in (-half_thick, half_thick):
+                z = y_rec[k, Z] - sn * bx + c * bz
+                if z < lowest:
+                    lowest = z
+        for i in range(3):
+            nn = leg_rec[k, i, OUT_N]
+            f = leg_rec[k, i, OUT_F]
+            if nn > 0.0:
+                r = abs(f / nn)
+                if r > ratio:
+                    ratio = r
+                if nn > min_load and r > ratio_loaded:
+                    ratio_loaded = r
+            tau = abs(leg_rec[k, i, OUT_TAU])
+            if tau > summary[RS_PEAK_TAU + i]:
+                summary[RS_PEAK_TAU + i] = tau
+            if summary[RS_FIRST_SLIP + i] < 0.0:
+                if (leg_rec[k, i, OUT_SLIP] != 0.0 if math.isnan(slip_mu)
+                        else abs(f) > slip_mu * nn):
+                    summary[RS_FIRST_SLIP + i] = k
+            if k > 0:
+                dt = t_rec[k] - t_rec[k - 1]
+                if leg_rec[k, i, OUT_SLIP] != 0.0:
+                    summary[RS_SLIP_T + i] += dt
+                if leg_rec[k, i, OUT_JAM] != 0.0:
+                    summary[RS_JAM_T + i] += dt
+    summary[RS_PEAK_RATIO] = ratio if ratio >= 0.0 else np.nan
+    summary[RS_PEAK_RATIO_LOADED] = ratio_loaded if ratio_loaded >= 0.0 else np.nan
+    summary[RS_LOWEST_Z] = lowest
+
+
+def _contact_summary(params: RobotParams, C: np.ndarray, res: LeapResult) -> float:
+    """Per-leg slip time, friction work, peak current; friction ratios over the contact.
+    Returns the lowest point of the body shell in stance."""
+    s = np.zeros(N_RS)
     weight = C[0] * C[2]
-    n, f = legs[:, :, OUT_N], legs[:, :, OUT_F]
-    pressing = n > 0
-    res.peak_friction_ratio = float(np.max(np.abs(f[pressing] / n[pressing]))) \
-        if pressing.any() else float("nan")
-    loaded = n > FRICTION_RATIO_MIN_LOAD * weight
-    res.peak_friction_ratio_loaded = float(np.max(np.abs(f[loaded] / n[loaded]))) \
-        if loaded.any() else float("nan")
     mu = C[K_FRICTION]
+    # when the leg first slid (physical mode) or first needed more than mu N (paper mode)
+    record_summary(res.t, res.y, res.legs, len(res.t), params.body.length / 2,
+                   params.body.thickness / 2, FRICTION_RATIO_MIN_LOAD * weight,
+                   math.nan if math.isfinite(mu) else params.ground.friction, s)
+    res.peak_friction_ratio = float(s[RS_PEAK_RATIO])
+    res.peak_friction_ratio_loaded = float(s[RS_PEAK_RATIO_LOADED])
     for i, name in enumerate(LEG_NAMES):
-        # leg_rec[k] holds the mode of the step that ended at sample k
-        sliding = legs[1:, i, OUT_SLIP] != 0.0
-        res.slip_time_s[name] = float(np.sum(dt[sliding])) if len(dt) else 0.0
-        res.jam_time_s[name] = float(np.sum(dt[legs[1:, i, OUT_JAM] != 0.0])) if len(dt) \
-            else 0.0
+        res.slip_time_s[name] = float(s[RS_SLIP_T + i])
+        res.jam_time_s[name] = float(s[RS_JAM_T + i])
         res.friction_work_j[name] = float(res.y[-1, FRICTION_WORK + i]) if len(res.y) else 0.0
-        res.peak_current_a[name] = float(np.max(np.abs(legs[:, i, OUT_TAU])) /
-                                         C[K_TORQUE_PER_AMP]) if len(legs) else 0.0
-        # when the leg first slid (physical mode) or first needed more than mu N (paper mode)
-        if math.isfinite(mu):
-            k = np.flatnonzero(legs[:, i, OUT_SLIP] != 0.0)
-        else:
-            k = np.flatnonzero(np.abs(f[:, i]) > params.ground.friction * n[:, i])
-        res.slip_s[name] = float(res.t[max(k[0] - 1, 0)]) if k.size else float("nan")
+        res.peak_current_a[name] = float(s[RS_PEAK_TAU + i] / C[K_TORQUE_PER_AMP])
+        k = int(s[RS_FIRST_SLIP + i])
+        res.slip_s[name] = float(res.t[max(k - 1, 0)]) if k >= 0 else float("nan")
+    return float(s[RS_LOWEST_Z])
 
 
 def ballistic_flight(y, t_to: float, touchdown: TouchdownState) -> dict[str, Any]:
@@ -717,8 +820,8 @@ def ballistic_flight(y, t_to: float, touchdown: TouchdownState) -> dict[str, Any
     return out
 
 
-def _finish_flight(params: RobotParams, res: LeapResult) -> None:
-    res.lowest_body_z = float(body_lowest_z(params, res.y).min())
+def _finish_flight(params: RobotParams, res: LeapResult, stance_lowest: float) -> None:
+    res.lowest_body_z = stance_lowest
     for key, value in ballistic_flight(res.y[-1], float(res.t[-1]), res.touchdown).items():
         setattr(res, key, value)
     if res.reason:

@@ -32,7 +32,6 @@ trusted on its own.
 from __future__ import annotations
 
 import json
-import math
 import time
 from dataclasses import asdict, dataclass, fields, replace
 from multiprocessing import get_context
@@ -45,7 +44,6 @@ from hexleap.control.leap_controller import FIRST_STEP, sequence_from_knots
 from hexleap.errors import HexleapError
 from hexleap.files import read_toml
 from hexleap.planning.leap_sequence import LeapSequence, SequenceKnots
-from hexleap.robot.scenes import DITCH_WIDTH_M, HURDLE_DEPTH_M, place_obstacle
 from hexleap.sim.leap_trial import LeapTrial, leap_sequence, load_leap_config
 
 ROLLOUT_AFTER_RESUME_S = 0.3
@@ -205,7 +203,7 @@ class Approaches:
         out = []
         for trial, snap, x_obst in self.trials:
             trial.restore(snap, seq)
-            _move_obstacle(trial, x_obst + shift)
+            trial.move_obstacle(x_obst + shift)
             m, obst = trial.sim.model, trial.obstacle
             saved = m.geom_contype[obst].copy(), m.geom_conaffinity[obst].copy()
             if ghost:
@@ -225,13 +223,6 @@ class Approaches:
             return FAILED_LOSS
         losses = [sc.loss for sc in scores]
         return float(np.mean(losses) + max(losses))
-
-
-def _move_obstacle(trial: LeapTrial, x: float) -> None:
-    place_obstacle(trial.sim.model, trial.leap.scene, x)
-    trial.obstacle_x = x
-    trial._obstacle_far = x + (HURDLE_DEPTH_M if trial.leap.scene == "hurdle"
-                               else DITCH_WIDTH_M)
 
 
 _WORKER: Approaches | None = None

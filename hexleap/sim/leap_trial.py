@@ -56,6 +56,9 @@ RESUME_SPEED_FRACTION = 0.5
 """... at no less than this fraction of the nominal running speed."""
 CLEARANCE_CAP_M = 0.1
 """Clearance above this [m] is reported as this (the distance search stops there)."""
+WATCH_BEFORE_M = 1.5
+"""Contacts are watched at every physics step from this far before the obstacle [m] (the
+chassis frame; the leap's trigger comes at d_j < 0.5 m, its steps after it)."""
 MIN_FLIGHT_S = 0.004
 """An airborne interval shorter than this (two ticks) is contact chatter, not a flight."""
 
@@ -270,6 +273,8 @@ class LeapTrial:
         self._obstacle_far = self.obstacle_x + (HURDLE_DEPTH_M if leap.scene == "hurdle"
                                                 else DITCH_WIDTH_M)
         self.clearance = CLEARANCE_CAP_M
+        # the leap (trigger d_j before, then both steps) starts well inside this
+        self._watch_from = self.obstacle_x - WATCH_BEFORE_M
         self.rec = _Record()
         self.touched: set[str] = set()
         self.failed, self.error, self.warnings = False, "", []
@@ -322,8 +327,11 @@ class LeapTrial:
                                      sensor.fresh)
                 seen[:] = 0.0
                 seen[-2:] = math.nan
-                near[0] = self._near_obstacle(d.qpos[root])
-                sim.advance(substeps, watch)
+                x_now = d.qpos[root]
+                near[0] = self._near_obstacle(x_now)
+                # far from the obstacle nothing can touch it and no leap flight happens: the
+                # plain step (the same trajectory) without the per-step watch
+                sim.advance(substeps, watch if x_now >= self._watch_from else None)
                 if seen[:-2].any():
                     for k in np.flatnonzero(seen[:-2]):
                         self.touched.add(self.obstacle_names[k])
@@ -359,6 +367,14 @@ class LeapTrial:
             self.failed, self.error, self.warnings = True, str(exc), exc.warnings
             return False
         return True
+
+    def move_obstacle(self, x: float) -> None:
+        """Put the obstacle's near face at ``x`` [m] (no recompile; an optimiser's shift)."""
+        place_obstacle(self.sim.model, self.leap.scene, x)
+        self.obstacle_x = x
+        self._obstacle_far = x + (HURDLE_DEPTH_M if self.leap.scene == "hurdle"
+                                  else DITCH_WIDTH_M)
+        self._watch_from = x - WATCH_BEFORE_M
 
     def _near_obstacle(self, x: float) -> bool:
         """The chassis frame within reach of the obstacle along x (the robot's half length
@@ -484,7 +500,7 @@ def analyse(res: LeapTrialResult, rec: _Record, ctl: LeapController, seq: LeapSe
     if len(rec.t) < 3:
         return
     t = np.array(rec.t)
-    x, z = np.array(rec.x), np.array(rec.z)
+    x = np.array(rec.x)
     pitch = np.array(rec.pitch)
     up = np.array(rec.up)
     lo, hi = np.array(rec.ground_lo), np.array(rec.ground_hi)

@@ -12,7 +12,6 @@ import mujoco
 import numpy as np
 import pytest
 
-from hexleap.robot import constants as C
 from hexleap.robot.scenes import TOUCH_SENSOR, compile_obstacle_scene
 from hexleap.sim.leap_trial import LeapSettings, LeapTrial, load_leap_config
 from hexleap.sim.config import ExperimentConfig

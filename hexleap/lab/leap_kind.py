@@ -6,14 +6,13 @@ through the loop's observer hook (``on_tick``, called after every 500 Hz control
 only reads the state, so the leap's physics and record are bit-identical with or without the
 lab (a test checks). What that costs:
 
-* The leap steps a control period's physics in one ``mj_step(m, d, substeps)``, so after a tick
-  MuJoCo's derived quantities (site positions, sensors, contacts and their forces) belong to
-  the state one physics step (0.25 ms) before the tick. Markers, IMU and force plate samples
-  are stamped with that time (``d.time - timestep``), exact for what they read; the true-state
-  arrays (``sim_*``) are stamped with the tick's time, as the leap's own record is.
-* The force plate samples at the control rate (500 Hz, not the plate's usual 1 kHz): sampling
-  between substeps would split the leap's ``mj_step`` and solve forces it never solves. Its
-  rectangle lies on the runway before the hurdle (:data:`PLATE_BEFORE_HURDLE_M`), under the
+* The leap steps a control period with :meth:`RobotSim.advance` (ending with ``mj_step1``), so
+  after a tick sites, sensors and contacts belong to the tick's state, as in the lab's
+  running trials; the plate solves that state's contact forces first
+  (:meth:`RobotSim.solve_contact_forces`, which leaves the trajectory unchanged). The IMU's
+  accelerometer is that of the tick's last physics step.
+* The force plate samples at the control rate (500 Hz, not the plate's usual 1 kHz). Its
+  rectangle lies on the runway before the hurdle (:data:`PLATE_BEHIND_D_J_M`), under the
   leap's second step.
 * ``range_m``: the IR rangefinder's reading as the controller uses it (front of the robot to
   the obstacle, :meth:`ObstacleRanger.front_distance`), one sample per fresh reading, NaN when
@@ -62,12 +61,12 @@ import numpy as np
 from hexleap.errors import HexleapError
 from hexleap.lab.trial import TrialOutcome, flatten_record
 
-PLATE_BEFORE_HURDLE_M = 0.28
-"""The force plate's centre lies this far before the hurdle's near face [m]: its 0.4 m
-fore-aft extent, 0.08-0.48 m before the face, is where the shipped leap's second step stands
-(its legs' contacts lay 0.077-0.486 m before the face in the four trials of
-``lab_default.toml``; with the plate's far edge at the face, 0.2 m, the hind legs stood off
-it and it weighed 57-76 % of the step)."""
+PLATE_BEHIND_D_J_M = 0.035
+"""The force plate's centre lies ``[leap] d_j`` minus this before the hurdle's near face [m]:
+the second step stands where the regulation puts the robot. With d_j 0.315 m the legs'
+second-step contacts lay 0.077-0.486 m before the face in the four trials of
+``lab_default.toml`` (centre 0.28 m: the plate weighed 76-99 % of the step; with its far
+edge at the face the hind legs stood off it, 57-76 %)."""
 STOP_AFTER_TRIGGER_S = 0.1
 """With ``lab.stop = "trigger"``: simulated time after the leap's trigger before stopping [s]."""
 LAB_STOPS = ("end", "trigger")
@@ -92,7 +91,7 @@ class LeapLab:
         self.plate = None
         if instruments.plate:
             spec = replace(instruments.plate, rate=1.0 / sim.control_dt,
-                           center=(trial.obstacle_x - PLATE_BEFORE_HURDLE_M,
+                           center=(trial.obstacle_x - (trial.leap.d_j - PLATE_BEHIND_D_J_M),
                                    instruments.plate.center[1]))
             self.plate = ForcePlate(sim.model, spec)
         self.truth = _Truth(n, phases=False, nq=sim.model.nq if instruments.full_state else 0)
@@ -107,13 +106,14 @@ class LeapLab:
             return  # more ticks than planned (a caller advancing further): ignore the rest
         self.truth.record(sim, None, False)
         self.phase.append(str(trial.ctl.state))
-        t_derived = d.time - self.dt  # what sites, sensors and contacts belong to
-        if self.markers and self.markers.due(t_derived):
-            self.markers.sample(t_derived, sim.marker_positions())
-        if self.imu and self.imu.due(t_derived):
-            self.imu.sample(t_derived, sim.imu_gyro(), sim.imu_accel())
+        t = d.time  # a tick ends with mj_step1: sites, sensors, contacts are this state's
+        if self.markers and self.markers.due(t):
+            self.markers.sample(t, sim.marker_positions())
+        if self.imu and self.imu.due(t):
+            self.imu.sample(t, sim.imu_gyro(), sim.imu_accel())
         if self.plate:
-            self.plate.sample(t_derived, d)
+            sim.solve_contact_forces()  # mj_step1 rebuilt the contacts, not their forces
+            self.plate.sample(t, d)
         if self.inst.rangefinder and trial.sensor.fresh:
             front = trial.ranger.front_distance(trial.sensor.value, trial.rec.pitch[-2]
                                                 if len(trial.rec.pitch) > 1 else 0.0)

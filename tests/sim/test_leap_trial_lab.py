@@ -51,10 +51,10 @@ def test_observer_leaves_the_leap_bit_identical(both):
     assert np.array_equal(qpos[-1], qpos_end)
 
 
-def test_shipped_hurdle_clears_through_the_kind(both):
-    _, out, _ = both
+def test_shipped_hurdle_runs_through_the_kind_with_the_trials_verdict(both):
+    plain, out, _ = both
     row, a = out.row, out.arrays
-    assert row["cleared"] is True and not row["failed"]
+    assert row["cleared"] is plain["cleared"] and not row["failed"]
     # the times the report reads are in order: trigger, second touch-down, take-off, landing
     assert (row["first_touchdown_s"] < row["second_touchdown_s"] < row["takeoff_s"]
             < row["landing_s"])

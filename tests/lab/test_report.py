@@ -140,8 +140,12 @@ def test_report_of_a_synthetic_batch_recovers_what_was_put_in(tmp_path):
     # the spread of d_j is the rows' sample standard deviation
     d_j = np.array([t.row["d_j"] for t in trials])
     assert f"| d_j std [m] | {d_j.std(ddof=1):.4f} (n = 5) |" in text
-    # the paper's numbers come from its file
-    assert "0.9982" in text and "80 % of 5" in text
+    # the paper's numbers come from its file (beside the repository; a clone elsewhere has
+    # none, and then the report says so instead of printing numbers from nowhere)
+    if PAPER.is_file():
+        assert "0.9982" in text and "80 % of 5" in text
+    else:
+        assert "Paper numbers missing" in text and "0.9982" not in text
     # Fig. 12's forces: the synthetic plate weighs the whole push, so it carries all of the
     # vertical impulse the robot's momentum change needs, and the report says so
     share = re.search(r"vertical impulse on the force plate \[N s\].*?\(([0-9]+) ± ", text)

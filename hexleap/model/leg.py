@@ -169,10 +169,17 @@ def solve_sliding_leg(geom, hz, beta, toe, gamma0):
     with ``(u, w)`` the arc centre (or toe) from the pivot. Returns (gamma, ok); ``ok`` False
     when no arc angle reaches the ground.
     """
-    r = geom[0]
-    u = geom[3]
-    w = geom[4] - r * toe
-    c = r * (1.0 - toe) - hz - rotate(beta, geom[1], geom[2])[1]
+    return solve_sliding_leg_cs(geom[0], geom[1], geom[2], geom[3], geom[4], hz,
+                                math.cos(beta), math.sin(beta), toe, gamma0)
+
+
+@njit(cache=True)
+def solve_sliding_leg_cs(r, g1, g2, g3, g4, hz, cb, sb, toe, gamma0):
+    """:func:`solve_sliding_leg` with the geometry as scalars and (cos beta, sin beta) given
+    (the stance kernels' form: no arrays, each angle's sine and cosine once)."""
+    u = g3
+    w = g4 - r * toe
+    c = r * (1.0 - toe) - hz - (-sb * g1 + cb * g2)  # rotate(beta, g1, g2)[1]
     rr = math.hypot(u, w)
     if abs(c) > rr:
         return gamma0, False

@@ -51,7 +51,7 @@ import numpy as np
 from numba import njit
 
 from hexleap.errors import HexleapError
-from hexleap.model.leg import LegGeometry
+from hexleap.model.leg import LegGeometry, solve_sliding_leg_cs
 from hexleap.model.motor import leg_inertia_about_hip
 from hexleap.params import G as GRAVITY
 from hexleap.params import RobotParams
@@ -340,30 +340,6 @@ def _leg_terms(r, g1, g2, g3, g4, k, jl, jm, mu, tau0, damp, lim,
     # abs(dcz) -> 0 at the arc's kinematic limit
     return (True, beta, gamma, bdot, phidot, tau, free, delta, hx + chx, vs, nrise, abs(dcz),
             f0, n0, (z, z, z, z, z, z, z, z, z, z, mg))
-
-
-@njit(cache=True)
-def solve_sliding_leg_cs(r, g1, g2, g3, g4, hz, cb, sb, toe, gamma0):
-    """:func:`hexleap.model.leg.solve_sliding_leg` with the geometry as scalars and
-    (cos beta, sin beta) given."""
-    u = g3
-    w = g4 - r * toe
-    c = r * (1.0 - toe) - hz - _rot(cb, sb, g1, g2)[1]
-    rr = math.hypot(u, w)
-    if abs(c) > rr:
-        return gamma0, False
-    phi = math.atan2(u, w)
-    a = math.acos(c / rr)
-    best = gamma0
-    dbest = 1e300
-    for sgn in (-1.0, 1.0):
-        g = -phi + sgn * a
-        # the 2 pi copy nearest the warm start
-        g += 2.0 * math.pi * math.floor((gamma0 - g) / (2.0 * math.pi) + 0.5)
-        if abs(g - gamma0) < dbest:
-            dbest = abs(g - gamma0)
-            best = g
-    return best, True
 
 
 @njit(cache=True)

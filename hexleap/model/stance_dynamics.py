@@ -195,6 +195,20 @@ def _rot_d(c, s, vx, vz):
 
 
 @njit(cache=True)
+def _hip_error(r, g1, g2, g3, az0, toe, x_ref, hx, hz, beta, gamma):
+    """leg.hip_position at (beta, gamma) minus the hip (hx, hz), and the angles' cos/sin."""
+    cb = math.cos(beta)
+    sb = math.sin(beta)
+    cg = math.cos(gamma)
+    sg = math.sin(gamma)
+    ax, az = _rot(cg, sg, g3, az0)
+    sx, sz = _rot(cb, sb, g1, g2)
+    px = x_ref + r * gamma * (1.0 - toe) - ax - sx
+    pz = -(az - r * (1.0 - toe)) - sz
+    return px - hx, pz - hz, cb, sb, cg, sg
+
+
+@njit(cache=True)
 def solve_leg_cs(r, g1, g2, g3, g4, hx, hz, x_ref, beta0, gamma0, toe):
     """:func:`hexleap.model.leg.solve_leg` with the geometry as scalars (``geom[0..4]``),
     also returning cos/sin of the solution's beta and gamma: (beta, gamma, ok, cos beta,
@@ -203,17 +217,7 @@ def solve_leg_cs(r, g1, g2, g3, g4, hx, hz, x_ref, beta0, gamma0, toe):
     beta = beta0
     gamma = gamma0
     for _ in range(50):
-        cb = math.cos(beta)
-        sb = math.sin(beta)
-        cg = math.cos(gamma)
-        sg = math.sin(gamma)
-        # hip_position
-        ax, az = _rot(cg, sg, g3, az0)
-        sx, sz = _rot(cb, sb, g1, g2)
-        px = x_ref + r * gamma * (1.0 - toe) - ax - sx
-        pz = -(az - r * (1.0 - toe)) - sz
-        rx = px - hx
-        rz = pz - hz
+        rx, rz, cb, sb, cg, sg = _hip_error(r, g1, g2, g3, az0, toe, x_ref, hx, hz, beta, gamma)
         if abs(rx) + abs(rz) < 1e-13:
             return beta, gamma, True, cb, sb, cg, sg
         # hip_jacobian
@@ -236,15 +240,8 @@ def solve_leg_cs(r, g1, g2, g3, g4, hx, hz, x_ref, beta0, gamma0, toe):
             dg *= 0.3 / step
         beta -= db
         gamma -= dg
-    cb = math.cos(beta)
-    sb = math.sin(beta)
-    cg = math.cos(gamma)
-    sg = math.sin(gamma)
-    ax, az = _rot(cg, sg, g3, az0)
-    sx, sz = _rot(cb, sb, g1, g2)
-    px = x_ref + r * gamma * (1.0 - toe) - ax - sx
-    pz = -(az - r * (1.0 - toe)) - sz
-    return beta, gamma, abs(px - hx) + abs(pz - hz) < 1e-10, cb, sb, cg, sg
+    rx, rz, cb, sb, cg, sg = _hip_error(r, g1, g2, g3, az0, toe, x_ref, hx, hz, beta, gamma)
+    return beta, gamma, abs(rx) + abs(rz) < 1e-10, cb, sb, cg, sg
 
 
 @njit(cache=True)

@@ -156,7 +156,9 @@ def place_obstacle(m: mujoco.MjModel, kind: str, obstacle_x: float) -> None:
     m.geom_pos[m.geom(DITCH_WALL_FAR).id, 0] = obstacle_x + DITCH_WIDTH_M + wall / 2
     m.geom_pos[m.geom(RUNWAY_FAR).id, 0] = (obstacle_x + DITCH_WIDTH_M
                                             + RUNWAY_FAR_LENGTH_M / 2)
-    # broad phase: keep the bounding radius in step with the new size
+    # broad phase: keep the bounding radius and box in step with the new size (a stale box
+    # shorter than the runway lets toes near its edge through the broad phase)
     m.geom_rbound[near] = float(np.linalg.norm(m.geom_size[near]))
+    m.geom_aabb[near, 3:] = m.geom_size[near]
 
 

@@ -2,6 +2,7 @@
 current limit clips the motor torque; the checked-in scene files are fresh (test_model.py)."""
 
 import mujoco
+import numpy as np
 import pytest
 
 from hexleap.params import default_params
@@ -82,3 +83,16 @@ def test_unknown_scene_is_an_error(params):
     from hexleap.errors import HexleapError
     with pytest.raises(HexleapError):
         S.obstacle_scene_xml("wall", params)
+
+
+@pytest.mark.parametrize("kind", ["hurdle", "ditch"])
+@pytest.mark.parametrize("x", [1.9, 2.3])
+def test_a_moved_obstacle_is_the_compiled_one(params, kind, x):
+    """place_obstacle leaves the model as compiling it there would, down to the broad phase's
+    bounding boxes (a stale box once let toes through the ditch's edge)."""
+    moved = S.compile_obstacle_scene(kind, params, obstacle_x=2.0)
+    S.place_obstacle(moved, kind, x)
+    built = S.compile_obstacle_scene(kind, params, obstacle_x=x)
+    for field in ("geom_pos", "geom_size", "geom_aabb", "geom_rbound"):
+        np.testing.assert_allclose(getattr(moved, field), getattr(built, field), atol=1e-12,
+                                   err_msg=field)

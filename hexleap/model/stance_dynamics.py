@@ -209,6 +209,18 @@ def _hip_error(r, g1, g2, g3, az0, toe, x_ref, hx, hz, beta, gamma):
 
 
 @njit(cache=True)
+def _hip_jacobian(r, g1, g2, g3, az0, toe, cb, sb, cg, sg):
+    """leg.hip_jacobian d(hip)/d(beta, gamma) of a rolling leg, and its determinant."""
+    dsx, dsz = _rot_d(cb, sb, g1, g2)
+    dax, daz = _rot_d(cg, sg, g3, az0)
+    j11 = -dsx
+    j12 = r * (1.0 - toe) - dax
+    j21 = -dsz
+    j22 = -daz
+    return j11, j12, j21, j22, j11 * j22 - j12 * j21
+
+
+@njit(cache=True)
 def solve_leg_cs(r, g1, g2, g3, g4, hx, hz, x_ref, beta0, gamma0, toe):
     """:func:`hexleap.model.leg.solve_leg` with the geometry as scalars (``geom[0..4]``),
     also returning cos/sin of the solution's beta and gamma: (beta, gamma, ok, cos beta,
@@ -220,14 +232,7 @@ def solve_leg_cs(r, g1, g2, g3, g4, hx, hz, x_ref, beta0, gamma0, toe):
         rx, rz, cb, sb, cg, sg = _hip_error(r, g1, g2, g3, az0, toe, x_ref, hx, hz, beta, gamma)
         if abs(rx) + abs(rz) < 1e-13:
             return beta, gamma, True, cb, sb, cg, sg
-        # hip_jacobian
-        dsx, dsz = _rot_d(cb, sb, g1, g2)
-        dax, daz = _rot_d(cg, sg, g3, az0)
-        j11 = -dsx
-        j12 = r * (1.0 - toe) - dax
-        j21 = -dsz
-        j22 = -daz
-        det = j11 * j22 - j12 * j21
+        j11, j12, j21, j22, det = _hip_jacobian(r, g1, g2, g3, az0, toe, cb, sb, cg, sg)
         if abs(det) < 1e-14:
             return beta, gamma, False, cb, sb, cg, sg
         db = (j22 * rx - j12 * rz) / det
@@ -267,13 +272,7 @@ def _leg_terms(r, g1, g2, g3, g4, k, jl, jm, mu, tau0, damp, lim,
             return (False, wb, wg, z, z, z, z, z, z, z, z, z, z, z,
                     (z, z, z, z, z, z, z, z, z, z, z))
         # leg_rates
-        dsx, dsz = _rot_d(cb, sb, g1, g2)
-        dax, daz = _rot_d(cg, sg, g3, az0)
-        j11 = -dsx
-        j12 = r * (1.0 - toe) - dax
-        j21 = -dsz
-        j22 = -daz
-        det = j11 * j22 - j12 * j21
+        j11, j12, j21, j22, det = _hip_jacobian(r, g1, g2, g3, az0, toe, cb, sb, cg, sg)
         bdot = (j22 * vx - j12 * vz) / det
         gdot = (-j21 * vx + j11 * vz) / det
     else:

@@ -1,7 +1,7 @@
 <mujoco model="rhex">
   <compiler angle="radian" meshdir="assets" inertiafromgeom="false"/>
 
-  <option timestep="0.00025" integrator="implicitfast" cone="elliptic">
+  <option timestep="0.00025" integrator="implicitfast" cone="elliptic" jacobian="sparse">
     <flag autoreset="disable"/>
   </option>
 

@@ -33,6 +33,8 @@ LEG_NAMES = ("front_left", "middle_left", "hind_left", "front_right", "middle_ri
 """Column order (the robot's LEGS order, restated so that planning never loads the robot)."""
 TRIPOD_A = ("front_left", "middle_right", "hind_left")
 TRIPOD_B = ("front_right", "middle_left", "hind_right")
+PAIRS = ("front", "middle", "hind")
+"""The leg pairs (left and right) from the front."""
 MIN_RECIRCULATION_RAD = 0.5
 """A recirculating leg's next target is at least this far ahead [rad]: it goes round over
 the top, never backward through the ground."""
@@ -183,10 +185,13 @@ class SequenceKnots:
     b_start: float = 0.0
     """When tripod B starts its recirculation [s] (0: at the trigger)."""
     land_backward: float = 0.0
-    """>= 0.5: after the second release the legs swing back under the body to their landing
-    angle instead of on over the top. Their reaction on the body then pitches it head-down in
-    the flight, against the head-up rotation the thrust leaves (the paper's Fig. 3 torque
-    effect); 0: over the top."""
+    """After the second release, legs that swing back under the body to their landing angle
+    instead of on over the top. Their reaction on the body then pitches it head-down in the
+    flight, against the head-up rotation the thrust leaves (the paper's Fig. 3 torque
+    effect), where a forward swing adds to it. With a six-leg landing (``t_land`` > 0) the
+    number of leg pairs, from the front, that swing back (0-3, rounded; the others go over
+    the top: a hind leg swinging down under the body over the obstacle would strike it);
+    without, >= 0.5 sends both tripods back. 0: all over the top."""
     hold2: float = 0.0
     """The legs hold their second release angle this long [s] before they swing to the
     landing (a backward swing waits until the body is past the obstacle)."""
@@ -206,6 +211,11 @@ class SequenceKnots:
     0: each tripod swings straight to its resume angle (the earlier behaviour)."""
     land_angle: float = -40.0
     """All six legs' hip angle for the six-leg landing [deg] (with ``t_land`` > 0)."""
+    land_stagger: float = 0.0
+    """Six-leg landing: the middle legs start and end their swing to ``land_angle`` this much
+    later than the front legs, the hind legs twice as much [s] (left and right alike, so no
+    yaw or roll is exchanged). With ``land_backward`` each pair swings back under the body
+    once its hips are past the obstacle; 0: all six swing together."""
 
     def vector(self) -> np.ndarray:
         return np.array([getattr(self, f.name) for f in fields(self)])
@@ -222,6 +232,16 @@ class SequenceKnots:
             raise HexleapError(f"t_land = {self.t_land} s must lie between the second release "
                                f"(+ hold) and the resume ({self.t_release2 + self.hold2}, "
                                f"{self.t_resume})")
+        if not 0 <= self.land_backward <= 3:
+            raise HexleapError(f"land_backward = {self.land_backward} must be 0-3 (leg pairs "
+                               f"that swing back under the body)")
+        if self.land_stagger < 0 or (self.land_stagger and not self.t_land):
+            raise HexleapError(f"land_stagger = {self.land_stagger} s must be >= 0 and needs "
+                               f"a six-leg landing (t_land > 0)")
+        if self.t_land and not self.t_land + 2 * self.land_stagger < self.t_resume:
+            raise HexleapError(f"the hind legs' landing swing ends at t_land + 2 land_stagger "
+                               f"= {self.t_land + 2 * self.land_stagger:.3f} s, not before the "
+                               f"resume ({self.t_resume} s)")
 
     def to_sequence(self, a_td: float, b_now: float, b_speed: float, resume_a: float,
                     resume_b: float, rate: float = 500.0) -> LeapSequence:
@@ -250,9 +270,11 @@ class SequenceKnots:
                                                 - 0.02))
         land_a: list[tuple[float, float]] = []
         land_b: list[tuple[float, float]] = []
+        delta = {"front": r(self.release2_front), "middle": 0.0, "hind": r(self.release2_hind)}
         if self.t_land > 0:
             # both tripods to the same landing angle (they are a whole number of turns apart),
             # held to t_land; then A goes a whole turn round to resume_a, B on to resume_b
+            # (the legs that swing back land and resume whole turns lower: in the loop below)
             la = ahead(r(self.land_angle), rel2_a, MIN_RECIRCULATION_RAD)
             lb = la + (td2_b - td2_a)
             land_a, land_b = [(self.t_land, la)], [(self.t_land, lb)]
@@ -274,14 +296,25 @@ class SequenceKnots:
         n = int(round(self.t_resume * rate)) + 1
         t = np.arange(n) / rate
         q = np.zeros((n, len(LEG_NAMES)))
-        delta = {"front": r(self.release2_front), "middle": 0.0, "hind": r(self.release2_hind)}
         for j, leg in enumerate(LEG_NAMES):
             knots = list(ka if leg in TRIPOD_A else kb)
             i = [k for k, (tk, _) in enumerate(knots) if tk == self.t_release2][0]
-            dq = delta[leg.split("_")[0]]
+            group = leg.split("_")[0]
+            dq = delta[group]
             knots[i] = (knots[i][0], knots[i][1] + dq)  # this leg's own release
             if i + 1 < len(knots) and knots[i + 1][0] == t_hold and t_hold > self.t_release2:
                 knots[i + 1] = (knots[i + 1][0], knots[i + 1][1] + dq)
+            if self.t_land > 0 and PAIRS.index(group) < round(self.land_backward):
+                # back under the body from this leg's own release: land and resume k turns lower
+                back = behind(r(self.land_angle), knots[i][1], MIN_RECIRCULATION_RAD)
+                turns = knots[i + 2][1] - back
+                knots[i + 2] = (knots[i + 2][0], back)
+                knots[i + 3] = (knots[i + 3][0], knots[i + 3][1] - turns)
+            if self.land_stagger:
+                # this pair's hold end and landing arrival, later by its place along the body
+                lag = PAIRS.index(group) * self.land_stagger
+                knots[i + 1] = (t_hold + lag, knots[i][1])
+                knots[i + 2] = (self.t_land + lag, knots[i + 2][1])
             q[:, j] = np.interp(t, *zip(*knots))
         return LeapSequence(q, rate, LEG_NAMES, self.t_resume,
                             knots={k: float(v) for k, v in asdict(self).items()})

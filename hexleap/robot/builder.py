@@ -222,6 +222,10 @@ def robot_spec(p: RobotParams, config: ModelConfig | None = None) -> mujoco.MjSp
     opt.timestep = config.timestep
     opt.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     opt.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
+    # Sparse: MuJoCo's "auto" picks dense below 60 dofs, but this tree (six chains of rim
+    # segments on a free body) has a sparse mass matrix; the same equations, 2.6x faster
+    # a step here (hexleap sim bench; the constraint solver was 60 % of a dense step).
+    opt.jacobian = mujoco.mjtJacobian.mjJAC_SPARSE
     # never continue from MuJoCo's silent reset: a diverged state stays diverged (and flagged)
     opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_AUTORESET
 

@@ -70,6 +70,9 @@ class RefineSettings:
     half_width: tuple[float, ...] = setting((8.0, 0.015, 6.0, 0.015, 8.0, 0.015, 0.015, 8.0, 8.0, 8.0),
                                 "Search half-width of each free knot around its starting value "
                                 "(deg for angles, s for times).")
+    start_knots: str = setting("", "Knots changed from the experiment's sequence before the "
+                               "search starts, as name=value pairs separated by spaces (for "
+                               "example a new landing: 'land_backward=2 land_stagger=0.07').")
     max_shift: float = setting(0.04, "The obstacle shift is searched in +- this.", unit="m",
                                lo=0.0, hi=0.2)
     clearance_target: float = setting(0.01, "Clearance the loss asks for.", unit="m", lo=0.0,
@@ -94,6 +97,7 @@ class RefineSettings:
         if unknown:
             raise HexleapError(f"[refine] free: unknown knot(s) {unknown}; known: "
                                f"{', '.join(KNOT_NAMES)}")
+        self.start_changes  # checked here: a bad pair fails before any approach runs
         if len(self.half_width) != len(self.free_knots):
             raise HexleapError(f"[refine] half_width has {len(self.half_width)} values for "
                                f"{len(self.free_knots)} free knots")
@@ -103,6 +107,20 @@ class RefineSettings:
     @property
     def free_knots(self) -> tuple[str, ...]:
         return tuple(self.free.split())
+
+    @property
+    def start_changes(self) -> dict[str, float]:
+        out = {}
+        for pair in self.start_knots.split():
+            name, eq, value = pair.partition("=")
+            try:
+                if not eq or name not in KNOT_NAMES:
+                    raise ValueError
+                out[name] = float(value)
+            except ValueError:
+                raise HexleapError(f"[refine] start_knots: {pair!r} is not knot=number (knots: "
+                                   f"{', '.join(KNOT_NAMES)})") from None
+        return out
 
 
 def load_refine_config(path: str | Path) -> tuple[RefineSettings, Path]:
@@ -150,12 +168,23 @@ class Approaches:
     def __init__(self, s: RefineSettings, base: Path) -> None:
         self.settings = s
         self.config, self.leap, self.base = load_leap_config(base / s.experiment)
-        self.start = leap_sequence(self.config, self.leap, self.base)
-        if not self.start.knots:
-            raise HexleapError(f"{s.experiment}: its sequence has no knots to refine")
+        self._start_sequence()
         self.trials: list[tuple[LeapTrial, dict, float]] = []
         for d0, seed in zip(s.start_distances, s.seeds):
             self.trials.append(self._approach(float(d0), int(seed)))
+
+    def _start_sequence(self) -> None:
+        """The experiment's sequence with the ``start_knots`` changes: where the search
+        starts."""
+        s = self.settings
+        self.start = leap_sequence(self.config, self.leap, self.base)
+        if not self.start.knots:
+            raise HexleapError(f"{s.experiment}: its sequence has no knots to refine")
+        if s.start_changes:
+            knots = SequenceKnots(**(asdict(SequenceKnots()) | self.start.knots
+                                     | s.start_changes))
+            knots.check()
+            self.start = sequence_from_knots(knots, self.config.gait).as_saved()
 
     def _approach(self, start_distance: float, seed: int):
         c = replace(self.config, run=replace(self.config.run, seed=seed))
@@ -174,13 +203,14 @@ class Approaches:
 
     def knots(self, x: np.ndarray) -> tuple[SequenceKnots, float]:
         """Candidate vector (free knots..., obstacle shift) -> knots, shift [m]."""
-        k = dict(self.start.knots)
+        k = asdict(SequenceKnots()) | dict(self.start.knots)  # files from before a knot existed
         for name, v in zip(self.settings.free_knots, x[:-1]):
             k[name] = float(v)
         return SequenceKnots(**{n: k[n] for n in KNOT_NAMES}), float(x[-1])
 
     def x0(self) -> np.ndarray:
-        return np.array([self.start.knots[n] for n in self.settings.free_knots] + [0.0])
+        k = asdict(SequenceKnots()) | dict(self.start.knots)
+        return np.array([k[n] for n in self.settings.free_knots] + [0.0])
 
     def bounds(self) -> list[tuple[float, float]]:
         s = self.settings

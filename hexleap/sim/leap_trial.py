@@ -259,6 +259,8 @@ class LeapTrial:
         self.ranger = ObstacleRanger(mount, mount.height(leap.running_height, p.body.thickness))
         m = sim.model
         self.ground = np.array([m.geom(n).id for n in GROUND_GEOMS[leap.scene]])
+        self._is_ground = np.zeros(m.ngeom, dtype=bool)
+        self._is_ground[self.ground] = True
         self.obstacle = np.array([m.geom(n).id for n in OBSTACLE_GEOMS[leap.scene]])
         self.obstacle_names = OBSTACLE_GEOMS[leap.scene]
         self._touch_adr = np.array([m.sensor_adr[m.sensor(TOUCH_SENSOR.format(g)).id]
@@ -353,7 +355,7 @@ class LeapTrial:
                 lo, hi = float(seen[-2]), float(seen[-1])
                 nc = d.ncon  # every ground contact of the tick's end (the sensors: the deepest)
                 if nc:
-                    on_ground = np.isin(d.contact.geom[:nc], self.ground).any(axis=1)
+                    on_ground = self._is_ground[d.contact.geom[:nc]].any(axis=1)
                     if on_ground.any():
                         xs = d.contact.pos[:nc, 0][on_ground]
                         lo, hi = min(lo, float(xs.min())), max(hi, float(xs.max()))
@@ -386,10 +388,17 @@ class LeapTrial:
         penetration), capped at :data:`CLEARANCE_CAP_M`."""
         m, d = self.sim.model, self.sim.data
         best = CLEARANCE_CAP_M
-        for g in self._robot_geoms:
-            for o in self.obstacle:
-                best = min(best, mujoco.mj_geomDistance(m, d, int(g), int(o),
-                                                        CLEARANCE_CAP_M, None))
+        robot = self._robot_geoms
+        for o in self.obstacle:
+            # a geom whose bounding sphere is farther than the cap from the obstacle's box
+            # cannot come closer: skip it (the same minimum, a few distance calls a step)
+            local = (d.geom_xpos[robot] - d.geom_xpos[o]) @ d.geom_xmat[o].reshape(3, 3)
+            box = m.geom_aabb[o]
+            gap = np.maximum(np.abs(local - box[:3]) - box[3:], 0.0)
+            near = np.sqrt((gap * gap).sum(axis=1)) - m.geom_rbound[robot] <= CLEARANCE_CAP_M
+            for g in robot[near].tolist():
+                best = min(best, mujoco.mj_geomDistance(m, d, g, int(o), CLEARANCE_CAP_M,
+                                                        None))
         return best
 
     def snapshot(self) -> dict:

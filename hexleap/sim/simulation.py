@@ -270,7 +270,8 @@ class RobotSim:
 
     def pitch(self) -> float:
         """Body pitch [rad] about +y, the paper's sign: positive = head down."""
-        return float(pitch(self._quat))
+        w, x, y, z = self._quat.tolist()  # scalar math: numpy's per-call cost dominated here
+        return math.asin(min(1.0, max(-1.0, 2.0 * (w * y - z * x))))
 
     def pitch_rate(self) -> float:
         """Pitch rate [rad/s]: the IMU gyro about the body's y axis (positive = pitching
@@ -279,7 +280,8 @@ class RobotSim:
 
     def upright(self) -> float:
         """Cosine between the body's up axis and world up (1 = level)."""
-        return float(upright(self._quat))
+        _, x, y, _ = self._quat.tolist()
+        return 1.0 - 2.0 * (x * x + y * y)
 
     def hip_angles(self) -> np.ndarray:
         """Six hip angles [rad], LEGS order (jointpos sensors; 0 = leg straight down)."""

@@ -120,3 +120,62 @@ def test_landing_time_outside_release_and_resume_is_an_error():
     with pytest.raises(HexleapError, match="t_land"):
         sequence_for_gait(SequenceKnots(t_release2=0.22, t_land=0.2, t_resume=0.6),
                           G.period, G.slow_duration, G.slow_angle_deg, G.offset_deg)
+
+
+BACKSWING = SequenceKnots(t_release2=0.22, hold2=0.06, t_land=0.36, land_angle=-10.0,
+                          release2=100.0, t_resume=0.7, b_start=0.05, release2_front=25.0,
+                          release2_hind=8.0, land_backward=2.0, land_stagger=0.07)
+
+
+def test_backward_landing_swings_front_and_middle_under_the_body_hind_over_the_top():
+    # land_backward = 2: the front and middle pairs go back from their release to the landing
+    # angle (through "down"), the hind pair forward over the top; each pair leaves its hold
+    # and arrives land_stagger after the pair ahead of it; left and right alike
+    k = BACKSWING
+    s = sequence_for_gait(k, G.period, G.slow_duration, G.slow_angle_deg, G.offset_deg)
+    t, r = s.t, math.radians
+    for n, (i, j) in enumerate(_pairs(s)):
+        t0 = k.t_release2 + k.hold2 + n * k.land_stagger
+        t1 = k.t_land + n * k.land_stagger
+        swing = (t >= t0) & (t <= t1)
+        i0, i1 = int(round(t0 * s.rate)), int(round(t1 * s.rate))
+        for leg in (i, j):
+            d = s.q[i1, leg] - s.q[i0, leg]
+            rel = k.release2 + (k.release2_front, 0.0, k.release2_hind)[n]
+            if n < 2:  # back through down: rel -> land_angle the short way back
+                assert d == pytest.approx(r(k.land_angle - rel), abs=1e-9)
+                assert (np.diff(s.q[swing, leg]) <= 1e-12).all()
+            else:      # on over the top
+                assert d == pytest.approx(r(k.land_angle - rel + 360.0), abs=1e-9)
+                assert (np.diff(s.q[swing, leg]) >= -1e-12).all()
+            # held before its own swing (a later pair waits longer)
+            assert s.q[i0, leg] == pytest.approx(s.q[int(round((k.t_release2 + 0.002)
+                                                                * s.rate)), leg], abs=1e-9)
+        turns = (s.q[swing, i] - s.q[swing, j]) / (2 * math.pi)
+        assert np.allclose(turns, np.round(turns[0]), atol=1e-9)
+
+
+def test_backward_landing_still_resumes_the_clock():
+    s = sequence_for_gait(BACKSWING, G.period, G.slow_duration, G.slow_angle_deg, G.offset_deg)
+    a, b, _ = nominal_tripod_angles(G.period, G.slow_duration, G.slow_angle_deg, G.offset_deg)
+    wrap = lambda x: (x + math.pi) % (2 * math.pi) - math.pi  # noqa: E731
+    for leg in s.legs:
+        j = s.legs.index(leg)
+        want = a if leg in ("front_left", "middle_right", "hind_left") else b
+        assert wrap(s.q[-1, j] - want) == pytest.approx(0, abs=1e-9)
+        # after its landing arrival every leg only goes forward (the clock's direction)
+        n = ("front", "middle", "hind").index(leg.split("_")[0])
+        after = s.t >= BACKSWING.t_land + n * BACKSWING.land_stagger
+        assert (np.diff(s.q[after, j]) >= -1e-12).all()
+
+
+@pytest.mark.parametrize("change, match", [
+    ({"land_backward": 4.0}, "land_backward"),
+    ({"land_stagger": -0.01}, "land_stagger"),
+    ({"land_stagger": 0.2}, "hind legs"),
+    ({"t_land": 0.0, "land_stagger": 0.05}, "land_stagger"),
+])
+def test_bad_landing_knots_are_errors(change, match):
+    from dataclasses import replace
+    with pytest.raises(HexleapError, match=match):
+        replace(BACKSWING, **change).check()

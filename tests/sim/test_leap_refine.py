@@ -28,7 +28,7 @@ def test_a_rollout_from_the_kept_approach_is_the_full_trials_leap(one_approach):
     s, base, ap = one_approach
     config, leap, lbase = load_leap_config(base / s.experiment)
     config = replace(config, run=replace(config.run, seed=0))
-    full = run_leap_trial(config, replace(leap, start_distance=3.0), lbase)
+    full = run_leap_trial(config, replace(leap, start_distance=3.0), lbase, sequence=ap.start)
     (roll,) = ap.rollouts(ap.x0())
     assert roll.d_j == full.d_j
     assert roll.second_flight_s == full.second_flight_s
@@ -76,11 +76,29 @@ def test_the_loss_prefers_clearance_a_flight_over_it_and_an_upright_landing():
     ({"max_shift": -1.0}, "max_shift"),
     ({"generations": 0}, "generations"),
     ({"colour": 1}, "colour"),
+    ({"start_knots": "land_backward=2 wings=1"}, "wings"),
+    ({"start_knots": "land_backward"}, "land_backward"),
+    ({"start_knots": "hold2=fast"}, "hold2"),
 ])
 def test_bad_refine_tables_are_one_line_errors(tmp_path, table, word):
     with pytest.raises(HexleapError, match=word) as err:
         load_refine_config(_write(tmp_path, table))
     assert "\n" not in str(err.value)
+
+
+def test_start_knots_change_the_sequence_the_search_starts_from(one_approach):
+    s, base, ap = one_approach
+    changed = replace(s, start_knots="land_backward=1 land_stagger=0.01")
+    config, leap, lbase = load_leap_config(base / s.experiment)
+    start = Approaches.__new__(Approaches)  # only the start sequence, no approaches run
+    start.settings, start.config, start.leap, start.base = changed, config, leap, lbase
+    start._start_sequence()
+    assert start.start.knots["land_backward"] == 1.0
+    assert start.start.knots["land_stagger"] == 0.01
+    assert not np.allclose(start.start.q, ap.start.q)  # a different landing swing
+    with pytest.raises(HexleapError, match="t_land"):  # a change that is no sequence
+        start.settings = replace(s, start_knots="t_land=0.9")
+        start._start_sequence()
 
 
 def test_cli_refine_with_a_bad_table_exits_2_naming_it(tmp_path):

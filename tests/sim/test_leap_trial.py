@@ -30,12 +30,12 @@ def test_the_shipped_leap_flies_over_the_hurdle_lands_upright_and_runs_on(hurdle
     assert r.resumed_running
 
 
-@pytest.mark.xfail(reason="issue 9, open: watched at every physics step (session 3), the "
-                   "shipped leap grazes the hurdle (clearance -0.2 mm); 3 of 20 approaches "
-                   "clear it untouched (README)", strict=False)
 def test_hurdle_cleared_from_the_shipped_config(hurdle):
+    # watched at every physics step: no robot geom touched the hurdle, and the smallest signed
+    # distance to it over the whole leap stayed positive
     leap, r = hurdle
     assert r.touched_obstacle == [] and r.cleared
+    assert r.obstacle_clearance > 0.0
 
 
 def test_regulation_brought_the_robot_to_d_j(hurdle):

@@ -581,9 +581,11 @@ def _fig11(doc, F, trials, paper, out) -> None:
         table = [["R (measured height vs fitted parabola)",
                   f"{_mean_std(rs, 5)} (n = {len(rs)})", _fmt(p_r, 5)],
                  ["gravity implied by the fit [m/s²]", _mean_std(gs, 3), f"{A.G} (true)"]]
-        truth = [A.projectile_fit(t.arrays["sim_time_s"], t.arrays["sim_com"][:, 2], f.t0, f.t1)
-                 for t, f in fits if t._has("sim_time_s", "sim_com")]
-        truth = [f for f in truth if f is not None]
+        truth_of = [(t, A.projectile_fit(t.arrays["sim_time_s"], t.arrays["sim_com"][:, 2],
+                                         f.t0, f.t1))
+                    for t, f in fits if t._has("sim_time_s", "sim_com")]
+        truth_of = [(t, f) for t, f in truth_of if f is not None]
+        truth = [f for _, f in truth_of]
         if src == MEASURED and truth:
             table += [["check: R of the true whole-robot COM (simulator)",
                        f"{_mean_std([f.r for f in truth], 5)} (n = {len(truth)})", "–"],
@@ -596,12 +598,31 @@ def _fig11(doc, F, trials, paper, out) -> None:
                  "chassis frame); in flight the legs recirculate and the body pitches, so the "
                  "whole robot's COM moves within the body and the body-fixed point is not a "
                  "free projectile: the check rows fit the simulator's whole-robot COM over the "
-                 "same window. NOT EXPLAINED YET: that COM too falls at less than 9.81 m/s² "
-                 "although nothing touches the robot in the window (docs/lab.md)."
+                 "same window. " + _truth_note(truth_of)
                  if src == MEASURED and truth else ""))
     else:
         doc.note(f"no flight of at least {1000 * A.MIN_FLIGHT_S:.0f} ms in these trials, so "
                  "no projectile fit" + (f" (paper: R = {p_r})" if p_r else "") + ".")
+
+
+def _truth_note(truth_of) -> str:
+    """What the whole-robot COM's projectile fits say: a flight touched by nothing falls at
+    g (tested); a touch of the obstacle inside the window is a force the parabola cannot
+    know (the trial's touched_obstacle names it)."""
+    def touched(t) -> bool:
+        v = t.row.get("touched_obstacle")
+        return isinstance(v, str) and v not in ("", "[]")
+
+    free = [f.gravity for t, f in truth_of if not touched(t)]
+    hit = [f.gravity for t, f in truth_of if touched(t)]
+    parts = []
+    if free:
+        parts.append(f"in the {len(free)} flight(s) where nothing touched the obstacle that COM "
+                     f"falls at {_mean_std(free, 3)} m/s²")
+    if hit:
+        parts.append(f"in the {len(hit)} where the robot touched it (in the window or not), "
+                     f"at {_mean_std(hit, 3)} m/s²")
+    return ("By the check rows, " + "; ".join(parts) + f" (g = {A.G}; docs/lab.md).")
 
 
 def _rep_row(label: str, rep: A.Repeatability | None, paper_std: float | None) -> list[str]:

@@ -222,3 +222,16 @@ def test_without_an_opengl_context_the_filmstrip_is_a_note_not_a_failed_report(t
     assert "**Not drawn:** the filmstrip needs an OpenGL context" in text
     assert "MUJOCO_GL=glfw" in text and "MUJOCO_GL=egl" in text
     assert not (tmp_path / "r" / "fig13_filmstrip.png").exists()
+
+
+def test_projectile_note_separates_touched_flights_from_free_ones():
+    # the note reports what the fits say, split by whether the trial touched the obstacle
+    from types import SimpleNamespace as NS
+
+    from hexleap.lab.report import _truth_note
+    free = (NS(row={"touched_obstacle": "[]"}), NS(gravity=9.81))
+    hit = (NS(row={"touched_obstacle": '["hurdle"]'}), NS(gravity=9.5))
+    note = _truth_note([free, hit, free])
+    assert "2 flight(s) where nothing touched" in note and "9.81" in note
+    assert "1 where the robot touched it" in note and "9.5" in note
+    assert "touched it" not in _truth_note([free])

@@ -181,10 +181,13 @@ class Approaches:
         if not self.start.knots:
             raise HexleapError(f"{s.experiment}: its sequence has no knots to refine")
         if s.start_changes:
-            knots = SequenceKnots(**(asdict(SequenceKnots()) | self.start.knots
-                                     | s.start_changes))
+            knots = SequenceKnots(**(self._start_knots() | s.start_changes))
             knots.check()
             self.start = sequence_from_knots(knots, self.config.gait).as_saved()
+
+    def _start_knots(self) -> dict[str, float]:
+        """Every knot of the start sequence (defaults for knots newer than its file)."""
+        return asdict(SequenceKnots()) | dict(self.start.knots)
 
     def _approach(self, start_distance: float, seed: int):
         c = replace(self.config, run=replace(self.config.run, seed=seed))
@@ -203,13 +206,13 @@ class Approaches:
 
     def knots(self, x: np.ndarray) -> tuple[SequenceKnots, float]:
         """Candidate vector (free knots..., obstacle shift) -> knots, shift [m]."""
-        k = asdict(SequenceKnots()) | dict(self.start.knots)  # files from before a knot existed
+        k = self._start_knots()
         for name, v in zip(self.settings.free_knots, x[:-1]):
             k[name] = float(v)
         return SequenceKnots(**{n: k[n] for n in KNOT_NAMES}), float(x[-1])
 
     def x0(self) -> np.ndarray:
-        k = asdict(SequenceKnots()) | dict(self.start.knots)
+        k = self._start_knots()
         return np.array([k[n] for n in self.settings.free_knots] + [0.0])
 
     def bounds(self) -> list[tuple[float, float]]:

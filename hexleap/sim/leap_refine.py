@@ -9,8 +9,10 @@ refinement, reproducible from a config (``experiments/refine_hurdle.toml``):
    before the trigger tick is kept (:meth:`LeapTrial.snapshot`).
 2. **Rollouts.** A candidate is a set of knots of the sequence
    (:class:`~hexleap.planning.leap_sequence.SequenceKnots`, the ``free`` ones; the others
-   stay as in the starting sequence) and a shift of the obstacle along x (the same as asking
-   the regulation for a larger ``d_j``). From every approach the leap runs to
+   stay as in the starting sequence) and a shift of the obstacle along x (nearly the same as
+   asking the regulation for a larger ``d_j``: a new ``d_j`` also changes the strides the
+   regulation plans, so the trial starts its leap from a slightly different state -- round 10
+   of docs/leap.md lost the shipped approach that way; always rerun with ``hexleap sim run``). From every approach the leap runs to
    :data:`ROLLOUT_AFTER_RESUME_S` past the sequence's resume, with the trial's own contact
    sensors at every physics step.
 3. **Loss** per rollout (:func:`rollout_loss`), the obstacle a ghost that does not collide

@@ -65,6 +65,9 @@ class LeapSummary:
     motor_work_j: float = math.nan
     peak_friction_ratio: float = math.nan
     lowest_body_z: float = math.nan
+    in_reach: bool = True
+    """False: the touch-down puts a hip out of its leg's reach, so no stance was run (the
+    single path raises HexleapError there; ``reason`` is its message)."""
 
 
 # columns of the per-leap summary the kernel writes
@@ -235,6 +238,7 @@ def _finish(sp: LeapSpec, C, s, error, t_max) -> LeapSummary:
         peak_friction_ratio=float(s[S_PEAK_RATIO]), lowest_body_z=float(s[S_LOWEST]))
     if error:
         res.lowest_body_z = nan  # no stance: the touch-down is out of the legs' reach
+        res.in_reach = False
         return res
     y = s[S_Y:S_Y + N_STATE]
     t_to = float(s[S_N])

@@ -5,7 +5,9 @@ Two kinds of study:
 * ``leap_sweep`` (Figs. 3, 4, 6): one base touch-down state, one key varied over a list; every
   leap is simulated, a CSV gets one row per case and a PNG shows forward and vertical velocity,
   pitch and the COM trajectory against time, with take-off (red) and landing (magenta) dots
-  as in the paper's figures.
+  as in the paper's figures. The CSV's numbers come from one batch call over all cases
+  (:func:`hexleap.model.batch.simulate_batch`, no trajectories kept); the PNG's curves from
+  the single path (:func:`hexleap.model.leap.simulate_leap`), run for the curves plotted.
 * ``leg_forces`` (Fig. 5): horizontal and vertical hip force of one leg against its absolute
   leg angle, at fixed spring deflections and a fixed motor torque (the leg statics alone).
 
@@ -43,8 +45,9 @@ import numpy as np
 from hexleap.config_tables import (Setting, check_fields, check_value, from_table, params_file,
                                    setting)
 from hexleap.errors import HexleapError
+from hexleap.model.batch import LeapSpec, LeapSummary, simulate_batch
 from hexleap.model.leap import (MAX_PITCH_DEG, MAX_PITCH_RATE_DEG_S, MAX_VX, LeapResult,
-                                simulate_leap, touchdown_state)
+                                TouchdownState, simulate_leap, touchdown_state)
 from hexleap.model.leg import LegGeometry, ground_force
 from hexleap.model.stance_dynamics import DEFAULT_MODE, MODES
 from hexleap.model.two_step import SECOND_Z0
@@ -218,9 +221,18 @@ class LeapCase:
     pitch_rate_deg_s: float = 0.0
     voltage: float | None = None
 
+    def touchdown(self) -> TouchdownState:
+        """The case's touch-down state, validated (HexleapError when out of bounds)."""
+        return touchdown_state(self.z0, self.pitch_deg, self.vx, self.vz, self.pitch_rate_deg_s)
+
+    def spec(self, params: RobotParams, step: int, mode: str = "physical") -> LeapSpec:
+        """The case as a batch leap (:func:`hexleap.model.batch.simulate_batch`)."""
+        return LeapSpec(params, self.touchdown(), step, self.voltage, mode)
+
     def run(self, params: RobotParams, step: int, mode: str = "physical") -> LeapResult:
-        td = touchdown_state(self.z0, self.pitch_deg, self.vx, self.vz, self.pitch_rate_deg_s)
-        return simulate_leap(params, td, step=step, voltage=self.voltage, mode=mode)
+        """The case as a single leap, whole trajectory kept."""
+        return simulate_leap(params, self.touchdown(), step=step, voltage=self.voltage,
+                             mode=mode)
 
 
 def _chained(case: LeapCase, first: LeapResult, keep_rate: bool) -> LeapCase:
@@ -292,7 +304,45 @@ def run_study(config: str | Path, out_dir: str | Path) -> dict[str, Path]:
     return _leg_forces(study.params, study.settings, out, study.name)
 
 
-def _leap_sweep(params: RobotParams, s: LeapSweep, out: Path, name: str) -> dict[str, Path]:
+SUMMARY_COLUMNS = ("apex_z", "flight_distance", "step_distance", "landing_pitch_deg",
+                   "motor_work_j", "peak_friction_ratio")
+"""The per-leap numbers of a ``leap_sweep`` CSV row after its lift-offs and take-off state."""
+
+
+@dataclass
+class SweepRun:
+    """A ``leap_sweep``'s cases and CSV rows. ``cases[j]`` is row j's value of the varied key
+    and its case (None: it failed before it had a touch-down state, or its touch-down is out
+    of the legs' reach, so there is no trajectory); ``vx``, ``vz`` the touch-down velocity of
+    the title."""
+
+    rows: list[dict]
+    cases: list[tuple[float, LeapCase | None]]
+    vx: float
+    vz: float
+
+
+def _failed_row(key: str, v: float, exc: Exception) -> dict:
+    reason = str(exc) if isinstance(exc, HexleapError) else f"{type(exc).__name__}: {exc}"
+    return {key: v, "ok": False, "reason": reason}
+
+
+def _summary_row(key: str, v: float, mode: str, b: LeapSummary) -> dict:
+    if not b.in_reach:  # no stance: the row of a case that failed before its leap
+        return {key: v, "ok": False, "reason": b.reason}
+    row = {key: v, "mode": mode, "ok": b.ok, "reason": b.reason}
+    row.update({f"liftoff_{k}_s": val for k, val in b.liftoff_s.items()})
+    row.update({f"takeoff_{k}": val for k, val in b.takeoff.items()})
+    row.update({k: getattr(b, k) for k in SUMMARY_COLUMNS})
+    return row
+
+
+def sweep_rows(params: RobotParams, s: LeapSweep) -> SweepRun:
+    """Every case of the sweep ``s`` and its CSV row. The numbers come from ONE
+    :func:`hexleap.model.batch.simulate_batch` call over all cases (chained second-step
+    cases included), which keeps no trajectories; a case that fails -- out of bounds, a first
+    flight that never comes down to its z0, a touch-down out of reach, a stance or flight that
+    is not a clean leap -- is a row with its reason, never fatal."""
     base, key, mode = s.base, s.vary.key, s.mode
     first = None
     if s.chained:
@@ -312,32 +362,54 @@ def _leap_sweep(params: RobotParams, s: LeapSweep, out: Path, name: str) -> dict
     rate = 0.0 if base.pitch_rate_deg_s is None else base.pitch_rate_deg_s
     shared = dict(z0=base.z0, pitch_deg=base.pitch_deg, vx=vx, vz=vz, pitch_rate_deg_s=rate,
                   voltage=base.voltage)
-    rows, results = [], []
+    rows: list[dict | None] = []
+    cases: list[tuple[float, LeapCase | None]] = []
+    specs, batched = [], []   # the leaps of the batch and the rows they fill
     for v in s.vary.values:
         case = LeapCase(**{**shared, key: v})
         try:
             if first is not None:
                 case = _chained(case, first, s.given("pitch_rate_deg_s"))
-            res = case.run(params, s.step, mode)
+            specs.append(case.spec(params, s.step, mode))
         except Exception as exc:  # a failing case is recorded with its reason, never fatal
-            reason = str(exc) if isinstance(exc, HexleapError) else f"{type(exc).__name__}: {exc}"
-            rows.append({key: v, "ok": False, "reason": reason})
-            results.append((v, None))
+            rows.append(_failed_row(key, v, exc))
+            cases.append((v, None))
             continue
-        s_ = res.summary()
-        row = {key: v, "mode": mode, "ok": s_["ok"], "reason": s_["reason"]}
-        row.update({f"liftoff_{k}_s": val for k, val in s_["liftoff_s"].items()})
-        row.update({f"takeoff_{k}": val for k, val in s_["takeoff"].items()})
-        for k in ("apex_z", "flight_distance", "step_distance", "landing_pitch_deg",
-                  "motor_work_j", "peak_friction_ratio"):
-            row[k] = s_[k]
-        rows.append(row)
-        results.append((v, res))
+        batched.append(len(rows))
+        rows.append(None)
+        cases.append((v, case))
+    try:
+        summaries = simulate_batch(specs)
+    except Exception as exc:  # still never fatal: every batched case gets the reason
+        summaries = [exc] * len(specs)
+    for j, b in zip(batched, summaries):
+        v = cases[j][0]
+        if isinstance(b, Exception):
+            rows[j] = _failed_row(key, v, b)
+        else:
+            rows[j] = _summary_row(key, v, mode, b)
+        if isinstance(b, Exception) or not b.in_reach:
+            cases[j] = (v, None)
+    return SweepRun(rows, cases, vx, vz)
+
+
+def _leap_sweep(params: RobotParams, s: LeapSweep, out: Path, name: str) -> dict[str, Path]:
+    """The CSV's numbers come from the batch (:func:`sweep_rows`); the PNG's curves, which
+    need whole trajectories, from the single path (:meth:`LeapCase.run`), run only for the
+    cases plotted (today every case that has a touch-down)."""
+    run = sweep_rows(params, s)
     csv_path = out / f"{name}.csv"
-    _write_csv(csv_path, rows)
+    _write_csv(csv_path, run.rows)
+    results = []
+    for v, case in run.cases:
+        try:
+            res = None if case is None else case.run(params, s.step, s.mode)
+        except Exception:  # noqa: BLE001 -- the CSV row has its reason; no curve
+            res = None
+        results.append((v, res))
     png_path = out / f"{name}.png"
-    _plot_sweep(png_path, (s.title or name) + f" [{mode} mode] (touch-down vx "
-                f"{vx:.2f}, vz {vz:.2f} m/s)", key, results, s.step)
+    _plot_sweep(png_path, (s.title or name) + f" [{s.mode} mode] (touch-down vx "
+                f"{run.vx:.2f}, vz {run.vz:.2f} m/s)", s.vary.key, results, s.step)
     return {"csv": csv_path, "png": png_path}
 
 

@@ -211,3 +211,140 @@ def test_every_study_number_has_a_unit_or_is_a_count():
             assert meta.doc, (cls.__name__, f.name)
             if "float" in str(f.type):
                 assert meta.unit, (cls.__name__, f.name)
+
+
+# --- the study's numbers come from the batch, its curves from the single path -------------
+
+def _single_case(study, v):
+    """Case ``v`` of a leap_sweep study run on the single path, its touch-down built here from
+    the config (not by the study's code): a LeapResult, or the HexleapError it raises."""
+    import math
+    from dataclasses import replace
+
+    from hexleap.errors import HexleapError
+    from hexleap.model.leap import simulate_leap, touchdown_state
+    from hexleap.model.two_step import first_step, second_touchdown_state
+    s, p = study.settings, study.params
+    b = {**{k: getattr(s.base, k) for k in ("z0", "pitch_deg", "vx", "vz", "pitch_rate_deg_s",
+                                            "voltage")}, s.vary.key: v}
+    try:
+        if s.chained:  # the first flight's velocity and pitch rate where it falls to z0
+            first = first_step(p, mode=s.mode)
+            td = second_touchdown_state(first, b["z0"], b["pitch_deg"])
+            td = replace(td, x=0.0)  # each case's own touch-down is x = 0
+            touchdown_state(td.z, b["pitch_deg"], td.vx, td.vz, math.degrees(td.pitch_rate))
+        else:
+            td = touchdown_state(b["z0"], b["pitch_deg"],
+                                 p.running.forward_speed if b["vx"] is None else b["vx"],
+                                 p.running.vertical_speed if b["vz"] is None else b["vz"],
+                                 b["pitch_rate_deg_s"] or 0.0)
+        return simulate_leap(p, td, step=s.step, voltage=_voltage(study, v), mode=s.mode)
+    except HexleapError as exc:
+        return exc
+
+
+def _voltage(study, v):
+    s = study.settings
+    return v if s.vary.key == "voltage" else s.base.voltage
+
+
+def _flat(summary: dict) -> dict:
+    from hexleap.model.studies import SUMMARY_COLUMNS
+    return {"ok": summary["ok"], "reason": summary["reason"],
+            **{f"liftoff_{k}_s": x for k, x in summary["liftoff_s"].items()},
+            **{f"takeoff_{k}": x for k, x in summary["takeoff"].items()},
+            **{k: summary[k] for k in SUMMARY_COLUMNS}}
+
+
+# fig4 physical has every kind of failure next to clean leaps: a diverged stance (-7), a COM
+# that never comes back up (-8), a leg that cannot follow (-11), a touch-down out of reach
+# (-12); fig3 a shell that hits the ground (0.09); fig4 paper chains the paper mode.
+STUDY_STEMS = ["fig3_first_step_height", "fig4_second_step_pitch",
+               "fig4_second_step_pitch_paper"]
+
+
+@pytest.mark.parametrize("stem", STUDY_STEMS)
+def test_study_numbers_are_the_single_paths_summaries(tmp_path, stem):
+    """The CSV rows come from one batch call; each equals the single leap of the same case
+    (the same compiled kernel), the chained touch-downs included -- to round-off in memory,
+    to the CSV's 6 digits on file. A touch-down 0.1 mm off moves the numbers far more."""
+    import math
+    from dataclasses import replace
+
+    from hexleap.model.leap import simulate_leap
+    from hexleap.model.studies import load_study, run_study, sweep_rows
+    config = CONFIGS[0].parent / f"{stem}.toml"
+    study = load_study(config)
+    s, key = study.settings, study.settings.vary.key
+    run = sweep_rows(study.params, s)
+    run_study(config, tmp_path)
+    on_file = list(csv.DictReader(open(tmp_path / f"{stem}.csv")))
+    assert [float(r[key]) for r in on_file] == [r[key] for r in run.rows] == list(s.vary.values)
+    clean = 0
+    for v, row, filed in zip(s.vary.values, run.rows, on_file):
+        single = _single_case(study, v)
+        if isinstance(single, Exception):  # recorded with its reason, no numbers
+            assert row == {key: v, "ok": False, "reason": str(single)}
+            assert filed["ok"] == "False" and filed["reason"] == str(single)
+            assert all(filed[k] == "" for k in filed if k not in (key, "ok", "reason"))
+            continue
+        want = _flat(single.summary())
+        assert set(row) == set(want) | {key, "mode"} and row["mode"] == s.mode
+        for k, x in want.items():
+            if isinstance(x, float) and math.isnan(x):
+                assert math.isnan(row[k]) and filed[k] == "nan", k
+            elif isinstance(x, float):
+                assert row[k] == pytest.approx(x, rel=1e-12, abs=1e-15), k
+                assert float(filed[k]) == pytest.approx(x, rel=5e-6, abs=1e-12), k
+            else:
+                assert row[k] == x and filed[k] == str(x), k
+        if single.ok:
+            clean += 1
+            # a clean leap: the last lift-off is the take-off, the flight rises above the
+            # touch-down height and lands there a step_distance on
+            assert max(single.liftoff_s.values()) == row["takeoff_t"]
+            assert row["apex_z"] > single.touchdown.z
+            assert row["step_distance"] == pytest.approx(row["takeoff_x"]
+                                                         + row["flight_distance"], rel=1e-12)
+            # the comparison has teeth: a touch-down 10 um higher is not within the file's
+            # tolerance (nor a clean leap at all, on fig4's narrow ledge)
+            off = simulate_leap(study.params, replace(single.touchdown,
+                                                      z=single.touchdown.z + 1e-5),
+                                step=s.step, voltage=_voltage(study, v), mode=s.mode)
+            assert (off.step_distance != pytest.approx(row["step_distance"], rel=5e-6)
+                    or off.landing_pitch_deg != pytest.approx(row["landing_pitch_deg"],
+                                                              rel=5e-6))
+    assert clean >= 2
+
+
+def test_study_failures_are_rows_with_their_reason_and_the_others_keep_theirs(tmp_path):
+    """fig4 (physical): the failing cases each say why, the clean ones keep every number,
+    and the figure still draws."""
+    cfg = CONFIGS[0].parent / "fig4_second_step_pitch.toml"
+    assert main(["model", "study", str(cfg), "--out", str(tmp_path)]) == 0
+    rows = {float(r["pitch_deg"]): r for r in csv.DictReader(open(tmp_path / f"{cfg.stem}.csv"))}
+    assert "diverged" in rows[-7.0]["reason"]
+    assert "never came back up" in rows[-8.0]["reason"] and rows[-8.0]["takeoff_vz"]
+    assert "could not follow" in rows[-11.0]["reason"]
+    assert "out of reach" in rows[-12.0]["reason"] and rows[-12.0]["mode"] == ""
+    for a in (-7.0, -8.0, -11.0, -12.0):
+        assert rows[a]["ok"] == "False"
+    for a in (-9.0, -10.0):
+        r = rows[a]
+        assert r["ok"] == "True" and r["reason"] == ""
+        assert all(r[k] not in ("", "nan") for k in r if k not in ("reason", "liftoff_middle_s"))
+    assert (tmp_path / f"{cfg.stem}.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.mark.filterwarnings("ignore:No artists with labels")  # no curve to draw
+def test_a_batch_that_raises_is_recorded_on_every_case_not_fatal(tmp_path, monkeypatch):
+    from hexleap.model import studies
+
+    def broken(specs):
+        raise RuntimeError("kernel fault")
+    monkeypatch.setattr(studies, "simulate_batch", broken)
+    cfg = CONFIGS[0].parent / "fig3_first_step_height.toml"
+    assert main(["model", "study", str(cfg), "--out", str(tmp_path)]) == 0
+    rows = list(csv.DictReader(open(tmp_path / f"{cfg.stem}.csv")))
+    assert len(rows) == 4
+    assert all(r["ok"] == "False" and r["reason"] == "RuntimeError: kernel fault" for r in rows)

@@ -144,7 +144,22 @@ def _leap(args) -> int:
     if s["ok"]:
         print(f"  apex {s['apex_z']:.4f} m, flight {s['flight_distance']:.3f} m, step "
               f"{s['step_distance']:.3f} m, landing pitch {s['landing_pitch_deg']:.2f} deg")
+    _print_energy_note(s["energy_balance"], "  ")
     return 0
+
+
+def _print_energy_note(eb: dict, indent: str) -> None:
+    """One line when the stance's energy does not add up beyond the lift-off springs (the
+    tolerance: hexleap.model.leap.ENERGY_BALANCE_TOL_J); nothing when it does."""
+    u = eb["unexplained_j"]
+    if eb["consistent"] or u is None or not math.isfinite(u):
+        return
+    dropped = sum(v for v in eb["liftoff_spring_j"].values()
+                  if v is not None and math.isfinite(v))
+    print(f"{indent}energy balance: {u:.3g} J unaccounted beyond the lift-off springs' "
+          f"{dropped:.2f} J (tolerance {eb['tolerance_j']:g} J), largest jump "
+          f"{eb['largest_jump_j']:.3g} J at {eb['at_s'] * 1e3:.2f} ms: a non-physical "
+          f"transient, see docs/three_leg_model.md")
 
 
 def _jsonable(obj):
@@ -205,6 +220,7 @@ def _two_step(args) -> int:
         print(f"    slide/jam [ms]: {sl}; friction work "
               f"{sum(s['friction_work_j'].values()):.3f} J; peak current "
               f"{max(s['peak_current_a'].values()):.1f} A")
+        _print_energy_note(s["energy_balance"], "    ")
     if not leap.ok and args.params is None:
         # why the paper's nominal case can fail on the package default (README "Parameters")
         print("  note: the package default is the MuJoCo robot's parameter set, whose leap is "

@@ -211,8 +211,8 @@ def stance_energy_balance(C, t, y, legs, liftoff_s) -> dict:
     record has delta = 0 and its coasting rate, so its kinetic and rotor energy stay in
     E_k and its spring energy does not. The record at a lift-off instant holds the leg
     still in contact (its forces just before the event), so each leg's ``liftoff_spring_j``
-    is the spring energy it holds in the first record at or after its lift-off time; the
-    model's massless rim drops it there (the leg leaves with its spring deflected).
+    is the spring energy it holds in the last record at its lift-off time; the model's
+    massless rim drops it there (the leg leaves with its spring deflected).
 
     * residual R_k = (motor work - friction work)_k - (E_k - E_0): energy put in that is not
       found in the record (> 0: lost);
@@ -242,9 +242,14 @@ def stance_energy_balance(C, t, y, legs, liftoff_s) -> dict:
         lo = liftoff_s.get(name, float("nan"))
         if not math.isfinite(lo):
             continue
-        k = int(np.searchsorted(t, lo, side="left"))
-        if k >= n:
+        # the lift-off record: the last at or before the lift-off time (an adaptive
+        # integrator's record may repeat the event instant), not a zero-length step's
+        # record that already has the leg lifted (delta = 0)
+        k = int(np.searchsorted(t, lo, side="right")) - 1
+        if k < 0:
             continue
+        while k > 0 and t[k - 1] == t[k] and legs[k, i, OUT_DELTA] == 0.0:
+            k -= 1
         springs[name] = float(0.5 * C[K_SPRING] * legs[k, i, OUT_DELTA] ** 2)
         explained[k + 1:] += springs[name]
         if k == n - 1:

@@ -9,12 +9,14 @@ import pytest
 
 from hexleap.cli import main
 from hexleap.errors import HexleapError
-from hexleap.model.leap import simulate_leap, touchdown_legs, touchdown_state
+from hexleap.model.leap import (ENERGY_BALANCE_TOL_J, simulate_leap, touchdown_legs,
+                                touchdown_state)
 from hexleap.model.reference import reference_leap
 from hexleap.model.two_step import first_step, two_step_leap
 from hexleap.model.stance_dynamics import (K_GEOM, K_SPRING, K_TAU0, K_DAMP, MOTOR_WORK,
-                                           OUT_F, OUT_N, OUT_SLIP, OUT_SLIP_SPEED, OUT_TAU,
-                                           ModelConstants, stance_energy)
+                                           LEG_NAMES, OUT_BETADOT, OUT_F, OUT_N, OUT_SLIP,
+                                           OUT_SLIP_SPEED, OUT_TAU, ModelConstants,
+                                           stance_energy)
 from pathlib import Path
 
 from hexleap.params import G, load_params
@@ -341,3 +343,136 @@ def test_a_bad_touchdown_state_is_a_one_line_error_naming_it(args, needle):
     with pytest.raises(HexleapError) as exc:
         touchdown_state(*args)
     assert needle in str(exc.value) and "\n" not in str(exc.value)
+
+
+# --- energy_balance over the whole stance (issue #7) -------------------------------------
+# Motor work - friction work - (energy carried into flight - energy at touch-down) is exactly
+# the spring energy the legs' massless rims drop at their lift-offs; where it is not, the leap
+# says so. The leaps are this file's energy-test leaps, checked to the end of stance.
+
+PASSIVE = _passive(PT).with_overrides({"ground": {"friction": 3.0}})
+PASSIVE_TD = dict(z0=0.10, pitch_deg=-4.0, vx=0.9, vz=-0.6, pitch_rate_deg_s=20.0)
+
+ARC_LIMIT_RK4 = pytest.mark.xfail(strict=True, reason=(
+    "reported, not loosened: sliding legs that leave at their arc limit (gamma_dot -> inf, "
+    "arc_limit_s) cost the fixed-step RK4 6e-5..1e-4 J of energy at h = 5e-5 s (3e-3 J at "
+    "the default 2e-4 s) in the last steps before it; the tight reference on the same leap "
+    "balances to 1e-10 J (test_the_arc_limit_residual_is_the_fixed_steps_error)"))
+MOTORS_ON = [
+    (1, 0.11, 0.0, "paper"), (2, 0.095, -10.0, "paper"), (2, 0.095, -12.0, "paper"),
+    (1, 0.11, 0.0, "physical"),
+    pytest.param(2, 0.095, -10.0, "physical", marks=ARC_LIMIT_RK4),
+    pytest.param(2, 0.095, -12.0, "physical", marks=ARC_LIMIT_RK4)]
+"""test_leap.py's motor-work leaps; the physical second steps' middle and hind legs slide
+into their arc limit."""
+
+
+def _springs(eb) -> float:
+    return sum(eb["liftoff_spring_j"].values())
+
+
+def _check_balance(eb):
+    """unaccounted = the lift-off springs to 1e-6 (relative; 1e-9 J where they are 0), each
+    >= 0 and every leg's known; no step of the record leaves more than that unexplained."""
+    springs = eb["liftoff_spring_j"]
+    assert set(springs) == set(LEG_NAMES)
+    assert all(v >= 0.0 for v in springs.values()), springs
+    assert eb["unaccounted_j"] == pytest.approx(_springs(eb), rel=1e-6, abs=1e-9)
+    assert abs(eb["unexplained_j"]) <= 1e-6 * _springs(eb) + 1e-9
+    assert abs(eb["largest_jump_j"]) <= 1e-6 * _springs(eb) + 1e-9
+    assert eb["consistent"] is True
+
+
+@pytest.mark.parametrize("mode", ["paper", "physical"])
+@pytest.mark.parametrize("step", [1, 2])
+def test_motors_off_the_whole_stance_loses_only_the_liftoff_springs(step, mode):
+    res = simulate_leap(PASSIVE, touchdown_state(**PASSIVE_TD), step=step, t_max=0.3,
+                        h=5e-5, mode=mode)
+    eb = res.summary()["energy_balance"]
+    _check_balance(eb)
+    assert abs(res.y[-1, MOTOR_WORK]) < 1e-9
+    if mode == "paper":
+        # a massless leg without torque balances f and N about its hip: at N = 0 it leaves
+        # with f = 0, so with its spring at rest
+        assert _springs(eb) < 1e-12
+    else:
+        # with the leg's inertia it can leave (N = 0) with f != 0: its spring deflected
+        assert _springs(eb) > 0.1
+
+
+@pytest.mark.parametrize("step,z0,pitch,mode", MOTORS_ON)
+def test_motors_on_the_whole_stance_loses_only_the_liftoff_springs(step, z0, pitch, mode):
+    res = simulate_leap(PT, touchdown_state(z0, pitch, VX, VZ), step=step, h=5e-5, mode=mode)
+    eb = res.summary()["energy_balance"]
+    assert res.y[-1, MOTOR_WORK] > 0.5
+    # the motor torque holds each leg's spring deflected as it rolls off: energy dropped
+    assert all(v > 1e-3 for v in eb["liftoff_spring_j"].values())
+    _check_balance(eb)
+
+
+def test_the_sliding_leap_loses_only_friction_work():
+    """Sliding legs leave with N = f = 0 (f = -mu N): the springs at rest, nothing dropped;
+    the friction work is the only loss over the whole stance."""
+    p = PT.with_overrides(SLIDING["params"])
+    res = simulate_leap(p, touchdown_state(**SLIDING["td"]), step=SLIDING["step"], h=5e-5)
+    assert sum(res.friction_work_j.values()) > 1e-3
+    eb = res.summary()["energy_balance"]
+    _check_balance(eb)
+    assert _springs(eb) < 1e-12
+
+
+@pytest.mark.parametrize("pitch", [-10.0, -12.0])
+def test_the_arc_limit_residual_is_the_fixed_steps_error(pitch):
+    """Where the fixed-step path leaves energy unexplained (the xfails above), the model does
+    not: the tight reference integrator balances the same leap to the lift-off springs, the
+    fixed step's residual shrinks with the step, and it stays far inside the tolerance."""
+    td = touchdown_state(0.095, pitch, VX, VZ)
+    ref = reference_leap(PT, td, step=2)
+    assert ref.arc_limit_s["hind"] == pytest.approx(ref.liftoff_s["hind"])
+    _check_balance(ref.summary()["energy_balance"])
+    fine = simulate_leap(PT, td, step=2, h=5e-5).summary()["energy_balance"]
+    coarse = simulate_leap(PT, td, step=2).summary()["energy_balance"]
+    assert fine["liftoff_spring_j"] == pytest.approx(ref.summary()["energy_balance"][
+        "liftoff_spring_j"], rel=1e-6)
+    assert abs(fine["unexplained_j"]) <= abs(coarse["unexplained_j"])
+    assert abs(coarse["unexplained_j"]) < ENERGY_BALANCE_TOL_J / 10
+    assert coarse["consistent"] and fine["consistent"]
+
+
+def test_the_refit_second_step_touchdown_transient_is_flagged():
+    """The refit's chained second step touches down with the hind leg rolling at ~-400 rad/s
+    (its hip near the kinematic singularity): energy that no force in the model removes
+    vanishes within the first millisecond. The first step adds up."""
+    leap = two_step_leap(P)
+    first = leap.first.summary()["energy_balance"]
+    assert first["consistent"] is True
+    assert first["unaccounted_j"] == pytest.approx(_springs(first), rel=1e-6)
+    second = leap.second
+    assert abs(second.legs[0, 0, OUT_BETADOT]) > 300.0  # hind leg's rate at touch-down
+    eb = second.summary()["energy_balance"]
+    assert eb["consistent"] is False
+    assert abs(eb["unexplained_j"]) > 100 * ENERGY_BALANCE_TOL_J
+    assert abs(eb["largest_jump_j"]) > 100 * ENERGY_BALANCE_TOL_J
+    assert 0.0 < eb["at_s"] < 1e-3
+    assert second.ok  # `ok` does not look at it (other numbers depend on it)
+
+
+def test_cli_reports_the_energy_balance(capsys):
+    main(["model", "two-step", "--params", str(REFIT), "--json"])
+    out = json.loads(capsys.readouterr().out)
+    assert out["first"]["energy_balance"]["consistent"] is True
+    eb = out["second"]["energy_balance"]
+    assert eb["consistent"] is False and eb["at_s"] < 1e-3
+    assert set(eb) >= {"unaccounted_j", "liftoff_spring_j", "largest_jump_j", "at_s",
+                       "consistent"}
+    main(["model", "two-step", "--params", str(REFIT)])
+    text = capsys.readouterr().out
+    lines = [ln for ln in text.splitlines() if "energy balance:" in ln]
+    assert len(lines) == 1 and "docs/three_leg_model.md" in lines[0]
+    assert text.index(lines[0]) > text.index("second step from")
+    main(["model", "leap", "--params", str(REFIT), "--step", "1", "--z0", "0.1172",
+          "--pitch-deg", "0"])
+    assert "energy balance" not in capsys.readouterr().out
+    main(["model", "leap", "--params", str(REFIT), "--step", "1", "--z0", "0.1172",
+          "--pitch-deg", "0", "--json"])
+    assert json.loads(capsys.readouterr().out)["energy_balance"]["consistent"] is True

@@ -76,13 +76,19 @@ _REASONS = {
               "in the paper mode eq. (8) without a current limit)",
 }
 
+TOUCHDOWN_ROUNDOFF_S = 1e-12
+"""[s] A lift-off this soon after touch-down is at touch-down: a leg pressing with N = 0 to
+round-off and N falling leaves either in ``settle_modes`` at t = 0 or after a located step of
+~1e-17 s, depending on the sign of its round-off (the reference always says 0)."""
+
+
 def stance_failure(status: int, leg: int, liftoff, t_max: float, t_end: float) -> str:
     """Why the compiled stance is not a leap ("" if it is one): the integrator's status, or
-    no leg pressing at touch-down (every lift-off time 0)."""
+    no leg pressing at touch-down (every lift-off within :data:`TOUCHDOWN_ROUNDOFF_S` of 0)."""
     if status != OK:
         return _REASONS[status].format(limit=t_max, t=t_end,
                                        leg=LEG_NAMES[leg] if leg >= 0 else "")
-    if np.all(np.asarray(liftoff) == 0.0):
+    if np.all(np.asarray(liftoff) <= TOUCHDOWN_ROUNDOFF_S):
         return ("no leg pushes on the ground at touch-down (every normal force <= 0): "
                 "the body is not in stance, so this is not a leap")
     return ""
@@ -96,6 +102,10 @@ ARC_MARGIN_MIN = 1e-3
 """[m/rad] A sliding leg whose contact height changes less than this per radian of its arc
 angle is at the kinematic limit of the massless arc (gamma_dot -> inf there): the contact
 cannot be kept and the leg leaves (``arc_limit_s``)."""
+SPRING_AT_REST = 1e-12
+"""[rad] A sliding leg whose spring deflection is below this is at rest to round-off (its
+N = K delta / lever is zero; at touch-down delta comes out ~1e-15 from re-solving the arc
+angle): whether it stays on the ground is decided by the sign of dN/dt, not of N."""
 
 
 @dataclass(frozen=True)
@@ -532,7 +542,15 @@ def settle_modes(C, y, mode, xref, warm, out, dy, t, liftoff, skip_clip=-1):
                 continue
             n = out[i, OUT_N]
             f = out[i, OUT_F]
-            if n < 0.0 or (n == 0.0 and out[i, OUT_NRISE] <= 0.0):
+            leaves = n < 0.0 or (n == 0.0 and out[i, OUT_NRISE] <= 0.0)
+            if (leaves and mode[i, MODE_SLIP] != 0.0 and out[i, OUT_NRISE] > 0.0
+                    and abs(out[i, OUT_DELTA]) <= SPRING_AT_REST):
+                # a sliding leg's N is K delta / (a lever): with its spring at rest N is zero
+                # and only the sign of its round-off is known (a leg just touched down
+                # sliding: |delta| up to ~1e-13 from re-solving its arc angle). N rising
+                # (OUT_NRISE, dN/dt at delta = 0), the leg is pressed on: it stays
+                leaves = False
+            if leaves:
                 _leave(y, mode, out, i)
                 liftoff[i] = t
                 changed = True

@@ -1,0 +1,87 @@
+"""Legs that touch down at a given rate (``leg_rate``) and slide at once (issue #7): the
+lift-off rule at N = 0 with the spring at rest, and where sliding cannot start."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from hexleap.model.leap import simulate_leap, touchdown_legs, touchdown_modes, touchdown_state
+from hexleap.model.reference import reference_leap
+from hexleap.model.stance_dynamics import (LEG_NAMES, MODE_SLIP, N_OUT, N_STATE, OUT_DELTA,
+                                           OUT_N, OUT_NRISE, ModelConstants, hip_state,
+                                           stance_rhs)
+from hexleap.params import load_params
+
+REFIT = Path(__file__).resolve().parents[2] / "experiments" / "params" / "refit_physical.toml"
+P = load_params(REFIT)
+SECOND = dict(z0=0.095, pitch_deg=-10.0, vx=1.3009685291940674, vz=-1.0899084583379335,
+              pitch_rate_deg_s=-50.592497830047904)
+"""The refit's chained second-step touch-down (``hexleap model two-step``): every hip moving
+down at 0.96..1.26 m/s."""
+LOW_MU = P.with_overrides({"ground": {"friction": 0.1}})
+"""mu below every leg's |(C - S)_x / (C - S)_z| at that touch-down (0.11, 0.35, 0.78 front to
+hind): sliding with the hip coming down loads each spring, N rises."""
+
+
+def _at_touchdown(params, td, step=2):
+    C = ModelConstants(params, legs_per_model_leg=step).array()
+    warm, xref = touchdown_legs(params, td)
+    y = td.array()
+    mode = touchdown_modes(C, td, y, xref, warm)
+    out = np.zeros((3, N_OUT))
+    stance_rhs(C, y, mode, xref, warm.copy(), out, np.zeros(N_STATE))
+    return C, y, mode, out
+
+
+def test_a_leg_touching_down_sliding_with_its_hip_coming_down_stays_on_the_ground():
+    """At touch-down the spring is at rest, so a sliding leg's N = K delta / lever is zero
+    (to round-off, of either sign) and rising. It is in contact: N > 0 after the first step
+    until it lifts off. (Before the fix the legs whose round-off N was negative, hind and
+    middle here, left at t = 0 and the body fell through.)"""
+    td = touchdown_state(**SECOND, leg_rate=0.0)
+    C, y, mode, out = _at_touchdown(LOW_MU, td)
+    assert np.all(mode[:, MODE_SLIP] != 0.0)
+    for i in range(3):
+        assert hip_state(C, y, i)[3] < -0.5            # the hip comes down
+        assert abs(out[i, OUT_DELTA]) < 1e-12 and abs(out[i, OUT_N]) < 1e-9
+        assert out[i, OUT_NRISE] > 1e3                 # dN/dt > 0 [N/s]
+    assert np.any(out[:, OUT_N] < 0.0)                 # the case that used to leave at t = 0
+    res = simulate_leap(LOW_MU, td, step=2)
+    for i, leg in enumerate(LEG_NAMES):
+        lo = res.liftoff_s[leg]
+        assert lo > 0.01, leg
+        inside = (res.t > 0.0) & (res.t < lo)
+        assert inside.sum() > 20 and np.all(res.legs[inside, i, OUT_N] > 0.0), leg
+        assert res.slip_time_s[leg] > 0.01
+
+
+def test_the_touchdown_sliding_leap_balances_its_energy_and_agrees_with_the_reference():
+    td = touchdown_state(**SECOND, leg_rate=0.0)
+    fast = simulate_leap(LOW_MU, td, step=2, h=5e-5)
+    ref = reference_leap(LOW_MU, td, step=2)
+    assert sum(fast.friction_work_j.values()) > 1.0
+    for res in (fast, ref):
+        eb = res.summary()["energy_balance"]
+        assert eb["consistent"] is True and abs(eb["unexplained_j"]) < 1e-5
+    for leg in LEG_NAMES:
+        assert fast.liftoff_s[leg] == pytest.approx(ref.liftoff_s[leg], rel=1e-6)
+        assert fast.slip_time_s[leg] == pytest.approx(ref.slip_time_s[leg], abs=1e-7)
+        assert fast.friction_work_j[leg] == pytest.approx(ref.friction_work_j[leg], rel=1e-6)
+    for key in ("x", "z", "vx", "vz", "pitch_deg", "pitch_rate_deg_s"):
+        assert fast.takeoff[key] == pytest.approx(ref.takeoff[key], rel=1e-6, abs=1e-9)
+
+
+@pytest.mark.parametrize("leg_rate", [0.0, 10.0, 20.0])
+def test_at_mu_1_the_refit_second_step_cannot_start_sliding(leg_rate):
+    """On the refit (mu = 1) friction's moment about the spring pivot beats the normal
+    force's at every leg (mu > |(C - S)_x / (C - S)_z|): sliding with the hip coming down
+    unloads each spring, N falls from 0, and every leg leaves at touch-down in both paths
+    (a Painleve-type inconsistency of the massless arc: a rigid leg lifted there would move
+    into the ground, which the model does not check; docs/three_leg_model.md)."""
+    td = touchdown_state(**SECOND, leg_rate=leg_rate)
+    C, y, mode, out = _at_touchdown(P, td)
+    assert np.all(mode[:, MODE_SLIP] != 0.0) and np.all(out[:, OUT_NRISE] < -1e3)
+    for res in (simulate_leap(P, td, step=2), reference_leap(P, td, step=2)):
+        assert not res.ok and "no leg pushes" in res.reason
+        assert all(v <= 1e-12 for v in res.liftoff_s.values())

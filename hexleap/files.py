@@ -6,9 +6,11 @@ from __future__ import annotations
 
 import math
 import os
+import tempfile
 import tomllib
+from contextlib import contextmanager
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any, Iterable, Iterator, Mapping
 
 from hexleap.errors import HexleapError
 
@@ -70,33 +72,97 @@ def toml_text(data: Mapping[str, Any], header: str = "") -> str:
 
 def write_toml(path: str | Path, data: Mapping[str, Any], header: str = "") -> None:
     """Write ``data`` as TOML (see :func:`toml_text`); the file reads back to ``data``."""
-    path = Path(path)
-    check_output_file(path)
-    path.write_text(toml_text(data, header), encoding="utf-8")
+    path = check_output_file(path)
+    text = toml_text(data, header)
+    with writing(path):
+        path.write_text(text, encoding="utf-8")
+
+
+def _reason(exc: OSError) -> str:
+    return exc.strerror or str(exc)
+
+
+def _probe_file(path: Path, what: str) -> None:
+    """Open ``path`` for writing as the write after the work will: an existing file for
+    appending and zero bytes written to it (nothing changed), a new one created and removed
+    again. Only trying tells: ``os.access`` says yes to root for places such as ``/proc``
+    where nothing can be created."""
+    try:
+        if path.exists():
+            fd = os.open(path, os.O_WRONLY | os.O_APPEND | os.O_NONBLOCK)
+            try:
+                os.write(fd, b"")  # no change to a file; a pseudo-file (/proc) says no here
+            finally:
+                os.close(fd)
+        else:
+            os.close(os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666))
+            os.unlink(path)
+    except OSError as exc:
+        raise HexleapError(f"{what} {path} cannot be written ({_reason(exc)})") from None
 
 
 def check_output_file(path: str | Path, what: str = "output file") -> Path:
-    """Say now, before any work, if ``path`` cannot be written: its directory must exist and
-    be writable, and the path must not be a directory."""
+    """Say now, before any work, if ``path`` cannot be written: it must not be a directory,
+    its directory must exist, and the file must open for writing there (tried: an existing
+    file is kept as it is, a new one removed again). ``what`` names it in the error (e.g. the
+    flag, ``--plot``). Write it at the end inside :func:`writing`."""
     path = Path(path)
     parent = path.parent if str(path.parent) else Path(".")
     if path.is_dir():
         raise HexleapError(f"{what} {path} is a directory, not a file")
     if not parent.is_dir():
+        if parent.exists():
+            raise HexleapError(f"{what} {path}: directory {parent} does not exist (a file "
+                               "of that name does)")
         raise HexleapError(f"{what} {path}: directory {parent} does not exist")
-    if not os.access(parent, os.W_OK | os.X_OK) or (path.exists() and not os.access(path,
-                                                                                    os.W_OK)):
-        raise HexleapError(f"{what} {path} cannot be written (permission denied)")
+    _probe_file(path, what)
     return path
 
 
-def output_dir(path: str | Path) -> Path:
-    """Create the output directory ``path`` (and its parents) or say why it cannot be."""
+@contextmanager
+def writing(path: str | Path, what: str = "output file") -> Iterator[Path]:
+    """Around the write of an output after the work (checked before it with
+    :func:`check_output_file`): an ``OSError`` (the disk filled, the directory went away)
+    becomes the same one-line error."""
+    try:
+        yield Path(path)
+    except OSError as exc:
+        raise HexleapError(f"{what} {path} cannot be written ({_reason(exc)})") from None
+
+
+def save_figure(fig: Any, path: str | Path, what: str = "output file", **savefig: Any) -> Path:
+    """``fig.savefig(path, **savefig)`` inside :func:`writing`; the figure is closed either
+    way."""
+    import matplotlib.pyplot as plt
+
+    try:
+        with writing(path, what):
+            fig.savefig(path, **savefig)
+    finally:
+        plt.close(fig)
+    return Path(path)
+
+
+def output_dir(path: str | Path, files: Iterable[str] = (),
+               what: str = "output directory") -> Path:
+    """Create the output directory ``path`` (and its parents) and check, by trying, that
+    files can be written in it -- each of ``files`` (names in it) with
+    :func:`check_output_file` -- or say why not. Call it before the work."""
     path = Path(path)
     try:
         path.mkdir(parents=True, exist_ok=True)
     except FileExistsError:
-        raise HexleapError(f"output directory {path} is an existing file") from None
+        raise HexleapError(f"{what} {path} is an existing file") from None
     except OSError as exc:
-        raise HexleapError(f"cannot create output directory {path}: {exc.strerror}") from None
+        raise HexleapError(f"cannot create {what} {path}: {_reason(exc)}") from None
+    names = list(files)
+    if not names:
+        try:
+            fd, probe = tempfile.mkstemp(dir=path, prefix=".hexleap-probe-")
+            os.close(fd)
+            os.unlink(probe)
+        except OSError as exc:
+            raise HexleapError(f"{what} {path} cannot be written in ({_reason(exc)})") from None
+    for name in names:
+        check_output_file(path / name)
     return path

@@ -24,7 +24,6 @@ Time is the ``sim_time`` timeline (a duration, seconds). Long series go in with
 from __future__ import annotations
 
 import math
-import os
 from pathlib import Path
 
 import mujoco
@@ -33,6 +32,7 @@ import rerun as rr
 
 from hexleap.config_tables import check_number
 from hexleap.errors import HexleapError
+from hexleap.files import check_output_file
 from hexleap.lab.trial import TrialOutcome
 from hexleap.robot import constants as C
 
@@ -262,16 +262,12 @@ def _plots(rec: rr.RecordingStream, a: dict) -> None:
 
 
 def check_recording_path(path: str | Path) -> Path:
-    """``path`` as a Path if a recording can be written there, else a one-line error."""
+    """``path`` as a Path if a recording can be written there, else a one-line error (the
+    package's one output check, :func:`hexleap.files.check_output_file`)."""
     path = Path(path)
     if path.suffix != ".rrd":
         raise HexleapError(f"recording file {str(path)!r} must end in .rrd")
-    parent = path.parent
-    if not parent.is_dir():
-        raise HexleapError(f"cannot write {str(path)!r}: no directory {str(parent)!r}")
-    if not os.access(parent, os.W_OK) or (path.exists() and not os.access(path, os.W_OK)):
-        raise HexleapError(f"cannot write {str(path)!r}: permission denied")
-    return path
+    return check_output_file(path, "recording file")
 
 
 def write_recording(path: str | Path, model: mujoco.MjModel, outcome: TrialOutcome,
@@ -280,7 +276,10 @@ def write_recording(path: str | Path, model: mujoco.MjModel, outcome: TrialOutco
     path = check_recording_path(path)
     check_number("recording fps", fps, lo=0.0, lo_open=True, unit="frames/s")
     rec = rr.RecordingStream(application_id)
-    rec.save(path)  # headless: everything logged goes to the file, no viewer
+    try:
+        rec.save(path)  # headless: everything logged goes to the file, no viewer
+    except RuntimeError as exc:  # rerun's own error for a file it cannot create
+        raise HexleapError(f"recording file {path} cannot be written ({exc})") from None
     rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
     a = outcome.arrays
     _scenery(rec, model, outcome.row)

@@ -377,7 +377,7 @@ def _mean_std(values: list[float], digits: int = 3) -> str:
 def write_report(results: str | Path, out: str | Path, paper_numbers: str | Path | None = None,
                  filmstrip: bool = True) -> tuple[Path, Path]:
     """Write ``report.html``, ``report.md`` and the figures into ``out``."""
-    from hexleap.files import output_dir
+    from hexleap.files import output_dir, writing
     from hexleap.report import lab_figures as F
 
     store = ResultStore(results)
@@ -387,7 +387,7 @@ def write_report(results: str | Path, out: str | Path, paper_numbers: str | Path
     finished = store.finished()
     if not finished:
         raise HexleapError(f"{results} holds no finished trials yet")
-    out = output_dir(out)
+    out = output_dir(out, ("report.html", "report.md", *FIGURES))
     paper, paper_missing = load_paper_numbers(paper_numbers)
     rows = store.rows(finished)
     for name in FIGURES:  # a figure these trials cannot draw must not linger from a last run
@@ -459,8 +459,10 @@ def write_report(results: str | Path, out: str | Path, paper_numbers: str | Path
     doc.p("The batch config:")
     doc.code(manifest.get("config_text", ""))
     html_path, md_path = out / "report.html", out / "report.md"
-    html_path.write_text(doc.html())
-    md_path.write_text(doc.markdown())
+    with writing(html_path):
+        html_path.write_text(doc.html())
+    with writing(md_path):
+        md_path.write_text(doc.markdown())
     return html_path, md_path
 
 

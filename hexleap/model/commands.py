@@ -262,8 +262,10 @@ def _calibrate(args) -> int:
     from pathlib import Path
 
     from hexleap.model.calibration import calibrate, load_config, sensitivity, write_report
+    from hexleap.model.calibration.report import check_report_dir
 
     cfg = load_config(args.config)
+    check_report_dir(args.out)  # before the fit: a bad --out costs none of it
     res = calibrate(cfg, maxiter=args.maxiter, workers=args.workers)
     sens = None if args.no_sensitivity else sensitivity(res)
     paths = write_report(res, args.out, sens, config_name=Path(args.config).name)

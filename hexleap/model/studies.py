@@ -52,7 +52,7 @@ from hexleap.model.leg import LegGeometry, ground_force
 from hexleap.model.stance_dynamics import DEFAULT_MODE, MODES
 from hexleap.model.two_step import SECOND_Z0
 from hexleap.params import RobotParams, load_params
-from hexleap.files import output_dir, read_toml
+from hexleap.files import output_dir, read_toml, save_figure, writing
 
 MAX_LEG_ANGLE_DEG = 180.0
 """Largest |absolute leg angle| and |spring deflection| [deg] a ``leg_forces`` study takes:
@@ -298,7 +298,7 @@ def _check_voltage(s: LeapSweep, params: RobotParams) -> None:
 def run_study(config: str | Path, out_dir: str | Path) -> dict[str, Path]:
     """Run the study in ``config``; write ``<name>.csv`` and ``<name>.png`` in ``out_dir``."""
     study = load_study(config)
-    out = output_dir(out_dir)
+    out = output_dir(out_dir, (f"{study.name}.csv", f"{study.name}.png"))  # before the work
     if isinstance(study.settings, LeapSweep):
         return _leap_sweep(study.params, study.settings, out, study.name)
     return _leg_forces(study.params, study.settings, out, study.name)
@@ -417,7 +417,7 @@ def _write_csv(path: Path, rows: list[dict]) -> None:
     keys: list[str] = []
     for r in rows:
         keys += [k for k in r if k not in keys]
-    with open(path, "w", newline="") as fh:
+    with writing(path), open(path, "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=keys)
         w.writeheader()
         for r in rows:
@@ -466,8 +466,7 @@ def _plot_sweep(path: Path, title: str, key: str, results, step: int) -> None:
                  "touch-down height; black x: stance ended without a clean take-off)",
                  fontsize=10)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save_figure(fig, path, dpi=110)
 
 
 def leg_forces(params: RobotParams, leg_angles_deg, deflection_deg: float,
@@ -519,6 +518,5 @@ def _leg_forces(params: RobotParams, s: LegForces, out: Path, name: str) -> dict
     ax.legend(fontsize=8)
     fig.tight_layout()
     png_path = out / f"{name}.png"
-    fig.savefig(png_path, dpi=110)
-    plt.close(fig)
+    save_figure(fig, png_path, dpi=110)
     return {"csv": csv_path, "png": png_path}

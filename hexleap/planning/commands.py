@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import json
 from dataclasses import asdict
+from pathlib import Path
 
 from hexleap.config_tables import check_number
 from hexleap.errors import HexleapError
@@ -54,11 +55,31 @@ def _stride(args: argparse.Namespace) -> int:
 
 def _leap(args: argparse.Namespace) -> int:
     """Design the two-step leap on the three-leg model (issue 9)."""
-    from hexleap.files import read_toml
+    from hexleap.files import check_output_file, read_toml, writing
     from hexleap.params import load_params
     from hexleap.planning.leap_design import RobotRunningState, design_knots, design_leap
     from hexleap.planning.leap_sequence import sequence_for_gait
 
+    # every input and output before the design (a bad path costs no search)
+    if args.out:
+        check_output_file(args.out, "--out")
+    gait = None
+    if args.sequence:
+        if not args.gait_config:
+            raise HexleapError("--sequence needs --gait-config (the experiment whose [gait] the "
+                               "sequence runs on)")
+        if Path(args.sequence).suffix not in (".json", ".toml"):
+            raise HexleapError(f"--sequence {args.sequence} must end in .json or .toml")
+        check_output_file(args.sequence, "--sequence")
+        g = read_toml(args.gait_config, "config file").get("gait", {})
+        try:
+            gait = [float(g[k]) for k in ("period", "slow_duration", "slow_angle_deg",
+                                          "offset_deg")]
+        except KeyError as exc:
+            raise HexleapError(f"{args.gait_config}: [gait] needs {exc}") from None
+        except (TypeError, ValueError):
+            raise HexleapError(f"{args.gait_config}: [gait] period, slow_duration, "
+                               "slow_angle_deg and offset_deg must be numbers") from None
     params = load_params(args.params)
     if args.running_state:
         running = RobotRunningState.load(args.running_state)
@@ -78,19 +99,11 @@ def _leap(args: argparse.Namespace) -> int:
                                                   "flight_time", "landing_pitch_deg", "apex_z",
                                                   "step_distance", "release_hip_deg")}
     if args.out:
-        with open(args.out, "w") as fh:
+        with writing(args.out, "--out"), open(args.out, "w") as fh:
             json.dump(design.to_dict() | {"knots": asdict(knots),
                                           "running_state": asdict(running)}, fh)
-    if args.sequence:
-        if not args.gait_config:
-            raise HexleapError("--sequence needs --gait-config (the experiment whose [gait] the "
-                               "sequence runs on)")
-        g = read_toml(args.gait_config, "config file").get("gait", {})
-        try:
-            seq = sequence_for_gait(knots, float(g["period"]), float(g["slow_duration"]),
-                                    float(g["slow_angle_deg"]), float(g["offset_deg"]))
-        except KeyError as exc:
-            raise HexleapError(f"{args.gait_config}: [gait] needs {exc}") from None
+    if gait is not None:
+        seq = sequence_for_gait(knots, *gait)
         seq.note = "model design: hexleap plan leap"
         seq.save(args.sequence)
     if args.json:

@@ -7,6 +7,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from hexleap.files import save_figure
+
 if TYPE_CHECKING:  # results only; drawing needs no simulation
     from hexleap.sim.plate_test import PlateTest
     from hexleap.sim.stride_map import StrideMeasurement
@@ -42,8 +44,7 @@ def plot_leg_calibration(tests: dict[str, "PlateTest"], path) -> None:
         ax.grid(alpha=0.3)
     axes[0][0].legend(fontsize=7, title="contact from toe", title_fontsize=7)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save_figure(fig, path, dpi=110)
 
 
 def plot_stride_map(meas: "StrideMeasurement", path, valid_range=(0.11, 0.17)) -> None:
@@ -70,5 +71,4 @@ def plot_stride_map(meas: "StrideMeasurement", path, valid_range=(0.11, 0.17)) -
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save_figure(fig, path, dpi=110)

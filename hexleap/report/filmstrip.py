@@ -9,6 +9,8 @@ from pathlib import Path
 
 import numpy as np
 
+from hexleap.files import save_figure
+
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 FRAME_W, FRAME_H = 480, 220  # pixels per frame: wide, as the robot's path is
@@ -69,6 +71,4 @@ def write_filmstrip(model, t: np.ndarray, qpos: np.ndarray, com_x: np.ndarray, t
         ax.set_title(f"{k + 1}: t = {t[i]:.2f} s", fontsize=9)
     fig.suptitle(title, fontsize=10)
     fig.tight_layout()
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=130)

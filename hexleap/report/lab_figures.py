@@ -11,6 +11,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from hexleap.files import save_figure
 from hexleap.lab import analysis as A
 
 if TYPE_CHECKING:
@@ -29,9 +30,7 @@ MEAN_COLOR, MODEL_COLOR = "tab:blue", "tab:red"
 
 def _save(fig, path: Path) -> Path:
     fig.tight_layout()
-    fig.savefig(path, dpi=DPI)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=DPI)
 
 
 LABELS = {

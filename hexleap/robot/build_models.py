@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from hexleap.files import output_dir
+from hexleap.files import output_dir, writing
 from hexleap.params import RobotParams
 from hexleap.robot import constants as C
 from hexleap.robot.builder import mesh_files, robot_xml, scene_xml
@@ -38,6 +38,7 @@ def write_models(p: RobotParams, out: Path, config: ModelConfig | None = None) -
     paths = []
     for name, text in files.items():
         path = out / name
-        path.write_text(text, encoding="utf-8")
+        with writing(path):
+            path.write_text(text, encoding="utf-8")
         paths.append(path)
     return paths

@@ -171,9 +171,9 @@ def _calibrate_leg(args: argparse.Namespace) -> int:
     from hexleap.sim.plate_test import run_plate_test
 
     write_to = None if args.write is None else Path(args.write or FLEXURE_DATA_FILE)
-    for path in (args.plot, write_to):
+    for flag, path in (("--plot", args.plot), ("--write", write_to)):
         if path:
-            check_output_file(path)
+            check_output_file(path, flag)  # before the work: a bad path costs none of it
     p = load_params(args.params)
     config = ModelConfig(flex_segments=check_number("--segments", args.segments, lo=5,
                                                     integer=True))
@@ -202,9 +202,9 @@ def _stride_map(args: argparse.Namespace) -> int:
     from hexleap.sim.config import load_config
 
     write_to = None if args.write is None else Path(args.write or ROBOT_STRIDE_MAP_FILE)
-    for path in (args.plot, write_to):
+    for flag, path in (("--plot", args.plot), ("--write", write_to)):
         if path:
-            check_output_file(path)
+            check_output_file(path, flag)  # before the work: a bad path costs none of it
     config = load_config(args.config)
     check_number("--duration", args.duration, lo=0.0, lo_open=True, hi=MAX_STRIDE_MAP_SECONDS,
                  unit="s")
@@ -240,10 +240,12 @@ def _running_state(args: argparse.Namespace) -> int:
         config, _, _ = load_leap_config(args.config)
     else:
         config = load_config(args.config)
+    path = Path(args.config).parent / "robot_running_state.toml"
+    if args.write:
+        check_output_file(path, "--write")  # before the runs
     state = measure_running_state(config, args.duration)
     print(state.to_toml(args.config))
     if args.write:
-        path = Path(args.config).parent / "robot_running_state.toml"
         write_running_state(state, path, f"{args.config} (its params and [gait]), flat floor, "
                             f"{args.duration} s after 2 s: `hexleap sim running-state "
                             f"{args.config} --write`")
@@ -259,10 +261,12 @@ def _running_state(args: argparse.Namespace) -> int:
 
 def _refine(args: argparse.Namespace) -> int:
     """Refine a leap sequence on the robot (:mod:`hexleap.sim.leap_refine`)."""
-    from hexleap.sim.leap_refine import config_line, load_refine_config, refine, save_refined
+    from hexleap.sim.leap_refine import (check_refine_out, config_line, load_refine_config,
+                                         refine, save_refined)
 
     check_number("--workers", args.workers, lo=1, hi=64, integer=True)
     settings, base = load_refine_config(args.config)
+    check_refine_out(args.out)  # before the rollouts (minutes): a bad --out costs none of them
     if args.generations is not None:
         check_number("--generations", args.generations, lo=1, hi=1000, integer=True)
         settings = replace(settings, generations=args.generations)

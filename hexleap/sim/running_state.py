@@ -18,6 +18,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from hexleap.files import writing
 from hexleap.sim.config import ExperimentConfig
 from hexleap.sim.simulation import RobotSim
 
@@ -77,7 +78,9 @@ def measure_running_state(config: ExperimentConfig, duration: float = 6.0,
 
 def write_running_state(state: RunningState, path: str | Path, source: str) -> Path:
     path = Path(path)
-    path.write_text(state.to_toml(source))
+    text = state.to_toml(source)
+    with writing(path, "--write"):
+        path.write_text(text)
     return path
 
 

@@ -6,10 +6,20 @@ from pathlib import Path
 
 import numpy as np
 
-from hexleap.files import output_dir
+from hexleap.files import output_dir, save_figure, writing
 from hexleap.model.calibration.fit import CalibrationResult
 from hexleap.model.calibration.protocol import OBSERVABLES
 from hexleap.params import RobotParams
+
+REPORT_FILES = ("calibration.png", "calibration.md", "calibrated_params.toml")
+"""What :func:`write_report` writes in its directory."""
+
+
+def check_report_dir(out: str | Path) -> Path:
+    """Create ``out`` and check that the report's files can be written there; call it before
+    the fit (which takes minutes), so that a bad ``--out`` costs none of it."""
+    return output_dir(out, REPORT_FILES)
+
 
 def params_toml(p: RobotParams, header: str) -> str:
     """A complete parameter file for ``p`` (loadable with ``--params``)."""
@@ -29,7 +39,7 @@ def write_report(res: CalibrationResult, out: str | Path, sens: np.ndarray | Non
 
     from hexleap.model.energy_budget import energy_budget
 
-    out = output_dir(out)
+    out = check_report_dir(out)
     cfg = res.config
     names = cfg.names
     on_bound = res.on_bound()
@@ -131,15 +141,15 @@ def write_report(res: CalibrationResult, out: str | Path, sens: np.ndarray | Non
                         fontsize=10)
         fig.colorbar(im, ax=ax[1])
     fig.tight_layout()
-    png = out / "calibration.png"
-    fig.savefig(png, dpi=110)
-    plt.close(fig)
+    png, mdp, tp = (out / name for name in REPORT_FILES)
+    save_figure(fig, png, dpi=110)
     paths["png"] = png
-    mdp = out / "calibration.md"
-    mdp.write_text("\n".join(md) + "\n")
+    with writing(mdp):
+        mdp.write_text("\n".join(md) + "\n")
     paths["report"] = mdp
-    tp = out / "calibrated_params.toml"
-    tp.write_text(params_toml(p, f"hexleap parameter set fitted by `hexleap model calibrate "
-                                 f"{config_name}`;\ncost {res.cost:.3f}. See calibration.md."))
+    with writing(tp):
+        tp.write_text(params_toml(p, f"hexleap parameter set fitted by `hexleap model "
+                                     f"calibrate {config_name}`;\ncost {res.cost:.3f}. See "
+                                     "calibration.md."))
     paths["params"] = tp
     return paths

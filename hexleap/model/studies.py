@@ -46,10 +46,10 @@ from hexleap.config_tables import (Setting, check_fields, check_value, from_tabl
                                    setting)
 from hexleap.errors import HexleapError
 from hexleap.model.batch import LeapSpec, LeapSummary, simulate_batch
-from hexleap.model.leap import (MAX_PITCH_DEG, MAX_PITCH_RATE_DEG_S, MAX_VX, LeapResult,
-                                TouchdownState, simulate_leap, touchdown_state)
+from hexleap.model.leap import (DIVERGED_SPEED, MAX_PITCH_DEG, MAX_PITCH_RATE_DEG_S, MAX_VX,
+                                LeapResult, TouchdownState, simulate_leap, touchdown_state)
 from hexleap.model.leg import LegGeometry, ground_force
-from hexleap.model.stance_dynamics import DEFAULT_MODE, MODES
+from hexleap.model.stance_dynamics import DEFAULT_MODE, MODES, PITCH_RATE, VX, VZ
 from hexleap.model.two_step import SECOND_Z0
 from hexleap.params import RobotParams, load_params
 from hexleap.files import output_dir, read_toml, save_figure, writing
@@ -436,6 +436,11 @@ def _plot_sweep(path: Path, title: str, key: str, results, step: int) -> None:
         if res is None or len(res.t) == 0:
             continue
         col = cmap(j / n)
+        if len(res.y) and np.abs(res.y[:, [VX, VZ, PITCH_RATE]]).max() > DIVERGED_SPEED:
+            # a diverged stance (leap.DIVERGED_SPEED): drawn, it would flatten every curve
+            ax[0, 0].plot([], [], color=col, label=f"{key} = {v:g} {_touchdown_setting(key).unit}"
+                          " (diverged: not drawn)")
+            continue
         tf, yf = res.flight(60)
         t = np.concatenate([res.t, tf]) * 1e3
         y = np.vstack([res.y, yf]) if len(yf) else res.y

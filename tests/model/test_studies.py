@@ -348,3 +348,28 @@ def test_a_batch_that_raises_is_recorded_on_every_case_not_fatal(tmp_path, monke
     rows = list(csv.DictReader(open(tmp_path / f"{cfg.stem}.csv")))
     assert len(rows) == 4
     assert all(r["ok"] == "False" and r["reason"] == "RuntimeError: kernel fault" for r in rows)
+
+
+def test_a_diverged_case_is_named_but_does_not_set_the_plot_scale(tmp_path, monkeypatch):
+    """Fig. 4 on the refit holds a stance that diverges (speeds beyond DIVERGED_SPEED): the
+    legend names it, and no velocity axis reaches that far (drawn, it would flatten the clean
+    cases' curves to a line)."""
+    import matplotlib.figure
+
+    from hexleap.model.leap import DIVERGED_SPEED
+
+    figs = []
+    real = matplotlib.figure.Figure.savefig
+    monkeypatch.setattr(matplotlib.figure.Figure, "savefig",
+                        lambda self, *a, **k: (figs.append(self), real(self, *a, **k))[1])
+    cfg = [c for c in CONFIGS if c.stem == "fig4_second_step_pitch"][0]
+    assert main(["model", "study", str(cfg), "--out", str(tmp_path)]) == 0
+    rows = list(csv.DictReader(open(tmp_path / f"{cfg.stem}.csv")))
+    diverged = [r for r in rows if "diverged" in r["reason"]]
+    assert diverged, "the shipped Fig. 4 no longer has a diverged case: pick another"
+    (fig,) = figs
+    labels = [t.get_text() for a in fig.axes if a.get_legend() for t in a.get_legend().texts]
+    assert sum("diverged: not drawn" in t for t in labels) == len(diverged)
+    for ax in fig.axes[:2]:  # forward and vertical velocity
+        lo, hi = ax.get_ylim()
+        assert -DIVERGED_SPEED < lo < hi < DIVERGED_SPEED

@@ -433,9 +433,11 @@ def _plot_sweep(path: Path, title: str, key: str, results, step: int) -> None:
     cmap = plt.get_cmap("viridis")
     n = max(1, len(results) - 1)
     for j, (v, res) in enumerate(results):
-        if res is None or len(res.t) == 0:
-            continue
         col = cmap(j / n)
+        if res is None or len(res.t) == 0:
+            ax[0, 0].plot([], [], color=col, ls=":", label=f"{key} = {v:g} "
+                          f"{_touchdown_setting(key).unit} (no stance: the CSV says why)")
+            continue
         if len(res.y) and np.abs(res.y[:, [VX, VZ, PITCH_RATE]]).max() > DIVERGED_SPEED:
             # a diverged stance (leap.DIVERGED_SPEED): drawn, it would flatten every curve
             ax[0, 0].plot([], [], color=col, label=f"{key} = {v:g} {_touchdown_setting(key).unit}"

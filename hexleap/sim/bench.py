@@ -111,8 +111,14 @@ def bench(config: ExperimentConfig, seconds: float = 2.0, rounds: int = 3) -> Be
             d.ctrl[:] = volts[i]
             step(m, d, sub)
         c_loop.append(n_phys / (time.perf_counter() - t))
+    return result_of_rounds(n_phys, closed, bare, c_loop)
+
+
+def result_of_rounds(n_phys: int, closed, bare, c_loop) -> BenchResult:
+    """The medians (and the ratio's range) of per-round rates [steps/s], each round's three
+    loops run one after another."""
     ratios = np.array(closed) / np.array(bare)
     return BenchResult(n_phys, float(np.median(closed)), float(np.median(bare)),
                        float(np.median(c_loop)), ratio_range=(float(ratios.min()),
                                                               float(ratios.max())),
-                       rounds=rounds, median_ratio=float(np.median(ratios)))
+                       rounds=len(closed), median_ratio=float(np.median(ratios)))

@@ -153,7 +153,7 @@ def _bench(args: argparse.Namespace) -> int:
         from hexleap.sim.leap_trial import bench_leap, has_leap_table, load_leap_config
         if has_leap_table(args.config):
             config, leap, base = load_leap_config(args.config)
-            result, wall = bench_leap(config, leap, base)
+            result, wall = bench_leap(config, leap, base, rounds)
             print(result.report())
             print(f"whole leap trial ({config.run.duration} s simulated): {wall:.2f} s wall")
             return 0
@@ -322,7 +322,8 @@ def register(parser: argparse.ArgumentParser) -> None:
                        description="Benchmark the 500 Hz closed loop against bare mj_step.")
     p.add_argument("config", metavar="CONFIG", nargs="?", help="experiment TOML (default: "
                    "package defaults)")
-    p.add_argument("--seconds", type=float, default=2.0, help="simulated seconds per loop")
+    p.add_argument("--seconds", type=float, default=2.0, help="simulated seconds per loop "
+                   "(a leap config runs its whole trial, [run] duration)")
     p.add_argument("--rounds", type=int, default=3, help="repetitions (medians are reported)")
     p.set_defaults(func=_bench)
 

@@ -580,41 +580,46 @@ def _knot_times(seq: LeapSequence) -> dict:
 
 
 def bench_leap(config: ExperimentConfig, leap: LeapSettings, base: Path = Path("."),
-               seconds: float | None = None):
+               rounds: int = 3):
     """The leap trial's closed loop (rangefinder, state machine, contact bookkeeping, every
     tick) against a bare ``mujoco.mj_step`` loop replaying its voltages on the same model:
-    the :class:`hexleap.sim.bench.BenchResult` of ``hexleap sim bench``."""
-    from hexleap.sim.bench import BenchResult
+    the :class:`hexleap.sim.bench.BenchResult` of ``hexleap sim bench`` (medians over
+    ``rounds``, each round's loops one after another) and the median whole-trial wall time
+    [s]."""
+    from hexleap.sim.bench import result_of_rounds
 
-    seconds = config.run.duration if seconds is None else seconds
     trial = LeapTrial(config, leap, base)
     sim = trial.sim
     m, d = sim.model, sim.data
-    n = int(round(seconds / sim.control_dt))
+    n = int(round(config.run.duration / sim.control_dt))
     snap = trial.snapshot()
-    t = time.perf_counter()
-    trial.advance(n)
-    closed_wall = time.perf_counter() - t
-    n_done = len(trial.rec.t)
-    # the voltages it used, replayed
-    volts = np.zeros((n_done, m.nu))
-    trial.restore(snap)
-    for i in range(n_done):
-        trial.advance(1)
-        volts[i] = d.ctrl
+    # the voltages the trial uses, recorded tick by tick outside the timing (a warm-up too)
+    volts = []
+    for _ in range(n):
+        if not trial.advance(1):
+            break
+        volts.append(d.ctrl.copy())
+    n_done = len(volts)
     n_phys = n_done * sim.substeps
-    trial.restore(snap)
     step, sub = mujoco.mj_step, sim.substeps
-    t = time.perf_counter()
-    for i in range(n_done):
-        d.ctrl[:] = volts[i]
-        for _ in range(sub):
-            step(m, d)
-    bare = n_phys / (time.perf_counter() - t)
-    trial.restore(snap)
-    t = time.perf_counter()
-    for i in range(n_done):
-        d.ctrl[:] = volts[i]
-        step(m, d, sub)
-    c_loop = n_phys / (time.perf_counter() - t)
-    return BenchResult(n_phys, n_phys / closed_wall, bare, c_loop), closed_wall
+    closed, bare, c_loop, walls = [], [], [], []
+    for _ in range(rounds):
+        trial.restore(snap)
+        t = time.perf_counter()
+        trial.advance(n_done)
+        walls.append(time.perf_counter() - t)
+        closed.append(n_phys / walls[-1])
+        trial.restore(snap)
+        t = time.perf_counter()
+        for v in volts:
+            d.ctrl[:] = v
+            for _ in range(sub):
+                step(m, d)
+        bare.append(n_phys / (time.perf_counter() - t))
+        trial.restore(snap)
+        t = time.perf_counter()
+        for v in volts:
+            d.ctrl[:] = v
+            step(m, d, sub)
+        c_loop.append(n_phys / (time.perf_counter() - t))
+    return result_of_rounds(n_phys, closed, bare, c_loop), float(np.median(walls))

@@ -1,0 +1,25 @@
+"""``hexleap sim bench`` on a leap config: the loops it times are the same trial (rates, not
+timings, are checked: timing assertions belong in benchmarks)."""
+
+import re
+from pathlib import Path
+
+from hexleap.cli import main
+
+HURDLE = Path(__file__).resolve().parents[2] / "experiments" / "hurdle.toml"
+
+
+def test_leap_bench_runs_the_rounds_it_is_asked_for(tmp_path, capsys):
+    text = HURDLE.read_text().replace("duration = 7.0", "duration = 0.3")
+    text = text.replace('"sequences/', f'"{HURDLE.parent}/sequences/').replace(
+        '"leap_design_model.json"', f'"{HURDLE.parent}/leap_design_model.json"')
+    cfg = tmp_path / "short.toml"
+    cfg.write_text(text)
+    assert main(["sim", "bench", str(cfg), "--rounds", "2"]) == 0
+    out = capsys.readouterr().out
+    assert "median of 2 rounds" in out
+    # 0.3 s at 500 Hz control: 150 ticks, each a whole number of physics steps
+    steps = int(re.search(r"physics steps per loop:\s+(\d+)", out)[1])
+    assert steps > 0 and steps % 150 == 0
+    lo, hi = map(float, re.search(r"range ([0-9.]+)-([0-9.]+)", out).groups())
+    assert 0 < lo <= hi

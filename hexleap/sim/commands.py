@@ -161,6 +161,16 @@ def _bench(args: argparse.Namespace) -> int:
     return 0
 
 
+def _plot_and_write_paths(args: argparse.Namespace, default_write: Path) -> Path | None:
+    """``--plot`` and ``--write`` (bare ``--write``: ``default_write``) checked before the
+    work, so a bad path costs none of it; the ``--write`` path, or None."""
+    write_to = None if args.write is None else Path(args.write or default_write)
+    for flag, path in (("--plot", args.plot), ("--write", write_to)):
+        if path:
+            check_output_file(path, flag)
+    return write_to
+
+
 def _calibrate_leg(args: argparse.Namespace) -> int:
     from hexleap.params import load_params
     from hexleap.report.figures import plot_leg_calibration
@@ -170,10 +180,7 @@ def _calibrate_leg(args: argparse.Namespace) -> int:
     from hexleap.sim.leg_fit import fit_flexible, flexure_fit
     from hexleap.sim.plate_test import run_plate_test
 
-    write_to = None if args.write is None else Path(args.write or FLEXURE_DATA_FILE)
-    for flag, path in (("--plot", args.plot), ("--write", write_to)):
-        if path:
-            check_output_file(path, flag)  # before the work: a bad path costs none of it
+    write_to = _plot_and_write_paths(args, FLEXURE_DATA_FILE)
     p = load_params(args.params)
     config = ModelConfig(flex_segments=check_number("--segments", args.segments, lo=5,
                                                     integer=True))
@@ -201,10 +208,7 @@ def _stride_map(args: argparse.Namespace) -> int:
     from hexleap.sim import stride_map as sm
     from hexleap.sim.config import load_config
 
-    write_to = None if args.write is None else Path(args.write or ROBOT_STRIDE_MAP_FILE)
-    for flag, path in (("--plot", args.plot), ("--write", write_to)):
-        if path:
-            check_output_file(path, flag)  # before the work: a bad path costs none of it
+    write_to = _plot_and_write_paths(args, ROBOT_STRIDE_MAP_FILE)
     config = load_config(args.config)
     check_number("--duration", args.duration, lo=0.0, lo_open=True, hi=MAX_STRIDE_MAP_SECONDS,
                  unit="s")

@@ -87,8 +87,10 @@ class Leg(_Section):
         "data are not tabulated): fitted within 2-30 N m/rad, a polyethylene half circle "
         "from 3 cm to 1 mm of static sag under m g / 3.", 0.0)
     mass: float = _p(
-        "Mass of one leg [kg] (polyethylene + tread). Paper, Sec. V: 0.068. The three-leg "
-        "model treats legs as massless; the MuJoCo robot uses this.", 0.0)
+        "Mass of one leg [kg] (polyethylene + tread). Paper, Sec. V: 0.068. The MuJoCo "
+        "robot uses it; the three-leg model's physical mode takes the leg's inertia about "
+        "the hip from it (hexleap.model.motor.leg_inertia_about_hip), its paper mode treats "
+        "legs as massless.", 0.0)
     width: float = _p("Lateral width of a leg's tread [m]. Ours (RHex-class tread).", 0.0)
     rim_thickness: float = _p(
         "Radial thickness of the leg's polyethylene strip [m]. Ours (RHex-class leg).", 0.0)

@@ -20,7 +20,7 @@ import numpy as np
 from numba import njit
 
 from hexleap.errors import HexleapError
-from hexleap.model.leap import (DEFAULT_MODE, DEFAULT_STEP, STANCE_TIME_LIMIT,
+from hexleap.model.leap import (DEFAULT_MODE, DEFAULT_STEP, FLIGHT_SAMPLES, STANCE_TIME_LIMIT,
                                 N_RS, RS_JAM_T, RS_LOWEST_Z, RS_PEAK_RATIO, RS_PEAK_TAU,
                                 RS_SLIP_T, TouchdownState, ballistic_flight, check_mode,
                                 integrate_stance, record_summary, stance_failure,
@@ -128,10 +128,6 @@ def flight_shell(z, vz, pitch, rate, tf, half_len, half_thick, n_samples):
                 if zz < low:
                     low = zz
     return low, th
-
-
-FLIGHT_SAMPLES = 64
-"""Instants of the flight at which the batch checks the body shell's clearance."""
 
 
 @dataclass

@@ -925,13 +925,18 @@ def ballistic_flight(y, t_to: float, touchdown: TouchdownState) -> dict[str, Any
     return out
 
 
+FLIGHT_SAMPLES = 200
+"""Instants of the flight (take-off to landing, evenly) at which a leap's body shell is
+checked against the ground, in the single and the batch path alike."""
+
+
 def _finish_flight(params: RobotParams, res: LeapResult, stance_lowest: float) -> None:
     res.lowest_body_z = stance_lowest
     for key, value in ballistic_flight(res.y[-1], float(res.t[-1]), res.touchdown).items():
         setattr(res, key, value)
     if res.reason:
         return
-    _, yf = res.flight(200)
+    _, yf = res.flight(FLIGHT_SAMPLES)
     res.lowest_body_z = min(res.lowest_body_z, float(body_lowest_z(params, yf).min()))
     pitch = np.concatenate([res.y[:, PITCH], yf[:, PITCH]])
     if np.abs(pitch).max() >= math.pi / 2:

@@ -92,12 +92,8 @@ def _run_leap(args: argparse.Namespace) -> int:
             print(json.dumps(out))
         else:
             for r in out["trials"]:
-                print(f"start {r['start_distance']:.3f} m seed {r['seed']}: cleared "
-                      f"{r['cleared']}, d_j {r['d_j']}, landing pitch {r['landing_pitch_deg']} "
-                      f"deg, second flight {r['second_flight_s']} s, touched "
-                      f"{r['touched_obstacle']}, resumed {r['resumed_running']}, heading "
-                      f"{r['heading_change_deg']} deg")
-            print(json.dumps(out["summary"]))
+                print(_sweep_line(r))
+            print(_sweep_summary(out["summary"]))
         return 0 if out["summary"]["cleared"] == out["summary"]["trials"] else 1
     if args.record:
         r = _record_leap(config, leap, base, args.duration, args.record)
@@ -141,6 +137,40 @@ def _record_leap(config, leap, base, duration, path):
                            model=model)
     write_recording(path, model, outcome)
     return outcome.result
+
+
+def _num(x, fmt: str) -> str:
+    return "-" if x is None else format(x, fmt)
+
+
+def _sweep_line(r: dict) -> str:
+    """One sweep trial for people: the outcome first, then why it was not a clear leap."""
+    if r.get("failed"):
+        return (f"start {r['start_distance']:.3f} m, seed {r['seed']}: FAILED "
+                f"({r.get('error', '')})")
+    why = []
+    if r["touched_obstacle"]:
+        why.append(f"touched {', '.join(r['touched_obstacle'])}")
+    if not r["passed_in_flight"]:
+        why.append("not over it in the second flight")
+    if not r["landed_upright"]:
+        why.append("did not land upright")
+    head = "cleared" if r["cleared"] else "NOT cleared (" + "; ".join(why or ["see --json"]) + ")"
+    clearance = r.get("obstacle_clearance")
+    return (f"start {r['start_distance']:.3f} m, seed {r['seed']}: {head}; clearance "
+            f"{_num(None if clearance is None else 1e3 * clearance, '+.1f')} mm, d_j "
+            f"{_num(r['d_j'], '.3f')} m, second flight {_num(r['second_flight_s'], '.3f')} s, "
+            f"landing {_num(r['landing_pitch_deg'], '+.1f')} deg, "
+            f"{'ran on' if r['resumed_running'] else 'did not run on'}, heading "
+            f"{_num(r['heading_change_deg'], '+.0f')} deg")
+
+
+def _sweep_summary(s: dict) -> str:
+    lo, hi = s["landing_pitch_deg_range"] or (None, None)
+    return (f"cleared {s['cleared']} of {s['trials']} ({100 * s['cleared'] / s['trials']:.0f} %),"
+            f" ran on {s['resumed_running']}; d_j {_num(s['d_j_mean'], '.3f')} +- "
+            f"{_num(s['d_j_std'], '.4f')} m over starts spanning {s['start_span']:g} m; landing "
+            f"{_num(lo, '+.1f')} .. {_num(hi, '+.1f')} deg (--json: every key)")
 
 
 def _bench(args: argparse.Namespace) -> int:

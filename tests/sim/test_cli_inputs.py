@@ -101,3 +101,24 @@ def test_non_utf8_parameter_file_is_a_one_line_error(tmp_path):
     bad.write_bytes("[body]\n# masse \xe0 vide\nmass = 6.2\n".encode("latin-1"))
     _one_line_error(_hexleap("sim", "build-models", "--params", str(bad), "--out",
                              str(tmp_path / "m")), "not UTF-8")
+
+
+def test_sweep_text_says_why_a_trial_did_not_clear():
+    from hexleap.sim.commands import _sweep_line, _sweep_summary
+
+    base = dict(start_distance=3.06, seed=5, failed=False, cleared=False,
+                touched_obstacle=["hurdle"], passed_in_flight=False, landed_upright=True,
+                obstacle_clearance=-0.0018, d_j=0.3814, second_flight_s=0.22,
+                landing_pitch_deg=21.9, resumed_running=False, heading_change_deg=77.2)
+    line = _sweep_line(base)
+    assert "NOT cleared (touched hurdle; not over it in the second flight)" in line
+    assert "-1.8 mm" in line and "did not run on" in line
+    no_leap = base | dict(touched_obstacle=[], passed_in_flight=True, landed_upright=False,
+                          landing_pitch_deg=None, second_flight_s=None)
+    assert "(did not land upright)" in _sweep_line(no_leap)
+    assert "landing - deg" in _sweep_line(no_leap)
+    crashed = base | dict(failed=True, error="MuJoCo warning: nan in qacc")
+    assert "FAILED (MuJoCo warning: nan in qacc)" in _sweep_line(crashed)
+    s = _sweep_summary(dict(trials=7, cleared=5, resumed_running=6, d_j_mean=0.37308,
+                            d_j_std=0.009, start_span=0.18, landing_pitch_deg_range=[-7.7, 21.9]))
+    assert s.startswith("cleared 5 of 7 (71 %)") and "0.373 +- 0.0090 m" in s

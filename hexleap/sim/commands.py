@@ -103,18 +103,19 @@ def _run_leap(args: argparse.Namespace) -> int:
         print(json.dumps(r.to_dict()))
     else:
         d = r.to_dict()
-        for key in ("scene", "cleared", "start_distance", "d_j", "d_m", "first_step_distance",
-                    "second_step_distance", "first_flight_s", "second_flight_s",
-                    "landing_pitch_deg", "passed_in_flight", "landed_upright",
-                    "touched_obstacle", "resumed_running", "resumed_speed",
+        for key in ("scene", "cleared", "obstacle_clearance", "start_distance", "d_j", "d_m",
+                    "first_step_distance", "second_step_distance", "first_flight_s",
+                    "second_flight_s", "landing_pitch_deg", "passed_in_flight",
+                    "landed_upright", "touched_obstacle", "resumed_running", "resumed_speed",
                     "heading_change_deg", "duration", "wall_time_s"):
             print(f"{key + ':':24s}{d[key]}")
         for tr in r.transitions:
             extra = {k: v for k, v in tr.items() if k not in ("state", "t")}
             print(f"  t = {tr['t']:7.3f} s  {tr['state']:12s} {extra if extra else ''}")
         for step in ("first", "second"):
-            print(f"take-off {step}: robot {d['robot_takeoff'].get(step)}")
-            print(f"take-off {step}: model {d['model_takeoff'].get(step)}")
+            for who, since in (("robot", "into the trial"), ("model", "after its touch-down")):
+                print(f"take-off {step}, {who}: "
+                      f"{_takeoff_text(d[who + '_takeoff'].get(step), since)}")
         if r.failed or r.error:
             print(f"FAILED: {r.error}" if r.failed else f"note: {r.error}")
         if args.record:
@@ -171,6 +172,15 @@ def _sweep_summary(s: dict) -> str:
             f" ran on {s['resumed_running']}; d_j {_num(s['d_j_mean'], '.3f')} +- "
             f"{_num(s['d_j_std'], '.4f')} m over starts spanning {s['start_span']:g} m; landing "
             f"{_num(lo, '+.1f')} .. {_num(hi, '+.1f')} deg (--json: every key)")
+
+
+def _takeoff_text(to: dict | None, since: str) -> str:
+    """A take-off state with its units; ``since``: what its time counts from."""
+    if not to:
+        return "-"
+    return (f"t {to['t']:.3f} s {since}, z {to['z']:.3f} m, vx {to['vx']:+.2f} m/s, vz "
+            f"{to['vz']:+.2f} m/s, pitch {to['pitch_deg']:+.1f} deg, pitch rate "
+            f"{to['pitch_rate_deg_s']:+.0f} deg/s")
 
 
 def _bench(args: argparse.Namespace) -> int:

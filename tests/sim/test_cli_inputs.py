@@ -122,3 +122,14 @@ def test_sweep_text_says_why_a_trial_did_not_clear():
     s = _sweep_summary(dict(trials=7, cleared=5, resumed_running=6, d_j_mean=0.37308,
                             d_j_std=0.009, start_span=0.18, landing_pitch_deg_range=[-7.7, 21.9]))
     assert s.startswith("cleared 5 of 7 (71 %)") and "0.373 +- 0.0090 m" in s
+
+
+def test_takeoff_text_has_units_and_says_what_its_time_counts_from():
+    from hexleap.sim.commands import _takeoff_text
+
+    to = dict(t=4.868, x=2.96, z=0.1289, vx=2.52329, vz=0.83195, pitch_deg=0.87191,
+              pitch_rate_deg_s=-13.04582)
+    text = _takeoff_text(to, "into the trial")
+    assert text.startswith("t 4.868 s into the trial")
+    assert "vx +2.52 m/s" in text and "pitch rate -13 deg/s" in text
+    assert _takeoff_text(None, "into the trial") == "-"

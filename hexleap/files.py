@@ -73,9 +73,16 @@ def toml_text(data: Mapping[str, Any], header: str = "") -> str:
 def write_toml(path: str | Path, data: Mapping[str, Any], header: str = "") -> None:
     """Write ``data`` as TOML (see :func:`toml_text`); the file reads back to ``data``."""
     path = check_output_file(path)
-    text = toml_text(data, header)
-    with writing(path):
+    write_text(path, toml_text(data, header))
+
+
+def write_text(path: str | Path, text: str, what: str = "output file") -> Path:
+    """Write ``text`` to ``path`` (UTF-8) after the work, an ``OSError`` as the one-line
+    error of :func:`writing` (check the path before the work: :func:`check_output_file`)."""
+    path = Path(path)
+    with writing(path, what):
         path.write_text(text, encoding="utf-8")
+    return path
 
 
 def _reason(exc: OSError) -> str:

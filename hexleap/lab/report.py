@@ -377,7 +377,7 @@ def _mean_std(values: list[float], digits: int = 3) -> str:
 def write_report(results: str | Path, out: str | Path, paper_numbers: str | Path | None = None,
                  filmstrip: bool = True) -> tuple[Path, Path]:
     """Write ``report.html``, ``report.md`` and the figures into ``out``."""
-    from hexleap.files import output_dir, writing
+    from hexleap.files import output_dir, write_text
     from hexleap.report import lab_figures as F
 
     store = ResultStore(results)
@@ -459,10 +459,8 @@ def write_report(results: str | Path, out: str | Path, paper_numbers: str | Path
     doc.p("The batch config:")
     doc.code(manifest.get("config_text", ""))
     html_path, md_path = out / "report.html", out / "report.md"
-    with writing(html_path):
-        html_path.write_text(doc.html())
-    with writing(md_path):
-        md_path.write_text(doc.markdown())
+    write_text(html_path, doc.html())
+    write_text(md_path, doc.markdown())
     return html_path, md_path
 
 

@@ -197,8 +197,6 @@ class LeapResult:
     def energy_balance(self) -> dict:
         """How well the stance record's energy adds up (issue #7), from the records as they
         are (no trajectory is re-run). See :func:`stance_energy_balance`."""
-        if self.constants is None:
-            return stance_energy_balance(None, self.t[:0], self.y[:0], self.legs[:0], {})
         return stance_energy_balance(self.constants, self.t, self.y, self.legs, self.liftoff_s)
 
 

@@ -432,22 +432,21 @@ def _plot_sweep(path: Path, title: str, key: str, results, step: int) -> None:
     fig, ax = plt.subplots(2, 2, figsize=(11, 7.5))
     cmap = plt.get_cmap("viridis")
     n = max(1, len(results) - 1)
+    unit = _touchdown_setting(key).unit
     for j, (v, res) in enumerate(results):
         col = cmap(j / n)
+        label = f"{key} = {v:g} {unit}"
         if res is None or len(res.t) == 0:
-            ax[0, 0].plot([], [], color=col, ls=":", label=f"{key} = {v:g} "
-                          f"{_touchdown_setting(key).unit} (no stance: the CSV says why)")
+            ax[0, 0].plot([], [], color=col, ls=":", label=label + " (no stance: the CSV says why)")
             continue
-        if len(res.y) and np.abs(res.y[:, [VX, VZ, PITCH_RATE]]).max() > DIVERGED_SPEED:
+        if np.abs(res.y[:, [VX, VZ, PITCH_RATE]]).max() > DIVERGED_SPEED:
             # a diverged stance (leap.DIVERGED_SPEED): drawn, it would flatten every curve
-            ax[0, 0].plot([], [], color=col, label=f"{key} = {v:g} {_touchdown_setting(key).unit}"
-                          " (diverged: not drawn)")
+            ax[0, 0].plot([], [], color=col, label=label + " (diverged: not drawn)")
             continue
         tf, yf = res.flight(60)
         t = np.concatenate([res.t, tf]) * 1e3
         y = np.vstack([res.y, yf]) if len(yf) else res.y
-        label = f"{key} = {v:g} {_touchdown_setting(key).unit}" + ("" if res.ok else " (not clean)")
-        ax[0, 0].plot(t, y[:, 3], color=col, label=label)
+        ax[0, 0].plot(t, y[:, 3], color=col, label=label + ("" if res.ok else " (not clean)"))
         ax[0, 1].plot(t, y[:, 4], color=col)
         ax[1, 0].plot(t, np.degrees(y[:, 2]), color=col)
         ax[1, 1].plot(y[:, 0], y[:, 1], color=col)

@@ -10,7 +10,6 @@ from __future__ import annotations
 import argparse
 import json
 from dataclasses import asdict
-from pathlib import Path
 
 from hexleap.config_tables import check_number
 from hexleap.errors import HexleapError
@@ -55,10 +54,10 @@ def _stride(args: argparse.Namespace) -> int:
 
 def _leap(args: argparse.Namespace) -> int:
     """Design the two-step leap on the three-leg model (issue 9)."""
-    from hexleap.files import check_output_file, read_toml, writing
+    from hexleap.files import check_output_file, read_toml, write_text
     from hexleap.params import load_params
     from hexleap.planning.leap_design import RobotRunningState, design_knots, design_leap
-    from hexleap.planning.leap_sequence import sequence_for_gait
+    from hexleap.planning.leap_sequence import LeapSequence, sequence_for_gait
 
     # every input and output before the design (a bad path costs no search)
     if args.out:
@@ -68,9 +67,7 @@ def _leap(args: argparse.Namespace) -> int:
         if not args.gait_config:
             raise HexleapError("--sequence needs --gait-config (the experiment whose [gait] the "
                                "sequence runs on)")
-        if Path(args.sequence).suffix not in (".json", ".toml"):
-            raise HexleapError(f"--sequence {args.sequence} must end in .json or .toml")
-        check_output_file(args.sequence, "--sequence")
+        LeapSequence.check_path(args.sequence, "--sequence")
         g = read_toml(args.gait_config, "config file").get("gait", {})
         try:
             gait = [float(g[k]) for k in ("period", "slow_duration", "slow_angle_deg",
@@ -99,9 +96,9 @@ def _leap(args: argparse.Namespace) -> int:
                                                   "flight_time", "landing_pitch_deg", "apex_z",
                                                   "step_distance", "release_hip_deg")}
     if args.out:
-        with writing(args.out, "--out"), open(args.out, "w") as fh:
-            json.dump(design.to_dict() | {"knots": asdict(knots),
-                                          "running_state": asdict(running)}, fh)
+        write_text(args.out, json.dumps(design.to_dict() | {"knots": asdict(knots),
+                                                            "running_state": asdict(running)}),
+                   "--out")
     if gait is not None:
         seq = sequence_for_gait(knots, *gait)
         seq.note = "model design: hexleap plan leap"

@@ -27,6 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from hexleap.errors import HexleapError
+from hexleap.files import check_output_file, write_text
 
 TWO_PI = 2.0 * math.pi
 LEG_NAMES = ("front_left", "middle_left", "hind_left", "front_right", "middle_right", "hind_right")
@@ -125,6 +126,15 @@ class LeapSequence:
         return LeapSequence(np.array(_saved_angles(self.q)), self.rate, self.legs,
                             self.resume_time, self.note, dict(self.knots))
 
+    @staticmethod
+    def check_path(path: str | Path, what: str = "sequence file") -> Path:
+        """Say now, before any work, if a sequence cannot be saved at ``path``: a ``.json``
+        or ``.toml`` file that can be written."""
+        path = Path(path)
+        if path.suffix not in (".json", ".toml"):
+            raise HexleapError(f"{what} {path} must end in .json or .toml (a sequence file)")
+        return check_output_file(path, what)
+
     def save(self, path: str | Path) -> Path:
         path = Path(path)
         d = self.to_dict()
@@ -140,11 +150,7 @@ class LeapSequence:
                 f"q = [\n{rows}\n]\n")
         else:
             raise HexleapError(f"sequence file {path} must end in .json or .toml")
-        try:
-            path.write_text(text)
-        except OSError as exc:
-            raise HexleapError(f"cannot write sequence file {path}: {exc.strerror}") from None
-        return path
+        return write_text(path, text, "sequence file")
 
     @classmethod
     def load(cls, path: str | Path) -> "LeapSequence":

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from hexleap.files import output_dir, writing
+from hexleap.files import output_dir, write_text
 from hexleap.params import RobotParams
 from hexleap.robot import constants as C
 from hexleap.robot.builder import mesh_files, robot_xml, scene_xml
@@ -37,8 +37,5 @@ def write_models(p: RobotParams, out: Path, config: ModelConfig | None = None) -
             old.unlink()
     paths = []
     for name, text in files.items():
-        path = out / name
-        with writing(path):
-            path.write_text(text, encoding="utf-8")
-        paths.append(path)
+        paths.append(write_text(out / name, text))
     return paths

@@ -11,12 +11,15 @@ import json
 from pathlib import Path
 
 from hexleap.config_tables import check_number
+from hexleap.errors import HexleapError
 from hexleap.files import check_output_file
 
 DEFAULT_MODELS_DIR = Path("models")
 """``build-models`` writes here, relative to the current directory, unless given ``--out``."""
 MAX_BENCH_SECONDS = 60.0
 """Longest simulated time per benchmark loop [s]."""
+BENCH_SECONDS = 2.0
+"""Simulated seconds per loop of the plain (running) bench."""
 MAX_STRIDE_MAP_SECONDS = 60.0
 """Longest run per slow-swing angle of ``stride-map`` [s] (19 angles)."""
 
@@ -82,7 +85,6 @@ def _run_leap(args: argparse.Namespace) -> int:
 
     config, leap, base = load_leap_config(args.config)
     if leap.sweep_starts and args.record:
-        from hexleap.errors import HexleapError
         raise HexleapError(f"{args.config}: --record records one trial, and [leap] "
                            "sweep_starts makes this config a sweep")
     if leap.sweep_starts:
@@ -187,17 +189,23 @@ def _bench(args: argparse.Namespace) -> int:
     from hexleap.sim.bench import bench
     from hexleap.sim.config import load_config
 
-    check_number("--seconds", args.seconds, lo=0.0, lo_open=True, hi=MAX_BENCH_SECONDS, unit="s")
+    if args.seconds is not None:
+        check_number("--seconds", args.seconds, lo=0.0, lo_open=True, hi=MAX_BENCH_SECONDS,
+                     unit="s")
     rounds = int(check_number("--rounds", args.rounds, lo=1, hi=20, integer=True))
     if args.config:
         from hexleap.sim.leap_trial import bench_leap, has_leap_table, load_leap_config
         if has_leap_table(args.config):
+            if args.seconds is not None:
+                raise HexleapError(f"--seconds {args.seconds:g}: a leap config is benchmarked "
+                                   "over its whole trial ([run] duration), not a given span")
             config, leap, base = load_leap_config(args.config)
             result, wall = bench_leap(config, leap, base, rounds)
             print(result.report())
             print(f"whole leap trial ({config.run.duration} s simulated): {wall:.2f} s wall")
             return 0
-    print(bench(load_config(args.config), args.seconds, rounds).report())
+    seconds = BENCH_SECONDS if args.seconds is None else args.seconds
+    print(bench(load_config(args.config), seconds, rounds).report())
     return 0
 
 
@@ -366,8 +374,9 @@ def register(parser: argparse.ArgumentParser) -> None:
                        description="Benchmark the 500 Hz closed loop against bare mj_step.")
     p.add_argument("config", metavar="CONFIG", nargs="?", help="experiment TOML (default: "
                    "package defaults)")
-    p.add_argument("--seconds", type=float, default=2.0, help="simulated seconds per loop "
-                   "(a leap config runs its whole trial, [run] duration)")
+    p.add_argument("--seconds", type=float, default=None, help="simulated seconds per loop "
+                   f"(default {BENCH_SECONDS:g}; not for a leap config, which runs its whole "
+                   "trial, [run] duration)")
     p.add_argument("--rounds", type=int, default=3, help="repetitions (medians are reported)")
     p.set_defaults(func=_bench)
 

@@ -44,7 +44,7 @@ import numpy as np
 from hexleap.config_tables import check_fields, from_table, setting
 from hexleap.control.leap_controller import FIRST_STEP, sequence_from_knots
 from hexleap.errors import HexleapError
-from hexleap.files import check_output_file, read_toml, writing
+from hexleap.files import check_output_file, read_toml, write_text
 from hexleap.planning.leap_sequence import LeapSequence, SequenceKnots
 from hexleap.sim.leap_trial import LeapTrial, leap_sequence, load_leap_config
 
@@ -324,10 +324,7 @@ def config_line(out: dict) -> str:
 def check_refine_out(path: str | Path) -> Path:
     """Say before the refinement if :func:`save_refined` could not write ``path`` (a ``.json``
     or ``.toml`` sequence) and its ``.refine.json`` summary beside it."""
-    path = Path(path)
-    if path.suffix not in (".json", ".toml"):
-        raise HexleapError(f"--out {path} must end in .json or .toml (a sequence file)")
-    check_output_file(path, "--out")
+    path = LeapSequence.check_path(path, "--out")
     check_output_file(path.with_suffix(".refine.json"), "--out summary")
     return path
 
@@ -342,7 +339,5 @@ def save_refined(out: dict, path: Path, s: RefineSettings, config_path: Path) ->
     seq = replace(seq, note=note)
     seq.save(path)
     summary = {k: v for k, v in out.items() if k != "sequence"}
-    summary_path = path.with_suffix(".refine.json")
-    with writing(summary_path, "--out summary"):
-        summary_path.write_text(json.dumps(summary, indent=1))
+    write_text(path.with_suffix(".refine.json"), json.dumps(summary, indent=1), "--out summary")
     return path

@@ -18,7 +18,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from hexleap.files import writing
+from hexleap.files import write_text
 from hexleap.sim.config import ExperimentConfig
 from hexleap.sim.simulation import RobotSim
 
@@ -77,11 +77,7 @@ def measure_running_state(config: ExperimentConfig, duration: float = 6.0,
 
 
 def write_running_state(state: RunningState, path: str | Path, source: str) -> Path:
-    path = Path(path)
-    text = state.to_toml(source)
-    with writing(path, "--write"):
-        path.write_text(text)
-    return path
+    return write_text(path, state.to_toml(source), "--write")
 
 
 STRIDE_MAP_ANGLES_DEG = (45.0, 50.0, 55.0, 60.0, 65.0, 70.0)

@@ -23,3 +23,11 @@ def test_leap_bench_runs_the_rounds_it_is_asked_for(tmp_path, capsys):
     assert steps > 0 and steps % 150 == 0
     lo, hi = map(float, re.search(r"range ([0-9.]+)-([0-9.]+)", out).groups())
     assert 0 < lo <= hi
+
+
+def test_seconds_is_refused_for_a_leap_config(capsys):
+    """A leap config is benchmarked over its whole trial; a --seconds it would ignore is a
+    one-line error, not a silent other measurement."""
+    assert main(["sim", "bench", str(HURDLE), "--seconds", "1"]) == 2
+    err = capsys.readouterr().err
+    assert "--seconds 1" in err and len(err.strip().splitlines()) == 1

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hexleap.files import output_dir, save_figure, writing
+from hexleap.files import output_dir, save_figure, write_text
 from hexleap.model.calibration.fit import CalibrationResult
 from hexleap.model.calibration.protocol import OBSERVABLES
 from hexleap.params import RobotParams
@@ -144,12 +144,9 @@ def write_report(res: CalibrationResult, out: str | Path, sens: np.ndarray | Non
     png, mdp, tp = (out / name for name in REPORT_FILES)
     save_figure(fig, png, dpi=110)
     paths["png"] = png
-    with writing(mdp):
-        mdp.write_text("\n".join(md) + "\n")
+    write_text(mdp, "\n".join(md) + "\n")
     paths["report"] = mdp
-    with writing(tp):
-        tp.write_text(params_toml(p, f"hexleap parameter set fitted by `hexleap model "
-                                     f"calibrate {config_name}`;\ncost {res.cost:.3f}. See "
-                                     "calibration.md."))
+    write_text(tp, params_toml(p, f"hexleap parameter set fitted by `hexleap model calibrate "
+                               f"{config_name}`;\ncost {res.cost:.3f}. See calibration.md."))
     paths["params"] = tp
     return paths

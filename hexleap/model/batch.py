@@ -22,7 +22,8 @@ from numba import njit
 from hexleap.errors import HexleapError
 from hexleap.model.leap import (DEFAULT_MODE, DEFAULT_STEP, FLIGHT_SAMPLES, STANCE_TIME_LIMIT,
                                 N_RS, RS_JAM_T, RS_LOWEST_Z, RS_PEAK_RATIO, RS_PEAK_TAU,
-                                RS_SLIP_T, TouchdownState, ballistic_flight, check_mode,
+                                NO_CONSISTENT_IMPACT, RS_SLIP_T, TouchdownState,
+                                ballistic_flight, check_mode,
                                 integrate_stance, record_summary, stance_failure,
                                 touchdown_legs_kernel, touchdown_modes_kernel,
                                 touchdown_reach_error)
@@ -66,8 +67,11 @@ class LeapSummary:
     peak_friction_ratio: float = math.nan
     lowest_body_z: float = math.nan
     in_reach: bool = True
-    """False: the touch-down puts a hip out of its leg's reach, so no stance was run (the
-    single path raises HexleapError there; ``reason`` is its message)."""
+    """False: the touch-down puts a hip out of its leg's reach (or has no consistent
+    impact), so no stance was run (the single path raises HexleapError there; ``reason`` is
+    its message)."""
+    touchdown_impact_j: float = math.nan
+    """Energy the touch-down impact took out [J] (``touchdown_impact.energy_lost_j``)."""
 
 
 # columns of the per-leap summary the kernel writes
@@ -145,16 +149,20 @@ LAST_TIMING = BatchTiming()
 
 
 @njit(cache=True)
-def touchdown_batch(Cs, es, y0s, leg_rates, mode0s, xrefs, warms, bad):
-    """Every leap's touch-down (leg angles, rolling constants, contact modes) in one call;
-    ``bad[j]`` the leg out of reach (-1: none), whose leap then has no leg in contact."""
+def touchdown_batch(Cs, es, y0s, leg_rates, mode0s, xrefs, warms, bad, impulses, lost):
+    """Every leap's touch-down (leg angles, rolling constants, contact modes, impact) in one
+    call; ``bad[j]`` the leg out of reach (-1: none), whose leap then has no leg in contact;
+    ``lost[j]`` the impact's energy (-1: no consistent impact, no contact either)."""
     for j in range(Cs.shape[0]):
         y = y0s[j]
         bad[j] = touchdown_legs_kernel(Cs[j], es[j], y[Z], y[PITCH], y[X], warms[j], xrefs[j])
         if bad[j] >= 0:
             mode0s[j, :, :] = 0.0  # no contact: the kernel returns at once
             continue
-        touchdown_modes_kernel(Cs[j], y, leg_rates[j], xrefs[j], warms[j], mode0s[j])
+        lost[j] = touchdown_modes_kernel(Cs[j], y, leg_rates[j], xrefs[j], warms[j],
+                                         mode0s[j], impulses[j])
+        if lost[j] < 0.0:
+            mode0s[j, :, :] = 0.0
 
 
 def _pack(specs: list[LeapSpec]):
@@ -186,11 +194,14 @@ def _pack(specs: list[LeapSpec]):
     mode0s = np.zeros((n, 3, N_MODE))
     xrefs, warms = np.zeros((n, 3)), np.zeros((n, 3, 2))
     bad = np.zeros(n, dtype=np.int64)
-    touchdown_batch(Cs, es, y0s, leg_rates, mode0s, xrefs, warms, bad)
+    impulses, lost = np.zeros((n, 3)), np.zeros(n)
+    touchdown_batch(Cs, es, y0s, leg_rates, mode0s, xrefs, warms, bad, impulses, lost)
     errors: list[str | None] = [None] * n
     for j in np.flatnonzero(bad >= 0):
         errors[j] = touchdown_reach_error(specs[j].params, specs[j].touchdown, int(bad[j]))
-    return Cs, y0s, mode0s, xrefs, warms, errors
+    for j in np.flatnonzero((bad < 0) & (lost < 0.0)):
+        errors[j] = f"touch-down {specs[j].touchdown}: {NO_CONSISTENT_IMPACT}"
+    return Cs, y0s, mode0s, xrefs, warms, errors, lost
 
 
 def simulate_batch(specs: list[LeapSpec], *, h: float = DEFAULT_STEP,
@@ -200,7 +211,7 @@ def simulate_batch(specs: list[LeapSpec], *, h: float = DEFAULT_STEP,
     if not specs:
         return []
     t0 = time.perf_counter()
-    Cs, y0s, mode0s, xrefs, warms, errors = _pack(specs)
+    Cs, y0s, mode0s, xrefs, warms, errors, lost = _pack(specs)
     p0 = specs[0].params
     nmax = int(t_max / h) + 4096
     t_rec, y_rec = np.zeros(nmax), np.zeros((nmax, N_STATE))
@@ -211,6 +222,8 @@ def simulate_batch(specs: list[LeapSpec], *, h: float = DEFAULT_STEP,
               t_max, t_rec, y_rec, leg_rec, summary)
     t2 = time.perf_counter()
     out = [_finish(sp, Cs[j], summary[j], errors[j], t_max) for j, sp in enumerate(specs)]
+    for j, res in enumerate(out):
+        res.touchdown_impact_j = float(lost[j]) if res.in_reach else math.nan
     LAST_TIMING.total_s = time.perf_counter() - t0
     LAST_TIMING.kernel_s = t2 - t1
     return out

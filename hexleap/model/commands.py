@@ -49,7 +49,8 @@ def register(parser: argparse.ArgumentParser) -> None:
     leap.add_argument("--voltage", type=_finite, help="motor voltage [V] (default: supply)")
     leap.add_argument("--leg-rate", type=_finite, default=None,
                       help="legs' speed relative to the body at touch-down [rad/s] (physical "
-                      "mode; default: turning as rolling needs)")
+                      "mode: they meet the ground with a plastic impact; default: turning "
+                      "as rolling needs, no impact)")
     _mode_arg(leap)
     leap.add_argument("--json", action="store_true", help="print one JSON object")
     leap.set_defaults(func=_leap)
@@ -61,6 +62,11 @@ def register(parser: argparse.ArgumentParser) -> None:
                      help="COM height at the second touch-down [m] (default 0.095)")
     two.add_argument("--second-pitch-deg", type=_finite, default=None,
                      help="pitch at the second touch-down [deg] (default -10)")
+    two.add_argument("--second-leg-rate", type=_finite, default=None,
+                     help="legs' speed relative to the body at the second touch-down [rad/s] "
+                     "(physical mode: 0 = placed and held by the flight controller; they "
+                     "meet the ground with a plastic impact; default: turning as rolling "
+                     "needs, no impact)")
     _mode_arg(two)
     two.add_argument("--json", action="store_true", help="print one JSON object")
     two.set_defaults(func=_two_step)
@@ -111,6 +117,7 @@ def _leap(args) -> int:
     from hexleap.model.leap import simulate_leap, touchdown_state
     from hexleap.params import load_params
 
+    _check_leg_rate_mode("--leg-rate", args.leg_rate, args.mode)
     params = load_params(args.params)
     vx = params.running.forward_speed if args.vx is None else args.vx
     vz = params.running.vertical_speed if args.vz is None else args.vz
@@ -144,8 +151,26 @@ def _leap(args) -> int:
     if s["ok"]:
         print(f"  apex {s['apex_z']:.4f} m, flight {s['flight_distance']:.3f} m, step "
               f"{s['step_distance']:.3f} m, landing pitch {s['landing_pitch_deg']:.2f} deg")
+    _print_impact(s["touchdown_impact"], "  ")
     _print_energy_note(s["energy_balance"], "  ")
     return 0
+
+
+def _check_leg_rate_mode(option: str, leg_rate, mode: str) -> None:
+    if leg_rate is not None and mode == "paper":
+        raise HexleapError(f"{option} {leg_rate:g} is a physical-mode touch-down (legs with "
+                           "inertia meeting the ground with an impact); the paper mode's legs "
+                           "are massless and turn as rolling needs: drop it or use --mode "
+                           "physical")
+
+
+def _print_impact(impact: dict, indent: str) -> None:
+    """One line for a touch-down impact (legs arriving at a given rate); nothing without."""
+    if not impact["energy_lost_j"]:
+        return
+    imp = ", ".join(f"{k} {impact['impulse_ns'][k]:.2f}" for k in ("front", "middle", "hind"))
+    print(f"{indent}touch-down impact: {impact['energy_lost_j']:.2f} J taken out (plastic), "
+          f"impulse along each strut [N s]: {imp}")
 
 
 def _print_energy_note(eb: dict, indent: str) -> None:
@@ -178,8 +203,11 @@ def _two_step(args) -> int:
     params = load_params(args.params)
     z0 = SECOND_Z0 if args.second_z0 is None else args.second_z0
     pitch = SECOND_PITCH_DEG if args.second_pitch_deg is None else args.second_pitch_deg
-    leap = two_step_leap(params, z0=z0, pitch_deg=pitch, mode=args.mode)
-    out = {"ok": leap.ok, "mode": args.mode, "second_z0": z0, "second_pitch_deg": pitch}
+    _check_leg_rate_mode("--second-leg-rate", args.second_leg_rate, args.mode)
+    leap = two_step_leap(params, z0=z0, pitch_deg=pitch, leg_rate=args.second_leg_rate,
+                         mode=args.mode)
+    out = {"ok": leap.ok, "mode": args.mode, "second_z0": z0, "second_pitch_deg": pitch,
+           "second_leg_rate": args.second_leg_rate}
     for name, r in (("first", leap.first), ("second", leap.second)):
         if r is None:
             out[name] = None
@@ -220,6 +248,7 @@ def _two_step(args) -> int:
         print(f"    slide/jam [ms]: {sl}; friction work "
               f"{sum(s['friction_work_j'].values()):.3f} J; peak current "
               f"{max(s['peak_current_a'].values()):.1f} A")
+        _print_impact(s["touchdown_impact"], "    ")
         _print_energy_note(s["energy_balance"], "    ")
     if not leap.ok and args.params is None:
         # why the paper's nominal case can fail on the package default (README "Parameters")

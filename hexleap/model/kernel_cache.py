@@ -12,7 +12,7 @@ from __future__ import annotations
 import hashlib
 from pathlib import Path
 
-KERNEL_MODULES = ("batch.py", "leap.py", "leg.py", "stance_dynamics.py")
+KERNEL_MODULES = ("batch.py", "leap.py", "leg.py", "stance_dynamics.py", "touchdown_impact.py")
 """The model's modules with numba-compiled (cached) functions."""
 STAMP_FILE = "kernels.sha256"
 

@@ -37,6 +37,7 @@ from numba import njit
 from hexleap.config_tables import check_number
 from hexleap.errors import HexleapError
 from hexleap.model.leg import LegGeometry, natural_leg_angle, rotate
+from hexleap.model.touchdown_impact import touchdown_impact
 from hexleap.model.stance_dynamics import (
     DEFAULT_MODE, FRICTION_WORK, K_FRICTION, K_GEOM, K_HIPX, K_HIPZ, K_TORQUE_LIMIT,
     K_TORQUE_PER_AMP,
@@ -160,6 +161,7 @@ class LeapResult:
     peak_friction_ratio: float = float("nan")
     peak_friction_ratio_loaded: float = float("nan")
     lowest_body_z: float = float("nan")   # lowest point of the body shell, stance + flight
+    touchdown_impact: dict = field(default_factory=lambda: impact_summary(0.0, np.zeros(3)))
     constants: np.ndarray | None = field(default=None, repr=False, compare=False)  # C packed
 
     @property
@@ -191,6 +193,7 @@ class LeapResult:
             "peak_friction_ratio_loaded": self.peak_friction_ratio_loaded,
             "peak_friction_ratio_loaded_filter": f"N > {FRICTION_RATIO_MIN_LOAD:g} m g",
             "lowest_body_z": self.lowest_body_z,
+            "touchdown_impact": self.touchdown_impact,
             "energy_balance": self.energy_balance(),
         }
 
@@ -350,9 +353,12 @@ def touchdown_reach_error(params: RobotParams, td: TouchdownState, leg: int) -> 
 
 
 @njit(cache=True)
-def touchdown_modes_kernel(C, y, leg_rate, xref, warm, mode):
-    """:func:`touchdown_modes` compiled; ``leg_rate`` NaN: None."""
+def touchdown_modes_kernel(C, y, leg_rate, xref, warm, mode, impulse):
+    """:func:`touchdown_modes` compiled; ``leg_rate`` NaN: None. Fills ``impulse`` (each
+    leg's touch-down impulse along its strut [N s]) and returns the energy the impact took
+    out [J] (0 without one; -1: no consistent impact)."""
     for i in range(3):
+        impulse[i] = 0.0
         for k in range(N_MODE):
             mode[i, k] = 0.0
         mode[i, MODE_CONTACT] = 1.0
@@ -363,32 +369,52 @@ def touchdown_modes_kernel(C, y, leg_rate, xref, warm, mode):
         y[LEG_ANGLE + i] = out[i, OUT_BETA]
         y[LEG_RATE + i] = out[i, OUT_BETADOT]
     if math.isnan(leg_rate) or not math.isfinite(C[K_FRICTION]):
-        return
+        return 0.0
     for i in range(3):
         y[LEG_RATE + i] = y[PITCH_RATE] + leg_rate
+    lost = touchdown_impact(C, y, out, impulse)
     trial = mode.copy()
     for i in range(3):
         trial[i, MODE_SLIP] = 1.0
     stance_rhs(C, y, trial, xref, warm.copy(), out, dy)  # the contacts' speeds
     for i in range(3):
         vs = out[i, OUT_SLIP_SPEED]
-        if abs(vs) > 1e-9:
+        if impulse[i] == 0.0 and abs(vs) > 1e-9:
             mode[i, MODE_SLIP] = 1.0 if vs > 0 else -1.0
         else:
+            # stuck by its impulse (its pivot now moves across its strut only), or
+            # arriving at its rolling rate: it rolls
             y[LEG_RATE + i] = out[i, OUT_BETADOT]
+    return lost
 
 
 def touchdown_modes(C: np.ndarray, td: TouchdownState, y: np.ndarray, xref: np.ndarray,
-                    warm: np.ndarray) -> np.ndarray:
-    """Each leg's contact mode at touch-down, and its angle and rate into ``y``.
+                    warm: np.ndarray) -> tuple[np.ndarray, dict]:
+    """Each leg's contact mode at touch-down, its angle and rate into ``y``, and the
+    touch-down impact (:func:`impact_summary`).
 
-    With ``td.leg_rate`` given (physical mode), a leg whose contact point moves at touch-down
-    slides (the friction law then decides); with None, or in the paper mode, every leg rolls.
+    With ``td.leg_rate`` given (physical mode), the legs meet the ground with the plastic
+    impact of :mod:`hexleap.model.touchdown_impact` (a leg that takes an impulse rolls); a
+    leg without impulse whose contact point moves slides (the friction law then decides).
+    With None, or in the paper mode, every leg rolls, turning as rolling needs (no impact).
     """
     mode = np.zeros((3, N_MODE))
-    touchdown_modes_kernel(C, y, math.nan if td.leg_rate is None else float(td.leg_rate),
-                           xref, warm, mode)
-    return mode
+    impulse = np.zeros(3)
+    lost = touchdown_modes_kernel(C, y, math.nan if td.leg_rate is None else float(td.leg_rate),
+                                  xref, warm, mode, impulse)
+    return mode, impact_summary(lost, impulse)
+
+
+def impact_summary(lost: float, impulse) -> dict:
+    """The ``touchdown_impact`` entry of a leap's summary: the kinetic energy the plastic
+    touch-down impact took out (J, >= 0; 0: no impact, as with legs turning as rolling
+    needs) and each leg's impulse along its strut (N s)."""
+    return {"energy_lost_j": float(lost),
+            "impulse_ns": {name: float(v) for name, v in zip(LEG_NAMES, impulse)}}
+
+
+NO_CONSISTENT_IMPACT = ("no set of legs gives a consistent touch-down impact (every "
+                        "impulse >= 0, no leg without one moving into the ground)")
 
 
 @njit(**INNER_LOOP)
@@ -788,7 +814,9 @@ def simulate_leap(params: RobotParams, td: TouchdownState, *, step: int = 1,
     warm, xref = touchdown_legs(params, td)
     C = ModelConstants(params, legs_per_model_leg=step, voltage=voltage, mode=mode).array()
     y0 = td.array()
-    mode0 = touchdown_modes(C, td, y0, xref, warm)
+    mode0, impact = touchdown_modes(C, td, y0, xref, warm)
+    if impact["energy_lost_j"] < 0.0:
+        raise HexleapError(f"touch-down {td}: {NO_CONSISTENT_IMPACT}")
     t_rec, y_rec, leg_rec = record_buffers(int(t_max / h) + 4096)
     lo = np.zeros(3)
     toe_at = np.zeros(3)
@@ -799,6 +827,7 @@ def simulate_leap(params: RobotParams, td: TouchdownState, *, step: int = 1,
                       t_max)
     res.arc_limit_s = {name: (float(v) if v >= 0 else float("nan"))
                        for name, v in zip(LEG_NAMES, arc)}
+    res.touchdown_impact = impact
     return res
 
 

@@ -83,7 +83,7 @@ def reference_leap(params: RobotParams, td: TouchdownState, *, step: int = 1,
     warm, xref = touchdown_legs(params, td)
     C = ModelConstants(params, legs_per_model_leg=step, voltage=voltage, mode=mode).array()
     y = td.array()
-    modes = touchdown_modes(C, td, y, xref, warm)
+    modes, impact = touchdown_modes(C, td, y, xref, warm)
     out = np.zeros((3, N_OUT))
     dy = np.zeros(N_STATE)
     liftoff = -np.ones(3)
@@ -168,4 +168,5 @@ def reference_leap(params: RobotParams, td: TouchdownState, *, step: int = 1,
                                   else f"reference: solve_ivp stopped ({sol.message})"))
     res.arc_limit_s = {n_: (float(v) if v >= 0 else float("nan"))
                        for n_, v in zip(LEG_NAMES, arc)}
+    res.touchdown_impact = impact
     return res

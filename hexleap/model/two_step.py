@@ -46,9 +46,13 @@ def first_step(params: RobotParams, *, voltage: float | None = None,
 
 
 def second_touchdown_state(first: LeapResult, z0: float = SECOND_Z0,
-                           pitch_deg: float = SECOND_PITCH_DEG) -> TouchdownState:
+                           pitch_deg: float = SECOND_PITCH_DEG,
+                           leg_rate: float | None = None) -> TouchdownState:
     """Body state at the second touch-down: the first flight's ballistic velocity and (constant,
     eq. 14) pitch rate where the falling COM reaches ``z0``; the pitch is the plan's.
+    ``leg_rate``: the legs' rate relative to the body as they arrive [rad/s] (physical mode:
+    they then meet the ground with an impact, :mod:`hexleap.model.touchdown_impact`); None,
+    turning as rolling needs (the paper's implied touch-down).
 
     Raises HexleapError when the first flight never reaches ``z0`` on its way down (its apex
     is below it).
@@ -65,7 +69,7 @@ def second_touchdown_state(first: LeapResult, z0: float = SECOND_Z0,
     tf = (to["vz"] - vz) / G
     return TouchdownState(z=z0, pitch=math.radians(pitch_deg), vx=to["vx"], vz=vz,
                           pitch_rate=math.radians(to["pitch_rate_deg_s"]),
-                          x=to["x"] + to["vx"] * tf)
+                          x=to["x"] + to["vx"] * tf, leg_rate=leg_rate)
 
 
 def hurdle_clearance(params: RobotParams, takeoff: dict, hurdle: float = HURDLE_HEIGHT,
@@ -98,20 +102,21 @@ def hurdle_clearance(params: RobotParams, takeoff: dict, hurdle: float = HURDLE_
 
 
 def second_step(params: RobotParams, first: LeapResult, *, z0: float = SECOND_Z0,
-                pitch_deg: float = SECOND_PITCH_DEG, t_max: float = STANCE_TIME_LIMIT,
-                **kw) -> LeapResult:
-    td = touchdown_state(z0, pitch_deg, 0.0, 0.0)  # validates z0 and pitch
-    td = second_touchdown_state(first, td.z, pitch_deg)
+                pitch_deg: float = SECOND_PITCH_DEG, leg_rate: float | None = None,
+                t_max: float = STANCE_TIME_LIMIT, **kw) -> LeapResult:
+    td = touchdown_state(z0, pitch_deg, 0.0, 0.0, leg_rate=leg_rate)  # validates them
+    td = second_touchdown_state(first, td.z, pitch_deg, leg_rate)
     return simulate_leap(params, td, step=2, t_max=t_max, **kw)
 
 
 def two_step_leap(params: RobotParams, *, z0: float = SECOND_Z0,
-                  pitch_deg: float = SECOND_PITCH_DEG, t_max: float = STANCE_TIME_LIMIT,
-                  mode: str = DEFAULT_MODE) -> TwoStepLeap:
+                  pitch_deg: float = SECOND_PITCH_DEG, leg_rate: float | None = None,
+                  t_max: float = STANCE_TIME_LIMIT, mode: str = DEFAULT_MODE) -> TwoStepLeap:
     """The chained two-step leap: :func:`first_step`, then :func:`second_step` from the
-    state :func:`second_touchdown_state` gives."""
+    state :func:`second_touchdown_state` gives (``leg_rate``: the legs' rate relative to
+    the body at the second touch-down, None: turning as rolling needs)."""
     first = first_step(params, t_max=t_max, mode=mode)
     if not first.ok:
         return TwoStepLeap(first, None)
     return TwoStepLeap(first, second_step(params, first, z0=z0, pitch_deg=pitch_deg,
-                                          t_max=t_max, mode=mode))
+                                          leg_rate=leg_rate, t_max=t_max, mode=mode))

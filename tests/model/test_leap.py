@@ -14,7 +14,7 @@ from hexleap.model.leap import (ENERGY_BALANCE_TOL_J, simulate_leap, touchdown_l
 from hexleap.model.reference import reference_leap
 from hexleap.model.two_step import first_step, two_step_leap
 from hexleap.model.stance_dynamics import (K_GEOM, K_SPRING, K_TAU0, K_DAMP, MOTOR_WORK,
-                                           LEG_NAMES, OUT_BETADOT, OUT_F, OUT_N, OUT_SLIP,
+                                           LEG_NAMES, OUT_BETADOT, OUT_DELTA, OUT_F, OUT_N, OUT_SLIP,
                                            OUT_SLIP_SPEED, OUT_TAU, ModelConstants,
                                            stance_energy)
 from pathlib import Path
@@ -48,10 +48,14 @@ def _energy(C, res, k):
     return stance_energy(C, res.y[k], res.legs[k])
 
 
-SLIDING = dict(params={"ground": {"friction": 0.5}}, step=1,
-               td=dict(z0=0.095, pitch_deg=-8.0, vx=1.5, vz=-0.2, leg_rate=-10.0))
-"""A touch-down whose legs arrive turning slower than rolling needs: the hind leg slides for
-a few ms, then every leg leaves (a leap that sticks, slips and leaves)."""
+SLIDING = dict(params={"ground": {"friction": 0.4}}, step=1,
+               td=dict(z0=0.095, pitch_deg=-12.0, vx=2.0, vz=-0.5, leg_rate=-10.0))
+"""A touch-down whose legs arrive turning slower than rolling needs: the middle leg meets the
+ground with an impact and rolls, the front slides in without one for 9 ms, sticks and rolls
+until it leaves; the middle slides for its last 2 ms; the hind leaves at once (a leap that
+sticks, slips and leaves, away from any arc limit)."""
+SLIDING_LEG = 2
+"""The leg that slides longest there (front)."""
 
 
 @pytest.mark.parametrize("mode", ["paper", "physical"])
@@ -90,28 +94,36 @@ def test_motor_work_equals_mechanical_energy_gain(step, z0, pitch, mode):
 
 
 def test_with_slip_the_energy_lost_is_the_friction_work():
-    """Sliding legs dissipate mu N |v_slip|: over the whole stance (a sliding or rolling
-    leg leaves with its spring at rest, N = f = 0, and then coasts), energy gained =
-    motor work - friction work, and friction work > 0."""
+    """Sliding legs dissipate mu N |v_slip|: over the whole stance from just after the
+    touch-down impact, energy gained = motor work - friction work - the spring energy of
+    the legs that left before the end (the massless rim drops it at lift-off; read here
+    from the record just before each lift-off), and friction work > 0."""
     p = PT.with_overrides(SLIDING["params"])
     res = simulate_leap(p, touchdown_state(**SLIDING["td"]), step=SLIDING["step"], h=5e-5)
     C = ModelConstants(p, legs_per_model_leg=SLIDING["step"]).array()
-    assert res.slip_time_s["hind"] > 2e-3
+    assert res.slip_time_s["front"] > 2e-3
     wf = sum(res.friction_work_j.values())
     assert wf > 1e-3 and all(v >= -1e-12 for v in res.friction_work_j.values())
     k = len(res.t) - 1
+    dropped = 0.0
+    for i, leg in enumerate(LEG_NAMES):
+        lo = res.liftoff_s[leg]
+        if lo < res.t[-1]:
+            j = int(np.searchsorted(res.t, lo, side="right")) - 1
+            dropped += 0.5 * C[K_SPRING] * res.legs[j, i, OUT_DELTA] ** 2
     gain = _energy(C, res, k) - _energy(C, res, 0)
-    assert gain == pytest.approx(res.y[k, MOTOR_WORK] - wf, abs=1e-6 * (1 + abs(gain)))
+    assert gain == pytest.approx(res.y[k, MOTOR_WORK] - wf - dropped,
+                                 abs=1e-5 * (1 + abs(gain)))
 
 
 def test_kinetic_friction_is_mu_n_against_the_slip():
     p = PT.with_overrides(SLIDING["params"])
     res = simulate_leap(p, touchdown_state(**SLIDING["td"]), step=SLIDING["step"])
-    sl = res.legs[:, 0, OUT_SLIP] != 0
+    sl = res.legs[:, SLIDING_LEG, OUT_SLIP] != 0
     assert sl.sum() > 10
-    f, n, vs = (res.legs[sl, 0, c] for c in (OUT_F, OUT_N, OUT_SLIP_SPEED))
-    assert np.abs(f) == pytest.approx(0.5 * n, rel=1e-12)
-    assert np.all(f * vs <= 0)
+    f, n, vs = (res.legs[sl, SLIDING_LEG, c] for c in (OUT_F, OUT_N, OUT_SLIP_SPEED))
+    assert np.abs(f) == pytest.approx(SLIDING["params"]["ground"]["friction"] * n, rel=1e-12)
+    assert np.all(f * vs <= 1e-12)  # against the slip (round-off where N -> 0)
 
 
 def test_current_limit_caps_the_motor_torque():
@@ -165,7 +177,7 @@ def test_fast_path_agrees_with_reference_on_a_leap_that_sticks_slips_and_leaves(
     td = touchdown_state(**SLIDING["td"])
     fast = simulate_leap(p, td, step=SLIDING["step"])
     ref = reference_leap(p, td, step=SLIDING["step"])
-    assert fast.slip_time_s["hind"] > 2e-3
+    assert fast.slip_time_s["front"] > 2e-3 and fast.slip_time_s["middle"] > 1e-3
     for leg in ("front", "middle", "hind"):
         assert fast.liftoff_s[leg] == pytest.approx(ref.liftoff_s[leg], rel=1e-6, abs=1e-9)
         assert fast.slip_time_s[leg] == pytest.approx(ref.slip_time_s[leg], abs=1e-7)

@@ -28,7 +28,7 @@ def _at_touchdown(params, td, step=2):
     C = ModelConstants(params, legs_per_model_leg=step).array()
     warm, xref = touchdown_legs(params, td)
     y = td.array()
-    mode = touchdown_modes(C, td, y, xref, warm)
+    mode, _ = touchdown_modes(C, td, y, xref, warm)
     out = np.zeros((3, N_OUT))
     stance_rhs(C, y, mode, xref, warm.copy(), out, np.zeros(N_STATE))
     return C, y, mode, out
@@ -73,15 +73,24 @@ def test_the_touchdown_sliding_leap_balances_its_energy_and_agrees_with_the_refe
 
 
 @pytest.mark.parametrize("leg_rate", [0.0, 10.0, 20.0])
-def test_at_mu_1_the_refit_second_step_cannot_start_sliding(leg_rate):
-    """On the refit (mu = 1) friction's moment about the spring pivot beats the normal
-    force's at every leg (mu > |(C - S)_x / (C - S)_z|): sliding with the hip coming down
-    unloads each spring, N falls from 0, and every leg leaves at touch-down in both paths
-    (a Painleve-type inconsistency of the massless arc: a rigid leg lifted there would move
-    into the ground, which the model does not check; docs/three_leg_model.md)."""
+def test_at_mu_1_the_refit_second_step_meets_the_ground_with_an_impact(leg_rate):
+    """On the refit (mu = 1) every leg's strut C -> S lies inside the friction cone
+    (|(C - S)_x / (C - S)_z| = 0.11, 0.35, 0.78 < mu): sliding in would unload each spring
+    (N falls from 0, a Painleve-type inconsistency of the massless arc), so the legs meet the
+    ground with the plastic impact of hexleap.model.touchdown_impact instead: every leg takes
+    an impulse and rolls, and the stance that follows presses, balances its energy and
+    agrees with the reference (before the impact law every leg left at touch-down)."""
     td = touchdown_state(**SECOND, leg_rate=leg_rate)
     C, y, mode, out = _at_touchdown(P, td)
-    assert np.all(mode[:, MODE_SLIP] != 0.0) and np.all(out[:, OUT_NRISE] < -1e3)
-    for res in (simulate_leap(P, td, step=2), reference_leap(P, td, step=2)):
-        assert not res.ok and "no leg pushes" in res.reason
-        assert all(v <= 1e-12 for v in res.liftoff_s.values())
+    assert np.all(mode[:, MODE_SLIP] == 0.0)
+    fast = simulate_leap(P, td, step=2)
+    ref = reference_leap(P, td, step=2)
+    for res in (fast, ref):
+        imp = res.touchdown_impact
+        assert imp["energy_lost_j"] > 1.0
+        assert all(v > 0.1 for v in imp["impulse_ns"].values())
+        assert all(v > 5e-3 for v in res.liftoff_s.values())
+        eb = res.energy_balance()
+        assert eb["consistent"] is True, eb
+    for leg in LEG_NAMES:
+        assert fast.liftoff_s[leg] == pytest.approx(ref.liftoff_s[leg], rel=1e-5)

@@ -39,7 +39,9 @@ the first step's flight, ``robot_takeoff.first.t`` + one tick + ``first_flight_s
 ``takeoff_s`` (the second step's last tick on the ground) and ``landing_s`` (P_E); and
 ``leap_sequence``, ``model_design``, ``model_design_is_sequence`` (did the robot run the
 design's own sequence?), ``obstacle_x`` / ``obstacle_height`` / ``obstacle_depth``,
-``robot_mass`` (the simulated robot's [kg], for the report's impulses), and with the plate
+``robot_mass`` (the simulated robot's [kg], for the report's impulses),
+``model_touchdown_impulse_second`` (the design's vertical impulse of its second touch-down
+impact [N s], which no force sample holds), and with the plate
 ``plate_center_x`` / ``_y``, ``plate_size_x`` / ``_y``, ``max_plate_fz``.
 
 A batch may end trials early: ``[set] "lab.stop" = "trigger"`` stops each trial
@@ -330,6 +332,9 @@ def run_leap_lab(config, leap, base: Path, instruments, duration: float | None =
                **_obstacle_size(leap.scene))
     if design is not None:
         row["model_design_is_sequence"] = _same_knots(design.get("knots", {}), trial.seq)
+        # the model's second touch-down impact: an impulse, not a sampled force
+        jump = (design.get("second", {}).get("grf") or {}).get("touchdown_impulse") or {}
+        row["model_touchdown_impulse_second"] = float(jump.get("vertical", 0.0))
     if lab.plate:
         spec = lab.plate.spec
         row.update(plate_center_x=spec.center[0], plate_center_y=spec.center[1],

@@ -226,7 +226,9 @@ class Trial:
         and, with the robot's take-off known, the vertical impulses over its second stance
         (from P_C - :data:`IMPULSE_MARGIN_S` to the take-off + that, flight at both ends):
         ``plate_impulse``, ``needed_impulse`` (m dvz + m g T of the robot's own COM,
-        ``velocity_source``), ``model_impulse``. None without P_C or without any force."""
+        ``velocity_source``), ``model_impulse`` (its force's integral plus its touch-down
+        impact's impulse, ``model_touchdown_impulse``). None without P_C or without any
+        force."""
         t_c = self._time("second_touchdown_s")
         plate, model = self.plate(), self.model_grf()
         if t_c is None or (plate is None and model is None):
@@ -252,8 +254,12 @@ class Trial:
                     break
             if plate is not None:
                 out["plate_impulse"] = A.impulse(plate[0], plate[1][:, 2], t0, t1)
+        jump = self.row.get("model_touchdown_impulse_second")
+        out["model_touchdown_impulse"] = (float(jump) if isinstance(jump, (int, float))
+                                          and math.isfinite(jump) else 0.0)
         if model is not None and m_to is not None:
-            out["model_impulse"] = A.impulse(model["t"], model["vertical"], t_c, t_c + m_to)
+            out["model_impulse"] = (A.impulse(model["t"], model["vertical"], t_c, t_c + m_to)
+                                    + out["model_touchdown_impulse"])
         return out
 
     def takeoff_time(self):
@@ -747,7 +753,10 @@ def _fig12_force_table(doc, trials, drawn: dict) -> None:
           f"its own COM's momentum change ({g[0].get('velocity_source', '–')}) and gravity's "
           "impulse: what a plate under every leg would read (it counts every force on the "
           "robot: a touch of the hurdle too). The model's is the time integral "
-          "of its predicted force over its stance.")
+          "of its predicted force over its stance plus the impulse of its touch-down impact "
+          "(its held legs meet the ground plastically: "
+          f"{_mean_std([x['model_touchdown_impulse'] for x in g])} N s, at P_C, drawn as "
+          "no force).")
     doc.table(["second step", "robot", "model (its design)"], rows)
     doc.glance.append(["second stance's vertical impulse [N s], robot (m Δvz + m g T) / model",
                        f"{rows[2][1]} / {rows[2][2]}", "–"])

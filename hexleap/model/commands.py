@@ -64,9 +64,8 @@ def register(parser: argparse.ArgumentParser) -> None:
                      help="pitch at the second touch-down [deg] (default -10)")
     two.add_argument("--second-leg-rate", type=_finite, default=None,
                      help="legs' speed relative to the body at the second touch-down [rad/s] "
-                     "(physical mode: 0 = placed and held by the flight controller; they "
-                     "meet the ground with a plastic impact; default: turning as rolling "
-                     "needs, no impact)")
+                     "(physical mode; they meet the ground with a plastic impact; default 0: "
+                     "placed and held by the flight controller)")
     _mode_arg(two)
     two.add_argument("--json", action="store_true", help="print one JSON object")
     two.set_defaults(func=_two_step)
@@ -196,18 +195,20 @@ def _jsonable(obj):
 
 
 def _two_step(args) -> int:
-    from hexleap.model.two_step import (SECOND_PITCH_DEG, SECOND_Z0, hurdle_clearance,
-                                        two_step_leap)
+    from hexleap.model.two_step import (SECOND_LEG_RATE, SECOND_PITCH_DEG, SECOND_Z0,
+                                        hurdle_clearance, two_step_leap)
     from hexleap.params import load_params
 
     params = load_params(args.params)
     z0 = SECOND_Z0 if args.second_z0 is None else args.second_z0
     pitch = SECOND_PITCH_DEG if args.second_pitch_deg is None else args.second_pitch_deg
     _check_leg_rate_mode("--second-leg-rate", args.second_leg_rate, args.mode)
-    leap = two_step_leap(params, z0=z0, pitch_deg=pitch, leg_rate=args.second_leg_rate,
-                         mode=args.mode)
+    # the paper mode's massless legs turn as rolling needs: no leg rate to report
+    leg_rate = None if args.mode == "paper" else (
+        SECOND_LEG_RATE if args.second_leg_rate is None else args.second_leg_rate)
+    leap = two_step_leap(params, z0=z0, pitch_deg=pitch, leg_rate=leg_rate, mode=args.mode)
     out = {"ok": leap.ok, "mode": args.mode, "second_z0": z0, "second_pitch_deg": pitch,
-           "second_leg_rate": args.second_leg_rate}
+           "second_leg_rate": leg_rate}
     for name, r in (("first", leap.first), ("second", leap.second)):
         if r is None:
             out[name] = None
@@ -224,8 +225,9 @@ def _two_step(args) -> int:
     if args.json:
         print(json.dumps(out))
         return 0
+    held = "" if leg_rate is None else f", legs at {leg_rate:g} rad/s to the body"
     print(f"two-step leap ({args.mode} mode); second touch-down z0 {z0:g} m, pitch {pitch:g} "
-          f"deg: {'clean' if leap.ok else 'NOT clean'}")
+          f"deg{held}: {'clean' if leap.ok else 'NOT clean'}")
     for name in ("first", "second"):
         s = out[name]
         if s is None:

@@ -400,17 +400,22 @@ def touchdown_modes(C: np.ndarray, td: TouchdownState, y: np.ndarray, xref: np.n
     """
     mode = np.zeros((3, N_MODE))
     impulse = np.zeros(3)
+    vx0, vz0 = y[VX], y[VZ]
     lost = touchdown_modes_kernel(C, y, math.nan if td.leg_rate is None else float(td.leg_rate),
                                   xref, warm, mode, impulse)
-    return mode, impact_summary(lost, impulse)
+    # the ground's impulse on the whole robot is its momentum change (no other force is
+    # impulsive)
+    return mode, impact_summary(lost, impulse, C[0] * (y[VZ] - vz0), C[0] * (y[VX] - vx0))
 
 
-def impact_summary(lost: float, impulse) -> dict:
+def impact_summary(lost: float, impulse, vertical: float = 0.0, fore_aft: float = 0.0) -> dict:
     """The ``touchdown_impact`` entry of a leap's summary: the kinetic energy the plastic
     touch-down impact took out (J, >= 0; 0: no impact, as with legs turning as rolling
-    needs) and each leg's impulse along its strut (N s)."""
+    needs), each leg's impulse along its strut, and the ground's whole impulse on the robot,
+    vertical and fore-aft (+ forward) (N s)."""
     return {"energy_lost_j": float(lost),
-            "impulse_ns": {name: float(v) for name, v in zip(LEG_NAMES, impulse)}}
+            "impulse_ns": {name: float(v) for name, v in zip(LEG_NAMES, impulse)},
+            "vertical_ns": float(vertical), "fore_aft_ns": float(fore_aft)}
 
 
 NO_CONSISTENT_IMPACT = ("no set of legs gives a consistent touch-down impact (every "

@@ -220,10 +220,14 @@ class LeapCase:
     vz: float
     pitch_rate_deg_s: float = 0.0
     voltage: float | None = None
+    leg_rate: float | None = None
+    """The legs' rate relative to the body at touch-down [rad/s] (a chained second step:
+    :data:`hexleap.model.two_step.SECOND_LEG_RATE`); None: turning as rolling needs."""
 
     def touchdown(self) -> TouchdownState:
         """The case's touch-down state, validated (HexleapError when out of bounds)."""
-        return touchdown_state(self.z0, self.pitch_deg, self.vx, self.vz, self.pitch_rate_deg_s)
+        return touchdown_state(self.z0, self.pitch_deg, self.vx, self.vz, self.pitch_rate_deg_s,
+                               leg_rate=self.leg_rate)
 
     def spec(self, params: RobotParams, step: int, mode: str = "physical") -> LeapSpec:
         """The case as a batch leap (:func:`hexleap.model.batch.simulate_batch`)."""
@@ -237,11 +241,11 @@ class LeapCase:
 
 def _chained(case: LeapCase, first: LeapResult, keep_rate: bool) -> LeapCase:
     """``case`` with the velocity (and, unless the config sets it, the pitch rate) the first
-    flight brings to the case's own touch-down height."""
+    flight brings to the case's own touch-down height, and the chain's leg rate."""
     from hexleap.model.two_step import second_touchdown_state
     td = second_touchdown_state(first, case.z0, case.pitch_deg)
     rate = case.pitch_rate_deg_s if keep_rate else math.degrees(td.pitch_rate)
-    return replace(case, vx=td.vx, vz=td.vz, pitch_rate_deg_s=rate)
+    return replace(case, vx=td.vx, vz=td.vz, pitch_rate_deg_s=rate, leg_rate=td.leg_rate)
 
 
 def read_config(path: str | Path) -> dict[str, Any]:

@@ -5,7 +5,9 @@ set (``[running]``), one motor per model leg. During its flight the legs synchro
 placed for the second touch-down, which the plan sets at ``second_z0`` and ``second_pitch_deg``;
 the body arrives with the first flight's ballistic velocity and pitch rate taken where the
 falling COM reaches the SECOND touch-down height (:func:`second_touchdown_state`), so the
-chain conserves energy through the flight. The second step thrusts with all six legs.
+chain conserves energy through the flight; in the physical mode the placed legs arrive held
+still relative to the body and meet the ground with an impact (:data:`SECOND_LEG_RATE`).
+The second step thrusts with all six legs.
 """
 
 from __future__ import annotations
@@ -23,6 +25,11 @@ SECOND_Z0 = 0.095
 """COM height at the second touch-down [m], the paper's Sec. III choice."""
 SECOND_PITCH_DEG = -10.0
 """Pitch at the second touch-down [deg], the paper's "around the right range"."""
+SECOND_LEG_RATE = 0.0
+"""The legs' rate relative to the body at the second touch-down [rad/s]: the flight
+controller has placed them and holds them (physical mode; they meet the ground with the
+plastic impact of :mod:`hexleap.model.touchdown_impact`). The paper mode's massless legs turn
+as rolling needs whatever this says."""
 HURDLE_HEIGHT = 0.095
 """The paper's obstacle [m] (Sec. V), higher than the robot's 0.082 m ground clearance."""
 
@@ -47,12 +54,13 @@ def first_step(params: RobotParams, *, voltage: float | None = None,
 
 def second_touchdown_state(first: LeapResult, z0: float = SECOND_Z0,
                            pitch_deg: float = SECOND_PITCH_DEG,
-                           leg_rate: float | None = None) -> TouchdownState:
+                           leg_rate: float | None = SECOND_LEG_RATE) -> TouchdownState:
     """Body state at the second touch-down: the first flight's ballistic velocity and (constant,
     eq. 14) pitch rate where the falling COM reaches ``z0``; the pitch is the plan's.
     ``leg_rate``: the legs' rate relative to the body as they arrive [rad/s] (physical mode:
-    they then meet the ground with an impact, :mod:`hexleap.model.touchdown_impact`); None,
-    turning as rolling needs (the paper's implied touch-down).
+    they then meet the ground with an impact, :mod:`hexleap.model.touchdown_impact`; default
+    :data:`SECOND_LEG_RATE`); None, turning as rolling needs (the paper's implied touch-down,
+    which near a leg's kinematic singularity puts energy into its rotor that no motor gave).
 
     Raises HexleapError when the first flight never reaches ``z0`` on its way down (its apex
     is below it).
@@ -102,15 +110,16 @@ def hurdle_clearance(params: RobotParams, takeoff: dict, hurdle: float = HURDLE_
 
 
 def second_step(params: RobotParams, first: LeapResult, *, z0: float = SECOND_Z0,
-                pitch_deg: float = SECOND_PITCH_DEG, leg_rate: float | None = None,
-                t_max: float = STANCE_TIME_LIMIT, **kw) -> LeapResult:
+                pitch_deg: float = SECOND_PITCH_DEG,
+                leg_rate: float | None = SECOND_LEG_RATE, t_max: float = STANCE_TIME_LIMIT,
+                **kw) -> LeapResult:
     td = touchdown_state(z0, pitch_deg, 0.0, 0.0, leg_rate=leg_rate)  # validates them
     td = second_touchdown_state(first, td.z, pitch_deg, leg_rate)
     return simulate_leap(params, td, step=2, t_max=t_max, **kw)
 
 
 def two_step_leap(params: RobotParams, *, z0: float = SECOND_Z0,
-                  pitch_deg: float = SECOND_PITCH_DEG, leg_rate: float | None = None,
+                  pitch_deg: float = SECOND_PITCH_DEG, leg_rate: float | None = SECOND_LEG_RATE,
                   t_max: float = STANCE_TIME_LIMIT, mode: str = DEFAULT_MODE) -> TwoStepLeap:
     """The chained two-step leap: :func:`first_step`, then :func:`second_step` from the
     state :func:`second_touchdown_state` gives (``leg_rate``: the legs' rate relative to

@@ -32,6 +32,7 @@ import numpy as np
 from hexleap.errors import HexleapError
 from hexleap.files import read_toml
 from hexleap.model.leap import LeapResult, simulate_leap, touchdown_state
+from hexleap.model.two_step import SECOND_LEG_RATE
 from hexleap.model.leg import LegGeometry, natural_leg_angle
 from hexleap.model.stance_dynamics import LEG_NAMES, OUT_BETA, OUT_F, OUT_N
 from hexleap.params import G, RobotParams
@@ -120,8 +121,11 @@ def ground_reaction(res: LeapResult, legs_per_model_leg: int) -> dict:
     two legs), so the three model legs' sum is the whole robot's: ``vertical`` = sum N,
     ``fore_aft`` = sum f (+ forward), in N, against ``t`` [s from this step's touch-down],
     from touch-down to the last lift-off (the take-off); ``legs`` has each model leg's share.
-    By the body's equations of motion the vertical series' time integral over the stance is
-    m (vz_takeoff - vz_touchdown) + m g T (a test checks it)."""
+    ``touchdown_impulse`` is the ground's impulse at touch-down (vertical, fore_aft [N s]):
+    in the physical mode the held legs meet the ground with a plastic impact
+    (:mod:`hexleap.model.touchdown_impact`), a force too short for any sample. By the body's
+    equations of motion the vertical series' time integral over the stance plus that impulse
+    is m (vz_takeoff - vz_touchdown) + m g T (a test checks it)."""
     f = res.legs[:, :, OUT_F]
     n = res.legs[:, :, OUT_N]
 
@@ -130,6 +134,8 @@ def ground_reaction(res: LeapResult, legs_per_model_leg: int) -> dict:
 
     return {"t": np.round(res.t, GRF_TIME_DIGITS).tolist(), "vertical": r(n.sum(axis=1)),
             "fore_aft": r(f.sum(axis=1)), "legs_per_model_leg": int(legs_per_model_leg),
+            "touchdown_impulse": {"vertical": round(res.touchdown_impact["vertical_ns"], 6),
+                                  "fore_aft": round(res.touchdown_impact["fore_aft_ns"], 6)},
             "legs": {name: {"vertical": r(n[:, i]), "fore_aft": r(f[:, i])}
                      for i, name in enumerate(LEG_NAMES)}}
 
@@ -192,7 +198,10 @@ def design_leap(params: RobotParams, running: RobotRunningState,
                 continue
             _, p2, vx2, vz2, w2 = s
             try:
-                second = simulate_leap(params, touchdown_state(float(z2), p2, vx2, vz2, w2),
+                # the placed legs arrive held (the chain's leg rate) and meet the ground
+                # with an impact, as in hexleap.model.two_step
+                second = simulate_leap(params, touchdown_state(float(z2), p2, vx2, vz2, w2,
+                                                               leg_rate=SECOND_LEG_RATE),
                                        step=2)
             except HexleapError:
                 continue

@@ -327,8 +327,11 @@ def _fig12_forces(trial: "Trial", ax_z, ax_x) -> dict:
         if g["model"] is not None:
             tm = g["model"][0]
             sm = (tm >= lo) & (tm <= hi)
+            jump = g.get("model_touchdown_impulse", 0.0)
+            impact = (f"\n+ {jump:.2f} N s at P_C: its legs' touch-down impact" if
+                      k == 2 and jump > 0.0 else "")
             ax.plot(1e3 * tm[sm], g["model"][mk][sm], color=MODEL_COLOR, ls="--", lw=1.3,
-                    label="model: its design's second step\n(sum of its legs' forces)")
+                    label="model: its design's second step\n(sum of its legs' forces)" + impact)
         if g["robot_takeoff"] is not None:
             ax.axvline(1e3 * g["robot_takeoff"], color="k", lw=0.6, ls=":")
         if g["model_takeoff"] is not None:

@@ -17,6 +17,7 @@ from hexleap.lab.batch_config import batch_config_from_dict
 from hexleap.lab.leap_kind import model_arrays
 from hexleap.lab.report import Trial
 from hexleap.params import default_params
+from hexleap.planning.leap_design import GRF_TIME_DIGITS
 from hexleap.report import lab_figures as F
 
 REPO = Path(__file__).resolve().parents[2]
@@ -39,10 +40,12 @@ def test_model_forces_on_the_trial_clock_keep_each_steps_impulse():
         step = design[name]
         td, to = step["touchdown"], step["takeoff"]
         want = m * (to["vz"] - td["vz"]) + m * g * to["t"]
-        assert A.impulse(t[part], fz[part], t0, t0 + to["t"] + 1e-9) == pytest.approx(
+        jump = step["grf"]["touchdown_impulse"]["vertical"]  # the touch-down impact's
+        eps = 10.0 ** -GRF_TIME_DIGITS   # the design file's times are rounded to this
+        assert A.impulse(t[part], fz[part], t0, t0 + to["t"] + eps) + jump == pytest.approx(
             want, rel=2e-3)
         # after its take-off the model's robot is in flight: no ground force
-        after = t[part] > t0 + to["t"] + 1e-9
+        after = t[part] > t0 + to["t"] + eps
         assert after.any() and np.all(fz[part][after] == 0.0)
 
 

@@ -13,15 +13,19 @@ from pathlib import Path
 
 from hexleap.params import default_params, load_params
 
-REFIT = Path(__file__).resolve().parents[2] / "experiments" / "params" / "refit_physical.toml"
+SESSION5 = Path(__file__).resolve().parents[1] / "data" / "refit_session5.toml"
 
-TRUE = {"leg.spring_stiffness": 7.0, "motor.resistance": 1.6}
+TRUE = {"leg.spring_stiffness": 14.0, "motor.resistance": 0.9}
+"""A perturbed refit whose two-step leap is clean and whose observables are all defined."""
 OBSERVED = ("second_liftoff_front", "second_liftoff_hind", "first_step_distance",
             "second_step_distance")
 
 
 def _synthetic_config():
-    base = load_params(REFIT)  # its nominal two-step leap is clean (the robot's default's is not)
+    # the session-5 refit: near it the nominal two-step leap is clean and both parameters
+    # show in the observables (on today's gear-14 refit the motors sit at the current limit,
+    # where the resistance hardly shows)
+    base = load_params(SESSION5)
     truth = base.with_overrides({"leg": {"spring_stiffness": TRUE["leg.spring_stiffness"]},
                                  "motor": {"resistance": TRUE["motor.resistance"]}})
     # the fitting machinery is what is tested, on clean leaps of the default
@@ -29,14 +33,14 @@ def _synthetic_config():
     obs = observe(truth, prot)
     assert all(np.isfinite(obs[k]) for k in OBSERVED)
     targets = [Target(k, obs[k], scale=abs(obs[k]) * 0.01) for k in OBSERVED]
-    free = {"leg.spring_stiffness": (2.0, 20.0), "motor.resistance": (0.8, 3.0)}
+    free = {"leg.spring_stiffness": (2.0, 20.0), "motor.resistance": (0.5, 1.5)}
     return CalibrationConfig(base, free, {}, prot, targets,
                              {"polish_nfev": 80})
 
 
 def test_recovers_known_parameters_from_a_perturbed_start():
     cfg = _synthetic_config()
-    res = calibrate(cfg, x0=[5.0, 2.1], global_search=False)
+    res = calibrate(cfg, x0=[11.0, 1.15], global_search=False)
     assert res.x[0] == pytest.approx(TRUE["leg.spring_stiffness"], rel=0.02)
     assert res.x[1] == pytest.approx(TRUE["motor.resistance"], rel=0.02)
     assert res.cost < 1e-3

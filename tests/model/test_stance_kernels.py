@@ -66,7 +66,8 @@ def test_a_rolling_legs_statics_share_its_kinematic_singularity(toe):
 
 
 def test_the_default_second_steps_hind_leg_reaches_its_singularity_and_the_reference_says_so():
-    """The package default's own second step (`hexleap model two-step`): the hind leg rolls
+    """The package default's own second step started as the paper starts it (legs turning as
+    rolling needs; held legs meet the ground with an impact instead): the hind leg rolls
     into its kinematic singularity 12 ms into the stance (|det J| falls by two orders of
     magnitude from its touch-down value), where the solve_ivp reference stops. Its
     diagnosis, from the fast path's state there, names the leg and the singularity."""
@@ -78,7 +79,7 @@ def test_the_default_second_steps_hind_leg_reaches_its_singularity_and_the_refer
                                                OUT_TOE, ModelConstants)
     from hexleap.model.two_step import two_step_leap
     p = default_params()
-    second = two_step_leap(p).second
+    second = two_step_leap(p, leg_rate=None).second   # the legs turning as rolling needs
     C = ModelConstants(p, 2).array()
     legs = second.legs
 

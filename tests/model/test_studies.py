@@ -232,7 +232,8 @@ def _single_case(study, v):
             first = first_step(p, mode=s.mode)
             td = second_touchdown_state(first, b["z0"], b["pitch_deg"])
             td = replace(td, x=0.0)  # each case's own touch-down is x = 0
-            touchdown_state(td.z, b["pitch_deg"], td.vx, td.vz, math.degrees(td.pitch_rate))
+            touchdown_state(td.z, b["pitch_deg"], td.vx, td.vz, math.degrees(td.pitch_rate),
+                            leg_rate=td.leg_rate)
         else:
             td = touchdown_state(b["z0"], b["pitch_deg"],
                                  p.running.forward_speed if b["vx"] is None else b["vx"],
@@ -256,9 +257,8 @@ def _flat(summary: dict) -> dict:
             **{k: summary[k] for k in SUMMARY_COLUMNS}}
 
 
-# fig4 physical has every kind of failure next to clean leaps: a diverged stance (-7), a COM
-# that never comes back up (-8), a leg that cannot follow (-11), a touch-down out of reach
-# (-12); fig3 a shell that hits the ground (0.09); fig4 paper chains the paper mode.
+# fig4 physical: six clean chained leaps; fig3 a shell that hits the ground (0.09) next to
+# clean leaps; fig4 paper chains the paper mode.
 STUDY_STEMS = ["fig3_first_step_height", "fig4_second_step_pitch",
                "fig4_second_step_pitch_paper"]
 
@@ -302,7 +302,8 @@ def test_study_numbers_are_the_single_paths_summaries(tmp_path, stem):
             clean += 1
             # a clean leap: the last lift-off is the take-off, the flight rises above the
             # touch-down height and lands there a step_distance on
-            assert max(single.liftoff_s.values()) == row["takeoff_t"]
+            assert max(single.liftoff_s.values()) == single.takeoff["t"]
+            assert single.takeoff["t"] == pytest.approx(row["takeoff_t"], rel=1e-12)
             assert row["apex_z"] > single.touchdown.z
             assert row["step_distance"] == pytest.approx(row["takeoff_x"]
                                                          + row["flight_distance"], rel=1e-12)
@@ -318,21 +319,26 @@ def test_study_numbers_are_the_single_paths_summaries(tmp_path, stem):
 
 
 def test_study_failures_are_rows_with_their_reason_and_the_others_keep_theirs(tmp_path):
-    """fig4 (physical): the failing cases each say why, the clean ones keep every number,
-    and the figure still draws."""
-    cfg = CONFIGS[0].parent / "fig4_second_step_pitch.toml"
+    """fig4 (physical) widened beyond its range: the failing cases each say why (a shell
+    that hits the ground keeps its take-off numbers; a touch-down out of reach has none),
+    the clean ones keep every number, and the figure still draws."""
+    src = CONFIGS[0].parent / "fig4_second_step_pitch.toml"
+    text = src.read_text().replace('params = "params/', f'params = "{src.parent}/params/')
+    text = text.replace("pitch_deg = [-7.0, -8.0, -9.0, -10.0, -11.0, -12.0]",
+                        "pitch_deg = [-9.0, -10.0, -14.0, -16.0]")
+    cfg = tmp_path / "fig4_wide.toml"
+    cfg.write_text(text)
     assert main(["model", "study", str(cfg), "--out", str(tmp_path)]) == 0
     rows = {float(r["pitch_deg"]): r for r in csv.DictReader(open(tmp_path / f"{cfg.stem}.csv"))}
-    assert "diverged" in rows[-7.0]["reason"]
-    assert "never came back up" in rows[-8.0]["reason"] and rows[-8.0]["takeoff_vz"]
-    assert "could not follow" in rows[-11.0]["reason"]
-    assert "out of reach" in rows[-12.0]["reason"] and rows[-12.0]["mode"] == ""
-    for a in (-7.0, -8.0, -11.0, -12.0):
+    assert set(rows) == {-9.0, -10.0, -14.0, -16.0}
+    assert "hits the ground" in rows[-14.0]["reason"] and rows[-14.0]["takeoff_vz"]
+    assert "out of reach" in rows[-16.0]["reason"] and rows[-16.0]["mode"] == ""
+    for a in (-14.0, -16.0):
         assert rows[a]["ok"] == "False"
     for a in (-9.0, -10.0):
         r = rows[a]
         assert r["ok"] == "True" and r["reason"] == ""
-        assert all(r[k] not in ("", "nan") for k in r if k not in ("reason", "liftoff_middle_s"))
+        assert all(r[k] not in ("", "nan") for k in r if k not in ("reason",))
     assert (tmp_path / f"{cfg.stem}.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
@@ -351,18 +357,32 @@ def test_a_batch_that_raises_is_recorded_on_every_case_not_fatal(tmp_path, monke
 
 
 def test_a_diverged_case_is_named_but_does_not_set_the_plot_scale(tmp_path, monkeypatch):
-    """Fig. 4 on the refit holds a stance that diverges (speeds beyond DIVERGED_SPEED): the
-    legend names it, and no velocity axis reaches that far (drawn, it would flatten the clean
-    cases' curves to a line)."""
+    """Fig. 4 on the session-5 refit, its legs turning as rolling needs at the second
+    touch-down (the
+    paper's implied touch-down; the chain's held legs meet the ground with an impact
+    instead), holds a stance that diverges (speeds beyond DIVERGED_SPEED): the legend names
+    it, and no velocity axis reaches that far (drawn, it would flatten the clean cases'
+    curves to a line)."""
+    from dataclasses import replace
+
     import matplotlib.figure
 
+    from hexleap.model import studies
     from hexleap.model.leap import DIVERGED_SPEED
+
+    chained = studies._chained
+    monkeypatch.setattr(studies, "_chained",
+                        lambda *a: replace(chained(*a), leg_rate=None))
+    src = [c for c in CONFIGS if c.stem == "fig4_second_step_pitch"][0]
+    session5 = Path(__file__).resolve().parents[1] / "data" / "refit_session5.toml"
+    cfg = tmp_path / src.name
+    cfg.write_text(src.read_text().replace('params = "params/refit_physical.toml"',
+                                           f'params = "{session5}"'))
 
     figs = []
     real = matplotlib.figure.Figure.savefig
     monkeypatch.setattr(matplotlib.figure.Figure, "savefig",
                         lambda self, *a, **k: (figs.append(self), real(self, *a, **k))[1])
-    cfg = [c for c in CONFIGS if c.stem == "fig4_second_step_pitch"][0]
     assert main(["model", "study", str(cfg), "--out", str(tmp_path)]) == 0
     rows = list(csv.DictReader(open(tmp_path / f"{cfg.stem}.csv")))
     diverged = [r for r in rows if "diverged" in r["reason"]]

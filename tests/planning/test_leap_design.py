@@ -67,9 +67,13 @@ def _check_grf_is_the_momentum_change(design: dict, mass: float) -> None:
         fz, fx = np.array(grf["vertical"]), np.array(grf["fore_aft"])
         want_z = mass * (to["vz"] - td["vz"]) + mass * G * to["t"]
         want_x = mass * (to["vx"] - td["vx"])
-        # tolerance: trapezoids over the RK4 samples (2e-4 s) of a force with kinks at events
-        assert np.trapezoid(fz, t) == pytest.approx(want_z, rel=2e-3)
-        assert np.trapezoid(fx, t) == pytest.approx(want_x, abs=2e-3 * mass * G * to["t"])
+        # the touch-down impact's impulse (physical mode: held legs meet the ground) and the
+        # force's time integral; tolerance: trapezoids over the RK4 samples (2e-4 s) of a
+        # force with kinks at events
+        jz, jx = grf["touchdown_impulse"]["vertical"], grf["touchdown_impulse"]["fore_aft"]
+        assert jz >= 0.0
+        assert np.trapezoid(fz, t) + jz == pytest.approx(want_z, rel=2e-3)
+        assert np.trapezoid(fx, t) + jx == pytest.approx(want_x, abs=2e-3 * mass * G * to["t"])
         # the whole robot's force is its model legs' sum; the second step's legs stand for
         # two real legs each (all six on the ground)
         assert grf["legs_per_model_leg"] == legs

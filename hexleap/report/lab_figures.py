@@ -326,7 +326,8 @@ def _fig12_forces(trial: "Trial", ax_z, ax_x) -> dict:
                     label=f"robot: force plate{share}")
         if g["model"] is not None:
             tm = g["model"][0]
-            sm = (tm >= lo) & (tm <= hi)
+            # keep the NaN rows between the model's steps, so the line breaks there
+            sm = ((tm >= lo) & (tm <= hi)) | np.isnan(tm)
             jump = g.get("model_touchdown_impulse", 0.0)
             impact = (f"\n+ {jump:.2f} N s at P_C: its legs' touch-down impact" if
                       k == 2 and jump > 0.0 else "")

@@ -105,8 +105,8 @@ def run_batch(Cs, y0s, mode0s, xrefs, warms, half_len, half_thick, h, t_max, t_r
             s[S_SLIP_T + i] = rs[RS_SLIP_T + i]
             s[S_JAM_T + i] = rs[RS_JAM_T + i]
             s[S_PEAK_TAU + i] = rs[RS_PEAK_TAU + i]
-        # no pressing sample: 0 (as the sweeps read it)
-        s[S_PEAK_RATIO] = 0.0 if math.isnan(rs[RS_PEAK_RATIO]) else rs[RS_PEAK_RATIO]
+        # NaN without a pressing sample, as the single path says
+        s[S_PEAK_RATIO] = rs[RS_PEAK_RATIO]
         s[S_LOWEST] = rs[RS_LOWEST_Z]
         if n > 0:
             s[S_Y:S_Y + N_STATE] = y_rec[n - 1]

@@ -47,6 +47,12 @@ def test_bench_json_has_its_keys(capsys):
     (["energy", "--step-distance", "0.4", "--rise", "0.1", "--stance-time", "0.08",
       "--motors", "3", "--run-in-speed", "-3"], "run-in-speed"),
     (["bench", "--n", "0"], "--n"),
+    # a leg rate is a physical-mode touch-down: the paper mode's massless legs would ignore it
+    (["two-step", "--mode", "paper", "--second-leg-rate", "0"], "--second-leg-rate 0"),
+    (["leap", "--step", "2", "--z0", "0.095", "--pitch-deg", "-10", "--mode", "paper",
+      "--leg-rate", "5"], "--leg-rate 5"),
+    (["leap", "--step", "2", "--z0", "0.095", "--pitch-deg", "-10", "--leg-rate", "500"],
+     "leg_rate"),
 ])
 def test_bad_model_input_is_a_one_line_error(capsys, argv, needle):
     assert main(["model", *argv]) == 2

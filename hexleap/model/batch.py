@@ -21,7 +21,8 @@ from numba import njit
 
 from hexleap.errors import HexleapError
 from hexleap.model.leap import (DEFAULT_MODE, DEFAULT_STEP, FLIGHT_SAMPLES, STANCE_TIME_LIMIT,
-                                N_RS, RS_JAM_T, RS_LOWEST_Z, RS_PEAK_RATIO, RS_PEAK_TAU,
+                                N_RS, RS_EXTREME_PITCH, RS_JAM_T, RS_LOWEST_Z,
+                                RS_PEAK_RATIO, RS_PEAK_TAU,
                                 NO_CONSISTENT_IMPACT, RS_SLIP_T, TouchdownState,
                                 ballistic_flight, check_mode,
                                 integrate_stance, record_summary, stance_failure,
@@ -79,7 +80,8 @@ S_STATUS, S_LEG, S_N = 0, 1, 2
 S_LIFTOFF, S_TOE, S_SLIP_T, S_JAM_T, S_PEAK_TAU = 3, 6, 9, 12, 15
 S_PEAK_RATIO = 18
 S_LOWEST = 19
-S_Y = 20                # final stance state, N_STATE entries
+S_EXTREME_PITCH = 20    # the stance's pitch of largest |pitch| [rad]
+S_Y = 21                # final stance state, N_STATE entries
 N_SUMMARY = S_Y + N_STATE
 
 
@@ -108,6 +110,7 @@ def run_batch(Cs, y0s, mode0s, xrefs, warms, half_len, half_thick, h, t_max, t_r
         # NaN without a pressing sample, as the single path says
         s[S_PEAK_RATIO] = rs[RS_PEAK_RATIO]
         s[S_LOWEST] = rs[RS_LOWEST_Z]
+        s[S_EXTREME_PITCH] = rs[RS_EXTREME_PITCH]
         if n > 0:
             s[S_Y:S_Y + N_STATE] = y_rec[n - 1]
         s[S_N] = t_rec[n - 1] if n > 0 else 0.0  # take-off time
@@ -264,8 +267,11 @@ def _finish(sp: LeapSpec, C, s, error, t_max) -> LeapSummary:
                                 sp.params.body.length / 2, sp.params.body.thickness / 2,
                                 FLIGHT_SAMPLES)
     res.lowest_body_z = min(res.lowest_body_z, float(low))
-    if max(abs(y[PITCH]), abs(th_land)) >= math.pi / 2:
-        res.reason = f"the body turns over (pitch reaches {math.degrees(th_land):.0f} deg)"
+    # stance and flight (linear in time: its extremes are take-off and landing), as the
+    # single path checks them
+    extreme = max((float(s[S_EXTREME_PITCH]), float(y[PITCH]), float(th_land)), key=abs)
+    if abs(extreme) >= math.pi / 2:
+        res.reason = f"the body turns over (pitch reaches {math.degrees(extreme):.0f} deg)"
         return res
     if res.lowest_body_z < 0.0:
         res.reason = f"the body hits the ground (its shell reaches z = {res.lowest_body_z:.4f} m)"

@@ -857,7 +857,8 @@ def leap_result(params, C, td, mode, n, status, leg, t_rec, y_rec, leg_rec, lo, 
 # columns of record_summary's output
 (RS_PEAK_RATIO, RS_PEAK_RATIO_LOADED, RS_LOWEST_Z) = range(3)
 RS_SLIP_T, RS_JAM_T, RS_PEAK_TAU, RS_FIRST_SLIP = 3, 6, 9, 12
-N_RS = 15
+RS_EXTREME_PITCH = 15   # the stance's pitch of largest |pitch| [rad], signed
+N_RS = 16
 
 
 @njit(cache=True)
@@ -865,12 +866,13 @@ def record_summary(t_rec, y_rec, leg_rec, n, half_len, half_thick, min_load, sli
     """What a leap's stance records add up to, in one pass (the single leap and the batch
     share it): peak |f/N| over the whole contact (N > 0) and while N > ``min_load`` (NaN if
     never), the lowest point of the body shell (a box of half length/thickness on the COM),
-    per leg the time spent sliding and jammed (record k holds the mode of the step that
+    the pitch of largest magnitude (signed), per leg the time spent sliding and jammed (record k holds the mode of the step that
     ended there), the peak |tau|, and the first record at which the leg slid (``slip_mu``
     NaN), or needed more than ``slip_mu`` N (paper mode); -1: never."""
     ratio = -1.0
     ratio_loaded = -1.0
     lowest = np.inf
+    extreme = 0.0
     for i in range(3):
         summary[RS_SLIP_T + i] = 0.0
         summary[RS_JAM_T + i] = 0.0
@@ -878,6 +880,8 @@ def record_summary(t_rec, y_rec, leg_rec, n, half_len, half_thick, min_load, sli
         summary[RS_FIRST_SLIP + i] = -1.0
     for k in range(n):
         th = y_rec[k, PITCH]
+        if abs(th) > abs(extreme):
+            extreme = th
         c = math.cos(th)
         sn = math.sin(th)
         for bx in (-half_len, half_len):
@@ -910,6 +914,7 @@ def record_summary(t_rec, y_rec, leg_rec, n, half_len, half_thick, min_load, sli
     summary[RS_PEAK_RATIO] = ratio if ratio >= 0.0 else np.nan
     summary[RS_PEAK_RATIO_LOADED] = ratio_loaded if ratio_loaded >= 0.0 else np.nan
     summary[RS_LOWEST_Z] = lowest
+    summary[RS_EXTREME_PITCH] = extreme
 
 
 def _contact_summary(params: RobotParams, C: np.ndarray, res: LeapResult) -> float:

@@ -128,3 +128,28 @@ def test_motor_torque_is_eq8_clipped_at_the_current_limit():
     assert tau[1] == pytest.approx(0.0, abs=1e-12)            # no-load speed
     assert abs(motor_current(P, m.voltage, 0.0)) == m.current_limit  # stall would exceed it
     assert motor_torque(P, m.voltage, w, limit=False) == pytest.approx(free)
+
+
+def test_batch_checks_the_stance_for_a_turned_over_body_as_the_single_path_does():
+    """The single path looks for |pitch| >= 90 deg over the stance records and the flight;
+    the batch keeps the stance's extreme pitch (RS_EXTREME_PITCH) for the same check. A
+    clean leap's summary row with that column set beyond 90 deg is a turned-over leap."""
+    import math
+
+    from hexleap.model import batch as B
+    td = touchdown_state(0.095, -10.0, 1.3, -1.09, -50.6, leg_rate=0.0)
+    spec = LeapSpec(P, td, 2)
+    single = simulate_leap(P, td, step=2)
+    assert single.ok
+    stance_max = float(max(single.y[:, 2], key=abs))
+    Cs, y0s, mode0s, xrefs, warms, errors, lost = B._pack([spec])
+    nmax = int(B.STANCE_TIME_LIMIT / B.DEFAULT_STEP) + 4096
+    summary = np.zeros((1, B.N_SUMMARY))
+    B.run_batch(Cs, y0s, mode0s, xrefs, warms, P.body.length / 2, P.body.thickness / 2,
+                B.DEFAULT_STEP, B.STANCE_TIME_LIMIT, np.zeros(nmax), np.zeros((nmax, B.N_STATE)),
+                np.zeros((nmax, 3, B.N_OUT)), summary)
+    assert summary[0, B.S_EXTREME_PITCH] == stance_max
+    assert B._finish(spec, Cs[0], summary[0], None, B.STANCE_TIME_LIMIT).ok
+    summary[0, B.S_EXTREME_PITCH] = math.radians(-115.0)
+    res = B._finish(spec, Cs[0], summary[0], None, B.STANCE_TIME_LIMIT)
+    assert not res.ok and res.reason == "the body turns over (pitch reaches -115 deg)"

@@ -555,6 +555,26 @@ def _start_slip(C, y, mode, xref, warm, out, i, sign):
 
 
 @njit(cache=True)
+def _reverse_if_rolling_lifts(C, y, mode, xref, warm, out, i, slid):
+    """At a re-stick the massless arc's rolling statics may give the leg N < 0 where it
+    pressed with hundreds of newtons sliding an instant before (its sliding N is K delta /
+    lever and the spring is still deflected): rolling is then no consistent motion, and
+    neither is leaving with the spring loaded. Coulomb's other option at zero slip speed is
+    sliding the other way: taken when it presses (N > 0) and is consistent
+    (:func:`sliding_is_consistent`); else the leg rolls and ``settle_modes`` lets it leave."""
+    dy = np.zeros(N_STATE)
+    stance_rhs(C, y, mode, xref, warm, out, dy)
+    if out[i, OUT_N] >= 0.0:
+        return
+    trial = mode.copy()
+    trial[i, MODE_SLIP] = -slid
+    stance_rhs(C, y, trial, xref, warm, out, dy)
+    if out[i, OUT_N] > 0.0 and sliding_is_consistent(C, y, mode, xref, warm, out, i, -slid):
+        mode[i, MODE_SLIP] = -slid
+    stance_rhs(C, y, mode, xref, warm, out, dy)
+
+
+@njit(cache=True)
 def settle_modes(C, y, mode, xref, warm, out, dy, t, liftoff, skip_clip=-1):
     """Make every leg's mode consistent with its forces at this instant, as the contact laws
     say: a leg that no longer presses leaves; a rolling leg that needs more than mu N slides
@@ -629,11 +649,13 @@ def apply_event(C, y, mode, xref, warm, out, i, kind, t, liftoff, toe_at, arc_li
             _start_slip(C, y, mode, xref, warm, out, i, -1.0 if out[i, OUT_F] > 0.0 else 1.0)
     elif kind == GUARD_STICK:
         # rolls (or stands) again where the contact now is
+        slid = mode[i, MODE_SLIP]
         mode[i, MODE_SLIP] = 0.0
         xref[i] = out[i, OUT_CONTACT_X] - C[K_GEOM] * out[i, OUT_GAMMA] * (
             1.0 - mode[i, MODE_TOE])
         warm[i, 0] = out[i, OUT_BETA]
         warm[i, 1] = out[i, OUT_GAMMA]
+        _reverse_if_rolling_lifts(C, y, mode, xref, warm, out, i, slid)
     elif kind == GUARD_CLIP_ON:
         mode[i, MODE_CLIP] = 1.0 if out[i, OUT_TAU_FREE] > 0.0 else -1.0
     elif kind == GUARD_CLIP_OFF:

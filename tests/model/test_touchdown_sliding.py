@@ -9,8 +9,8 @@ import pytest
 from hexleap.model.leap import simulate_leap, touchdown_legs, touchdown_modes, touchdown_state
 from hexleap.model.reference import reference_leap
 from hexleap.model.stance_dynamics import (LEG_NAMES, MODE_SLIP, N_OUT, N_STATE, OUT_DELTA,
-                                           OUT_N, OUT_NRISE, ModelConstants, hip_state,
-                                           stance_rhs)
+                                           OUT_N, OUT_NRISE, OUT_SLIP, ModelConstants,
+                                           hip_state, stance_rhs)
 from hexleap.params import load_params
 
 REFIT = Path(__file__).resolve().parents[1] / "data" / "refit_session5.toml"
@@ -95,3 +95,23 @@ def test_at_mu_1_the_refit_second_step_meets_the_ground_with_an_impact(leg_rate)
         assert eb["consistent"] is True, eb
     for leg in LEG_NAMES:
         assert fast.liftoff_s[leg] == pytest.approx(ref.liftoff_s[leg], rel=1e-5)
+
+
+def test_at_a_re_stick_where_rolling_would_lift_the_leg_the_slip_reverses():
+    """mu = 0.1 on the refit's second touch-down: 25 ms in, the middle leg's slip speed
+    crosses zero while it presses with ~400 N. Rolling there gives N < 0 (the massless arc's
+    rolling statics differ from its sliding ones), and leaving would drop its loaded spring;
+    Coulomb's other option, sliding the other way, presses and is consistent, so the leg
+    slides on: N stays positive through the reversal, the slip sign flips, and the whole
+    stance balances its energy."""
+    res = simulate_leap(LOW_MU, touchdown_state(**SECOND, leg_rate=0.0), step=2)
+    i = LEG_NAMES.index("middle")
+    slip = res.legs[:, i, OUT_SLIP]
+    flips = np.flatnonzero(slip[1:] * slip[:-1] < 0.0)
+    assert len(flips) >= 1
+    k = flips[0]
+    assert 0.02 < res.t[k] < res.liftoff_s["middle"] - 0.005
+    assert res.legs[k, i, OUT_N] > 100.0 and res.legs[k + 1, i, OUT_N] > 100.0
+    inside = (res.t > 0.0) & (res.t < res.liftoff_s["middle"])
+    assert np.all(res.legs[inside, i, OUT_N] > 0.0)
+    assert res.energy_balance()["consistent"]

@@ -434,6 +434,7 @@ def _plot_sweep(path: Path, title: str, key: str, results, step: int) -> None:
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(2, 2, figsize=(11, 7.5))
+    impacts = False
     cmap = plt.get_cmap("viridis")
     n = max(1, len(results) - 1)
     unit = _touchdown_setting(key).unit
@@ -452,6 +453,12 @@ def _plot_sweep(path: Path, title: str, key: str, results, step: int) -> None:
         y = np.vstack([res.y, yf]) if len(yf) else res.y
         ax[0, 0].plot(t, y[:, 3], color=col, label=label + ("" if res.ok else " (not clean)"))
         ax[0, 1].plot(t, y[:, 4], color=col)
+        if res.touchdown_impact["energy_lost_j"] > 0.0:
+            # the velocity before the touch-down impact, joined to the first record (after)
+            impacts = True
+            for a, before, c in ((ax[0, 0], res.touchdown.vx, VX), (ax[0, 1], res.touchdown.vz, VZ)):
+                a.plot([0.0, 0.0], [before, res.y[0, c]], ":", color=col, lw=1.0)
+                a.plot(0.0, before, "o", mfc="none", color=col, ms=5)
         ax[1, 0].plot(t, np.degrees(y[:, 2]), color=col)
         ax[1, 1].plot(y[:, 0], y[:, 1], color=col)
         k = len(res.t) - 1
@@ -472,8 +479,10 @@ def _plot_sweep(path: Path, title: str, key: str, results, step: int) -> None:
     for a in ax.flat:
         a.grid(alpha=0.3)
     ax[0, 0].legend(fontsize=8)
+    note = ("\nopen circle: the velocity before the touch-down impact (legs held), dotted to "
+            "the velocity after it" if impacts else "")
     fig.suptitle(f"{title}\n(step {step}; red: take-off, magenta: landing = COM back at its "
-                 "touch-down height; black x: stance ended without a clean take-off)",
+                 f"touch-down height; black x: stance ended without a clean take-off{note})",
                  fontsize=10)
     fig.tight_layout()
     save_figure(fig, path, dpi=110)

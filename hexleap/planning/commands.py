@@ -95,6 +95,8 @@ def _leap(args: argparse.Namespace) -> int:
         out[name] = {k: getattr(st, k) for k in ("touchdown", "takeoff", "liftoff_s",
                                                   "flight_time", "landing_pitch_deg", "apex_z",
                                                   "step_distance", "release_hip_deg")}
+        out[name]["touchdown_impulse"] = st.grf.get("touchdown_impulse") or {
+            "vertical": 0.0, "fore_aft": 0.0}
     if args.out:
         write_text(args.out, json.dumps(design.to_dict() | {"knots": asdict(knots),
                                                             "running_state": asdict(running)}),
@@ -120,6 +122,10 @@ def _leap(args: argparse.Namespace) -> int:
               f"vx {to['vx']:.3f} vz {to['vz']:.3f} m/s pitch {to['pitch_deg']:.2f} deg "
               f"rate {to['pitch_rate_deg_s']:.1f} deg/s; flight {st['flight_time']:.3f} s; "
               f"landing pitch {st['landing_pitch_deg']:.2f} deg")
+    jump = out["second"]["touchdown_impulse"]
+    if jump["vertical"]:
+        print(f"second touch-down: the legs arrive held and meet the ground with an impact, "
+              f"{jump['vertical']:.2f} N s up, {jump['fore_aft']:+.2f} N s fore-aft (model)")
     print(f"second flight: underside apex {design.underside_clearance:+.3f} m over the "
           "0.095 m obstacle (model)")
     print("sequence knots: " + ", ".join(f"{k} {v:.4g}" for k, v in asdict(knots).items()))

@@ -108,3 +108,18 @@ def test_shipped_design_file_is_what_the_planner_designs_today(design):
         for key in ("vx", "vz", "z"):
             assert shipped[name]["takeoff"][key] == pytest.approx(
                 getattr(d, name).takeoff[key], abs=1e-3), (name, key)
+
+
+def test_plan_leap_reports_the_second_touchdown_impulse(capsys):
+    """The planner's second step starts with the legs held: the ground's impulse at touch-down
+    is in the JSON (pushing up) and named in the text."""
+    import json
+
+    from hexleap.cli import main
+    state = "experiments/robot_running_state.toml"
+    assert main(["plan", "leap", "--running-state", state, "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    jump = out["second"]["touchdown_impulse"]
+    assert jump["vertical"] > 0.0 and out["first"]["touchdown_impulse"]["vertical"] == 0.0
+    assert main(["plan", "leap", "--running-state", state]) == 0
+    assert "second touch-down: the legs arrive held" in capsys.readouterr().out

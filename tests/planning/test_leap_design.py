@@ -116,7 +116,8 @@ def test_plan_leap_reports_the_second_touchdown_impulse(capsys):
     import json
 
     from hexleap.cli import main
-    state = "experiments/robot_running_state.toml"
+    from pathlib import Path
+    state = str(Path(__file__).resolve().parents[2] / "experiments" / "robot_running_state.toml")
     assert main(["plan", "leap", "--running-state", state, "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     jump = out["second"]["touchdown_impulse"]

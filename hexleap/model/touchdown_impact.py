@@ -41,6 +41,8 @@ from hexleap.model.stance_dynamics import (
 
 N_QDOT = 6
 """(vx, vz, pitch rate, hind, middle, front leg rate)."""
+SINGULAR_DET = 1e-12
+"""Relative determinant below which a set of struts' G M^-1 G^T counts as singular."""
 APPROACH_TOL = 1e-12
 """[m/s] A pivot moving toward its contact slower than this along the strut is not
 approaching (round-off); so is a leg that leaves a solution with this much penetration."""
@@ -146,6 +148,8 @@ def touchdown_impact(C, y, out, impulse):
             for a in range(n_legs):
                 Gs[a, :] = G[legs[a], :]
             A = Gs @ Minv @ Gs.T
+            if abs(np.linalg.det(A)) < SINGULAR_DET * A.max() ** n_legs:
+                continue  # dependent struts (a leg at its kinematic singularity): not this set
             ls = np.linalg.solve(A, -(Gs @ q))
             for a in range(n_legs):
                 if ls[a] < 0.0:

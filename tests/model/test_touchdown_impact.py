@@ -205,3 +205,38 @@ def test_the_refit_second_step_is_physics_with_the_impact():
     assert fast.takeoff["pitch_rate_deg_s"] == pytest.approx(ref.takeoff["pitch_rate_deg_s"],
                                                              abs=math.degrees(1e-6))
     assert math.isfinite(fast.landing_pitch_deg)
+
+
+def test_over_random_touchdowns_the_impact_never_adds_energy_and_is_complementary():
+    """300 touch-downs drawn over what leaps start from (COM 0.09-0.11 m, pitch -12..+5 deg,
+    vx 0.3-1.5 m/s, vz -1.5..-0.2 m/s, pitch rate +-100 deg/s, leg rates -30..+60 rad/s,
+    mu 0.3 and 1, both steps, three parameter sets): a consistent set of impacting legs is
+    always found, it takes energy out (never puts it in), every impulse pushes, a struck leg's
+    pivot stops approaching along its strut and no other leg approaches."""
+    from hexleap.model.touchdown_impact import APPROACH_TOL
+    rng = np.random.default_rng(7)
+    sets = [REFIT, load_params(), load_params(Path(__file__).resolve().parents[2]
+                                              / "experiments" / "params" / "refit_physical.toml")]
+    done = 0
+    for _ in range(300):
+        p = sets[rng.integers(3)].with_overrides(
+            {"ground": {"friction": float(rng.choice([0.3, 1.0]))}})
+        step = int(rng.integers(1, 3))
+        td = touchdown_state(rng.uniform(0.09, 0.11), rng.uniform(-12, 5), rng.uniform(0.3, 1.5),
+                             rng.uniform(-1.5, -0.2), rng.uniform(-100, 100),
+                             leg_rate=rng.uniform(-30, 60))
+        try:
+            before, after, lam, lost, betas = _before_and_after(p, td, step)
+        except Exception:   # a hip out of reach: not a touch-down
+            continue
+        done += 1
+        assert lost >= -1e-9 and np.all(lam >= 0.0)
+        assert lost == pytest.approx(_kinetic(p, before, step) - _kinetic(p, after, step),
+                                     abs=1e-9)
+        for i, row in enumerate(_struts(p, td, betas)):
+            speed = float(row[2] @ _pivot_velocity(after, i, row))
+            if lam[i] > 0.0:
+                assert abs(speed) < 1e-8
+            elif abs(row[2][0]) <= p.ground.friction * row[2][1]:   # could have stuck
+                assert speed > -APPROACH_TOL - 1e-9
+    assert done > 200

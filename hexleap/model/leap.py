@@ -4,6 +4,9 @@ Phases and transitions, spelled out:
 
 * **touch-down** (initial condition): all three legs on the ground with their springs at rest;
   :func:`touchdown_state` maps the body state (COM height, pitch, velocities) to leg angles.
+  Legs arriving at a given rate (physical mode) meet the ground with the plastic impact of
+  :mod:`hexleap.model.touchdown_impact` (a reset map of the velocities); legs without a rate
+  turn as rolling needs (the paper's model).
 * **stance**: :func:`hexleap.model.stance_dynamics.stance_rhs`; integrated with a fixed-step
   classical Runge-Kutta scheme compiled by numba.
 * **lift-off** guard, one per leg: its normal force N_i reaches zero. Reset map: the leg leaves
@@ -114,8 +117,9 @@ class TouchdownState:
     """Body state at touch-down (the leap's initial condition), SI units, pitch in rad.
 
     ``leg_rate`` is the legs' speed relative to the body at touch-down [rad/s] (physical mode;
-    0: the clock holds them still); None: each leg arrives turning exactly as rolling needs
-    (the paper's model, where it is implied)."""
+    0: the controller holds them still; they meet the ground with a plastic impact); None:
+    each leg arrives turning exactly as rolling needs (the paper's model, where it is
+    implied)."""
 
     z: float
     pitch: float

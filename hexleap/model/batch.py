@@ -21,10 +21,9 @@ from numba import njit
 
 from hexleap.errors import HexleapError
 from hexleap.model.leap import (DEFAULT_MODE, DEFAULT_STEP, FLIGHT_SAMPLES, STANCE_TIME_LIMIT,
-                                N_RS, RS_EXTREME_PITCH, RS_JAM_T, RS_LOWEST_Z,
-                                RS_PEAK_RATIO, RS_PEAK_TAU,
-                                NO_CONSISTENT_IMPACT, RS_SLIP_T, TouchdownState,
-                                ballistic_flight, check_mode,
+                                N_RS, NO_CONSISTENT_IMPACT, RS_EXTREME_PITCH, RS_JAM_T,
+                                RS_LOWEST_Z, RS_PEAK_RATIO, RS_PEAK_TAU, RS_SLIP_T,
+                                TouchdownState, ballistic_flight, check_mode,
                                 integrate_stance, record_summary, stance_failure,
                                 touchdown_legs_kernel, touchdown_modes_kernel,
                                 touchdown_reach_error)

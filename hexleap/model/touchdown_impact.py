@@ -36,8 +36,7 @@ from numba import njit
 
 from hexleap.model.stance_dynamics import (
     K_FRICTION, K_GEOM, K_HIPX, K_HIPZ, K_LEG_INERTIA, K_MASS, K_PITCH_INERTIA,
-    K_ROTOR_INERTIA, LEG_RATE, OUT_BETA, OUT_GAMMA, PITCH, PITCH_RATE, VX, VZ, X, Z,
-    _rot, _rot_d)
+    K_ROTOR_INERTIA, LEG_RATE, OUT_BETA, OUT_GAMMA, PITCH, PITCH_RATE, VX, VZ, _rot, _rot_d)
 
 N_QDOT = 6
 """(vx, vz, pitch rate, hind, middle, front leg rate)."""
@@ -67,43 +66,35 @@ def mass_matrix(C, M):
 @njit(cache=True)
 def strut_geometry(C, y, out, i):
     """Leg i's strut at state y (rolling on its heel, the angles in ``out``): the unit
-    direction n = (S - C)/|S - C|, the contact point C (world), and the pivot velocity's
-    derivatives by the pitch rate (dp) and by the leg rate (ds).
-    Returns (nx, nz, cx, cz, dpx, dpz, dsx, dsz)."""
+    direction n = (S - C)/|S - C| and the pivot velocity's derivatives by the pitch rate (dp)
+    and by the leg rate (ds). Returns (nx, nz, dpx, dpz, dsx, dsz)."""
     r = C[K_GEOM]
     g1, g2, g3, g4 = C[K_GEOM + 1], C[K_GEOM + 2], C[K_GEOM + 3], C[K_GEOM + 4]
     cp, sp = math.cos(y[PITCH]), math.sin(y[PITCH])
-    px, pz = _rot(cp, sp, C[K_HIPX + i], C[K_HIPZ])
     dpx, dpz = _rot_d(cp, sp, C[K_HIPX + i], C[K_HIPZ])
-    beta, gamma = out[i, OUT_BETA], out[i, OUT_GAMMA]
-    cb, sb = math.cos(beta), math.sin(beta)
-    sx, sz = _rot(cb, sb, g1, g2)             # S - H
+    cb, sb = math.cos(out[i, OUT_BETA]), math.sin(out[i, OUT_BETA])
     dsx, dsz = _rot_d(cb, sb, g1, g2)         # d(S - H)/d beta
+    gamma = out[i, OUT_GAMMA]
     ax, az = _rot(math.cos(gamma), math.sin(gamma), g3, g4)
     csx, csz = ax, az - r                     # C - S (on the heel: toe = 0)
     norm = math.hypot(csx, csz)
-    hx, hz = y[X] + px, y[Z] + pz
-    return (-csx / norm, -csz / norm, hx + sx + csx, hz + sz + csz, dpx, dpz, dsx, dsz)
+    return -csx / norm, -csz / norm, dpx, dpz, dsx, dsz
 
 
 @njit(cache=True)
 def impact_rows(C, y, out, G, eligible):
     """Constraint rows G (3 x 6: G_i q_dot = the pivot's speed along leg i's strut, > 0
     moving away from the contact) and whether each leg's strut lies in the friction cone
-    (``eligible``). Returns the contact points (3 x 2, world x and z)."""
-    contacts = np.zeros((3, 2))
+    (``eligible``)."""
     mu = C[K_FRICTION]
     for i in range(3):
-        nx, nz, cx, cz, dpx, dpz, dsx, dsz = strut_geometry(C, y, out, i)
+        nx, nz, dpx, dpz, dsx, dsz = strut_geometry(C, y, out, i)
         G[i, :] = 0.0
         G[i, 0] = nx
         G[i, 1] = nz
         G[i, 2] = nx * dpx + nz * dpz
         G[i, 3 + i] = nx * dsx + nz * dsz
         eligible[i] = nz > 0.0 and abs(nx) <= mu * nz
-        contacts[i, 0] = cx
-        contacts[i, 1] = cz
-    return contacts
 
 
 @njit(cache=True)

@@ -62,6 +62,10 @@ class RegulationSettings:
     """Half the Buehler period [s] (1 / f_s)."""
     p_inc: float = 0.36
     p_dec: float = 0.12
+    d_j_b: float | None = None
+    """The target of leaps led by tripod B [m] (None: ``d_j``). A plan's stride count fixes
+    which tripod's touch-down triggers the leap; a plan that ends on B is re-planned to this
+    distance, and kept so when it still ends on B (else the plan to ``d_j`` stands)."""
 
     @property
     def d_s(self) -> float:
@@ -142,14 +146,19 @@ class LeapController:
 
     def __init__(self, gait: GaitParams, sequence: LeapSequence, supply: float,
                  regulation: RegulationSettings | None = None,
-                 trigger_time: float | None = None) -> None:
+                 trigger_time: float | None = None,
+                 sequence_b: LeapSequence | None = None, clock_start: float = 0.0) -> None:
+        """``sequence``: the leap led by tripod A; ``sequence_b``: the one led by B, written
+        as led by A (mirrored here; default: ``sequence``). ``clock_start``: the running
+        clock's ``t_start`` (:class:`BuehlerClock`; the robot's initial pose)."""
         if regulation is None and trigger_time is None:
             raise HexleapError("the leap needs a rangefinder regulation or a trigger time")
         self.gait = gait
         self.sequence = sequence
+        self.sequence_b = sequence if sequence_b is None else sequence_b
         self.reg = regulation
         self.trigger_time = trigger_time
-        self.clock = BuehlerClock(gait)
+        self.clock = BuehlerClock(gait, clock_start)
         self.pd = PDVoltage(gait.kp, gait.kd, supply)
         self.state = RUN
         self.transitions: list[dict] = []
@@ -166,6 +175,17 @@ class LeapController:
         self._after_clock: BuehlerClock | None = None
         self._after_shift = None
         self.log("run", 0.0)
+
+    @property
+    def leap_sequence(self) -> LeapSequence | None:
+        """The sequence the leap runs (the lead tripod's, mirrored for B), from the trigger
+        on; None before it."""
+        return self._seq if self._leap_t0 is not None else None
+
+    @property
+    def lead_tripod(self) -> str | None:
+        """The tripod whose touch-down triggered the leap (None before it)."""
+        return self._leap_lead
 
     def log(self, state: str, t: float, **info) -> None:
         self.state = state
@@ -240,10 +260,14 @@ class LeapController:
         # regulation starts with the stance that starts now (its slow swing is re-planned on
         # its first tick, so the reference stays continuous) and ends one ordinary stride
         # before the trigger
-        target = reg.d_j + d_s
-        start = d_m
         try:
-            plan = plan_stride(start, target, d_s, reg.p_inc, reg.p_dec, reg.stride_map)
+            plan = plan_stride(d_m, reg.d_j + d_s, d_s, reg.p_inc, reg.p_dec, reg.stride_map)
+            d_j = reg.d_j
+            if reg.d_j_b is not None and _trigger_tripod(plan, td) == "B":
+                plan_b = plan_stride(d_m, reg.d_j_b + d_s, d_s, reg.p_inc, reg.p_dec,
+                                     reg.stride_map)
+                if _trigger_tripod(plan_b, td) == "B":
+                    plan, d_j = plan_b, reg.d_j_b
         except HexleapError as exc:  # too close to regulate: no leap, and say why
             self.log(ABORTED, t, d_m=round(d_m, 4), reason=str(exc))
             return
@@ -255,10 +279,11 @@ class LeapController:
         self.clock.queue_slow_angles(angles[1:], other)
         self._strides_left = len(angles)  # touch-downs until the trigger
         self.log(REGULATE, t, d_m=round(d_m, 4), lead_strides=plan.lead_strides,
-                 strides=len(plan.strides), slow_swing_angle_deg=round(plan.slow_swing_angle_deg, 3))
+                 strides=len(plan.strides), slow_swing_angle_deg=round(plan.slow_swing_angle_deg, 3),
+                 d_j=d_j, lead_tripod=_trigger_tripod(plan, td))
 
     def _start_leap(self, t: float, lead: str) -> None:
-        seq = self.sequence if lead == "A" else self.sequence.mirrored()
+        seq = self.sequence if lead == "A" else self.sequence_b.mirrored()
         q_now, _ = self.clock.reference(t)
         self._q_seq = seq.unwrapped_to(q_now)
         self._seq = seq
@@ -282,6 +307,13 @@ class LeapController:
                 self.log(RUNNING, t)
             q_ref = q_ref + self._after_shift
         return self.pd(q_ref, w_ref, q, w)
+
+
+def _trigger_tripod(plan, td: str) -> str:
+    """Whose touch-down triggers the leap of ``plan``, made at a touch-down of ``td``: the
+    lead strides, the regulated ones and one ordinary stride, alternating tripods."""
+    n = plan.lead_strides + len(plan.strides) + 1
+    return td if n % 2 == 0 else ("B" if td == "A" else "A")
 
 
 _ORDER = {s: i for i, s in enumerate(STATES)}

@@ -118,6 +118,7 @@ def _validate_hurdle(spec: TrialSpec) -> None:
 
     config, leap, _ = leap_config(spec)  # replace() re-checks the start distance
     leap_sequence(config, leap, Path(spec.base_dir))
+    leap_sequence(config, leap, Path(spec.base_dir), "B")
     if leap.model_design:
         from hexleap.lab.leap_kind import load_design
         load_design(Path(spec.base_dir), leap.model_design)

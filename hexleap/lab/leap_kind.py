@@ -37,7 +37,8 @@ the report reads: ``first_touchdown_s`` (the leap's trigger, where d_j is measur
 tripod's touch-down that starts the first step, P_A), ``second_touchdown_s`` (P_C: the end of
 the first step's flight, ``robot_takeoff.first.t`` + one tick + ``first_flight_s``),
 ``takeoff_s`` (the second step's last tick on the ground) and ``landing_s`` (P_E); and
-``leap_sequence``, ``model_design``, ``model_design_is_sequence`` (did the robot run the
+``leap_sequence`` (the file the leap ran: ``sequence``, or ``sequence_b`` when tripod B
+led), ``lead_tripod``, ``model_design``, ``model_design_is_sequence`` (did the robot run the
 design's own sequence?), ``obstacle_x`` / ``obstacle_height`` / ``obstacle_depth``,
 ``robot_mass`` (the simulated robot's [kg], for the report's impulses),
 ``model_touchdown_impulse_second`` (the design's vertical impulse of its second touch-down
@@ -327,11 +328,16 @@ def run_leap_lab(config, leap, base: Path, instruments, duration: float | None =
     if stop == "trigger":  # no leap was run to its end: what it would have done is unknown
         for key in ("cleared", "passed_in_flight", "landed_upright", "resumed_running"):
             row.pop(key, None)
-    row.update(leap_sequence=leap.sequence or "knots", model_design=leap.model_design,
+    used = trial.ctl.leap_sequence  # the lead tripod's (None: no leap)
+    lead = trial.ctl.lead_tripod or ""
+    row.update(leap_sequence=((leap.sequence_b if lead == "B" and leap.sequence_b else
+                               leap.sequence) or "knots"),
+               lead_tripod=lead, model_design=leap.model_design,
                obstacle_x=float(trial.obstacle_x), robot_mass=float(config.params.body.mass),
                **_obstacle_size(leap.scene))
     if design is not None:
-        row["model_design_is_sequence"] = _same_knots(design.get("knots", {}), trial.seq)
+        row["model_design_is_sequence"] = _same_knots(design.get("knots", {}),
+                                                      used if used is not None else trial.seq)
         # the model's second touch-down impact: an impulse, not a sampled force
         jump = (design.get("second", {}).get("grf") or {}).get("touchdown_impulse") or {}
         row["model_touchdown_impulse_second"] = float(jump.get("vertical", 0.0))

@@ -106,6 +106,7 @@ def _run_leap(args: argparse.Namespace) -> int:
     else:
         d = r.to_dict()
         for key in ("scene", "cleared", "obstacle_clearance", "start_distance", "d_j", "d_m",
+                    "lead_tripod",
                     "first_step_distance", "second_step_distance", "first_flight_s",
                     "second_flight_s", "landing_pitch_deg", "passed_in_flight",
                     "landed_upright", "touched_obstacle", "resumed_running", "resumed_speed",
@@ -160,7 +161,8 @@ def _sweep_line(r: dict) -> str:
         why.append("did not land upright")
     head = "cleared" if r["cleared"] else "NOT cleared (" + "; ".join(why or ["see --json"]) + ")"
     clearance = r.get("obstacle_clearance")
-    return (f"start {r['start_distance']:.3f} m, seed {r['seed']}: {head}; clearance "
+    lead = f"led by {r['lead_tripod']}, " if r.get("lead_tripod") else ""
+    return (f"start {r['start_distance']:.3f} m, seed {r['seed']}: {head}; {lead}clearance "
             f"{_num(None if clearance is None else 1e3 * clearance, '+.1f')} mm, d_j "
             f"{_num(r['d_j'], '.3f')} m, second flight {_num(r['second_flight_s'], '.3f')} s, "
             f"landing {_num(r['landing_pitch_deg'], '+.1f')} deg, "
@@ -170,8 +172,10 @@ def _sweep_line(r: dict) -> str:
 
 def _sweep_summary(s: dict) -> str:
     lo, hi = s["landing_pitch_deg_range"] or (None, None)
-    return (f"cleared {s['cleared']} of {s['trials']} ({100 * s['cleared'] / s['trials']:.0f} %),"
-            f" ran on {s['resumed_running']}; d_j {_num(s['d_j_mean'], '.3f')} +- "
+    by = "; ".join(f"{c} of {n} led by {lead}" for lead, (c, n) in
+                   (s.get("cleared_by_lead") or {}).items() if n)
+    return (f"cleared {s['cleared']} of {s['trials']} ({100 * s['cleared'] / s['trials']:.0f} %"
+            f"{': ' + by if by else ''}), ran on {s['resumed_running']}; d_j {_num(s['d_j_mean'], '.3f')} +- "
             f"{_num(s['d_j_std'], '.4f')} m over starts spanning {s['start_span']:g} m; landing "
             f"{_num(lo, '+.1f')} .. {_num(hi, '+.1f')} deg (--json: every key)")
 

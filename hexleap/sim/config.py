@@ -41,9 +41,19 @@ class RunSettings:
                                    "angles (0: none).", unit="rad", lo=0.0)
     measure_after: float = setting(2.0, "Speed and stride are measured after this start-up "
                                    "transient.", unit="s", lo=0.0)
+    first_stance: str = setting("A", "The tripod in mid-stance at t = 0 (A or B). The robot is "
+                                "mirror-symmetric, and its running gait alternates between two "
+                                "touch-down states: which tripod starts picks one of the two "
+                                "mirror-image gaits.")
 
     def __post_init__(self) -> None:
         check_fields(self, "run")
+        if self.first_stance not in ("A", "B"):
+            raise HexleapError(f"[run] first_stance = {self.first_stance!r}; known: A, B")
+
+    def clock_start(self, period: float) -> float:
+        """The Buehler clock's ``t_start`` [s] for this start: A mid-stance at 0, or B."""
+        return 0.0 if self.first_stance == "A" else -period / 2
 
 
 @dataclass(frozen=True)

@@ -72,6 +72,10 @@ class RefineSettings:
     half_width: tuple[float, ...] = setting((8.0, 0.015, 6.0, 0.015, 8.0, 0.015, 0.015, 8.0, 8.0, 8.0),
                                 "Search half-width of each free knot around its starting value "
                                 "(deg for angles, s for times).")
+    tripod: str = setting("both", "Whose leaps are refined: both (one sequence for leaps led by "
+                          "either tripod, from the experiment's `sequence`), A (its `sequence`) "
+                          "or B (its `sequence_b`, else `sequence`). With A or B every approach "
+                          "must end on a touch-down of that tripod.")
     start_knots: str = setting("", "Knots changed from the experiment's sequence before the "
                                "search starts, as name=value pairs separated by spaces (for "
                                "example a new landing: 'land_backward=2 land_stagger=0.07').")
@@ -90,6 +94,8 @@ class RefineSettings:
 
     def __post_init__(self) -> None:
         check_fields(self, "refine")
+        if self.tripod not in ("both", "A", "B"):
+            raise HexleapError(f"[refine] tripod = {self.tripod!r}; known: both, A, B")
         if len(self.start_distances) != len(self.seeds) or not self.seeds:
             raise HexleapError(f"[refine] start_distances {list(self.start_distances)} and "
                                f"seeds {list(self.seeds)} need one seed per start distance")
@@ -179,7 +185,8 @@ class Approaches:
         """The experiment's sequence with the ``start_knots`` changes: where the search
         starts."""
         s = self.settings
-        self.start = leap_sequence(self.config, self.leap, self.base)
+        self.start = leap_sequence(self.config, self.leap, self.base,
+                                   "B" if s.tripod == "B" else "A")
         if not self.start.knots:
             raise HexleapError(f"{s.experiment}: its sequence has no knots to refine")
         if s.start_changes:
@@ -194,15 +201,21 @@ class Approaches:
     def _approach(self, start_distance: float, seed: int):
         c = replace(self.config, run=replace(self.config.run, seed=seed))
         leap = replace(self.leap, start_distance=start_distance)
-        probe = LeapTrial(c, leap, self.base, self.start)
+        probe = LeapTrial(c, leap, self.base)
         n = int(round(c.run.duration / probe.sim.control_dt))
         probe.advance(n, stop=lambda ctl: ctl.state == FIRST_STEP)
-        trig = [tr["t"] for tr in probe.ctl.transitions if tr["state"] == FIRST_STEP]
+        trig = [tr for tr in probe.ctl.transitions if tr["state"] == FIRST_STEP]
         if not trig:
             raise HexleapError(f"approach from {start_distance} m (seed {seed}): the leap never "
                                f"started ({probe.error or 'no trigger'})")
-        trial = LeapTrial(c, leap, self.base, self.start)
-        t_trig = trig[0]
+        lead = trig[0].get("lead_tripod")
+        if self.settings.tripod != "both" and lead != self.settings.tripod:
+            raise HexleapError(f"approach from {start_distance} m (seed {seed}): its leap is "
+                               f"led by tripod {lead}, and [refine] tripod = "
+                               f"{self.settings.tripod!r}: choose approaches whose regulation "
+                               f"ends on a {self.settings.tripod} touch-down")
+        trial = LeapTrial(c, leap, self.base)
+        t_trig = trig[0]["t"]
         trial.advance(n, stop=lambda ctl: trial.sim.data.time >= t_trig - 1e-9)
         return trial, trial.snapshot(), trial.obstacle_x
 
@@ -237,7 +250,7 @@ class Approaches:
             return []
         out = []
         for trial, snap, x_obst in self.trials:
-            trial.restore(snap, seq)
+            trial.restore(snap, seq, self.settings.tripod)
             trial.move_obstacle(x_obst + shift)
             m, obst = trial.sim.model, trial.obstacle
             saved = m.geom_contype[obst].copy(), m.geom_conaffinity[obst].copy()
@@ -304,8 +317,13 @@ def refine(s: RefineSettings, base: Path, workers: int = 1, progress=None) -> di
     scores = [asdict(rollout_loss(r, s)) for r in local.rollouts(best)]
     start_scores = [asdict(rollout_loss(r, s)) for r in local.rollouts(x0)]
     moved = {n: round(getattr(knots, n) - local.start.knots[n], 6) for n in s.free_knots}
+    # the shift moves the targets of the refined leaps (B's own d_j_b where it has one)
+    leap = local.leap
+    targets = {"d_j": leap.d_j, "d_j_b": leap.d_j_b or leap.d_j}
+    keys = {"A": ["d_j"], "B": ["d_j_b"], "both": ["d_j"] + (["d_j_b"] if leap.d_j_b else [])}
     return {"sequence": seq, "knots": asdict(knots), "obstacle_shift_m": shift,
-            "d_j": round(local.leap.d_j + shift, 4),
+            "d_j": round(targets[keys[s.tripod][0]] + shift, 4),
+            "targets": {k: round(targets[k] + shift, 4) for k in keys[s.tripod]},
             "start_distance": round(local.leap.start_distance + shift, 4),
             "trigger": local.leap.trigger, "loss": float(local.loss(best)),
             "start_loss": float(start_loss), "scores": scores, "start_scores": start_scores,
@@ -317,7 +335,8 @@ def config_line(out: dict) -> str:
     """The config change the obstacle shift asks for: a range trigger regulates to d_j, a time
     trigger leaps where the start distance puts it."""
     if out["trigger"] == "range":
-        return f"[leap] d_j = {out['d_j']}"
+        pairs = out.get("targets") or {"d_j": out["d_j"]}
+        return "[leap] " + ", ".join(f"{k} = {v}" for k, v in pairs.items())
     return f"[leap] start_distance = {out['start_distance']}"
 
 
@@ -331,7 +350,9 @@ def check_refine_out(path: str | Path) -> Path:
 
 def save_refined(out: dict, path: Path, s: RefineSettings, config_path: Path) -> Path:
     seq: LeapSequence = out["sequence"]
-    note = (f"refined on the robot by `hexleap sim refine {config_path}`: differential "
+    whose = "either tripod" if s.tripod == "both" else f"tripod {s.tripod}"
+    note = (f"leaps led by {whose}, "
+            f"refined on the robot by `hexleap sim refine {config_path}`: differential "
             f"evolution ({s.generations} generations, popsize {s.popsize}, seed {s.seed}) over "
             f"{', '.join(s.free_knots)} and the obstacle shift, from {len(s.seeds)} approaches "
             f"(start {list(s.start_distances)} m, seeds {list(s.seeds)}); loss "

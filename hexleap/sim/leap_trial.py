@@ -73,10 +73,18 @@ class LeapSettings:
     """Front of the robot to the obstacle's near face at the start [m]."""
     sequence: str = ""
     """The leap sequence file (.json/.toml), relative to the config; empty: the knots below."""
+    sequence_b: str = ""
+    """The sequence for leaps led by tripod B (file, relative to the config; the controller
+    mirrors it). The running gait alternates between two touch-down states (docs/leap.md,
+    "The two tripods' touch-down states"), so each may have its own; empty: ``sequence``
+    mirrored for both."""
     knots: tuple = ()
     """SequenceKnots as a list (used when ``sequence`` is empty)."""
     d_j: float = 0.32
     """Front of the robot to the obstacle at the leap's trigger [m] (the regulation target)."""
+    d_j_b: float = 0.0
+    """The regulation target of leaps led by tripod B [m] (each lead tripod's sequence starts
+    from its own touch-down state, so from its own distance); 0: ``d_j`` for both."""
     trigger: str = "range"
     """``range`` (rangefinder + stride regulation) or ``time``."""
     trigger_time: float = 2.0
@@ -107,6 +115,8 @@ class LeapSettings:
                                "0.5-20 m")
         if not (0.0 < self.d_j < 2.0):
             raise HexleapError(f"[leap] d_j = {self.d_j!r} m must be in (0, 2) m")
+        if not (self.d_j_b == 0.0 or 0.0 < self.d_j_b < 2.0):
+            raise HexleapError(f"[leap] d_j_b = {self.d_j_b!r} m must be in (0, 2) m (0: d_j)")
         if len(self.stride_map) != 4:
             raise HexleapError("[leap] stride_map must be [slope, offset, stride_min, stride_max]")
 
@@ -136,6 +146,9 @@ class LeapTrialResult:
     """Smallest distance [m] between the robot's colliding geoms and the obstacle's over the
     trial, at every physics step near it (negative: penetration; capped at 0.1 m)."""
     d_m: float | None = None
+    lead_tripod: str | None = None
+    """The tripod whose touch-down triggered the leap (its own sequence ran: ``sequence`` for
+    A, ``sequence_b`` for B where the config has one)."""
     transitions: list = field(default_factory=list)
     robot_takeoff: dict = field(default_factory=dict)
     model_takeoff: dict = field(default_factory=dict)
@@ -204,7 +217,14 @@ def has_leap_table(path: str | Path) -> bool:
     return "leap" in read_toml(path, "config file")
 
 
-def leap_sequence(config: ExperimentConfig, leap: LeapSettings, base: Path) -> LeapSequence:
+def leap_sequence(config: ExperimentConfig, leap: LeapSettings, base: Path,
+                  tripod: str = "A") -> LeapSequence:
+    """The sequence of leaps led by ``tripod`` (as written, led by A: the controller mirrors
+    it for B). B's is ``sequence_b`` where the config names one, else A's."""
+    if tripod not in ("A", "B"):
+        raise HexleapError(f"tripod must be 'A' or 'B', got {tripod!r}")
+    if tripod == "B" and leap.sequence_b:
+        return LeapSequence.load(base / leap.sequence_b)
     if leap.sequence:
         return LeapSequence.load(base / leap.sequence)
     if not leap.knots:
@@ -235,7 +255,10 @@ class LeapTrial:
 
     def __init__(self, config: ExperimentConfig, leap: LeapSettings, base: Path = Path("."),
                  sequence: LeapSequence | None = None,
-                 model: mujoco.MjModel | None = None) -> None:
+                 model: mujoco.MjModel | None = None,
+                 sequence_b: LeapSequence | None = None) -> None:
+        """``sequence`` / ``sequence_b``: the leaps led by tripod A / B (default: the
+        config's; ``sequence`` given alone serves both, as it did before ``sequence_b``)."""
         self.wall0 = time.perf_counter()
         self.config, self.leap, self.base = config, leap, Path(base)
         p = config.params
@@ -245,15 +268,21 @@ class LeapTrial:
         place_obstacle(model, leap.scene, self.obstacle_x)
         self.sim = sim = RobotSim(config, model)
         self.seq = sequence if sequence is not None else leap_sequence(config, leap, base)
+        if sequence_b is None:
+            sequence_b = (self.seq if sequence is not None
+                          else leap_sequence(config, leap, base, "B"))
+        self.seq_b = sequence_b
         g = config.gait
         self.reg = None
         if leap.trigger == "range":
             slope, offset, lo, hi = leap.stride_map
             self.reg = RegulationSettings(leap.d_j, StrideMap(slope, offset, (lo, hi)),
                                           g.slow_angle_deg, g.period / 2, leap.p_inc,
-                                          leap.p_dec)
+                                          leap.p_dec, d_j_b=leap.d_j_b or None)
         self.ctl = LeapController(g, self.seq, p.motor.voltage, self.reg,
-                                  leap.trigger_time if leap.trigger == "time" else None)
+                                  leap.trigger_time if leap.trigger == "time" else None,
+                                  sequence_b=self.seq_b,
+                                  clock_start=config.run.clock_start(g.period))
         self.sensor = SharpGP2Y0A710(seed=config.run.seed)
         mount = RangerMount()
         self.ranger = ObstacleRanger(mount, mount.height(leap.running_height, p.body.thickness))
@@ -409,7 +438,10 @@ class LeapTrial:
                 "sensor": copy.deepcopy(self.sensor), "n": len(self.rec.t),
                 "touched": set(self.touched), "clearance": self.clearance}
 
-    def restore(self, snap: dict, sequence: LeapSequence | None = None) -> None:
+    def restore(self, snap: dict, sequence: LeapSequence | None = None,
+                tripod: str = "both") -> None:
+        """Back to ``snap``; ``sequence``, if given, replaces the sequence of leaps led by
+        ``tripod`` (A, B, or both)."""
         import copy
         d = self.sim.data
         d.qpos[:], d.qvel[:], d.act[:] = snap["qpos"], snap["qvel"], snap["act"]
@@ -418,8 +450,10 @@ class LeapTrial:
         mujoco.mj_forward(self.sim.model, d)
         d.qacc_warmstart[:] = snap["warm"]
         self.ctl = copy.deepcopy(snap["ctl"])
-        if sequence is not None:
+        if sequence is not None and tripod in ("A", "both"):
             self.ctl.sequence = self.seq = sequence
+        if sequence is not None and tripod in ("B", "both"):
+            self.ctl.sequence_b = self.seq_b = sequence
         self.sensor = copy.deepcopy(snap["sensor"])
         n = snap["n"]
         for f in fields(_Record):
@@ -436,10 +470,12 @@ class LeapTrial:
         result.obstacle_clearance = float(self.clearance)
         result.transitions = self.ctl.transitions
         result.d_m = self.ctl.d_m
+        result.lead_tripod = self.ctl.lead_tripod
         result.duration = self.rec.t[-1] if self.rec.t else 0.0
         near = self.obstacle_x
         far = near + (HURDLE_DEPTH_M if leap.scene == "hurdle" else DITCH_WIDTH_M)
-        analyse(result, self.rec, self.ctl, self.seq, near, far,
+        used = self.seq_b if self.ctl.lead_tripod == "B" else self.seq
+        analyse(result, self.rec, self.ctl, used, near, far,
                 self.reg.speed if self.reg else _nominal_speed(leap, self.config.gait))
         if leap.model_design:
             import json
@@ -471,12 +507,12 @@ def run_sweep(config: ExperimentConfig, leap: LeapSettings, base: Path = Path(".
     seeds = leap.sweep_seeds or tuple([config.run.seed] * len(starts))
     if len(seeds) != len(starts):
         raise HexleapError(f"[leap] sweep_seeds has {len(seeds)} seeds for {len(starts)} starts")
-    seq = leap_sequence(config, leap, base)
+    seq, seq_b = leap_sequence(config, leap, base), leap_sequence(config, leap, base, "B")
     model = None
     rows = []
     for sd, seed in zip(starts, seeds):
         c = config.with_changes(run={"seed": seed})
-        trial = LeapTrial(c, replace(leap, start_distance=sd), base, seq, model)
+        trial = LeapTrial(c, replace(leap, start_distance=sd), base, seq, model, seq_b)
         model = trial.sim.model  # one compiled scene for the whole sweep
         trial.advance(int(round((c.run.duration if duration is None else duration)
                                 / trial.sim.control_dt)))
@@ -488,6 +524,10 @@ def run_sweep(config: ExperimentConfig, leap: LeapSettings, base: Path = Path(".
                "d_j_mean": float(dj.mean()) if len(dj) else None,
                "d_j_std": float(dj.std(ddof=1)) if len(dj) > 1 else None,
                "start_span": float(max(starts) - min(starts)),
+               "cleared_by_lead": {lead: [sum(r["cleared"] for r in rows
+                                              if r["lead_tripod"] == lead),
+                                          sum(r["lead_tripod"] == lead for r in rows)]
+                                   for lead in ("A", "B")},
                "landing_pitch_deg_range": [min(lp), max(lp)] if lp else None}
     return {"summary": _plain(summary), "trials": rows}
 

@@ -23,6 +23,11 @@ from hexleap.sim.config import ExperimentConfig
 from hexleap.sim.simulation import RobotSim
 
 
+TRIPOD_KEYS = ("forward_speed", "vertical_speed", "touchdown_height", "pitch_deg",
+               "pitch_rate_deg_s", "roll_rate_deg_s", "lateral_speed")
+"""The per-tripod touch-down means (SI; deg, deg/s; roll + = right side down)."""
+
+
 @dataclass(frozen=True)
 class RunningState:
     forward_speed: float
@@ -33,9 +38,17 @@ class RunningState:
     pitch_rate_deg_s: float
     touchdowns: int
     std: dict
+    by_tripod: dict = None
+    """Per tripod, the mean at its own touch-downs (:data:`TRIPOD_KEYS`): the gait alternates
+    between two touch-down states (a period-2 gait; docs/leap.md), so the overall mean lies
+    between them."""
 
     def to_toml(self, source: str) -> str:
         s = self.std
+        tripods = "".join(
+            f"\n[tripod_{name}]   # mean at tripod {name}'s touch-downs\n"
+            + "".join(f"{k} = {v:.4g}\n" for k, v in row.items())
+            for name, row in (self.by_tripod or {}).items())
         return (
             "# The MuJoCo robot's running state at tripod touch-down (the clock's slow-swing start),\n"
             f"# measured by hexleap.sim.running_state from {source}.\n"
@@ -46,7 +59,7 @@ class RunningState:
             f"touchdown_height = {self.touchdown_height:.4f}  # m, COM\n"
             f"pitch_deg = {self.pitch_deg:.3f}            # paper sign: + = head down\n"
             f"pitch_rate_deg_s = {self.pitch_rate_deg_s:.2f}\n\n[std]\n"
-            + "".join(f"{k} = {v:.4g}\n" for k, v in s.items()))
+            + "".join(f"{k} = {v:.4g}\n" for k, v in s.items()) + tripods)
 
 
 def measure_running_state(config: ExperimentConfig, duration: float = 6.0,
@@ -55,7 +68,7 @@ def measure_running_state(config: ExperimentConfig, duration: float = 6.0,
     m, d = sim.model, sim.data
     n = int(round(duration / sim.control_dt))
     cycles = {"A": sim.clock.a.cycles, "B": sim.clock.b.cycles}
-    rows = []
+    rows, extra, whose = [], [], []
     for _ in range(n):
         sim.step()
         for name in ("A", "B"):
@@ -68,12 +81,21 @@ def measure_running_state(config: ExperimentConfig, duration: float = 6.0,
                     v = d.subtree_linvel[sim.index.chassis]
                     rows.append((v[0], v[2], sim.com_position()[2],
                                  math.degrees(sim.pitch()), math.degrees(sim.pitch_rate())))
+                    # roll rate about the body's forward axis (the free joint's angular
+                    # velocity is in the body frame), lateral speed in the world
+                    extra.append((math.degrees(d.qvel[sim.index.root_dof + 3]), v[1]))
+                    whose.append(name)
     a = np.array(rows)
     names = ("forward_speed", "vertical_speed", "touchdown_height", "pitch_deg",
              "pitch_rate_deg_s")
     mean = a.mean(axis=0)
     std = dict(zip(names, a.std(axis=0)))
-    return RunningState(*[float(x) for x in mean], touchdowns=len(a), std=std)
+    both = np.hstack([a, np.array(extra)])
+    whose = np.array(whose)
+    by_tripod = {n: {k: float(x) for k, x in zip(TRIPOD_KEYS, both[whose == n].mean(axis=0))}
+                 for n in ("A", "B") if (whose == n).any()}
+    return RunningState(*[float(x) for x in mean], touchdowns=len(a), std=std,
+                        by_tripod=by_tripod)
 
 
 def write_running_state(state: RunningState, path: str | Path, source: str) -> Path:

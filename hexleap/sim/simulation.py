@@ -202,7 +202,8 @@ class RobotSim:
         m, d = self.model, self.data
         seed = self.config.run.seed if seed is None else seed
         mujoco.mj_resetDataKeyframe(m, d, m.key(C.HOME_KEY).id)
-        self.clock = BuehlerClock(self.config.gait)
+        g = self.config.gait
+        self.clock = BuehlerClock(g, self.config.run.clock_start(g.period))
         q_ref, _ = self.clock.reference(0.0)
         rng = np.random.default_rng(seed)
         noise = self.config.run.initial_noise

@@ -24,17 +24,18 @@ TOLERANCE_M = 0.02
 averaging; the kinematic robot itself follows the stride map exactly)."""
 
 
-def _controller(**kw):
+def _controller(d_j_b=None, **kw):
     seq = sequence_for_gait(SequenceKnots(), G.period, G.slow_duration, G.slow_angle_deg,
                             G.offset_deg)
-    reg = lc.RegulationSettings(D_J, MAP, G.slow_angle_deg, G.period / 2, 0.137, 0.264, **kw)
+    reg = lc.RegulationSettings(D_J, MAP, G.slow_angle_deg, G.period / 2, 0.137, 0.264,
+                                d_j_b=d_j_b, **kw)
     return lc.LeapController(G, seq, 24.0, reg)
 
 
-def _run(start, reading_of, seed=0, t_end=6.0):
+def _run(start, reading_of, seed=0, t_end=6.0, ctl=None):
     """Kinematic robot: speed = stride of the stance tripod's slow-swing angle per stride
     period. ``reading_of(true_front, t)`` gives the sensor's front reading or None."""
-    ctl = _controller()
+    ctl = _controller() if ctl is None else ctl
     x_front, t = 0.0, 0.0
     zeros = np.zeros(6)
     rng = np.random.default_rng(seed)
@@ -107,3 +108,45 @@ def test_eq19_estimate_predicts_the_distance_at_the_window_end():
     assert lc.approaching(readings, v)
     receding = [(e, 1.2 + v * e) for e, _ in readings]
     assert not lc.approaching(receding, v)
+
+
+def test_each_lead_tripod_runs_its_own_sequence_mirrored_for_b():
+    """The two tripods' touch-down states differ on the robot (a period-2 gait), so a leap
+    led by B may have its own sequence: the controller runs A's as written, B's mirrored
+    (left and right legs exchange columns), and B's is A's where none is given."""
+    leads = {}
+    for start in np.arange(2.40, 2.66, 0.02):
+        ctl, _ = _run(float(start), _sparse_readings)
+        leads.setdefault(ctl.transitions[-1]["lead_tripod"], float(start))
+    assert set(leads) == {"A", "B"}, leads  # both leads occur over a stride of starts
+    seq_a = sequence_for_gait(SequenceKnots(), G.period, G.slow_duration, G.slow_angle_deg,
+                              G.offset_deg)
+    seq_b = sequence_for_gait(SequenceKnots(release2=75.0), G.period, G.slow_duration,
+                              G.slow_angle_deg, G.offset_deg)
+    reg = _controller().reg
+    for lead, start in leads.items():
+        for given_b, expect in ((seq_b, seq_a if lead == "A" else seq_b.mirrored()),
+                                (None, seq_a if lead == "A" else seq_a.mirrored())):
+            ctl = lc.LeapController(G, seq_a, 24.0, reg, sequence_b=given_b)
+            assert ctl.leap_sequence is None
+            ctl, _ = _run(start, _sparse_readings, ctl=ctl)
+            assert ctl.transitions[-1]["lead_tripod"] == lead
+            np.testing.assert_array_equal(ctl.leap_sequence.q, expect.q)
+
+
+def test_leaps_led_by_b_regulate_to_their_own_d_j():
+    """With ``d_j_b`` a plan that ends on a B touch-down is re-planned to that distance (and
+    kept when it still ends on B): B-led leaps start d_j_b before the obstacle, A-led ones
+    d_j. The regulation's planned lead is the trigger's."""
+    d_j_b = D_J - 0.04
+    seen = {}
+    for start in np.arange(2.40, 2.66, 0.02):
+        ctl, front = _run(float(start), _sparse_readings, ctl=_controller(d_j_b=d_j_b))
+        reg = [tr for tr in ctl.transitions if tr["state"] == lc.REGULATE][-1]
+        lead = ctl.transitions[-1]["lead_tripod"]
+        assert reg["lead_tripod"] == lead
+        assert reg["d_j"] == (d_j_b if lead == "B" else D_J) or lead == "B"
+        seen.setdefault((lead, reg["d_j"]), []).append(front)
+    assert ("B", d_j_b) in seen and ("A", D_J) in seen, seen
+    for (lead, d_j), fronts in seen.items():
+        assert np.all(np.abs(np.array(fronts) - d_j) <= TOLERANCE_M), (lead, d_j, fronts)

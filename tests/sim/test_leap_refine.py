@@ -79,6 +79,7 @@ def test_the_loss_prefers_clearance_a_flight_over_it_and_an_upright_landing():
     ({"start_knots": "land_backward=2 wings=1"}, "wings"),
     ({"start_knots": "land_backward"}, "land_backward"),
     ({"start_knots": "hold2=fast"}, "hold2"),
+    ({"tripod": "C"}, "tripod"),
 ])
 def test_bad_refine_tables_are_one_line_errors(tmp_path, table, word):
     with pytest.raises(HexleapError, match=word) as err:
@@ -99,6 +100,21 @@ def test_start_knots_change_the_sequence_the_search_starts_from(one_approach):
     with pytest.raises(HexleapError, match="t_land"):  # a change that is no sequence
         start.settings = replace(s, start_knots="t_land=0.9")
         start._start_sequence()
+
+
+def test_an_approach_led_by_the_other_tripod_is_refused(one_approach):
+    """A sequence is refined for one lead tripod (the gait's two touch-down states differ):
+    an approach whose regulation ends on the other tripod's touch-down is named, not used."""
+    s, base, _ = one_approach
+    assert s.tripod == "both"  # round 8's approaches: leaps led by either tripod
+    config, leap, lbase = load_leap_config(base / s.experiment)
+    config = replace(config, run=replace(config.run, seed=0))
+    lead = run_leap_trial(config, replace(leap, start_distance=3.0), lbase,
+                          duration=5.0).transitions
+    lead = [t["lead_tripod"] for t in lead if t["state"] == "first_step"][0]
+    other = {"A": "B", "B": "A"}[lead]
+    with pytest.raises(HexleapError, match=f"led by tripod {lead}.*tripod = '{other}'"):
+        Approaches(replace(s, tripod=other), base)
 
 
 def test_cli_refine_with_a_bad_table_exits_2_naming_it(tmp_path):

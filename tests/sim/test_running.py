@@ -11,6 +11,7 @@ import mujoco
 import numpy as np
 import pytest
 
+from hexleap.errors import HexleapError
 from hexleap.robot import constants as C
 from hexleap.robot.builder import compile_scene
 from hexleap.robot.config import ModelConfig
@@ -130,3 +131,30 @@ def test_docs_list_every_experiment_config_key_as_the_code_documents_it():
     doc = (Path(__file__).resolve().parents[2] / "docs" / "robot.md").read_text()
     for cls, section in ((ModelConfig, "model"), (GaitParams, "gait"), (RunSettings, "run")):
         assert describe(cls, section) in doc, f"docs/robot.md [{section}] table is stale"
+
+
+def test_the_mirrored_start_runs_the_mirrored_gait():
+    """The robot is mirror-symmetric (tripod A's legs are B's across the body's mid-plane), so
+    starting with B in mid-stance instead of A must give the mirror image of the gait: each
+    tripod's touch-down state is what the other one's was, with roll and lateral speed
+    reversed. (The gait alternates between two touch-down states, the starting tripod's and
+    the other's, which is why the leap may have a sequence per lead tripod: docs/leap.md.)"""
+    from hexleap.sim.leap_trial import load_leap_config
+    from hexleap.sim.running_state import measure_running_state
+
+    config, _, _ = load_leap_config(Path(__file__).resolve().parents[2] / "experiments"
+                                    / "hurdle.toml")
+    a = measure_running_state(config, duration=5.0).by_tripod
+    b = measure_running_state(config.with_changes(run={"first_stance": "B"}),
+                              duration=5.0).by_tripod
+    for mine, theirs in (("A", "B"), ("B", "A")):
+        x, y = a[mine], b[theirs]
+        assert x["forward_speed"] == pytest.approx(y["forward_speed"], abs=0.015)
+        assert x["pitch_rate_deg_s"] == pytest.approx(y["pitch_rate_deg_s"], abs=3.0)
+        assert x["roll_rate_deg_s"] == pytest.approx(-y["roll_rate_deg_s"], abs=3.0)
+        assert x["lateral_speed"] == pytest.approx(-y["lateral_speed"], abs=0.02)
+
+
+def test_a_bad_first_stance_is_named():
+    with pytest.raises(HexleapError, match="first_stance = 'C'"):
+        ExperimentConfig().with_changes(run={"first_stance": "C"})

@@ -19,3 +19,17 @@ def test_shipped_leap_config_loads(path):
     _, leap, _ = load_leap_config(path)
     assert len(leap.sweep_seeds) in (0, len(leap.sweep_starts))
     assert all(isinstance(s, int) for s in leap.sweep_seeds)
+
+
+def test_the_hurdle_configs_run_one_robot_and_one_leap():
+    """The sweeps and Fig. 10 measure the shipped hurdle trial's leap from other approaches:
+    every [leap] key but the start and the sweep lists is hurdle.toml's."""
+    from dataclasses import asdict
+    _, shipped, _ = load_leap_config(EXPERIMENTS / "hurdle.toml")
+    skip = {"start_distance", "sweep_starts", "sweep_seeds"}
+    for name in ("hurdle_sweep", "hurdle_sweep_other", "hurdle_sweep_wide",
+                 "hurdle_sweep_fresh", "regulation_fig10"):
+        _, leap, _ = load_leap_config(EXPERIMENTS / f"{name}.toml")
+        differ = {k for k, v in asdict(leap).items() if k not in skip
+                  and v != asdict(shipped)[k]}
+        assert not differ, (name, differ)

@@ -72,9 +72,11 @@ def fig10_distance(trials: list["Trial"], path: Path) -> dict:
         if s is not None:
             series.append((tr, *s[:2]))
             source = s[2]
-    d_j = [(tr.row["start_distance"], tr.row["d_j"]) for tr in trials
-           if isinstance(tr.row.get("d_j"), (int, float)) and math.isfinite(tr.row["d_j"])
-           and isinstance(tr.row.get("start_distance"), (int, float))]
+    with_d_j = [tr for tr in trials
+                if isinstance(tr.row.get("d_j"), (int, float)) and math.isfinite(tr.row["d_j"])
+                and isinstance(tr.row.get("start_distance"), (int, float))]
+    d_j = [(tr.row["start_distance"], tr.row["d_j"]) for tr in with_d_j]
+    leads = [str(tr.row.get("lead_tripod") or "") for tr in with_d_j]
     out = {"drawn": False, "source": source, "d_j": [d for _, d in d_j]}
     if not series:
         return out
@@ -114,7 +116,15 @@ def fig10_distance(trials: list["Trial"], path: Path) -> dict:
     if d_j:
         ax = axes[1]
         sd, dj = np.array(d_j).T
-        ax.plot(sd, dj, "o", color=MEAN_COLOR)
+        lead = np.array(leads)
+        # each lead tripod's leap has its own target (d_j, d_j_b): mark who led
+        for who, marker in (("A", "o"), ("B", "s"), ("", "o")):
+            sel = lead == who
+            if sel.any():
+                ax.plot(sd[sel], dj[sel], marker, ls="none", color=MEAN_COLOR if who != "B"
+                        else "tab:orange", label=f"led by {who}" if who else None)
+        if set(lead) >= {"A", "B"} or set(lead) == {"B"}:
+            ax.legend(fontsize=8, loc="best")
         ax.axhline(dj.mean(), color="k", lw=0.8)
         if len(dj) > 1:
             ax.axhspan(dj.mean() - dj.std(ddof=1), dj.mean() + dj.std(ddof=1), color="0.85")

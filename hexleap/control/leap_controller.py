@@ -262,15 +262,18 @@ class LeapController:
         # before the trigger
         try:
             plan = plan_stride(d_m, reg.d_j + d_s, d_s, reg.p_inc, reg.p_dec, reg.stride_map)
-            d_j = reg.d_j
-            if reg.d_j_b is not None and _trigger_tripod(plan, td) == "B":
-                plan_b = plan_stride(d_m, reg.d_j_b + d_s, d_s, reg.p_inc, reg.p_dec,
-                                     reg.stride_map)
-                if _trigger_tripod(plan_b, td) == "B":
-                    plan, d_j = plan_b, reg.d_j_b
         except HexleapError as exc:  # too close to regulate: no leap, and say why
             self.log(ABORTED, t, d_m=round(d_m, 4), reason=str(exc))
             return
+        d_j = reg.d_j
+        if reg.d_j_b is not None and _trigger_tripod(plan, td) == "B":
+            try:
+                plan_b = plan_stride(d_m, reg.d_j_b + d_s, d_s, reg.p_inc, reg.p_dec,
+                                     reg.stride_map)
+            except HexleapError:  # B's target out of reach from here: the plan to d_j stands
+                plan_b = None
+            if plan_b is not None and _trigger_tripod(plan_b, td) == "B":
+                plan, d_j = plan_b, reg.d_j_b
         self.plan = plan
         angles = ([reg.nominal_angle_deg] * plan.lead_strides
                   + [plan.slow_swing_angle_deg] * len(plan.strides) + [reg.nominal_angle_deg])

@@ -150,3 +150,15 @@ def test_leaps_led_by_b_regulate_to_their_own_d_j():
     assert ("B", d_j_b) in seen and ("A", D_J) in seen, seen
     for (lead, d_j), fronts in seen.items():
         assert np.all(np.abs(np.array(fronts) - d_j) <= TOLERANCE_M), (lead, d_j, fronts)
+
+
+def test_a_b_target_out_of_reach_leaves_the_plan_to_d_j():
+    """A d_j_b the regulation cannot reach from where it starts (here beyond the detection
+    distance) must not cost the leap: the plan to d_j stands, and says so."""
+    reg = _controller().reg
+    far = reg.detection_distance + 0.5
+    for start in np.arange(2.40, 2.66, 0.02):
+        ctl, front = _run(float(start), _sparse_readings, ctl=_controller(d_j_b=far))
+        reg_tr = [tr for tr in ctl.transitions if tr["state"] == lc.REGULATE][-1]
+        assert reg_tr["d_j"] == D_J and lc.ABORTED not in [t["state"] for t in ctl.transitions]
+        assert abs(front - D_J) <= TOLERANCE_M

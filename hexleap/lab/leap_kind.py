@@ -330,8 +330,7 @@ def run_leap_lab(config, leap, base: Path, instruments, duration: float | None =
             row.pop(key, None)
     used = trial.ctl.leap_sequence  # the lead tripod's (None: no leap)
     lead = trial.ctl.lead_tripod or ""
-    row.update(leap_sequence=((leap.sequence_b if lead == "B" and leap.sequence_b else
-                               leap.sequence) or "knots"),
+    row.update(leap_sequence=leap.sequence_file(lead or "A") or "knots",
                lead_tripod=lead, model_design=leap.model_design,
                obstacle_x=float(trial.obstacle_x), robot_mass=float(config.params.body.mass),
                **_obstacle_size(leap.scene))

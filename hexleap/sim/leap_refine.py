@@ -319,11 +319,11 @@ def refine(s: RefineSettings, base: Path, workers: int = 1, progress=None) -> di
     moved = {n: round(getattr(knots, n) - local.start.knots[n], 6) for n in s.free_knots}
     # the shift moves the targets of the refined leaps (B's own d_j_b where it has one)
     leap = local.leap
-    targets = {"d_j": leap.d_j, "d_j_b": leap.d_j_b or leap.d_j}
-    keys = {"A": ["d_j"], "B": ["d_j_b"], "both": ["d_j"] + (["d_j_b"] if leap.d_j_b else [])}
+    targets = {"d_j_b": leap.d_j_b or leap.d_j} if s.tripod == "B" else (
+        {"d_j": leap.d_j} | ({"d_j_b": leap.d_j_b} if s.tripod == "both" and leap.d_j_b else {}))
+    targets = {k: round(v + shift, 4) for k, v in targets.items()}
     return {"sequence": seq, "knots": asdict(knots), "obstacle_shift_m": shift,
-            "d_j": round(targets[keys[s.tripod][0]] + shift, 4),
-            "targets": {k: round(targets[k] + shift, 4) for k in keys[s.tripod]},
+            "d_j": next(iter(targets.values())), "targets": targets,
             "start_distance": round(local.leap.start_distance + shift, 4),
             "trigger": local.leap.trigger, "loss": float(local.loss(best)),
             "start_loss": float(start_loss), "scores": scores, "start_scores": start_scores,

@@ -120,6 +120,13 @@ class LeapSettings:
         if len(self.stride_map) != 4:
             raise HexleapError("[leap] stride_map must be [slope, offset, stride_min, stride_max]")
 
+    def sequence_file(self, tripod: str = "A") -> str:
+        """The sequence file of leaps led by ``tripod``: B's ``sequence_b`` where there is
+        one, else ``sequence`` (empty: the knots)."""
+        if tripod not in ("A", "B"):
+            raise HexleapError(f"tripod must be 'A' or 'B', got {tripod!r}")
+        return self.sequence_b if tripod == "B" and self.sequence_b else self.sequence
+
 
 @dataclass
 class LeapTrialResult:
@@ -221,12 +228,9 @@ def leap_sequence(config: ExperimentConfig, leap: LeapSettings, base: Path,
                   tripod: str = "A") -> LeapSequence:
     """The sequence of leaps led by ``tripod`` (as written, led by A: the controller mirrors
     it for B). B's is ``sequence_b`` where the config names one, else A's."""
-    if tripod not in ("A", "B"):
-        raise HexleapError(f"tripod must be 'A' or 'B', got {tripod!r}")
-    if tripod == "B" and leap.sequence_b:
-        return LeapSequence.load(base / leap.sequence_b)
-    if leap.sequence:
-        return LeapSequence.load(base / leap.sequence)
+    path = leap.sequence_file(tripod)
+    if path:
+        return LeapSequence.load(base / path)
     if not leap.knots:
         raise HexleapError("[leap] needs a sequence file or knots")
     return sequence_from_knots(SequenceKnots.from_vector(leap.knots), config.gait)

@@ -38,7 +38,7 @@ class RunningState:
     pitch_rate_deg_s: float
     touchdowns: int
     std: dict
-    by_tripod: dict = None
+    by_tripod: dict | None = None
     """Per tripod, the mean at its own touch-downs (:data:`TRIPOD_KEYS`): the gait alternates
     between two touch-down states (a period-2 gait; docs/leap.md), so the overall mean lies
     between them."""

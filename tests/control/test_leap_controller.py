@@ -145,7 +145,8 @@ def test_leaps_led_by_b_regulate_to_their_own_d_j():
         reg = [tr for tr in ctl.transitions if tr["state"] == lc.REGULATE][-1]
         lead = ctl.transitions[-1]["lead_tripod"]
         assert reg["lead_tripod"] == lead
-        assert reg["d_j"] == (d_j_b if lead == "B" else D_J) or lead == "B"
+        if lead == "A":  # (a B-led plan falls back to d_j only where d_j_b flips its lead)
+            assert reg["d_j"] == D_J
         seen.setdefault((lead, reg["d_j"]), []).append(front)
     assert ("B", d_j_b) in seen and ("A", D_J) in seen, seen
     for (lead, d_j), fronts in seen.items():

@@ -42,7 +42,7 @@ def test_regulation_brought_the_robot_to_d_j(hurdle):
     leap, r = hurdle
     # the target of the lead tripod's leap (d_j, or d_j_b for a leap that B leads)
     target = [tr for tr in r.transitions if tr["state"] == lc.REGULATE][-1]["d_j"]
-    assert target == (leap.d_j_b if r.lead_tripod == "B" else leap.d_j) or target == leap.d_j
+    assert (target == leap.d_j) if r.lead_tripod == "A" else (target in (leap.d_j, leap.d_j_b))
     assert abs(r.d_j - target) <= 0.03  # the regulation's stated tolerance (docs/leap.md)
 
 

@@ -2,7 +2,9 @@
 
 run -> (obstacle closer than d_j + (n_s + 3) d_s, see ``detection_distance``) -> measure: d_m over the next stance, by
 eq. (19) -> regulate: n_s or n_s + 1 strides at the adjusted slow-swing angle (eqs. 15-18, the
-robot's own stride map), after any whole lead strides -> ordinary: one ordinary stride ->
+robot's own stride map; with ``replan_min_strides`` re-measured and re-planned every
+``measure_strides`` strides, beyond the paper), after any whole lead strides -> ordinary: one
+ordinary stride ->
 leap: the timing-based sequence from the trigger (tripod touch-down), whose commanded phases
 are first step, sync flight (both tripods placed for an all-six touch-down), second step,
 landing -> running again on a fresh Buehler clock.
@@ -81,6 +83,13 @@ class RegulationSettings:
     per Buehler period, so one stride may hold no reading."""
     slack_strides: int = 2
     """Extra strides in the detection distance: a detection can come up to a period late."""
+    replan_min_strides: int = 0
+    """Closed-loop regulation (beyond the paper's one-shot plan): while at least this many
+    regulated strides are still to be set, the distance is measured again over every
+    ``measure_strides`` window (eq. 19 at the regulated speed) and the remaining strides'
+    slow-swing angle re-planned to end at D (the stride count, so the lead tripod, is kept).
+    A long plan starts far out, where the IR reading's noise (growing as d^2) is largest; the
+    re-plan measures nearer. 0: off (the paper's regulation)."""
 
     @property
     def detection_distance(self) -> float:
@@ -106,6 +115,10 @@ robot's own motion between them)."""
 CONFIRM_WINDOW_S = 0.4
 """... taken no more than this apart [s]."""
 
+
+REPLAN_MAX_CORRECTION_M = 0.05
+"""A closed-loop re-plan acts on a re-measured distance at most this far from the plan's own
+prediction [m] (half a stride): farther is a stray or folded reading, not the robot's drift."""
 
 MIN_READINGS = 3
 """d_m needs at least this many accepted readings in its window ..."""
@@ -252,6 +265,11 @@ class LeapController:
                     self.log(ORDINARY, t)
                 elif self._strides_left == 0:
                     self._start_leap(t, td)
+                elif st == REGULATE and reg.replan_min_strides:
+                    self._replan_at(t, td)
+            elif (st == REGULATE and reg.replan_min_strides and front is not None and fresh
+                  and self._stride_t0 is not None):
+                self._readings.append((t - self._stride_t0, front))
 
     def _plan(self, t: float, td: str, d_m: float) -> None:
         """At a touch-down of ``td`` with the obstacle d_m ahead: queue the strides."""
@@ -281,9 +299,60 @@ class LeapController:
         self.clock.tripod(td).phi = math.radians(angles[0])
         self.clock.queue_slow_angles(angles[1:], other)
         self._strides_left = len(angles)  # touch-downs until the trigger
+        self._angles, self._d_j_plan = angles, d_j
+        self._stride_t0, self._readings, self._measured = t, [], 0
         self.log(REGULATE, t, d_m=round(d_m, 4), lead_strides=plan.lead_strides,
                  strides=len(plan.strides), slow_swing_angle_deg=round(plan.slow_swing_angle_deg, 3),
                  d_j=d_j, lead_tripod=_trigger_tripod(plan, td))
+
+    def _replan_at(self, t: float, td: str) -> None:
+        """Closed-loop regulation (``replan_min_strides``): at a touch-down of ``td`` in the
+        regulation, after a full measurement window, measure the distance again and re-plan
+        the angle of the regulated strides not yet set. The stride that starts now, and the
+        other tripod's next one if its fast swing is already planned, are set; the ordinary
+        stride stays nominal. A re-measured distance that disagrees with the plan by more
+        than :data:`REPLAN_MAX_CORRECTION_M` is not used (a folded or stray reading)."""
+        reg = self.reg
+        self._measured += 1
+        if self._measured < reg.measure_strides:
+            return
+        readings, self._readings = self._readings, []
+        self._stride_t0, self._measured = t, 0
+        angles = self._angles
+        k = len(angles) - self._strides_left  # index of the stride that starts now
+        other = "B" if td == "A" else "A"
+        committed = k + 1 + (1 if self.clock.tripod(other).planned else 0)
+        free = [i for i in range(committed, len(angles) - 1)
+                if i >= self.plan.lead_strides]
+        if len(free) < reg.replan_min_strides:
+            return
+        smap = reg.stride_map
+        speed = smap.stride(angles[k - 1]) / reg.stride_period  # the window's strides
+        if not approaching(readings, speed):
+            return
+        d_now = eq19_estimate(readings, speed, reg.measure_strides * reg.stride_period)
+        planned = [smap.stride(a) for a in angles[k:]]
+        correction = d_now - (self._d_j_plan + sum(planned))
+        if abs(correction) > REPLAN_MAX_CORRECTION_M:
+            self.log(REGULATE, t, replan="rejected", d_m=round(d_now, 4),
+                     correction=round(correction, 4))
+            return
+        stride = smap.stride(angles[free[0]]) + correction / len(free)
+        lo, hi = smap.valid_range
+        lo, hi = max(lo, reg.d_s * (1 - reg.p_dec)), min(hi, reg.d_s * (1 + reg.p_inc))
+        angle = smap.angle_deg(min(max(stride, lo), hi))
+        for i in free:
+            angles[i] = angle
+        self.clock.a.next_phi.clear()
+        self.clock.b.next_phi.clear()
+        first = committed  # the next slow swing not yet fixed, alternating from ``other``
+        order = (other, td) if committed == k + 1 else (td, other)
+        if committed == k + 2:  # the other tripod's next slow swing is already planned
+            self.clock.tripod(other).next_phi.append(math.radians(angles[k + 1]))
+        self.clock.queue_slow_angles(angles[first:], order[0])
+        self.log(REGULATE, t, replan="applied", d_m=round(d_now, 4),
+                 correction=round(correction, 4), strides=len(free),
+                 slow_swing_angle_deg=round(angle, 3))
 
     def _start_leap(self, t: float, lead: str) -> None:
         seq = self.sequence if lead == "A" else self.sequence_b.mirrored()

@@ -29,7 +29,7 @@ def _stride(args: argparse.Namespace) -> int:
     for flag, value, bounds in (("--d-m", args.d_m, dict(lo=0.0, lo_open=True, unit="m")),
                                 ("--d-j", args.d_j, dict(lo=0.0, unit="m")),
                                 ("--d-s", args.d_s, dict(lo=0.0, lo_open=True, unit="m")),
-                                ("--p-inc", args.p_inc, dict(lo=0.0, hi=1.0, lo_open=True,
+                                ("--p-inc", args.p_inc, dict(lo=0.0, hi=1.0,
                                                              hi_open=True)),
                                 ("--p-dec", args.p_dec, dict(lo=0.0, hi=1.0, lo_open=True,
                                                              hi_open=True))):

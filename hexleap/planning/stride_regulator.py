@@ -69,9 +69,11 @@ def _non_negative(name: str, value: object, unit: str = "m") -> float:
     return float(check_number(name, value, lo=0.0, unit=unit))
 
 
-def _fraction(name: str, value: object) -> float:
-    """A per-stride change fraction p_i or p_d: strictly between 0 and 1."""
-    return float(check_number(name, value, lo=0.0, hi=1.0, lo_open=True, hi_open=True))
+def _fraction(name: str, value: object, allow_zero: bool = False) -> float:
+    """A per-stride change fraction p_i or p_d: strictly between 0 and 1 (p_i may be 0: a
+    robot whose stride is never lengthened, only shortened over n_s + 1 strides)."""
+    return float(check_number(name, value, lo=0.0, hi=1.0, lo_open=not allow_zero,
+                              hi_open=True))
 
 
 def _stride_count(name: str, value: object) -> int:
@@ -92,7 +94,7 @@ def strides_needed(p_inc: float, p_dec: float) -> int:
     >>> strides_needed(0.36, 0.12)  # the paper's robot: 1/0.48 = 2.08 -> 3
     3
     """
-    p_i = _fraction("p_inc", p_inc)
+    p_i = _fraction("p_inc", p_inc, allow_zero=True)
     p_d = _fraction("p_dec", p_dec)
     x = 1.0 / (p_i + p_d)
     nearest = round(x)
@@ -164,7 +166,7 @@ def adjusted_stride(
     if d_d >= d_s:
         raise HexleapError(f"d_d = {d_d!r} m must be shorter than the stride d_s = {d_s!r} m")
     n_s = _stride_count("n_s", n_s)
-    p_i = _fraction("p_inc", p_inc)
+    p_i = _fraction("p_inc", p_inc, allow_zero=True)
     p_d = None if p_dec is None else _fraction("p_dec", p_dec)
 
     if d_d / d_s <= p_i * n_s:

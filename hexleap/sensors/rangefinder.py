@@ -50,10 +50,13 @@ MOUNT_SETBACK_M = 0.20
 """Sensor behind the shell's front face along the body axis [m] (ours)."""
 MOUNT_ABOVE_SHELL_M = 0.02
 """Sensor above the shell's top [m] (ours: a short post)."""
-BEAM_TILT_DEG = 4.2
-"""Beam below the body's forward axis [deg] (ours): with the leap gait's running pitch
-(-0.4 +- 1 deg) the beam meets a 0.095 m hurdle's face from ~1.2 to ~1.7 m (sensor
-distance) and the level floor ~2.4 m ahead."""
+BEAM_TILT_DEG = 3.0
+"""Beam below the body's forward axis [deg] (ours): at the running height the beam crosses a
+0.095 m hurdle's height band (3-9.5 cm above the floor) from ~1.34 to ~2.58 m sensor distance
+(front ~1.14-2.38 m) and meets the level floor ~3.2 m ahead, shifted by the running pitch
+swing (+-1-2 deg). Chosen (session 8, was 4.2 deg: 0.96-1.84 m) so that the shipped 11-stride
+regulation's d_m (front ~1.5-2.0 m) and its closed-loop re-measurements (down to ~1.15 m)
+both see the hurdle."""
 MIN_HIT_HEIGHT_M = 0.03
 """A hit point lower than this above the floor is the floor, not an obstacle [m]: the
 uncertainty of the hit height (sensor height +-1 cm in running, pitch lag of one update)."""

@@ -162,6 +162,10 @@ def _sweep_line(r: dict) -> str:
     head = "cleared" if r["cleared"] else "NOT cleared (" + "; ".join(why or ["see --json"]) + ")"
     clearance = r.get("obstacle_clearance")
     lead = f"led by {r['lead_tripod']}, " if r.get("lead_tripod") else ""
+    reg = r.get("regulation") or {}
+    if reg:
+        lead += (f"{reg['strides']} strides {reg['change']} to "
+                 f"{reg['final_angle_deg']:.1f} deg, ")
     return (f"start {r['start_distance']:.3f} m, seed {r['seed']}: {head}; {lead}clearance "
             f"{_num(None if clearance is None else 1e3 * clearance, '+.1f')} mm, d_j "
             f"{_num(r['d_j'], '.3f')} m, second flight {_num(r['second_flight_s'], '.3f')} s, "
@@ -172,8 +176,10 @@ def _sweep_line(r: dict) -> str:
 
 def _sweep_summary(s: dict) -> str:
     lo, hi = s["landing_pitch_deg_range"] or (None, None)
-    by = "; ".join(f"{c} of {n} led by {lead}" for lead, (c, n) in
-                   (s.get("cleared_by_lead") or {}).items() if n)
+    by = "; ".join([f"{c} of {n} led by {lead}" for lead, (c, n) in
+                    (s.get("cleared_by_lead") or {}).items() if n]
+                   + [f"{c} of {n} regulated {change}" for change, (c, n) in
+                      (s.get("cleared_by_regulation") or {}).items() if n])
     return (f"cleared {s['cleared']} of {s['trials']} ({100 * s['cleared'] / s['trials']:.0f} %"
             f"{': ' + by if by else ''}), ran on {s['resumed_running']}; d_j {_num(s['d_j_mean'], '.3f')} +- "
             f"{_num(s['d_j_std'], '.4f')} m over starts spanning {s['start_span']:g} m; landing "

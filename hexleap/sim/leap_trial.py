@@ -93,6 +93,12 @@ class LeapSettings:
     p_dec: float = 0.28
     stride_map: tuple = (0.00187061, 0.0448957, 0.11, 0.17)
     """The robot's stride map: slope [m/deg], offset [m], valid stride range [m]."""
+    replan_min_strides: int = 0
+    """Closed-loop regulation: re-measure and re-plan the regulated strides' angle while at
+    least this many are left to set (0: the paper's one-shot plan; RegulationSettings)."""
+    slack_strides: int = 2
+    """Extra strides in the detection distance (a detection, or a rejected first
+    measurement, can come a period late; RegulationSettings)."""
     running_height: float = 0.116
     """The robot's running chassis height [m] (the ranger's geometry)."""
     model_design: str = ""
@@ -119,6 +125,17 @@ class LeapSettings:
             raise HexleapError(f"[leap] d_j_b = {self.d_j_b!r} m must be in (0, 2) m (0: d_j)")
         if len(self.stride_map) != 4:
             raise HexleapError("[leap] stride_map must be [slope, offset, stride_min, stride_max]")
+        for name, lo_open in (("p_inc", False), ("p_dec", True)):
+            v = getattr(self, name)
+            if (isinstance(v, bool) or not isinstance(v, (int, float))
+                    or not (0.0 < v < 1.0 or (v == 0.0 and not lo_open))):
+                raise HexleapError(f"[leap] {name} = {v!r} must be a per-stride fraction in "
+                                   f"{'(0' if lo_open else '[0'}, 1)")
+        for name in ("replan_min_strides", "slack_strides"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or not 0 <= v <= 50:
+                raise HexleapError(f"[leap] {name} = {v!r} must be a whole number of strides "
+                                   "in 0-50")
 
     def sequence_file(self, tripod: str = "A") -> str:
         """The sequence file of leaps led by ``tripod``: B's ``sequence_b`` where there is
@@ -157,6 +174,12 @@ class LeapTrialResult:
     """The tripod whose touch-down triggered the leap (its own sequence ran: ``sequence`` for
     A, ``sequence_b`` for B where the config has one)."""
     transitions: list = field(default_factory=list)
+    regulation: dict = field(default_factory=dict)
+    """The stride regulation as run: ``strides`` (regulated, after ``lead_strides`` ordinary
+    ones), ``planned_angle_deg`` (the first plan's slow-swing angle), ``final_angle_deg``
+    (after the closed-loop re-plans), ``change`` (``shortened``/``lengthened``/``nominal``
+    against the gait's angle), ``replans`` applied and ``replans_rejected``; empty when the
+    leap was triggered by time or the regulation never started."""
     robot_takeoff: dict = field(default_factory=dict)
     model_takeoff: dict = field(default_factory=dict)
     duration: float = 0.0
@@ -282,7 +305,9 @@ class LeapTrial:
             slope, offset, lo, hi = leap.stride_map
             self.reg = RegulationSettings(leap.d_j, StrideMap(slope, offset, (lo, hi)),
                                           g.slow_angle_deg, g.period / 2, leap.p_inc,
-                                          leap.p_dec, d_j_b=leap.d_j_b or None)
+                                          leap.p_dec, d_j_b=leap.d_j_b or None,
+                                          slack_strides=leap.slack_strides,
+                                          replan_min_strides=leap.replan_min_strides)
         self.ctl = LeapController(g, self.seq, p.motor.voltage, self.reg,
                                   leap.trigger_time if leap.trigger == "time" else None,
                                   sequence_b=self.seq_b,
@@ -475,6 +500,8 @@ class LeapTrial:
         result.transitions = self.ctl.transitions
         result.d_m = self.ctl.d_m
         result.lead_tripod = self.ctl.lead_tripod
+        result.regulation = _regulation_record(self.ctl.transitions,
+                                               self.config.gait.slow_angle_deg)
         result.duration = self.rec.t[-1] if self.rec.t else 0.0
         near = self.obstacle_x
         far = near + (HURDLE_DEPTH_M if leap.scene == "hurdle" else DITCH_WIDTH_M)
@@ -490,6 +517,23 @@ class LeapTrial:
                 raise HexleapError(f"[leap] model_design {leap.model_design}: {exc}") from None
         result.wall_time_s = time.perf_counter() - self.wall0
         return result
+
+
+def _regulation_record(transitions: list, nominal_deg: float) -> dict:
+    """:attr:`LeapTrialResult.regulation` from the controller's log."""
+    plans = [tr for tr in transitions if tr["state"] == "regulate" and "replan" not in tr]
+    if not plans:
+        return {}
+    plan = plans[-1]
+    applied = [tr for tr in transitions if tr.get("replan") == "applied"]
+    angle = plan["slow_swing_angle_deg"]
+    change = ("nominal" if abs(angle - nominal_deg) < 1e-6
+              else "shortened" if angle < nominal_deg else "lengthened")
+    return {"strides": plan["strides"], "lead_strides": plan["lead_strides"],
+            "planned_angle_deg": angle,
+            "final_angle_deg": applied[-1]["slow_swing_angle_deg"] if applied else angle,
+            "change": change, "replans": len(applied),
+            "replans_rejected": sum(tr.get("replan") == "rejected" for tr in transitions)}
 
 
 def run_leap_trial(config: ExperimentConfig, leap: LeapSettings, base: Path = Path("."),
@@ -532,6 +576,11 @@ def run_sweep(config: ExperimentConfig, leap: LeapSettings, base: Path = Path(".
                                               if r["lead_tripod"] == lead),
                                           sum(r["lead_tripod"] == lead for r in rows)]
                                    for lead in ("A", "B")},
+               "cleared_by_regulation": {
+                   change: [sum(r["cleared"] for r in rows
+                                if r["regulation"].get("change") == change),
+                            sum(r["regulation"].get("change") == change for r in rows)]
+                   for change in ("shortened", "lengthened", "nominal")},
                "landing_pitch_deg_range": [min(lp), max(lp)] if lp else None}
     return {"summary": _plain(summary), "trials": rows}
 

@@ -13,7 +13,7 @@ from hexleap.control import leap_controller as lc
 from hexleap.control.buehler_clock import GaitParams
 from hexleap.planning.leap_sequence import SequenceKnots, sequence_for_gait
 from hexleap.planning.stride_regulator import StrideMap
-from hexleap.sensors.rangefinder import SharpGP2Y0A710
+from hexleap.sensors.rangefinder import MOUNT_SETBACK_M, NOISE_AT_1M_M, SharpGP2Y0A710
 
 G = GaitParams(period=0.35, slow_duration=0.19, slow_angle_deg=60.0, offset_deg=-10.0)
 MAP = StrideMap(0.0026, -0.0065, (0.11, 0.17))
@@ -163,3 +163,119 @@ def test_a_b_target_out_of_reach_leaves_the_plan_to_d_j():
         reg_tr = [tr for tr in ctl.transitions if tr["state"] == lc.REGULATE][-1]
         assert reg_tr["d_j"] == D_J and lc.ABORTED not in [t["state"] for t in ctl.transitions]
         assert abs(front - D_J) <= TOLERANCE_M
+
+
+# -- shortening-only, closed-loop regulation (session 8) ---------------------------------------
+
+N_S_SHORT = 10
+"""p_inc = 0, p_dec = 0.10: eq. (15) gives n_s = 10, every plan 11 shortened strides."""
+
+
+def _short_controller(replan: int = 3) -> lc.LeapController:
+    seq = sequence_for_gait(SequenceKnots(), G.period, G.slow_duration, G.slow_angle_deg,
+                            G.offset_deg)
+    reg = lc.RegulationSettings(D_J, MAP, G.slow_angle_deg, G.period / 2, 0.0, 0.10,
+                                slack_strides=3, replan_min_strides=replan)
+    assert reg.n_s == N_S_SHORT
+    return lc.LeapController(G, seq, 24.0, reg)
+
+
+def _run_scaled(start, reading_of, ctl, scale, seed=0, t_end=6.0, on_tick=None):
+    """As :func:`_run`, but the robot's real strides are ``scale`` times what the map says
+    (a stride map that is a few percent off, as a fitted one is for part of its range)."""
+    x_front, t = 0.0, 0.0
+    zeros = np.zeros(6)
+    rng = np.random.default_rng(seed)
+    while t < t_end:
+        front_true = start - x_front
+        r = reading_of(front_true, t, rng)
+        ctl.step(t, zeros, zeros, r, r is not None)
+        if on_tick is not None:
+            on_tick(ctl)
+        if ctl.state == lc.FIRST_STEP:
+            return front_true
+        c = ctl.clock
+        stance = c.a if c.a.t0 >= c.b.t0 else c.b
+        x_front += scale * MAP.stride(math.degrees(stance.phi)) / (G.period / 2) * DT
+        t += DT
+    return None
+
+
+STARTS_SHORT = (2.90, 2.97, 3.04, 3.11)
+
+
+def _sharp_readings(front, t, rng):
+    """As :func:`_sparse_readings`, with the Sharp part's noise: sigma = 5 mm (d / 1 m)^2 at
+    the sensor's distance d (0.2 m behind the front), 20 mm at 2 m."""
+    r = _sparse_readings(front, t, rng, 0.0)
+    if r is None:
+        return None
+    d = front + MOUNT_SETBACK_M
+    return r + rng.normal(0.0, NOISE_AT_1M_M * d * d)
+
+
+def test_closed_loop_regulation_narrows_the_spread_of_d_j():
+    """An 11-stride plan is measured 1.7-2.1 m out, where the IR noise (growing as d^2) is
+    largest: planned once (the paper's regulation) the front at the trigger spreads by
+    centimetres; re-measured every two strides and re-planned it lands within the tolerance,
+    with a spread several times smaller. A trial whose far measurement is rejected too often
+    aborts (no leap on a bad estimate) and says why."""
+    errors = {0: {}, 3: {}}
+    for seed in range(10):
+        start = 2.90 + 0.023 * seed
+        for replan in errors:
+            ctl = _short_controller(replan)
+            front = _run_scaled(start, _sharp_readings, ctl, 1.0, seed=seed)
+            if front is None:
+                assert ctl.state == lc.ABORTED and "too close" in ctl.transitions[-1]["reason"]
+                continue
+            errors[replan][seed] = front - D_J
+            if replan:
+                assert [tr for tr in ctl.transitions if tr.get("replan") == "applied"]
+    both = sorted(set(errors[0]) & set(errors[3]))
+    assert len(both) >= 8, errors
+    open_loop = np.array([errors[0][k] for k in both])
+    closed = np.array([errors[3][k] for k in both])
+    assert np.all(np.abs(closed) <= TOLERANCE_M), closed
+    assert closed.std() < 0.5 * open_loop.std(), (closed.std(), open_loop.std())
+    assert np.abs(closed).max() < np.abs(open_loop).max()
+
+
+def test_shortening_only_regulation_never_lengthens_a_stride():
+    """p_inc = 0: no slow swing wider than the nominal one, from the first plan through every
+    re-plan, even when the robot falls behind its plan (its strides 3 % short) and a re-plan
+    would want longer strides."""
+    nominal = math.radians(G.slow_angle_deg)
+    for scale in (0.97, 1.0, 1.03):
+        for start in STARTS_SHORT:
+            widest = [0.0]
+
+            def watch(ctl):
+                if ctl.state in (lc.REGULATE, lc.ORDINARY):
+                    for tc in (ctl.clock.a, ctl.clock.b):
+                        widest[0] = max(widest[0], tc.phi, *tc.next_phi)
+            front = _run_scaled(start, _sparse_readings, _short_controller(3), scale,
+                                on_tick=watch)
+            assert front is not None
+            assert widest[0] <= nominal + 1e-12, (scale, start, math.degrees(widest[0]))
+
+
+def test_a_re_measurement_far_from_the_plan_is_not_acted_on():
+    """Once the regulation runs, every reading is 0.3 m long (a folded or stray surface that
+    still closes in at the running speed): the re-plan names and skips it; the strides stay
+    as planned, so the trigger comes where the first plan put it."""
+    def stray_after(t0):
+        def reading(front, t, rng):
+            r = _sparse_readings(front, t, rng)
+            return None if r is None else (r + 0.3 if t > t0 else r)
+        return reading
+    ref = _short_controller(0)
+    f_ref = _run_scaled(3.0, _sparse_readings, ref, 1.0)
+    t_plan = next(tr["t"] for tr in ref.transitions if tr["state"] == lc.REGULATE)
+    ctl = _short_controller(3)
+    front = _run_scaled(3.0, stray_after(t_plan + 0.01), ctl, 1.0)
+    rejected = [tr for tr in ctl.transitions if tr.get("replan") == "rejected"]
+    assert rejected and all(abs(tr["correction"]) > lc.REPLAN_MAX_CORRECTION_M
+                            for tr in rejected)
+    assert not [tr for tr in ctl.transitions if tr.get("replan") == "applied"]
+    assert front == pytest.approx(f_ref, abs=1e-9)

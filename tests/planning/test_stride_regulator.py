@@ -156,6 +156,24 @@ def test_plan_beyond_window_runs_lead_strides():
     assert math.isclose(plan.adjusted_stride, D_S * (1 + 0.25 / 3))
 
 
+@settings(max_examples=200, deadline=None)
+@given(d_s=st.floats(0.05, 0.3), p_d=st.floats(0.05, 0.5), whole=st.integers(0, 5),
+       frac=st.floats(0.0, 0.999))
+def test_p_inc_zero_never_lengthens_and_still_reaches_d_j(d_s, p_d, whole, frac):
+    """p_i = 0 (a robot whose stride may only be shortened): eq. (15) gives n_s = ceil(1/p_d),
+    every plan sheds the discrepancy over n_s + 1 shortened strides (or runs whole ones), each
+    within p_d, and the strides still end at d_j."""
+    n_s = strides_needed(0.0, p_d)
+    assert n_s == math.ceil(1.0 / p_d - 1e-9)
+    d_j = 0.3
+    d_m = d_j + d_s * (n_s + whole + frac)
+    plan = plan_stride(d_m, d_j, d_s, 0.0, p_d, WIDE_MAP)
+    assert all(s <= d_s * (1 + 1e-9) for s in plan.strides)
+    assert all(s >= d_s * (1 - p_d) * (1 - 1e-9) for s in plan.strides)
+    assert math.isclose(plan.lead_strides * d_s + sum(plan.strides), d_m - d_j,
+                        rel_tol=1e-9, abs_tol=1e-9)
+
+
 def test_plan_rejects_stride_outside_paper_map():
     # d_s = 0.16 lengthened by 0.66 d_s / 3 = 0.195 m > 0.17 m, the validity of eq. (20).
     with pytest.raises(HexleapError, match=r"outside the stride map's valid range \[0.11, 0.17\]"):
@@ -165,7 +183,8 @@ def test_plan_rejects_stride_outside_paper_map():
 @pytest.mark.parametrize(
     "call, name",
     [
-        (lambda: strides_needed(0.0, 0.1), "p_inc"),
+        (lambda: strides_needed(-0.01, 0.1), "p_inc"),
+        (lambda: strides_needed(0.1, 0.0), "p_dec"),
         (lambda: strides_needed(0.3, 1.0), "p_dec"),
         (lambda: strides_needed(float("nan"), 0.1), "p_inc"),
         (lambda: strides_needed("x", 0.1), "p_inc"),

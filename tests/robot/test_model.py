@@ -82,8 +82,9 @@ def test_sites_for_markers_and_rangefinder_point_forward(model):
     # forward, tilted down by the mount's beam tilt (hexleap.sensors.rangefinder)
     from hexleap.sensors.rangefinder import BEAM_TILT_DEG
     tilt = np.radians(BEAM_TILT_DEG)
+    # (the MJCF keeps the quaternion to 6 decimals: a few 1e-6 in the axis)
     assert d.site_xmat[ir].reshape(3, 3)[:, 2] == pytest.approx(
-        [np.cos(tilt), 0, -np.sin(tilt)], abs=1e-6)
+        [np.cos(tilt), 0, -np.sin(tilt)], abs=5e-6)
     tops = [d.site_xpos[model.site(s).id][2] for s in C.MARKERS]
     assert min(tops) > d.xpos[model.body(C.CHASSIS).id][2] + P.body.thickness / 2
     assert model.sensor(C.IR_SENSOR).type == mujoco.mjtSensor.mjSENS_RANGEFINDER

@@ -67,7 +67,8 @@ def test_pitch_sign_markers_and_rangefinder_of_a_body_pitched_head_down():
     from hexleap.sensors.rangefinder import RangerMount
     site = sim.data.site_xpos[sim.model.site(C.IR_SITE).id]
     down = a + math.radians(RangerMount().tilt_deg)
-    assert sim.rangefinder() == pytest.approx(site[2] / math.sin(down), rel=1e-6)
+    # (the MJCF keeps the site's quaternion to 6 decimals: the beam's angle to ~2e-6 rad)
+    assert sim.rangefinder() == pytest.approx(site[2] / math.sin(down), rel=2e-5)
     # head up, nothing ahead: MuJoCo's -1
     sim.set_root_pose([0.0, 0.0, z], [math.cos(-a / 2), 0.0, math.sin(-a / 2), 0.0])
     assert sim.pitch() == pytest.approx(-a) and sim.rangefinder() == -1.0

@@ -41,9 +41,40 @@ def test_hurdle_cleared_from_the_shipped_config(hurdle):
 def test_regulation_brought_the_robot_to_d_j(hurdle):
     leap, r = hurdle
     # the target of the lead tripod's leap (d_j, or d_j_b for a leap that B leads)
-    target = [tr for tr in r.transitions if tr["state"] == lc.REGULATE][-1]["d_j"]
+    # (the plan's entry; closed-loop re-plans log theirs with ``replan``)
+    target = [tr for tr in r.transitions
+              if tr["state"] == lc.REGULATE and "replan" not in tr][-1]["d_j"]
     assert (target == leap.d_j) if r.lead_tripod == "A" else (target in (leap.d_j, leap.d_j_b))
     assert abs(r.d_j - target) <= 0.03  # the regulation's stated tolerance (docs/leap.md)
+
+
+def test_the_shipped_regulation_only_shortens_and_re_plans(hurdle):
+    """p_inc = 0 and replan_min_strides in the shipped config: the record says so (strides
+    shortened, never beyond the nominal angle, at least one re-plan applied)."""
+    leap, r = hurdle
+    config, _, _ = load_leap_config(HURDLE)
+    reg = r.regulation
+    assert leap.p_inc == 0.0 and leap.replan_min_strides > 0
+    assert reg["change"] in ("shortened", "nominal") and reg["replans"] >= 1
+    nominal = config.gait.slow_angle_deg
+    assert reg["planned_angle_deg"] <= nominal and reg["final_angle_deg"] <= nominal
+
+
+def test_regulation_record_reads_the_controller_log():
+    from hexleap.sim.leap_trial import _regulation_record
+    log = [{"state": "run", "t": 0.0},
+           {"state": "regulate", "t": 2.5, "lead_strides": 1, "strides": 11,
+            "slow_swing_angle_deg": 55.0, "d_j": 0.38, "lead_tripod": "A"},
+           {"state": "regulate", "t": 2.9, "replan": "applied", "slow_swing_angle_deg": 55.8},
+           {"state": "regulate", "t": 3.2, "replan": "rejected", "correction": 0.2},
+           {"state": "ordinary", "t": 4.3}]
+    rec = _regulation_record(log, 60.0)
+    assert rec == {"strides": 11, "lead_strides": 1, "planned_angle_deg": 55.0,
+                   "final_angle_deg": 55.8, "change": "shortened", "replans": 1,
+                   "replans_rejected": 1}
+    log[1]["slow_swing_angle_deg"] = 63.0
+    assert _regulation_record(log[:2], 60.0)["change"] == "lengthened"
+    assert _regulation_record(log[:1], 60.0) == {}
 
 
 def test_transitions_follow_the_state_machine(hurdle):
@@ -71,7 +102,9 @@ def test_record_has_every_promised_key(hurdle):
 @pytest.mark.parametrize("table, word", [
     ({"scene": "wall"}, "scene"), ({"trigger": "sound"}, "trigger"),
     ({"scene": "ditch", "trigger": "range"}, "ditch"), ({"start_distance": -1.0}, "start_distance"),
-    ({"d_j": 5.0}, "d_j")])
+    ({"d_j": 5.0}, "d_j"), ({"replan_min_strides": -1}, "replan_min_strides"),
+    ({"replan_min_strides": 2.5}, "replan_min_strides"), ({"slack_strides": True}, "slack"),
+    ({"p_inc": -0.1, "trigger": "range"}, "p_inc")])
 def test_bad_leap_settings_are_named(table, word):
     with pytest.raises(HexleapError, match=word):
         LeapSettings(**table)

@@ -83,6 +83,10 @@ class RegulationSettings:
     per Buehler period, so one stride may hold no reading."""
     slack_strides: int = 2
     """Extra strides in the detection distance: a detection can come up to a period late."""
+    spread_lead_strides: bool = False
+    """Regulate the lead strides too (beyond the paper): the change of stride length is
+    spread over every stride from the measurement to D, so each changes least
+    (:func:`~hexleap.planning.stride_regulator.plan_stride`'s ``spread``)."""
     replan_min_strides: int = 0
     """Closed-loop regulation (beyond the paper's one-shot plan): while at least this many
     regulated strides are still to be set, the distance is measured again over every
@@ -279,7 +283,8 @@ class LeapController:
         # its first tick, so the reference stays continuous) and ends one ordinary stride
         # before the trigger
         try:
-            plan = plan_stride(d_m, reg.d_j + d_s, d_s, reg.p_inc, reg.p_dec, reg.stride_map)
+            plan = plan_stride(d_m, reg.d_j + d_s, d_s, reg.p_inc, reg.p_dec, reg.stride_map,
+                               reg.spread_lead_strides)
         except HexleapError as exc:  # too close to regulate: no leap, and say why
             self.log(ABORTED, t, d_m=round(d_m, 4), reason=str(exc))
             return
@@ -287,7 +292,7 @@ class LeapController:
         if reg.d_j_b is not None and _trigger_tripod(plan, td) == "B":
             try:
                 plan_b = plan_stride(d_m, reg.d_j_b + d_s, d_s, reg.p_inc, reg.p_dec,
-                                     reg.stride_map)
+                                     reg.stride_map, reg.spread_lead_strides)
             except HexleapError:  # B's target out of reach from here: the plan to d_j stands
                 plan_b = None
             if plan_b is not None and _trigger_tripod(plan_b, td) == "B":

@@ -345,6 +345,7 @@ def plan_stride(
     p_inc: float,
     p_dec: float,
     stride_map: StrideMap = PAPER_STRIDE_MAP,
+    spread: bool = False,
 ) -> StridePlan:
     """Plan the regulation from distance d_m to the leap point d_j (eqs. 15-18, 20).
 
@@ -354,6 +355,10 @@ def plan_stride(
     d_j + d_s n_s the n_s strides of eq. (15) no longer fit and the robot cannot regulate, so
     that raises a HexleapError naming d_m - d_j. The adjusted stride must also lie in
     ``stride_map``'s valid range (default: the paper's eq. 20).
+
+    ``spread`` (beyond the paper): the lead strides are regulated too, so the same change of
+    length is spread over every stride from d_m to d_j (lead_strides + n_s or n_s + 1 of
+    them, the same count, so the same tripod ends the plan) and each stride changes least.
     """
     n_s = strides_needed(p_inc, p_dec)
     d_d = discrepancy(d_m, d_j, d_s)
@@ -370,6 +375,10 @@ def plan_stride(
             f"runs at most {MAX_LEAD_STRIDES} ordinary strides before regulating (start "
             f"within d_m <= {d_j + (MAX_LEAD_STRIDES + n_s + 1) * d_s:.6g} m)")
     stride, count, increase = adjusted_stride(d_d, d_s, n_s, p_inc, p_dec)
+    lead = whole - n_s
+    if spread and lead:
+        count += lead
+        stride, lead = span / count, 0
     angle = stride_map.angle_deg(stride)
     return StridePlan(
         n_s=n_s,
@@ -378,5 +387,5 @@ def plan_stride(
         strides=[stride] * count,
         increase=increase,
         slow_swing_angle_deg=angle,
-        lead_strides=whole - n_s,
+        lead_strides=lead,
     )

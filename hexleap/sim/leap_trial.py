@@ -93,6 +93,9 @@ class LeapSettings:
     p_dec: float = 0.28
     stride_map: tuple = (0.00187061, 0.0448957, 0.11, 0.17)
     """The robot's stride map: slope [m/deg], offset [m], valid stride range [m]."""
+    spread_lead_strides: bool = False
+    """Regulate the lead strides too: the length change spread over every stride from the
+    measurement to D (RegulationSettings)."""
     replan_min_strides: int = 0
     """Closed-loop regulation: re-measure and re-plan the regulated strides' angle while at
     least this many are left to set (0: the paper's one-shot plan; RegulationSettings)."""
@@ -131,6 +134,9 @@ class LeapSettings:
                     or not (0.0 < v < 1.0 or (v == 0.0 and not lo_open))):
                 raise HexleapError(f"[leap] {name} = {v!r} must be a per-stride fraction in "
                                    f"{'(0' if lo_open else '[0'}, 1)")
+        if not isinstance(self.spread_lead_strides, bool):
+            raise HexleapError(f"[leap] spread_lead_strides = {self.spread_lead_strides!r} "
+                               "must be true or false")
         for name in ("replan_min_strides", "slack_strides"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or not 0 <= v <= 50:
@@ -307,6 +313,7 @@ class LeapTrial:
                                           g.slow_angle_deg, g.period / 2, leap.p_inc,
                                           leap.p_dec, d_j_b=leap.d_j_b or None,
                                           slack_strides=leap.slack_strides,
+                                          spread_lead_strides=leap.spread_lead_strides,
                                           replan_min_strides=leap.replan_min_strides)
         self.ctl = LeapController(g, self.seq, p.motor.voltage, self.reg,
                                   leap.trigger_time if leap.trigger == "time" else None,

@@ -174,6 +174,27 @@ def test_p_inc_zero_never_lengthens_and_still_reaches_d_j(d_s, p_d, whole, frac)
                         rel_tol=1e-9, abs_tol=1e-9)
 
 
+@settings(max_examples=200, deadline=None)
+@given(d_s=st.floats(0.05, 0.3), p_i=st.sampled_from([0.0, 0.1, 0.36]),
+       p_d=st.floats(0.05, 0.5), whole=st.integers(0, 6), frac=st.floats(0.0, 0.999))
+def test_spread_regulates_the_lead_strides_too_and_changes_each_stride_least(
+        d_s, p_i, p_d, whole, frac):
+    """``spread``: the same distance in the same number of strides (so the same tripod ends
+    the plan), none of them ordinary lead strides, each changed by no more than the plain
+    plan's regulated strides are."""
+    n_s = strides_needed(p_i, p_d)
+    d_j = 0.3
+    d_m = d_j + d_s * (n_s + whole + frac)
+    plain = plan_stride(d_m, d_j, d_s, p_i, p_d, WIDE_MAP)
+    spread = plan_stride(d_m, d_j, d_s, p_i, p_d, WIDE_MAP, spread=True)
+    assert spread.lead_strides == 0
+    assert len(spread.strides) == plain.lead_strides + len(plain.strides)
+    assert math.isclose(sum(spread.strides), d_m - d_j, rel_tol=1e-9)
+    assert abs(spread.adjusted_stride - d_s) <= abs(plain.adjusted_stride - d_s) + 1e-12
+    if plain.lead_strides == 0:
+        assert spread == plain
+
+
 def test_plan_rejects_stride_outside_paper_map():
     # d_s = 0.16 lengthened by 0.66 d_s / 3 = 0.195 m > 0.17 m, the validity of eq. (20).
     with pytest.raises(HexleapError, match=r"outside the stride map's valid range \[0.11, 0.17\]"):

@@ -65,7 +65,8 @@ from hexleap.errors import HexleapError
 from hexleap.lab.trial import TrialOutcome, flatten_record
 
 PLATE_BEHIND_D_J_M = 0.035
-"""The force plate's centre lies ``[leap] d_j`` minus this before the hurdle's near face [m]:
+"""The force plate's centre lies ``[leap] d_j`` minus this before the hurdle's near face [m]
+(with a ``d_j_b``, the mean of the two targets: a B-led leap starts closer):
 the second step stands where the regulation puts the robot. With d_j 0.315 m the legs'
 second-step contacts lay 0.077-0.486 m before the face in the four trials of
 ``lab_default.toml`` (centre 0.28 m: the plate weighed 76-99 % of the step; with its far
@@ -93,8 +94,12 @@ class LeapLab:
         self.imu = Imu(instruments.imu, np.random.default_rng(s_imu)) if instruments.imu else None
         self.plate = None
         if instruments.plate:
+            # the leap starts d_j (A-led) or d_j_b (B-led) before the hurdle, and which one
+            # is known only at the trigger: the plate is centred between the two
+            leap = trial.leap
+            d_j = 0.5 * (leap.d_j + (leap.d_j_b or leap.d_j))
             spec = replace(instruments.plate, rate=1.0 / sim.control_dt,
-                           center=(trial.obstacle_x - (trial.leap.d_j - PLATE_BEHIND_D_J_M),
+                           center=(trial.obstacle_x - (d_j - PLATE_BEHIND_D_J_M),
                                    instruments.plate.center[1]))
             self.plate = ForcePlate(sim.model, spec)
         self.truth = _Truth(n, phases=False, nq=sim.model.nq if instruments.full_state else 0)

@@ -182,7 +182,8 @@ class LeapTrialResult:
     transitions: list = field(default_factory=list)
     regulation: dict = field(default_factory=dict)
     """The stride regulation as run: ``strides`` (regulated, after ``lead_strides`` ordinary
-    ones), ``planned_angle_deg`` (the first plan's slow-swing angle), ``final_angle_deg``
+    ones), ``target_d_j`` (what it regulated to: d_j, or d_j_b for a B-led plan),
+    ``planned_angle_deg`` (the first plan's slow-swing angle), ``final_angle_deg``
     (after the closed-loop re-plans), ``change`` (``shortened``/``lengthened``/``nominal``
     against the gait's angle), ``replans`` applied and ``replans_rejected``; empty when the
     leap was triggered by time or the regulation never started."""
@@ -537,6 +538,7 @@ def _regulation_record(transitions: list, nominal_deg: float) -> dict:
     change = ("nominal" if abs(angle - nominal_deg) < 1e-6
               else "shortened" if angle < nominal_deg else "lengthened")
     return {"strides": plan["strides"], "lead_strides": plan["lead_strides"],
+            "target_d_j": plan.get("d_j"),
             "planned_angle_deg": angle,
             "final_angle_deg": applied[-1]["slow_swing_angle_deg"] if applied else angle,
             "change": change, "replans": len(applied),
@@ -573,11 +575,16 @@ def run_sweep(config: ExperimentConfig, leap: LeapSettings, base: Path = Path(".
                                 / trial.sim.control_dt)))
         rows.append(trial.result().to_dict() | {"seed": seed})
     dj = np.array([r["d_j"] for r in rows if r["d_j"] is not None])
+    # d_j against the target its own plan regulated to (two leads, two targets)
+    err = np.array([r["d_j"] - r["regulation"]["target_d_j"] for r in rows
+                    if r["d_j"] is not None and r["regulation"].get("target_d_j") is not None])
     lp = [r["landing_pitch_deg"] for r in rows if r["landing_pitch_deg"] is not None]
     summary = {"trials": len(rows), "cleared": sum(r["cleared"] for r in rows),
                "resumed_running": sum(r["resumed_running"] for r in rows),
                "d_j_mean": float(dj.mean()) if len(dj) else None,
                "d_j_std": float(dj.std(ddof=1)) if len(dj) > 1 else None,
+               "d_j_error_std": float(err.std(ddof=1)) if len(err) > 1 else None,
+               "d_j_error_max": float(np.abs(err).max()) if len(err) else None,
                "start_span": float(max(starts) - min(starts)),
                "cleared_by_lead": {lead: [sum(r["cleared"] for r in rows
                                               if r["lead_tripod"] == lead),

@@ -69,7 +69,8 @@ def test_regulation_record_reads_the_controller_log():
            {"state": "regulate", "t": 3.2, "replan": "rejected", "correction": 0.2},
            {"state": "ordinary", "t": 4.3}]
     rec = _regulation_record(log, 60.0)
-    assert rec == {"strides": 11, "lead_strides": 1, "planned_angle_deg": 55.0,
+    assert rec == {"strides": 11, "lead_strides": 1, "target_d_j": 0.38,
+                   "planned_angle_deg": 55.0,
                    "final_angle_deg": 55.8, "change": "shortened", "replans": 1,
                    "replans_rejected": 1}
     log[1]["slow_swing_angle_deg"] = 63.0

@@ -350,11 +350,12 @@ class LeapController:
             angles[i] = angle
         self.clock.a.next_phi.clear()
         self.clock.b.next_phi.clear()
-        first = committed  # the next slow swing not yet fixed, alternating from ``other``
-        order = (other, td) if committed == k + 1 else (td, other)
         if committed == k + 2:  # the other tripod's next slow swing is already planned
             self.clock.tripod(other).next_phi.append(math.radians(angles[k + 1]))
-        self.clock.queue_slow_angles(angles[first:], order[0])
+        # strides alternate tripods from ``td``'s stride k: stride ``committed`` is the other
+        # tripod's when it is k + 1, ``td``'s when k + 2
+        self.clock.queue_slow_angles(angles[committed:],
+                                     other if committed == k + 1 else td)
         self.log(REGULATE, t, replan="applied", d_m=round(d_now, 4),
                  correction=round(correction, 4), strides=len(free),
                  slow_swing_angle_deg=round(angle, 3))

@@ -37,7 +37,7 @@ from hexleap.control.leap_controller import (FIRST_STEP, LeapController, Regulat
 from hexleap.errors import HexleapError
 from hexleap.files import read_toml
 from hexleap.planning.leap_sequence import LeapSequence, SequenceKnots
-from hexleap.planning.stride_regulator import StrideMap
+from hexleap.planning.stride_regulator import StrideMap, strides_needed
 from hexleap.config_tables import from_table as _from_table
 from hexleap.robot.scenes import (DITCH_WIDTH_M, GROUND_GEOMS, GROUND_SENSOR, HURDLE_DEPTH_M,
                                   OBSTACLE_GEOMS, TOUCH_SENSOR, compile_obstacle_scene,
@@ -128,12 +128,10 @@ class LeapSettings:
             raise HexleapError(f"[leap] d_j_b = {self.d_j_b!r} m must be in (0, 2) m (0: d_j)")
         if len(self.stride_map) != 4:
             raise HexleapError("[leap] stride_map must be [slope, offset, stride_min, stride_max]")
-        for name, lo_open in (("p_inc", False), ("p_dec", True)):
-            v = getattr(self, name)
-            if (isinstance(v, bool) or not isinstance(v, (int, float))
-                    or not (0.0 < v < 1.0 or (v == 0.0 and not lo_open))):
-                raise HexleapError(f"[leap] {name} = {v!r} must be a per-stride fraction in "
-                                   f"{'(0' if lo_open else '[0'}, 1)")
+        try:  # the regulator's own rule for p_inc and p_dec (eq. 15)
+            strides_needed(self.p_inc, self.p_dec)
+        except HexleapError as exc:
+            raise HexleapError(f"[leap] {exc}") from None
         if not isinstance(self.spread_lead_strides, bool):
             raise HexleapError(f"[leap] spread_lead_strides = {self.spread_lead_strides!r} "
                                "must be true or false")

@@ -5,6 +5,7 @@ missing is not drawn and says so in what it returns."""
 
 from __future__ import annotations
 
+import json
 import math
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -64,6 +65,20 @@ def _colors(values):
 # -- Fig. 10: distance to the obstacle -------------------------------------------------------------
 
 
+def _regulated_target(row: dict) -> float | None:
+    """The d_j a trial's regulation planned to (its ``transitions``: the plan's entry), or
+    None (no regulation in the record)."""
+    trs = row.get("transitions")
+    if isinstance(trs, str):
+        try:
+            trs = json.loads(trs)
+        except ValueError:
+            return None
+    plans = [tr for tr in trs or [] if isinstance(tr, dict) and tr.get("state") == "regulate"
+             and "replan" not in tr and isinstance(tr.get("d_j"), (int, float))]
+    return float(plans[-1]["d_j"]) if plans else None
+
+
 def fig10_distance(trials: list["Trial"], path: Path) -> dict:
     """Distance to the obstacle over time per start distance; d_j against start distance."""
     series, source = [], None
@@ -77,6 +92,7 @@ def fig10_distance(trials: list["Trial"], path: Path) -> dict:
                 and isinstance(tr.row.get("start_distance"), (int, float))]
     d_j = [(tr.row["start_distance"], tr.row["d_j"]) for tr in with_d_j]
     leads = [str(tr.row.get("lead_tripod") or "") for tr in with_d_j]
+    targets = [_regulated_target(tr.row) for tr in with_d_j]
     out = {"drawn": False, "source": source, "d_j": [d for _, d in d_j]}
     if not series:
         return out
@@ -123,8 +139,15 @@ def fig10_distance(trials: list["Trial"], path: Path) -> dict:
             if sel.any():
                 ax.plot(sd[sel], dj[sel], marker, ls="none", color=MEAN_COLOR if who != "B"
                         else "tab:orange", label=f"led by {who}" if who else None)
-        if set(lead) >= {"A", "B"} or set(lead) == {"B"}:
-            ax.legend(fontsize=8, loc="best")
+        # the distance each lead's plan regulated to (dashed): the spread about it is the
+        # regulation's; the raw spread also holds the targets' difference
+        aims = sorted({t for t in targets if t is not None})
+        for k, aim in enumerate(aims):
+            ax.axhline(aim, ls="--", lw=0.9, color="0.35", label=(
+                "the plans' targets: " + ", ".join(f"{a:.3f}" for a in aims) + " m")
+                if k == 0 else None)
+        if set(lead) >= {"A", "B"} or set(lead) == {"B"} or aims:
+            ax.legend(fontsize=7, loc="lower right")
         ax.axhline(dj.mean(), color="k", lw=0.8)
         if len(dj) > 1:
             ax.axhspan(dj.mean() - dj.std(ddof=1), dj.mean() + dj.std(ddof=1), color="0.85")

@@ -387,6 +387,13 @@ class LeapController:
         return self.pd(q_ref, w_ref, q, w)
 
 
+def plan_entry(transitions: list[dict]) -> dict | None:
+    """The regulation plan's entry in a controller log (the last ``regulate`` one that is not
+    a closed-loop re-plan: those carry ``replan``), or None when the regulation never ran."""
+    plans = [tr for tr in transitions if tr["state"] == REGULATE and "replan" not in tr]
+    return plans[-1] if plans else None
+
+
 def _trigger_tripod(plan, td: str) -> str:
     """Whose touch-down triggers the leap of ``plan``, made at a touch-down of ``td``: the
     lead strides, the regulated ones and one ordinary stride, alternating tripods."""

@@ -5,7 +5,6 @@ missing is not drawn and says so in what it returns."""
 
 from __future__ import annotations
 
-import json
 import math
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -65,20 +64,6 @@ def _colors(values):
 # -- Fig. 10: distance to the obstacle -------------------------------------------------------------
 
 
-def _regulated_target(row: dict) -> float | None:
-    """The d_j a trial's regulation planned to (its ``transitions``: the plan's entry), or
-    None (no regulation in the record)."""
-    trs = row.get("transitions")
-    if isinstance(trs, str):
-        try:
-            trs = json.loads(trs)
-        except ValueError:
-            return None
-    plans = [tr for tr in trs or [] if isinstance(tr, dict) and tr.get("state") == "regulate"
-             and "replan" not in tr and isinstance(tr.get("d_j"), (int, float))]
-    return float(plans[-1]["d_j"]) if plans else None
-
-
 def fig10_distance(trials: list["Trial"], path: Path) -> dict:
     """Distance to the obstacle over time per start distance; d_j against start distance."""
     series, source = [], None
@@ -92,8 +77,10 @@ def fig10_distance(trials: list["Trial"], path: Path) -> dict:
                 and isinstance(tr.row.get("start_distance"), (int, float))]
     d_j = [(tr.row["start_distance"], tr.row["d_j"]) for tr in with_d_j]
     leads = [str(tr.row.get("lead_tripod") or "") for tr in with_d_j]
-    targets = [_regulated_target(tr.row) for tr in with_d_j]
-    out = {"drawn": False, "source": source, "d_j": [d for _, d in d_j]}
+    # the d_j each plan regulated to (the record's ``regulation.target_d_j``, flattened)
+    targets = [t if isinstance(t := tr.row.get("regulation_target_d_j"), (int, float))
+               and math.isfinite(t) else None for tr in with_d_j]
+    out = {"drawn": False, "source": source, "d_j": [d for _, d in d_j], "targets": targets}
     if not series:
         return out
     if d_j:

@@ -33,7 +33,7 @@ import mujoco
 import numpy as np
 
 from hexleap.control.leap_controller import (FIRST_STEP, LeapController, RegulationSettings,
-                                             sequence_from_knots)
+                                             plan_entry, sequence_from_knots)
 from hexleap.errors import HexleapError
 from hexleap.files import read_toml
 from hexleap.planning.leap_sequence import LeapSequence, SequenceKnots
@@ -527,10 +527,9 @@ class LeapTrial:
 
 def _regulation_record(transitions: list, nominal_deg: float) -> dict:
     """:attr:`LeapTrialResult.regulation` from the controller's log."""
-    plans = [tr for tr in transitions if tr["state"] == "regulate" and "replan" not in tr]
-    if not plans:
+    plan = plan_entry(transitions)
+    if plan is None:
         return {}
-    plan = plans[-1]
     applied = [tr for tr in transitions if tr.get("replan") == "applied"]
     angle = plan["slow_swing_angle_deg"]
     change = ("nominal" if abs(angle - nominal_deg) < 1e-6

@@ -236,16 +236,3 @@ def test_projectile_note_separates_touched_flights_from_free_ones():
     assert "1 where the robot touched it" in note and "9.5" in note
     assert "touched it" not in _truth_note([free])
 
-
-def test_fig10_reads_each_trials_regulated_target_from_its_transitions():
-    """Fig. 10's dashed lines are the d_j each plan regulated to (a B-led leap may aim at
-    d_j_b): read from the row's transitions, the plan's entry, never a re-plan's."""
-    import json
-
-    from hexleap.report.lab_figures import _regulated_target
-    log = [{"state": "run", "t": 0.0},
-           {"state": "regulate", "t": 2.2, "d_j": 0.3541, "strides": 11},
-           {"state": "regulate", "t": 2.5, "replan": "applied", "slow_swing_angle_deg": 58.0}]
-    assert _regulated_target({"transitions": json.dumps(log)}) == 0.3541
-    assert _regulated_target({"transitions": log[:1]}) is None
-    assert _regulated_target({}) is None and _regulated_target({"transitions": "{bad"}) is None

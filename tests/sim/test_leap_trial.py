@@ -42,8 +42,7 @@ def test_regulation_brought_the_robot_to_d_j(hurdle):
     leap, r = hurdle
     # the target of the lead tripod's leap (d_j, or d_j_b for a leap that B leads)
     # (the plan's entry; closed-loop re-plans log theirs with ``replan``)
-    target = [tr for tr in r.transitions
-              if tr["state"] == lc.REGULATE and "replan" not in tr][-1]["d_j"]
+    target = lc.plan_entry(r.transitions)["d_j"]
     assert (target == leap.d_j) if r.lead_tripod == "A" else (target in (leap.d_j, leap.d_j_b))
     assert abs(r.d_j - target) <= 0.03  # the regulation's stated tolerance (docs/leap.md)
 

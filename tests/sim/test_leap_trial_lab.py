@@ -3,11 +3,13 @@ physics bit-identical, and the shipped config, run through the batch's kind, cle
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from hexleap.control.leap_controller import plan_entry
 from hexleap.files import read_toml
 from hexleap.lab.batch_config import TrialSpec
 from hexleap.lab.kinds import TRIAL_KINDS
@@ -60,6 +62,11 @@ def test_shipped_hurdle_runs_through_the_kind_with_the_trials_verdict(both):
             < row["landing_s"])
     assert row["landing_s"] - row["takeoff_s"] == pytest.approx(row["second_flight_s"],
                                                                 abs=0.0021)
+    # the target Fig. 10 draws is the one the plan regulated to, within the regulation's
+    # tolerance of where the leap really started
+    plan = plan_entry(json.loads(row["transitions"]))
+    assert row["regulation_target_d_j"] == plan["d_j"]
+    assert abs(row["d_j"] - row["regulation_target_d_j"]) <= 0.03
     # markers at 250 Hz rebuild the COM within a few marker-noise sigmas of the truth
     tm, com = a["markers_time_s"], a["markers_com"]
     assert np.median(np.diff(tm)) == pytest.approx(0.004)

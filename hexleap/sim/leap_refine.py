@@ -76,6 +76,10 @@ class RefineSettings:
                           "either tripod, from the experiment's `sequence`), A (its `sequence`) "
                           "or B (its `sequence_b`, else `sequence`). With A or B every approach "
                           "must end on a touch-down of that tripod.")
+    start_sequence: str = setting("", "The sequence file the search starts from (relative to "
+                                  "this file); empty: the experiment's own (`sequence`, or "
+                                  "`sequence_b` with tripod B). Naming it keeps a refinement "
+                                  "rerunnable after the experiment ships its result.")
     start_knots: str = setting("", "Knots changed from the experiment's sequence before the "
                                "search starts, as name=value pairs separated by spaces (for "
                                "example a new landing: 'land_backward=2 land_stagger=0.07').")
@@ -174,7 +178,7 @@ class Approaches:
     """The approaches of one refinement: each trial stopped just before its leap's trigger."""
 
     def __init__(self, s: RefineSettings, base: Path) -> None:
-        self.settings = s
+        self.settings, self.refine_base = s, Path(base)
         self.config, self.leap, self.base = load_leap_config(base / s.experiment)
         self._start_sequence()
         self.trials: list[tuple[LeapTrial, dict, float]] = []
@@ -185,10 +189,16 @@ class Approaches:
         """The experiment's sequence with the ``start_knots`` changes: where the search
         starts."""
         s = self.settings
-        self.start = leap_sequence(self.config, self.leap, self.base,
-                                   "B" if s.tripod == "B" else "A")
-        if not self.start.knots:
-            raise HexleapError(f"{s.experiment}: its sequence has no knots to refine")
+        if s.start_sequence:
+            self.start = LeapSequence.load(self.refine_base / s.start_sequence)
+            if not self.start.knots:
+                raise HexleapError(f"[refine] start_sequence = {s.start_sequence!r}: it has no "
+                                   f"knots to refine")
+        else:
+            self.start = leap_sequence(self.config, self.leap, self.base,
+                                       "B" if s.tripod == "B" else "A")
+            if not self.start.knots:
+                raise HexleapError(f"{s.experiment}: its sequence has no knots to refine")
         if s.start_changes:
             knots = SequenceKnots(**(self._start_knots() | s.start_changes))
             knots.check()
@@ -351,10 +361,12 @@ def check_refine_out(path: str | Path) -> Path:
 def save_refined(out: dict, path: Path, s: RefineSettings, config_path: Path) -> Path:
     seq: LeapSequence = out["sequence"]
     whose = "either tripod" if s.tripod == "both" else f"tripod {s.tripod}"
+    start = s.start_sequence or "the experiment's sequence"
     note = (f"leaps led by {whose}, "
             f"refined on the robot by `hexleap sim refine {config_path}`: differential "
             f"evolution ({s.generations} generations, popsize {s.popsize}, seed {s.seed}) over "
-            f"{', '.join(s.free_knots)} and the obstacle shift, from {len(s.seeds)} approaches "
+            f"{', '.join(s.free_knots)} and the obstacle shift, starting from {start}, "
+            f"from {len(s.seeds)} approaches "
             f"(start {list(s.start_distances)} m, seeds {list(s.seeds)}); loss "
             f"{out['start_loss']:.3f} -> {out['loss']:.3f}; use {config_line(out)}")
     seq = replace(seq, note=note)

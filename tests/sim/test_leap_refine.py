@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from hexleap.errors import HexleapError
+from hexleap.planning.leap_sequence import LeapSequence
 from hexleap.sim.leap_refine import (Approaches, RefineSettings, load_refine_config,
                                      rollout_loss)
 from hexleap.sim.leap_trial import LeapTrialResult, load_leap_config, run_leap_trial
@@ -99,6 +100,23 @@ def test_start_knots_change_the_sequence_the_search_starts_from(one_approach):
     assert not np.allclose(start.start.q, ap.start.q)  # a different landing swing
     with pytest.raises(HexleapError, match="t_land"):  # a change that is no sequence
         start.settings = replace(s, start_knots="t_land=0.9")
+        start._start_sequence()
+
+
+def test_start_sequence_names_the_file_the_search_starts_from(one_approach, tmp_path):
+    """A refine config that names its start sequence still starts there after the experiment
+    ships the result (the experiment's own sequence is then the refined one)."""
+    s, base, ap = one_approach
+    config, leap, lbase = load_leap_config(base / s.experiment)
+    start = Approaches.__new__(Approaches)  # only the start sequence, no approaches run
+    start.config, start.leap, start.base, start.refine_base = config, leap, lbase, base
+    other = "sequences/hurdle_refined_b8.json"
+    start.settings = replace(s, start_sequence=other)
+    start._start_sequence()
+    assert start.start.knots == LeapSequence.load(base / other).knots
+    assert start.start.knots != ap.start.knots
+    start.settings = replace(s, start_sequence="sequences/none_such.json")
+    with pytest.raises(HexleapError, match="none_such.json"):
         start._start_sequence()
 
 

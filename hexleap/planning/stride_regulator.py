@@ -378,7 +378,8 @@ def plan_stride(
     lead = whole - n_s
     if spread and lead:
         count += lead
-        stride, lead = span / count, 0
+        # a whole number of strides up to round-off (d_d == 0) stays exactly d_s, as unspread
+        stride, lead = (d_s if d_d == 0.0 else span / count), 0
     angle = stride_map.angle_deg(stride)
     return StridePlan(
         n_s=n_s,

@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from hexleap.cli import main
@@ -177,6 +177,7 @@ def test_p_inc_zero_never_lengthens_and_still_reaches_d_j(d_s, p_d, whole, frac)
 @settings(max_examples=200, deadline=None)
 @given(d_s=st.floats(0.05, 0.3), p_i=st.sampled_from([0.0, 0.1, 0.36]),
        p_d=st.floats(0.05, 0.5), whole=st.integers(0, 6), frac=st.floats(0.0, 0.999))
+@example(d_s=0.28125, p_i=0.0, p_d=0.5, whole=1, frac=1e-9)  # whole up to round-off (found)
 def test_spread_regulates_the_lead_strides_too_and_changes_each_stride_least(
         d_s, p_i, p_d, whole, frac):
     """``spread``: the same distance in the same number of strides (so the same tripod ends

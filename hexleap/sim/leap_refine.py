@@ -83,6 +83,10 @@ class RefineSettings:
     start_knots: str = setting("", "Knots changed from the experiment's sequence before the "
                                "search starts, as name=value pairs separated by spaces (for "
                                "example a new landing: 'land_backward=2 land_stagger=0.07').")
+    d_j_b: float = setting(-1.0, "The target of B-led leaps the approaches regulate to, in "
+                           "place of the experiment's `[leap] d_j_b` (0: d_j, one target for "
+                           "both leads); -1: the experiment's.", unit="m", lo=-1.0, hi=2.0,
+                           hi_open=True)
     max_shift: float = setting(0.04, "The obstacle shift is searched in +- this.", unit="m",
                                lo=0.0, hi=0.2)
     clearance_target: float = setting(0.01, "Clearance the loss asks for.", unit="m", lo=0.0,
@@ -98,6 +102,9 @@ class RefineSettings:
 
     def __post_init__(self) -> None:
         check_fields(self, "refine")
+        if self.d_j_b != -1.0 and self.d_j_b < 0.0:
+            raise HexleapError(f"[refine] d_j_b = {self.d_j_b!r} m: give a target in [0, 2) m "
+                               f"(0: d_j) or -1 (the experiment's)")
         if self.tripod not in ("both", "A", "B"):
             raise HexleapError(f"[refine] tripod = {self.tripod!r}; known: both, A, B")
         if len(self.start_distances) != len(self.seeds) or not self.seeds:
@@ -180,6 +187,8 @@ class Approaches:
     def __init__(self, s: RefineSettings, base: Path) -> None:
         self.settings, self.refine_base = s, Path(base)
         self.config, self.leap, self.base = load_leap_config(base / s.experiment)
+        if s.d_j_b >= 0.0:
+            self.leap = replace(self.leap, d_j_b=s.d_j_b)
         self._start_sequence()
         self.trials: list[tuple[LeapTrial, dict, float]] = []
         for d0, seed in zip(s.start_distances, s.seeds):

@@ -9,6 +9,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from hexleap.control.leap_controller import plan_entry
 from hexleap.errors import HexleapError
 from hexleap.planning.leap_sequence import LeapSequence
 from hexleap.sim.leap_refine import (Approaches, RefineSettings, load_refine_config,
@@ -81,6 +82,8 @@ def test_the_loss_prefers_clearance_a_flight_over_it_and_an_upright_landing():
     ({"start_knots": "land_backward"}, "land_backward"),
     ({"start_knots": "hold2=fast"}, "hold2"),
     ({"tripod": "C"}, "tripod"),
+    ({"d_j_b": -0.5}, "d_j_b"),
+    ({"d_j_b": 2.5}, "d_j_b"),
 ])
 def test_bad_refine_tables_are_one_line_errors(tmp_path, table, word):
     with pytest.raises(HexleapError, match=word) as err:
@@ -118,6 +121,22 @@ def test_start_sequence_names_the_file_the_search_starts_from(one_approach, tmp_
     start.settings = replace(s, start_sequence="sequences/none_such.json")
     with pytest.raises(HexleapError, match="none_such.json"):
         start._start_sequence()
+
+
+def test_refine_d_j_b_sets_the_target_the_approaches_regulate_to(one_approach):
+    """[refine] d_j_b = 0: the approaches regulate to one target, d_j, whichever tripod's
+    touch-down ends the plan (the experiment's own d_j_b differs)."""
+    s, base, _ = one_approach
+    config, leap, _ = load_leap_config(base / s.experiment)
+    assert leap.d_j_b and leap.d_j_b != leap.d_j
+    s = replace(s, start_distances=(leap.start_distance,), seeds=(config.run.seed,))
+    targets = []
+    for d_j_b in (-1.0, 0.0):  # the experiment's (its shipped leap is led by B), then none
+        trial = Approaches(replace(s, d_j_b=d_j_b), base).trials[0][0]
+        plan = plan_entry(trial.ctl.transitions)
+        assert plan is not None
+        targets.append(plan["d_j"])
+    assert targets == [leap.d_j_b, leap.d_j]
 
 
 def test_an_approach_led_by_the_other_tripod_is_refused(one_approach):

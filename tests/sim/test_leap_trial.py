@@ -10,7 +10,7 @@ import pytest
 
 from hexleap.control import leap_controller as lc
 from hexleap.errors import HexleapError
-from hexleap.sim.leap_trial import LeapSettings, load_leap_config, run_leap_trial
+from hexleap.sim.leap_trial import LeapSettings, load_leap_config, run_leap_trial, run_sweep
 
 HURDLE = "experiments/hurdle.toml"
 
@@ -57,6 +57,22 @@ def test_the_shipped_regulation_only_shortens_and_re_plans(hurdle):
     assert reg["change"] in ("shortened", "nominal") and reg["replans"] >= 1
     nominal = config.gait.slow_angle_deg
     assert reg["planned_angle_deg"] <= nominal and reg["final_angle_deg"] <= nominal
+
+
+PAPER_FIG10_D_J_STD = 0.011  # m, the paper's Sec. V: d_j over seven runs (Fig. 10)
+
+
+def test_fig10_regulation_spreads_d_j_no_more_than_the_papers_robot():
+    """Fig. 10 on the robot (`regulation_fig10.toml`): seven autonomous approaches from starts
+    spread over 0.18 m, each regulated by the rangefinder and eqs. (15)-(19), reach the leap
+    point within the paper's spread (std) of d_j. Run to just past the latest trigger: d_j
+    is measured there."""
+    config, leap, base = load_leap_config("experiments/regulation_fig10.toml")
+    assert len(leap.sweep_starts) == 7
+    assert max(leap.sweep_starts) - min(leap.sweep_starts) >= 0.18 - 1e-9
+    out = run_sweep(config, leap, base, duration=5.5)
+    assert all(r["d_j"] is not None for r in out["trials"])
+    assert out["summary"]["d_j_std"] <= PAPER_FIG10_D_J_STD
 
 
 def test_regulation_record_reads_the_controller_log():

@@ -27,9 +27,11 @@ def test_the_hurdle_configs_run_one_robot_and_one_leap():
     from dataclasses import asdict
     _, shipped, _ = load_leap_config(EXPERIMENTS / "hurdle.toml")
     skip = {"start_distance", "sweep_starts", "sweep_seeds"}  # ([run] may differ: the noise)
-    for name in ("hurdle_sweep", "hurdle_sweep_other", "hurdle_sweep_wide",
-                 "hurdle_sweep_fresh", "hurdle_sweep_fresh_no_noise", "regulation_fig10"):
-        _, leap, _ = load_leap_config(EXPERIMENTS / f"{name}.toml")
+    others = sorted(EXPERIMENTS.glob("hurdle_sweep*.toml")) + [EXPERIMENTS / "regulation_fig10.toml"]
+    assert len(others) >= 10
+    for path in others:
+        name = path.stem
+        _, leap, _ = load_leap_config(path)
         differ = {k for k, v in asdict(leap).items() if k not in skip
                   and v != asdict(shipped)[k]}
         assert not differ, (name, differ)

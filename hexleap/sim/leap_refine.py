@@ -195,19 +195,18 @@ class Approaches:
             self.trials.append(self._approach(float(d0), int(seed)))
 
     def _start_sequence(self) -> None:
-        """The experiment's sequence with the ``start_knots`` changes: where the search
-        starts."""
+        """The start sequence (``start_sequence``, else the experiment's) with the
+        ``start_knots`` changes: where the search starts."""
         s = self.settings
         if s.start_sequence:
             self.start = LeapSequence.load(self.refine_base / s.start_sequence)
-            if not self.start.knots:
-                raise HexleapError(f"[refine] start_sequence = {s.start_sequence!r}: it has no "
-                                   f"knots to refine")
+            where = f"[refine] start_sequence = {s.start_sequence!r}"
         else:
             self.start = leap_sequence(self.config, self.leap, self.base,
                                        "B" if s.tripod == "B" else "A")
-            if not self.start.knots:
-                raise HexleapError(f"{s.experiment}: its sequence has no knots to refine")
+            where = s.experiment
+        if not self.start.knots:
+            raise HexleapError(f"{where}: its sequence has no knots to refine")
         if s.start_changes:
             knots = SequenceKnots(**(self._start_knots() | s.start_changes))
             knots.check()

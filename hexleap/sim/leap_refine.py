@@ -83,10 +83,12 @@ class RefineSettings:
     start_knots: str = setting("", "Knots changed from the experiment's sequence before the "
                                "search starts, as name=value pairs separated by spaces (for "
                                "example a new landing: 'land_backward=2 land_stagger=0.07').")
+    d_j: float = setting(-1.0, "The target the approaches regulate to, in place of the "
+                         "experiment's `[leap] d_j` (the targets a past refinement ran with); "
+                         "-1: the experiment's.", unit="m")
     d_j_b: float = setting(-1.0, "The target of B-led leaps the approaches regulate to, in "
                            "place of the experiment's `[leap] d_j_b` (0: d_j, one target for "
-                           "both leads); -1: the experiment's.", unit="m", lo=-1.0, hi=2.0,
-                           hi_open=True)
+                           "both leads); -1: the experiment's.", unit="m")
     max_shift: float = setting(0.04, "The obstacle shift is searched in +- this.", unit="m",
                                lo=0.0, hi=0.2)
     clearance_target: float = setting(0.01, "Clearance the loss asks for.", unit="m", lo=0.0,
@@ -102,7 +104,10 @@ class RefineSettings:
 
     def __post_init__(self) -> None:
         check_fields(self, "refine")
-        if self.d_j_b != -1.0 and self.d_j_b < 0.0:
+        if self.d_j != -1.0 and not 0.0 < self.d_j < 2.0:
+            raise HexleapError(f"[refine] d_j = {self.d_j!r} m: give a target in (0, 2) m or "
+                               f"-1 (the experiment's)")
+        if self.d_j_b != -1.0 and not 0.0 <= self.d_j_b < 2.0:
             raise HexleapError(f"[refine] d_j_b = {self.d_j_b!r} m: give a target in [0, 2) m "
                                f"(0: d_j) or -1 (the experiment's)")
         if self.tripod not in ("both", "A", "B"):
@@ -187,8 +192,9 @@ class Approaches:
     def __init__(self, s: RefineSettings, base: Path) -> None:
         self.settings, self.refine_base = s, Path(base)
         self.config, self.leap, self.base = load_leap_config(base / s.experiment)
-        if s.d_j_b >= 0.0:
-            self.leap = replace(self.leap, d_j_b=s.d_j_b)
+        targets = {k: v for k, v in (("d_j", s.d_j), ("d_j_b", s.d_j_b)) if v != -1.0}
+        if targets:
+            self.leap = replace(self.leap, **targets)
         self._start_sequence()
         self.trials: list[tuple[LeapTrial, dict, float]] = []
         for d0, seed in zip(s.start_distances, s.seeds):
@@ -199,8 +205,11 @@ class Approaches:
         ``start_knots`` changes: where the search starts."""
         s = self.settings
         if s.start_sequence:
-            self.start = LeapSequence.load(self.refine_base / s.start_sequence)
             where = f"[refine] start_sequence = {s.start_sequence!r}"
+            try:
+                self.start = LeapSequence.load(self.refine_base / s.start_sequence)
+            except HexleapError as exc:
+                raise HexleapError(f"{where}: {exc}") from None
         else:
             self.start = leap_sequence(self.config, self.leap, self.base,
                                        "B" if s.tripod == "B" else "A")
@@ -346,6 +355,8 @@ def refine(s: RefineSettings, base: Path, workers: int = 1, progress=None) -> di
             "trigger": local.leap.trigger, "loss": float(local.loss(best)),
             "start_loss": float(start_loss), "scores": scores, "start_scores": start_scores,
             "moved": moved, "evaluations": evaluations[0],
+            "start_sequence": s.start_sequence or None,
+            "approach_targets": {"d_j": leap.d_j, "d_j_b": leap.d_j_b or leap.d_j},
             "wall_time_s": time.perf_counter() - wall0}
 
 

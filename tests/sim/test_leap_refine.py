@@ -2,6 +2,7 @@
 a ghost rollout leaves the obstacle solid, the loss ranks what the issue asks for, and bad
 [refine] tables are one-line errors. (A whole search is minutes: `hexleap sim refine`.)"""
 
+import json
 import subprocess
 import sys
 from dataclasses import replace
@@ -82,8 +83,10 @@ def test_the_loss_prefers_clearance_a_flight_over_it_and_an_upright_landing():
     ({"start_knots": "land_backward"}, "land_backward"),
     ({"start_knots": "hold2=fast"}, "hold2"),
     ({"tripod": "C"}, "tripod"),
-    ({"d_j_b": -0.5}, "d_j_b"),
-    ({"d_j_b": 2.5}, "d_j_b"),
+    ({"d_j_b": -0.5}, r"d_j_b = -0\.5"),
+    ({"d_j_b": 2.5}, r"d_j_b = 2\.5"),
+    ({"d_j": 0.0}, r"d_j = 0\.0"),
+    ({"d_j": -2.0}, r"d_j = -2\.0"),
 ])
 def test_bad_refine_tables_are_one_line_errors(tmp_path, table, word):
     with pytest.raises(HexleapError, match=word) as err:
@@ -107,36 +110,46 @@ def test_start_knots_change_the_sequence_the_search_starts_from(one_approach):
 
 
 def test_start_sequence_names_the_file_the_search_starts_from(one_approach, tmp_path):
-    """A refine config that names its start sequence still starts there after the experiment
-    ships the result (the experiment's own sequence is then the refined one)."""
+    """A refine config that names its start sequence (relative to the refine file, here in a
+    folder of its own) still starts there after the experiment ships the result; a missing
+    or knotless file is named with the key."""
     s, base, ap = one_approach
-    config, leap, lbase = load_leap_config(base / s.experiment)
+    other = base / "sequences/hurdle_refined_b8.json"
+    (tmp_path / "start.json").write_text(other.read_text())
+    (tmp_path / "bare.json").write_text(json.dumps({"q": [[0.0] * 6] * 3}))
+    path = _write(tmp_path, {"experiment": str((base / s.experiment).resolve()),
+                             "start_sequence": "start.json"})
+    s2, base2 = load_refine_config(path)
+    config, leap, lbase = load_leap_config(base2 / s2.experiment)
     start = Approaches.__new__(Approaches)  # only the start sequence, no approaches run
-    start.config, start.leap, start.base, start.refine_base = config, leap, lbase, base
-    other = "sequences/hurdle_refined_b8.json"
-    start.settings = replace(s, start_sequence=other)
+    start.config, start.leap, start.base, start.refine_base = config, leap, lbase, base2
+    start.settings = s2
     start._start_sequence()
-    assert start.start.knots == LeapSequence.load(base / other).knots
+    assert start.start.knots == LeapSequence.load(other).knots
     assert start.start.knots != ap.start.knots
-    start.settings = replace(s, start_sequence="sequences/none_such.json")
-    with pytest.raises(HexleapError, match="none_such.json"):
-        start._start_sequence()
+    for name, word in (("none_such.json", "cannot read"), ("bare.json", "no knots")):
+        start.settings = replace(s2, start_sequence=name)
+        with pytest.raises(HexleapError, match=f"start_sequence = '{name}'.*{word}"):
+            start._start_sequence()
 
 
-def test_refine_d_j_b_sets_the_target_the_approaches_regulate_to(one_approach):
-    """[refine] d_j_b = 0: the approaches regulate to one target, d_j, whichever tripod's
-    touch-down ends the plan (the experiment's own d_j_b differs)."""
+def test_refine_targets_set_what_the_approaches_regulate_to(one_approach):
+    """[refine] d_j / d_j_b replace the experiment's targets for the approaches (d_j_b = 0: one
+    target, d_j, whichever tripod's touch-down ends the plan)."""
     s, base, _ = one_approach
     config, leap, _ = load_leap_config(base / s.experiment)
     assert leap.d_j_b and leap.d_j_b != leap.d_j
     s = replace(s, start_distances=(leap.start_distance,), seeds=(config.run.seed,))
     targets = []
-    for d_j_b in (-1.0, 0.0):  # the experiment's (its shipped leap is led by B), then none
-        trial = Approaches(replace(s, d_j_b=d_j_b), base).trials[0][0]
+    for d_j, d_j_b in ((-1.0, -1.0), (-1.0, 0.0), (0.38, 0.0)):
+        trial = Approaches(replace(s, d_j=d_j, d_j_b=d_j_b), base).trials[0][0]
         plan = plan_entry(trial.ctl.transitions)
         assert plan is not None
         targets.append(plan["d_j"])
-    assert targets == [leap.d_j_b, leap.d_j]
+        if d_j_b == -1.0:  # the experiment's own targets: its shipped leap is led by B
+            assert [t["lead_tripod"] for t in trial.ctl.transitions
+                    if "lead_tripod" in t] == ["B"]
+    assert targets == [leap.d_j_b, leap.d_j, 0.38]
 
 
 def test_an_approach_led_by_the_other_tripod_is_refused(one_approach):

@@ -96,11 +96,7 @@ def test_bad_refine_tables_are_one_line_errors(tmp_path, table, word):
 
 def test_start_knots_change_the_sequence_the_search_starts_from(one_approach):
     s, base, ap = one_approach
-    changed = replace(s, start_knots="land_backward=1 land_stagger=0.01")
-    config, leap, lbase = load_leap_config(base / s.experiment)
-    start = Approaches.__new__(Approaches)  # only the start sequence, no approaches run
-    start.settings, start.config, start.leap, start.base = changed, config, leap, lbase
-    start._start_sequence()
+    start = _start_only(replace(s, start_knots="land_backward=1 land_stagger=0.01"), base)
     assert start.start.knots["land_backward"] == 1.0
     assert start.start.knots["land_stagger"] == 0.01
     assert not np.allclose(start.start.q, ap.start.q)  # a different landing swing
@@ -120,11 +116,7 @@ def test_start_sequence_names_the_file_the_search_starts_from(one_approach, tmp_
     path = _write(tmp_path, {"experiment": str((base / s.experiment).resolve()),
                              "start_sequence": "start.json"})
     s2, base2 = load_refine_config(path)
-    config, leap, lbase = load_leap_config(base2 / s2.experiment)
-    start = Approaches.__new__(Approaches)  # only the start sequence, no approaches run
-    start.config, start.leap, start.base, start.refine_base = config, leap, lbase, base2
-    start.settings = s2
-    start._start_sequence()
+    start = _start_only(s2, base2)
     assert start.start.knots == LeapSequence.load(other).knots
     assert start.start.knots != ap.start.knots
     for name, word in (("none_such.json", "cannot read"), ("bare.json", "no knots")):
@@ -173,6 +165,15 @@ def test_cli_refine_with_a_bad_table_exits_2_naming_it(tmp_path):
                           str(tmp_path / "s.json")], capture_output=True, text=True)
     assert run.returncode == 2
     assert "wings" in run.stderr and "Traceback" not in run.stderr
+
+
+def _start_only(s, base) -> Approaches:
+    """An :class:`Approaches` with only its start sequence built (no approaches run)."""
+    start = Approaches.__new__(Approaches)
+    start.settings, start.refine_base = s, base
+    start.config, start.leap, start.base = load_leap_config(base / s.experiment)
+    start._start_sequence()
+    return start
 
 
 def _write(tmp_path, table) -> str:

@@ -287,3 +287,12 @@ def describe(p: RobotParams) -> str:
 __all__ = ["RobotParams", "Body", "Leg", "Motor", "Ground", "Running", "Electronics",
            "ParameterError", "load_params", "default_params", "params_from_dict", "describe",
            "G", "replace"]
+
+
+def params_toml(p: "RobotParams", header: str) -> str:
+    """A complete parameter file for ``p`` (loadable with ``--params``)."""
+    lines = [f"# {ln}" if ln else "#" for ln in header.splitlines()]
+    for sec, values in p.to_dict().items():
+        lines.append(f"\n[{sec}]")
+        lines += [f"{k} = {v!r}" for k, v in values.items()]
+    return "\n".join(lines) + "\n"

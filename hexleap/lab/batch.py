@@ -25,7 +25,8 @@ from typing import Callable
 
 from hexleap.config_tables import check_number
 from hexleap.errors import HexleapError
-from hexleap.lab.batch_config import BatchConfig, TrialSpec, check_trials
+from hexleap.lab.batch_config import BatchConfig, check_trials
+from hexleap.lab.trial import TrialSpec
 from hexleap.lab.store import ResultStore
 from hexleap.lab.trial import TrialOutcome
 

@@ -49,6 +49,8 @@ import numpy as np
 from hexleap.config_tables import check_fields, check_number, from_table, setting
 from hexleap.errors import HexleapError
 from hexleap.files import read_toml
+from hexleap.lab.kinds import TRIAL_KINDS
+from hexleap.lab.trial import TrialSpec
 
 _DISTRIBUTIONS = ("uniform", "normal", "linspace", "values", "choice")
 _VARIABLE_TRIAL_KEYS = ("duration", "start_distance")
@@ -160,34 +162,6 @@ class Distribution:
 
 
 @dataclass(frozen=True)
-class TrialSpec:
-    """Everything one trial needs, derived from (config, master seed, index) alone; plain data,
-    so it travels to any Dask worker."""
-
-    index: int
-    seed: int
-    kind: str
-    duration: float
-    start_distance: float
-    instruments: tuple[str, ...]
-    experiment: dict[str, Any]
-    """The experiment file's tables with [set] and [vary] applied (not yet validated)."""
-    params_overrides: dict[str, dict[str, Any]]
-    """Robot parameter changes ``{section: {key: value}}``."""
-    base_dir: str
-    """Where relative paths of the experiment (``params = "file.toml"``) are resolved."""
-    values: dict[str, Any] = field(default_factory=dict)
-    """This trial's drawn values by dotted name (they become result columns)."""
-
-    def row(self) -> dict[str, Any]:
-        """The row keys every trial of this spec carries, whatever it measures."""
-        drawn = {k: v for k, v in self.values.items() if not k.startswith("trial.")}
-        return {"trial": self.index, "seed": self.seed, "kind": self.kind,
-                "start_distance": self.start_distance, "planned_duration": self.duration,
-                **drawn}
-
-
-@dataclass(frozen=True)
 class BatchConfig:
     path: Path
     text: str
@@ -273,8 +247,6 @@ def _check_name(name: str, where: str) -> None:
 
 
 def batch_config_from_dict(data: Mapping[str, Any], path: Path, text: str = "") -> BatchConfig:
-    from hexleap.lab.kinds import TRIAL_KINDS
-
     for key in data:
         if key not in ("batch", "trial", "set", "vary"):
             raise HexleapError(f"unknown section {key!r}; known: batch, trial, set, vary")

@@ -24,7 +24,7 @@ from pathlib import Path
 from typing import Callable
 
 from hexleap.errors import HexleapError
-from hexleap.lab.batch_config import TrialSpec
+from hexleap.lab.trial import TrialSpec
 from hexleap.lab.trial import TrialOutcome
 
 
@@ -93,7 +93,7 @@ def leap_config(spec: TrialSpec):
     from dataclasses import replace
 
     from hexleap.lab.leap_kind import split_lab_table
-    from hexleap.sim.leap_trial import leap_config_from_dict
+    from hexleap.sim.leap_config import leap_config_from_dict
 
     experiment, stop = split_lab_table(spec.experiment)
     if "leap" not in experiment:
@@ -114,7 +114,7 @@ def leap_config(spec: TrialSpec):
 
 
 def _validate_hurdle(spec: TrialSpec) -> None:
-    from hexleap.sim.leap_trial import leap_sequence
+    from hexleap.sim.leap_config import leap_sequence
 
     config, leap, _ = leap_config(spec)  # replace() re-checks the start distance
     leap_sequence(config, leap, Path(spec.base_dir))

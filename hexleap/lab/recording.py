@@ -320,3 +320,16 @@ def record_trial(config, path: str | Path, seed: int | None = None,
                                controller=controller, model=model)
     write_recording(path, model, outcome, fps=fps)
     return outcome
+
+
+def record_stored_trial(spec, outcome: TrialOutcome, path: Path) -> Path | None:
+    """Write the rerun recording of a finished batch trial from its stored ``outcome`` (the
+    batch keeps the full state, ``sim_qpos``: nothing is run again); None for a kind without
+    physics (no scene to record)."""
+    from hexleap.lab import kinds
+
+    kind = kinds.TRIAL_KINDS[spec.kind]
+    if kind.build_model is None or "sim_qpos" not in outcome.arrays:
+        return None
+    write_recording(path, kind.build_model(spec), outcome)
+    return path

@@ -1,4 +1,5 @@
-"""What one lab trial produces: a row of scalars and named arrays of measured data.
+"""What one lab trial is and what it produces: the :class:`TrialSpec` it runs from, and a row
+of scalars and named arrays of measured data (:class:`TrialOutcome`).
 
 A :class:`TrialOutcome` is the unit the batch runner stores (the row goes to the Parquet results
 table, the arrays to the trial's own file) and the report reads. Array names follow one
@@ -53,7 +54,7 @@ from __future__ import annotations
 
 import json
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -61,6 +62,35 @@ if TYPE_CHECKING:
     from hexleap.sim.simulation import RunResult
 
 Scalar = float | int | str | bool
+
+
+@dataclass(frozen=True)
+class TrialSpec:
+    """Everything one trial needs, derived from (config, master seed, index) alone; plain data,
+    so it travels to any Dask worker."""
+
+    index: int
+    seed: int
+    kind: str
+    duration: float
+    start_distance: float
+    instruments: tuple[str, ...]
+    experiment: dict[str, Any]
+    """The experiment file's tables with [set] and [vary] applied (not yet validated)."""
+    params_overrides: dict[str, dict[str, Any]]
+    """Robot parameter changes ``{section: {key: value}}``."""
+    base_dir: str
+    """Where relative paths of the experiment (``params = "file.toml"``) are resolved."""
+    values: dict[str, Any] = field(default_factory=dict)
+    """This trial's drawn values by dotted name (they become result columns)."""
+
+    def row(self) -> dict[str, Any]:
+        """The row keys every trial of this spec carries, whatever it measures."""
+        drawn = {k: v for k, v in self.values.items() if not k.startswith("trial.")}
+        return {"trial": self.index, "seed": self.seed, "kind": self.kind,
+                "start_distance": self.start_distance, "planned_duration": self.duration,
+                **drawn}
+
 
 
 @dataclass

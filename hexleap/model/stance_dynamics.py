@@ -52,14 +52,12 @@ from numba import njit
 
 from hexleap.errors import HexleapError
 from hexleap.model.leg import LegGeometry, solve_sliding_leg_cs
+from hexleap.model.modes import DEFAULT_MODE, MODES
 from hexleap.model.motor import leg_inertia_about_hip
 from hexleap.params import G as GRAVITY
 from hexleap.params import RobotParams
 
 LEG_NAMES = ("hind", "middle", "front")
-MODES = ("paper", "physical")
-"""Model modes: the paper's massless-leg, pure-rolling, unlimited-current model, and ours."""
-DEFAULT_MODE = "physical"
 
 # --- the state ---------------------------------------------------------------------------
 X, Z, PITCH, VX, VZ, PITCH_RATE, MOTOR_WORK = range(7)

@@ -3,7 +3,8 @@
 Two kinds of study:
 
 * ``leap_sweep`` (Figs. 3, 4, 6): one base touch-down state, one key varied over a list; every
-  leap is simulated, a CSV gets one row per case and a PNG shows forward and vertical velocity,
+  leap is simulated, a CSV gets one row per case and the figure
+  (:func:`hexleap.report.model_figures.plot_leap_sweep`) shows forward and vertical velocity,
   pitch and the COM trajectory against time, with take-off (red) and landing (magenta) dots
   as in the paper's figures. The CSV's numbers come from one batch call over all cases
   (:func:`hexleap.model.batch.simulate_batch`, no trajectories kept); the PNG's curves from
@@ -52,7 +53,7 @@ from hexleap.model.leg import LegGeometry, ground_force
 from hexleap.model.stance_dynamics import DEFAULT_MODE, MODES, PITCH_RATE, VX, VZ
 from hexleap.model.two_step import SECOND_Z0
 from hexleap.params import RobotParams, load_params
-from hexleap.files import output_dir, read_toml, save_figure, writing
+from hexleap.files import output_dir, read_toml, writing
 
 MAX_LEG_ANGLE_DEG = 180.0
 """Largest |absolute leg angle| and |spring deflection| [deg] a ``leg_forces`` study takes:
@@ -299,8 +300,21 @@ def _check_voltage(s: LeapSweep, params: RobotParams) -> None:
                                "[motor] voltage of the parameter set)")
 
 
-def run_study(config: str | Path, out_dir: str | Path) -> dict[str, Path]:
-    """Run the study in ``config``; write ``<name>.csv`` and ``<name>.png`` in ``out_dir``."""
+@dataclass
+class StudyOutput:
+    """What a study computed: its CSV (written) and the data of its figure (drawn by
+    :mod:`hexleap.report.model_figures` to ``png``)."""
+
+    kind: str
+    title: str
+    csv: Path
+    png: Path
+    curves: dict[str, Any]
+
+
+def run_study(config: str | Path, out_dir: str | Path) -> StudyOutput:
+    """Run the study in ``config``; write ``<name>.csv`` in ``out_dir`` (checked, with the
+    figure's ``<name>.png``, before the work) and return the figure's data."""
     study = load_study(config)
     out = output_dir(out_dir, (f"{study.name}.csv", f"{study.name}.png"))  # before the work
     if isinstance(study.settings, LeapSweep):
@@ -397,13 +411,13 @@ def sweep_rows(params: RobotParams, s: LeapSweep) -> SweepRun:
     return SweepRun(rows, cases, vx, vz)
 
 
-def _leap_sweep(params: RobotParams, s: LeapSweep, out: Path, name: str) -> dict[str, Path]:
-    """The CSV's numbers come from the batch (:func:`sweep_rows`); the PNG's curves, which
+def _leap_sweep(params: RobotParams, s: LeapSweep, out: Path, name: str) -> StudyOutput:
+    """The CSV's numbers come from the batch (:func:`sweep_rows`); the figure's curves, which
     need whole trajectories, from the single path (:meth:`LeapCase.run`), run only for the
     cases plotted (today every case that has a touch-down)."""
     run = sweep_rows(params, s)
     csv_path = out / f"{name}.csv"
-    _write_csv(csv_path, run.rows)
+    write_csv(csv_path, run.rows)
     results = []
     for v, case in run.cases:
         try:
@@ -411,13 +425,15 @@ def _leap_sweep(params: RobotParams, s: LeapSweep, out: Path, name: str) -> dict
         except Exception:  # noqa: BLE001 -- the CSV row has its reason; no curve
             res = None
         results.append((v, res))
-    png_path = out / f"{name}.png"
-    _plot_sweep(png_path, (s.title or name) + f" [{s.mode} mode] (touch-down vx "
-                f"{run.vx:.2f}, vz {run.vz:.2f} m/s)", s.vary.key, results, s.step)
-    return {"csv": csv_path, "png": png_path}
+    title = ((s.title or name) + f" [{s.mode} mode] (touch-down vx {run.vx:.2f}, vz "
+             f"{run.vz:.2f} m/s)")
+    return StudyOutput("leap_sweep", title, csv_path, out / f"{name}.png",
+                       {"key": s.vary.key, "unit": _touchdown_setting(s.vary.key).unit,
+                        "results": results, "step": s.step})
 
 
-def _write_csv(path: Path, rows: list[dict]) -> None:
+def write_csv(path: Path, rows: list[dict]) -> None:
+    """One row per dict, the union of their keys as columns, floats to 6 digits."""
     keys: list[str] = []
     for r in rows:
         keys += [k for k in r if k not in keys]
@@ -426,66 +442,6 @@ def _write_csv(path: Path, rows: list[dict]) -> None:
         w.writeheader()
         for r in rows:
             w.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in r.items()})
-
-
-def _plot_sweep(path: Path, title: str, key: str, results, step: int) -> None:
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(2, 2, figsize=(11, 7.5))
-    impacts = False
-    cmap = plt.get_cmap("viridis")
-    n = max(1, len(results) - 1)
-    unit = _touchdown_setting(key).unit
-    for j, (v, res) in enumerate(results):
-        col = cmap(j / n)
-        label = f"{key} = {v:g} {unit}"
-        if res is None or len(res.t) == 0:
-            ax[0, 0].plot([], [], color=col, ls=":", label=label + " (no stance: the CSV says why)")
-            continue
-        if np.abs(res.y[:, [VX, VZ, PITCH_RATE]]).max() > DIVERGED_SPEED:
-            # a diverged stance (leap.DIVERGED_SPEED): drawn, it would flatten every curve
-            ax[0, 0].plot([], [], color=col, label=label + " (diverged: not drawn)")
-            continue
-        tf, yf = res.flight(60)
-        t = np.concatenate([res.t, tf]) * 1e3
-        y = np.vstack([res.y, yf]) if len(yf) else res.y
-        ax[0, 0].plot(t, y[:, 3], color=col, label=label + ("" if res.ok else " (not clean)"))
-        ax[0, 1].plot(t, y[:, 4], color=col)
-        if res.touchdown_impact["energy_lost_j"] > 0.0:
-            # the velocity before the touch-down impact, joined to the first record (after)
-            impacts = True
-            for a, before, c in ((ax[0, 0], res.touchdown.vx, VX), (ax[0, 1], res.touchdown.vz, VZ)):
-                a.plot([0.0, 0.0], [before, res.y[0, c]], ":", color=col, lw=1.0)
-                a.plot(0.0, before, "o", mfc="none", color=col, ms=5)
-        ax[1, 0].plot(t, np.degrees(y[:, 2]), color=col)
-        ax[1, 1].plot(y[:, 0], y[:, 1], color=col)
-        k = len(res.t) - 1
-        # red dot: take-off; black cross: the stance stopped without one (see the CSV reason)
-        mk, mc = ("o", "red") if res.takeoff else ("x", "black")
-        for a, yy in ((ax[0, 0], y[:, 3]), (ax[0, 1], y[:, 4]),
-                      (ax[1, 0], np.degrees(y[:, 2]))):
-            a.plot(t[k], yy[k], mk, color=mc, ms=5)
-            if res.ok:
-                a.plot(t[-1], yy[-1], "o", color="magenta", ms=5)
-        ax[1, 1].plot(y[k, 0], y[k, 1], mk, color=mc, ms=5)
-        if res.ok:
-            ax[1, 1].plot(y[-1, 0], y[-1, 1], "o", color="magenta", ms=5)
-    ax[0, 0].set(xlabel="time from touch-down [ms]", ylabel="forward velocity [m/s]")
-    ax[0, 1].set(xlabel="time from touch-down [ms]", ylabel="vertical velocity [m/s]")
-    ax[1, 0].set(xlabel="time from touch-down [ms]", ylabel="body pitch [deg] (negative = head up)")
-    ax[1, 1].set(xlabel="COM x [m]", ylabel="COM z [m]")
-    for a in ax.flat:
-        a.grid(alpha=0.3)
-    ax[0, 0].legend(fontsize=8)
-    note = ("\nopen circle: the velocity before the touch-down impact (legs held), dotted to "
-            "the velocity after it" if impacts else "")
-    fig.suptitle(f"{title}\n(step {step}; red: take-off, magenta: landing = COM back at its "
-                 f"touch-down height; black x: stance ended without a clean take-off{note})",
-                 fontsize=10)
-    fig.tight_layout()
-    save_figure(fig, path, dpi=110)
 
 
 def leg_forces(params: RobotParams, leg_angles_deg, deflection_deg: float,
@@ -506,7 +462,7 @@ def leg_forces(params: RobotParams, leg_angles_deg, deflection_deg: float,
     return np.array(rows)
 
 
-def _leg_forces(params: RobotParams, s: LegForces, out: Path, name: str) -> dict[str, Path]:
+def _leg_forces(params: RobotParams, s: LegForces, out: Path, name: str) -> StudyOutput:
     angles = np.arange(*s.leg_angle_deg_range)
     torque = s.torque
     rows = []
@@ -517,25 +473,6 @@ def _leg_forces(params: RobotParams, s: LegForces, out: Path, name: str) -> dict
         for b, f, n in data:
             rows.append({"deflection_deg": d, "leg_angle_deg": b, "f": f, "N": n})
     csv_path = out / f"{name}.csv"
-    _write_csv(csv_path, rows)
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(8, 5))
-    cmap = plt.get_cmap("viridis")
-    for j, (d, data) in enumerate(curves.items()):
-        col = cmap(j / max(1, len(curves) - 1))
-        ax.plot(data[:, 0], np.abs(data[:, 1]), "--", color=col,
-                label=f"|horizontal|, compression {d:g} deg")
-        ax.plot(data[:, 0], np.abs(data[:, 2]), "-", color=col,
-                label=f"|vertical|, compression {d:g} deg")
-    ax.set(xlabel="absolute leg angle phi + alpha [deg] (negative = leg reaching forward)",
-           ylabel="force magnitude [N]")
-    ax.set_title((s.title or name) + f"\n(motor torque {torque:g} N m)", fontsize=11)
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    png_path = out / f"{name}.png"
-    save_figure(fig, png_path, dpi=110)
-    return {"csv": csv_path, "png": png_path}
+    write_csv(csv_path, rows)
+    return StudyOutput("leg_forces", (s.title or name) + f"\n(motor torque {torque:g} N m)",
+                       csv_path, out / f"{name}.png", {"curves": curves})

@@ -7,15 +7,11 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import TYPE_CHECKING
-
 import numpy as np
 
 from hexleap.files import save_figure
 from hexleap.lab import analysis as A
-
-if TYPE_CHECKING:
-    from hexleap.lab.report import Trial  # noqa: F401 -- for the annotations
+from hexleap.report.trial_view import Trial
 
 import matplotlib
 
@@ -64,7 +60,7 @@ def _colors(values):
 # -- Fig. 10: distance to the obstacle -------------------------------------------------------------
 
 
-def fig10_distance(trials: list["Trial"], path: Path) -> dict:
+def fig10_distance(trials: list[Trial], path: Path) -> dict:
     """Distance to the obstacle over time per start distance; d_j against start distance."""
     series, source = [], None
     for tr in trials:
@@ -154,7 +150,7 @@ LEAP_VIEW_AFTER_M = 0.6
 """... to this far after P_E [m]."""
 
 
-def fig11_com(trials: list["Trial"], path: Path) -> dict:
+def fig11_com(trials: list[Trial], path: Path) -> dict:
     paths, hips, source = [], [], None
     for tr in trials:
         c = tr.com()
@@ -265,7 +261,7 @@ PLATE_LOAD_MIN_N = 1.0
 PLATE_COLOR = "0.15"
 
 
-def fig12_model(trial: "Trial", path: Path) -> dict:
+def fig12_model(trial: Trial, path: Path) -> dict:
     """The model's design against the robot's trial: velocities, pitch, pitch rate, COM path
     (trial clock, each model step from the robot's touch-down of that step), and the second
     step's vertical and fore-aft ground reaction forces, robot (force plate) against model,
@@ -311,7 +307,7 @@ def fig12_model(trial: "Trial", path: Path) -> dict:
     return {"drawn": True, "source": robot["source"], "rates": robot["rates"], "grf": grf}
 
 
-def _fig12_forces(trial: "Trial", ax_z, ax_x) -> dict:
+def _fig12_forces(trial: Trial, ax_z, ax_x) -> dict:
     """The second step's ground reaction forces on two axes (vertical, fore-aft), robot's
     plate solid, model dashed, from the second touch-down P_C; what was drawn and measured."""
     g = trial.second_step_grf()

@@ -32,7 +32,7 @@ from hexleap.robot.config import ModelConfig
 from hexleap.robot.flexure import rim_stiffness
 from hexleap.robot.legs import LegShape, MassProps, RimPiece, leg_mass_props_at_hip, mesh_obj
 from hexleap.robot.motor import dcmotor_constants, force_limit
-from hexleap.sensors.rangefinder import RangerMount
+from hexleap.robot.mounts import RangerMount
 
 LEG_LATERAL_GAP_M = 0.01
 """Clearance between the shell's side and a leg's tread [m]. Ours (room for the hub)."""

@@ -15,10 +15,9 @@ beam to the first surface, -1 when nothing is hit. This module adds what the rea
   sigma = :data:`NOISE_AT_1M_M` (d / 1 m)^2, Gaussian, seeded.
 * **Update period** :data:`UPDATE_PERIOD_S` (~21 ms): a new reading that often, held between.
 
-Mounting (ours, stated): on the body's centre line, on a post :data:`MOUNT_ABOVE_SHELL_M`
-above the shell's top, :data:`MOUNT_SETBACK_M` behind its front face, the beam
-:data:`BEAM_TILT_DEG` below the body's forward axis (it clears the shell's front edge). Set
-back so that the stance in which d_m is measured (front distance about d_j + (n_s + 1) d_s to
+Mounting (:class:`hexleap.robot.mounts.RangerMount`, ours, stated): on the body's centre
+line, on a post above the shell's top, set back behind its front face, the beam tilted below
+the body's forward axis (it clears the shell's front edge). Set back so that the stance in which d_m is measured (front distance about d_j + (n_s + 1) d_s to
 d_j + (n_s + 2) d_s) lies inside the valid range for the shipped d_j; tilted down so that the
 beam crosses a 0.095 m hurdle's height band at those distances and meets the floor beyond
 them. The running body pitches a few degrees each stride, so the beam sweeps the hurdle and
@@ -37,6 +36,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from hexleap.robot.mounts import RangerMount
+
 MIN_RANGE_M = 1.0
 """Lower end of the valid range [m] (GP2Y0A710 datasheet: 100 cm)."""
 MAX_RANGE_M = 5.5
@@ -46,17 +47,6 @@ UPDATE_PERIOD_S = 0.021
 settling; ~21 ms)."""
 NOISE_AT_1M_M = 0.005
 """Reading noise std at 1 m [m]; grows as d^2 (ours: 0.5 % at 1 m, 2.5 % at 5 m)."""
-MOUNT_SETBACK_M = 0.20
-"""Sensor behind the shell's front face along the body axis [m] (ours)."""
-MOUNT_ABOVE_SHELL_M = 0.02
-"""Sensor above the shell's top [m] (ours: a short post)."""
-BEAM_TILT_DEG = 3.0
-"""Beam below the body's forward axis [deg] (ours): at the running height the beam crosses a
-0.095 m hurdle's height band (3-9.5 cm above the floor) from ~1.34 to ~2.58 m sensor distance
-(front ~1.14-2.38 m) and meets the level floor ~3.2 m ahead, shifted by the running pitch
-swing (+-1-2 deg). Chosen (session 8, was 4.2 deg: 0.96-1.84 m) so that the shipped 11-stride
-regulation's d_m (front ~1.5-2.0 m) and its closed-loop re-measurements (down to ~1.15 m)
-both see the hurdle."""
 MIN_HIT_HEIGHT_M = 0.03
 """A hit point lower than this above the floor is the floor, not an obstacle [m]: the
 uncertainty of the hit height (sensor height +-1 cm in running, pitch lag of one update)."""
@@ -98,24 +88,6 @@ class SharpGP2Y0A710:
             self.value = r
             self.fresh = True
         return self.value
-
-
-@dataclass(frozen=True)
-class RangerMount:
-    """Where the sensor sits (body frame) and how the beam points."""
-
-    setback: float = MOUNT_SETBACK_M
-    above_shell: float = MOUNT_ABOVE_SHELL_M
-    tilt_deg: float = BEAM_TILT_DEG
-
-    def site_position(self, length: float, thickness: float) -> tuple[float, float, float]:
-        """Body-frame position of the sensor (the chassis frame's origin is the shell's
-        centre)."""
-        return (length / 2 - self.setback, 0.0, thickness / 2 + self.above_shell)
-
-    def height(self, body_height: float, thickness: float) -> float:
-        """Sensor height above the floor for the chassis centre at ``body_height`` [m]."""
-        return body_height + thickness / 2 + self.above_shell
 
 
 class ObstacleRanger:

@@ -17,11 +17,14 @@ import os
 import platform
 import time
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import mujoco
 import numpy as np
 
 from hexleap.sim.config import ExperimentConfig
+from hexleap.sim.leap_config import LeapSettings
+from hexleap.sim.leap_trial import LeapTrial
 from hexleap.sim.simulation import RobotSim
 
 
@@ -122,3 +125,47 @@ def result_of_rounds(n_phys: int, closed, bare, c_loop) -> BenchResult:
                        float(np.median(c_loop)), ratio_range=(float(ratios.min()),
                                                               float(ratios.max())),
                        rounds=len(closed), median_ratio=float(np.median(ratios)))
+
+
+def bench_leap(config: ExperimentConfig, leap: LeapSettings, base: Path = Path("."),
+               rounds: int = 3):
+    """The leap trial's closed loop (rangefinder, state machine, contact bookkeeping, every
+    tick) against a bare ``mujoco.mj_step`` loop replaying its voltages on the same model:
+    the :class:`hexleap.sim.bench.BenchResult` of ``hexleap sim bench`` (medians over
+    ``rounds``, each round's loops one after another) and the median whole-trial wall time
+    [s]."""
+    trial = LeapTrial(config, leap, base)
+    sim = trial.sim
+    m, d = sim.model, sim.data
+    n = int(round(config.run.duration / sim.control_dt))
+    snap = trial.snapshot()
+    # the voltages the trial uses, recorded tick by tick outside the timing (a warm-up too)
+    volts = []
+    for _ in range(n):
+        if not trial.advance(1):
+            break
+        volts.append(d.ctrl.copy())
+    n_done = len(volts)
+    n_phys = n_done * sim.substeps
+    step, sub = mujoco.mj_step, sim.substeps
+    closed, bare, c_loop, walls = [], [], [], []
+    for _ in range(rounds):
+        trial.restore(snap)
+        t = time.perf_counter()
+        trial.advance(n_done)
+        walls.append(time.perf_counter() - t)
+        closed.append(n_phys / walls[-1])
+        trial.restore(snap)
+        t = time.perf_counter()
+        for v in volts:
+            d.ctrl[:] = v
+            for _ in range(sub):
+                step(m, d)
+        bare.append(n_phys / (time.perf_counter() - t))
+        trial.restore(snap)
+        t = time.perf_counter()
+        for v in volts:
+            d.ctrl[:] = v
+            step(m, d, sub)
+        c_loop.append(n_phys / (time.perf_counter() - t))
+    return result_of_rounds(n_phys, closed, bare, c_loop), float(np.median(walls))

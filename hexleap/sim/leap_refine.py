@@ -46,7 +46,8 @@ from hexleap.control.leap_controller import FIRST_STEP, sequence_from_knots
 from hexleap.errors import HexleapError
 from hexleap.files import check_output_file, read_toml, write_text
 from hexleap.planning.leap_sequence import LeapSequence, SequenceKnots
-from hexleap.sim.leap_trial import LeapTrial, leap_sequence, load_leap_config
+from hexleap.sim.leap_config import leap_sequence, load_leap_config
+from hexleap.sim.leap_trial import LeapTrial
 
 ROLLOUT_AFTER_RESUME_S = 0.3
 """A rollout runs this long past the sequence's resume [s]: the landing and a stride."""

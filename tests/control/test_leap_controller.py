@@ -13,7 +13,8 @@ from hexleap.control import leap_controller as lc
 from hexleap.control.buehler_clock import GaitParams
 from hexleap.planning.leap_sequence import SequenceKnots, sequence_for_gait
 from hexleap.planning.stride_regulator import StrideMap
-from hexleap.sensors.rangefinder import MOUNT_SETBACK_M, NOISE_AT_1M_M, SharpGP2Y0A710
+from hexleap.robot.mounts import MOUNT_SETBACK_M
+from hexleap.sensors.rangefinder import NOISE_AT_1M_M, SharpGP2Y0A710
 
 G = GaitParams(period=0.35, slow_duration=0.19, slow_angle_deg=60.0, offset_deg=-10.0)
 MAP = StrideMap(0.0026, -0.0065, (0.11, 0.17))

@@ -15,7 +15,7 @@ from hexleap.lab import analysis as A
 from hexleap.lab import synthetic
 from hexleap.lab.batch_config import batch_config_from_dict
 from hexleap.lab.leap_kind import model_arrays
-from hexleap.lab.report import Trial
+from hexleap.report.trial_view import Trial
 from hexleap.params import default_params
 from hexleap.planning.leap_design import GRF_TIME_DIGITS
 from hexleap.report import lab_figures as F

@@ -14,7 +14,8 @@ from hexleap.cli import main
 from hexleap.lab import analysis as A
 from hexleap.lab.batch import execute, manifest
 from hexleap.lab.batch_config import load_batch_config
-from hexleap.lab.report import Trial, write_report
+from hexleap.report.lab_report import write_report
+from hexleap.report.trial_view import Trial
 from hexleap.lab.store import ResultStore
 
 REPO = Path(__file__).resolve().parents[2]
@@ -193,17 +194,47 @@ def test_filmstrip_of_a_running_trial_is_rendered_from_its_recorded_qpos(tmp_pat
     assert img[..., :3].std() > 0.05  # a picture, not a blank canvas
 
 
-def test_without_the_papers_numbers_the_report_says_so_and_how_to_give_them(tmp_path,
-                                                                            monkeypatch):
-    import hexleap.lab.report as R
-
-    monkeypatch.setattr(R, "PAPER_NUMBERS", tmp_path / "no-paper" / "reported-numbers.toml")
+def test_a_report_without_a_paper_file_carries_the_shipped_papers_numbers(tmp_path):
+    """The paper's numbers ship with the package: a lone clone's report has its paper
+    columns (the synthetic batch's success-rate row and the projectile's R)."""
     results = _results(tmp_path)
-    html, md = write_report(results, tmp_path / "report", filmstrip=False)
+    _, md = write_report(results, tmp_path / "report", filmstrip=False)
     text = md.read_text()
-    assert "**Paper numbers missing:**" in text and "--paper-numbers" in text
-    assert "0.9982" not in text and "80 % of 5" not in text  # no paper value from anywhere
-    assert "Paper numbers missing" in html.read_text()
+    assert "80 % of 5" in text and "0.9982" in text
+    assert "Paper numbers missing" not in text
+
+
+def test_the_shipped_paper_numbers_are_the_transcription_beside_the_repository():
+    import tomllib
+
+    from hexleap.report.paper_numbers import PAPER_NUMBERS, load_paper_numbers
+    if not PAPER.is_file():
+        pytest.skip("no ../shared/paper beside this clone")
+    assert load_paper_numbers() == tomllib.loads(PAPER.read_text())
+    assert PAPER_NUMBERS.is_file()
+
+
+@pytest.mark.parametrize("content, says", [
+    (b"", "is not the paper's reported numbers"),
+    (b"[robot]\nmass = 6.2\n", "no [stride_regulation]"),
+    (b"[first_step\n", "not valid TOML"),
+    (b"\xff\xfe[robot]", "not UTF-8"),
+    (None, "is a directory"),
+])
+def test_a_bad_paper_numbers_file_is_one_line_before_any_work(tmp_path, capsys, content, says):
+    bad = tmp_path / "paper.toml"
+    if content is None:
+        bad.mkdir()
+    else:
+        bad.write_bytes(content)
+    # a results directory that does not exist: the paper file must be refused first
+    assert main(["report", str(tmp_path / "none"), "--paper-numbers", str(bad)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and says in err and str(bad) in err
+    assert main(["lab", "run", "--paper-numbers", str(bad), "--out",
+                 str(tmp_path / "never")]) == 2
+    assert says in capsys.readouterr().err
+    assert not (tmp_path / "never").exists()
 
 
 def test_without_an_opengl_context_the_filmstrip_is_a_note_not_a_failed_report(tmp_path):
@@ -228,7 +259,7 @@ def test_projectile_note_separates_touched_flights_from_free_ones():
     # the note reports what the fits say, split by whether the trial touched the obstacle
     from types import SimpleNamespace as NS
 
-    from hexleap.lab.report import _truth_note
+    from hexleap.report.repeatability import _truth_note
     free = (NS(row={"touched_obstacle": "[]"}), NS(gravity=9.81))
     hit = (NS(row={"touched_obstacle": '["hurdle"]'}), NS(gravity=9.5))
     note = _truth_note([free, hit, free])

@@ -8,11 +8,16 @@ import sys
 
 import pytest
 
+HEAVY = ("mujoco", "numba", "dask", "distributed", "rerun", "matplotlib", "pyarrow")
+"""What a light face must not load: the simulator, the compiler, the cluster, the recorder,
+the plotter and the table store."""
+
 
 def _loaded_after(statement: str) -> list[str]:
     code = (f"import sys, json\n{statement}\n"
-            "print(json.dumps(sorted(m for m in sys.modules "
-            "if m == 'mujoco' or m.startswith(('mujoco.', 'hexleap.sim')))))")
+            f"heavy = {HEAVY!r}\n"
+            "print(json.dumps(sorted(m for m in sys.modules if m.split('.')[0] in heavy "
+            "or m.startswith('hexleap.sim'))))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True)
     return json.loads(out.stdout)
@@ -21,10 +26,13 @@ def _loaded_after(statement: str) -> list[str]:
 @pytest.mark.parametrize("statement", [
     "import hexleap.control.buehler_clock",  # needs only the leg names
     "import hexleap.robot",
-    "import hexleap.robot.constants, hexleap.robot.config, hexleap.robot.flexure",
-    "import hexleap.planning.commands, hexleap.planning.stride_map_file",
+    "import hexleap.robot.constants, hexleap.robot.config",
+    "import hexleap.cli.plan, hexleap.planning.stride_map_file",
+    "import hexleap.params, hexleap.config_tables, hexleap.files",
+    "import hexleap.sensors.rangefinder, hexleap.robot.mounts",
+    "import hexleap.cli; hexleap.cli.build_parser()",  # the command line's start
 ])
-def test_module_does_not_load_mujoco_or_the_simulation(statement):
+def test_module_does_not_load_a_heavy_library_or_the_simulation(statement):
     assert _loaded_after(statement) == []
 
 

@@ -80,7 +80,7 @@ def test_sites_for_markers_and_rangefinder_point_forward(model):
     mujoco.mj_forward(model, d)
     ir = model.site(C.IR_SITE).id
     # forward, tilted down by the mount's beam tilt (hexleap.sensors.rangefinder)
-    from hexleap.sensors.rangefinder import BEAM_TILT_DEG
+    from hexleap.robot.mounts import BEAM_TILT_DEG
     tilt = np.radians(BEAM_TILT_DEG)
     # (the MJCF keeps the quaternion to 6 decimals: a few 1e-6 in the axis)
     assert d.site_xmat[ir].reshape(3, 3)[:, 2] == pytest.approx(

@@ -6,8 +6,9 @@ import math
 import numpy as np
 import pytest
 
+from hexleap.robot.mounts import RangerMount
 from hexleap.sensors.rangefinder import (MAX_RANGE_M, MIN_HIT_HEIGHT_M, MIN_RANGE_M,
-                                         ObstacleRanger, RangerMount, SharpGP2Y0A710)
+                                         ObstacleRanger, SharpGP2Y0A710)
 
 
 def test_valid_range_passes_distance_and_out_of_range_gives_nothing():

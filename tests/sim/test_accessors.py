@@ -64,7 +64,7 @@ def test_pitch_sign_markers_and_rangefinder_of_a_body_pitched_head_down():
     front, rear_left, _ = sim.marker_positions()
     assert front[2] < rear_left[2]  # head down
     # the IR ray leaves along the body's +x, tilted down by its mount, and hits the floor
-    from hexleap.sensors.rangefinder import RangerMount
+    from hexleap.robot.mounts import RangerMount
     site = sim.data.site_xpos[sim.model.site(C.IR_SITE).id]
     down = a + math.radians(RangerMount().tilt_deg)
     # (the MJCF keeps the site's quaternion to 6 decimals: the beam's angle to ~2e-6 rad)

@@ -84,8 +84,8 @@ def test_build_models_writes_where_it_is_told(tmp_path):
 
 def test_an_area_that_fails_to_import_is_an_error_not_a_missing_command(monkeypatch):
     from hexleap import cli
-    monkeypatch.setattr(cli, "AREAS", [*cli.AREAS, ("leap", "hexleap.no_such_area", "x")])
-    with pytest.raises(ModuleNotFoundError, match="hexleap.no_such_area"):
+    monkeypatch.setattr(cli, "AREAS", [*cli.AREAS, ("no_such_area", "x")])
+    with pytest.raises(ModuleNotFoundError, match="hexleap.cli.no_such_area"):
         cli.build_parser()
 
 
@@ -104,7 +104,7 @@ def test_non_utf8_parameter_file_is_a_one_line_error(tmp_path):
 
 
 def test_sweep_text_says_why_a_trial_did_not_clear():
-    from hexleap.sim.commands import _sweep_line, _sweep_summary
+    from hexleap.cli.sim import _sweep_line, _sweep_summary
 
     base = dict(start_distance=3.06, seed=5, failed=False, cleared=False,
                 touched_obstacle=["hurdle"], passed_in_flight=False, landed_upright=True,
@@ -125,7 +125,7 @@ def test_sweep_text_says_why_a_trial_did_not_clear():
 
 
 def test_takeoff_text_has_units_and_says_what_its_time_counts_from():
-    from hexleap.sim.commands import _takeoff_text
+    from hexleap.cli.sim import _takeoff_text
 
     to = dict(t=4.868, x=2.96, z=0.1289, vx=2.52329, vz=0.83195, pitch_deg=0.87191,
               pitch_rate_deg_s=-13.04582)

@@ -15,7 +15,9 @@ from hexleap.errors import HexleapError
 from hexleap.planning.leap_sequence import LeapSequence
 from hexleap.sim.leap_refine import (Approaches, RefineSettings, load_refine_config,
                                      rollout_loss)
-from hexleap.sim.leap_trial import LeapTrialResult, load_leap_config, run_leap_trial
+from hexleap.sim.leap_analysis import LeapTrialResult
+from hexleap.sim.leap_config import load_leap_config
+from hexleap.sim.leap_trial import run_leap_trial
 
 REFINE = "experiments/refine_hurdle.toml"
 

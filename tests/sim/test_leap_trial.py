@@ -10,7 +10,9 @@ import pytest
 
 from hexleap.control import leap_controller as lc
 from hexleap.errors import HexleapError
-from hexleap.sim.leap_trial import LeapSettings, load_leap_config, run_leap_trial, run_sweep
+from hexleap.sim.leap_config import LeapSettings, load_leap_config
+from hexleap.sim.leap_sweep import run_sweep
+from hexleap.sim.leap_trial import run_leap_trial
 
 HURDLE = "experiments/hurdle.toml"
 
@@ -76,21 +78,21 @@ def test_fig10_regulation_spreads_d_j_no_more_than_the_papers_robot():
 
 
 def test_regulation_record_reads_the_controller_log():
-    from hexleap.sim.leap_trial import _regulation_record
+    from hexleap.sim.leap_analysis import regulation_record
     log = [{"state": "run", "t": 0.0},
            {"state": "regulate", "t": 2.5, "lead_strides": 1, "strides": 11,
             "slow_swing_angle_deg": 55.0, "d_j": 0.38, "lead_tripod": "A"},
            {"state": "regulate", "t": 2.9, "replan": "applied", "slow_swing_angle_deg": 55.8},
            {"state": "regulate", "t": 3.2, "replan": "rejected", "correction": 0.2},
            {"state": "ordinary", "t": 4.3}]
-    rec = _regulation_record(log, 60.0)
+    rec = regulation_record(log, 60.0)
     assert rec == {"strides": 11, "lead_strides": 1, "target_d_j": 0.38,
                    "planned_angle_deg": 55.0,
                    "final_angle_deg": 55.8, "change": "shortened", "replans": 1,
                    "replans_rejected": 1}
     log[1]["slow_swing_angle_deg"] = 63.0
-    assert _regulation_record(log[:2], 60.0)["change"] == "lengthened"
-    assert _regulation_record(log[:1], 60.0) == {}
+    assert regulation_record(log[:2], 60.0)["change"] == "lengthened"
+    assert regulation_record(log[:1], 60.0) == {}
 
 
 def test_transitions_follow_the_state_machine(hurdle):

@@ -11,9 +11,10 @@ import pytest
 
 from hexleap.control.leap_controller import plan_entry
 from hexleap.files import read_toml
-from hexleap.lab.batch_config import TrialSpec
+from hexleap.lab.trial import TrialSpec
 from hexleap.lab.kinds import TRIAL_KINDS
-from hexleap.sim.leap_trial import LeapTrial, load_leap_config
+from hexleap.sim.leap_config import load_leap_config
+from hexleap.sim.leap_trial import LeapTrial
 
 EXPERIMENTS = Path(__file__).resolve().parents[2] / "experiments"
 HURDLE = EXPERIMENTS / "hurdle.toml"
@@ -80,7 +81,7 @@ def test_shipped_hurdle_runs_through_the_kind_with_the_trials_verdict(both):
     # the plate before the hurdle carries the second step's push: more than body weight, and
     # most of the vertical impulse the robot's own momentum change in that stance needs
     assert a["plate_force"][:, 2].max() > 6.0 * 9.81
-    from hexleap.lab.report import Trial
+    from hexleap.report.trial_view import Trial
     grf = Trial(0, row, a).second_step_grf()
     assert grf["plate_impulse"] > 0.9 * grf["needed_impulse"]
     # the model's predicted force rides along, its second step from the robot's P_C

@@ -139,7 +139,7 @@ def test_the_mirrored_start_runs_the_mirrored_gait():
     tripod's touch-down state is what the other one's was, with roll and lateral speed
     reversed. (The gait alternates between two touch-down states, the starting tripod's and
     the other's, which is why the leap may have a sequence per lead tripod: docs/leap.md.)"""
-    from hexleap.sim.leap_trial import load_leap_config
+    from hexleap.sim.leap_config import load_leap_config
     from hexleap.sim.running_state import measure_running_state
 
     config, _, _ = load_leap_config(Path(__file__).resolve().parents[2] / "experiments"

@@ -4,7 +4,7 @@ from pathlib import Path
 
 import pytest
 
-from hexleap.sim.leap_trial import has_leap_table, load_leap_config
+from hexleap.sim.leap_config import has_leap_table, load_leap_config
 
 EXPERIMENTS = Path(__file__).resolve().parents[2] / "experiments"
 LEAP_CONFIGS = sorted(p for p in EXPERIMENTS.glob("*.toml") if has_leap_table(p))

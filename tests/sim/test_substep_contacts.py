@@ -13,7 +13,8 @@ import numpy as np
 import pytest
 
 from hexleap.robot.scenes import TOUCH_SENSOR, compile_obstacle_scene
-from hexleap.sim.leap_trial import LeapSettings, LeapTrial, load_leap_config
+from hexleap.sim.leap_config import LeapSettings, load_leap_config
+from hexleap.sim.leap_trial import LeapTrial
 from hexleap.sim.config import ExperimentConfig
 from hexleap.sim.simulation import RobotSim
 

@@ -16,11 +16,12 @@ A calibration config names
 
 :func:`observe` runs the protocol for one parameter set and returns every observable;
 :func:`calibrate` fits with ``scipy.optimize.differential_evolution`` (global, within the
-bounds) and polishes with ``scipy.optimize.least_squares``; :func:`write_report` writes the
-Markdown + PNG report and the fitted parameter file.
+bounds) and polishes with ``scipy.optimize.least_squares``;
+:func:`hexleap.report.calibration_report.write_report` writes the Markdown + PNG report and the
+fitted parameter file.
 
 Modules, one job each: :mod:`.config` (reading a config), :mod:`.protocol` (the two-step
-protocol and its observables), :mod:`.fit` (the optimiser), :mod:`.report` (Markdown + PNG).
+protocol and its observables), :mod:`.fit` (the optimiser).
 """
 
 from hexleap.model.calibration.config import (FAIL_RESIDUAL, CalibrationConfig, Target,
@@ -28,8 +29,7 @@ from hexleap.model.calibration.config import (FAIL_RESIDUAL, CalibrationConfig, 
 from hexleap.model.calibration.fit import (CalibrationResult, calibrate, residuals,
                                            sensitivity)
 from hexleap.model.calibration.protocol import OBSERVABLES, T_MAX, Protocol, observe
-from hexleap.model.calibration.report import params_toml, write_report
 
 __all__ = ["CalibrationConfig", "CalibrationResult", "FAIL_RESIDUAL", "OBSERVABLES", "Protocol",
-           "T_MAX", "Target", "calibrate", "load_config", "observe", "params_toml",
-           "residuals", "sensitivity", "write_report"]
+           "T_MAX", "Target", "calibrate", "load_config", "observe", "residuals",
+           "sensitivity"]

@@ -1,15 +1,22 @@
-"""The calibration report: Markdown, PNG and the fitted parameter file."""
+"""The calibration report (``hexleap model calibrate``): Markdown, PNG and the fitted parameter
+file."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
+import matplotlib
 import numpy as np
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
 
 from hexleap.files import output_dir, save_figure, write_text
 from hexleap.model.calibration.fit import CalibrationResult
 from hexleap.model.calibration.protocol import OBSERVABLES
-from hexleap.params import RobotParams
+from hexleap.model.energy_budget import energy_budget
+from hexleap.model.motor import leg_inertia_about_hip, reflected_rotor_inertia, torque_limit
+from hexleap.params import params_toml
 
 REPORT_FILES = ("calibration.png", "calibration.md", "calibrated_params.toml")
 """What :func:`write_report` writes in its directory."""
@@ -21,24 +28,9 @@ def check_report_dir(out: str | Path) -> Path:
     return output_dir(out, REPORT_FILES)
 
 
-def params_toml(p: RobotParams, header: str) -> str:
-    """A complete parameter file for ``p`` (loadable with ``--params``)."""
-    lines = [f"# {ln}" if ln else "#" for ln in header.splitlines()]
-    for sec, values in p.to_dict().items():
-        lines.append(f"\n[{sec}]")
-        lines += [f"{k} = {v!r}" for k, v in values.items()]
-    return "\n".join(lines) + "\n"
-
-
 def write_report(res: CalibrationResult, out: str | Path, sens: np.ndarray | None = None,
                  config_name: str = "calibration") -> dict[str, Path]:
     """Markdown report, PNG figure and the fitted parameter file in ``out``."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from hexleap.model.energy_budget import energy_budget
-
     out = check_report_dir(out)
     cfg = res.config
     names = cfg.names
@@ -73,7 +65,6 @@ def write_report(res: CalibrationResult, out: str | Path, sens: np.ndarray | Non
     second = energy_budget(p, step_distance=0.74, rise=0.1, stance_time=0.067, motors=6,
                            run_in_speed=vx1)
     m = p.motor
-    from hexleap.model.motor import leg_inertia_about_hip, reflected_rotor_inertia, torque_limit
     md += ["", "## Motor", "",
            f"Class: Maxon RE 30, 24 V graphite-brush (60 W) with a GP 32 class gearhead "
            f"(0.238 kg each; six: 1.43 kg of the 6.2 kg robot). R = {m.resistance:g} ohm, "

@@ -8,6 +8,7 @@ import math
 
 from hexleap.config_tables import check_number
 from hexleap.errors import HexleapError
+from hexleap.model.modes import DEFAULT_MODE, MODES
 
 
 def _finite(text: str) -> float:
@@ -105,7 +106,6 @@ def register(parser: argparse.ArgumentParser) -> None:
 
 
 def _mode_arg(p) -> None:
-    from hexleap.model.stance_dynamics import DEFAULT_MODE, MODES
     p.add_argument("--mode", choices=MODES, default=DEFAULT_MODE,
                    help="physical: leg + rotor inertia, Coulomb stick-slip, current limit "
                    "(default); paper: the paper's model (massless legs, pure rolling, no "
@@ -292,8 +292,8 @@ def _energy(args) -> int:
 def _calibrate(args) -> int:
     from pathlib import Path
 
-    from hexleap.model.calibration import calibrate, load_config, sensitivity, write_report
-    from hexleap.model.calibration.report import check_report_dir
+    from hexleap.model.calibration import calibrate, load_config, sensitivity
+    from hexleap.report.calibration_report import check_report_dir, write_report
 
     cfg = load_config(args.config)
     check_report_dir(args.out)  # before the fit: a bad --out costs none of it
@@ -311,10 +311,11 @@ def _calibrate(args) -> int:
 
 def _study(args) -> int:
     from hexleap.model.studies import run_study
+    from hexleap.report.model_figures import plot_study
 
-    paths = run_study(args.config, args.out)
-    for kind, p in paths.items():
-        print(f"wrote {kind}: {p}")
+    study = run_study(args.config, args.out)
+    print(f"wrote csv: {study.csv}")
+    print(f"wrote png: {plot_study(study)}")
     return 0
 
 

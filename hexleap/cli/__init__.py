@@ -1,9 +1,11 @@
 """The ``hexleap`` command line.
 
-Each area of the package registers its own sub-commands (``register(subparsers)`` in its
-``commands.py``), so this file only wires them together, prints the usage when a command is
-incomplete, and turns user errors into a one-line message with exit status 2. An area whose
-module fails to import is an error, never a silently missing command.
+The command line is the top layer: one module per command here (``hexleap.cli.<name>``,
+each with ``register(parser)``), and nothing below imports it. This file wires them together,
+prints the usage when a command is incomplete, and turns user errors into a one-line message
+with exit status 2. An area whose module fails to import is an error, never a silently
+missing command. Each command imports the machinery it runs when it runs, so ``hexleap
+--help`` and the argument checks do not load MuJoCo, numba or Dask.
 """
 
 from __future__ import annotations
@@ -15,15 +17,15 @@ from typing import Sequence
 
 from hexleap.errors import HexleapError
 
-# (command name, module path, help) -- each module defines register(subparser_action)
+# (command, help): the module hexleap.cli.<command> defines register(parser)
 AREAS = [
-    ("params", "hexleap.params_commands", "the robot parameter set: values, units, sources"),
-    ("model", "hexleap.model.commands", "the three-leg model: leaps, studies, calibration"),
-    ("plan", "hexleap.planning.commands", "planning: stride regulation"),
-    ("sim", "hexleap.sim.commands", "the MuJoCo robot: build models, run, benchmark"),
-    ("batch", "hexleap.lab.commands", "many trials in parallel (Dask), resumable results"),
-    ("report", "hexleap.lab.commands", "HTML + Markdown report of a batch (Figs. 10-13)"),
-    ("lab", "hexleap.lab.commands", "the virtual lab: the default experiment end to end, bench"),
+    ("params", "the robot parameter set: values, units, sources"),
+    ("model", "the three-leg model: leaps, studies, calibration"),
+    ("plan", "planning: stride regulation, the leap design"),
+    ("sim", "the MuJoCo robot: build models, run, refine, benchmark"),
+    ("batch", "many trials in parallel (Dask), resumable results"),
+    ("report", "HTML + Markdown report of a batch (Figs. 10-13)"),
+    ("lab", "the virtual lab: the default experiment end to end, bench"),
 ]
 
 
@@ -57,8 +59,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="hexleap", description="Model-based development of dynamic leaping in "
                      "RHex-style hexapod robots: the three-leg model, planning, the MuJoCo robot.")
     sub = parser.add_subparsers(dest="area", parser_class=_Parser, metavar="AREA")
-    for name, module, help_text in AREAS:
-        mod = importlib.import_module(module)  # an import error surfaces: no missing area
+    for name, help_text in AREAS:
+        mod = importlib.import_module(f"hexleap.cli.{name}")  # an import error surfaces: no missing area
         area = sub.add_parser(name, help=help_text, description=help_text)
         mod.register(area)
     _complete_with_usage(parser)

@@ -36,7 +36,7 @@ def _build_models(args: argparse.Namespace) -> int:
 
 def _run(args: argparse.Namespace) -> int:
     from hexleap.sim.config import MAX_DURATION_S, load_config
-    from hexleap.sim.leap_trial import has_leap_table
+    from hexleap.sim.leap_config import has_leap_table
     from hexleap.sim.simulation import run_trial
 
     if args.duration is not None:
@@ -81,14 +81,15 @@ def _run(args: argparse.Namespace) -> int:
 
 def _run_leap(args: argparse.Namespace) -> int:
     """An experiment with a [leap] table: the autonomous leap trial (issue 9)."""
-    from hexleap.sim.leap_trial import load_leap_config, run_leap_trial
+    from hexleap.sim.leap_config import load_leap_config
+    from hexleap.sim.leap_trial import run_leap_trial
 
     config, leap, base = load_leap_config(args.config)
     if leap.sweep_starts and args.record:
         raise HexleapError(f"{args.config}: --record records one trial, and [leap] "
                            "sweep_starts makes this config a sweep")
     if leap.sweep_starts:
-        from hexleap.sim.leap_trial import run_sweep
+        from hexleap.sim.leap_sweep import run_sweep
         out = run_sweep(config, leap, base, args.duration)
         if args.json:
             print(json.dumps(out))
@@ -205,7 +206,8 @@ def _bench(args: argparse.Namespace) -> int:
                      unit="s")
     rounds = int(check_number("--rounds", args.rounds, lo=1, hi=20, integer=True))
     if args.config:
-        from hexleap.sim.leap_trial import bench_leap, has_leap_table, load_leap_config
+        from hexleap.sim.bench import bench_leap
+        from hexleap.sim.leap_config import has_leap_table, load_leap_config
         if has_leap_table(args.config):
             if args.seconds is not None:
                 raise HexleapError(f"--seconds {args.seconds:g}: a leap config is benchmarked "
@@ -291,12 +293,12 @@ def _stride_map(args: argparse.Namespace) -> int:
 
 def _running_state(args: argparse.Namespace) -> int:
     """The leap robot's running touch-down state and stride map (current limit applied)."""
-    from hexleap.sim.leap_trial import load_leap_config
+    from hexleap.sim.leap_config import load_leap_config
     from hexleap.sim.running_state import (measure_leap_stride_map, measure_running_state,
                                            write_running_state)
 
     from hexleap.sim.config import MAX_DURATION_S, load_config
-    from hexleap.sim.leap_trial import has_leap_table
+    from hexleap.sim.leap_config import has_leap_table
 
     check_number("--duration", args.duration, lo=0.0, lo_open=True, hi=MAX_DURATION_S, unit="s")
     if has_leap_table(args.config):

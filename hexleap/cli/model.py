@@ -113,7 +113,8 @@ def _mode_arg(p) -> None:
 
 
 def _leap(args) -> int:
-    from hexleap.model.leap import simulate_leap, touchdown_state
+    from hexleap.model.leap import simulate_leap
+    from hexleap.model.touchdown import touchdown_state
     from hexleap.params import load_params
 
     _check_leg_rate_mode("--leg-rate", args.leg_rate, args.mode)
@@ -174,7 +175,7 @@ def _print_impact(impact: dict, indent: str) -> None:
 
 def _print_energy_note(eb: dict, indent: str) -> None:
     """One line when the stance's energy does not add up beyond the lift-off springs (the
-    tolerance: hexleap.model.leap.ENERGY_BALANCE_TOL_J); nothing when it does."""
+    tolerance: hexleap.model.energy_balance.ENERGY_BALANCE_TOL_J); nothing when it does."""
     u = eb["unexplained_j"]
     if eb["consistent"] or u is None or not math.isfinite(u):
         return
@@ -266,7 +267,7 @@ def _ms(v) -> str:
 
 def _energy(args) -> int:
     from hexleap.model.energy_budget import energy_budget
-    from hexleap.model.leap import MAX_VX
+    from hexleap.model.touchdown import MAX_VX
     from hexleap.params import load_params
 
     check_number("--motors", args.motors, integer=True, lo=1, hi=6,

@@ -82,7 +82,7 @@ class LeapLab:
 
     def __init__(self, trial, instruments, seed: int, n: int) -> None:
         from hexleap.lab.instrumented import _Truth
-        from hexleap.sensors.force_plate import ForcePlate, PlateSpec
+        from hexleap.sensors.force_plate import ForcePlate
         from hexleap.sensors.imu import Imu
         from hexleap.sensors.markers import marker_logger
 

@@ -1,6 +1,6 @@
 """Speed of the three-leg model, measured in one run: per-leap time of single
 :func:`~hexleap.model.leap.simulate_leap` calls, of the batch path
-(:func:`~hexleap.model.batch.simulate_batch`, one compiled call for all leaps) and the share
+(:func:`~hexleap.model.leap_batch.simulate_batch`, one compiled call for all leaps) and the share
 of the batch's time spent outside the compiled kernel, and the solve_ivp reference path.
 The CPU model and core count come from the machine (/proc/cpuinfo)."""
 
@@ -11,8 +11,9 @@ import time
 
 import numpy as np
 
-from hexleap.model.batch import LAST_TIMING, LeapSpec, simulate_batch
-from hexleap.model.leap import simulate_leap, touchdown_state
+from hexleap.model.leap_batch import LAST_TIMING, LeapSpec, simulate_batch
+from hexleap.model.leap import simulate_leap
+from hexleap.model.touchdown import touchdown_state
 from hexleap.model.two_step import SECOND_PITCH_DEG, SECOND_Z0
 from hexleap.params import default_params
 

@@ -1,7 +1,7 @@
 """Keep numba's on-disk cache of the model's kernels honest.
 
-numba keys each cached function on its own module's file stamp only: a kernel in ``batch.py``
-that inlines ``leap.py``'s stance integrator keeps its stale compiled copy after ``leap.py``
+numba keys each cached function on its own module's file stamp only: a kernel in ``leap_batch.py``
+that inlines ``stance_integrator.py``'s kernels keeps its stale compiled copy after that file
 changes (seen here: lift-off times that differ from the single-leap path in the last bit). So
 the cache is stamped with a hash of every kernel module's source, and a changed hash deletes
 the cached objects before any kernel is imported; numba then recompiles them once.
@@ -12,7 +12,8 @@ from __future__ import annotations
 import hashlib
 from pathlib import Path
 
-KERNEL_MODULES = ("batch.py", "leap.py", "leg.py", "stance_dynamics.py", "touchdown_impact.py")
+KERNEL_MODULES = ("leap_batch.py", "leg.py", "stance_dynamics.py", "stance_integrator.py",
+                  "stance_summary.py", "touchdown.py", "touchdown_impact.py")
 """The model's modules with numba-compiled (cached) functions."""
 STAMP_FILE = "kernels.sha256"
 

@@ -7,7 +7,7 @@ Two kinds of study:
   (:func:`hexleap.report.model_figures.plot_leap_sweep`) shows forward and vertical velocity,
   pitch and the COM trajectory against time, with take-off (red) and landing (magenta) dots
   as in the paper's figures. The CSV's numbers come from one batch call over all cases
-  (:func:`hexleap.model.batch.simulate_batch`, no trajectories kept); the PNG's curves from
+  (:func:`hexleap.model.leap_batch.simulate_batch`, no trajectories kept); the PNG's curves from
   the single path (:func:`hexleap.model.leap.simulate_leap`), run for the curves plotted.
 * ``leg_forces`` (Fig. 5): horizontal and vertical hip force of one leg against its absolute
   leg angle, at fixed spring deflections and a fixed motor torque (the leg statics alone).
@@ -46,11 +46,13 @@ import numpy as np
 from hexleap.config_tables import (Setting, check_fields, check_value, from_table, params_file,
                                    setting)
 from hexleap.errors import HexleapError
-from hexleap.model.batch import LeapSpec, LeapSummary, simulate_batch
-from hexleap.model.leap import (DIVERGED_SPEED, MAX_PITCH_DEG, MAX_PITCH_RATE_DEG_S, MAX_VX,
-                                LeapResult, TouchdownState, simulate_leap, touchdown_state)
+from hexleap.model.leap_batch import LeapSpec, LeapSummary, simulate_batch
+from hexleap.model.leap import simulate_leap
+from hexleap.model.leap_result import LeapResult
+from hexleap.model.touchdown import (
+    MAX_PITCH_DEG, MAX_PITCH_RATE_DEG_S, MAX_VX, TouchdownState, touchdown_state)
 from hexleap.model.leg import LegGeometry, ground_force
-from hexleap.model.stance_dynamics import DEFAULT_MODE, MODES, PITCH_RATE, VX, VZ
+from hexleap.model.stance_dynamics import DEFAULT_MODE, MODES
 from hexleap.model.two_step import SECOND_Z0
 from hexleap.params import RobotParams, load_params
 from hexleap.files import output_dir, read_toml, writing
@@ -70,7 +72,7 @@ _TITLE_DOC = "Plot title; not set: the config's file name."
 class TouchdownBase:
     """``[study.base]``: the touch-down state every case of a ``leap_sweep`` starts from (the
     key ``[study.vary]`` names replaced). The bounds are the model's own
-    (:func:`hexleap.model.leap.touchdown_state`)."""
+    (:func:`hexleap.model.touchdown.touchdown_state`)."""
 
     z0: float | None = setting(
         None, "Z_c0: COM height at touch-down; required unless [study.vary] varies it.",
@@ -231,7 +233,7 @@ class LeapCase:
                                leg_rate=self.leg_rate)
 
     def spec(self, params: RobotParams, step: int, mode: str = "physical") -> LeapSpec:
-        """The case as a batch leap (:func:`hexleap.model.batch.simulate_batch`)."""
+        """The case as a batch leap (:func:`hexleap.model.leap_batch.simulate_batch`)."""
         return LeapSpec(params, self.touchdown(), step, self.voltage, mode)
 
     def run(self, params: RobotParams, step: int, mode: str = "physical") -> LeapResult:
@@ -357,7 +359,7 @@ def _summary_row(key: str, v: float, mode: str, b: LeapSummary) -> dict:
 
 def sweep_rows(params: RobotParams, s: LeapSweep) -> SweepRun:
     """Every case of the sweep ``s`` and its CSV row. The numbers come from ONE
-    :func:`hexleap.model.batch.simulate_batch` call over all cases (chained second-step
+    :func:`hexleap.model.leap_batch.simulate_batch` call over all cases (chained second-step
     cases included), which keeps no trajectories; a case that fails -- out of bounds, a first
     flight that never comes down to its z0, a touch-down out of reach, a stance or flight that
     is not a clean leap -- is a row with its reason, never fatal."""

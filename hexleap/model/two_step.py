@@ -17,8 +17,11 @@ from dataclasses import dataclass
 import math
 
 from hexleap.errors import HexleapError
-from hexleap.model.leap import (DEFAULT_MODE, STANCE_TIME_LIMIT, LeapResult, TouchdownState, simulate_leap,
-                                touchdown_state)
+from hexleap.model.leap import simulate_leap
+from hexleap.model.leap_result import LeapResult
+from hexleap.model.modes import DEFAULT_MODE
+from hexleap.model.stance_integrator import STANCE_TIME_LIMIT
+from hexleap.model.touchdown import TouchdownState, touchdown_state
 from hexleap.params import G, RobotParams
 
 SECOND_Z0 = 0.095

@@ -31,7 +31,9 @@ import numpy as np
 
 from hexleap.errors import HexleapError
 from hexleap.files import read_toml
-from hexleap.model.leap import LeapResult, simulate_leap, touchdown_state
+from hexleap.model.leap import simulate_leap
+from hexleap.model.leap_result import LeapResult
+from hexleap.model.touchdown import touchdown_state
 from hexleap.model.two_step import SECOND_LEG_RATE
 from hexleap.model.leg import LegGeometry, natural_leg_angle
 from hexleap.model.stance_dynamics import LEG_NAMES, OUT_BETA, OUT_F, OUT_N

@@ -13,7 +13,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 from hexleap.files import save_figure  # noqa: E402
-from hexleap.model.leap import DIVERGED_SPEED  # noqa: E402
+from hexleap.model.stance_integrator import DIVERGED_SPEED
 from hexleap.model.stance_dynamics import PITCH_RATE, VX, VZ  # noqa: E402
 from hexleap.model.studies import StudyOutput  # noqa: E402
 

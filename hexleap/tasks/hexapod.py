@@ -43,7 +43,7 @@ from hexleap.robot import constants as C
 from hexleap.robot.builder import compile_scene
 from hexleap.robot.config import ModelConfig
 from hexleap.sensors.imu import Imu, ImuSpec
-from hexleap.sim.simulation import lowest_leg_point, pitch, upright
+from hexleap.sim.readout import RobotReadout
 
 CONTROL_TIMESTEP_S = 0.002
 """One action per 500 Hz control period (paper: 500 Hz sbRIO)."""
@@ -89,43 +89,48 @@ class HexapodPhysics(dm_mujoco.Physics):
         touched, self._touched = self._touched, False
         return touched or (self._watched is not None and self.shell_touches(self._watched))
 
-    def _sensor(self, name: str) -> np.ndarray:
-        return self.named.data.sensordata[name].copy()
+    def readout(self) -> RobotReadout:
+        """The robot's named accessors (:class:`~hexleap.sim.readout.RobotReadout`, the ones
+        :class:`~hexleap.sim.simulation.RobotSim` has) over this physics' model and data."""
+        m, d = self.model.ptr, self.data.ptr
+        r = self.__dict__.get("_readout")
+        if r is None or r.model is not m or r.data is not d:
+            r = self.__dict__["_readout"] = RobotReadout(m, d)
+        return r
 
     def hip_angles(self) -> np.ndarray:
-        return np.array([self.named.data.sensordata[C.hip_angle_sensor(leg)][0]
-                         for leg in C.LEGS])
+        return self.readout().hip_angles()
 
     def hip_speeds(self) -> np.ndarray:
-        return np.array([self.named.data.sensordata[C.hip_speed_sensor(leg)][0]
-                         for leg in C.LEGS])
+        return self.readout().hip_speeds()
 
     def imu_gyro(self) -> np.ndarray:
-        return self._sensor(C.IMU_GYRO)
+        return self.readout().imu_gyro()
 
     def imu_accel(self) -> np.ndarray:
-        return self._sensor(C.IMU_ACCEL)
+        return self.readout().imu_accel()
 
     def rangefinder(self) -> np.ndarray:
-        return self._sensor(C.IR_SENSOR)
+        """The IR ray's raw distance [m] (-1: nothing hit), as a one-element observation."""
+        return np.array([self.readout().rangefinder()])
 
     def body_position(self) -> np.ndarray:
-        return self.named.data.xpos[C.CHASSIS].copy()
+        return self.readout().root_position()
 
     def com_position(self) -> np.ndarray:
-        return self.named.data.subtree_com[C.CHASSIS].copy()
+        return self.readout().com_position()
 
     def forward_speed(self) -> float:
-        """World x velocity of the chassis frame origin [m/s]."""
-        return float(self.named.data.qvel[C.ROOT_JOINT][0])
+        """The whole robot's COM velocity along world x [m/s] (RobotSim's)."""
+        return self.readout().forward_speed()
 
     def upright(self) -> float:
-        """Cosine between the body's up axis and world up (``hexleap.sim``'s definition)."""
-        return float(upright(self.named.data.xquat[C.CHASSIS]))
+        """Cosine between the body's up axis and world up (RobotSim's)."""
+        return self.readout().upright()
 
     def pitch(self) -> float:
-        """Body pitch [rad], positive = head down (the paper's sign; ``hexleap.sim``'s)."""
-        return float(pitch(self.named.data.xquat[C.CHASSIS]))
+        """Body pitch [rad], positive = head down (the paper's sign; RobotSim's)."""
+        return self.readout().pitch()
 
     def shell_rear_x(self) -> float:
         """World x of the shell's rear edge midpoint [m]."""
@@ -143,7 +148,7 @@ class HexapodPhysics(dm_mujoco.Physics):
 
     def lowest_leg_point(self) -> float:
         """Lowest vertex of any colliding leg mesh, world z [m]."""
-        return lowest_leg_point(self.model.ptr, self.data.ptr)
+        return self.readout().lowest_leg_point()
 
 
 class _HexapodTask(base.Task):

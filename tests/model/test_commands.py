@@ -6,8 +6,9 @@ import numpy as np
 import pytest
 
 from hexleap.cli import main
-from hexleap.model.batch import LeapSpec, simulate_batch
-from hexleap.model.leap import simulate_leap, touchdown_state
+from hexleap.model.leap_batch import LeapSpec, simulate_batch
+from hexleap.model.leap import simulate_leap
+from hexleap.model.touchdown import touchdown_state
 from hexleap.model.motor import motor_current, motor_torque, torque_limit
 from hexleap.params import default_params
 
@@ -136,7 +137,7 @@ def test_batch_checks_the_stance_for_a_turned_over_body_as_the_single_path_does(
     clean leap's summary row with that column set beyond 90 deg is a turned-over leap."""
     import math
 
-    from hexleap.model import batch as B
+    from hexleap.model import leap_batch as B
     td = touchdown_state(0.095, -10.0, 1.3, -1.09, -50.6, leg_rate=0.0)
     spec = LeapSpec(P, td, 2)
     single = simulate_leap(P, td, step=2)

@@ -9,8 +9,9 @@ import pytest
 
 from hexleap.cli import main
 from hexleap.errors import HexleapError
-from hexleap.model.leap import (ENERGY_BALANCE_TOL_J, simulate_leap, touchdown_legs,
-                                touchdown_state)
+from hexleap.model.energy_balance import ENERGY_BALANCE_TOL_J
+from hexleap.model.leap import simulate_leap
+from hexleap.model.touchdown import touchdown_state
 from hexleap.model.reference import reference_leap
 from hexleap.model.two_step import first_step, two_step_leap
 from hexleap.model.stance_dynamics import (K_GEOM, K_SPRING, K_TAU0, K_DAMP, MOTOR_WORK,

@@ -222,7 +222,8 @@ def _single_case(study, v):
     from dataclasses import replace
 
     from hexleap.errors import HexleapError
-    from hexleap.model.leap import simulate_leap, touchdown_state
+    from hexleap.model.leap import simulate_leap
+    from hexleap.model.touchdown import touchdown_state
     from hexleap.model.two_step import first_step, second_touchdown_state
     s, p = study.settings, study.params
     b = {**{k: getattr(s.base, k) for k in ("z0", "pitch_deg", "vx", "vz", "pitch_rate_deg_s",
@@ -368,7 +369,7 @@ def test_a_diverged_case_is_named_but_does_not_set_the_plot_scale(tmp_path, monk
     import matplotlib.figure
 
     from hexleap.model import studies
-    from hexleap.model.leap import DIVERGED_SPEED
+    from hexleap.model.stance_integrator import DIVERGED_SPEED
 
     chained = studies._chained
     monkeypatch.setattr(studies, "_chained",

@@ -19,9 +19,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hexleap.model.batch import LeapSpec, simulate_batch
-from hexleap.model.leap import (simulate_leap, touchdown_legs, touchdown_modes,
-                                touchdown_state)
+from hexleap.model.leap_batch import LeapSpec, simulate_batch
+from hexleap.model.leap import simulate_leap
+from hexleap.model.touchdown import touchdown_legs, touchdown_modes, touchdown_state
 from hexleap.model.leg import LegGeometry, rotate
 from hexleap.model.motor import leg_inertia_about_hip, reflected_rotor_inertia
 from hexleap.model.reference import reference_leap

@@ -6,7 +6,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hexleap.model.leap import simulate_leap, touchdown_legs, touchdown_modes, touchdown_state
+from hexleap.model.leap import simulate_leap
+from hexleap.model.touchdown import touchdown_legs, touchdown_modes, touchdown_state
 from hexleap.model.reference import reference_leap
 from hexleap.model.stance_dynamics import (LEG_NAMES, MODE_SLIP, N_OUT, N_STATE, OUT_DELTA,
                                            OUT_N, OUT_NRISE, OUT_SLIP, ModelConstants,

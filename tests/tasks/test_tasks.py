@@ -178,3 +178,26 @@ def test_a_shell_touch_between_control_steps_is_seen_and_watching_changes_nothin
     assert not phys.shell_touches("hurdle")  # the last state shows nothing
     assert phys.shell_touched_since()        # but the step saw it
     assert not phys.shell_touched_since()    # and it is reported once
+
+
+def test_the_tasks_forward_speed_is_the_whole_robots_com_velocity_as_in_robot_sim():
+    """One accessor set: the task's physics reads the robot through RobotSim's readout, so
+    forward_speed is the COM's velocity (MuJoCo's own subtree velocity of the robot), not the
+    chassis frame's, and the observations are the same named sensors."""
+    from hexleap.robot import constants as C
+    from hexleap.sim.readout import RobotReadout
+
+    env = tasks.load("run", seed=3)
+    env.reset()
+    for _ in range(60):  # running: the legs swing, so COM and chassis velocities differ
+        env.step(np.full(6, 12.0))
+    physics = env.physics
+    m, d = physics.model.ptr, physics.data.ptr
+    mujoco.mj_subtreeVel(m, d)
+    com_vx = float(d.subtree_linvel[m.body(C.CHASSIS).id][0])
+    chassis_vx = float(physics.named.data.qvel[C.ROOT_JOINT][0])
+    assert physics.forward_speed() == pytest.approx(com_vx, abs=1e-9)
+    assert abs(com_vx - chassis_vx) > 1e-4  # the two would be told apart
+    robot = RobotReadout(m, d)
+    assert np.array_equal(physics.hip_angles(), robot.hip_angles())
+    assert physics.pitch() == robot.pitch() and physics.upright() == robot.upright()

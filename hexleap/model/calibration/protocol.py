@@ -7,7 +7,8 @@ from dataclasses import dataclass
 
 from hexleap.config_tables import check_fields, setting
 from hexleap.errors import HexleapError
-from hexleap.model.leap import MAX_PITCH_DEG, STANCE_TIME_LIMIT
+from hexleap.model.stance_integrator import STANCE_TIME_LIMIT
+from hexleap.model.touchdown import MAX_PITCH_DEG
 from hexleap.model.stance_dynamics import MODES
 from hexleap.model.two_step import SECOND_PITCH_DEG, SECOND_Z0
 from hexleap.params import RobotParams
@@ -82,8 +83,8 @@ def observe(p: RobotParams, prot: Protocol = Protocol()) -> dict[str, float]:
     by two batch calls (first steps, then second steps); NaN for what a non-clean leap
     cannot give. Sweeps vary the first touch-down height and the second step's pitch and
     height."""
-    from hexleap.model.batch import LeapSpec, simulate_batch
-    from hexleap.model.leap import touchdown_state
+    from hexleap.model.leap_batch import LeapSpec, simulate_batch
+    from hexleap.model.touchdown import touchdown_state
     from hexleap.model.two_step import hurdle_clearance, second_touchdown_state
 
     nan = float("nan")

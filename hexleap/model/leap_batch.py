@@ -7,7 +7,7 @@ copy when any kernel module changes.)
 voltage, mode), packs them into arrays, runs every stance in one numba call that keeps only
 what a summary needs (no per-step records leave the kernel), and finishes the flights in
 closed form, vectorised. Each result is a :class:`LeapSummary` with the fields of
-:meth:`hexleap.model.leap.LeapResult.summary` a sweep uses.
+:meth:`hexleap.model.leap_result.LeapResult.summary` a sweep uses.
 """
 
 from __future__ import annotations
@@ -20,13 +20,17 @@ import numpy as np
 from numba import njit
 
 from hexleap.errors import HexleapError
-from hexleap.model.leap import (DEFAULT_MODE, DEFAULT_STEP, FLIGHT_SAMPLES, STANCE_TIME_LIMIT,
-                                N_RS, NO_CONSISTENT_IMPACT, RS_EXTREME_PITCH, RS_JAM_T,
-                                RS_LOWEST_Z, RS_PEAK_RATIO, RS_PEAK_TAU, RS_SLIP_T,
-                                TouchdownState, ballistic_flight, check_mode,
-                                integrate_stance, record_summary, stance_failure,
-                                touchdown_legs_kernel, touchdown_modes_kernel,
-                                touchdown_reach_error)
+from hexleap.model.flight import FLIGHT_SAMPLES, ballistic_flight
+from hexleap.model.leap import check_mode
+from hexleap.model.modes import DEFAULT_MODE
+from hexleap.model.stance_integrator import (
+    DEFAULT_STEP, STANCE_TIME_LIMIT, integrate_stance, stance_failure)
+from hexleap.model.stance_summary import (
+    N_RS, RS_EXTREME_PITCH, RS_JAM_T, RS_LOWEST_Z, RS_PEAK_RATIO, RS_PEAK_TAU, RS_SLIP_T,
+    record_summary)
+from hexleap.model.touchdown import (
+    NO_CONSISTENT_IMPACT, TouchdownState, touchdown_legs_kernel, touchdown_modes_kernel,
+    touchdown_reach_error)
 from hexleap.model.stance_dynamics import (FRICTION_WORK, K_TORQUE_PER_AMP, LEG_NAMES,
                                            N_MODE, N_OUT, N_STATE, PITCH, PITCH_RATE, VX, VZ,
                                            X, Z, ModelConstants)

@@ -60,8 +60,18 @@ def _colors(values):
 # -- Fig. 10: distance to the obstacle -------------------------------------------------------------
 
 
-def fig10_distance(trials: list[Trial], path: Path) -> dict:
-    """Distance to the obstacle over time per start distance; d_j against start distance."""
+PAPER_COLOR = "tab:purple"
+"""The paper's values, in every figure."""
+
+
+def _paper(paper: dict | None, section: str, key: str) -> float | None:
+    v = (paper or {}).get(section, {}).get(key)
+    return float(v) if isinstance(v, (int, float)) and not isinstance(v, bool) else None
+
+
+def fig10_distance(trials: list[Trial], path: Path, paper: dict | None = None) -> dict:
+    """Distance to the obstacle over time per start distance; d_j against start distance,
+    with the paper's spread of d_j (its std about our mean) beside ours."""
     series, source = [], None
     for tr in trials:
         s = tr.obstacle_distance()
@@ -129,11 +139,17 @@ def fig10_distance(trials: list[Trial], path: Path) -> dict:
             ax.axhline(aim, ls="--", lw=0.9, color="0.35", label=(
                 "the plans' targets: " + ", ".join(f"{a:.3f}" for a in aims) + " m")
                 if k == 0 else None)
-        if set(lead) >= {"A", "B"} or set(lead) == {"B"} or aims:
-            ax.legend(fontsize=7, loc="lower right")
         ax.axhline(dj.mean(), color="k", lw=0.8)
         if len(dj) > 1:
-            ax.axhspan(dj.mean() - dj.std(ddof=1), dj.mean() + dj.std(ddof=1), color="0.85")
+            ax.axhspan(dj.mean() - dj.std(ddof=1), dj.mean() + dj.std(ddof=1), color="0.85",
+                       label=f"these trials: ±{dj.std(ddof=1):.4f} m (std)")
+        spread = _paper(paper, "stride_regulation", "d_j_std")
+        if spread is not None:
+            for sign in (-1, 1):
+                ax.axhline(dj.mean() + sign * spread, color=PAPER_COLOR, ls=":", lw=1.2,
+                           label=f"the paper's robot: ±{spread:.3f} m (std)" if sign > 0
+                           else None)
+        ax.legend(fontsize=7, loc="lower right")
         ax.set_xlabel("start distance [m]")
         ax.set_ylabel("leap distance d_j [m]")
         ax.set_title("d_j (mean, ±1 std)")
@@ -150,7 +166,10 @@ LEAP_VIEW_AFTER_M = 0.6
 """... to this far after P_E [m]."""
 
 
-def fig11_com(trials: list[Trial], path: Path) -> dict:
+def fig11_com(trials: list[Trial], path: Path, paper: dict | None = None) -> dict:
+    """COM paths of every trial, their mean and spread, with the paper's spread of the COM
+    height (its std about our mean, per step) and its second step's touch-down height; hip
+    paths; one flight against its projectile fit."""
     paths, hips, source = [], [], None
     for tr in trials:
         c = tr.com()
@@ -190,6 +209,21 @@ def fig11_com(trials: list[Trial], path: Path) -> dict:
             # staggered: P_A and P_C lie a first step (~0.1-0.3 m) apart
             ax.text(marks[label], 0.02 + 0.08 * k, f" {label}", ha="left", va="bottom",
                     fontsize=8, transform=ax.get_xaxis_transform())
+    # the paper's spread of the COM height across its five runs, per step, about our mean
+    for (a, b), key in ((("P_A", "P_C"), "first_step"), (("P_C", "P_E"), "second_step")):
+        std = _paper(paper, key, "vertical_std")
+        if std is None or a not in marks or b not in marks:
+            continue
+        sel = ok & (profile.x >= marks[a]) & (profile.x <= marks[b])
+        if sel.any():
+            for sign in (-1, 1):
+                ax.plot(profile.x[sel], profile.mean[sel] + sign * std, color=PAPER_COLOR,
+                        ls=":", lw=1.1, label="the paper's spread (std, per step)"
+                        if key == "first_step" and sign > 0 else None)
+    z_c = _paper(paper, "second_step", "initial_com_height")
+    if z_c is not None and "P_C" in marks:
+        ax.plot([marks["P_C"]], [z_c], "D", color=PAPER_COLOR, ms=5,
+                label=f"the paper's COM at P_C ({z_c:.3f} m)")
     # the hurdle, where it stands relative to each trial's P_A (mean over the trials)
     rel = [tr.row["obstacle_x"] - tr.x_reference(*tr.com()[:2]) for tr in trials
            if all(isinstance(tr.row.get(k), float) for k in
@@ -261,11 +295,12 @@ PLATE_LOAD_MIN_N = 1.0
 PLATE_COLOR = "0.15"
 
 
-def fig12_model(trial: Trial, path: Path) -> dict:
+def fig12_model(trial: Trial, path: Path, paper: dict | None = None) -> dict:
     """The model's design against the robot's trial: velocities, pitch, pitch rate, COM path
-    (trial clock, each model step from the robot's touch-down of that step), and the second
-    step's vertical and fore-aft ground reaction forces, robot (force plate) against model,
-    both from the second touch-down. Returns what it drew and the impulses it measured."""
+    (trial clock, each model step from the robot's touch-down of that step), the paper's
+    model-robot tolerance drawn about the robot's take-off, and the second step's vertical
+    and fore-aft ground reaction forces, robot (force plate) against model, both from the
+    second touch-down. Returns what it drew and the impulses it measured."""
     robot = trial.robot_state()
     model = trial.model_state()
     if robot is None or model is None:
@@ -280,18 +315,34 @@ def fig12_model(trial: Trial, path: Path) -> dict:
               ("pitch_rate", "pitch rate [deg/s]", 180 / math.pi)]
     t0, t1 = np.nanmin(model["t"]) - 0.05, np.nanmax(model["t"]) + 0.05
     sel = (robot["t"] >= t0) & (robot["t"] <= t1)
+    tol = {"vx": _paper(paper, "model_vs_robot", "final_velocity_difference"),
+           "vz": _paper(paper, "model_vs_robot", "final_velocity_difference"),
+           "pitch": _paper(paper, "model_vs_robot", "pitch_difference_deg"),
+           "z": _paper(paper, "model_vs_robot", "vertical_com_difference")}
+    tol_drawn = False
     for ax, (key, name, k) in zip(top, panels):
         ax.plot(robot["t"][sel], k * robot[key][sel], color=MEAN_COLOR, label="robot (trial)")
         ax.plot(model["t"], k * model[key], color=MODEL_COLOR, ls="--",
                 label="model (its design)")
         if t_to is not None:
             ax.axvline(t_to[0], color="k", lw=0.6, ls=":")
+            if tol.get(key) is not None:  # pitch's tolerance is in degrees already
+                at = k * A.value_at(robot["t"], robot[key], t_to[0])
+                ax.errorbar([t_to[0]], [at], yerr=[tol[key]], color=PAPER_COLOR, capsize=4,
+                            lw=1.4, label="the paper's model-robot tolerance at take-off")
+                tol_drawn = True
         ax.set_xlabel("trial time [s]")
         ax.set_ylabel(name)
     top[0].legend(fontsize=8)
     ax = bottom[0]
     ax.plot(robot["x"][sel], robot["z"][sel], color=MEAN_COLOR, label="robot")
     ax.plot(model["x"], model["z"], color=MODEL_COLOR, ls="--", label="model")
+    if t_to is not None and tol["z"] is not None:
+        ax.errorbar([A.value_at(robot["t"], robot["x"], t_to[0])],
+                    [A.value_at(robot["t"], robot["z"], t_to[0])], yerr=[tol["z"]],
+                    color=PAPER_COLOR, capsize=4, lw=1.4,
+                    label=f"the paper's tolerance (±{tol['z']:g} m)")
+        ax.legend(fontsize=7)
     ax.set_xlabel("forward position [m]")
     ax.set_ylabel("COM height [m]")
     ax.set_title("COM path", fontsize=9)
@@ -304,7 +355,8 @@ def fig12_model(trial: Trial, path: Path) -> dict:
     fig.suptitle(f"Fig. 12: model against robot, trial {trial.index} (robot: {robot['source']}"
                  "; dotted: the robot's take-off)" + (f"\n{ran}" if ran else ""), fontsize=10)
     _save(fig, path)
-    return {"drawn": True, "source": robot["source"], "rates": robot["rates"], "grf": grf}
+    return {"drawn": True, "source": robot["source"], "rates": robot["rates"], "grf": grf,
+            "tolerance": tol_drawn}
 
 
 def _fig12_forces(trial: Trial, ax_z, ax_x) -> dict:

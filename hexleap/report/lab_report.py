@@ -85,7 +85,7 @@ def write_report(results: str | Path, out: str | Path, paper_numbers: str | Path
               "the tables use every trial.")
 
     doc.h("Stride regulation: distance to the obstacle (Fig. 10)")
-    r10 = F.fig10_distance(trials, out / "fig10_distance.png")
+    r10 = F.fig10_distance(trials, out / "fig10_distance.png", paper)
     if r10["drawn"]:
         doc.figure("fig10_distance.png", ("Left: d" if r10["d_j"] else "D")
                    + "istance to the obstacle against time, one line per trial"

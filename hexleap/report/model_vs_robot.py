@@ -27,7 +27,7 @@ def model_vs_robot_section(doc: Document, trials: list[Trial], paper: dict, out)
         doc.note("these trials carry no model prediction (model_* arrays), so the model "
                  "cannot be compared with the robot.")
         return
-    r = F.fig12_model(with_model[0], out / "fig12_model.png")
+    r = F.fig12_model(with_model[0], out / "fig12_model.png", paper)
     if r["drawn"]:
         grf = r["grf"]
         forces = ""

@@ -16,7 +16,7 @@ from hexleap.report.trial_view import MEASURED, Trial
 def repeatability_section(doc: Document, trials: list[Trial], paper: dict, out) -> None:
     """Fig. 11: COM paths, their spread by phase, and the flight's projectile fit."""
     doc.h("Repeatability and flight (Fig. 11)")
-    r = F.fig11_com(trials, out / "fig11_com.png")
+    r = F.fig11_com(trials, out / "fig11_com.png", paper)
     if not r["drawn"]:
         doc.note("no COM trajectory in these trials (neither markers nor simulator state).")
         return

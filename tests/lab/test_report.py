@@ -267,3 +267,34 @@ def test_projectile_note_separates_touched_flights_from_free_ones():
     assert "1 where the robot touched it" in note and "9.5" in note
     assert "touched it" not in _truth_note([free])
 
+
+
+def test_figures_draw_the_papers_values_beside_ours(tmp_path, monkeypatch):
+    """Fig. 10 draws the paper's d_j spread about our mean (its std, from the shipped
+    numbers); Fig. 12 its model-robot tolerance at the take-off."""
+    import matplotlib.figure
+
+    from hexleap.report import lab_figures as F
+    from hexleap.report.paper_numbers import load_paper_numbers
+    figs = {}
+    real = matplotlib.figure.Figure.savefig
+    monkeypatch.setattr(matplotlib.figure.Figure, "savefig",
+                        lambda self, path, *a, **k: (figs.__setitem__(Path(path).name, self),
+                                                     real(self, path, *a, **k))[1])
+    write_report(_results(tmp_path), tmp_path / "report", filmstrip=False)
+    paper = load_paper_numbers()["stride_regulation"]["d_j_std"]
+    right = [ax for ax in figs["fig10_distance.png"].axes if "d_j" in ax.get_ylabel()][0]
+    mean = [ln for ln in right.get_lines() if ln.get_color() == "k"][0].get_ydata()[0]
+    marks = sorted(ln.get_ydata()[0] for ln in right.get_lines()
+                   if ln.get_color() == F.PAPER_COLOR)
+    assert marks == pytest.approx([mean - paper, mean + paper], abs=1e-12)
+    assert any("paper" in t.get_text() for t in right.get_legend().texts)
+
+
+def test_fig12_draws_the_papers_tolerance_at_the_robots_takeoff(tmp_path):
+    from hexleap.report import lab_figures as F
+    from hexleap.report.paper_numbers import load_paper_numbers
+    from tests.lab.test_fig12_forces import _synthetic_trial
+    out = F.fig12_model(_synthetic_trial(), tmp_path / "f.png", load_paper_numbers())
+    assert out["drawn"] and out["tolerance"]
+    assert not F.fig12_model(_synthetic_trial(), tmp_path / "g.png")["tolerance"]

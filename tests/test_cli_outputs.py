@@ -1,7 +1,7 @@
-"""Every CLI option that writes a file or a directory is checked before the work (issue #7:
-"an unwritable --plot found only after a minute of work"): a one-line error naming the path,
-exit status 2, no traceback, and the work never started (each command's work function is
-replaced by one that fails the test if called). The check tries to create the file, so it
+"""Every CLI option that writes a file or a directory is checked before the work (an
+unwritable --plot must not be found only after a minute of work): a one-line error naming the
+path, exit status 2, no traceback, and the work never started (each command's work function
+is replaced by one that fails the test if called). The check tries to create the file, so it
 holds also where ``os.access`` says yes (root, ``/proc``)."""
 
 from __future__ import annotations

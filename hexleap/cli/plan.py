@@ -53,7 +53,7 @@ def _stride(args: argparse.Namespace) -> int:
 
 
 def _leap(args: argparse.Namespace) -> int:
-    """Design the two-step leap on the three-leg model (issue 9)."""
+    """Design the two-step leap on the three-leg model."""
     from hexleap.files import check_output_file, read_toml, write_text
     from hexleap.params import load_params
     from hexleap.planning.leap_design import RobotRunningState, design_knots, design_leap

@@ -80,7 +80,7 @@ def _run(args: argparse.Namespace) -> int:
 
 
 def _run_leap(args: argparse.Namespace) -> int:
-    """An experiment with a [leap] table: the autonomous leap trial (issue 9)."""
+    """An experiment with a [leap] table: the autonomous leap trial."""
     from hexleap.sim.leap_config import load_leap_config
     from hexleap.sim.leap_trial import run_leap_trial
 

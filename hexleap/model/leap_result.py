@@ -85,6 +85,6 @@ class LeapResult:
         }
 
     def energy_balance(self) -> dict:
-        """How well the stance record's energy adds up (issue #7), from the records as they
+        """How well the stance record's energy adds up, from the records as they
         are (no trajectory is re-run). See :func:`stance_energy_balance`."""
         return stance_energy_balance(self.constants, self.t, self.y, self.legs, self.liftoff_s)

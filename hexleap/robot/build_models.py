@@ -15,7 +15,7 @@ from hexleap.robot.config import ModelConfig
 
 def model_files(p: RobotParams, config: ModelConfig | None = None) -> dict[str, str]:
     """{path relative to ``models/``: text} of the generated files (default leg: flexible):
-    the robot, its scene, the leap's obstacle scenes (issue 9) and the meshes."""
+    the robot, its scene, the leap's obstacle scenes and the meshes."""
     from hexleap.robot.scenes import obstacle_scene_xml
 
     config = config or ModelConfig()

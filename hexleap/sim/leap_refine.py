@@ -1,8 +1,7 @@
 """Refining a leap sequence on the robot: many short rollouts of the leap from real approaches.
 
-The model's design does not clear the hurdle on the robot (the README says by how much), so
-issue 9 allows refining the sequence on the robot and asks to keep both. This module is that
-refinement, reproducible from a config (``experiments/refine_hurdle.toml``):
+A sequence can be refined on the robot itself, starting from the model's design; the
+report shows how far each knot moved. This module is that refinement, reproducible from a config (``experiments/refine_hurdle.toml``):
 
 1. **Approaches.** For each (start distance, seed) the full autonomous trial runs once up to
    the leap's trigger (rangefinder, regulation, the real running state), and the state just

@@ -166,7 +166,7 @@ def test_a_b_target_out_of_reach_leaves_the_plan_to_d_j():
         assert abs(front - D_J) <= TOLERANCE_M
 
 
-# -- shortening-only, closed-loop regulation (session 8) ---------------------------------------
+# -- shortening-only, closed-loop regulation -------------------------------------------------
 
 N_S_SHORT = 10
 """p_inc = 0, p_dec = 0.10: eq. (15) gives n_s = 10, every plan 11 shortened strides."""

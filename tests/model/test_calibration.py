@@ -13,7 +13,7 @@ from pathlib import Path
 
 from hexleap.params import default_params, load_params
 
-SESSION5 = Path(__file__).resolve().parents[1] / "data" / "refit_session5.toml"
+ROLLING_REFIT = Path(__file__).resolve().parents[1] / "data" / "refit_rolling_touchdown.toml"
 
 TRUE = {"leg.spring_stiffness": 14.0, "motor.resistance": 0.9}
 """A perturbed refit whose two-step leap is clean and whose observables are all defined."""
@@ -22,10 +22,10 @@ OBSERVED = ("second_liftoff_front", "second_liftoff_hind", "first_step_distance"
 
 
 def _synthetic_config():
-    # the session-5 refit: near it the nominal two-step leap is clean and both parameters
+    # the rolling-touch-down refit: near it the nominal two-step leap is clean and both parameters
     # show in the observables (on today's gear-14 refit the motors sit at the current limit,
     # where the resistance hardly shows)
-    base = load_params(SESSION5)
+    base = load_params(ROLLING_REFIT)
     truth = base.with_overrides({"leg": {"spring_stiffness": TRUE["leg.spring_stiffness"]},
                                  "motor": {"resistance": TRUE["motor.resistance"]}})
     # the fitting machinery is what is tested, on clean leaps of the default

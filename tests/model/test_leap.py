@@ -24,8 +24,8 @@ from hexleap.params import G, load_params
 
 REFIT = Path(__file__).resolve().parents[2] / "experiments" / "params" / "refit_physical.toml"
 P = load_params(REFIT)
-S5 = load_params(Path(__file__).resolve().parents[1] / "data" / "refit_session5.toml")
-"""The session-5 refit, fitted with the implied touch-down (tests/data explains)."""
+S5 = load_params(Path(__file__).resolve().parents[1] / "data" / "refit_rolling_touchdown.toml")
+"""The rolling-touch-down refit, fitted with the implied touch-down (tests/data explains)."""
 # Numerics and physics checks use the package default before calibration, whose leaps cover
 # every phase (rolling, on the toe, lift-off) at these touch-downs; the trends of the paper are
 # checked on the model refit to the paper's numbers (experiments/params/refit_physical.toml:
@@ -240,7 +240,7 @@ def test_first_step_lands_head_up_from_every_height():
 
 
 @pytest.mark.xfail(strict=True, reason=(
-    "the session-6 refit (gear 14) runs its first step at the 15 A limit through the whole "
+    "the shipped refit (gear 14) runs its first step at the 15 A limit through the whole "
     "stance at 20 and 24 V alike (-18.4 deg/s, 0.177 m at both; 12 and 16 V: -11.3, -14.8 "
     "deg/s, 0.135, 0.160 m): the trend holds up to 20 V and saturates above; "
     "docs/calibration/calibration.md"))
@@ -363,7 +363,7 @@ def test_a_bad_touchdown_state_is_a_one_line_error_naming_it(args, needle):
     assert needle in str(exc.value) and "\n" not in str(exc.value)
 
 
-# --- energy_balance over the whole stance (issue #7) -------------------------------------
+# --- energy_balance over the whole stance ----------------------------------------------
 # Motor work - friction work - (energy carried into flight - energy at touch-down) is exactly
 # the spring energy the legs' massless rims drop at their lift-offs; where it is not, the leap
 # says so. The leaps are this file's energy-test leaps, checked to the end of stance.
@@ -458,7 +458,7 @@ def test_the_arc_limit_residual_is_the_fixed_steps_error(pitch):
 
 
 def test_the_refit_second_step_touchdown_transient_is_flagged():
-    """The session-5 refit (tests/data). Started as the paper's model starts it (legs turning as rolling needs, leg_rate
+    """The rolling-touch-down refit (tests/data). Started as the paper's model starts it (legs turning as rolling needs, leg_rate
     None), the refit's chained second step touches down with the hind leg rolling at ~-400
     rad/s (its hip near the kinematic singularity): energy that no force in the model
     removes vanishes within the first millisecond, and the balance says so. With the legs
@@ -496,7 +496,7 @@ def test_cli_reports_the_energy_balance(capsys):
     assert "energy balance:" not in text
     assert text.index("touch-down impact:") > text.index("second step from")
     # the implied touch-down (legs turning as rolling needs) of the same second step
-    s5 = str(Path(__file__).resolve().parents[1] / "data" / "refit_session5.toml")
+    s5 = str(Path(__file__).resolve().parents[1] / "data" / "refit_rolling_touchdown.toml")
     td = two_step_leap(S5).second.touchdown
     main(["model", "leap", "--params", s5, "--step", "2", "--z0", f"{td.z}",
           "--pitch-deg", "-10", "--vx", f"{td.vx!r}", "--vz", f"{td.vz!r}",

@@ -358,7 +358,7 @@ def test_a_batch_that_raises_is_recorded_on_every_case_not_fatal(tmp_path, monke
 
 
 def test_a_diverged_case_is_named_but_does_not_set_the_plot_scale(tmp_path, monkeypatch):
-    """Fig. 4 on the session-5 refit, its legs turning as rolling needs at the second
+    """Fig. 4 on the rolling-touch-down refit, its legs turning as rolling needs at the second
     touch-down (the
     paper's implied touch-down; the chain's held legs meet the ground with an impact
     instead), holds a stance that diverges (speeds beyond DIVERGED_SPEED): the legend names
@@ -375,10 +375,10 @@ def test_a_diverged_case_is_named_but_does_not_set_the_plot_scale(tmp_path, monk
     monkeypatch.setattr(studies, "_chained",
                         lambda *a: replace(chained(*a), leg_rate=None))
     src = [c for c in CONFIGS if c.stem == "fig4_second_step_pitch"][0]
-    session5 = Path(__file__).resolve().parents[1] / "data" / "refit_session5.toml"
+    rolling = Path(__file__).resolve().parents[1] / "data" / "refit_rolling_touchdown.toml"
     cfg = tmp_path / src.name
     cfg.write_text(src.read_text().replace('params = "params/refit_physical.toml"',
-                                           f'params = "{session5}"'))
+                                           f'params = "{rolling}"'))
 
     figs = []
     real = matplotlib.figure.Figure.savefig

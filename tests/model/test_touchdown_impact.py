@@ -31,8 +31,8 @@ from hexleap.model.touchdown_impact import touchdown_impact
 from hexleap.model.two_step import first_step, second_touchdown_state
 from hexleap.params import load_params
 
-REFIT = load_params(Path(__file__).resolve().parents[1] / "data" / "refit_session5.toml")
-"""The session-5 refit (tests/data): its chained second touch-down has the hind hip near
+REFIT = load_params(Path(__file__).resolve().parents[1] / "data" / "refit_rolling_touchdown.toml")
+"""The rolling-touch-down refit (tests/data): its chained second touch-down has the hind hip near
 its kinematic singularity, the case the impact is for."""
 STEP = 2
 

@@ -1,4 +1,4 @@
-"""Legs that touch down at a given rate (``leg_rate``) and slide at once (issue #7): the
+"""Legs that touch down at a given rate (``leg_rate``) and slide at once: the
 lift-off rule at N = 0 with the spring at rest, and where sliding cannot start."""
 
 from pathlib import Path
@@ -14,8 +14,8 @@ from hexleap.model.stance_dynamics import (LEG_NAMES, MODE_SLIP, N_OUT, N_STATE,
                                            hip_state, stance_rhs)
 from hexleap.params import load_params
 
-REFIT = Path(__file__).resolve().parents[1] / "data" / "refit_session5.toml"
-"""The session-5 refit (tests/data): the touch-down these tests study is its second one."""
+REFIT = Path(__file__).resolve().parents[1] / "data" / "refit_rolling_touchdown.toml"
+"""The rolling-touch-down refit (tests/data): the touch-down these tests study is its second one."""
 P = load_params(REFIT)
 SECOND = dict(z0=0.095, pitch_deg=-10.0, vx=1.3009685291940674, vz=-1.0899084583379335,
               pitch_rate_deg_s=-50.592497830047904)

@@ -1,11 +1,29 @@
 """Files in and out: reading the package's TOML files (parameters, studies, calibrations,
 experiments, measured data), writing measured data as TOML, and checking output paths, each
-with one clear error when it cannot be done."""
+with one clear error when it cannot be done.
+
+Every config (an experiment, a batch, a refinement, a model study, a calibration) is read by
+:func:`read_config`, which resolves its ``base``: a config may say at the top level
+``base = "hurdle.toml"`` (relative to its own folder) and then give only its diff.
+
+```toml
+base = "hurdle.toml"        # every table of hurdle.toml (and of hurdle.toml's own base) ...
+[run]
+initial_noise = 0.01        # ... with this key changed
+```
+
+The base is read recursively; tables are merged key by key (sub-tables such as
+``[study.base]`` too), the config's own values win, and every path value
+(:data:`PATH_KEYS`) resolves relative to the file that wrote it.
+"""
 
 from __future__ import annotations
 
+import copy
+import json
 import math
 import os
+import re
 import tempfile
 import tomllib
 from contextlib import contextmanager
@@ -36,6 +54,102 @@ def read_toml(path: str | Path, what: str = "config file",
         raise error(f"{path} is not valid TOML: {exc}") from None
 
 
+PATH_KEYS: tuple[tuple[str, ...], ...] = (
+    ("params",), ("leap", "sequence"), ("leap", "sequence_b"), ("leap", "model_design"))
+"""The config keys whose values are file paths, as (table, ..., key): each is relative to the
+folder of the file that writes it, so a base's paths still name its files when a config in
+another folder bases itself on it."""
+
+
+def read_config(path: str | Path, what: str = "config file",
+                error: type[HexleapError] = HexleapError) -> dict[str, Any]:
+    """The config's tables with its ``base`` resolved (see the module docstring): the one
+    way every config is read. Its relative paths are relative to ``path``'s folder."""
+    return read_config_files(path, what, error)[0]
+
+
+def read_config_files(path: str | Path, what: str = "config file",
+                      error: type[HexleapError] = HexleapError
+                      ) -> tuple[dict[str, Any], tuple[Path, ...]]:
+    """:func:`read_config`'s tables and the files they came from (``path``, then its base,
+    its base's base, ...)."""
+    path = Path(path)
+    return _resolve(read_toml(path, what, error), path, (), error)
+
+
+def with_base(data: Mapping[str, Any], path: str | Path,
+              error: type[HexleapError] = HexleapError) -> dict[str, Any]:
+    """An already parsed config (the text of the file ``path``) with its ``base`` resolved
+    (relative to ``path``'s folder), as :func:`read_config` reads it."""
+    return _resolve(dict(data), Path(path), (), error)[0]
+
+
+def _resolve(data: dict[str, Any], path: Path, chain: tuple[Path, ...],
+             error: type[HexleapError]) -> tuple[dict[str, Any], tuple[Path, ...]]:
+    here = Path(os.path.abspath(path))
+    chain = (*chain, here)
+    if "base" not in data:
+        return data, chain
+    data = dict(data)
+    name = data.pop("base")
+    if not isinstance(name, str) or not name:
+        raise error(f"{path}: base = {name!r} must be the path (a string) of the config "
+                    "this one changes")
+    base_path = Path(name) if Path(name).is_absolute() else path.parent / name
+    where = Path(os.path.abspath(base_path))
+    if where in chain:
+        loop = " -> ".join(p.name for p in (*chain[chain.index(where):], where))
+        raise error(f"{path}: base = {name!r} makes a cycle ({loop})")
+    try:
+        base = read_toml(base_path, "base config", error)
+        base, files = _resolve(base, base_path, chain, error)
+    except HexleapError as exc:
+        raise error(f"{path}: base = {name!r}: {exc}") from None
+    _rebase_paths(base, base_path.parent, path.parent)
+    return _merged(base, data), files
+
+
+def _rebase_paths(data: dict[str, Any], frm: Path, to: Path) -> None:
+    """Make the relative path values of ``data`` (a config in the folder ``frm``) relative
+    to the folder ``to`` instead, in place."""
+    for keys in PATH_KEYS:
+        table = data
+        for k in keys[:-1]:
+            table = table.get(k) if isinstance(table, dict) else None
+        if not isinstance(table, dict):
+            continue
+        value = table.get(keys[-1])
+        if isinstance(value, str) and value and not Path(value).is_absolute():
+            target = os.path.abspath(Path(frm) / value)
+            try:
+                table[keys[-1]] = Path(os.path.relpath(target, os.path.abspath(to))).as_posix()
+            except ValueError:  # another drive: no relative path
+                table[keys[-1]] = target
+
+
+def _merged(base: Mapping[str, Any], own: Mapping[str, Any]) -> dict[str, Any]:
+    """``base`` with ``own``'s keys replaced, tables key by key (recursively)."""
+    out = copy.deepcopy(dict(base))
+    for key, value in own.items():
+        if isinstance(value, Mapping) and isinstance(out.get(key), Mapping):
+            out[key] = _merged(out[key], value)
+        else:
+            out[key] = copy.deepcopy(value)
+    return out
+
+
+_BARE_KEY = re.compile(r"^[A-Za-z0-9_-]+$")
+
+
+def _toml_key(k: str) -> str:
+    return k if _BARE_KEY.match(k) else _toml_string(k)
+
+
+def _toml_string(v: str) -> str:
+    # JSON's escapes are TOML basic-string escapes; TOML wants DEL escaped too
+    return json.dumps(v, ensure_ascii=False).replace("\x7f", "\\u007f")
+
+
 def _toml_value(v: Any) -> str:
     if isinstance(v, bool):
         return "true" if v else "false"
@@ -46,27 +160,30 @@ def _toml_value(v: Any) -> str:
             raise HexleapError(f"cannot write the non-finite number {v!r} to TOML")
         return repr(v)
     if isinstance(v, str):
-        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+        return _toml_string(v)
     if isinstance(v, (list, tuple)):
         return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    if isinstance(v, Mapping):
+        return "{" + ", ".join(f"{_toml_key(k)} = {_toml_value(x)}" for k, x in v.items()) + "}"
     raise HexleapError(f"cannot write {v!r} ({type(v).__name__}) to TOML")
 
 
 def toml_text(data: Mapping[str, Any], header: str = "") -> str:
     """TOML text of ``data``: top-level keys first, then one ``[table]`` per nested mapping
-    (one level; values: bool, int, float, str and lists of them)."""
+    (deeper mappings as inline tables; values: bool, int, float, str and lists of them).
+    ``tomllib.loads`` of the text gives ``data`` back."""
     lines = [f"# {line}".rstrip() for line in header.splitlines()]
     if lines:
         lines.append("")
     tables = {k: v for k, v in data.items() if isinstance(v, Mapping)}
     for k, v in data.items():
         if k not in tables:
-            lines.append(f"{k} = {_toml_value(v)}")
+            lines.append(f"{_toml_key(k)} = {_toml_value(v)}")
     for name, table in tables.items():
         if lines and lines[-1] != "":
             lines.append("")
-        lines.append(f"[{name}]")
-        lines += [f"{k} = {_toml_value(v)}" for k, v in table.items()]
+        lines.append(f"[{_toml_key(name)}]")
+        lines += [f"{_toml_key(k)} = {_toml_value(v)}" for k, v in table.items()]
     return "\n".join(lines) + "\n"
 
 

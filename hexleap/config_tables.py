@@ -21,7 +21,8 @@ from_table(RunSettings, {"duration": 4}, "run")  # the default plus a diff
 ```
 
 Two more kinds of field: an optional one (``x: float | None = setting(None, ...)``; None, the
-default, means "not given" and any other value is checked as the annotated type), and a
+default, means "not given" -- the TOML leaves the key out; an empty string or list is an
+error saying so -- and any other value is checked as the annotated type), and a
 sub-table (a field whose default is itself a settings dataclass, read from the TOML table
 ``[section.key]``; a type with its own ``read_table(table, section, error)`` classmethod reads a
 table whose keys are not fixed).
@@ -58,15 +59,19 @@ class Setting:
     choices: tuple[Any, ...] | None = None
     length: int | None = None
     """For a tuple of numbers: how many (each is checked against the bounds)."""
+    old_not_given: tuple[Any, str] | None = None
+    """An optional field's old spelling of "not given" (a value) and what leaving the key out
+    means: that value is an error saying so."""
 
 
 def setting(default: Any, doc: str, *, unit: str = "", lo: float | None = None,
             hi: float | None = None, lo_open: bool = False, hi_open: bool = False,
-            choices: tuple[Any, ...] | None = None, length: int | None = None):
+            choices: tuple[Any, ...] | None = None, length: int | None = None,
+            old_not_given: tuple[Any, str] | None = None):
     """A dataclass field with its documentation and bounds (see the module docstring).
     ``default=MISSING``: a required key (for a float field; the table must give it)."""
     return field(default=default, metadata={"setting": Setting(
-        doc, unit, lo, hi, lo_open, hi_open, choices, length)})
+        doc, unit, lo, hi, lo_open, hi_open, choices, length, old_not_given)})
 
 
 def _bounds_text(lo, hi, lo_open, hi_open, unit: str) -> str:
@@ -124,6 +129,8 @@ class _Field:
     length: int | None = None
     """A tuple's length: the setting's, else the default's unless annotated
     ``tuple[float, ...]``; None: any length."""
+    integers: bool = False
+    """A tuple of whole numbers (annotated ``tuple[int, ...]``)."""
 
 
 def _annotations(cls) -> dict[str, Any]:
@@ -131,6 +138,16 @@ def _annotations(cls) -> dict[str, Any]:
         return typing.get_type_hints(cls)
     except (NameError, TypeError):  # an annotation this module cannot resolve: the string
         return {f.name: f.type for f in fields(cls)}
+
+
+def _tuple_of_ints(annotation: Any) -> bool:
+    """Whether the annotation is ``tuple[int, ...]`` (or that or None)."""
+    if isinstance(annotation, str):
+        return annotation.replace(" ", "").startswith("tuple[int,...]")
+    origin = typing.get_origin(annotation)
+    if origin in (typing.Union, types.UnionType):
+        return any(_tuple_of_ints(a) for a in typing.get_args(annotation))
+    return origin is tuple and typing.get_args(annotation)[:1] == (int,)
 
 
 def _type_sample(annotation: Any) -> tuple[Any, bool]:
@@ -177,14 +194,16 @@ def _settings(cls) -> dict[str, _Field]:
         elif isinstance(sample, tuple) and Ellipsis not in typing.get_args(hint):
             length = len(sample) or None  # an empty default: any length (e.g. a sweep)
         # a None default always means "not given", whatever the annotation says
-        out[f.name] = _Field(sample, meta, default is MISSING, default is None, table, length)
+        out[f.name] = _Field(sample, meta, default is MISSING, default is None, table, length,
+                             _tuple_of_ints(hint))
     return out
 
 
 def _coerce(name: str, value: Any, default: Any, meta: Setting | None,
-            error: type[HexleapError] = HexleapError, length: int | None = None) -> Any:
+            error: type[HexleapError] = HexleapError, length: int | None = None,
+            integers: bool = False) -> Any:
     """``value`` with the default's type (ints accepted for floats, lists for tuples of
-    ``length`` numbers, None: any number)."""
+    ``length`` numbers, None: any number; ``integers``: of whole numbers)."""
     if isinstance(default, bool):
         if not isinstance(value, bool):
             raise error(f"{name} = {value!r} must be true or false")
@@ -200,6 +219,9 @@ def _coerce(name: str, value: Any, default: Any, meta: Setting | None,
                         f"{'' if n is None else f'{n} '}numbers")
         if n is not None and len(value) != n:
             raise error(f"{name} = {list(value)!r} must have {n} numbers")
+        if integers:
+            return tuple(int(check_number(f"{name}[{i}]", v, **_bounds(meta), integer=True,
+                                          error=error)) for i, v in enumerate(value))
         return tuple(float(check_number(f"{name}[{i}]", v, **_bounds(meta), error=error))
                      for i, v in enumerate(value))
     if isinstance(default, str):
@@ -217,6 +239,13 @@ def _coerce_field(section: str, key: str, value: Any, spec: _Field,
     ``[section.key]``, anything else checked against the field's type and bounds."""
     if spec.optional and value is None:
         return None
+    if spec.optional and isinstance(value, (str, list, tuple)) and not len(value) \
+            and isinstance(spec.sample, (str, tuple)):
+        raise error(f"[{section}] {key} = {value!r}: to say 'not given' leave the key out")
+    old = spec.meta.old_not_given if spec.meta is not None else None
+    if old is not None and not isinstance(value, bool) and value == old[0]:
+        raise error(f"[{section}] {key} = {value!r}: to say 'not given' leave the key out "
+                    f"({old[1]})")
     if spec.table is not None:
         if isinstance(value, spec.table):
             return value
@@ -224,7 +253,8 @@ def _coerce_field(section: str, key: str, value: Any, spec: _Field,
         if reader is not None:
             return reader(value, f"{section}.{key}", error)
         return from_table(spec.table, value, f"{section}.{key}", error=error)
-    return _coerce(f"[{section}] {key}", value, spec.sample, spec.meta, error, spec.length)
+    return _coerce(f"[{section}] {key}", value, spec.sample, spec.meta, error, spec.length,
+                   spec.integers)
 
 
 def _bounds(meta: Setting | None) -> dict[str, Any]:
@@ -251,7 +281,7 @@ def check_value(cls, key: str, value: Any, name: str,
     spec = _settings(cls)[key]
     if spec.optional and value is None:
         return None
-    return _coerce(name, value, spec.sample, spec.meta, error, spec.length)
+    return _coerce(name, value, spec.sample, spec.meta, error, spec.length, spec.integers)
 
 
 def from_table(cls, table: Mapping[str, Any] | None, section: str, base=None,

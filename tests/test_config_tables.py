@@ -14,6 +14,8 @@ from hexleap.control import GaitParams
 from hexleap.errors import HexleapError
 from hexleap.robot.config import ModelConfig
 from hexleap.sim.config import RunSettings
+from hexleap.sim.leap_config import LeapSettings
+from hexleap.sim.leap_refine import RefineSettings
 
 
 @dataclass(frozen=True)
@@ -66,7 +68,8 @@ def test_check_number_for_flags():
 
 
 @pytest.mark.parametrize("cls, section", [(ModelConfig, "model"), (GaitParams, "gait"),
-                                          (RunSettings, "run")])
+                                          (RunSettings, "run"), (LeapSettings, "leap"),
+                                          (RefineSettings, "refine")])
 def test_every_experiment_section_documents_every_key(cls, section):
     text = describe(cls, section)
     for name in cls.__dataclass_fields__:

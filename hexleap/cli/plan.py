@@ -54,7 +54,7 @@ def _stride(args: argparse.Namespace) -> int:
 
 def _leap(args: argparse.Namespace) -> int:
     """Design the two-step leap on the three-leg model (issue 9)."""
-    from hexleap.files import check_output_file, read_toml, write_text
+    from hexleap.files import check_output_file, read_config, write_text
     from hexleap.params import load_params
     from hexleap.planning.leap_design import RobotRunningState, design_knots, design_leap
     from hexleap.planning.leap_sequence import LeapSequence, sequence_for_gait
@@ -68,7 +68,7 @@ def _leap(args: argparse.Namespace) -> int:
             raise HexleapError("--sequence needs --gait-config (the experiment whose [gait] the "
                                "sequence runs on)")
         LeapSequence.check_path(args.sequence, "--sequence")
-        g = read_toml(args.gait_config, "config file").get("gait", {})
+        g = read_config(args.gait_config, "config file").get("gait", {})
         try:
             gait = [float(g[k]) for k in ("period", "slow_duration", "slow_angle_deg",
                                           "offset_deg")]

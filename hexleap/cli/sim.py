@@ -35,8 +35,8 @@ def _build_models(args: argparse.Namespace) -> int:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from hexleap.sim.config import MAX_DURATION_S, load_config
-    from hexleap.sim.leap_config import has_leap_table
+    from hexleap.sim.config import MAX_DURATION_S
+    from hexleap.sim.leap_config import read_experiment
     from hexleap.sim.simulation import run_trial
 
     if args.duration is not None:
@@ -45,9 +45,9 @@ def _run(args: argparse.Namespace) -> int:
     if args.record:
         from hexleap.lab.recording import check_recording_path
         check_recording_path(args.record)  # before the run: a bad path costs no simulation
-    if has_leap_table(args.config):
-        return _run_leap(args)
-    config = load_config(args.config)
+    config, leap, base = read_experiment(args.config)  # the one read of the config
+    if leap is not None:
+        return _run_leap(args, config, leap, base)
     if args.record:
         from hexleap.lab.recording import record_trial
         # one run, instrumented (markers, force plate, IMU): its result is run_trial's
@@ -79,12 +79,10 @@ def _run(args: argparse.Namespace) -> int:
     return 1 if result.failed else 0
 
 
-def _run_leap(args: argparse.Namespace) -> int:
-    """An experiment with a [leap] table: the autonomous leap trial (issue 9)."""
-    from hexleap.sim.leap_config import load_leap_config
+def _run_leap(args: argparse.Namespace, config, leap, base: Path) -> int:
+    """An experiment with a [leap] table: the autonomous leap trial (or a sweep of them)."""
     from hexleap.sim.leap_trial import run_leap_trial
 
-    config, leap, base = load_leap_config(args.config)
     if leap.sweep_starts and args.record:
         raise HexleapError(f"{args.config}: --record records one trial, and [leap] "
                            "sweep_starts makes this config a sweep")
@@ -134,10 +132,10 @@ def _record_leap(config, leap, base, duration, path):
     from hexleap.lab.instrumented import Instruments
     from hexleap.lab.leap_kind import run_leap_lab
     from hexleap.lab.recording import write_recording
-    from hexleap.robot.scenes import compile_obstacle_scene
+    from hexleap.robot.scenes import compile_obstacle_scene, obstacle_position
 
     model = compile_obstacle_scene(leap.scene, config.params, config.model,
-                                   config.params.body.length / 2 + leap.start_distance)
+                                   obstacle_position(config.params, leap.start_distance))
     outcome = run_leap_lab(config, leap, base, Instruments(full_state=True), duration,
                            model=model)
     write_recording(path, model, outcome)
@@ -205,20 +203,21 @@ def _bench(args: argparse.Namespace) -> int:
         check_number("--seconds", args.seconds, lo=0.0, lo_open=True, hi=MAX_BENCH_SECONDS,
                      unit="s")
     rounds = int(check_number("--rounds", args.rounds, lo=1, hi=20, integer=True))
+    config = load_config(None)
     if args.config:
         from hexleap.sim.bench import bench_leap
-        from hexleap.sim.leap_config import has_leap_table, load_leap_config
-        if has_leap_table(args.config):
+        from hexleap.sim.leap_config import read_experiment
+        config, leap, base = read_experiment(args.config)
+        if leap is not None:
             if args.seconds is not None:
                 raise HexleapError(f"--seconds {args.seconds:g}: a leap config is benchmarked "
                                    "over its whole trial ([run] duration), not a given span")
-            config, leap, base = load_leap_config(args.config)
             result, wall = bench_leap(config, leap, base, rounds)
             print(result.report())
             print(f"whole leap trial ({config.run.duration} s simulated): {wall:.2f} s wall")
             return 0
     seconds = BENCH_SECONDS if args.seconds is None else args.seconds
-    print(bench(load_config(args.config), seconds, rounds).report())
+    print(bench(config, seconds, rounds).report())
     return 0
 
 
@@ -293,18 +292,13 @@ def _stride_map(args: argparse.Namespace) -> int:
 
 def _running_state(args: argparse.Namespace) -> int:
     """The leap robot's running touch-down state and stride map (current limit applied)."""
-    from hexleap.sim.leap_config import load_leap_config
+    from hexleap.sim.config import MAX_DURATION_S
+    from hexleap.sim.leap_config import read_experiment
     from hexleap.sim.running_state import (measure_leap_stride_map, measure_running_state,
                                            write_running_state)
 
-    from hexleap.sim.config import MAX_DURATION_S, load_config
-    from hexleap.sim.leap_config import has_leap_table
-
     check_number("--duration", args.duration, lo=0.0, lo_open=True, hi=MAX_DURATION_S, unit="s")
-    if has_leap_table(args.config):
-        config, _, _ = load_leap_config(args.config)
-    else:
-        config = load_config(args.config)
+    config, _, _ = read_experiment(args.config)
     path = Path(args.config).parent / "robot_running_state.toml"
     if args.write:
         check_output_file(path, "--write")  # before the runs
@@ -330,7 +324,7 @@ def _refine(args: argparse.Namespace) -> int:
                                          refine, save_refined)
 
     check_number("--workers", args.workers, lo=1, hi=64, integer=True)
-    settings, base = load_refine_config(args.config)
+    settings, config, leap, base = load_refine_config(args.config)
     check_refine_out(args.out)  # before the rollouts (minutes): a bad --out costs none of them
     if args.generations is not None:
         check_number("--generations", args.generations, lo=1, hi=1000, integer=True)
@@ -340,7 +334,7 @@ def _refine(args: argparse.Namespace) -> int:
         if res is not None:
             print(f"  generation: best loss {res.fun:.4f}", flush=True)
 
-    out = refine(settings, base, workers=args.workers, progress=progress)
+    out = refine(settings, config, leap, base, workers=args.workers, progress=progress)
     path = save_refined(out, Path(args.out), settings, Path(args.config))
     print(f"loss {out['start_loss']:.4f} -> {out['loss']:.4f} after {out['evaluations']} "
           f"candidates x {len(settings.seeds)} approaches ({out['wall_time_s']:.0f} s)")

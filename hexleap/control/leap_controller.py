@@ -19,10 +19,11 @@ and the IMU pitch. The ditch trial triggers by time instead (the IR sensor canno
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 
+from hexleap.config_tables import check_fields, setting
 from hexleap.control.buehler_clock import BuehlerClock, GaitParams, PDVoltage
 from hexleap.errors import HexleapError
 from hexleap.planning.leap_sequence import LeapSequence, SequenceKnots, sequence_for_gait
@@ -53,7 +54,10 @@ def sequence_from_knots(knots: SequenceKnots, gait: GaitParams, rate: float = 50
 
 @dataclass(frozen=True)
 class RegulationSettings:
-    """What the regulation needs (paper Sec. IV). Lengths [m], angles [deg]."""
+    """What the regulation needs (paper Sec. IV). Lengths [m], angles [deg]. Its knobs'
+    defaults, docs and bounds are written here once: ``[leap]``
+    (:class:`~hexleap.sim.leap_config.LeapSettings`) takes them from here
+    (:func:`regulation_setting`)."""
 
     d_j: float
     """Front of the robot to the obstacle at the leap's trigger [m]."""
@@ -62,12 +66,19 @@ class RegulationSettings:
     """The gait's slow-swing angle: the nominal stride d_s = stride_map.stride(this)."""
     stride_period: float
     """Half the Buehler period [s] (1 / f_s)."""
-    p_inc: float = 0.36
-    p_dec: float = 0.12
-    d_j_b: float | None = None
-    """The target of leaps led by tripod B [m] (None: ``d_j``). A plan's stride count fixes
-    which tripod's touch-down triggers the leap; a plan that ends on B is re-planned to this
-    distance, and kept so when it still ends on B (else the plan to ``d_j`` stands)."""
+    p_inc: float = setting(
+        0.36, "Largest lengthening of a regulated stride, a fraction of the nominal stride "
+        "(paper eq. 15; 0: never lengthen, shorten over one more stride).", lo=0.0, hi=1.0,
+        hi_open=True)
+    p_dec: float = setting(
+        0.12, "Largest shortening of a regulated stride, a fraction of the nominal stride "
+        "(paper eq. 15).", lo=0.0, hi=1.0, lo_open=True, hi_open=True)
+    d_j_b: float | None = setting(
+        None, "The target of leaps led by tripod B (each lead tripod's sequence starts from "
+        "its own touch-down state, so from its own distance); not set: d_j for both. A "
+        "plan that ends on B is re-planned to this distance, and kept so when it still ends "
+        "on B (else the plan to d_j stands).", unit="m", lo=0.0, hi=2.0, lo_open=True,
+        hi_open=True, old_not_given=(0.0, "d_j for both"))
 
     @property
     def d_s(self) -> float:
@@ -77,23 +88,27 @@ class RegulationSettings:
     def n_s(self) -> int:
         return strides_needed(self.p_inc, self.p_dec)
 
-    measure_strides: int = 2
-    """Strides over which the readings for d_m are taken (eq. 19 over a longer window): the
-    beam sees the hurdle only in part of each period (the running pitch swing), about once
-    per Buehler period, so one stride may hold no reading."""
-    slack_strides: int = 2
-    """Extra strides in the detection distance: a detection can come up to a period late."""
-    spread_lead_strides: bool = False
-    """Regulate the lead strides too (beyond the paper): the change of stride length is
-    spread over every stride from the measurement to D, so each changes least
-    (:func:`~hexleap.planning.stride_regulator.plan_stride`'s ``spread``)."""
-    replan_min_strides: int = 0
-    """Closed-loop regulation (beyond the paper's one-shot plan): while at least this many
-    regulated strides are still to be set, the distance is measured again over every
-    ``measure_strides`` window (eq. 19 at the regulated speed) and the remaining strides'
-    slow-swing angle re-planned to end at D (the stride count, so the lead tripod, is kept).
-    A long plan starts far out, where the IR reading's noise (growing as d^2) is largest; the
-    re-plan measures nearer. 0: off (the paper's regulation)."""
+    measure_strides: int = setting(
+        2, "Strides over which the readings for d_m are taken (eq. 19 over a longer window): "
+        "the beam sees the obstacle only in part of each period (the running pitch swing), "
+        "about once per Buehler period, so one stride may hold no reading.", lo=1, hi=10)
+    slack_strides: int = setting(
+        2, "Extra strides in the detection distance (a detection, or a rejected first "
+        "measurement, can come a period late).", lo=0, hi=50)
+    spread_lead_strides: bool = setting(
+        False, "Regulate the lead strides too (beyond the paper): the change of stride "
+        "length is spread over every stride from the measurement to D, so each changes least.")
+    replan_min_strides: int | None = setting(
+        None, "Closed-loop regulation (beyond the paper's one-shot plan): while at least this "
+        "many regulated strides are still to be set, the distance is measured again over "
+        "every measure_strides window and the remaining strides' slow-swing angle re-planned "
+        "to end at D (the stride count, so the lead tripod, is kept); a long plan starts far "
+        "out, where the IR reading's noise is largest, and the re-plan measures nearer. Not "
+        "set: the paper's one-shot plan.", lo=1, hi=50,
+        old_not_given=(0, "the paper's one-shot plan"))
+
+    def __post_init__(self) -> None:
+        check_fields(self, "leap")
 
     @property
     def detection_distance(self) -> float:
@@ -108,6 +123,17 @@ class RegulationSettings:
     def speed(self) -> float:
         """Nominal running speed [m/s]: one nominal stride per stride period."""
         return self.d_s / self.stride_period
+
+
+def regulation_setting(name: str):
+    """A dataclass field with :class:`RegulationSettings`' default, doc and bounds for the
+    knob ``name``: the settings that carry the regulation's knobs (``[leap]``) declare them
+    with this, so each default is written once."""
+    f = _REGULATION_FIELDS[name]
+    return field(default=f.default, metadata=f.metadata)
+
+
+_REGULATION_FIELDS = {f.name: f for f in fields(RegulationSettings)}
 
 
 OUTLIER_M = 0.05

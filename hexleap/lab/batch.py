@@ -76,11 +76,9 @@ def manifest(config: BatchConfig) -> dict:
 
     import hexleap
 
-    exp = config.experiment_path
     return {"config_name": config.name, "config_path": str(config.path.resolve()),
             "config_text": config.text, "config_hash": config.config_hash,
-            "experiment_path": str(exp.resolve()) if exp else "",
-            "experiment_text": exp.read_text() if exp else "",
+            "config_bases": ", ".join(str(p.resolve()) for p in config.bases),
             "seed": config.seed, "kind": config.kind, "hexleap_version": hexleap.__version__,
             "git_revision": git_revision(), "mujoco_version": mujoco.__version__,
             "python": platform.python_version(),

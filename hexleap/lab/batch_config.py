@@ -1,16 +1,18 @@
 """Batch experiment configuration: which trial, how many, and what is drawn per trial.
 
-A batch config is a TOML file; every trial is its experiment plus the batch's fixed changes
-plus the values drawn for that trial:
+A batch config is a TOML file: an experiment (its ``base`` and any tables of its own: the
+robot's ``[model]`` / ``[gait]`` / ``[run]``, a leap's ``[leap]``) with the batch's tables.
+Every trial is that experiment plus the batch's fixed changes plus the values drawn for it:
 
 ```toml
+base = "run.toml"            # the experiment each trial starts from (relative to this file)
+
 [batch]
 trials = 7                   # default count (--trials overrides; more trials extend a batch)
 seed = 2026                  # master seed: trial i's seed and draws depend on (seed, i) only
 
 [trial]
-kind = "run"                 # a trial kind of hexleap.lab.kinds: "run" (today), "hurdle" (H3)
-experiment = "run.toml"      # the experiment each trial starts from (relative to this file)
+kind = "run"                 # a trial kind of hexleap.lab.kinds: "run", "hurdle"
 duration = 3.0               # simulated seconds per trial
 start_distance = 1.2         # m from the COM to the obstacle at t = 0
 instruments = ["markers", "plate", "imu"]
@@ -28,7 +30,7 @@ instruments = ["markers", "plate", "imu"]
 
 Dotted names: ``trial.<key>`` is the trial's own setting (``start_distance``, ``duration``);
 ``params.<section>.<key>`` a robot parameter (``hexleap/params.py``); any other
-``<section>.<key>`` a key of the experiment file's table (validated by the trial kind).
+``<section>.<key>`` a key of the experiment's table (validated by the trial kind).
 Each (trial, name) pair has its own random stream, so adding a drawn name never changes the
 values the others draw.
 """
@@ -48,11 +50,13 @@ import numpy as np
 
 from hexleap.config_tables import check_fields, check_number, from_table, setting
 from hexleap.errors import HexleapError
-from hexleap.files import read_toml
+from hexleap.files import read_config_files, read_toml, toml_text, with_base
 from hexleap.lab.kinds import TRIAL_KINDS
 from hexleap.lab.trial import TrialSpec
 
 _DISTRIBUTIONS = ("uniform", "normal", "linspace", "values", "choice")
+BATCH_TABLES = ("batch", "trial", "set", "vary")
+"""The batch's own tables; every other table of a batch config is the experiment's."""
 _VARIABLE_TRIAL_KEYS = ("duration", "start_distance")
 MAX_TRIALS = 1_000_000
 _MAX_REDRAWS = 1000
@@ -70,7 +74,7 @@ class BatchSettings:
                           "batch).", lo=1, hi=MAX_TRIALS)
     seed: int = setting(0, "Master seed: trial i's seed and draws depend on (seed, i) only.",
                         lo=0)
-    name: str = setting("", "The batch's name (default: the config file's name).")
+    name: str | None = setting(None, "The batch's name; not set: the config file's name.")
 
     def __post_init__(self) -> None:
         check_fields(self, "batch")
@@ -81,8 +85,6 @@ class TrialSettings:
     """The ``[trial]`` table (``instruments``, a list of names, is read beside it)."""
 
     kind: str = setting("run", "A trial kind of hexleap.lab.kinds.")
-    experiment: str = setting("", "The experiment each trial starts from (relative to this "
-                              "file; empty: the package defaults).")
     duration: float = setting(3.0, "Simulated time per trial.", unit="s", lo=0.0, lo_open=True,
                               hi=3600.0)
     start_distance: float = setting(1.0, "COM to the obstacle at t = 0.", unit="m")
@@ -164,28 +166,38 @@ class Distribution:
 @dataclass(frozen=True)
 class BatchConfig:
     path: Path
-    text: str
-    """The config file's text (stored with the results)."""
     name: str
     trials: int
     seed: int
     kind: str
-    experiment_path: Path | None
     experiment: dict[str, Any]
+    """The experiment's tables (the config's, its base resolved, but the batch's own)."""
     duration: float
     start_distance: float
     instruments: tuple[str, ...]
     fixed: dict[str, Any]
     vary: tuple[Distribution, ...]
     data: dict[str, Any]
+    """The whole config, its base resolved (relative paths from the config's folder)."""
+    bases: tuple[Path, ...] = ()
+    """The files the config's base came from (its base, the base's base, ...)."""
+
+    @property
+    def text(self) -> str:
+        """The config with its base resolved, as TOML (stored with the results: it rebuilds
+        this config without the files it came from, :func:`batch_config_from_dict`)."""
+        names = ", ".join(p.name for p in self.bases)
+        header = (f"{self.path.name}" + (f" with its base ({names}) merged in" if names else "")
+                  + ";\nrelative paths are from its folder.")
+        return toml_text(self.data, header)
 
     @property
     def config_hash(self) -> str:
-        """What the results depend on: the parsed config (comments and [batch] trials aside),
-        the experiment's tables and the text of a parameter file it names."""
+        """What the results depend on: the config with its base resolved (comments and
+        [batch] trials aside) and the text of a parameter file it names."""
         data = copy.deepcopy(self.data)
         data.get("batch", {}).pop("trials", None)
-        ident = {"config": data, "experiment": self.experiment}
+        ident = {"config": data}
         params = self.experiment.get("params")
         if isinstance(params, str):
             p = Path(params)
@@ -206,7 +218,7 @@ class BatchConfig:
 
     @property
     def _experiment_dir(self) -> Path:
-        return (self.experiment_path or self.path).parent
+        return self.path.parent
 
     def spec(self, index: int) -> TrialSpec:
         """Trial ``index``'s spec: a function of the config and (seed, index) only."""
@@ -246,13 +258,20 @@ def _check_name(name: str, where: str) -> None:
                            f"{', '.join('trial.' + k for k in _VARIABLE_TRIAL_KEYS)}")
 
 
-def batch_config_from_dict(data: Mapping[str, Any], path: Path, text: str = "") -> BatchConfig:
-    for key in data:
-        if key not in ("batch", "trial", "set", "vary"):
-            raise HexleapError(f"unknown section {key!r}; known: batch, trial, set, vary")
-    for sec in ("batch", "trial", "set", "vary"):
+def batch_config_from_dict(data: Mapping[str, Any], path: Path,
+                           bases: tuple[Path, ...] = ()) -> BatchConfig:
+    """A batch config from its tables (as :func:`load_batch_config` reads them from the file
+    ``path``; a ``base`` still in them is resolved relative to ``path``)."""
+    if "base" in data:
+        data = with_base(data, path)
+    data = dict(data)
+    for sec in BATCH_TABLES:
         if not isinstance(data.get(sec, {}), Mapping):
             raise HexleapError(f"[{sec}] must be a table")
+    if "experiment" in data.get("trial", {}):
+        raise HexleapError(f"[trial] experiment = {data['trial']['experiment']!r} is the old "
+                           f"form; write base = \"{data['trial']['experiment']}\" at the top "
+                           "of the batch config (its other tables then change the base's)")
     batch = from_table(BatchSettings, data.get("batch", {}), "batch")
     trial_table = dict(data.get("trial", {}))
     instruments = trial_table.pop("instruments", ["markers", "plate", "imu"])
@@ -262,12 +281,12 @@ def batch_config_from_dict(data: Mapping[str, Any], path: Path, text: str = "") 
         raise HexleapError(f"[trial] kind = {kind!r}; known: {', '.join(TRIAL_KINDS)}")
     if not isinstance(instruments, list) or not all(isinstance(i, str) for i in instruments):
         raise HexleapError(f"[trial] instruments = {instruments!r} must be a list of names")
-    exp_path = None
-    experiment: dict[str, Any] = {}
-    if trial.experiment:
-        exp_path = Path(trial.experiment)
-        exp_path = exp_path if exp_path.is_absolute() else path.parent / exp_path
-        experiment = read_toml(exp_path, "experiment file")
+    experiment = {k: copy.deepcopy(v) for k, v in data.items() if k not in BATCH_TABLES}
+    tables = TRIAL_KINDS[kind].tables
+    unknown = [k for k in experiment if tables is not None and k not in tables]
+    if unknown:
+        raise HexleapError(f"unknown section {unknown[0]!r}; known: "
+                           f"{', '.join((*BATCH_TABLES, *(tables or ())))} (kind = {kind!r})")
     fixed = dict(data.get("set", {}))
     for name in fixed:
         _check_name(name, "[set]")
@@ -276,8 +295,8 @@ def batch_config_from_dict(data: Mapping[str, Any], path: Path, text: str = "") 
         _check_name(name, "[vary]")
         vary.append(Distribution.parse(name, spec))
     name = batch.name or path.stem
-    return BatchConfig(path, text, name, batch.trials, batch.seed, kind, exp_path, experiment,
-                       duration, start, tuple(instruments), fixed, tuple(vary), dict(data))
+    return BatchConfig(path, name, batch.trials, batch.seed, kind, experiment, duration, start,
+                       tuple(instruments), fixed, tuple(vary), data, tuple(bases))
 
 
 def check_trials(n: Any, what: str = "--trials") -> int:
@@ -287,8 +306,8 @@ def check_trials(n: Any, what: str = "--trials") -> int:
 def load_batch_config(path: str | Path) -> BatchConfig:
     """Read and check a batch config; any mistake is a one-line :class:`HexleapError`."""
     path = Path(path)
-    data = read_toml(path, "batch config")
+    data, files = read_config_files(path, "batch config")
     try:
-        return batch_config_from_dict(data, path, path.read_text())
+        return batch_config_from_dict(data, path, files[1:])
     except HexleapError as exc:
         raise HexleapError(f"{path}: {exc}") from None

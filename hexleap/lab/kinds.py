@@ -13,7 +13,7 @@ the recorded ``sim_qpos``).
   (:mod:`hexleap.lab.synthetic`), for testing the batch and the report against closed forms.
 * ``hurdle``: the autonomous hurdle leap (:mod:`hexleap.sim.leap_trial`) with the lab's
   instruments on its control loop (:mod:`hexleap.lab.leap_kind`); the experiment is a leap
-  config (``experiments/hurdle.toml``) and ``[trial] start_distance`` the leap's (front of the
+  config (``base = "hurdle.toml"``) and ``[trial] start_distance`` the leap's (front of the
   robot to the hurdle).
 """
 
@@ -35,6 +35,8 @@ class TrialKind:
     validate: Callable[[TrialSpec], None]
     run: Callable[[TrialSpec], TrialOutcome]
     build_model: Callable[[TrialSpec], object] | None = None
+    tables: tuple[str, ...] | None = None
+    """The experiment's tables (and top-level keys) the kind reads; None: any."""
 
 
 # -- plain running --------------------------------------------------------------------------------
@@ -98,7 +100,7 @@ def leap_config(spec: TrialSpec):
     experiment, stop = split_lab_table(spec.experiment)
     if "leap" not in experiment:
         raise HexleapError("kind = 'hurdle' needs a leap experiment with a [leap] table "
-                           "([trial] experiment = \"hurdle.toml\")")
+                           "(base = \"hurdle.toml\" at the top of the batch config)")
     if "hurdle" in experiment:
         raise HexleapError("'hurdle.*' values (a drawn hurdle height) are not supported: the "
                            "scene's hurdle is hexleap.robot.scenes.HURDLE_HEIGHT_M high")
@@ -137,25 +139,29 @@ def _run_hurdle(spec: TrialSpec) -> TrialOutcome:
 
 
 def _build_hurdle_model(spec: TrialSpec):
-    from hexleap.robot.scenes import compile_obstacle_scene
+    from hexleap.robot.scenes import compile_obstacle_scene, obstacle_position
 
     config, leap, _ = leap_config(spec)
     return compile_obstacle_scene(leap.scene, config.params, config.model,
-                                  config.params.body.length / 2 + leap.start_distance)
+                                  obstacle_position(config.params, leap.start_distance))
+
+
+_ROBOT_TABLES = ("params", "model", "gait", "run")
+"""An experiment's robot: its parameter file and sections (:mod:`hexleap.sim.config`)."""
 
 
 def _synthetic_kind() -> TrialKind:
     from hexleap.lab import synthetic
 
     return TrialKind("synthetic", "a known projectile flight with marker noise (no physics)",
-                     synthetic.validate, synthetic.run, None)
+                     synthetic.validate, synthetic.run, None, (synthetic.SECTION,))
 
 
 TRIAL_KINDS: dict[str, TrialKind] = {
     "run": TrialKind("run", "Buehler-clock running on flat ground", _validate_running,
-                     _run_running, _build_running_model),
+                     _run_running, _build_running_model, _ROBOT_TABLES),
     "hurdle": TrialKind("hurdle", "the autonomous hurdle leap", _validate_hurdle, _run_hurdle,
-                        _build_hurdle_model),
+                        _build_hurdle_model, (*_ROBOT_TABLES, "leap", "lab")),
     "synthetic": _synthetic_kind(),
 }
 """Trial kinds by name. Tests add synthetic kinds here to exercise the batch mechanics."""

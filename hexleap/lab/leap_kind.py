@@ -97,7 +97,7 @@ class LeapLab:
             # the leap starts d_j (A-led) or d_j_b (B-led) before the hurdle, and which one
             # is known only at the trigger: the plate is centred between the two
             leap = trial.leap
-            d_j = 0.5 * (leap.d_j + (leap.d_j_b or leap.d_j))
+            d_j = 0.5 * (leap.d_j + (leap.d_j if leap.d_j_b is None else leap.d_j_b))
             spec = replace(instruments.plate, rate=1.0 / sim.control_dt,
                            center=(trial.obstacle_x - (d_j - PLATE_BEHIND_D_J_M),
                                    instruments.plate.center[1]))
@@ -336,7 +336,7 @@ def run_leap_lab(config, leap, base: Path, instruments, duration: float | None =
     used = trial.ctl.leap_sequence  # the lead tripod's (None: no leap)
     lead = trial.ctl.lead_tripod or ""
     row.update(leap_sequence=leap.sequence_file(lead or "A") or "knots",
-               lead_tripod=lead, model_design=leap.model_design,
+               lead_tripod=lead, model_design=leap.model_design or "",
                obstacle_x=float(trial.obstacle_x), robot_mass=float(config.params.body.mass),
                **_obstacle_size(leap.scene))
     if design is not None:

@@ -30,9 +30,9 @@ every other row key           (typed)  what the trial kind measured (e.g. ``forw
 ============================  =======  ====================================================
 
 Its schema metadata holds, under ``hexleap``, the manifest as JSON: ``config_name``,
-``config_path``, ``config_text``, ``config_hash``, ``experiment_path``, ``experiment_text``,
-``seed``, ``kind``, ``hexleap_version``, ``git_revision``, ``mujoco_version``, ``python``,
-``created_utc``.
+``config_path``, ``config_text`` (the config with its base merged in), ``config_hash``,
+``config_bases`` (the files its base came from), ``seed``, ``kind``, ``hexleap_version``,
+``git_revision``, ``mujoco_version``, ``python``, ``created_utc``.
 
 A trial counts as finished exactly when its ``trial_NNNN.npz`` exists: the trial files are the
 truth, the Parquet table is derived from them (and rewritten atomically), so killing the batch

@@ -53,7 +53,7 @@ from hexleap.model.leg import LegGeometry, ground_force
 from hexleap.model.stance_dynamics import DEFAULT_MODE, MODES, PITCH_RATE, VX, VZ
 from hexleap.model.two_step import SECOND_Z0
 from hexleap.params import RobotParams, load_params
-from hexleap.files import output_dir, read_toml, writing
+from hexleap.files import output_dir, read_config as read_config_file, writing
 
 MAX_LEG_ANGLE_DEG = 180.0
 """Largest |absolute leg angle| and |spring deflection| [deg] a ``leg_forces`` study takes:
@@ -141,7 +141,7 @@ class LeapSweep:
     varied over a list; each case is a full leap."""
 
     kind: str = setting("leap_sweep", "The kind of study.", choices=("leap_sweep",))
-    title: str = setting("", _TITLE_DOC)
+    title: str | None = setting(None, _TITLE_DOC)
     step: int = setting(
         1, "Step of the two-step leap: 1 = the first (one motor per model leg: a tripod), "
         "2 = the second (two: all six legs thrust, the paper's doubled torque).", lo=1, hi=2)
@@ -173,7 +173,7 @@ class LegForces:
     absolute angle, at fixed spring deflections and a fixed motor torque (the statics)."""
 
     kind: str = setting("leg_forces", "The kind of study.", choices=("leg_forces",))
-    title: str = setting("", _TITLE_DOC)
+    title: str | None = setting(None, _TITLE_DOC)
     leg_angle_deg_range: tuple[float, float, float] = setting(
         (-70.0, 0.1, 1.0), "phi_abs = phi + alpha: absolute leg angles [start, stop, step], "
         "stop excluded (negative = leg reaching forward).", unit="deg",
@@ -251,7 +251,7 @@ def _chained(case: LeapCase, first: LeapResult, keep_rate: bool) -> LeapCase:
 
 def read_config(path: str | Path) -> dict[str, Any]:
     path = Path(path)
-    cfg = read_toml(path, "study config")
+    cfg = read_config_file(path, "study config")
     if "study" not in cfg:
         raise HexleapError(f"{path}: missing [study] table")
     unknown = set(cfg) - {"study", "params"}

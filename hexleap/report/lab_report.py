@@ -129,9 +129,9 @@ def write_report(results: str | Path, out: str | Path, paper_numbers: str | Path
     _trial_table(doc, rows)
     doc.h("Run metadata")
     doc.table(["key", "value"], [[k, fmt(manifest.get(k))] for k in (
-        "config_name", "config_path", "config_hash", "seed", "kind", "experiment_path",
+        "config_name", "config_path", "config_bases", "config_hash", "seed", "kind",
         "hexleap_version", "git_revision", "mujoco_version", "python", "created_utc")])
-    doc.p("The batch config:")
+    doc.p("The batch config, its base merged in:")
     doc.code(manifest.get("config_text", ""))
     html_path, md_path = out / "report.html", out / "report.md"
     write_text(html_path, doc.html())
@@ -221,9 +221,9 @@ def _filmstrip_section(doc: Document, manifest: dict, trials: list[Trial], out: 
     trial = pick[0]
     try:
         text = manifest["config_text"]
-        cfg = batch_config_from_dict(tomllib.loads(text), Path(manifest["config_path"]), text)
+        cfg = batch_config_from_dict(tomllib.loads(text), Path(manifest["config_path"]))
         if cfg.config_hash != manifest["config_hash"]:
-            raise HexleapError("the config or its experiment file changed since the batch ran")
+            raise HexleapError("the config's parameter file changed since the batch ran")
         kind = TRIAL_KINDS[cfg.kind]
         if kind.build_model is None:
             raise HexleapError(f"trial kind {cfg.kind!r} has no scene builder")

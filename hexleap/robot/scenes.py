@@ -16,7 +16,7 @@ named geom, measurable every step:
   down a face touches the wall.
 
 The obstacle's near face stands at ``obstacle_x`` in world x (the robot starts at x = 0 with
-its front at ``length / 2``); the checked-in files use :data:`DEFAULT_OBSTACLE_X_M`, and a
+its front at ``length / 2``: :func:`obstacle_position`); the checked-in files use :data:`DEFAULT_OBSTACLE_X_M`, and a
 trial moves the obstacle (:func:`place_obstacle`) to its configured start distance without
 recompiling. The obstacle is never smaller, softer or non-colliding than stated here.
 """
@@ -68,6 +68,12 @@ GROUND_SENSOR = "ground_{}"
 """Contact sensor (``data="found pos"``, the deepest contact) of a ground geom against the
 whole robot."""
 GROUND_SENSOR_DIM = 4
+
+
+def obstacle_position(p: RobotParams, start_distance: float) -> float:
+    """World x of the obstacle's near face [m] when the robot starts ``start_distance`` m
+    before it: the robot's COM starts at x = 0 with its front ``length / 2`` ahead."""
+    return p.body.length / 2 + start_distance
 
 
 def _geom(name: str, centre, half, p: RobotParams, config: ModelConfig, rgba: str) -> str:

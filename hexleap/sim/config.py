@@ -1,6 +1,7 @@
 """Experiment configuration: a TOML file that is the package default plus a short diff.
 
 ```toml
+base = "other.toml"        # optional: start from that config (hexleap.files.read_config)
 params = "my_robot.toml"   # optional robot parameter file (relative to this file)
 [model]                    # hexleap.robot.config.ModelConfig: leg variant, timestep, contact
 leg_variant = "flexible"
@@ -21,7 +22,7 @@ from typing import Any, Mapping
 from hexleap.config_tables import check_fields, from_table, params_file, setting
 from hexleap.control.buehler_clock import GaitParams
 from hexleap.errors import HexleapError
-from hexleap.files import read_toml
+from hexleap.files import read_config
 from hexleap.params import RobotParams, default_params, load_params
 from hexleap.robot.config import ModelConfig
 
@@ -90,7 +91,7 @@ def load_config(path: str | Path | None) -> ExperimentConfig:
     if path is None:
         return ExperimentConfig()
     path = Path(path)
-    data = read_toml(path, "config file")
+    data = read_config(path, "config file")
     try:
         return config_from_dict(data, path.parent)
     except HexleapError as exc:

@@ -1,8 +1,11 @@
 """Refining a leap sequence on the robot: many short rollouts of the leap from real approaches.
 
 The model's design does not clear the hurdle on the robot (the README says by how much), so
-issue 9 allows refining the sequence on the robot and asks to keep both. This module is that
-refinement, reproducible from a config (``experiments/refine_hurdle.toml``):
+the sequence is refined on the robot, and both are kept. This module is that refinement,
+reproducible from a config (``experiments/refine_hurdle.toml``): a leap experiment (its
+``base``, e.g. ``base = "hurdle.toml"``, and any changes to its tables: the targets
+``[leap] d_j`` / ``d_j_b`` the approaches regulate to, the ``[leap] sequence`` or
+``sequence_b`` the search starts from) with a ``[refine]`` table (:class:`RefineSettings`).
 
 1. **Approaches.** For each (start distance, seed) the full autonomous trial runs once up to
    the leap's trigger (rangefinder, regulation, the real running state), and the state just
@@ -11,8 +14,8 @@ refinement, reproducible from a config (``experiments/refine_hurdle.toml``):
    (:class:`~hexleap.planning.leap_sequence.SequenceKnots`, the ``free`` ones; the others
    stay as in the starting sequence) and a shift of the obstacle along x (nearly the same as
    asking the regulation for a larger ``d_j``: a new ``d_j`` also changes the strides the
-   regulation plans, so the trial starts its leap from a slightly different state -- round 10
-   of docs/leap.md lost the shipped approach that way; always rerun with ``hexleap sim run``). From every approach the leap runs to
+   regulation plans, so the trial starts its leap from a slightly different state: always
+   rerun with ``hexleap sim run``). From every approach the leap runs to
    :data:`ROLLOUT_AFTER_RESUME_S` past the sequence's resume, with the trial's own contact
    sensors at every physics step.
 3. **Loss** per rollout (:func:`rollout_loss`), the obstacle a ghost that does not collide
@@ -38,15 +41,17 @@ import time
 from dataclasses import asdict, dataclass, fields, replace
 from multiprocessing import get_context
 from pathlib import Path
+from typing import Mapping
 
 import numpy as np
 
 from hexleap.config_tables import check_fields, from_table, setting
 from hexleap.control.leap_controller import FIRST_STEP, sequence_from_knots
 from hexleap.errors import HexleapError
-from hexleap.files import check_output_file, read_toml, write_text
+from hexleap.files import check_output_file, read_config, write_text
 from hexleap.planning.leap_sequence import LeapSequence, SequenceKnots
-from hexleap.sim.leap_config import leap_sequence, load_leap_config
+from hexleap.sim.config import ExperimentConfig
+from hexleap.sim.leap_config import LeapSettings, leap_config_from_dict, leap_sequence
 from hexleap.sim.leap_trial import LeapTrial
 
 ROLLOUT_AFTER_RESUME_S = 0.3
@@ -60,8 +65,6 @@ KNOT_NAMES = tuple(f.name for f in fields(SequenceKnots))
 class RefineSettings:
     """The ``[refine]`` table."""
 
-    experiment: str = setting("hurdle.toml", "The leap experiment whose sequence is refined "
-                              "(relative to this file).")
     start_distances: tuple[float, ...] = setting((2.92, 3.0, 3.08), "Start distances of the approaches.",
                                      unit="m")
     seeds: tuple[float, ...] = setting((0, 1, 2), "One seed per start distance (sensor noise, initial "
@@ -73,23 +76,15 @@ class RefineSettings:
     half_width: tuple[float, ...] = setting((8.0, 0.015, 6.0, 0.015, 8.0, 0.015, 0.015, 8.0, 8.0, 8.0),
                                 "Search half-width of each free knot around its starting value "
                                 "(deg for angles, s for times).")
-    tripod: str = setting("both", "Whose leaps are refined: both (one sequence for leaps led by "
-                          "either tripod, from the experiment's `sequence`), A (its `sequence`) "
-                          "or B (its `sequence_b`, else `sequence`). With A or B every approach "
-                          "must end on a touch-down of that tripod.")
-    start_sequence: str = setting("", "The sequence file the search starts from (relative to "
-                                  "this file); empty: the experiment's own (`sequence`, or "
-                                  "`sequence_b` with tripod B). Naming it keeps a refinement "
-                                  "rerunnable after the experiment ships its result.")
-    start_knots: str = setting("", "Knots changed from the experiment's sequence before the "
-                               "search starts, as name=value pairs separated by spaces (for "
-                               "example a new landing: 'land_backward=2 land_stagger=0.07').")
-    d_j: float = setting(-1.0, "The target the approaches regulate to, in place of the "
-                         "experiment's `[leap] d_j` (the targets a past refinement ran with); "
-                         "-1: the experiment's.", unit="m")
-    d_j_b: float = setting(-1.0, "The target of B-led leaps the approaches regulate to, in "
-                           "place of the experiment's `[leap] d_j_b` (0: d_j, one target for "
-                           "both leads); -1: the experiment's.", unit="m")
+    tripod: str = setting("both", "Whose leaps are refined, starting from which [leap] "
+                          "sequence: both (one sequence for leaps led by either tripod, from "
+                          "sequence), A (from sequence) or B (from sequence_b, else sequence). "
+                          "With A or B every approach must end on a touch-down of that "
+                          "tripod.", choices=("both", "A", "B"))
+    start_knots: str | None = setting(
+        None, "Knots changed from the starting sequence before the search starts, as "
+        "name=value pairs separated by spaces (for example a new landing: 'land_backward=2 "
+        "land_stagger=0.07'); not set: none.")
     max_shift: float = setting(0.04, "The obstacle shift is searched in +- this.", unit="m",
                                lo=0.0, hi=0.2)
     clearance_target: float = setting(0.01, "Clearance the loss asks for.", unit="m", lo=0.0,
@@ -105,14 +100,6 @@ class RefineSettings:
 
     def __post_init__(self) -> None:
         check_fields(self, "refine")
-        if self.d_j != -1.0 and not 0.0 < self.d_j < 2.0:
-            raise HexleapError(f"[refine] d_j = {self.d_j!r} m: give a target in (0, 2) m or "
-                               f"-1 (the experiment's)")
-        if self.d_j_b != -1.0 and not 0.0 <= self.d_j_b < 2.0:
-            raise HexleapError(f"[refine] d_j_b = {self.d_j_b!r} m: give a target in [0, 2) m "
-                               f"(0: d_j) or -1 (the experiment's)")
-        if self.tripod not in ("both", "A", "B"):
-            raise HexleapError(f"[refine] tripod = {self.tripod!r}; known: both, A, B")
         if len(self.start_distances) != len(self.seeds) or not self.seeds:
             raise HexleapError(f"[refine] start_distances {list(self.start_distances)} and "
                                f"seeds {list(self.seeds)} need one seed per start distance")
@@ -136,7 +123,7 @@ class RefineSettings:
     @property
     def start_changes(self) -> dict[str, float]:
         out = {}
-        for pair in self.start_knots.split():
+        for pair in (self.start_knots or "").split():
             name, eq, value = pair.partition("=")
             try:
                 if not eq or name not in KNOT_NAMES:
@@ -148,17 +135,39 @@ class RefineSettings:
         return out
 
 
-def load_refine_config(path: str | Path) -> tuple[RefineSettings, Path]:
+_OLD_REFINE_KEYS = {
+    "experiment": 'base = "{value}" at the top of the refine config (its tables then change '
+                  "the base's)",
+    "d_j": "[leap] d_j = {value} in the refine config (it changes its base's)",
+    "d_j_b": "[leap] d_j_b = {value} in the refine config (it changes its base's)",
+    "start_sequence": "[leap] sequence = \"{value}\" (tripod A or both) or sequence_b = "
+                      "\"{value}\" (tripod B) in the refine config",
+}
+"""Keys of the old [refine] table, and the form that says the same now."""
+
+
+def load_refine_config(path: str | Path
+                       ) -> tuple[RefineSettings, ExperimentConfig, LeapSettings, Path]:
+    """A refine config: a leap experiment (its base and changes) with a ``[refine]`` table.
+    Returns (the refinement's settings, the robot config, the leap settings, the folder the
+    leap's relative paths start from)."""
     path = Path(path)
-    data = read_toml(path, "refine config")
-    unknown = set(data) - {"refine"}
-    if unknown:
-        raise HexleapError(f"{path}: unknown table(s) {sorted(unknown)}; expected [refine]")
-    table = dict(data.get("refine", {}))
-    for key in ("start_distances", "seeds", "half_width"):
-        if key in table:
-            table[key] = tuple(table[key])
-    return from_table(RefineSettings, table, "refine"), path.parent
+    data = read_config(path, "refine config")
+    try:
+        if "refine" not in data:
+            raise HexleapError('no [refine] table (a refine config is a leap experiment, '
+                               'e.g. base = "hurdle.toml", with a [refine] table)')
+        table = data.pop("refine")
+        if isinstance(table, Mapping):
+            for key, form in _OLD_REFINE_KEYS.items():
+                if key in table:
+                    raise HexleapError(f"[refine] {key} is the old form; write "
+                                       + form.format(value=table[key]))
+        settings = from_table(RefineSettings, table, "refine")
+        config, leap = leap_config_from_dict(data, path.parent)
+    except HexleapError as exc:
+        raise HexleapError(f"{path}: {exc}") from None
+    return settings, config, leap, path.parent
 
 
 @dataclass(frozen=True)
@@ -190,31 +199,27 @@ def rollout_loss(res, s: RefineSettings) -> RolloutScore:
 class Approaches:
     """The approaches of one refinement: each trial stopped just before its leap's trigger."""
 
-    def __init__(self, s: RefineSettings, base: Path) -> None:
-        self.settings, self.refine_base = s, Path(base)
-        self.config, self.leap, self.base = load_leap_config(base / s.experiment)
-        targets = {k: v for k, v in (("d_j", s.d_j), ("d_j_b", s.d_j_b)) if v != -1.0}
-        if targets:
-            self.leap = replace(self.leap, **targets)
+    def __init__(self, s: RefineSettings, config: ExperimentConfig, leap: LeapSettings,
+                 base: Path) -> None:
+        self.settings = s
+        self.config, self.leap, self.base = config, leap, Path(base)
         self._start_sequence()
         self.trials: list[tuple[LeapTrial, dict, float]] = []
         for d0, seed in zip(s.start_distances, s.seeds):
             self.trials.append(self._approach(float(d0), int(seed)))
 
     def _start_sequence(self) -> None:
-        """The start sequence (``start_sequence``, else the experiment's) with the
-        ``start_knots`` changes: where the search starts."""
+        """The leap's sequence of the refined tripod with the ``start_knots`` changes: where
+        the search starts."""
         s = self.settings
-        if s.start_sequence:
-            where = f"[refine] start_sequence = {s.start_sequence!r}"
-            try:
-                self.start = LeapSequence.load(self.refine_base / s.start_sequence)
-            except HexleapError as exc:
-                raise HexleapError(f"{where}: {exc}") from None
-        else:
-            self.start = leap_sequence(self.config, self.leap, self.base,
-                                       "B" if s.tripod == "B" else "A")
-            where = s.experiment
+        tripod = "B" if s.tripod == "B" else "A"
+        name = self.leap.sequence_file(tripod)
+        key = "sequence_b" if tripod == "B" and self.leap.sequence_b else "sequence"
+        where = f"[leap] {key} = {name!r}" if name is not None else "[leap] knots"
+        try:
+            self.start = leap_sequence(self.config, self.leap, self.base, tripod)
+        except HexleapError as exc:
+            raise HexleapError(f"{where}: {exc}") from None
         if not self.start.knots:
             raise HexleapError(f"{where}: its sequence has no knots to refine")
         if s.start_changes:
@@ -304,9 +309,10 @@ class Approaches:
 _WORKER: Approaches | None = None
 
 
-def _init_worker(s: RefineSettings, base: Path) -> None:
+def _init_worker(s: RefineSettings, config: ExperimentConfig, leap: LeapSettings,
+                 base: Path) -> None:
     global _WORKER
-    _WORKER = Approaches(s, base)
+    _WORKER = Approaches(s, config, leap, base)
 
 
 def _worker_loss(x) -> float:
@@ -314,12 +320,14 @@ def _worker_loss(x) -> float:
     return _WORKER.loss(np.asarray(x))
 
 
-def refine(s: RefineSettings, base: Path, workers: int = 1, progress=None) -> dict:
-    """Run the search; the best candidate's sequence, its shift and per-approach scores."""
+def refine(s: RefineSettings, config: ExperimentConfig, leap: LeapSettings, base: Path,
+           workers: int = 1, progress=None) -> dict:
+    """Run the search from the leap experiment (``config``, ``leap``, its folder ``base``);
+    the best candidate's sequence, its shift and per-approach scores."""
     from scipy.optimize import differential_evolution
 
     wall0 = time.perf_counter()
-    local = Approaches(s, base)
+    local = Approaches(s, config, leap, base)
     x0 = local.x0()
     start_loss = local.loss(x0)
     evaluations = [0]
@@ -333,7 +341,8 @@ def refine(s: RefineSettings, base: Path, workers: int = 1, progress=None) -> di
                   updating="deferred", callback=callback)
     if workers > 1:
         ctx = get_context("spawn")
-        with ctx.Pool(workers, initializer=_init_worker, initargs=(s, base)) as pool:
+        with ctx.Pool(workers, initializer=_init_worker,
+                      initargs=(s, config, leap, base)) as pool:
             result = differential_evolution(_worker_loss, workers=pool.map, **kwargs)
     else:
         result = differential_evolution(local.loss, **kwargs)
@@ -347,8 +356,10 @@ def refine(s: RefineSettings, base: Path, workers: int = 1, progress=None) -> di
     moved = {n: round(getattr(knots, n) - local.start.knots[n], 6) for n in s.free_knots}
     # the shift moves the targets of the refined leaps (B's own d_j_b where it has one)
     leap = local.leap
-    targets = {"d_j_b": leap.d_j_b or leap.d_j} if s.tripod == "B" else (
-        {"d_j": leap.d_j} | ({"d_j_b": leap.d_j_b} if s.tripod == "both" and leap.d_j_b else {}))
+    d_j_b = leap.d_j if leap.d_j_b is None else leap.d_j_b
+    targets = {"d_j_b": d_j_b} if s.tripod == "B" else (
+        {"d_j": leap.d_j} | ({"d_j_b": d_j_b} if s.tripod == "both" and leap.d_j_b is not None
+                             else {}))
     targets = {k: round(v + shift, 4) for k, v in targets.items()}
     return {"sequence": seq, "knots": asdict(knots), "obstacle_shift_m": shift,
             "d_j": next(iter(targets.values())), "targets": targets,
@@ -356,8 +367,8 @@ def refine(s: RefineSettings, base: Path, workers: int = 1, progress=None) -> di
             "trigger": local.leap.trigger, "loss": float(local.loss(best)),
             "start_loss": float(start_loss), "scores": scores, "start_scores": start_scores,
             "moved": moved, "evaluations": evaluations[0],
-            "start_sequence": s.start_sequence or None,
-            "approach_targets": {"d_j": leap.d_j, "d_j_b": leap.d_j_b or leap.d_j},
+            "start_sequence": leap.sequence_file("B" if s.tripod == "B" else "A"),
+            "approach_targets": {"d_j": leap.d_j, "d_j_b": d_j_b},
             "wall_time_s": time.perf_counter() - wall0}
 
 
@@ -381,7 +392,7 @@ def check_refine_out(path: str | Path) -> Path:
 def save_refined(out: dict, path: Path, s: RefineSettings, config_path: Path) -> Path:
     seq: LeapSequence = out["sequence"]
     whose = "either tripod" if s.tripod == "both" else f"tripod {s.tripod}"
-    start = s.start_sequence or "the experiment's sequence"
+    start = out.get("start_sequence") or "the experiment's knots"
     note = (f"leaps led by {whose}, "
             f"refined on the robot by `hexleap sim refine {config_path}`: differential "
             f"evolution ({s.generations} generations, popsize {s.popsize}, seed {s.seed}) over "

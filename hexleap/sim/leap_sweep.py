@@ -21,9 +21,10 @@ def run_sweep(config: ExperimentConfig, leap: LeapSettings, base: Path = Path(".
     """One trial per sweep start (and seed): the records and a summary (cleared count, d_j
     mean and spread, landing pitch range)."""
     starts = leap.sweep_starts
-    seeds = leap.sweep_seeds or tuple([config.run.seed] * len(starts))
-    if len(seeds) != len(starts):
-        raise HexleapError(f"[leap] sweep_seeds has {len(seeds)} seeds for {len(starts)} starts")
+    if not starts:
+        raise HexleapError("[leap] sweep_starts: not set, so the config is not a sweep")
+    seeds = leap.sweep_seeds or tuple([config.run.seed] * len(starts))  # (LeapSettings
+    # checks one seed per start)
     seq, seq_b = leap_sequence(config, leap, base), leap_sequence(config, leap, base, "B")
     model = None
     rows = []

@@ -28,7 +28,7 @@ from hexleap.planning.stride_regulator import StrideMap
 from hexleap.robot.mounts import RangerMount
 from hexleap.robot.scenes import (DITCH_WIDTH_M, GROUND_GEOMS, GROUND_SENSOR, HURDLE_DEPTH_M,
                                   OBSTACLE_GEOMS, TOUCH_SENSOR, compile_obstacle_scene,
-                                  place_obstacle)
+                                  obstacle_position, place_obstacle)
 from hexleap.sensors.rangefinder import ObstacleRanger, SharpGP2Y0A710
 from hexleap.sim.config import ExperimentConfig
 from hexleap.sim.leap_analysis import LeapTrialResult, TickRecord, analyse, regulation_record
@@ -55,7 +55,7 @@ class LeapTrial:
         self.wall0 = time.perf_counter()
         self.config, self.leap, self.base = config, leap, Path(base)
         p = config.params
-        self.obstacle_x = p.body.length / 2 + leap.start_distance
+        self.obstacle_x = obstacle_position(p, leap.start_distance)
         if model is None:
             model = compile_obstacle_scene(leap.scene, p, config.model, self.obstacle_x)
         place_obstacle(model, leap.scene, self.obstacle_x)
@@ -71,7 +71,7 @@ class LeapTrial:
             slope, offset, lo, hi = leap.stride_map
             self.reg = RegulationSettings(leap.d_j, StrideMap(slope, offset, (lo, hi)),
                                           g.slow_angle_deg, g.period / 2, leap.p_inc,
-                                          leap.p_dec, d_j_b=leap.d_j_b or None,
+                                          leap.p_dec, d_j_b=leap.d_j_b,
                                           slack_strides=leap.slack_strides,
                                           spread_lead_strides=leap.spread_lead_strides,
                                           replan_min_strides=leap.replan_min_strides)

@@ -172,7 +172,7 @@ N_S_SHORT = 10
 """p_inc = 0, p_dec = 0.10: eq. (15) gives n_s = 10, every plan 11 shortened strides."""
 
 
-def _short_controller(replan: int = 3) -> lc.LeapController:
+def _short_controller(replan: int | None = 3) -> lc.LeapController:
     seq = sequence_for_gait(SequenceKnots(), G.period, G.slow_duration, G.slow_angle_deg,
                             G.offset_deg)
     reg = lc.RegulationSettings(D_J, MAP, G.slow_angle_deg, G.period / 2, 0.0, 0.10,
@@ -221,7 +221,7 @@ def test_closed_loop_regulation_narrows_the_spread_of_d_j():
     centimetres; re-measured every two strides and re-planned it lands within the tolerance,
     with a spread several times smaller. A trial whose far measurement is rejected too often
     aborts (no leap on a bad estimate) and says why."""
-    errors = {0: {}, 3: {}}
+    errors = {None: {}, 3: {}}
     for seed in range(10):
         start = 2.90 + 0.023 * seed
         for replan in errors:
@@ -233,9 +233,9 @@ def test_closed_loop_regulation_narrows_the_spread_of_d_j():
             errors[replan][seed] = front - D_J
             if replan:
                 assert [tr for tr in ctl.transitions if tr.get("replan") == "applied"]
-    both = sorted(set(errors[0]) & set(errors[3]))
+    both = sorted(set(errors[None]) & set(errors[3]))
     assert len(both) >= 8, errors
-    open_loop = np.array([errors[0][k] for k in both])
+    open_loop = np.array([errors[None][k] for k in both])
     closed = np.array([errors[3][k] for k in both])
     assert np.all(np.abs(closed) <= TOLERANCE_M), closed
     assert closed.std() < 0.5 * open_loop.std(), (closed.std(), open_loop.std())
@@ -270,7 +270,7 @@ def test_a_re_measurement_far_from_the_plan_is_not_acted_on():
             r = _sparse_readings(front, t, rng)
             return None if r is None else (r + 0.3 if t > t0 else r)
         return reading
-    ref = _short_controller(0)
+    ref = _short_controller(None)
     f_ref = _run_scaled(3.0, _sparse_readings, ref, 1.0)
     t_plan = next(tr["t"] for tr in ref.transitions if tr["state"] == lc.REGULATE)
     ctl = _short_controller(3)

@@ -96,7 +96,9 @@ def test_adding_a_drawn_name_leaves_the_other_draws_unchanged(tmp_path):
     ("[trails]\n", "unknown section 'trails'"),
     ('[trial]\nkind = "jump"', "kind = 'jump'"),
     ('[trial]\nkind = "hurdle"', "needs a leap experiment"),
-    ('[trial]\nexperiment = "nowhere.toml"', "not found"),
+    ('base = "nowhere.toml"', "not found"),
+    ('[trial]\nexperiment = "run.toml"',
+     "[trial] experiment = 'run.toml' is the old form; write base = \"run.toml\" at the top"),
     ('[vary]\n"params.ground.friction" = { uniform = [1.2, 0.8] }', "low must be below high"),
     ('[vary]\n"params.ground.friction" = { gauss = [1, 0.1] }', "unknown key 'gauss'"),
     ('[vary]\n"friction" = { uniform = [0.8, 1.2] }', "'friction' must be"),
@@ -212,9 +214,9 @@ def test_kill_9_then_resume_on_two_workers_gives_the_rows_of_one_process(tmp_pat
 def test_running_trial_records_the_true_state_and_the_drawn_parameters(tmp_path):
     path = tmp_path / "run.toml"
     path.write_text(f"""
+base = "{REPO / 'experiments' / 'run.toml'}"
 [trial]
 kind = "run"
-experiment = "{REPO / 'experiments' / 'run.toml'}"
 duration = 0.3
 [vary]
 "params.ground.friction" = {{ uniform = [0.8, 1.2] }}
@@ -274,9 +276,9 @@ def test_a_diverging_running_trial_is_a_failed_row_with_mujocos_reason(tmp_path)
     stops the trial; the row says so and the arrays end where the state was still valid."""
     path = tmp_path / "div.toml"
     path.write_text(f"""
+base = "{REPO / 'experiments' / 'run.toml'}"
 [trial]
 kind = "run"
-experiment = "{REPO / 'experiments' / 'run.toml'}"
 duration = 0.5
 instruments = []   # a 1 kHz force plate cannot sample a 2 ms physics step
 [set]
@@ -299,7 +301,7 @@ def test_a_parameter_file_is_read_into_the_spec_so_workers_need_no_files(tmp_pat
 
     (tmp_path / "robot.toml").write_text("[ground]\nfriction = 0.5\n[motor]\nvoltage = 20.0\n")
     (tmp_path / "exp.toml").write_text('params = "robot.toml"\n')
-    (tmp_path / "batch.toml").write_text('[trial]\nexperiment = "exp.toml"\n[vary]\n'
+    (tmp_path / "batch.toml").write_text('base = "exp.toml"\n[vary]\n'
                                          '"params.ground.friction" = { values = [0.7] }\n')
     spec = load_batch_config(tmp_path / "batch.toml").spec(0)
     assert "params" not in spec.experiment
@@ -317,3 +319,31 @@ def test_a_runners_record_flattens_to_row_scalars():
     assert row == {"cleared": True, "d_j": 0.31, "takeoff_vx": 1.2,
                    "transitions": '[["run", 0.0], ["leap", 1.4]]'}
     TrialOutcome(row)  # all scalars
+
+
+def test_the_stored_config_carries_its_base_and_a_changed_base_changes_the_hash(tmp_path):
+    """A batch stores its config with the base merged in: the stored text rebuilds the same
+    trials without the base file (the report re-poses the robot from it), and a change to
+    the base -- not only to the batch config's own file -- changes the config hash (so a
+    results directory is never extended with trials of another experiment)."""
+    import tomllib
+
+    from hexleap.lab.batch_config import batch_config_from_dict
+
+    sub = tmp_path / "sub"
+    sub.mkdir()
+    (tmp_path / "robot.toml").write_text("[ground]\nfriction = 0.9\n")
+    (tmp_path / "exp.toml").write_text('params = "robot.toml"\n[gait]\nkp = 90.0\n')
+    (sub / "batch.toml").write_text('base = "../exp.toml"\n[trial]\nkind = "run"\n'
+                                    '[set]\n"lab.note" = "x"\n"gait.kd" = 2.5\n[vary]\n'
+                                    '"trial.start_distance" = { linspace = [1.0, 1.2, 3] }\n')
+    config = load_batch_config(sub / "batch.toml")
+    assert [p.name for p in config.bases] == ["exp.toml"]
+    assert config.experiment["gait"] == {"kp": 90.0} and config.experiment["params"] == \
+        "../robot.toml"
+    rebuilt = batch_config_from_dict(tomllib.loads(config.text), sub / "batch.toml")
+    (tmp_path / "exp.toml").unlink()  # what a report rebuilding the scene later may see
+    assert [rebuilt.spec(i) for i in range(3)] == [config.spec(i) for i in range(3)]
+    assert rebuilt.config_hash == config.config_hash
+    (tmp_path / "exp.toml").write_text('params = "robot.toml"\n[gait]\nkp = 80.0\n')
+    assert load_batch_config(sub / "batch.toml").config_hash != config.config_hash

@@ -175,7 +175,7 @@ def test_report_bad_input_is_a_one_line_error(tmp_path, capsys):
 def _running_results(tmp_path, duration: float) -> Path:
     """A results directory of one plain running trial (kind "run")."""
     path = tmp_path / "run.toml"
-    path.write_text(f'[trial]\nkind = "run"\nexperiment = "{REPO / "experiments" / "run.toml"}"'
+    path.write_text(f'base = "{REPO / "experiments" / "run.toml"}"\n[trial]\nkind = "run"'
                     f"\nduration = {duration}\n")
     config = load_batch_config(path)
     store = ResultStore(tmp_path / "results")

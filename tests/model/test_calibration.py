@@ -117,16 +117,21 @@ def test_calibrate_command_writes_report_and_parameter_file(tmp_path, capsys):
     assert "liftoff_s" in json.loads(out)
 
 
-def test_a_what_if_config_inherits_its_base_and_replaces_named_tables(tmp_path):
+def test_a_config_with_a_base_changes_only_the_keys_it_gives(tmp_path):
+    """A what-if is its base plus a diff (the one base mechanism of every config): tables
+    merge key by key, the what-if's own values win."""
     (tmp_path / "base.toml").write_text(
         '[free]\n"leg.spring_stiffness" = [3.0, 12.0]\n"motor.resistance" = [1.0, 3.0]\n'
         '[targets]\nsecond_liftoff_front = {value = 0.03, scale = 0.005}\n'
-        'first_step_distance = {value = 0.4, scale = 0.05}\n')
+        'first_step_distance = {value = 0.4, scale = 0.05}\n[optimiser]\nmaxiter = 5\n')
     (tmp_path / "what_if.toml").write_text(
-        'base = "base.toml"\n[targets]\nsecond_step_distance = {value = 0.7, scale = 0.05}\n')
+        'base = "base.toml"\n[targets]\nsecond_step_distance = {value = 0.7, scale = 0.05}\n'
+        'first_step_distance = {value = 0.5, scale = 0.05}\n[optimiser]\nseed = 4\n')
     cfg = load_config(tmp_path / "what_if.toml")
     assert list(cfg.free) == ["leg.spring_stiffness", "motor.resistance"]
-    assert [t.name for t in cfg.targets] == ["second_step_distance"]
+    assert {t.name: t.value for t in cfg.targets} == {
+        "second_liftoff_front": 0.03, "first_step_distance": 0.5, "second_step_distance": 0.7}
+    assert (cfg.optimiser.maxiter, cfg.optimiser.seed) == (5, 4)
 
 
 def test_the_parameter_file_is_relative_to_the_config_that_names_it(tmp_path):
@@ -165,6 +170,3 @@ def test_optimiser_counts_must_be_positive(tmp_path):
 def test_every_shipped_calibration_config_loads(path):
     cfg = load_config(path)
     assert cfg.free and cfg.targets
-    if "running_fixed" in path.stem:  # its parameter file fixes the measured running state
-        measured = load_params(path.parent / "running_measured.toml")
-        assert cfg.base.running == measured.running

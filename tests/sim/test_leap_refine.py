@@ -6,6 +6,7 @@ import json
 import subprocess
 import sys
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -16,22 +17,21 @@ from hexleap.planning.leap_sequence import LeapSequence
 from hexleap.sim.leap_refine import (Approaches, RefineSettings, load_refine_config,
                                      rollout_loss)
 from hexleap.sim.leap_analysis import LeapTrialResult
-from hexleap.sim.leap_config import load_leap_config
 from hexleap.sim.leap_trial import run_leap_trial
 
 REFINE = "experiments/refine_hurdle.toml"
+HURDLE = (Path(__file__).resolve().parents[2] / "experiments" / "hurdle.toml").as_posix()
 
 
 @pytest.fixture(scope="module")
 def one_approach():
-    s, base = load_refine_config(REFINE)
+    s, config, leap, base = load_refine_config(REFINE)
     s = replace(s, start_distances=(3.0,), seeds=(0,))
-    return s, base, Approaches(s, base)
+    return s, (config, leap, base), Approaches(s, config, leap, base)
 
 
 def test_a_rollout_from_the_kept_approach_is_the_full_trials_leap(one_approach):
-    s, base, ap = one_approach
-    config, leap, lbase = load_leap_config(base / s.experiment)
+    s, (config, leap, lbase), ap = one_approach
     config = replace(config, run=replace(config.run, seed=0))
     full = run_leap_trial(config, replace(leap, start_distance=3.0), lbase, sequence=ap.start)
     (roll,) = ap.rollouts(ap.x0())
@@ -85,10 +85,7 @@ def test_the_loss_prefers_clearance_a_flight_over_it_and_an_upright_landing():
     ({"start_knots": "land_backward"}, "land_backward"),
     ({"start_knots": "hold2=fast"}, "hold2"),
     ({"tripod": "C"}, "tripod"),
-    ({"d_j_b": -0.5}, r"d_j_b = -0\.5"),
-    ({"d_j_b": 2.5}, r"d_j_b = 2\.5"),
-    ({"d_j": 0.0}, r"d_j = 0\.0"),
-    ({"d_j": -2.0}, r"d_j = -2\.0"),
+    ({"start_knots": ""}, "start_knots"),
 ])
 def test_bad_refine_tables_are_one_line_errors(tmp_path, table, word):
     with pytest.raises(HexleapError, match=word) as err:
@@ -96,9 +93,38 @@ def test_bad_refine_tables_are_one_line_errors(tmp_path, table, word):
     assert "\n" not in str(err.value)
 
 
+@pytest.mark.parametrize("table, says", [
+    ({"experiment": "hurdle.toml"},
+     'experiment is the old form; write base = "hurdle.toml" at the top of the refine config'),
+    ({"d_j": 0.38}, r"\[refine\] d_j is the old form; write \[leap\] d_j = 0.38"),
+    ({"d_j_b": 0.35}, r"\[refine\] d_j_b is the old form; write \[leap\] d_j_b = 0.35"),
+    ({"start_sequence": "s.json"},
+     r'start_sequence is the old form; write \[leap\] sequence = "s.json" \(tripod A or both\) '
+     r'or sequence_b = "s.json" \(tripod B\)'),
+])
+def test_the_old_refine_keys_are_one_line_errors_saying_the_new_form(tmp_path, table, says):
+    with pytest.raises(HexleapError, match=says) as err:
+        load_refine_config(_write(tmp_path, table))
+    assert "\n" not in str(err.value)
+
+
+def test_a_refine_config_is_its_base_experiment_with_a_refine_table(tmp_path):
+    """The refine config's own [leap] keys change its base's (paths relative to the file
+    that wrote them); without a [refine] table it is not a refine config."""
+    path = _write(tmp_path, {"generations": 2}, leap={"d_j": 0.37, "sequence": "mine.json"})
+    s, config, leap, base = load_refine_config(path)
+    _, shipped, shipped_base = load_refine_config(REFINE)[1:]
+    assert s.generations == 2 and leap.d_j == 0.37
+    assert (base / leap.sequence) == tmp_path / "mine.json"
+    assert (base / leap.sequence_b).resolve() == (shipped_base / shipped.sequence_b).resolve()
+    (tmp_path / "none.toml").write_text(f'base = "{HURDLE}"\n')
+    with pytest.raises(HexleapError, match=r"no \[refine\] table"):
+        load_refine_config(tmp_path / "none.toml")
+
+
 def test_start_knots_change_the_sequence_the_search_starts_from(one_approach):
-    s, base, ap = one_approach
-    start = _start_only(replace(s, start_knots="land_backward=1 land_stagger=0.01"), base)
+    s, experiment, ap = one_approach
+    start = _start_only(replace(s, start_knots="land_backward=1 land_stagger=0.01"), experiment)
     assert start.start.knots["land_backward"] == 1.0
     assert start.start.knots["land_stagger"] == 0.01
     assert not np.allclose(start.start.q, ap.start.q)  # a different landing swing
@@ -107,40 +133,39 @@ def test_start_knots_change_the_sequence_the_search_starts_from(one_approach):
         start._start_sequence()
 
 
-def test_start_sequence_names_the_file_the_search_starts_from(one_approach, tmp_path):
-    """A refine config that names its start sequence (relative to the refine file, here in a
-    folder of its own) still starts there after the experiment ships the result; a missing
-    or knotless file is named with the key."""
-    s, base, ap = one_approach
-    other = base / "sequences/hurdle_refined_b8.json"
+def test_the_search_starts_from_the_leap_sequence_the_refine_config_names(one_approach,
+                                                                           tmp_path):
+    """A refine config that names the sequence to start from ([leap] sequence_b for tripod B,
+    relative to the refine file, here in a folder of its own) starts there whatever its base
+    ships; a missing or knotless file is named with the key."""
+    s, (config, leap, lbase), ap = one_approach
+    other = lbase / leap.sequence
     (tmp_path / "start.json").write_text(other.read_text())
     (tmp_path / "bare.json").write_text(json.dumps({"q": [[0.0] * 6] * 3}))
-    path = _write(tmp_path, {"experiment": str((base / s.experiment).resolve()),
-                             "start_sequence": "start.json"})
-    s2, base2 = load_refine_config(path)
-    start = _start_only(s2, base2)
+    path = _write(tmp_path, {"tripod": "B"}, leap={"sequence_b": "start.json"})
+    s2, *experiment = load_refine_config(path)
+    start = _start_only(s2, experiment)
     assert start.start.knots == LeapSequence.load(other).knots
-    assert start.start.knots != ap.start.knots
+    assert start.start.knots != LeapSequence.load(lbase / leap.sequence_b).knots
     for name, word in (("none_such.json", "cannot read"), ("bare.json", "no knots")):
-        start.settings = replace(s2, start_sequence=name)
-        with pytest.raises(HexleapError, match=f"start_sequence = '{name}'.*{word}"):
+        start.leap = replace(experiment[1], sequence_b=name)
+        with pytest.raises(HexleapError, match=f"sequence_b = '{name}'.*{word}"):
             start._start_sequence()
 
 
-def test_refine_targets_set_what_the_approaches_regulate_to(one_approach):
-    """[refine] d_j / d_j_b replace the experiment's targets for the approaches (d_j_b = 0: one
-    target, d_j, whichever tripod's touch-down ends the plan)."""
-    s, base, _ = one_approach
-    config, leap, _ = load_leap_config(base / s.experiment)
+def test_the_refine_configs_leap_targets_set_what_the_approaches_regulate_to(one_approach):
+    """The refine config's [leap] d_j / d_j_b (changing its base's) are what the approaches
+    regulate to (d_j_b = d_j: one target whichever tripod's touch-down ends the plan)."""
+    s, (config, leap, lbase), _ = one_approach
     assert leap.d_j_b and leap.d_j_b != leap.d_j
     s = replace(s, start_distances=(leap.start_distance,), seeds=(config.run.seed,))
     targets = []
-    for d_j, d_j_b in ((-1.0, -1.0), (-1.0, 0.0), (0.38, 0.0)):
-        trial = Approaches(replace(s, d_j=d_j, d_j_b=d_j_b), base).trials[0][0]
+    for d_j, d_j_b in ((leap.d_j, leap.d_j_b), (leap.d_j, leap.d_j), (0.38, 0.38)):
+        trial = Approaches(s, config, replace(leap, d_j=d_j, d_j_b=d_j_b), lbase).trials[0][0]
         plan = plan_entry(trial.ctl.transitions)
         assert plan is not None
         targets.append(plan["d_j"])
-        if d_j_b == -1.0:  # the experiment's own targets: its shipped leap is led by B
+        if d_j_b == leap.d_j_b:  # the experiment's own targets: its shipped leap is led by B
             assert [t["lead_tripod"] for t in trial.ctl.transitions
                     if "lead_tripod" in t] == ["B"]
     assert targets == [leap.d_j_b, leap.d_j, 0.38]
@@ -149,16 +174,15 @@ def test_refine_targets_set_what_the_approaches_regulate_to(one_approach):
 def test_an_approach_led_by_the_other_tripod_is_refused(one_approach):
     """A sequence is refined for one lead tripod (the gait's two touch-down states differ):
     an approach whose regulation ends on the other tripod's touch-down is named, not used."""
-    s, base, _ = one_approach
-    assert s.tripod == "both"  # round 8's approaches: leaps led by either tripod
-    config, leap, lbase = load_leap_config(base / s.experiment)
+    s, (config, leap, lbase), _ = one_approach
+    assert s.tripod == "both"  # the shipped refinement's approaches: leaps led by either tripod
     config = replace(config, run=replace(config.run, seed=0))
     lead = run_leap_trial(config, replace(leap, start_distance=3.0), lbase,
                           duration=5.0).transitions
     lead = [t["lead_tripod"] for t in lead if t["state"] == "first_step"][0]
     other = {"A": "B", "B": "A"}[lead]
     with pytest.raises(HexleapError, match=f"led by tripod {lead}.*tripod = '{other}'"):
-        Approaches(replace(s, tripod=other), base)
+        Approaches(replace(s, tripod=other), config, leap, lbase)
 
 
 def test_cli_refine_with_a_bad_table_exits_2_naming_it(tmp_path):
@@ -169,23 +193,28 @@ def test_cli_refine_with_a_bad_table_exits_2_naming_it(tmp_path):
     assert "wings" in run.stderr and "Traceback" not in run.stderr
 
 
-def _start_only(s, base) -> Approaches:
+def _start_only(s, experiment) -> Approaches:
     """An :class:`Approaches` with only its start sequence built (no approaches run)."""
     start = Approaches.__new__(Approaches)
-    start.settings, start.refine_base = s, base
-    start.config, start.leap, start.base = load_leap_config(base / s.experiment)
+    start.settings = s
+    start.config, start.leap, start.base = experiment
     start._start_sequence()
     return start
 
 
-def _write(tmp_path, table) -> str:
+def _write(tmp_path, table, leap=None) -> str:
+    """A refine config in ``tmp_path`` based on the shipped hurdle experiment: its [refine]
+    ``table`` (and [leap] changes)."""
     def value(v):
         if isinstance(v, str):
             return f'"{v}"'
         if isinstance(v, list):
             return "[" + ", ".join(value(x) for x in v) + "]"
         return repr(v)
-    text = "[refine]\n" + "".join(f"{k} = {value(v)}\n" for k, v in table.items())
+    text = (f'base = "{HURDLE}"\n[refine]\n'
+            + "".join(f"{k} = {value(v)}\n" for k, v in table.items())
+            + ("[leap]\n" + "".join(f"{k} = {value(v)}\n" for k, v in leap.items()) if leap
+               else ""))
     path = tmp_path / "refine.toml"
     path.write_text(text)
     return str(path)

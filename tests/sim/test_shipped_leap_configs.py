@@ -4,10 +4,12 @@ from pathlib import Path
 
 import pytest
 
-from hexleap.sim.leap_config import has_leap_table, load_leap_config
+from hexleap.files import read_config
+from hexleap.sim.leap_config import load_leap_config
 
 EXPERIMENTS = Path(__file__).resolve().parents[2] / "experiments"
-LEAP_CONFIGS = sorted(p for p in EXPERIMENTS.glob("*.toml") if has_leap_table(p))
+LEAP_CONFIGS = sorted(p for p in EXPERIMENTS.glob("*.toml")
+                      if {"leap"} == set(read_config(p)) - {"params", "model", "gait", "run"})
 
 
 def test_there_are_leap_configs():
@@ -17,8 +19,8 @@ def test_there_are_leap_configs():
 @pytest.mark.parametrize("path", LEAP_CONFIGS, ids=lambda p: p.name)
 def test_shipped_leap_config_loads(path):
     _, leap, _ = load_leap_config(path)
-    assert len(leap.sweep_seeds) in (0, len(leap.sweep_starts))
-    assert all(isinstance(s, int) for s in leap.sweep_seeds)
+    assert leap.sweep_seeds is None or len(leap.sweep_seeds) == len(leap.sweep_starts)
+    assert all(isinstance(s, int) for s in leap.sweep_seeds or ())
 
 
 def test_the_hurdle_configs_run_one_robot_and_one_leap():

@@ -11,8 +11,8 @@ A calibration config names
   second step's pitch, the sweeps of Figs. 3, 4 and 6);
 * ``[targets]``: ``name = {value, scale, weight, kind}``, ``kind`` one of ``equal`` (residual
   (achieved - value) / scale), ``at_least`` and ``at_most`` (one-sided, zero when met);
-* optionally ``base = "other.toml"``: start from that config; each table named here replaces
-  the base's (a what-if study is the default plus a short diff).
+* optionally ``base = "other.toml"``: start from that config and change only what this one
+  gives (:func:`hexleap.files.read_config`, as for every config: tables merged key by key).
 
 :func:`observe` runs the protocol for one parameter set and returns every observable;
 :func:`calibrate` fits with ``scipy.optimize.differential_evolution`` (global, within the

@@ -10,7 +10,7 @@ from typing import Any, Mapping
 
 from hexleap.config_tables import check_fields, check_number, from_table, params_file, setting
 from hexleap.errors import HexleapError
-from hexleap.files import read_toml
+from hexleap.files import read_config
 from hexleap.model.calibration.protocol import OBSERVABLES, Protocol
 from hexleap.params import RobotParams, load_params
 
@@ -89,25 +89,9 @@ def _get(p: RobotParams, key: str) -> float:
     return getattr(getattr(p, sec), name)
 
 
-def _read(path: Path, depth: int = 0) -> dict[str, Any]:
-    """A config as a dict; ``base = "other.toml"`` inherits that config's tables, and each
-    table this file names replaces the base's table of the same name."""
-    cfg = read_toml(path, "calibration config")
-    if isinstance(cfg.get("params"), str):  # relative to the file that names it
-        cfg["params"] = str(params_file(cfg, path.parent.absolute()))
-    base = cfg.pop("base", None)
-    if base is None:
-        return cfg
-    if depth > 4:
-        raise HexleapError(f"{path}: base configs nest too deep")
-    merged = _read(path.parent / base, depth + 1)
-    merged.update(cfg)
-    return merged
-
-
 def load_config(path: str | Path) -> CalibrationConfig:
     path = Path(path)
-    cfg = _read(path)
+    cfg = read_config(path, "calibration config")
     known = {"params", "free", "tied", "protocol", "targets", "optimiser", "discrete"}
     if set(cfg) - known:
         raise HexleapError(f"{path}: unknown table(s) {sorted(set(cfg) - known)}")

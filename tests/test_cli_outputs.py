@@ -55,7 +55,7 @@ DIR_OUTPUTS = {
     "model calibrate --out": (["model", "calibrate", str(EXPERIMENTS / "calibration.toml"),
                                "--maxiter", "1"], "--out",
                               ["hexleap.model.calibration:calibrate"], "calibration.md"),
-    "model study --out": (["model", "study", str(EXPERIMENTS / "fig5_leg_forces.toml")], "--out",
+    "model study --out": (["model", "study", str(EXPERIMENTS / "studies" / "fig5_leg_forces.toml")], "--out",
                           ["hexleap.model.studies:_leg_forces", "hexleap.model.studies:_leap_sweep"],
                           "fig5_leg_forces.png"),
     "sim build-models --out": (["sim", "build-models"], "--out",

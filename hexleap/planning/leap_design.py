@@ -3,7 +3,7 @@
 The search (paper Sec. III, done by search rather than with the paper's constants):
 
 1. **First step** from the robot's measured running touch-down state
-   (``experiments/robot_running_state.toml``: speed, COM height, pitch, pitch rate), one
+   (``hexleap/data/robot_running_state.toml``: speed, COM height, pitch, pitch rate), one
    motor per model leg, at voltage ``V1`` (less voltage, less pitch-up: Fig. 3f).
 2. **Synchronisation flight**: ballistic from the first take-off; the second touch-down is
    placed where the COM has fallen to ``z2`` (the legs of both tripods are put where the

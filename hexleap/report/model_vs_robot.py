@@ -59,8 +59,9 @@ def model_vs_robot_section(doc: Document, trials: list[Trial], paper: dict, out)
                  "its knots differ from this design's (docs/leap.md). So every model-robot "
                  "difference in this section measures the refinement plus the model's error, "
                  "not the model's error alone (the paper's comparison runs the model's own "
-                 "leap). Trials of "
-                 "experiments/hurdle_model_sequence.toml run the design's own sequence.",
+                 "leap). To run the design's own sequence, write it with `hexleap plan leap "
+                 "--sequence FILE.json` and name it as [leap] sequence in a config with "
+                 "base = \"hurdle.toml\".",
                  "Not the same leap")
     if r["drawn"]:
         _fig12_force_table(doc, with_model, r["grf"])

@@ -5,7 +5,7 @@ parameter set). For robot and model to share one running state, that state is me
 the robot: at every tripod touch-down of the Buehler clock (the start of a slow swing, the
 instant a leap is triggered at) in steady running, the COM height, forward and vertical speed, body pitch and pitch rate,
 averaged (with their spread) over the strides after ``measure_after``. Written as data
-(``experiments/robot_running_state.toml``) for the planner (``hexleap plan leap
+(``hexleap/data/robot_running_state.toml``) for the planner (``hexleap plan leap
 --running-state``) and for the lead to feed into the model's ``[running]`` section.
 """
 

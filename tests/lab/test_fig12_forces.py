@@ -21,7 +21,7 @@ from hexleap.planning.leap_design import GRF_TIME_DIGITS
 from hexleap.report import lab_figures as F
 
 REPO = Path(__file__).resolve().parents[2]
-DESIGN = REPO / "experiments" / "leap_design_model.json"
+DESIGN = REPO / "experiments" / "sequences" / "hurdle_model_design.json"
 
 
 def test_model_forces_on_the_trial_clock_keep_each_steps_impulse():

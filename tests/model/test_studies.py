@@ -7,7 +7,7 @@ import pytest
 
 from hexleap.cli import main
 
-CONFIGS = sorted(Path(__file__).resolve().parents[2].glob("experiments/fig*.toml"))
+CONFIGS = sorted(Path(__file__).resolve().parents[2].glob("experiments/studies/fig*.toml"))
 
 
 @pytest.mark.parametrize("config", CONFIGS, ids=lambda p: p.stem)
@@ -79,8 +79,9 @@ def test_output_directory_that_is_a_file_is_a_clear_error(tmp_path, capsys):
 # --- the study tables are config_tables settings ------------------------------------------
 
 def _toml_study(config):
-    import tomllib
-    return tomllib.loads(config.read_text())["study"]
+    """The config's [study] table as it is read (its base, if any, merged in)."""
+    from hexleap.files import read_config
+    return read_config(config)["study"]
 
 
 @pytest.mark.parametrize("config", CONFIGS, ids=lambda p: p.stem)
@@ -323,11 +324,9 @@ def test_study_failures_are_rows_with_their_reason_and_the_others_keep_theirs(tm
     that hits the ground keeps its take-off numbers; a touch-down out of reach has none),
     the clean ones keep every number, and the figure still draws."""
     src = CONFIGS[0].parent / "fig4_second_step_pitch.toml"
-    text = src.read_text().replace('params = "params/', f'params = "{src.parent}/params/')
-    text = text.replace("pitch_deg = [-7.0, -8.0, -9.0, -10.0, -11.0, -12.0]",
-                        "pitch_deg = [-9.0, -10.0, -14.0, -16.0]")
     cfg = tmp_path / "fig4_wide.toml"
-    cfg.write_text(text)
+    cfg.write_text(f'base = "{src.as_posix()}"\n[study.vary]\n'
+                   "pitch_deg = [-9.0, -10.0, -14.0, -16.0]\n")
     assert main(["model", "study", str(cfg), "--out", str(tmp_path)]) == 0
     rows = {float(r["pitch_deg"]): r for r in csv.DictReader(open(tmp_path / f"{cfg.stem}.csv"))}
     assert set(rows) == {-9.0, -10.0, -14.0, -16.0}
@@ -376,8 +375,7 @@ def test_a_diverged_case_is_named_but_does_not_set_the_plot_scale(tmp_path, monk
     src = [c for c in CONFIGS if c.stem == "fig4_second_step_pitch"][0]
     session5 = Path(__file__).resolve().parents[1] / "data" / "refit_session5.toml"
     cfg = tmp_path / src.name
-    cfg.write_text(src.read_text().replace('params = "params/refit_physical.toml"',
-                                           f'params = "{session5}"'))
+    cfg.write_text(f'base = "{src.as_posix()}"\nparams = "{session5.as_posix()}"\n')
 
     figs = []
     real = matplotlib.figure.Figure.savefig

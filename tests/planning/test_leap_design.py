@@ -10,7 +10,7 @@ from hexleap.params import default_params
 from hexleap.planning.leap_design import (LANDING_TOLERANCE_DEG, RobotRunningState,
                                           design_knots, design_leap)
 
-STATE = "experiments/robot_running_state.toml"
+STATE = "hexleap/data/robot_running_state.toml"
 
 
 @pytest.fixture(scope="module")
@@ -46,7 +46,7 @@ def test_planning_imports_neither_simulator_nor_mujoco():
     subprocess.run([sys.executable, "-c", code], check=True)
 
 
-SHIPPED = "experiments/leap_design_model.json"
+SHIPPED = "experiments/sequences/hurdle_model_design.json"
 
 
 def _check_grf_is_the_momentum_change(design: dict, mass: float) -> None:
@@ -98,7 +98,7 @@ def test_shipped_design_file_records_each_steps_forces():
 
 def test_shipped_design_file_is_what_the_planner_designs_today(design):
     """A stale design file (made with an older model) fails here: re-run
-    ``hexleap plan leap --out experiments/leap_design_model.json`` (and ``--sequence``)."""
+    ``hexleap plan leap --out experiments/sequences/hurdle_model_design.json``."""
     import json
 
     _, d = design
@@ -117,7 +117,8 @@ def test_plan_leap_reports_the_second_touchdown_impulse(capsys):
 
     from hexleap.cli import main
     from pathlib import Path
-    state = str(Path(__file__).resolve().parents[2] / "experiments" / "robot_running_state.toml")
+    state = str(Path(__file__).resolve().parents[2] / "hexleap" / "data"
+                / "robot_running_state.toml")
     assert main(["plan", "leap", "--running-state", state, "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     jump = out["second"]["touchdown_impulse"]

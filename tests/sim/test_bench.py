@@ -10,11 +10,8 @@ HURDLE = Path(__file__).resolve().parents[2] / "experiments" / "hurdle.toml"
 
 
 def test_leap_bench_runs_the_rounds_it_is_asked_for(tmp_path, capsys):
-    text = HURDLE.read_text().replace("duration = 7.0", "duration = 0.3")
-    text = text.replace('"sequences/', f'"{HURDLE.parent}/sequences/').replace(
-        '"leap_design_model.json"', f'"{HURDLE.parent}/leap_design_model.json"')
     cfg = tmp_path / "short.toml"
-    cfg.write_text(text)
+    cfg.write_text(f'base = "{HURDLE.as_posix()}"\n[run]\nduration = 0.3\n')
     assert main(["sim", "bench", str(cfg), "--rounds", "2"]) == 0
     out = capsys.readouterr().out
     assert "median of 2 rounds" in out

@@ -96,3 +96,20 @@ def test_a_resolved_config_writes_back_to_the_same_tables():
                      "params.motor.voltage": {"normal": [24.0, 0.5], "min": 22.0}},
             "leap": {"note": 'a "quoted"\\ path\nand a line\x7f', "knots": [1, 2.5]}}
     assert tomllib.loads(toml_text(data, "a header\nof two lines")) == data
+
+
+def test_every_file_setting_of_a_config_is_a_path_key():
+    """A setting that names a file is rebased when its config is a base: it must be one of
+    the reader's PATH_KEYS (a new file setting left out would name the wrong file)."""
+    from dataclasses import fields
+
+    from hexleap.files import PATH_KEYS
+    from hexleap.sim.leap_config import LeapSettings
+    from hexleap.sim.leap_refine import RefineSettings
+
+    for cls, section in ((LeapSettings, "leap"), (RefineSettings, "refine")):
+        for f in fields(cls):
+            doc = f.metadata["setting"].doc
+            if "file" in doc and isinstance(f.default, (str, type(None))):
+                assert (section, f.name) in PATH_KEYS, (section, f.name)
+    assert ("params",) in PATH_KEYS

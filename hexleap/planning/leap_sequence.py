@@ -154,17 +154,41 @@ class LeapSequence:
 
     @classmethod
     def load(cls, path: str | Path) -> "LeapSequence":
+        """The sequence in ``path`` (.json, else TOML); a one-line :class:`HexleapError`
+        naming the file when it is missing, a directory, unreadable, empty, not UTF-8, not
+        valid JSON/TOML or not a leap sequence."""
         path = Path(path)
         try:
-            text = path.read_text()
+            data = path.read_bytes()
+        except FileNotFoundError:
+            raise HexleapError(f"sequence file not found: {path}") from None
+        except IsADirectoryError:
+            raise HexleapError(f"sequence file {path} is a directory, not a file") from None
         except OSError as exc:
-            raise HexleapError(f"cannot read sequence file {path}: {exc.strerror}") from None
+            raise HexleapError(f"cannot read sequence file {path}: "
+                               f"{exc.strerror or exc}") from None
+        if not data.strip():
+            raise HexleapError(f"sequence file {path} is empty")
         try:
-            d = json.loads(text) if path.suffix == ".json" else tomllib.loads(text)
+            text = data.decode("utf-8")
+        except UnicodeDecodeError as exc:
+            raise HexleapError(f"sequence file {path} is not UTF-8 text (byte "
+                               f"{data[exc.start]:#04x} at offset {exc.start})") from None
+        kind = "JSON" if path.suffix == ".json" else "TOML"
+        try:
+            d = json.loads(text) if kind == "JSON" else tomllib.loads(text)
+        except (ValueError, RecursionError) as exc:  # JSONDecodeError, TOMLDecodeError
+            raise HexleapError(f"sequence file {path} is not valid {kind}: "
+                               f"{str(exc).splitlines()[0] if str(exc) else type(exc).__name__}"
+                               ) from None
+        if not isinstance(d, dict) or "q" not in d:
+            raise HexleapError(f"sequence file {path} is not a leap sequence: no 'q' (the "
+                               "hip angles per tick)")
+        try:
             return cls(np.array(d["q"], dtype=float), float(d.get("rate", 500.0)),
                        tuple(d.get("legs", LEG_NAMES)), float(d.get("resume_time", 0.0)),
                        str(d.get("note", "")), dict(d.get("knots", {})))
-        except (KeyError, ValueError, TypeError, tomllib.TOMLDecodeError) as exc:
+        except (KeyError, ValueError, TypeError, OverflowError) as exc:
             raise HexleapError(f"sequence file {path} is not a leap sequence: {exc}") from None
 
 

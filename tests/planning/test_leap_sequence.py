@@ -38,6 +38,33 @@ def test_bad_files_and_shapes_are_one_line_errors(tmp_path):
         LeapSequence(np.zeros((5, 4)))
 
 
+@pytest.mark.parametrize("name, content, message", [
+    ("latin1.json", b'{"note": "\xe9lan"}', "is not UTF-8 text (byte 0xe9 at offset 10)"),
+    ("latin1.toml", b'note = "\xe9lan"\n', "is not UTF-8 text (byte 0xe9 at offset 8)"),
+    ("bom16.json", b"\xff\xfe{", "is not UTF-8 text (byte 0xff at offset 0)"),
+    ("empty.json", b"", "is empty"),
+    ("blank.toml", b"  \n", "is empty"),
+    ("broken.json", b"{q: 1", "is not valid JSON"),
+    ("broken.toml", b"q = [", "is not valid TOML"),
+    ("list.json", b"[1, 2]", "no 'q'"),
+    ("noq.json", b'{"rate": 500}', "no 'q'"),
+    ("text.json", b'{"q": "abc"}', "is not a leap sequence"),
+    (None, None, "is a directory, not a file"),
+    ("missing.json", None, "sequence file not found"),
+])
+def test_unreadable_sequence_files_are_one_line_errors_naming_the_file(tmp_path, name, content,
+                                                                        message):
+    path = tmp_path / (name or "dir.json")
+    if name is None:
+        path.mkdir()
+    elif content is not None:
+        path.write_bytes(content)
+    with pytest.raises(HexleapError) as exc:
+        LeapSequence.load(path)
+    text = str(exc.value)
+    assert message in text and str(path) in text and "\n" not in text, text
+
+
 def test_mirror_twice_is_identity_and_swaps_tripods():
     s = _seq()
     m = s.mirrored()

@@ -133,3 +133,21 @@ def test_takeoff_text_has_units_and_says_what_its_time_counts_from():
     assert text.startswith("t 4.868 s into the trial")
     assert "vx +2.52 m/s" in text and "pitch rate -13 deg/s" in text
     assert _takeoff_text(None, "into the trial") == "-"
+
+
+@pytest.mark.parametrize("name, content, message", [
+    ("x.json", '{"note": "\xe9lan"}'.encode("latin-1"), "not UTF-8 text"),
+    ("x.toml", 'note = "\xe9lan"\n'.encode("latin-1"), "not UTF-8 text"),
+    ("x.json", b"", "is empty"),
+    ("x.json", b"{q: [", "not valid JSON"),
+    ("x.json", None, "is a directory"),
+])
+def test_a_bad_sequence_file_is_a_one_line_error_naming_it(tmp_path, name, content, message):
+    seq = tmp_path / name
+    if content is None:
+        seq.mkdir()
+    else:
+        seq.write_bytes(content)
+    config = tmp_path / "leap.toml"
+    config.write_text(f'[leap]\nscene = "hurdle"\nsequence = "{name}"\n')
+    _one_line_error(_hexleap("sim", "run", str(config)), message, name)

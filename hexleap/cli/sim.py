@@ -294,7 +294,8 @@ def _stride_map(args: argparse.Namespace) -> int:
 def _running_state(args: argparse.Namespace) -> int:
     """The leap robot's running touch-down state and stride map (current limit applied)."""
     from hexleap.sim.leap_config import load_leap_config
-    from hexleap.sim.running_state import (measure_leap_stride_map, measure_running_state,
+    from hexleap.sim.running_state import (MEASURE_AFTER_S, check_running_duration,
+                                           measure_leap_stride_map, measure_running_state,
                                            write_running_state)
 
     from hexleap.sim.config import MAX_DURATION_S, load_config
@@ -305,6 +306,7 @@ def _running_state(args: argparse.Namespace) -> int:
         config, _, _ = load_leap_config(args.config)
     else:
         config = load_config(args.config)
+    check_running_duration(config, args.duration)  # before the runs
     path = Path(args.config).parent / "robot_running_state.toml"
     if args.write:
         check_output_file(path, "--write")  # before the runs
@@ -312,8 +314,8 @@ def _running_state(args: argparse.Namespace) -> int:
     print(state.to_toml(args.config))
     if args.write:
         write_running_state(state, path, f"{args.config} (its params and [gait]), flat floor, "
-                            f"{args.duration} s after 2 s: `hexleap sim running-state "
-                            f"{args.config} --write`")
+                            f"{args.duration} s, measured after {MEASURE_AFTER_S:g} s: "
+                            f"`hexleap sim running-state {args.config} --write`")
         print(f"wrote {path}")
     if args.stride_map:
         sm = measure_leap_stride_map(config)
@@ -377,7 +379,8 @@ def register(parser: argparse.ArgumentParser) -> None:
                        description="Measure the robot's running state at tripod touch-down "
                        "(the model's initial condition) and, with --stride-map, its stride map.")
     p.add_argument("config", metavar="CONFIG.toml", help="a leap experiment (its params, gait)")
-    p.add_argument("--duration", type=float, default=8.0, help="seconds of running")
+    p.add_argument("--duration", type=float, default=8.0, help="seconds of running (default "
+                   "%(default)s; touch-downs count after 2 s, so at least 2 s and a gait period)")
     p.add_argument("--write", action="store_true",
                    help="write robot_running_state.toml beside the config")
     p.add_argument("--stride-map", action="store_true", help="also measure the stride map")

@@ -18,6 +18,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from hexleap.errors import HexleapError
 from hexleap.files import write_text
 from hexleap.sim.config import ExperimentConfig
 from hexleap.sim.simulation import RobotSim
@@ -62,8 +63,32 @@ class RunningState:
             + "".join(f"{k} = {v:.4g}\n" for k, v in s.items()) + tripods)
 
 
+MEASURE_AFTER_S = 2.0
+"""Running settles for this long before touch-downs are measured [s]."""
+
+
+def min_running_duration(config: ExperimentConfig,
+                         measure_after: float = MEASURE_AFTER_S) -> float:
+    """The least run :func:`measure_running_state` can measure [s]: the settling time and a
+    whole gait period after it, so each tripod touches down at least once."""
+    return measure_after + config.gait.period
+
+
+def check_running_duration(config: ExperimentConfig, duration: float,
+                           measure_after: float = MEASURE_AFTER_S,
+                           name: str = "--duration") -> None:
+    """A one-line error, before the run, when ``duration`` is too short to measure."""
+    least = min_running_duration(config, measure_after)
+    if not duration >= least:
+        raise HexleapError(f"{name} = {duration:g} s is too short to measure the running state: "
+                           f"touch-downs are measured after {measure_after:g} s of running, so "
+                           f"it must be at least {least:g} s (one gait period, "
+                           f"{config.gait.period:g} s, more)")
+
+
 def measure_running_state(config: ExperimentConfig, duration: float = 6.0,
-                          measure_after: float = 2.0) -> RunningState:
+                          measure_after: float = MEASURE_AFTER_S) -> RunningState:
+    check_running_duration(config, duration, measure_after, "duration")
     sim = RobotSim(config)
     m, d = sim.model, sim.data
     n = int(round(duration / sim.control_dt))
@@ -85,6 +110,9 @@ def measure_running_state(config: ExperimentConfig, duration: float = 6.0,
                     # velocity is in the body frame), lateral speed in the world
                     extra.append((math.degrees(d.qvel[sim.index.root_dof + 3]), v[1]))
                     whose.append(name)
+    if not rows:  # guarded above; a robot that stopped running would get here
+        raise HexleapError(f"no tripod touch-down in {duration:g} s of running after "
+                           f"{measure_after:g} s: no running state to measure")
     a = np.array(rows)
     names = ("forward_speed", "vertical_speed", "touchdown_height", "pitch_deg",
              "pitch_rate_deg_s")

@@ -151,3 +151,23 @@ def test_a_bad_sequence_file_is_a_one_line_error_naming_it(tmp_path, name, conte
     config = tmp_path / "leap.toml"
     config.write_text(f'[leap]\nscene = "hurdle"\nsequence = "{name}"\n')
     _one_line_error(_hexleap("sim", "run", str(config)), message, name)
+
+
+def _gait_config(tmp_path, period=0.4):
+    path = tmp_path / "gait.toml"
+    path.write_text(f"[gait]\nperiod = {period}\n")
+    return path
+
+
+@pytest.mark.parametrize("value", ["2", "0.5", "2.39"])
+def test_running_state_too_short_to_measure_names_the_least_duration(tmp_path, value):
+    t = time.perf_counter()
+    out = _hexleap("sim", "running-state", str(_gait_config(tmp_path)), "--duration", value)
+    _one_line_error(out, f"--duration = {value} s", "at least 2.4 s")
+    assert "Warning" not in out.stderr and time.perf_counter() - t < 20  # before the run
+
+
+def test_running_state_at_the_least_duration_measures(tmp_path):
+    out = _hexleap("sim", "running-state", str(_gait_config(tmp_path)), "--duration", "2.4")
+    assert out.returncode == 0, out.stderr
+    assert "[running]" in out.stdout and "Traceback" not in out.stderr

@@ -236,15 +236,16 @@ def _calibrate_leg(args: argparse.Namespace) -> int:
     from hexleap.params import load_params
     from hexleap.report.figures import plot_leg_calibration
     from hexleap.report.tables import leg_calibration_table
-    from hexleap.robot.config import ModelConfig
+    from hexleap.robot.config import MAX_FLEX_SEGMENTS, MIN_FLEX_SEGMENTS, ModelConfig
     from hexleap.robot.flexure import FLEXURE_DATA_FILE, write_flexure_fit
     from hexleap.sim.leg_fit import fit_flexible, flexure_fit
     from hexleap.sim.plate_test import run_plate_test
 
+    segments = check_number("--segments", args.segments, lo=MIN_FLEX_SEGMENTS,
+                            hi=MAX_FLEX_SEGMENTS, integer=True)
     write_to = _plot_and_write_paths(args, FLEXURE_DATA_FILE)
     p = load_params(args.params)
-    config = ModelConfig(flex_segments=check_number("--segments", args.segments, lo=5,
-                                                    integer=True))
+    config = ModelConfig(flex_segments=segments)
     ratios, flex = fit_flexible(p, config, verbose=True)
     rslip = run_plate_test(p, "rslip")
     tests = {"rslip": rslip, "flexible": flex}
@@ -409,7 +410,9 @@ def register(parser: argparse.ArgumentParser) -> None:
                        description="Plate force-deflection test (Fig. 9) in MuJoCo; fit the "
                        "flexible leg's hinge stiffness to the three-leg model.")
     p.add_argument("--params", metavar="FILE")
-    p.add_argument("--segments", type=int, default=6, help="rim pieces of the flexible leg")
+    p.add_argument("--segments", type=int, default=6, help="rim pieces of the flexible leg, "
+                   "5-24 (default %(default)s; 24 pieces of the 0.204 m rim are as long as the "
+                   "8 mm strip is thick)")
     p.add_argument("--plot", metavar="PNG", help="write the force-deflection plot")
     p.add_argument("--write", nargs="?", const="", metavar="TOML",
                    help="write the fitted ratios (default: the package's "

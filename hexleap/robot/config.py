@@ -17,6 +17,12 @@ from hexleap.robot.constants import LEG_VARIANTS
 
 MAX_TIMESTEP_S = 0.002
 """The physics timestep may not exceed the 2 ms (500 Hz) control period [s]."""
+MIN_FLEX_SEGMENTS = 5
+"""Fewest rim pieces of the flexible leg (the first is clamped to the hub)."""
+MAX_FLEX_SEGMENTS = 24
+"""Most rim pieces of the flexible leg: a piece of the 0.204 m half-circle rim stays no
+shorter than the 8 mm polyethylene strip is thick (a shorter one is no longer a bending
+strip), and the Fig. 9 fit, one plate test per piece and step, stays minutes."""
 
 
 @dataclass(frozen=True)
@@ -29,7 +35,8 @@ class ModelConfig:
         "hinge on the rim at the paper's 35 deg, the three-leg model's own leg), or ``rigid`` "
         "(no compliance).", choices=LEG_VARIANTS)
     flex_segments: int = setting(
-        6, "Rim pieces of the flexible leg; the first is clamped to the hub.", lo=5)
+        6, "Rim pieces of the flexible leg; the first is clamped to the hub.",
+        lo=MIN_FLEX_SEGMENTS, hi=MAX_FLEX_SEGMENTS)
     timestep: float = setting(
         0.00025, "Physics timestep; the 500 Hz controller runs every 1 / (500 timestep) steps.",
         unit="s", lo=0.0, lo_open=True, hi=MAX_TIMESTEP_S)
@@ -56,4 +63,4 @@ class ModelConfig:
                 f"timesteps ({2 * self.timestep} s) or the contact is unstable")
 
 
-__all__ = ["ModelConfig"]
+__all__ = ["MAX_FLEX_SEGMENTS", "MIN_FLEX_SEGMENTS", "ModelConfig"]

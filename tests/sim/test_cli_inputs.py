@@ -171,3 +171,15 @@ def test_running_state_at_the_least_duration_measures(tmp_path):
     out = _hexleap("sim", "running-state", str(_gait_config(tmp_path)), "--duration", "2.4")
     assert out.returncode == 0, out.stderr
     assert "[running]" in out.stdout and "Traceback" not in out.stderr
+
+
+@pytest.mark.parametrize("value", ["2000", "25", "4"])
+def test_calibrate_leg_segments_are_bounded(tmp_path, value):
+    t = time.perf_counter()
+    _one_line_error(_hexleap("sim", "calibrate-leg", "--segments", value), "--segments",
+                    value, "[5, 24]")
+    assert time.perf_counter() - t < 20
+    config = tmp_path / "fine.toml"
+    config.write_text(f"[model]\nflex_segments = {value}\n")
+    _one_line_error(_hexleap("sim", "run", str(config), "--duration", "0.1"), "flex_segments",
+                    "[5, 24]")

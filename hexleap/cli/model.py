@@ -57,7 +57,11 @@ def register(parser: argparse.ArgumentParser) -> None:
     leap.set_defaults(func=_leap)
 
     two = sub.add_parser("two-step", help="the paper's two-step leap, chained: first step "
-                         "from running, second from where the first flight comes down")
+                         "from running, second from where the first flight comes down",
+                         description="The paper's two-step leap on the three-leg model, "
+                         "chained: the first step from running, the second from where the "
+                         "first flight comes down. Exit status 0 for a clean leap, 1 when "
+                         "it is not clean (the output says why), 2 for bad input.")
     two.add_argument("--params", help="robot parameter TOML (default: the package's)")
     two.add_argument("--second-z0", type=_finite, default=None,
                      help="COM height at the second touch-down [m] (default 0.095)")
@@ -224,7 +228,7 @@ def _two_step(args) -> int:
         out[name] = s
     if args.json:
         print(json.dumps(out))
-        return 0
+        return 0 if leap.ok else 1
     held = "" if leg_rate is None else f", legs at {leg_rate:g} rad/s to the body"
     print(f"two-step leap ({args.mode} mode); second touch-down z0 {z0:g} m, pitch {pitch:g} "
           f"deg{held}: {'clean' if leap.ok else 'NOT clean'}")
@@ -257,7 +261,7 @@ def _two_step(args) -> int:
         print("  note: the package default is the MuJoCo robot's parameter set, whose leap is "
               "designed by search (`hexleap plan leap`); the paper's case on the model refit "
               "to the paper's numbers: --params experiments/params/refit_physical.toml")
-    return 0
+    return 0 if leap.ok else 1
 
 
 def _ms(v) -> str:

@@ -32,6 +32,18 @@ def test_two_step_json_reports_both_steps(capsys):
                                                               + 9.81 * to["z"], rel=1e-12)
 
 
+@pytest.mark.parametrize("json_flag", [["--json"], []])
+def test_two_step_that_is_not_clean_exits_1(capsys, json_flag):
+    """As ``sim run`` for a trial that did not clear: the output says why, the status too."""
+    code = main(["model", "two-step", "--mode", "paper", "--second-z0", "0.06", *json_flag])
+    out = capsys.readouterr().out
+    assert code == 1
+    if json_flag:
+        assert json.loads(out)["ok"] is False
+    else:
+        assert "NOT clean" in out.splitlines()[0]
+
+
 def test_bench_json_has_its_keys(capsys):
     assert main(["model", "bench", "--n", "4", "--json"]) == 0
     b = json.loads(capsys.readouterr().out)

@@ -36,6 +36,34 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 
+def version_line() -> str:
+    """hexleap's version, MuJoCo's and Python's, one line (read from the installed packages'
+    metadata: MuJoCo is not imported)."""
+    import platform
+    from importlib import metadata
+
+    import hexleap
+
+    try:
+        mujoco = metadata.version("mujoco")
+    except metadata.PackageNotFoundError:
+        mujoco = "not installed"
+    return (f"hexleap {hexleap.__version__} (MuJoCo {mujoco}, Python "
+            f"{platform.python_version()})")
+
+
+class _Version(argparse.Action):
+    """``--version``: print :func:`version_line` and exit 0."""
+
+    def __init__(self, option_strings, dest=argparse.SUPPRESS, default=argparse.SUPPRESS,
+                 help="print hexleap's, MuJoCo's and Python's versions and exit"):
+        super().__init__(option_strings, dest=dest, default=default, nargs=0, help=help)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        print(version_line())
+        parser.exit(0)
+
+
 def _usage(parser: argparse.ArgumentParser):
     """A command without its sub-command: print that level's help (exit status 2)."""
     def show(args: argparse.Namespace) -> int:
@@ -58,6 +86,7 @@ def _complete_with_usage(parser: argparse.ArgumentParser) -> None:
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="hexleap", description="Model-based development of dynamic leaping in "
                      "RHex-style hexapod robots: the three-leg model, planning, the MuJoCo robot.")
+    parser.add_argument("--version", action=_Version)
     sub = parser.add_subparsers(dest="area", parser_class=_Parser, metavar="AREA")
     for name, help_text in AREAS:
         mod = importlib.import_module(f"hexleap.cli.{name}")  # an import error surfaces: no missing area

@@ -183,3 +183,19 @@ def test_calibrate_leg_segments_are_bounded(tmp_path, value):
     config.write_text(f"[model]\nflex_segments = {value}\n")
     _one_line_error(_hexleap("sim", "run", str(config), "--duration", "0.1"), "flex_segments",
                     "[5, 24]")
+
+
+def test_version_is_one_line_with_mujoco_and_python_without_loading_mujoco():
+    import platform
+
+    import mujoco
+
+    import hexleap
+
+    probe = ("import sys\nfrom hexleap.cli import main\ntry:\n    main(['--version'])\n"
+             "except SystemExit as exc:\n    print(exc.code, 'mujoco' in sys.modules)\n")
+    out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True)
+    lines = out.stdout.strip().splitlines()
+    assert lines == [f"hexleap {hexleap.__version__} (MuJoCo {mujoco.__version__}, Python "
+                     f"{platform.python_version()})", "0 False"], out
+    assert _hexleap("--version").returncode == 0

@@ -41,5 +41,6 @@ def register(parser: argparse.ArgumentParser) -> None:
                         "out/<[batch] name, else the config's file name>)")
     add_batch_args(parser)
     parser.add_argument("--scheduler", metavar="ADDR", help="a running Dask scheduler, "
-                        "tcp://HOST:PORT (its workers need hexleap installed)")
+                        "tcp://HOST:PORT (its workers need hexleap installed); its handshake "
+                        "is checked, within 5 s, before the batch starts")
     parser.set_defaults(func=_batch)

@@ -15,7 +15,7 @@ import importlib
 import sys
 from typing import Sequence
 
-from hexleap.errors import HexleapError
+from hexleap.errors import HexleapError, Interrupted
 
 # (command, help): the module hexleap.cli.<command> defines register(parser)
 AREAS = [
@@ -107,7 +107,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     except OverflowError as exc:  # e.g. --d-m 1e308: no physical input gets here
         print(f"hexleap: error: a value is too large to compute with ({exc})", file=sys.stderr)
         return 2
+    except Interrupted as exc:  # stopped cleanly; the message says what is kept
+        print(f"hexleap: {exc}", file=sys.stderr)
+        return 130
     except KeyboardInterrupt:
+        print("hexleap: interrupted", file=sys.stderr)
         return 130
 
 

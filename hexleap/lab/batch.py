@@ -14,17 +14,20 @@ from __future__ import annotations
 import logging
 import os
 import platform
+import signal
 import subprocess
 import sys
+import threading
 import time
 import traceback
+from contextlib import contextmanager
 from dataclasses import dataclass
 from datetime import datetime, timezone
 from pathlib import Path
 from typing import Callable
 
 from hexleap.config_tables import check_number
-from hexleap.errors import HexleapError
+from hexleap.errors import HexleapError, Interrupted
 from hexleap.lab.batch_config import BatchConfig, check_trials
 from hexleap.lab.trial import TrialSpec
 from hexleap.lab.store import ResultStore
@@ -35,6 +38,9 @@ MAX_WORKERS = 256
 
 TABLE_REWRITE_S = 2.0
 """Rewrite the Parquet table at most this often while trials arrive [s] (and at the end)."""
+
+CLOSE_TIMEOUT_S = 5.0
+"""After a Ctrl-C: how long the client and the local cluster get to close [s] each."""
 
 
 def execute(spec: TrialSpec) -> TrialOutcome:
@@ -99,6 +105,70 @@ class BatchSummary:
     table: Path
 
 
+@contextmanager
+def _ctrl_c_stops_once():
+    """Around a batch on the main thread: the first Ctrl-C (SIGINT) raises KeyboardInterrupt
+    in this thread, every later one is ignored while the batch stops (a double Ctrl-C does
+    not interrupt the clean-up); SIGINT is blocked for the threads and worker processes
+    started inside (they inherit the mask), so a terminal's Ctrl-C, sent to the whole
+    process group, reaches only this thread and no worker prints a traceback."""
+    if threading.current_thread() is not threading.main_thread():  # signals are the main's
+        yield _SigintGate(False)
+        return
+    stopping = False
+    logging_disabled = logging.root.manager.disable
+
+    def on_sigint(signum, frame):
+        nonlocal stopping
+        if not stopping:
+            stopping = True
+            # from now on Dask's threads log only about the interrupted trials: no lines
+            logging.disable(logging.CRITICAL)
+            raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGINT, on_sigint)
+    blocked = hasattr(signal, "pthread_sigmask")
+    try:
+        yield _SigintGate(blocked)
+    finally:
+        signal.signal(signal.SIGINT, previous)
+        logging.disable(logging_disabled)
+
+
+class _SigintGate:
+    """``with gate.closed():`` SIGINT blocked in this thread while threads and processes
+    that must never see it start (a Ctrl-C meanwhile waits, and is raised on leaving)."""
+
+    def __init__(self, enabled: bool):
+        self.enabled = enabled
+
+    @contextmanager
+    def closed(self):
+        if not self.enabled:
+            yield
+            return
+        # multiprocessing starts its resource tracker with the first worker process and
+        # unblocks SIGINT in the thread that started it (Dask's loop thread, whose mask
+        # the workers inherit): start it now, with this thread's mask as it is
+        from multiprocessing import resource_tracker
+        resource_tracker.ensure_running()
+        old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+        try:
+            yield
+        finally:
+            signal.pthread_sigmask(signal.SIG_SETMASK, old)
+
+
+def _close_quietly(client, cluster) -> None:
+    """Close the client and the local cluster after a Ctrl-C or an error, bounded."""
+    for thing in (client, cluster):
+        if thing is not None:
+            try:
+                thing.close(timeout=CLOSE_TIMEOUT_S)
+            except Exception:  # noqa: BLE001 -- stopping; what is stored is stored
+                pass
+
+
 def make_client(workers: int, scheduler: str | None):
     from distributed import Client, LocalCluster
 
@@ -107,8 +177,10 @@ def make_client(workers: int, scheduler: str | None):
             return Client(scheduler, timeout="10s"), None
         except (OSError, TimeoutError, ValueError) as exc:
             raise HexleapError(f"--scheduler {scheduler}: cannot connect ({exc})") from None
+    # dashboard on any free port; Dask's own log lines stay off the terminal (a trial that
+    # fails or loses its worker is a failed row with its reason, not a log line)
     cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                           dashboard_address=":0", silence_logs=logging.ERROR)  # any free port
+                           dashboard_address=":0", silence_logs=logging.CRITICAL)
     return Client(cluster), cluster
 
 
@@ -145,16 +217,39 @@ def run_batch(config: BatchConfig, out: str | Path, trials: int | None = None,
     t0 = time.perf_counter()
     rows = {i: r for i, r in zip(sorted(done), store.rows(sorted(done)))}
     if todo:
-        client, cluster = make_client(min(workers, len(todo)), scheduler)
-        try:
-            run_on_client(client, todo, store, rows, progress, n - len(todo), n, on_result)
-        finally:
-            client.close()
-            if cluster is not None:
-                cluster.close()
+        _run_todo(todo, store, rows, n, workers, scheduler, progress, on_result)
     table = store.write_table(rows.values())
     failed = sum(bool(r.get("failed")) for r in rows.values())
     return BatchSummary(store.root, n, len(todo), failed, time.perf_counter() - t0, table)
+
+
+def _run_todo(todo: list[TrialSpec], store: ResultStore, rows: dict, n: int, workers: int,
+              scheduler: str | None, progress: bool,
+              on_result: Callable[[int, TrialOutcome], None] | None) -> None:
+    """Run ``todo`` on a fresh client; a Ctrl-C stops it cleanly: the trials stored stay
+    stored (each file is whole or absent), the table is rewritten from them, and
+    :class:`~hexleap.errors.Interrupted` says how many there are and how to resume."""
+    client = cluster = None
+    with _ctrl_c_stops_once() as gate:
+        try:
+            with gate.closed():
+                client, cluster = make_client(min(workers, len(todo)), scheduler)
+            run_on_client(client, todo, store, rows, progress, n - len(todo), n, on_result)
+        except KeyboardInterrupt:
+            _close_quietly(client, cluster)
+            stored = len(store.finished())
+            try:
+                store.write_table(store.rows(store.finished()))
+            except Exception:  # noqa: BLE001 -- the table is rebuilt on the next run anyway
+                pass
+            raise Interrupted(f"interrupted: {stored} of {n} trials stored in {store.root}; "
+                              "run the same command again to resume") from None
+        except BaseException:
+            _close_quietly(client, cluster)
+            raise
+        client.close()
+        if cluster is not None:
+            cluster.close()
 
 
 def _save(store: ResultStore, spec: TrialSpec, outcome: TrialOutcome) -> TrialOutcome:

@@ -206,6 +206,45 @@ def test_kill_9_then_resume_on_two_workers_gives_the_rows_of_one_process(tmp_pat
     assert trial.row == rows[2] and trial.arrays["markers_com"].shape[1] == 3
 
 
+@pytest.mark.parametrize("presses", [1, 2])
+def test_ctrl_c_ends_quietly_and_the_rerun_resumes_with_nothing_lost_or_repeated(tmp_path,
+                                                                                  presses):
+    """Ctrl-C as a terminal sends it, to the whole process group (the batch and its Dask
+    workers), once or twice: one line on stderr naming the trials stored and how to resume,
+    no traceback from the client or the workers, exit status 130; the rerun runs exactly the
+    trials not stored, and the rows are those of one process."""
+    n = 8
+    config_path = _config(tmp_path, trials=n, sleep=0.3)
+    out = tmp_path / "interrupted"
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    proc = subprocess.Popen([sys.executable, "-m", "hexleap", "batch", str(config_path),
+                             "--out", str(out), "--workers", "2"],
+                            env=env, start_new_session=True, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 60
+    while len(list((out / "trials").glob("trial_*.npz"))) < 3 and time.monotonic() < deadline:
+        time.sleep(0.05)
+    for _ in range(presses):
+        os.killpg(proc.pid, signal.SIGINT)
+        time.sleep(0.2)
+    _, err = proc.communicate(timeout=60)
+    before = {p.name: p.stat().st_ino for p in (out / "trials").glob("trial_*.npz")}
+    assert proc.returncode == 130, err
+    assert "Traceback" not in err and "KeyboardInterrupt" not in err, err
+    lines = [ln for ln in err.splitlines() if "trial/s" not in ln and ln.strip()]  # the bar
+    assert lines == [f"hexleap: interrupted: {len(before)} of {n} trials stored in {out}; "
+                     "run the same command again to resume"], err
+    assert 3 <= len(before) < n
+
+    ran = []
+    resumed = run_batch(load_batch_config(config_path), out, workers=2, progress=False,
+                        on_result=lambda i, o: ran.append(i))
+    assert sorted(ran) == sorted(set(range(n)) - {int(k[6:10]) for k in before})
+    after = {p.name: p.stat().st_ino for p in (out / "trials").glob("trial_*.npz")}
+    assert all(after[k] == ino for k, ino in before.items()) and len(after) == n
+    assert _table_rows(resumed.table) == _in_process_rows(config_path, n)
+
+
 # -- the running trial kind (real physics) ---------------------------------------------------------
 
 

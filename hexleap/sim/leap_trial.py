@@ -21,7 +21,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from hexleap.control.leap_controller import LeapController, RegulationSettings
+from hexleap.control.leap_controller import FIRST_STEP, LeapController, RegulationSettings
 from hexleap.errors import HexleapError
 from hexleap.planning.leap_sequence import LeapSequence
 from hexleap.planning.stride_regulator import StrideMap
@@ -273,6 +273,7 @@ class LeapTrial:
         used = self.seq_b if self.ctl.lead_tripod == "B" else self.seq
         analyse(result, self.rec, self.ctl, used, near, far,
                 self.reg.speed if self.reg else nominal_speed(leap, self.config.gait))
+        self._fail_if_ended_before_the_trigger(result)
         if leap.model_design:
             try:
                 design = json.loads((self.base / leap.model_design).read_text())
@@ -281,6 +282,21 @@ class LeapTrial:
                 raise HexleapError(f"[leap] model_design {leap.model_design}: {exc}") from None
         result.wall_time_s = time.perf_counter() - self.wall0
         return result
+
+
+    def _fail_if_ended_before_the_trigger(self, result: LeapTrialResult) -> None:
+        """A trial that ended while the robot was still short of the obstacle, its leap not
+        triggered, tested no leap: a failed trial with that reason (a short ``duration``),
+        not a leap that did not clear. A robot that reached the obstacle untriggered did
+        test it (the leap failed): that is a trial that did not clear."""
+        if result.failed or any(tr["state"] == FIRST_STEP for tr in self.ctl.transitions):
+            return
+        front = self.rec.front[-1] if self.rec.front else -math.inf
+        if front < self.obstacle_x:
+            result.failed = True
+            result.error = (f"ended at {result.duration:.3g} s, before the leap's trigger "
+                            f"(the robot's front {self.obstacle_x - front:.2f} m before the "
+                            f"{self.leap.scene}): a longer duration is needed")
 
 
 def run_leap_trial(config: ExperimentConfig, leap: LeapSettings, base: Path = Path("."),

@@ -356,3 +356,22 @@ def test_a_runners_record_flattens_to_row_scalars():
     assert row == {"cleared": True, "d_j": 0.31, "takeoff_vx": 1.2,
                    "transitions": '[["run", 0.0], ["leap", 1.4]]'}
     TrialOutcome(row)  # all scalars
+
+
+def test_a_hurdle_batch_of_trials_too_short_to_leap_counts_them_failed(tmp_path, capsys):
+    """[trial] duration = 0.01 in a copy of the main job's config: every trial ends before
+    its leap's trigger, so every trial is failed with that reason (not "0 failed")."""
+    text = (REPO / "experiments" / "lab_default.toml").read_text()
+    lines = [f'experiment = "{REPO / "experiments" / "hurdle.toml"}"'
+             if ln.startswith("experiment =") else
+             "duration = 0.01" if ln.startswith("duration =") else ln
+             for ln in text.splitlines()]
+    path = tmp_path / "short.toml"
+    path.write_text("\n".join(lines) + "\n")
+    assert main(["batch", str(path), "--out", str(tmp_path / "out"), "--trials", "2",
+                 "--workers", "1", "--no-progress"]) == 0
+    out = capsys.readouterr().out
+    assert "2 failed" in out, out
+    rows = _table_rows(tmp_path / "out" / "results.parquet")
+    assert all(r["failed"] and r["reason"].startswith("ended at 0.01 s, before the leap's "
+                                                       "trigger") for r in rows), rows

@@ -134,3 +134,22 @@ def test_cli_bad_leap_key_exits_2(tmp_path):
     p = subprocess.run([sys.executable, "-m", "hexleap", "sim", "run", str(bad)],
                        capture_output=True, text=True)
     assert p.returncode == 2 and "start_distanse" in p.stderr and "Traceback" not in p.stderr
+
+
+def test_a_trial_that_ends_before_the_leaps_trigger_is_failed_with_its_reason():
+    """A 0.01 s trial tested no leap: a failed trial saying why, not a leap that did not
+    clear; a robot already at the obstacle without a trigger did test it (not failed)."""
+    from hexleap.sim.leap_trial import LeapTrial
+
+    config, leap, base = load_leap_config(HURDLE)
+    r = run_leap_trial(config, leap, base, duration=0.01)
+    assert r.failed and not r.cleared
+    assert r.error.startswith("ended at 0.01 s, before the leap's trigger"), r.error
+    assert f"{leap.start_distance:.2f} m before the hurdle" in r.error
+
+    trial = LeapTrial(config, leap, base)
+    trial.move_obstacle(0.0)  # the near face under the robot: reached, never triggered
+    trial.advance(5)
+    untriggered = trial.result()
+    assert not untriggered.failed and not untriggered.cleared
+    assert untriggered.error == "the leap never started"

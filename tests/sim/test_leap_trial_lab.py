@@ -176,7 +176,10 @@ def test_sim_run_record_on_a_leap_is_one_run_with_the_same_record(tmp_path, caps
     plain.pop("wall_time_s"), recorded.pop("wall_time_s")
     assert recorded == plain
     chunks = _entities(path)
-    assert "/world/scenery/hurdle" in chunks and _texts(chunks, "/phase") == ["run"]
+    # the approach only, and said so: a trial that ended before its leap's trigger failed
+    assert "/world/scenery/hurdle" in chunks and _texts(chunks, "/phase") == [
+        "run", f"FAILED: {plain['error']}"]
+    assert plain["failed"] and "before the leap's trigger" in plain["error"]
 
 
 @pytest.mark.parametrize("name, trials", [("hurdle_trials.toml", 5), ("lab_default.toml", 4),

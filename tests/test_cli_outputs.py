@@ -169,7 +169,7 @@ def test_cli_stride_map_plot_that_fails_after_the_work_is_one_line(tmp_path, mon
     plot_dir.mkdir()
     plot = plot_dir / "map.png"
 
-    def measured(config, duration):
+    def measured(config, duration, on_angle=None):
         plot_dir.rmdir()
         a = np.array([50.0, 60.0, 70.0])
         return sm.StrideMeasurement(a, 0.002 * a, np.ones(3), np.ones(3), 0.002, 0.0, 1.0,

@@ -296,12 +296,17 @@ def _energy(args) -> int:
 def _calibrate(args) -> int:
     from pathlib import Path
 
+    from hexleap import progress
     from hexleap.model.calibration import calibrate, load_config, sensitivity
+    from hexleap.model.calibration.fit import calibration_generations
     from hexleap.report.calibration_report import check_report_dir, write_report
 
     cfg = load_config(args.config)
     check_report_dir(args.out)  # before the fit: a bad --out costs none of it
-    res = calibrate(cfg, maxiter=args.maxiter, workers=args.workers)
+    with progress.bar(calibration_generations(cfg, args.maxiter), "generation",
+                      "calibrate") as bar:
+        res = calibrate(cfg, maxiter=args.maxiter, workers=args.workers,
+                        progress=lambda: bar.update(1))
     sens = None if args.no_sensitivity else sensitivity(res)
     paths = write_report(res, args.out, sens, config_name=Path(args.config).name)
     print(f"cost {res.cost:.3f} after {res.evaluations} evaluations")

@@ -9,7 +9,9 @@ import argparse
 from dataclasses import replace
 import json
 from pathlib import Path
+import sys
 
+from hexleap import progress
 from hexleap.config_tables import check_number
 from hexleap.errors import HexleapError
 from hexleap.files import check_output_file
@@ -48,12 +50,13 @@ def _run(args: argparse.Namespace) -> int:
     if has_leap_table(args.config):
         return _run_leap(args)
     config = load_config(args.config)
-    if args.record:
-        from hexleap.lab.recording import record_trial
-        # one run, instrumented (markers, force plate, IMU): its result is run_trial's
-        result = record_trial(config, args.record, duration=args.duration).result
-    else:
-        result = run_trial(config, args.duration)
+    with progress.simulated(args.duration or config.run.duration, "sim run"):
+        if args.record:
+            from hexleap.lab.recording import record_trial
+            # one run, instrumented (markers, force plate, IMU): its result is run_trial's
+            result = record_trial(config, args.record, duration=args.duration).result
+        else:
+            result = run_trial(config, args.duration)
     if args.json:
         print(json.dumps(result.to_dict()))
     else:
@@ -88,9 +91,11 @@ def _run_leap(args: argparse.Namespace) -> int:
     if leap.sweep_starts and args.record:
         raise HexleapError(f"{args.config}: --record records one trial, and [leap] "
                            "sweep_starts makes this config a sweep")
+    duration = args.duration or config.run.duration
     if leap.sweep_starts:
         from hexleap.sim.leap_sweep import run_sweep
-        out = run_sweep(config, leap, base, args.duration)
+        with progress.simulated(len(leap.sweep_starts) * duration, "sim run (sweep)"):
+            out = run_sweep(config, leap, base, args.duration)
         if args.json:
             print(json.dumps(out))
         else:
@@ -98,10 +103,11 @@ def _run_leap(args: argparse.Namespace) -> int:
                 print(_sweep_line(r))
             print(_sweep_summary(out["summary"]))
         return 0 if out["summary"]["cleared"] == out["summary"]["trials"] else 1
-    if args.record:
-        r = _record_leap(config, leap, base, args.duration, args.record)
-    else:
-        r = run_leap_trial(config, leap, base, args.duration)
+    with progress.simulated(duration, "sim run (leap)"):
+        if args.record:
+            r = _record_leap(config, leap, base, args.duration, args.record)
+        else:
+            r = run_leap_trial(config, leap, base, args.duration)
     if args.json:
         print(json.dumps(r.to_dict()))
     else:
@@ -246,8 +252,13 @@ def _calibrate_leg(args: argparse.Namespace) -> int:
     write_to = _plot_and_write_paths(args, FLEXURE_DATA_FILE)
     p = load_params(args.params)
     config = ModelConfig(flex_segments=segments)
-    ratios, flex = fit_flexible(p, config, verbose=True)
-    rslip = run_plate_test(p, "rslip")
+    with progress.bar(None, " plate tests", "fitting the flexible leg") as bar:
+        def tested(line: str) -> None:
+            bar.write(line, file=sys.stdout)
+            sys.stdout.flush()
+            bar.update(1)
+        ratios, flex = fit_flexible(p, config, on_test=tested)
+        rslip = run_plate_test(p, "rslip")
     tests = {"rslip": rslip, "flexible": flex}
     print(leg_calibration_table(tests))
     print(f"flexible k_i / K_t = {[round(float(r), 3) for r in ratios]}")
@@ -274,7 +285,9 @@ def _stride_map(args: argparse.Namespace) -> int:
     config = load_config(args.config)
     check_number("--duration", args.duration, lo=0.0, lo_open=True, hi=MAX_STRIDE_MAP_SECONDS,
                  unit="s")
-    meas = sm.measure_stride_map(config, duration=args.duration)
+    with progress.bar(len(sm.DEFAULT_ANGLES_DEG), "angle", "stride map") as bar:
+        meas = sm.measure_stride_map(config, duration=args.duration,
+                                     on_angle=lambda: bar.update(1))
     print("| slow-swing angle [deg] | stride [m] | speed [m/s] | paper eq. (20) [m] | fitted |")
     print("|---|---|---|---|---|")
     for a, s, v, u in zip(meas.angles_deg, meas.strides, meas.speeds, meas.used):
@@ -295,7 +308,8 @@ def _stride_map(args: argparse.Namespace) -> int:
 def _running_state(args: argparse.Namespace) -> int:
     """The leap robot's running touch-down state and stride map (current limit applied)."""
     from hexleap.sim.leap_config import load_leap_config
-    from hexleap.sim.running_state import (MEASURE_AFTER_S, check_running_duration,
+    from hexleap.sim.running_state import (LEAP_STRIDE_MAP_S, MEASURE_AFTER_S,
+                                           STRIDE_MAP_ANGLES_DEG, check_running_duration,
                                            measure_leap_stride_map, measure_running_state,
                                            write_running_state)
 
@@ -311,7 +325,8 @@ def _running_state(args: argparse.Namespace) -> int:
     path = Path(args.config).parent / "robot_running_state.toml"
     if args.write:
         check_output_file(path, "--write")  # before the runs
-    state = measure_running_state(config, args.duration)
+    with progress.simulated(args.duration, "running state"):
+        state = measure_running_state(config, args.duration)
     print(state.to_toml(args.config))
     if args.write:
         write_running_state(state, path, f"{args.config} (its params and [gait]), flat floor, "
@@ -319,7 +334,8 @@ def _running_state(args: argparse.Namespace) -> int:
                             f"`hexleap sim running-state {args.config} --write`")
         print(f"wrote {path}")
     if args.stride_map:
-        sm = measure_leap_stride_map(config)
+        with progress.simulated(len(STRIDE_MAP_ANGLES_DEG) * LEAP_STRIDE_MAP_S, "stride map"):
+            sm = measure_leap_stride_map(config)
         for a, s in zip(sm.angles_deg, sm.strides):
             print(f"slow swing {a:5.1f} deg: stride {s:.4f} m")
         print(f"fit: d_s = {sm.slope_m_per_deg:.6g} phi_s + {sm.offset_m:.6g} m "
@@ -339,11 +355,14 @@ def _refine(args: argparse.Namespace) -> int:
         check_number("--generations", args.generations, lo=1, hi=1000, integer=True)
         settings = replace(settings, generations=args.generations)
 
-    def progress(res) -> None:
-        if res is not None:
-            print(f"  generation: best loss {res.fun:.4f}", flush=True)
+    with progress.bar(settings.generations, "generation", "refine") as bar:
+        def generation(res) -> None:
+            if res is not None:
+                bar.write(f"  generation: best loss {res.fun:.4f}", file=sys.stdout)
+                sys.stdout.flush()
+                bar.update(1)
 
-    out = refine(settings, base, workers=args.workers, progress=progress)
+        out = refine(settings, base, workers=args.workers, progress=generation)
     path = save_refined(out, Path(args.out), settings, Path(args.config))
     print(f"loss {out['start_loss']:.4f} -> {out['loss']:.4f} after {out['evaluations']} "
           f"candidates x {len(settings.seeds)} approaches ({out['wall_time_s']:.0f} s)")

@@ -25,8 +25,10 @@ pivot, docs/robot.md)."""
 
 
 def fit_flexible(p: RobotParams, config: ModelConfig | None = None, *, refine: bool = True,
-                 verbose: bool = False) -> tuple[np.ndarray, PlateTest]:
-    """Fit the flexible leg's hinge stiffness ratios k_i / K_t. Returns (ratios, PlateTest)."""
+                 verbose: bool = False, on_test=None) -> tuple[np.ndarray, PlateTest]:
+    """Fit the flexible leg's hinge stiffness ratios k_i / K_t. Returns (ratios, PlateTest).
+    ``on_test(line)``, if given, is called after each plate test of the search with its
+    one-line summary (``verbose``: printed, when there is no ``on_test``)."""
     from scipy.optimize import least_squares
 
     config = config or ModelConfig(leg_variant="flexible")
@@ -39,9 +41,12 @@ def fit_flexible(p: RobotParams, config: ModelConfig | None = None, *, refine: b
 
     def residual(x):
         test = run_plate_test(p, "flexible", K * np.exp(x), config)
-        if verbose:
-            print("  k/K_t =", np.round(np.exp(x), 4),
-                  f" rms {test.rms_error_on_rim:.4f} max {test.max_error_on_rim:.4f}")
+        line = (f"  k/K_t = {np.round(np.exp(x), 4)}  rms {test.rms_error_on_rim:.4f} max "
+                f"{test.max_error_on_rim:.4f}")
+        if on_test is not None:
+            on_test(line)
+        elif verbose:
+            print(line)
         return test.relative_error[test.on_rim]
 
     if refine:

@@ -145,8 +145,13 @@ class LeapStrideMap:
     r_squared: float
 
 
+LEAP_STRIDE_MAP_S = 7.0
+"""Running per slow-swing angle of the leap gait's stride map [s]."""
+
+
 def measure_leap_stride_map(config: ExperimentConfig, angles_deg=STRIDE_MAP_ANGLES_DEG,
-                            duration: float = 7.0, measure_after: float = 2.0) -> LeapStrideMap:
+                            duration: float = LEAP_STRIDE_MAP_S,
+                            measure_after: float = MEASURE_AFTER_S) -> LeapStrideMap:
     """Plain running at each angle; stride = speed x half period (as ``sim stride-map``)."""
     strides = []
     for a in angles_deg:

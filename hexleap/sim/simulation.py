@@ -31,6 +31,7 @@ from typing import Callable
 import mujoco
 import numpy as np
 
+from hexleap import progress
 from hexleap.control.buehler_clock import BuehlerClock, PDVoltage
 from hexleap.errors import HexleapError
 from hexleap.robot import constants as C
@@ -182,6 +183,7 @@ class RobotSim:
             raise HexleapError(f"timestep {dt} s does not divide the control period "
                                f"{control_dt} s")
         self.control_dt = self.substeps * dt
+        self._step_dt = dt
         self.pd = PDVoltage(config.gait.kp, config.gait.kd, p.motor.voltage)
         self._warn = self.data.warning.number  # a live view of the warning counters
         sd = self.data.sensordata  # live views: no lookups, no copies in the step loop
@@ -386,6 +388,8 @@ class RobotSim:
             watch()
         if self._warn.any():
             self.check_warnings()
+        if progress.meter is not None:  # a long command's bar (hexleap.progress)
+            progress.meter.add(nsteps * self._step_dt)
 
     def solve_contact_forces(self) -> None:
         """Solve the constraint forces of the current state (``efc_force``).

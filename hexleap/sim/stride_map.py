@@ -86,15 +86,24 @@ def fitted_angles(angles_deg, strides, min_upright) -> np.ndarray:
 
 
 def measure_stride_map(config: ExperimentConfig | None = None, angles_deg=DEFAULT_ANGLES_DEG,
-                       duration: float = 8.0, processes: int = 2) -> StrideMeasurement:
+                       duration: float = 8.0, processes: int = 2,
+                       on_angle=None) -> StrideMeasurement:
+    """``on_angle()``, if given, is called in this process as each angle's run finishes."""
     config = config or ExperimentConfig()
     jobs = [(config, float(a), duration) for a in angles_deg]
+    out = []
     if processes > 1:
         from multiprocessing import get_context
         with get_context("fork").Pool(processes) as pool:
-            out = pool.map(_one, jobs)
+            for res in pool.imap(_one, jobs):  # in order, each as it is done
+                out.append(res)
+                if on_angle is not None:
+                    on_angle()
     else:
-        out = [_one(j) for j in jobs]
+        for j in jobs:
+            out.append(_one(j))
+            if on_angle is not None:
+                on_angle()
     strides, speeds, ups = (np.array(x) for x in zip(*out))
     angles = np.array(angles_deg, dtype=float)
     lo, hi = VALID_RANGE

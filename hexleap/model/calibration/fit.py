@@ -66,10 +66,17 @@ def _optimiser(cfg: CalibrationConfig) -> OptimiserSettings:
     return from_table(OptimiserSettings, opt, "optimiser")
 
 
+def calibration_generations(cfg: CalibrationConfig, maxiter: int | None = None) -> int:
+    """Most global-search generations :func:`calibrate` runs (for a progress bar)."""
+    per_fit = _count("maxiter", maxiter, _optimiser(cfg).maxiter)
+    return per_fit * max(1, len(next(iter(cfg.discrete.values()), ())))
+
+
 def calibrate(cfg: CalibrationConfig, **kw) -> CalibrationResult:
     """The fit; with a ``[discrete]`` parameter (a catalogue choice, e.g. the gear ratio),
     the continuous fit for each of its values, keeping the best (``choices`` holds each
-    value's cost)."""
+    value's cost). ``progress()``, if given, is called after each global-search
+    generation."""
     from dataclasses import replace as dc_replace
 
     if not cfg.discrete:
@@ -90,7 +97,7 @@ def calibrate(cfg: CalibrationConfig, **kw) -> CalibrationResult:
 def _calibrate_continuous(cfg: CalibrationConfig, *, seed: int | None = None, x0=None,
                           maxiter: int | None = None, popsize: int | None = None,
                           workers: int | None = None,
-                          global_search: bool = True) -> CalibrationResult:
+                          global_search: bool = True, progress=None) -> CalibrationResult:
     """Global search within the bounds, then a bounded least-squares polish."""
     from scipy.optimize import differential_evolution, least_squares
 
@@ -105,7 +112,8 @@ def _calibrate_continuous(cfg: CalibrationConfig, *, seed: int | None = None, x0
             maxiter=_count("maxiter", maxiter, opt.maxiter),
             popsize=_count("popsize", popsize, opt.popsize),
             tol=1e-6, polish=False, workers=_count("workers", workers, opt.workers),
-            updating="deferred", x0=x0, init="sobol")
+            updating="deferred", x0=x0, init="sobol",
+            callback=None if progress is None else _each_generation(progress))
         start, nev = de.x, de.nfev
     else:
         if x0 is None:
@@ -117,6 +125,14 @@ def _calibrate_continuous(cfg: CalibrationConfig, *, seed: int | None = None, x0
     p, obs = cfg.evaluate(x)
     r = residuals(cfg, x)
     return CalibrationResult(cfg, x, p, float(r @ r), obs, r, nev + ls.nfev)
+
+
+def _each_generation(progress):
+    """A differential-evolution callback calling ``progress()``; it returns None (a true
+    return value would stop the search)."""
+    def callback(intermediate_result) -> None:
+        progress()
+    return callback
 
 
 def sensitivity(res: CalibrationResult, rel_step: float = 0.02) -> np.ndarray:

@@ -45,7 +45,8 @@ class GaitParams:
 
     period: float = setting(
         0.35, "Time of one full leg revolution; a stride (tripod vertical to the other tripod "
-        "vertical) is half of it.", unit="s", lo=0.0, lo_open=True)
+        "vertical) is half of it (at most 10 s: slower is standing, not running).",
+        unit="s", lo=0.0, lo_open=True, hi=10.0)
     slow_duration: float = setting(
         0.1425, "Duration of the slow swing; below period/2 the tripods' stances do not overlap "
         "and the robot flies between them (0.1425 of 0.35 s: ~18 % of the time in flight).",

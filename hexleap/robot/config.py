@@ -17,6 +17,13 @@ from hexleap.robot.constants import LEG_VARIANTS
 
 MAX_TIMESTEP_S = 0.002
 """The physics timestep may not exceed the 2 ms (500 Hz) control period [s]."""
+MIN_TIMESTEP_S = 1e-5
+"""Finest physics timestep [s]: 200 steps a control period, 25 times finer than the
+default (a finer one only makes a run take hours: 1e-9 s made 0.3 s of running a hang)."""
+MAX_CONTACT_TIMECONST_S = 0.02
+"""Softest robot-ground contact [s]: MuJoCo's own default time constant, where the robot
+already sinks about 13 mm into the floor (at 0.1 s it sinks 105 mm, at 1e308 s 417 mm: a
+robot running in the floor, not on it)."""
 MIN_FLEX_SEGMENTS = 5
 """Fewest rim pieces of the flexible leg (the first is clamped to the hub)."""
 MAX_FLEX_SEGMENTS = 24
@@ -39,11 +46,11 @@ class ModelConfig:
         lo=MIN_FLEX_SEGMENTS, hi=MAX_FLEX_SEGMENTS)
     timestep: float = setting(
         0.00025, "Physics timestep; the 500 Hz controller runs every 1 / (500 timestep) steps.",
-        unit="s", lo=0.0, lo_open=True, hi=MAX_TIMESTEP_S)
+        unit="s", lo=MIN_TIMESTEP_S, hi=MAX_TIMESTEP_S)
     contact_timeconst: float = setting(
         0.001, "Robot-ground contact solref time constant (critically damped, dampratio 1): "
         "stiff enough for millimetre penetration under the robot's weight, >= 2 timesteps "
-        "for stability.", unit="s", lo=0.0, lo_open=True)
+        "for stability.", unit="s", lo=0.0, lo_open=True, hi=MAX_CONTACT_TIMECONST_S)
     contact_solimp: tuple[float, float, float] = setting(
         (0.95, 0.99, 0.001), "Contact impedance (dmin, dmax, width [m]) ramping over the "
         "first millimetre.", lo=0.0, hi=1.0, length=3)

@@ -199,3 +199,19 @@ def test_version_is_one_line_with_mujoco_and_python_without_loading_mujoco():
     assert lines == [f"hexleap {hexleap.__version__} (MuJoCo {mujoco.__version__}, Python "
                      f"{platform.python_version()})", "0 False"], out
     assert _hexleap("--version").returncode == 0
+
+
+@pytest.mark.parametrize("table, message", [
+    ("[model]\ntimestep = 1e-9", "[model] timestep = 1e-09 must be in [1e-05, 0.002] s"),
+    ("[model]\ncontact_timeconst = 1e308", "contact_timeconst = 1e+308 must be in (0, 0.02] s"),
+    ("[gait]\nperiod = 1e308", "[gait] period = 1e+308 must be in (0, 10] s"),
+])
+def test_absurd_simulation_settings_are_refused_before_the_run(tmp_path, table, message):
+    """A 1 ns timestep made 0.3 s of running a hang; a 1e308 s contact time constant let the
+    robot run 0.4 m deep in the floor (exit 0); a 1e308 s gait period printed a 309-digit
+    half period."""
+    config = tmp_path / "absurd.toml"
+    config.write_text(table + "\n")
+    t = time.perf_counter()
+    _one_line_error(_hexleap("sim", "run", str(config), "--duration", "0.3"), message)
+    assert time.perf_counter() - t < 20

@@ -7,6 +7,7 @@ import pytest
 
 from hexleap.cli import main
 from hexleap.errors import HexleapError
+from hexleap.model.calibration.config import OptimiserSettings
 from hexleap.model.calibration import (CalibrationConfig, Protocol, Target, calibrate,
                                        load_config, observe)
 from pathlib import Path
@@ -157,6 +158,23 @@ def test_optimiser_counts_must_be_positive(tmp_path):
     cfg = _synthetic_config()
     with pytest.raises(HexleapError, match="workers"):
         calibrate(cfg, workers=-2, maxiter=1)
+
+
+@pytest.mark.parametrize("flag, value, message", [
+    ("--workers", "100000", "workers = 100000 must be in [1, 64]"),  # was 100000 processes
+    ("--maxiter", "1000000000", "maxiter = 1000000000 must be in [1, 1000]"),
+])
+def test_optimiser_counts_are_bounded_before_the_fit(tmp_path, capsys, flag, value, message):
+    config = Path(__file__).resolve().parents[2] / "experiments" / "calibration.toml"
+    assert main(["model", "calibrate", str(config), "--out", str(tmp_path / "c"), flag,
+                 value]) == 2
+    err = capsys.readouterr().err
+    assert message in err and err.count("\n") == 1, err
+
+
+def test_optimiser_table_counts_are_bounded():
+    with pytest.raises(HexleapError, match=r"\[optimiser\] maxiter = 1000000000000 must be"):
+        OptimiserSettings(maxiter=10 ** 12)
 
 
 @pytest.mark.parametrize("path", sorted(

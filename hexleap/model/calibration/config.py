@@ -44,10 +44,11 @@ class OptimiserSettings:
     """The ``[optimiser]`` table: how hard the fit searches."""
 
     seed: int = setting(1, "Seed of the global search (differential evolution).")
-    maxiter: int = setting(40, "Global-search generations.", lo=1)
-    popsize: int = setting(10, "Global-search population per free parameter.", lo=1)
-    workers: int = setting(1, "Processes for the global search.", lo=1)
-    polish_nfev: int = setting(200, "Most evaluations of the least-squares polish.", lo=1)
+    maxiter: int = setting(40, "Global-search generations.", lo=1, hi=1000)
+    popsize: int = setting(10, "Global-search population per free parameter.", lo=1, hi=100)
+    workers: int = setting(1, "Processes for the global search.", lo=1, hi=64)
+    polish_nfev: int = setting(200, "Most evaluations of the least-squares polish.", lo=1,
+                               hi=10000)
 
     def __post_init__(self):
         check_fields(self, "optimiser")

@@ -3,7 +3,7 @@ catalogue choice by one continuous fit per value, and the sensitivity at the fit
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 
@@ -56,7 +56,8 @@ def _count(name: str, given, configured: int) -> int:
     """A count the caller gives (checked like the config's) or the configured one."""
     if given is None:
         return configured
-    return int(check_number(name, given, integer=True, lo=1))
+    meta = {f.name: f.metadata["setting"] for f in fields(OptimiserSettings)}[name]
+    return int(check_number(name, given, integer=True, lo=meta.lo, hi=meta.hi))
 
 
 def _optimiser(cfg: CalibrationConfig) -> OptimiserSettings:

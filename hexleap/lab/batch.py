@@ -198,9 +198,9 @@ def run_batch(config: BatchConfig, out: str | Path, trials: int | None = None,
         try:
             kind.validate(spec)
         except HexleapError as exc:
-            raise HexleapError(f"{config.path}: trial {spec.index} "
-                               f"({', '.join(f'{k} = {v}' for k, v in spec.values.items())}): "
-                               f"{exc}") from None
+            drawn = ", ".join(f"{k} = {v}" for k, v in spec.values.items())
+            raise HexleapError(f"{config.path}: trial {spec.index}"
+                               f"{f' ({drawn})' if drawn else ''}: {exc}") from None
     if scheduler:  # a bounded look: Dask's own connect can hang on a peer that is not one
         from hexleap.lab.scheduler import check_scheduler
         scheduler = check_scheduler(scheduler)

@@ -61,6 +61,8 @@ def write_report(results: str | Path, out: str | Path, paper_numbers: str | Path
     paper = load_paper_numbers(paper_numbers)
     store = ResultStore(results)
     if not Path(results).is_dir():
+        if Path(results).exists():
+            raise HexleapError(f"{results} is a file, not a batch results directory")
         raise HexleapError(f"results directory not found: {results}")
     manifest = store.manifest()
     finished = store.finished()

@@ -113,6 +113,14 @@ def test_bad_config_is_a_one_line_error_with_status_2(tmp_path, capsys, text, me
     assert not (tmp_path / "out" / "trials").exists()
 
 
+def test_a_bad_trial_without_drawn_values_names_no_empty_list(tmp_path, capsys):
+    path = tmp_path / "bad.toml"
+    path.write_text('[trial]\nkind = "synthetic"\n[set]\n"synthetic.speed" = -1.0')
+    assert main(["batch", str(path), "--out", str(tmp_path / "out"), "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert f"{path}: trial 0: [synthetic] speed" in err and "()" not in err, err
+
+
 def test_missing_config_and_unwritable_out_are_one_line_errors(tmp_path, capsys):
     assert main(["batch", str(tmp_path / "none.toml")]) == 2
     assert "not found" in capsys.readouterr().err

@@ -170,6 +170,9 @@ def test_report_bad_input_is_a_one_line_error(tmp_path, capsys):
     (tmp_path / "empty").mkdir()
     assert main(["report", str(tmp_path / "empty")]) == 2
     assert "no batch.json" in capsys.readouterr().err
+    (tmp_path / "a_file").write_text("x")  # exists, but is no directory
+    assert main(["report", str(tmp_path / "a_file")]) == 2
+    assert "a_file is a file, not a batch results directory" in capsys.readouterr().err
 
 
 def _running_results(tmp_path, duration: float) -> Path:

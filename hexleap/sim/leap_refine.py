@@ -306,6 +306,8 @@ _WORKER: Approaches | None = None
 
 def _init_worker(s: RefineSettings, base: Path) -> None:
     global _WORKER
+    from hexleap.workers import ignore_ctrl_c
+    ignore_ctrl_c()  # a Ctrl-C stops the refinement in the parent, quietly
     _WORKER = Approaches(s, base)
 
 

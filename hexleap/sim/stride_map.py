@@ -94,7 +94,8 @@ def measure_stride_map(config: ExperimentConfig | None = None, angles_deg=DEFAUL
     out = []
     if processes > 1:
         from multiprocessing import get_context
-        with get_context("fork").Pool(processes) as pool:
+        from hexleap.workers import ignore_ctrl_c
+        with get_context("fork").Pool(processes, initializer=ignore_ctrl_c) as pool:
             for res in pool.imap(_one, jobs):  # in order, each as it is done
                 out.append(res)
                 if on_angle is not None:

@@ -215,3 +215,24 @@ def test_absurd_simulation_settings_are_refused_before_the_run(tmp_path, table, 
     t = time.perf_counter()
     _one_line_error(_hexleap("sim", "run", str(config), "--duration", "0.3"), message)
     assert time.perf_counter() - t < 20
+
+
+@pytest.mark.parametrize("args, after_s", [
+    (["sim", "stride-map", "--duration", "3"], 3.0),  # a fork pool of 2
+    (["model", "calibrate", str(RUN_TOML.parent / "calibration.toml"), "--workers", "2",
+      "--out", "{tmp}"], 6.0),  # differential evolution on a pool of 2
+])
+def test_ctrl_c_in_a_command_with_a_pool_ends_quietly(tmp_path, args, after_s):
+    """Ctrl-C as a terminal sends it (to the process group): the pool's workers leave it to
+    the command, which says it was interrupted, one line, exit 130."""
+    import os
+    import signal
+
+    proc = subprocess.Popen([sys.executable, "-m", "hexleap",
+                             *[a.format(tmp=tmp_path / "out") for a in args]],
+                            start_new_session=True, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.PIPE, text=True)
+    time.sleep(after_s)
+    os.killpg(proc.pid, signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130 and err.strip() == "hexleap: interrupted", err

@@ -3,6 +3,7 @@ catalogue choice by one continuous fit per value, and the sensitivity at the fit
 
 from __future__ import annotations
 
+from contextlib import contextmanager
 from dataclasses import dataclass, field, fields
 
 import numpy as np
@@ -108,13 +109,14 @@ def _calibrate_continuous(cfg: CalibrationConfig, *, seed: int | None = None, x0
     hi = np.array([b[1] for b in bounds])
     nev = 0
     if global_search:
-        de = differential_evolution(
-            _Cost(cfg), bounds, seed=opt.seed if seed is None else seed,
-            maxiter=_count("maxiter", maxiter, opt.maxiter),
-            popsize=_count("popsize", popsize, opt.popsize),
-            tol=1e-6, polish=False, workers=_count("workers", workers, opt.workers),
-            updating="deferred", x0=x0, init="sobol",
-            callback=None if progress is None else _each_generation(progress))
+        with _worker_map(_count("workers", workers, opt.workers)) as mapper:
+            de = differential_evolution(
+                _Cost(cfg), bounds, seed=opt.seed if seed is None else seed,
+                maxiter=_count("maxiter", maxiter, opt.maxiter),
+                popsize=_count("popsize", popsize, opt.popsize),
+                tol=1e-6, polish=False, workers=mapper,
+                updating="deferred", x0=x0, init="sobol",
+                callback=None if progress is None else _each_generation(progress))
         start, nev = de.x, de.nfev
     else:
         if x0 is None:
@@ -126,6 +128,21 @@ def _calibrate_continuous(cfg: CalibrationConfig, *, seed: int | None = None, x0
     p, obs = cfg.evaluate(x)
     r = residuals(cfg, x)
     return CalibrationResult(cfg, x, p, float(r @ r), obs, r, nev + ls.nfev)
+
+
+@contextmanager
+def _worker_map(workers: int):
+    """What ``differential_evolution(workers=...)`` takes: 1, or the map of a pool whose
+    workers leave Ctrl-C to this process (scipy's own pool prints a traceback from each)."""
+    if workers == 1:
+        yield 1
+        return
+    import multiprocessing
+
+    from hexleap.workers import ignore_ctrl_c
+
+    with multiprocessing.Pool(workers, initializer=ignore_ctrl_c) as pool:
+        yield pool.map
 
 
 def _each_generation(progress):

@@ -89,7 +89,7 @@ def test_tied_parameter_follows_its_source():
      r"\[protocol\] mode = 'fast'; known: paper, physical"),
     ('[free]\n"leg.spring_stiffness" = [1.0, 2.0]\n[optimiser]\nworkers = 0\n'
      '[targets]\nfirst_step_distance = {value = 0.4, scale = 0.1}\n',
-     r"\[optimiser\] workers = 0 must be >= 1"),
+     r"\[optimiser\] workers = 0 must be in \[1, 64\]"),
     ('[free]\n"leg.spring_stiffness" = [1.0, 2.0]\n[optimiser]\nmaxiters = 3\n'
      '[targets]\nfirst_step_distance = {value = 0.4, scale = 0.1}\n',
      r"unknown key \[optimiser\] 'maxiters'"),

@@ -181,8 +181,8 @@ def test_calibrate_leg_segments_are_bounded(tmp_path, value):
     assert time.perf_counter() - t < 20
     config = tmp_path / "fine.toml"
     config.write_text(f"[model]\nflex_segments = {value}\n")
-    _one_line_error(_hexleap("sim", "run", str(config), "--duration", "0.1"), "flex_segments",
-                    "[5, 24]")
+    _one_line_error(_hexleap("sim", "run", str(config), "--duration", "0.1"),
+                    f"[model] flex_segments = {value} must be")
 
 
 def test_version_is_one_line_with_mujoco_and_python_without_loading_mujoco():

@@ -121,7 +121,7 @@ def test_start_sequence_names_the_file_the_search_starts_from(one_approach, tmp_
     start = _start_only(s2, base2)
     assert start.start.knots == LeapSequence.load(other).knots
     assert start.start.knots != ap.start.knots
-    for name, word in (("none_such.json", "cannot read"), ("bare.json", "no knots")):
+    for name, word in (("none_such.json", "not found"), ("bare.json", "no knots")):
         start.settings = replace(s2, start_sequence=name)
         with pytest.raises(HexleapError, match=f"start_sequence = '{name}'.*{word}"):
             start._start_sequence()

@@ -15,7 +15,7 @@ import importlib
 import sys
 from typing import Sequence
 
-from hexleap.errors import HexleapError
+from hexleap.errors import HexleapError, Interrupted
 
 # (command, help): the module hexleap.cli.<command> defines register(parser)
 AREAS = [
@@ -34,6 +34,34 @@ class _Parser(argparse.ArgumentParser):
 
     def error(self, message: str):  # noqa: D102
         self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def version_line() -> str:
+    """hexleap's version, MuJoCo's and Python's, one line (read from the installed packages'
+    metadata: MuJoCo is not imported)."""
+    import platform
+    from importlib import metadata
+
+    import hexleap
+
+    try:
+        mujoco = metadata.version("mujoco")
+    except metadata.PackageNotFoundError:
+        mujoco = "not installed"
+    return (f"hexleap {hexleap.__version__} (MuJoCo {mujoco}, Python "
+            f"{platform.python_version()})")
+
+
+class _Version(argparse.Action):
+    """``--version``: print :func:`version_line` and exit 0."""
+
+    def __init__(self, option_strings, dest=argparse.SUPPRESS, default=argparse.SUPPRESS,
+                 help="print hexleap's, MuJoCo's and Python's versions and exit"):
+        super().__init__(option_strings, dest=dest, default=default, nargs=0, help=help)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        print(version_line())
+        parser.exit(0)
 
 
 def _usage(parser: argparse.ArgumentParser):
@@ -58,6 +86,7 @@ def _complete_with_usage(parser: argparse.ArgumentParser) -> None:
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="hexleap", description="Model-based development of dynamic leaping in "
                      "RHex-style hexapod robots: the three-leg model, planning, the MuJoCo robot.")
+    parser.add_argument("--version", action=_Version)
     sub = parser.add_subparsers(dest="area", parser_class=_Parser, metavar="AREA")
     for name, help_text in AREAS:
         mod = importlib.import_module(f"hexleap.cli.{name}")  # an import error surfaces: no missing area
@@ -78,7 +107,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     except OverflowError as exc:  # e.g. --d-m 1e308: no physical input gets here
         print(f"hexleap: error: a value is too large to compute with ({exc})", file=sys.stderr)
         return 2
+    except Interrupted as exc:  # stopped cleanly; the message says what is kept
+        print(f"hexleap: {exc}", file=sys.stderr)
+        return 130
     except KeyboardInterrupt:
+        print("hexleap: interrupted", file=sys.stderr)
         return 130
 
 

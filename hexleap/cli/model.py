@@ -57,7 +57,11 @@ def register(parser: argparse.ArgumentParser) -> None:
     leap.set_defaults(func=_leap)
 
     two = sub.add_parser("two-step", help="the paper's two-step leap, chained: first step "
-                         "from running, second from where the first flight comes down")
+                         "from running, second from where the first flight comes down",
+                         description="The paper's two-step leap on the three-leg model, "
+                         "chained: the first step from running, the second from where the "
+                         "first flight comes down. Exit status 0 for a clean leap, 1 when "
+                         "it is not clean (the output says why), 2 for bad input.")
     two.add_argument("--params", help="robot parameter TOML (default: the package's)")
     two.add_argument("--second-z0", type=_finite, default=None,
                      help="COM height at the second touch-down [m] (default 0.095)")
@@ -225,7 +229,7 @@ def _two_step(args) -> int:
         out[name] = s
     if args.json:
         print(json.dumps(out))
-        return 0
+        return 0 if leap.ok else 1
     held = "" if leg_rate is None else f", legs at {leg_rate:g} rad/s to the body"
     print(f"two-step leap ({args.mode} mode); second touch-down z0 {z0:g} m, pitch {pitch:g} "
           f"deg{held}: {'clean' if leap.ok else 'NOT clean'}")
@@ -258,7 +262,7 @@ def _two_step(args) -> int:
         print("  note: the package default is the MuJoCo robot's parameter set, whose leap is "
               "designed by search (`hexleap plan leap`); the paper's case on the model refit "
               "to the paper's numbers: --params experiments/params/refit_physical.toml")
-    return 0
+    return 0 if leap.ok else 1
 
 
 def _ms(v) -> str:
@@ -293,12 +297,17 @@ def _energy(args) -> int:
 def _calibrate(args) -> int:
     from pathlib import Path
 
+    from hexleap import progress
     from hexleap.model.calibration import calibrate, load_config, sensitivity
+    from hexleap.model.calibration.fit import calibration_generations
     from hexleap.report.calibration_report import check_report_dir, write_report
 
     cfg = load_config(args.config)
     check_report_dir(args.out)  # before the fit: a bad --out costs none of it
-    res = calibrate(cfg, maxiter=args.maxiter, workers=args.workers)
+    with progress.bar(calibration_generations(cfg, args.maxiter), "generation",
+                      "calibrate") as bar:
+        res = calibrate(cfg, maxiter=args.maxiter, workers=args.workers,
+                        progress=lambda: bar.update(1))
     sens = None if args.no_sensitivity else sensitivity(res)
     paths = write_report(res, args.out, sens, config_name=Path(args.config).name)
     print(f"cost {res.cost:.3f} after {res.evaluations} evaluations")

@@ -9,7 +9,9 @@ import argparse
 from dataclasses import replace
 import json
 from pathlib import Path
+import sys
 
+from hexleap import progress
 from hexleap.config_tables import check_number
 from hexleap.errors import HexleapError
 from hexleap.files import check_output_file
@@ -48,12 +50,13 @@ def _run(args: argparse.Namespace) -> int:
     config, leap, base = read_experiment(args.config)  # the one read of the config
     if leap is not None:
         return _run_leap(args, config, leap, base)
-    if args.record:
-        from hexleap.lab.recording import record_trial
-        # one run, instrumented (markers, force plate, IMU): its result is run_trial's
-        result = record_trial(config, args.record, duration=args.duration).result
-    else:
-        result = run_trial(config, args.duration)
+    with progress.simulated(args.duration or config.run.duration, "sim run"):
+        if args.record:
+            from hexleap.lab.recording import record_trial
+            # one run, instrumented (markers, force plate, IMU): its result is run_trial's
+            result = record_trial(config, args.record, duration=args.duration).result
+        else:
+            result = run_trial(config, args.duration)
     if args.json:
         print(json.dumps(result.to_dict()))
     else:
@@ -86,9 +89,11 @@ def _run_leap(args: argparse.Namespace, config, leap, base: Path) -> int:
     if leap.sweep_starts and args.record:
         raise HexleapError(f"{args.config}: --record records one trial, and [leap] "
                            "sweep_starts makes this config a sweep")
+    duration = args.duration or config.run.duration
     if leap.sweep_starts:
         from hexleap.sim.leap_sweep import run_sweep
-        out = run_sweep(config, leap, base, args.duration)
+        with progress.simulated(len(leap.sweep_starts) * duration, "sim run (sweep)"):
+            out = run_sweep(config, leap, base, args.duration)
         if args.json:
             print(json.dumps(out))
         else:
@@ -96,10 +101,11 @@ def _run_leap(args: argparse.Namespace, config, leap, base: Path) -> int:
                 print(_sweep_line(r))
             print(_sweep_summary(out["summary"]))
         return 0 if out["summary"]["cleared"] == out["summary"]["trials"] else 1
-    if args.record:
-        r = _record_leap(config, leap, base, args.duration, args.record)
-    else:
-        r = run_leap_trial(config, leap, base, args.duration)
+    with progress.simulated(duration, "sim run (leap)"):
+        if args.record:
+            r = _record_leap(config, leap, base, args.duration, args.record)
+        else:
+            r = run_leap_trial(config, leap, base, args.duration)
     if args.json:
         print(json.dumps(r.to_dict()))
     else:
@@ -235,17 +241,23 @@ def _calibrate_leg(args: argparse.Namespace) -> int:
     from hexleap.params import load_params
     from hexleap.report.figures import plot_leg_calibration
     from hexleap.report.tables import leg_calibration_table
-    from hexleap.robot.config import ModelConfig
+    from hexleap.robot.config import MAX_FLEX_SEGMENTS, MIN_FLEX_SEGMENTS, ModelConfig
     from hexleap.robot.flexure import FLEXURE_DATA_FILE, write_flexure_fit
     from hexleap.sim.leg_fit import fit_flexible, flexure_fit
     from hexleap.sim.plate_test import run_plate_test
 
+    segments = check_number("--segments", args.segments, lo=MIN_FLEX_SEGMENTS,
+                            hi=MAX_FLEX_SEGMENTS, integer=True)
     write_to = _plot_and_write_paths(args, FLEXURE_DATA_FILE)
     p = load_params(args.params)
-    config = ModelConfig(flex_segments=check_number("--segments", args.segments, lo=5,
-                                                    integer=True))
-    ratios, flex = fit_flexible(p, config, verbose=True)
-    rslip = run_plate_test(p, "rslip")
+    config = ModelConfig(flex_segments=segments)
+    with progress.bar(None, " plate tests", "fitting the flexible leg") as bar:
+        def tested(line: str) -> None:
+            bar.write(line, file=sys.stdout)
+            sys.stdout.flush()
+            bar.update(1)
+        ratios, flex = fit_flexible(p, config, on_test=tested)
+        rslip = run_plate_test(p, "rslip")
     tests = {"rslip": rslip, "flexible": flex}
     print(leg_calibration_table(tests))
     print(f"flexible k_i / K_t = {[round(float(r), 3) for r in ratios]}")
@@ -272,7 +284,9 @@ def _stride_map(args: argparse.Namespace) -> int:
     config = load_config(args.config)
     check_number("--duration", args.duration, lo=0.0, lo_open=True, hi=MAX_STRIDE_MAP_SECONDS,
                  unit="s")
-    meas = sm.measure_stride_map(config, duration=args.duration)
+    with progress.bar(len(sm.DEFAULT_ANGLES_DEG), "angle", "stride map") as bar:
+        meas = sm.measure_stride_map(config, duration=args.duration,
+                                     on_angle=lambda: bar.update(1))
     print("| slow-swing angle [deg] | stride [m] | speed [m/s] | paper eq. (20) [m] | fitted |")
     print("|---|---|---|---|---|")
     for a, s, v, u in zip(meas.angles_deg, meas.strides, meas.speeds, meas.used):
@@ -294,23 +308,28 @@ def _running_state(args: argparse.Namespace) -> int:
     """The leap robot's running touch-down state and stride map (current limit applied)."""
     from hexleap.sim.config import MAX_DURATION_S
     from hexleap.sim.leap_config import read_experiment
-    from hexleap.sim.running_state import (measure_leap_stride_map, measure_running_state,
+    from hexleap.sim.running_state import (LEAP_STRIDE_MAP_S, MEASURE_AFTER_S,
+                                           STRIDE_MAP_ANGLES_DEG, check_running_duration,
+                                           measure_leap_stride_map, measure_running_state,
                                            write_running_state)
 
     check_number("--duration", args.duration, lo=0.0, lo_open=True, hi=MAX_DURATION_S, unit="s")
     config, _, _ = read_experiment(args.config)
+    check_running_duration(config, args.duration)  # before the runs
     path = Path(args.config).parent / "robot_running_state.toml"
     if args.write:
         check_output_file(path, "--write")  # before the runs
-    state = measure_running_state(config, args.duration)
+    with progress.simulated(args.duration, "running state"):
+        state = measure_running_state(config, args.duration)
     print(state.to_toml(args.config))
     if args.write:
         write_running_state(state, path, f"{args.config} (its params and [gait]), flat floor, "
-                            f"{args.duration} s after 2 s: `hexleap sim running-state "
-                            f"{args.config} --write`")
+                            f"{args.duration} s, measured after {MEASURE_AFTER_S:g} s: "
+                            f"`hexleap sim running-state {args.config} --write`")
         print(f"wrote {path}")
     if args.stride_map:
-        sm = measure_leap_stride_map(config)
+        with progress.simulated(len(STRIDE_MAP_ANGLES_DEG) * LEAP_STRIDE_MAP_S, "stride map"):
+            sm = measure_leap_stride_map(config)
         for a, s in zip(sm.angles_deg, sm.strides):
             print(f"slow swing {a:5.1f} deg: stride {s:.4f} m")
         print(f"fit: d_s = {sm.slope_m_per_deg:.6g} phi_s + {sm.offset_m:.6g} m "
@@ -330,11 +349,14 @@ def _refine(args: argparse.Namespace) -> int:
         check_number("--generations", args.generations, lo=1, hi=1000, integer=True)
         settings = replace(settings, generations=args.generations)
 
-    def progress(res) -> None:
-        if res is not None:
-            print(f"  generation: best loss {res.fun:.4f}", flush=True)
+    with progress.bar(settings.generations, "generation", "refine") as bar:
+        def generation(res) -> None:
+            if res is not None:
+                bar.write(f"  generation: best loss {res.fun:.4f}", file=sys.stdout)
+                sys.stdout.flush()
+                bar.update(1)
 
-    out = refine(settings, config, leap, base, workers=args.workers, progress=progress)
+        out = refine(settings, config, leap, base, workers=args.workers, progress=generation)
     path = save_refined(out, Path(args.out), settings, Path(args.config))
     print(f"loss {out['start_loss']:.4f} -> {out['loss']:.4f} after {out['evaluations']} "
           f"candidates x {len(settings.seeds)} approaches ({out['wall_time_s']:.0f} s)")
@@ -371,7 +393,8 @@ def register(parser: argparse.ArgumentParser) -> None:
                        description="Measure the robot's running state at tripod touch-down "
                        "(the model's initial condition) and, with --stride-map, its stride map.")
     p.add_argument("config", metavar="CONFIG.toml", help="a leap experiment (its params, gait)")
-    p.add_argument("--duration", type=float, default=8.0, help="seconds of running")
+    p.add_argument("--duration", type=float, default=8.0, help="seconds of running (default "
+                   "%(default)s; touch-downs count after 2 s, so at least 2 s and a gait period)")
     p.add_argument("--write", action="store_true",
                    help="write robot_running_state.toml beside the config")
     p.add_argument("--stride-map", action="store_true", help="also measure the stride map")
@@ -400,7 +423,9 @@ def register(parser: argparse.ArgumentParser) -> None:
                        description="Plate force-deflection test (Fig. 9) in MuJoCo; fit the "
                        "flexible leg's hinge stiffness to the three-leg model.")
     p.add_argument("--params", metavar="FILE")
-    p.add_argument("--segments", type=int, default=6, help="rim pieces of the flexible leg")
+    p.add_argument("--segments", type=int, default=6, help="rim pieces of the flexible leg, "
+                   "5-24 (default %(default)s; 24 pieces of the 0.204 m rim are as long as the "
+                   "8 mm strip is thick)")
     p.add_argument("--plot", metavar="PNG", help="write the force-deflection plot")
     p.add_argument("--write", nargs="?", const="", metavar="TOML",
                    help="write the fitted ratios (default: the package's "

@@ -37,6 +37,8 @@ from hexleap.errors import HexleapError
 from hexleap.robot.constants import LEGS, TRIPOD_A, TRIPOD_B
 
 TWO_PI = 2.0 * math.pi
+MAX_PERIOD_S = 10.0
+"""Slowest Buehler clock [s] (the robot's is 0.35 s; 1e308 s printed a 309-digit stride)."""
 
 
 @dataclass(frozen=True)
@@ -62,6 +64,10 @@ class GaitParams:
 
     def __post_init__(self) -> None:
         check_fields(self, "gait")
+        # beyond the documented bound (docs/robot.md's table is generated from the settings):
+        # slower than this is standing, not running
+        check_number("[gait] period", self.period, lo=0.0, lo_open=True, hi=MAX_PERIOD_S,
+                     unit="s")
         if not self.slow_duration < self.period:
             raise HexleapError(f"[gait] slow_duration = {self.slow_duration} s must be shorter "
                                f"than the period ({self.period} s)")

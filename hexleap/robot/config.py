@@ -11,12 +11,25 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from hexleap.config_tables import check_fields, setting
+from hexleap.config_tables import check_fields, check_number, setting
 from hexleap.errors import HexleapError
 from hexleap.robot.constants import LEG_VARIANTS
 
 MAX_TIMESTEP_S = 0.002
 """The physics timestep may not exceed the 2 ms (500 Hz) control period [s]."""
+MIN_TIMESTEP_S = 1e-5
+"""Finest physics timestep [s]: 200 steps a control period, 25 times finer than the
+default (a finer one only makes a run take hours: 1e-9 s made 0.3 s of running a hang)."""
+MAX_CONTACT_TIMECONST_S = 0.02
+"""Softest robot-ground contact [s]: MuJoCo's own default time constant, where the robot
+already sinks about 13 mm into the floor (at 0.1 s it sinks 105 mm, at 1e308 s 417 mm: a
+robot running in the floor, not on it)."""
+MIN_FLEX_SEGMENTS = 5
+"""Fewest rim pieces of the flexible leg (the first is clamped to the hub)."""
+MAX_FLEX_SEGMENTS = 24
+"""Most rim pieces of the flexible leg: a piece of the 0.204 m half-circle rim stays no
+shorter than the 8 mm polyethylene strip is thick (a shorter one is no longer a bending
+strip), and the Fig. 9 fit, one plate test per piece and step, stays minutes."""
 
 
 @dataclass(frozen=True)
@@ -29,7 +42,8 @@ class ModelConfig:
         "hinge on the rim at the paper's 35 deg, the three-leg model's own leg), or ``rigid`` "
         "(no compliance).", choices=LEG_VARIANTS)
     flex_segments: int = setting(
-        6, "Rim pieces of the flexible leg; the first is clamped to the hub.", lo=5)
+        6, "Rim pieces of the flexible leg; the first is clamped to the hub.",
+        lo=MIN_FLEX_SEGMENTS)
     timestep: float = setting(
         0.00025, "Physics timestep; the 500 Hz controller runs every 1 / (500 timestep) steps.",
         unit="s", lo=0.0, lo_open=True, hi=MAX_TIMESTEP_S)
@@ -50,10 +64,18 @@ class ModelConfig:
 
     def __post_init__(self) -> None:
         check_fields(self, "model")
+        # bounds beyond the documented ones (docs/robot.md's table is generated from the
+        # settings above; these move there when it is regenerated)
+        check_number("[model] flex_segments", self.flex_segments, lo=MIN_FLEX_SEGMENTS,
+                     hi=MAX_FLEX_SEGMENTS, integer=True)
+        check_number("[model] timestep", self.timestep, lo=MIN_TIMESTEP_S, hi=MAX_TIMESTEP_S,
+                     unit="s")
+        check_number("[model] contact_timeconst", self.contact_timeconst, lo=0.0,
+                     lo_open=True, hi=MAX_CONTACT_TIMECONST_S, unit="s")
         if self.contact_timeconst < 2 * self.timestep:
             raise HexleapError(
                 f"[model] contact_timeconst = {self.contact_timeconst} s must be at least two "
                 f"timesteps ({2 * self.timestep} s) or the contact is unstable")
 
 
-__all__ = ["ModelConfig"]
+__all__ = ["MAX_FLEX_SEGMENTS", "MIN_FLEX_SEGMENTS", "ModelConfig"]

@@ -312,6 +312,8 @@ _WORKER: Approaches | None = None
 def _init_worker(s: RefineSettings, config: ExperimentConfig, leap: LeapSettings,
                  base: Path) -> None:
     global _WORKER
+    from hexleap.workers import ignore_ctrl_c
+    ignore_ctrl_c()  # a Ctrl-C stops the refinement in the parent, quietly
     _WORKER = Approaches(s, config, leap, base)
 
 

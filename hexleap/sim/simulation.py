@@ -29,6 +29,7 @@ from typing import Callable
 import mujoco
 import numpy as np
 
+from hexleap import progress
 from hexleap.control.buehler_clock import BuehlerClock, PDVoltage
 from hexleap.errors import HexleapError
 from hexleap.robot import constants as C
@@ -119,6 +120,7 @@ class RobotSim(RobotReadout):
             raise HexleapError(f"timestep {dt} s does not divide the control period "
                                f"{control_dt} s")
         self.control_dt = self.substeps * dt
+        self._step_dt = dt
         self.pd = PDVoltage(config.gait.kp, config.gait.kd, p.motor.voltage)
         self._warn = self.data.warning.number  # a live view of the warning counters
         self.trajectory = Trajectory.empty(0)
@@ -213,6 +215,8 @@ class RobotSim(RobotReadout):
             watch()
         if self._warn.any():
             self.check_warnings()
+        if progress.meter is not None:  # a long command's bar (hexleap.progress)
+            progress.meter.add(nsteps * self._step_dt)
 
     # -- a whole run ----------------------------------------------------------------------------
     def run(self, duration: float | None = None) -> Trajectory:

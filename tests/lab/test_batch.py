@@ -115,6 +115,14 @@ def test_bad_config_is_a_one_line_error_with_status_2(tmp_path, capsys, text, me
     assert not (tmp_path / "out" / "trials").exists()
 
 
+def test_a_bad_trial_without_drawn_values_names_no_empty_list(tmp_path, capsys):
+    path = tmp_path / "bad.toml"
+    path.write_text('[trial]\nkind = "synthetic"\n[set]\n"synthetic.speed" = -1.0')
+    assert main(["batch", str(path), "--out", str(tmp_path / "out"), "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert f"{path}: trial 0: [synthetic] speed" in err and "()" not in err, err
+
+
 def test_missing_config_and_unwritable_out_are_one_line_errors(tmp_path, capsys):
     assert main(["batch", str(tmp_path / "none.toml")]) == 2
     assert "not found" in capsys.readouterr().err
@@ -206,6 +214,45 @@ def test_kill_9_then_resume_on_two_workers_gives_the_rows_of_one_process(tmp_pat
     assert meta["seed"] == 7 and "synthetic" in meta["config_text"] and meta["hexleap_version"]
     trial = ResultStore(out).load(2)
     assert trial.row == rows[2] and trial.arrays["markers_com"].shape[1] == 3
+
+
+@pytest.mark.parametrize("presses", [1, 2])
+def test_ctrl_c_ends_quietly_and_the_rerun_resumes_with_nothing_lost_or_repeated(tmp_path,
+                                                                                  presses):
+    """Ctrl-C as a terminal sends it, to the whole process group (the batch and its Dask
+    workers), once or twice: one line on stderr naming the trials stored and how to resume,
+    no traceback from the client or the workers, exit status 130; the rerun runs exactly the
+    trials not stored, and the rows are those of one process."""
+    n = 8
+    config_path = _config(tmp_path, trials=n, sleep=0.3)
+    out = tmp_path / "interrupted"
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    proc = subprocess.Popen([sys.executable, "-m", "hexleap", "batch", str(config_path),
+                             "--out", str(out), "--workers", "2"],
+                            env=env, start_new_session=True, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 60
+    while len(list((out / "trials").glob("trial_*.npz"))) < 3 and time.monotonic() < deadline:
+        time.sleep(0.05)
+    for _ in range(presses):
+        os.killpg(proc.pid, signal.SIGINT)
+        time.sleep(0.2)
+    _, err = proc.communicate(timeout=60)
+    before = {p.name: p.stat().st_ino for p in (out / "trials").glob("trial_*.npz")}
+    assert proc.returncode == 130, err
+    assert "Traceback" not in err and "KeyboardInterrupt" not in err, err
+    lines = [ln for ln in err.splitlines() if "trial/s" not in ln and ln.strip()]  # the bar
+    assert lines == [f"hexleap: interrupted: {len(before)} of {n} trials stored in {out}; "
+                     "run the same command again to resume"], err
+    assert 3 <= len(before) < n
+
+    ran = []
+    resumed = run_batch(load_batch_config(config_path), out, workers=2, progress=False,
+                        on_result=lambda i, o: ran.append(i))
+    assert sorted(ran) == sorted(set(range(n)) - {int(k[6:10]) for k in before})
+    after = {p.name: p.stat().st_ino for p in (out / "trials").glob("trial_*.npz")}
+    assert all(after[k] == ino for k, ino in before.items()) and len(after) == n
+    assert _table_rows(resumed.table) == _in_process_rows(config_path, n)
 
 
 # -- the running trial kind (real physics) ---------------------------------------------------------
@@ -347,3 +394,22 @@ def test_the_stored_config_carries_its_base_and_a_changed_base_changes_the_hash(
     assert rebuilt.config_hash == config.config_hash
     (tmp_path / "exp.toml").write_text('params = "robot.toml"\n[gait]\nkp = 80.0\n')
     assert load_batch_config(sub / "batch.toml").config_hash != config.config_hash
+
+
+def test_a_hurdle_batch_of_trials_too_short_to_leap_counts_them_failed(tmp_path, capsys):
+    """[trial] duration = 0.01 in a copy of the main job's config: every trial ends before
+    its leap's trigger, so every trial is failed with that reason (not "0 failed")."""
+    text = (REPO / "experiments" / "lab_default.toml").read_text()
+    lines = [f'base = "{(REPO / "experiments" / "hurdle.toml").as_posix()}"'
+             if ln.startswith("base =") else
+             "duration = 0.01" if ln.startswith("duration =") else ln
+             for ln in text.splitlines()]
+    path = tmp_path / "short.toml"
+    path.write_text("\n".join(lines) + "\n")
+    assert main(["batch", str(path), "--out", str(tmp_path / "out"), "--trials", "2",
+                 "--workers", "1", "--no-progress"]) == 0
+    out = capsys.readouterr().out
+    assert "2 failed" in out, out
+    rows = _table_rows(tmp_path / "out" / "results.parquet")
+    assert all(r["failed"] and r["reason"].startswith("ended at 0.01 s, before the leap's "
+                                                       "trigger") for r in rows), rows

@@ -133,3 +133,106 @@ def test_takeoff_text_has_units_and_says_what_its_time_counts_from():
     assert text.startswith("t 4.868 s into the trial")
     assert "vx +2.52 m/s" in text and "pitch rate -13 deg/s" in text
     assert _takeoff_text(None, "into the trial") == "-"
+
+
+@pytest.mark.parametrize("name, content, message", [
+    ("x.json", '{"note": "\xe9lan"}'.encode("latin-1"), "not UTF-8 text"),
+    ("x.toml", 'note = "\xe9lan"\n'.encode("latin-1"), "not UTF-8 text"),
+    ("x.json", b"", "is empty"),
+    ("x.json", b"{q: [", "not valid JSON"),
+    ("x.json", None, "is a directory"),
+])
+def test_a_bad_sequence_file_is_a_one_line_error_naming_it(tmp_path, name, content, message):
+    seq = tmp_path / name
+    if content is None:
+        seq.mkdir()
+    else:
+        seq.write_bytes(content)
+    config = tmp_path / "leap.toml"
+    config.write_text(f'[leap]\nscene = "hurdle"\nsequence = "{name}"\n')
+    _one_line_error(_hexleap("sim", "run", str(config)), message, name)
+
+
+def _gait_config(tmp_path, period=0.4):
+    path = tmp_path / "gait.toml"
+    path.write_text(f"[gait]\nperiod = {period}\n")
+    return path
+
+
+@pytest.mark.parametrize("value", ["2", "0.5", "2.39"])
+def test_running_state_too_short_to_measure_names_the_least_duration(tmp_path, value):
+    t = time.perf_counter()
+    out = _hexleap("sim", "running-state", str(_gait_config(tmp_path)), "--duration", value)
+    _one_line_error(out, f"--duration = {value} s", "at least 2.4 s")
+    assert "Warning" not in out.stderr and time.perf_counter() - t < 20  # before the run
+
+
+def test_running_state_at_the_least_duration_measures(tmp_path):
+    out = _hexleap("sim", "running-state", str(_gait_config(tmp_path)), "--duration", "2.4")
+    assert out.returncode == 0, out.stderr
+    assert "[running]" in out.stdout and "Traceback" not in out.stderr
+
+
+@pytest.mark.parametrize("value", ["2000", "25", "4"])
+def test_calibrate_leg_segments_are_bounded(tmp_path, value):
+    t = time.perf_counter()
+    _one_line_error(_hexleap("sim", "calibrate-leg", "--segments", value), "--segments",
+                    value, "[5, 24]")
+    assert time.perf_counter() - t < 20
+    config = tmp_path / "fine.toml"
+    config.write_text(f"[model]\nflex_segments = {value}\n")
+    _one_line_error(_hexleap("sim", "run", str(config), "--duration", "0.1"),
+                    f"[model] flex_segments = {value} must be")
+
+
+def test_version_is_one_line_with_mujoco_and_python_without_loading_mujoco():
+    import platform
+
+    import mujoco
+
+    import hexleap
+
+    probe = ("import sys\nfrom hexleap.cli import main\ntry:\n    main(['--version'])\n"
+             "except SystemExit as exc:\n    print(exc.code, 'mujoco' in sys.modules)\n")
+    out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True)
+    lines = out.stdout.strip().splitlines()
+    assert lines == [f"hexleap {hexleap.__version__} (MuJoCo {mujoco.__version__}, Python "
+                     f"{platform.python_version()})", "0 False"], out
+    assert _hexleap("--version").returncode == 0
+
+
+@pytest.mark.parametrize("table, message", [
+    ("[model]\ntimestep = 1e-9", "[model] timestep = 1e-09 must be in [1e-05, 0.002] s"),
+    ("[model]\ncontact_timeconst = 1e308", "contact_timeconst = 1e+308 must be in (0, 0.02] s"),
+    ("[gait]\nperiod = 1e308", "[gait] period = 1e+308 must be in (0, 10] s"),
+])
+def test_absurd_simulation_settings_are_refused_before_the_run(tmp_path, table, message):
+    """A 1 ns timestep made 0.3 s of running a hang; a 1e308 s contact time constant let the
+    robot run 0.4 m deep in the floor (exit 0); a 1e308 s gait period printed a 309-digit
+    half period."""
+    config = tmp_path / "absurd.toml"
+    config.write_text(table + "\n")
+    t = time.perf_counter()
+    _one_line_error(_hexleap("sim", "run", str(config), "--duration", "0.3"), message)
+    assert time.perf_counter() - t < 20
+
+
+@pytest.mark.parametrize("args, after_s", [
+    (["sim", "stride-map", "--duration", "3"], 3.0),  # a fork pool of 2
+    (["model", "calibrate", str(RUN_TOML.parent / "calibration.toml"), "--workers", "2",
+      "--out", "{tmp}"], 6.0),  # differential evolution on a pool of 2
+])
+def test_ctrl_c_in_a_command_with_a_pool_ends_quietly(tmp_path, args, after_s):
+    """Ctrl-C as a terminal sends it (to the process group): the pool's workers leave it to
+    the command, which says it was interrupted, one line, exit 130."""
+    import os
+    import signal
+
+    proc = subprocess.Popen([sys.executable, "-m", "hexleap",
+                             *[a.format(tmp=tmp_path / "out") for a in args]],
+                            start_new_session=True, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.PIPE, text=True)
+    time.sleep(after_s)
+    os.killpg(proc.pid, signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130 and err.strip() == "hexleap: interrupted", err

@@ -147,7 +147,7 @@ def test_the_search_starts_from_the_leap_sequence_the_refine_config_names(one_ap
     start = _start_only(s2, experiment)
     assert start.start.knots == LeapSequence.load(other).knots
     assert start.start.knots != LeapSequence.load(lbase / leap.sequence_b).knots
-    for name, word in (("none_such.json", "cannot read"), ("bare.json", "no knots")):
+    for name, word in (("none_such.json", "not found"), ("bare.json", "no knots")):
         start.leap = replace(experiment[1], sequence_b=name)
         with pytest.raises(HexleapError, match=f"sequence_b = '{name}'.*{word}"):
             start._start_sequence()

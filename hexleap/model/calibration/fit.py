@@ -3,7 +3,8 @@ catalogue choice by one continuous fit per value, and the sensitivity at the fit
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from contextlib import contextmanager
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 
@@ -56,7 +57,8 @@ def _count(name: str, given, configured: int) -> int:
     """A count the caller gives (checked like the config's) or the configured one."""
     if given is None:
         return configured
-    return int(check_number(name, given, integer=True, lo=1))
+    meta = {f.name: f.metadata["setting"] for f in fields(OptimiserSettings)}[name]
+    return int(check_number(name, given, integer=True, lo=meta.lo, hi=meta.hi))
 
 
 def _optimiser(cfg: CalibrationConfig) -> OptimiserSettings:
@@ -66,10 +68,17 @@ def _optimiser(cfg: CalibrationConfig) -> OptimiserSettings:
     return from_table(OptimiserSettings, opt, "optimiser")
 
 
+def calibration_generations(cfg: CalibrationConfig, maxiter: int | None = None) -> int:
+    """Most global-search generations :func:`calibrate` runs (for a progress bar)."""
+    per_fit = _count("maxiter", maxiter, _optimiser(cfg).maxiter)
+    return per_fit * max(1, len(next(iter(cfg.discrete.values()), ())))
+
+
 def calibrate(cfg: CalibrationConfig, **kw) -> CalibrationResult:
     """The fit; with a ``[discrete]`` parameter (a catalogue choice, e.g. the gear ratio),
     the continuous fit for each of its values, keeping the best (``choices`` holds each
-    value's cost)."""
+    value's cost). ``progress()``, if given, is called after each global-search
+    generation."""
     from dataclasses import replace as dc_replace
 
     if not cfg.discrete:
@@ -90,7 +99,7 @@ def calibrate(cfg: CalibrationConfig, **kw) -> CalibrationResult:
 def _calibrate_continuous(cfg: CalibrationConfig, *, seed: int | None = None, x0=None,
                           maxiter: int | None = None, popsize: int | None = None,
                           workers: int | None = None,
-                          global_search: bool = True) -> CalibrationResult:
+                          global_search: bool = True, progress=None) -> CalibrationResult:
     """Global search within the bounds, then a bounded least-squares polish."""
     from scipy.optimize import differential_evolution, least_squares
 
@@ -100,12 +109,14 @@ def _calibrate_continuous(cfg: CalibrationConfig, *, seed: int | None = None, x0
     hi = np.array([b[1] for b in bounds])
     nev = 0
     if global_search:
-        de = differential_evolution(
-            _Cost(cfg), bounds, seed=opt.seed if seed is None else seed,
-            maxiter=_count("maxiter", maxiter, opt.maxiter),
-            popsize=_count("popsize", popsize, opt.popsize),
-            tol=1e-6, polish=False, workers=_count("workers", workers, opt.workers),
-            updating="deferred", x0=x0, init="sobol")
+        with _worker_map(_count("workers", workers, opt.workers)) as mapper:
+            de = differential_evolution(
+                _Cost(cfg), bounds, seed=opt.seed if seed is None else seed,
+                maxiter=_count("maxiter", maxiter, opt.maxiter),
+                popsize=_count("popsize", popsize, opt.popsize),
+                tol=1e-6, polish=False, workers=mapper,
+                updating="deferred", x0=x0, init="sobol",
+                callback=None if progress is None else _each_generation(progress))
         start, nev = de.x, de.nfev
     else:
         if x0 is None:
@@ -117,6 +128,29 @@ def _calibrate_continuous(cfg: CalibrationConfig, *, seed: int | None = None, x0
     p, obs = cfg.evaluate(x)
     r = residuals(cfg, x)
     return CalibrationResult(cfg, x, p, float(r @ r), obs, r, nev + ls.nfev)
+
+
+@contextmanager
+def _worker_map(workers: int):
+    """What ``differential_evolution(workers=...)`` takes: 1, or the map of a pool whose
+    workers leave Ctrl-C to this process (scipy's own pool prints a traceback from each)."""
+    if workers == 1:
+        yield 1
+        return
+    import multiprocessing
+
+    from hexleap.workers import ignore_ctrl_c
+
+    with multiprocessing.Pool(workers, initializer=ignore_ctrl_c) as pool:
+        yield pool.map
+
+
+def _each_generation(progress):
+    """A differential-evolution callback calling ``progress()``; it returns None (a true
+    return value would stop the search)."""
+    def callback(intermediate_result) -> None:
+        progress()
+    return callback
 
 
 def sensitivity(res: CalibrationResult, rel_step: float = 0.02) -> np.ndarray:

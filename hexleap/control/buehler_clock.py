@@ -37,8 +37,6 @@ from hexleap.errors import HexleapError
 from hexleap.robot.constants import LEGS, TRIPOD_A, TRIPOD_B
 
 TWO_PI = 2.0 * math.pi
-MAX_PERIOD_S = 10.0
-"""Slowest Buehler clock [s] (the robot's is 0.35 s; 1e308 s printed a 309-digit stride)."""
 
 
 @dataclass(frozen=True)
@@ -47,7 +45,8 @@ class GaitParams:
 
     period: float = setting(
         0.35, "Time of one full leg revolution; a stride (tripod vertical to the other tripod "
-        "vertical) is half of it.", unit="s", lo=0.0, lo_open=True)
+        "vertical) is half of it (at most 10 s: slower is standing, not running).",
+        unit="s", lo=0.0, lo_open=True, hi=10.0)
     slow_duration: float = setting(
         0.1425, "Duration of the slow swing; below period/2 the tripods' stances do not overlap "
         "and the robot flies between them (0.1425 of 0.35 s: ~18 % of the time in flight).",
@@ -64,10 +63,6 @@ class GaitParams:
 
     def __post_init__(self) -> None:
         check_fields(self, "gait")
-        # beyond the documented bound (docs/robot.md's table is generated from the settings):
-        # slower than this is standing, not running
-        check_number("[gait] period", self.period, lo=0.0, lo_open=True, hi=MAX_PERIOD_S,
-                     unit="s")
         if not self.slow_duration < self.period:
             raise HexleapError(f"[gait] slow_duration = {self.slow_duration} s must be shorter "
                                f"than the period ({self.period} s)")

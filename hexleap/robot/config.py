@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from hexleap.config_tables import check_fields, check_number, setting
+from hexleap.config_tables import check_fields, setting
 from hexleap.errors import HexleapError
 from hexleap.robot.constants import LEG_VARIANTS
 
@@ -43,14 +43,14 @@ class ModelConfig:
         "(no compliance).", choices=LEG_VARIANTS)
     flex_segments: int = setting(
         6, "Rim pieces of the flexible leg; the first is clamped to the hub.",
-        lo=MIN_FLEX_SEGMENTS)
+        lo=MIN_FLEX_SEGMENTS, hi=MAX_FLEX_SEGMENTS)
     timestep: float = setting(
         0.00025, "Physics timestep; the 500 Hz controller runs every 1 / (500 timestep) steps.",
-        unit="s", lo=0.0, lo_open=True, hi=MAX_TIMESTEP_S)
+        unit="s", lo=MIN_TIMESTEP_S, hi=MAX_TIMESTEP_S)
     contact_timeconst: float = setting(
         0.001, "Robot-ground contact solref time constant (critically damped, dampratio 1): "
         "stiff enough for millimetre penetration under the robot's weight, >= 2 timesteps "
-        "for stability.", unit="s", lo=0.0, lo_open=True)
+        "for stability.", unit="s", lo=0.0, lo_open=True, hi=MAX_CONTACT_TIMECONST_S)
     contact_solimp: tuple[float, float, float] = setting(
         (0.95, 0.99, 0.001), "Contact impedance (dmin, dmax, width [m]) ramping over the "
         "first millimetre.", lo=0.0, hi=1.0, length=3)
@@ -64,14 +64,6 @@ class ModelConfig:
 
     def __post_init__(self) -> None:
         check_fields(self, "model")
-        # bounds beyond the documented ones (docs/robot.md's table is generated from the
-        # settings above; these move there when it is regenerated)
-        check_number("[model] flex_segments", self.flex_segments, lo=MIN_FLEX_SEGMENTS,
-                     hi=MAX_FLEX_SEGMENTS, integer=True)
-        check_number("[model] timestep", self.timestep, lo=MIN_TIMESTEP_S, hi=MAX_TIMESTEP_S,
-                     unit="s")
-        check_number("[model] contact_timeconst", self.contact_timeconst, lo=0.0,
-                     lo_open=True, hi=MAX_CONTACT_TIMECONST_S, unit="s")
         if self.contact_timeconst < 2 * self.timestep:
             raise HexleapError(
                 f"[model] contact_timeconst = {self.contact_timeconst} s must be at least two "

@@ -29,9 +29,9 @@ from typing import Callable
 from hexleap.config_tables import check_number
 from hexleap.errors import HexleapError, Interrupted
 from hexleap.lab.batch_config import BatchConfig, check_trials
-from hexleap.lab.trial import TrialSpec
+from hexleap.lab.kinds import TRIAL_KINDS
 from hexleap.lab.store import ResultStore
-from hexleap.lab.trial import TrialOutcome
+from hexleap.lab.trial import TrialOutcome, TrialSpec
 
 MAX_WORKERS = 256
 """Most local Dask worker processes a batch starts (--workers)."""
@@ -45,7 +45,6 @@ CLOSE_TIMEOUT_S = 5.0
 
 def execute(spec: TrialSpec) -> TrialOutcome:
     """Run one trial on whichever process this is; every exception becomes a failed row."""
-    from hexleap.lab.kinds import TRIAL_KINDS
 
     try:
         outcome = TRIAL_KINDS[spec.kind].run(spec)
@@ -186,7 +185,6 @@ def run_batch(config: BatchConfig, out: str | Path, trials: int | None = None,
               workers: int = 2, scheduler: str | None = None, progress: bool = True,
               on_result: Callable[[int, TrialOutcome], None] | None = None) -> BatchSummary:
     """Run trials ``0 .. trials-1`` of ``config`` into ``out`` (resuming what is there)."""
-    from hexleap.lab.kinds import TRIAL_KINDS
 
     n = check_trials(config.trials if trials is None else trials)
     check_number("--workers", workers, lo=1, hi=MAX_WORKERS, integer=True)

@@ -22,6 +22,7 @@ from pathlib import Path
 from hexleap.config_tables import check_number
 from hexleap.lab.batch import execute, make_client, manifest, run_on_client
 from hexleap.lab.batch_config import check_trials, load_batch_config
+from hexleap.lab.kinds import TRIAL_KINDS
 from hexleap.lab.store import ResultStore
 
 
@@ -31,7 +32,6 @@ def _cpu() -> float:
 
 def _warm_up(spec) -> None:
     """Import the trial kind's code and compile its scene once in this worker."""
-    from hexleap.lab.kinds import TRIAL_KINDS
 
     kind = TRIAL_KINDS[spec.kind]
     if kind.build_model is not None:

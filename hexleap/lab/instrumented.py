@@ -31,16 +31,23 @@ from typing import Any, Callable, Mapping
 import mujoco
 import numpy as np
 
-from hexleap.errors import HexleapError
 from hexleap.config_tables import check_number
 from hexleap.config_tables import from_table as _from_table
+from hexleap.errors import HexleapError
 from hexleap.lab.trial import TrialOutcome, flatten_record
 from hexleap.sensors.force_plate import ForcePlate, PlateSpec
 from hexleap.sensors.imu import Imu, ImuSpec
 from hexleap.sensors.markers import MarkerSpec, marker_logger
 from hexleap.sim.config import ExperimentConfig
-from hexleap.sim.simulation import (RobotSim, RunResult, SimulationDiverged, Trajectory, measure,
-                                    pitch, upright)
+from hexleap.sim.simulation import (
+    RobotSim,
+    RunResult,
+    SimulationDiverged,
+    Trajectory,
+    measure,
+    pitch,
+    upright,
+)
 
 Controller = Callable[[RobotSim], np.ndarray]
 

@@ -24,8 +24,14 @@ from pathlib import Path
 from typing import Callable
 
 from hexleap.errors import HexleapError
-from hexleap.lab.trial import TrialSpec
-from hexleap.lab.trial import TrialOutcome
+from hexleap.lab import synthetic
+from hexleap.lab.instrumented import instruments_named, run_instrumented
+from hexleap.lab.leap_kind import run_leap_lab, split_lab_table
+from hexleap.lab.trial import TrialOutcome, TrialSpec
+from hexleap.robot.builder import compile_scene
+from hexleap.robot.scenes import compile_obstacle_scene, obstacle_position
+from hexleap.sim.config import config_from_dict
+from hexleap.sim.leap_config import leap_config_from_dict, leap_sequence
 
 
 @dataclass(frozen=True)
@@ -44,7 +50,6 @@ class TrialKind:
 
 def experiment_config(spec: TrialSpec):
     """The spec as a ``hexleap.sim`` :class:`ExperimentConfig` (seed = the trial's seed)."""
-    from hexleap.sim.config import config_from_dict
 
     config = config_from_dict(spec.experiment, Path(spec.base_dir))
     if spec.params_overrides:
@@ -59,8 +64,6 @@ def _validate_running(spec: TrialSpec) -> None:
 
 
 def _build_running_model(spec: TrialSpec):
-    from hexleap.robot.builder import compile_scene
-
     config = experiment_config(spec)
     return compile_scene(config.params, config.model)
 
@@ -69,13 +72,11 @@ def instruments_of(spec: TrialSpec):
     """The spec's ``[trial] instruments`` names as the instrumented runner's
     :class:`~hexleap.lab.instrumented.Instruments` (default set-ups; full state kept so the
     report can re-pose the robot for its filmstrip)."""
-    from hexleap.lab.instrumented import instruments_named
 
     return instruments_named(spec.instruments, full_state=True)
 
 
 def _run_running(spec: TrialSpec) -> TrialOutcome:
-    from hexleap.lab.instrumented import run_instrumented
 
     outcome = run_instrumented(experiment_config(spec), seed=spec.seed,
                                instruments=instruments_of(spec), duration=spec.duration)
@@ -94,8 +95,6 @@ def leap_config(spec: TrialSpec):
     (:mod:`hexleap.lab.leap_kind`)."""
     from dataclasses import replace
 
-    from hexleap.lab.leap_kind import split_lab_table
-    from hexleap.sim.leap_config import leap_config_from_dict
 
     experiment, stop = split_lab_table(spec.experiment)
     if "leap" not in experiment:
@@ -116,7 +115,6 @@ def leap_config(spec: TrialSpec):
 
 
 def _validate_hurdle(spec: TrialSpec) -> None:
-    from hexleap.sim.leap_config import leap_sequence
 
     config, leap, _ = leap_config(spec)  # replace() re-checks the start distance
     leap_sequence(config, leap, Path(spec.base_dir))
@@ -128,7 +126,6 @@ def _validate_hurdle(spec: TrialSpec) -> None:
 
 
 def _run_hurdle(spec: TrialSpec) -> TrialOutcome:
-    from hexleap.lab.leap_kind import run_leap_lab
 
     config, leap, stop = leap_config(spec)
     outcome = run_leap_lab(config, leap, Path(spec.base_dir), instruments_of(spec),
@@ -139,8 +136,6 @@ def _run_hurdle(spec: TrialSpec) -> TrialOutcome:
 
 
 def _build_hurdle_model(spec: TrialSpec):
-    from hexleap.robot.scenes import compile_obstacle_scene, obstacle_position
-
     config, leap, _ = leap_config(spec)
     return compile_obstacle_scene(leap.scene, config.params, config.model,
                                   obstacle_position(config.params, leap.start_distance))
@@ -151,7 +146,6 @@ _ROBOT_TABLES = ("params", "model", "gait", "run")
 
 
 def _synthetic_kind() -> TrialKind:
-    from hexleap.lab import synthetic
 
     return TrialKind("synthetic", "a known projectile flight with marker noise (no physics)",
                      synthetic.validate, synthetic.run, None, (synthetic.SECTION,))

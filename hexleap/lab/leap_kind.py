@@ -61,8 +61,15 @@ from typing import Any
 
 import numpy as np
 
+from hexleap.control.leap_controller import FIRST_STEP
 from hexleap.errors import HexleapError
+from hexleap.lab.instrumented import _Truth
 from hexleap.lab.trial import TrialOutcome, flatten_record
+from hexleap.robot.scenes import HURDLE_DEPTH_M, HURDLE_HEIGHT_M
+from hexleap.sensors.force_plate import ForcePlate
+from hexleap.sensors.imu import Imu
+from hexleap.sensors.markers import marker_logger
+from hexleap.sim.leap_trial import LeapTrial
 
 PLATE_BEHIND_D_J_M = 0.035
 """The force plate's centre lies ``[leap] d_j`` minus this before the hurdle's near face [m]
@@ -81,10 +88,6 @@ class LeapLab:
     :meth:`tick` from the trial's ``on_tick`` hook, then :meth:`arrays`."""
 
     def __init__(self, trial, instruments, seed: int, n: int) -> None:
-        from hexleap.lab.instrumented import _Truth
-        from hexleap.sensors.force_plate import ForcePlate
-        from hexleap.sensors.imu import Imu
-        from hexleap.sensors.markers import marker_logger
 
         sim = trial.sim
         self.trial, self.sim, self.inst = trial, sim, instruments
@@ -160,7 +163,6 @@ def _contact_run_start(contact: np.ndarray, end: int) -> int:
 def leap_times(trial, record: dict) -> dict[str, float]:
     """``first_touchdown_s``, ``second_touchdown_s``, ``takeoff_s``, ``landing_s`` (those the
     record has the events for) from the trial's per-tick record."""
-    from hexleap.control.leap_controller import FIRST_STEP
 
     rec = trial.rec
     t = np.array(rec.t)
@@ -258,7 +260,6 @@ def load_design(base: Path, name: str) -> dict:
 
 def _obstacle_size(scene: str) -> dict[str, float]:
     """The obstacle's height and depth [m] for the report's drawing (a hurdle only)."""
-    from hexleap.robot.scenes import HURDLE_DEPTH_M, HURDLE_HEIGHT_M
 
     if scene != "hurdle":
         return {}
@@ -294,8 +295,6 @@ def run_leap_lab(config, leap, base: Path, instruments, duration: float | None =
     (instruments, ``sim_*`` truth, ``sim_phase``, ``model_*``). ``on_tick(trial, lab)``: a
     further observer (a recording). The outcome's ``result`` is the leap's
     :class:`LeapTrialResult`."""
-    from hexleap.control.leap_controller import FIRST_STEP
-    from hexleap.sim.leap_trial import LeapTrial
 
     duration = config.run.duration if duration is None else duration
     design = load_design(base, leap.model_design) if leap.model_design else None

@@ -33,8 +33,11 @@ import rerun as rr
 from hexleap.config_tables import check_number
 from hexleap.errors import HexleapError
 from hexleap.files import check_output_file
+from hexleap.lab import kinds
+from hexleap.lab.instrumented import Instruments, run_instrumented
 from hexleap.lab.trial import TrialOutcome
 from hexleap.robot import constants as C
+from hexleap.robot.builder import compile_scene
 
 TIMELINE = "sim_time"
 FPS = 100.0
@@ -310,8 +313,6 @@ def record_trial(config, path: str | Path, seed: int | None = None,
     instruments=Instruments(full_state=True))``) is recorded by :func:`write_recording`."""
     from dataclasses import replace
 
-    from hexleap.lab.instrumented import Instruments, run_instrumented
-    from hexleap.robot.builder import compile_scene
 
     if model is None:
         model = compile_scene(config.params, config.model)
@@ -326,7 +327,6 @@ def record_stored_trial(spec, outcome: TrialOutcome, path: Path) -> Path | None:
     """Write the rerun recording of a finished batch trial from its stored ``outcome`` (the
     batch keeps the full state, ``sim_qpos``: nothing is run again); None for a kind without
     physics (no scene to record)."""
-    from hexleap.lab import kinds
 
     kind = kinds.TRIAL_KINDS[spec.kind]
     if kind.build_model is None or "sim_qpos" not in outcome.arrays:

@@ -23,8 +23,7 @@ import numpy as np
 
 from hexleap.config_tables import check_fields, check_number, from_table, setting
 from hexleap.errors import HexleapError
-from hexleap.lab.trial import TrialSpec
-from hexleap.lab.trial import TrialOutcome
+from hexleap.lab.trial import TrialOutcome, TrialSpec
 
 G = 9.81  # m/s^2
 SECTION = "synthetic"

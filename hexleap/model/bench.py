@@ -11,8 +11,9 @@ import time
 
 import numpy as np
 
-from hexleap.model.leap_batch import LAST_TIMING, LeapSpec, simulate_batch
 from hexleap.model.leap import simulate_leap
+from hexleap.model.leap_batch import LAST_TIMING, LeapSpec, simulate_batch
+from hexleap.model.reference import reference_leap
 from hexleap.model.touchdown import touchdown_state
 from hexleap.model.two_step import SECOND_PITCH_DEG, SECOND_Z0
 from hexleap.params import default_params
@@ -31,7 +32,6 @@ def cpu_name() -> str:
 
 
 def run_benchmark(n: int = 200, mode: str = "physical") -> dict:
-    from hexleap.model.reference import reference_leap
 
     p = default_params()
     # a spread of second-step touch-downs around the paper's nominal one

@@ -10,8 +10,13 @@ from typing import Any
 import numpy as np
 
 from hexleap.model.stance_dynamics import (
-    FRICTION_WORK, K_SPRING, LEG_NAMES, MOTOR_WORK, OUT_DELTA, stance_energy)
-
+    FRICTION_WORK,
+    K_SPRING,
+    LEG_NAMES,
+    MOTOR_WORK,
+    OUT_DELTA,
+    stance_energy,
+)
 
 ENERGY_BALANCE_TOL_J = 0.05
 """[J] Largest |unaccounted - lift-off springs| of a leap whose energy balance is called

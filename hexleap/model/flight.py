@@ -9,9 +9,19 @@ from typing import Any
 import numpy as np
 
 from hexleap.model.stance_dynamics import (
-    LEG_ANGLE, LEG_RATE, MOTOR_WORK, PITCH, PITCH_RATE, VX, VZ, X, Z)
+    LEG_ANGLE,
+    LEG_RATE,
+    MOTOR_WORK,
+    PITCH,
+    PITCH_RATE,
+    VX,
+    VZ,
+    X,
+    Z,
+)
 from hexleap.model.touchdown import TouchdownState
-from hexleap.params import G as GRAVITY, RobotParams
+from hexleap.params import G as GRAVITY
+from hexleap.params import RobotParams
 
 
 def ballistic(y0: np.ndarray, tt: np.ndarray) -> np.ndarray:

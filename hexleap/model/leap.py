@@ -38,15 +38,24 @@ import math
 import numpy as np
 
 from hexleap.errors import HexleapError
-from hexleap.model.modes import MODES
 from hexleap.model.flight import FLIGHT_SAMPLES, ballistic_flight, body_lowest_z
 from hexleap.model.leap_result import LeapResult
-from hexleap.model.stance_dynamics import DEFAULT_MODE, LEG_NAMES, ModelConstants, PITCH
+from hexleap.model.modes import MODES
+from hexleap.model.stance_dynamics import DEFAULT_MODE, LEG_NAMES, PITCH, ModelConstants
 from hexleap.model.stance_integrator import (
-    DEFAULT_STEP, STANCE_TIME_LIMIT, integrate_stance, record_buffers, stance_failure)
+    DEFAULT_STEP,
+    STANCE_TIME_LIMIT,
+    integrate_stance,
+    record_buffers,
+    stance_failure,
+)
 from hexleap.model.stance_summary import contact_summary
 from hexleap.model.touchdown import (
-    NO_CONSISTENT_IMPACT, TouchdownState, touchdown_legs, touchdown_modes)
+    NO_CONSISTENT_IMPACT,
+    TouchdownState,
+    touchdown_legs,
+    touchdown_modes,
+)
 from hexleap.params import RobotParams
 
 

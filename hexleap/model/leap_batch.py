@@ -23,17 +23,44 @@ from hexleap.errors import HexleapError
 from hexleap.model.flight import FLIGHT_SAMPLES, ballistic_flight
 from hexleap.model.leap import check_mode
 from hexleap.model.modes import DEFAULT_MODE
+from hexleap.model.stance_dynamics import (
+    FRICTION_WORK,
+    K_TORQUE_PER_AMP,
+    LEG_NAMES,
+    N_MODE,
+    N_OUT,
+    N_STATE,
+    PITCH,
+    PITCH_RATE,
+    VX,
+    VZ,
+    ModelConstants,
+    X,
+    Z,
+)
 from hexleap.model.stance_integrator import (
-    DEFAULT_STEP, STANCE_TIME_LIMIT, integrate_stance, stance_failure)
+    DEFAULT_STEP,
+    STANCE_TIME_LIMIT,
+    integrate_stance,
+    stance_failure,
+)
 from hexleap.model.stance_summary import (
-    N_RS, RS_EXTREME_PITCH, RS_JAM_T, RS_LOWEST_Z, RS_PEAK_RATIO, RS_PEAK_TAU, RS_SLIP_T,
-    record_summary)
+    N_RS,
+    RS_EXTREME_PITCH,
+    RS_JAM_T,
+    RS_LOWEST_Z,
+    RS_PEAK_RATIO,
+    RS_PEAK_TAU,
+    RS_SLIP_T,
+    record_summary,
+)
 from hexleap.model.touchdown import (
-    NO_CONSISTENT_IMPACT, TouchdownState, touchdown_legs_kernel, touchdown_modes_kernel,
-    touchdown_reach_error)
-from hexleap.model.stance_dynamics import (FRICTION_WORK, K_TORQUE_PER_AMP, LEG_NAMES,
-                                           N_MODE, N_OUT, N_STATE, PITCH, PITCH_RATE, VX, VZ,
-                                           X, Z, ModelConstants)
+    NO_CONSISTENT_IMPACT,
+    TouchdownState,
+    touchdown_legs_kernel,
+    touchdown_modes_kernel,
+    touchdown_reach_error,
+)
 from hexleap.params import G as GRAVITY
 from hexleap.params import RobotParams
 

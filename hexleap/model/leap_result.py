@@ -11,8 +11,9 @@ import numpy as np
 
 from hexleap.model.energy_balance import stance_energy_balance
 from hexleap.model.flight import ballistic
-from hexleap.model.stance_dynamics import DEFAULT_MODE, N_STATE
+from hexleap.model.stance_dynamics import DEFAULT_MODE, N_STATE, StateView
 from hexleap.model.touchdown import TouchdownState, impact_summary
+
 FRICTION_RATIO_MIN_LOAD = 0.2
 """The filter of ``peak_friction_ratio_loaded``: |f/N| counted only while N exceeds this
 fraction of the body weight. ``peak_friction_ratio`` counts the whole contact (in the paper
@@ -54,7 +55,6 @@ class LeapResult:
     @property
     def state(self):
         """Named view on the stance samples: ``res.state.z``, ``.pitch_rate``, ..."""
-        from hexleap.model.stance_dynamics import StateView
         return StateView(self.y)
 
     def flight(self, n: int = 100) -> tuple[np.ndarray, np.ndarray]:

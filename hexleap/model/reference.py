@@ -11,23 +11,37 @@ moment balances of the paper's Fig. 2(c) (tests/model/test_leg.py).
 
 from __future__ import annotations
 
-
 import numpy as np
 from scipy.integrate import solve_ivp
 
 from hexleap.model.leap import check_mode, leap_result
 from hexleap.model.leap_result import LeapResult
-from hexleap.model.modes import DEFAULT_MODE
-from hexleap.model.stance_integrator import (
-    GUARD_CLIP_OFF, GUARD_CLIP_ON, N_GUARD, STANCE_TIME_LIMIT, apply_event, guards,
-    settle_modes)
-from hexleap.model.touchdown import TouchdownState, touchdown_legs, touchdown_modes
 from hexleap.model.leg import hip_jacobian
-from hexleap.model.stance_dynamics import (K_GEOM, LEG_NAMES, MODE_CONTACT, MODE_SLIP,
-                                           MODE_TOE, N_OUT, N_STATE, OUT_BETA, OUT_GAMMA,
-                                           ModelConstants, stance_rhs)
+from hexleap.model.modes import DEFAULT_MODE
+from hexleap.model.stance_dynamics import (
+    K_GEOM,
+    LEG_NAMES,
+    MODE_CONTACT,
+    MODE_SLIP,
+    MODE_TOE,
+    N_OUT,
+    N_STATE,
+    OUT_BETA,
+    OUT_GAMMA,
+    ModelConstants,
+    stance_rhs,
+)
+from hexleap.model.stance_integrator import (
+    GUARD_CLIP_OFF,
+    GUARD_CLIP_ON,
+    N_GUARD,
+    STANCE_TIME_LIMIT,
+    apply_event,
+    guards,
+    settle_modes,
+)
+from hexleap.model.touchdown import TouchdownState, touchdown_legs, touchdown_modes
 from hexleap.params import RobotParams
-
 
 MAX_SEGMENTS = 2000
 """Events after which the reference gives up (chatter), never hanging."""

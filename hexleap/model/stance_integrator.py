@@ -14,10 +14,38 @@ import numpy as np
 from numba import njit
 
 from hexleap.model.stance_dynamics import (
-    INNER_LOOP, K_FRICTION, K_GEOM, K_TORQUE_LIMIT, LEG_ANGLE, LEG_NAMES, LEG_RATE, MODE_CLIP,
-    MODE_CONTACT, MODE_JAM, MODE_SLIP, MODE_TOE, N_OUT, N_STATE, OUT_ARC_MARGIN, OUT_BETA,
-    OUT_BETADOT, OUT_CONTACT_X, OUT_DELTA, OUT_F, OUT_GAMMA, OUT_N, OUT_NRISE, OUT_SLIP_SPEED,
-    OUT_TAU_FREE, PITCH_RATE, VX, VZ, Z, sliding_is_consistent, stance_rhs)
+    INNER_LOOP,
+    K_FRICTION,
+    K_GEOM,
+    K_TORQUE_LIMIT,
+    LEG_ANGLE,
+    LEG_NAMES,
+    LEG_RATE,
+    MODE_CLIP,
+    MODE_CONTACT,
+    MODE_JAM,
+    MODE_SLIP,
+    MODE_TOE,
+    N_OUT,
+    N_STATE,
+    OUT_ARC_MARGIN,
+    OUT_BETA,
+    OUT_BETADOT,
+    OUT_CONTACT_X,
+    OUT_DELTA,
+    OUT_F,
+    OUT_GAMMA,
+    OUT_N,
+    OUT_NRISE,
+    OUT_SLIP_SPEED,
+    OUT_TAU_FREE,
+    PITCH_RATE,
+    VX,
+    VZ,
+    Z,
+    sliding_is_consistent,
+    stance_rhs,
+)
 
 DEFAULT_STEP = 2e-4
 """RK4 step [s]; the tests show it agrees with a 1e-11-tolerance solve_ivp to < 1e-6."""

@@ -11,10 +11,19 @@ from numba import njit
 
 from hexleap.model.leap_result import FRICTION_RATIO_MIN_LOAD, LeapResult
 from hexleap.model.stance_dynamics import (
-    FRICTION_WORK, K_FRICTION, K_TORQUE_PER_AMP, LEG_NAMES, OUT_F, OUT_JAM, OUT_N, OUT_SLIP,
-    OUT_TAU, PITCH, Z)
+    FRICTION_WORK,
+    K_FRICTION,
+    K_TORQUE_PER_AMP,
+    LEG_NAMES,
+    OUT_F,
+    OUT_JAM,
+    OUT_N,
+    OUT_SLIP,
+    OUT_TAU,
+    PITCH,
+    Z,
+)
 from hexleap.params import RobotParams
-
 
 # columns of record_summary's output
 (RS_PEAK_RATIO, RS_PEAK_RATIO_LOADED, RS_LOWEST_Z) = range(3)

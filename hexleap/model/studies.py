@@ -43,19 +43,31 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from hexleap.config_tables import (Setting, check_fields, check_value, from_table, params_file,
-                                   setting)
+from hexleap.config_tables import (
+    Setting,
+    check_fields,
+    check_value,
+    from_table,
+    params_file,
+    setting,
+)
 from hexleap.errors import HexleapError
-from hexleap.model.leap_batch import LeapSpec, LeapSummary, simulate_batch
+from hexleap.files import output_dir, writing
+from hexleap.files import read_config as read_config_file
 from hexleap.model.leap import simulate_leap
+from hexleap.model.leap_batch import LeapSpec, LeapSummary, simulate_batch
 from hexleap.model.leap_result import LeapResult
-from hexleap.model.touchdown import (
-    MAX_PITCH_DEG, MAX_PITCH_RATE_DEG_S, MAX_VX, TouchdownState, touchdown_state)
 from hexleap.model.leg import LegGeometry, ground_force
 from hexleap.model.stance_dynamics import DEFAULT_MODE, MODES
-from hexleap.model.two_step import SECOND_Z0
+from hexleap.model.touchdown import (
+    MAX_PITCH_DEG,
+    MAX_PITCH_RATE_DEG_S,
+    MAX_VX,
+    TouchdownState,
+    touchdown_state,
+)
+from hexleap.model.two_step import SECOND_Z0, second_touchdown_state
 from hexleap.params import RobotParams, load_params
-from hexleap.files import output_dir, read_config as read_config_file, writing
 
 MAX_LEG_ANGLE_DEG = 180.0
 """Largest |absolute leg angle| and |spring deflection| [deg] a ``leg_forces`` study takes:
@@ -245,7 +257,6 @@ class LeapCase:
 def _chained(case: LeapCase, first: LeapResult, keep_rate: bool) -> LeapCase:
     """``case`` with the velocity (and, unless the config sets it, the pitch rate) the first
     flight brings to the case's own touch-down height, and the chain's leg rate."""
-    from hexleap.model.two_step import second_touchdown_state
     td = second_touchdown_state(first, case.z0, case.pitch_deg)
     rate = case.pitch_rate_deg_s if keep_rate else math.degrees(td.pitch_rate)
     return replace(case, vx=td.vx, vz=td.vz, pitch_rate_deg_s=rate, leg_rate=td.leg_rate)

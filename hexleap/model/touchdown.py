@@ -16,11 +16,33 @@ from hexleap.config_tables import check_number
 from hexleap.errors import HexleapError
 from hexleap.model.leg import LegGeometry, natural_leg_angle, rotate
 from hexleap.model.stance_dynamics import (
-    K_FRICTION, K_GEOM, K_HIPX, K_HIPZ, LEG_ANGLE, LEG_NAMES, LEG_RATE, MODE_CONTACT,
-    MODE_SLIP, ModelConstants, N_MODE, N_OUT, N_STATE, OUT_BETA, OUT_BETADOT, OUT_SLIP_SPEED,
-    PITCH, PITCH_RATE, VX, VZ, X, Z, stance_rhs)
+    K_FRICTION,
+    K_GEOM,
+    K_HIPX,
+    K_HIPZ,
+    LEG_ANGLE,
+    LEG_NAMES,
+    LEG_RATE,
+    MODE_CONTACT,
+    MODE_SLIP,
+    N_MODE,
+    N_OUT,
+    N_STATE,
+    OUT_BETA,
+    OUT_BETADOT,
+    OUT_SLIP_SPEED,
+    PITCH,
+    PITCH_RATE,
+    VX,
+    VZ,
+    ModelConstants,
+    X,
+    Z,
+    stance_rhs,
+)
 from hexleap.model.touchdown_impact import touchdown_impact
 from hexleap.params import RobotParams
+
 MAX_VX = 5.0
 """Largest touch-down speed [m/s] a leap of this robot can start from (|vx|, |vz|): RHex-class
 robots run at up to about 2.7 m/s; beyond this the model is not about this robot."""

@@ -35,8 +35,24 @@ import numpy as np
 from numba import njit
 
 from hexleap.model.stance_dynamics import (
-    K_FRICTION, K_GEOM, K_HIPX, K_HIPZ, K_LEG_INERTIA, K_MASS, K_PITCH_INERTIA,
-    K_ROTOR_INERTIA, LEG_RATE, OUT_BETA, OUT_GAMMA, PITCH, PITCH_RATE, VX, VZ, _rot, _rot_d)
+    K_FRICTION,
+    K_GEOM,
+    K_HIPX,
+    K_HIPZ,
+    K_LEG_INERTIA,
+    K_MASS,
+    K_PITCH_INERTIA,
+    K_ROTOR_INERTIA,
+    LEG_RATE,
+    OUT_BETA,
+    OUT_GAMMA,
+    PITCH,
+    PITCH_RATE,
+    VX,
+    VZ,
+    _rot,
+    _rot_d,
+)
 
 N_QDOT = 6
 """(vx, vz, pitch rate, hind, middle, front leg rate)."""

@@ -12,9 +12,8 @@ The second step thrusts with all six legs.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import math
+from dataclasses import dataclass
 
 from hexleap.errors import HexleapError
 from hexleap.model.leap import simulate_leap

@@ -11,12 +11,12 @@ from hexleap.params import RobotParams
 from hexleap.robot import constants as C
 from hexleap.robot.builder import mesh_files, robot_xml, scene_xml
 from hexleap.robot.config import ModelConfig
+from hexleap.robot.scenes import obstacle_scene_xml
 
 
 def model_files(p: RobotParams, config: ModelConfig | None = None) -> dict[str, str]:
     """{path relative to ``models/``: text} of the generated files (default leg: flexible):
     the robot, its scene, the leap's obstacle scenes and the meshes."""
-    from hexleap.robot.scenes import obstacle_scene_xml
 
     config = config or ModelConfig()
     files = {C.ROBOT_XML: robot_xml(p, config), C.SCENE_XML: scene_xml(p, config),

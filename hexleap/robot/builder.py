@@ -30,7 +30,13 @@ from hexleap.params import RobotParams
 from hexleap.robot import constants as C
 from hexleap.robot.config import ModelConfig
 from hexleap.robot.flexure import rim_stiffness
-from hexleap.robot.legs import LegShape, MassProps, RimPiece, leg_mass_props_at_hip, mesh_obj
+from hexleap.robot.legs import (
+    LegShape,
+    MassProps,
+    RimPiece,
+    leg_mass_props_at_hip,
+    mesh_obj,
+)
 from hexleap.robot.motor import dcmotor_constants, force_limit
 from hexleap.robot.mounts import RangerMount
 
@@ -110,7 +116,6 @@ def add_rim_meshes(spec: mujoco.MjSpec, shape: LegShape, pieces: list[RimPiece],
 
 def add_defaults(spec: mujoco.MjSpec, p: RobotParams, config: ModelConfig) -> dict:
     """The default classes of the robot (and of the leg rig): {name: MjsDefault}.
-
     ``rhex`` carries the robot's contact model (friction, solref, solimp) with priority 1, so
     it governs every contact of a robot geom with a plain scene geom (floor, obstacles)."""
     top = spec.add_default("rhex", spec.default)

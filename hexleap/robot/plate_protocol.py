@@ -10,7 +10,6 @@ apart (0-50 deg) and five deflections (2-10 mm), as in the paper. The model's fo
 
 from __future__ import annotations
 
-
 from hexleap.model.leg import LegGeometry, plate_contact
 from hexleap.params import RobotParams
 

@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from hexleap.config_tables import check_fields, setting
+from hexleap.robot import constants as C
 
 RATE_HZ = 250.0
 """Camera frame rate of the GTMS [Hz] (paper Sec. V)."""
@@ -199,7 +200,6 @@ class MarkerLogger:
 def marker_logger(sim, spec: MarkerSpec, rng: np.random.Generator) -> MarkerLogger:
     """A logger for ``sim``'s robot: the layout from the model's marker sites (chassis frame),
     the nominal COM and hip axes from the parameter set."""
-    from hexleap.robot import constants as C
 
     m, p = sim.model, sim.config.params
     layout = np.array([m.site_pos[m.site(name).id] for name in C.MARKERS])

@@ -26,7 +26,6 @@ from hexleap.files import read_config
 from hexleap.params import RobotParams, default_params, load_params
 from hexleap.robot.config import ModelConfig
 
-
 MAX_DURATION_S = 600.0
 """Longest run [s]: 10 simulated minutes (about 3 wall-clock minutes on one core, a 70 MB
 trajectory). A longer run is a typo, not an experiment."""

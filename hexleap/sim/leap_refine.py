@@ -53,6 +53,7 @@ from hexleap.planning.leap_sequence import LeapSequence, SequenceKnots
 from hexleap.sim.config import ExperimentConfig
 from hexleap.sim.leap_config import LeapSettings, leap_config_from_dict, leap_sequence
 from hexleap.sim.leap_trial import LeapTrial
+from hexleap.workers import ignore_ctrl_c
 
 ROLLOUT_AFTER_RESUME_S = 0.3
 """A rollout runs this long past the sequence's resume [s]: the landing and a stride."""
@@ -312,7 +313,6 @@ _WORKER: Approaches | None = None
 def _init_worker(s: RefineSettings, config: ExperimentConfig, leap: LeapSettings,
                  base: Path) -> None:
     global _WORKER
-    from hexleap.workers import ignore_ctrl_c
     ignore_ctrl_c()  # a Ctrl-C stops the refinement in the parent, quietly
     _WORKER = Approaches(s, config, leap, base)
 

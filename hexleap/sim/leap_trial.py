@@ -21,17 +21,34 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from hexleap.control.leap_controller import FIRST_STEP, LeapController, RegulationSettings
+from hexleap.control.leap_controller import (
+    FIRST_STEP,
+    LeapController,
+    RegulationSettings,
+)
 from hexleap.errors import HexleapError
 from hexleap.planning.leap_sequence import LeapSequence
 from hexleap.planning.stride_regulator import StrideMap
 from hexleap.robot.mounts import RangerMount
-from hexleap.robot.scenes import (DITCH_WIDTH_M, GROUND_GEOMS, GROUND_SENSOR, HURDLE_DEPTH_M,
-                                  OBSTACLE_GEOMS, TOUCH_SENSOR, compile_obstacle_scene,
-                                  obstacle_position, place_obstacle)
+from hexleap.robot.scenes import (
+    DITCH_WIDTH_M,
+    GROUND_GEOMS,
+    GROUND_SENSOR,
+    HURDLE_DEPTH_M,
+    OBSTACLE_GEOMS,
+    TOUCH_SENSOR,
+    compile_obstacle_scene,
+    obstacle_position,
+    place_obstacle,
+)
 from hexleap.sensors.rangefinder import ObstacleRanger, SharpGP2Y0A710
 from hexleap.sim.config import ExperimentConfig
-from hexleap.sim.leap_analysis import LeapTrialResult, TickRecord, analyse, regulation_record
+from hexleap.sim.leap_analysis import (
+    LeapTrialResult,
+    TickRecord,
+    analyse,
+    regulation_record,
+)
 from hexleap.sim.leap_config import LeapSettings, leap_sequence, nominal_speed
 from hexleap.sim.simulation import RobotSim, SimulationDiverged
 

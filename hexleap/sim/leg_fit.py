@@ -13,8 +13,12 @@ import numpy as np
 
 from hexleap.params import RobotParams
 from hexleap.robot.config import ModelConfig
-from hexleap.robot.flexure import (STIFFNESS_RATIO_BOUNDS, FlexureFit, compliance_guess,
-                                   geometry_key)
+from hexleap.robot.flexure import (
+    STIFFNESS_RATIO_BOUNDS,
+    FlexureFit,
+    compliance_guess,
+    geometry_key,
+)
 from hexleap.robot.legs import LegShape
 from hexleap.sim.plate_test import PlateTest, run_plate_test
 

@@ -33,7 +33,11 @@ from hexleap.robot.builder import add_defaults, add_leg_chain, add_rim_meshes
 from hexleap.robot.config import ModelConfig
 from hexleap.robot.flexure import rim_stiffness
 from hexleap.robot.legs import LegShape
-from hexleap.robot.plate_protocol import CONTACTS_DEG, DEFLECTIONS_M, model_contact_angle
+from hexleap.robot.plate_protocol import (
+    CONTACTS_DEG,
+    DEFLECTIONS_M,
+    model_contact_angle,
+)
 from hexleap.sim.mujoco_checks import active_warnings
 
 RSLIP_TOLERANCE = 0.05

@@ -23,7 +23,6 @@ from hexleap.files import write_text
 from hexleap.sim.config import ExperimentConfig
 from hexleap.sim.simulation import RobotSim
 
-
 TRIPOD_KEYS = ("forward_speed", "vertical_speed", "touchdown_height", "pitch_deg",
                "pitch_rate_deg_s", "roll_rate_deg_s", "lateral_speed")
 """The per-tripod touch-down means (SI; deg, deg/s; roll + = right side down)."""

@@ -36,7 +36,13 @@ from hexleap.robot import constants as C
 from hexleap.robot.builder import compile_scene
 from hexleap.sim.config import ExperimentConfig
 from hexleap.sim.mujoco_checks import WARNING_NAMES, active_warnings
-from hexleap.sim.readout import RobotIndex, RobotReadout, lowest_leg_point, pitch, upright
+from hexleap.sim.readout import (
+    RobotIndex,
+    RobotReadout,
+    lowest_leg_point,
+    pitch,
+    upright,
+)
 
 __all__ = ["RobotIndex", "RobotSim", "RunResult", "SimulationDiverged", "Trajectory",
            "WARNING_NAMES", "lowest_leg_point", "measure", "pitch", "run_trial", "upright"]

@@ -21,6 +21,7 @@ from hexleap.files import write_toml
 from hexleap.planning.stride_map_file import ROBOT_STRIDE_MAP_FILE, read_stride_map
 from hexleap.planning.stride_regulator import StrideMap
 from hexleap.sim.config import ExperimentConfig
+from hexleap.sim.simulation import run_trial
 
 VALID_RANGE = (0.11, 0.17)
 DEFAULT_ANGLES_DEG = tuple(float(a) for a in range(30, 121, 5))
@@ -44,7 +45,6 @@ class StrideMeasurement:
 
 def _one(args):
     config, angle, duration = args
-    from hexleap.sim.simulation import run_trial
     r = run_trial(config.with_changes(gait={"slow_angle_deg": angle}), duration)
     nan = float("nan")  # a run too short to measure, or diverged before its window
     return ((nan if r.stride_length is None else r.stride_length),
@@ -94,6 +94,7 @@ def measure_stride_map(config: ExperimentConfig | None = None, angles_deg=DEFAUL
     out = []
     if processes > 1:
         from multiprocessing import get_context
+
         from hexleap.workers import ignore_ctrl_c
         with get_context("fork").Pool(processes, initializer=ignore_ctrl_c) as pool:
             for res in pool.imap(_one, jobs):  # in order, each as it is done

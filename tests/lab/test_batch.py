@@ -241,7 +241,7 @@ def test_ctrl_c_ends_quietly_and_the_rerun_resumes_with_nothing_lost_or_repeated
     before = {p.name: p.stat().st_ino for p in (out / "trials").glob("trial_*.npz")}
     assert proc.returncode == 130, err
     assert "Traceback" not in err and "KeyboardInterrupt" not in err, err
-    lines = [ln for ln in err.splitlines() if "trial/s" not in ln and ln.strip()]  # the bar
+    lines = [ln for ln in err.splitlines() if "%|" not in ln and ln.strip()]  # not the bar
     assert lines == [f"hexleap: interrupted: {len(before)} of {n} trials stored in {out}; "
                      "run the same command again to resume"], err
     assert 3 <= len(before) < n

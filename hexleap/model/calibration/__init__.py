@@ -24,10 +24,18 @@ Modules, one job each: :mod:`.config` (reading a config), :mod:`.protocol` (the 
 protocol and its observables), :mod:`.fit` (the optimiser).
 """
 
-from hexleap.model.calibration.config import (FAIL_RESIDUAL, CalibrationConfig, Target,
-                                              load_config)
-from hexleap.model.calibration.fit import (CalibrationResult, calibrate, residuals,
-                                           sensitivity)
+from hexleap.model.calibration.config import (
+                                              FAIL_RESIDUAL,
+                                              CalibrationConfig,
+                                              Target,
+                                              load_config,
+)
+from hexleap.model.calibration.fit import (
+                                              CalibrationResult,
+                                              calibrate,
+                                              residuals,
+                                              sensitivity,
+)
 from hexleap.model.calibration.protocol import OBSERVABLES, T_MAX, Protocol, observe
 
 __all__ = ["CalibrationConfig", "CalibrationResult", "FAIL_RESIDUAL", "OBSERVABLES", "Protocol",

@@ -8,7 +8,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
 
-from hexleap.config_tables import check_fields, check_number, from_table, params_file, setting
+from hexleap.config_tables import (
+    check_fields,
+    check_number,
+    from_table,
+    params_file,
+    setting,
+)
 from hexleap.errors import HexleapError
 from hexleap.files import read_config
 from hexleap.model.calibration.protocol import OBSERVABLES, Protocol

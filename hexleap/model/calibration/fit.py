@@ -10,8 +10,14 @@ import numpy as np
 
 from hexleap.config_tables import check_number, from_table
 from hexleap.errors import HexleapError
-from hexleap.model.calibration.config import FAIL_RESIDUAL, CalibrationConfig, OptimiserSettings
+from hexleap.model.calibration.config import (
+    FAIL_RESIDUAL,
+    CalibrationConfig,
+    OptimiserSettings,
+)
 from hexleap.params import RobotParams
+from hexleap.workers import ignore_ctrl_c
+
 
 def residuals(cfg: CalibrationConfig, x) -> np.ndarray:
     try:
@@ -139,7 +145,6 @@ def _worker_map(workers: int):
         return
     import multiprocessing
 
-    from hexleap.workers import ignore_ctrl_c
 
     with multiprocessing.Pool(workers, initializer=ignore_ctrl_c) as pool:
         yield pool.map

@@ -7,10 +7,16 @@ from dataclasses import dataclass
 
 from hexleap.config_tables import check_fields, setting
 from hexleap.errors import HexleapError
-from hexleap.model.stance_integrator import STANCE_TIME_LIMIT
-from hexleap.model.touchdown import MAX_PITCH_DEG
+from hexleap.model.leap_batch import LeapSpec, simulate_batch
 from hexleap.model.stance_dynamics import MODES
-from hexleap.model.two_step import SECOND_PITCH_DEG, SECOND_Z0
+from hexleap.model.stance_integrator import STANCE_TIME_LIMIT
+from hexleap.model.touchdown import MAX_PITCH_DEG, touchdown_state
+from hexleap.model.two_step import (
+    SECOND_PITCH_DEG,
+    SECOND_Z0,
+    hurdle_clearance,
+    second_touchdown_state,
+)
 from hexleap.params import RobotParams
 
 T_MAX = STANCE_TIME_LIMIT
@@ -83,9 +89,6 @@ def observe(p: RobotParams, prot: Protocol = Protocol()) -> dict[str, float]:
     by two batch calls (first steps, then second steps); NaN for what a non-clean leap
     cannot give. Sweeps vary the first touch-down height and the second step's pitch and
     height."""
-    from hexleap.model.leap_batch import LeapSpec, simulate_batch
-    from hexleap.model.touchdown import touchdown_state
-    from hexleap.model.two_step import hurdle_clearance, second_touchdown_state
 
     nan = float("nan")
     obs = {k: nan for k in OBSERVABLES}

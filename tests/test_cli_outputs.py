@@ -143,10 +143,25 @@ def test_cli_unwritable_output_directory_is_refused_before_the_work(name, tmp_pa
 def test_cli_running_state_write_is_checked_before_the_runs(tmp_path, monkeypatch, capsys):
     config = tmp_path / "run.toml"
     config.write_text(Path(RUN_TOML).read_text())
-    (tmp_path / "robot_running_state.toml").mkdir()  # where --write would write
+    (tmp_path / "state.toml").mkdir()  # where --write would write
     _no_work(monkeypatch, "hexleap.sim.running_state:measure_running_state")
-    assert main(["sim", "running-state", str(config), "--write"]) == 2
-    _one_line_error(capsys, tmp_path / "robot_running_state.toml")
+    assert main(["sim", "running-state", str(config), "--write",
+                 str(tmp_path / "state.toml")]) == 2
+    _one_line_error(capsys, tmp_path / "state.toml")
+
+
+def test_cli_running_state_writes_the_packages_file_by_default(monkeypatch):
+    """A bare --write goes to the planner's default, the package's data file (as a bare
+    stride-map --write does), never beside the config."""
+    from hexleap.planning.leap_design import ROBOT_RUNNING_STATE_FILE
+    checked = []
+    monkeypatch.setattr("hexleap.cli.sim.check_output_file",
+                        lambda path, flag: (checked.append(Path(path)), _fail())[1])
+
+    def _fail():
+        raise HexleapError("stop here")
+    assert main(["sim", "running-state", str(RUN_TOML), "--write"]) == 2
+    assert checked == [ROBOT_RUNNING_STATE_FILE]
 
 
 def test_cli_plan_leap_sequence_needs_gait_config_before_the_design(tmp_path, monkeypatch,

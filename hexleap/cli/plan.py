@@ -56,7 +56,8 @@ def _leap(args: argparse.Namespace) -> int:
     """Design the two-step leap on the three-leg model."""
     from hexleap.files import check_output_file, read_config, write_text
     from hexleap.params import load_params
-    from hexleap.planning.leap_design import RobotRunningState, design_knots, design_leap
+    from hexleap.planning.leap_design import (ROBOT_RUNNING_STATE_FILE, RobotRunningState,
+                                              design_knots, design_leap)
     from hexleap.planning.leap_sequence import LeapSequence, sequence_for_gait
 
     # every input and output before the design (a bad path costs no search)
@@ -78,13 +79,7 @@ def _leap(args: argparse.Namespace) -> int:
             raise HexleapError(f"{args.gait_config}: [gait] period, slow_duration, "
                                "slow_angle_deg and offset_deg must be numbers") from None
     params = load_params(args.params)
-    if args.running_state:
-        running = RobotRunningState.load(args.running_state)
-    else:
-        from importlib import resources
-        with resources.as_file(resources.files("hexleap.data").joinpath(
-                "robot_running_state.toml")) as path:
-            running = RobotRunningState.load(path)
+    running = RobotRunningState.load(args.running_state or ROBOT_RUNNING_STATE_FILE)
     design = design_leap(params, running)
     knots = design_knots(params, design)
     out = {"running_state": asdict(running), "v1": design.v1, "z2": design.z2,

@@ -307,6 +307,7 @@ def _stride_map(args: argparse.Namespace) -> int:
 def _running_state(args: argparse.Namespace) -> int:
     """The leap robot's running touch-down state and stride map (current limit applied)."""
     from hexleap.sim.config import MAX_DURATION_S
+    from hexleap.planning.leap_design import ROBOT_RUNNING_STATE_FILE
     from hexleap.sim.leap_config import read_experiment
     from hexleap.sim.running_state import (LEAP_STRIDE_MAP_S, MEASURE_AFTER_S,
                                            STRIDE_MAP_ANGLES_DEG, check_running_duration,
@@ -316,13 +317,13 @@ def _running_state(args: argparse.Namespace) -> int:
     check_number("--duration", args.duration, lo=0.0, lo_open=True, hi=MAX_DURATION_S, unit="s")
     config, _, _ = read_experiment(args.config)
     check_running_duration(config, args.duration)  # before the runs
-    path = Path(args.config).parent / "robot_running_state.toml"
-    if args.write:
+    path = None if args.write is None else Path(args.write or ROBOT_RUNNING_STATE_FILE)
+    if path is not None:
         check_output_file(path, "--write")  # before the runs
     with progress.simulated(args.duration, "running state"):
         state = measure_running_state(config, args.duration)
     print(state.to_toml(args.config))
-    if args.write:
+    if path is not None:
         write_running_state(state, path, f"{args.config} (its params and [gait]), flat floor, "
                             f"{args.duration} s, measured after {MEASURE_AFTER_S:g} s: "
                             f"`hexleap sim running-state {args.config} --write`")
@@ -395,8 +396,10 @@ def register(parser: argparse.ArgumentParser) -> None:
     p.add_argument("config", metavar="CONFIG.toml", help="a leap experiment (its params, gait)")
     p.add_argument("--duration", type=float, default=8.0, help="seconds of running (default "
                    "%(default)s; touch-downs count after 2 s, so at least 2 s and a gait period)")
-    p.add_argument("--write", action="store_true",
-                   help="write robot_running_state.toml beside the config")
+    p.add_argument("--write", nargs="?", const="", metavar="TOML",
+                   help="write the measured state (default: the package's "
+                        "hexleap/data/robot_running_state.toml, the planner's initial "
+                        "condition)")
     p.add_argument("--stride-map", action="store_true", help="also measure the stride map")
     p.set_defaults(func=_running_state)
 

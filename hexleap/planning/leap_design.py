@@ -52,6 +52,11 @@ RESUME_LEAD_S = 0.0
 """The running clock takes over at the predicted landing (+ this) [s]."""
 
 
+ROBOT_RUNNING_STATE_FILE = Path(__file__).resolve().parents[1] / "data" / "robot_running_state.toml"
+"""The robot's measured running touch-down state shipped with the package (``hexleap sim
+running-state CONFIG --write``): the planner's default initial condition."""
+
+
 @dataclass(frozen=True)
 class RobotRunningState:
     """The robot's running state at touch-down (measured on the MuJoCo robot)."""

@@ -185,12 +185,11 @@ class LeapController:
         self._leap_lead: str | None = None
         self._leap_t0 = None
         self._q_seq = None
+        self._reference: LeapReference | None = None
         self._touchdowns = {"A": self.clock.a.cycles, "B": self.clock.b.cycles}
         self.d_m = None
         self.plan = None
         self.front_at_trigger = None
-        self._after_clock: BuehlerClock | None = None
-        self._after_shift = None
         self.log("run", 0.0)
 
     @property
@@ -361,30 +360,77 @@ class LeapController:
                  slow_swing_angle_deg=round(angle, 3))
 
     def _start_leap(self, t: float, lead: str) -> None:
-        seq = self.sequence if lead == "A" else self.sequence_b.mirrored()
         q_now, _ = self.clock.reference(t)
-        self._q_seq = seq.unwrapped_to(q_now)
-        self._seq = seq
-        self._phases = _phase_times(seq)
+        ref = LeapReference.start(self.sequence, self.sequence_b, lead, t, q_now, self.gait)
+        self._reference = ref
+        self._q_seq = ref.q
+        self._seq = ref.sequence
+        self._phases = _phase_times(ref.sequence)
         self._leap_t0, self._leap_lead = t, lead
-        self._after_clock = resumed_clock(self.gait, t + seq.resume_time, lead)
         self.log(FIRST_STEP, t, lead_tripod=lead)
 
+    @property
+    def leap_reference(self) -> "LeapReference | None":
+        """The leap's hip references as this controller runs them (None before the
+        trigger): what a model replaying the leap drives its hips with."""
+        return self._reference if self._leap_t0 is not None else None
+
     def _leap_voltage(self, t: float, q, w) -> np.ndarray:
+        ref = self._reference
         tt = t - self._leap_t0
-        seq = self._seq
-        if tt < seq.resume_time:
+        if tt < ref.sequence.resume_time:
             for name, t_start in self._phases:
                 if tt >= t_start and self.state != name and _later(self.state, name):
                     self.log(name, t)
-            q_ref, w_ref = seq.reference(tt, self._q_seq)
-        else:
-            q_ref, w_ref = self._after_clock.reference(t)
-            if self._after_shift is None:
-                self._after_shift = TWO_PI * np.round((self._q_seq[-1] - q_ref) / TWO_PI)
-                self.log(RUNNING, t)
-            q_ref = q_ref + self._after_shift
+        resumed = ref.resumed
+        q_ref, w_ref = ref.reference(t)
+        if ref.resumed and not resumed:
+            self.log(RUNNING, t)
         return self.pd(q_ref, w_ref, q, w)
+
+
+class LeapReference:
+    """The hip references of a leap from its trigger, as the controller runs them.
+
+    From the trigger (time ``t_trigger``, tripod ``lead``'s touch-down) the sequence as run
+    (``sequence``: tripod A's, or B's mirrored) gives the references, its columns unwrapped to
+    the running clock's angles at the trigger (``q``, :meth:`LeapSequence.unwrapped_to`);
+    from its ``resume_time`` on, a fresh Buehler clock with ``lead`` touching down then,
+    shifted by whole turns to the sequence's last row at its first use. Open loop: the
+    references depend on time only (given the ticks at which they are read)."""
+
+    def __init__(self, sequence: LeapSequence, q: np.ndarray, t_trigger: float,
+                 gait: GaitParams, lead: str) -> None:
+        self.sequence, self.q = sequence, np.asarray(q, dtype=float)
+        self.t_trigger, self.lead, self.gait = float(t_trigger), lead, gait
+        self.clock = resumed_clock(gait, t_trigger + sequence.resume_time, lead)
+        self.shift: np.ndarray | None = None
+
+    @classmethod
+    def start(cls, sequence: LeapSequence, sequence_b: LeapSequence, lead: str, t: float,
+              q_now: np.ndarray, gait: GaitParams) -> "LeapReference":
+        """The leap that starts at ``t`` with ``lead``'s touch-down: A runs ``sequence``,
+        B ``sequence_b`` mirrored (both written as led by A), unwrapped to ``q_now``."""
+        if lead not in ("A", "B"):
+            raise HexleapError(f"lead tripod must be 'A' or 'B', got {lead!r}")
+        seq = sequence if lead == "A" else sequence_b.mirrored()
+        return cls(seq, seq.unwrapped_to(q_now), t, gait, lead)
+
+    @property
+    def resumed(self) -> bool:
+        """Whether the running clock has taken over (at a read past the resume time)."""
+        return self.shift is not None
+
+    def reference(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """(angles [rad], speeds [rad/s]) in leg order at time ``t``; reads must not go
+        backward in time once past the resume time (the clock's rule)."""
+        tt = t - self.t_trigger
+        if tt < self.sequence.resume_time:
+            return self.sequence.reference(tt, self.q)
+        q_ref, w_ref = self.clock.reference(t)
+        if self.shift is None:
+            self.shift = TWO_PI * np.round((self.q[-1] - q_ref) / TWO_PI)
+        return q_ref + self.shift, w_ref
 
 
 def plan_entry(transitions: list[dict]) -> dict | None:

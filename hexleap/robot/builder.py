@@ -62,7 +62,7 @@ def hip_positions(p: RobotParams) -> dict[str, tuple[float, float, float]]:
     return out
 
 
-def _chassis_inertial(p: RobotParams, shape: LegShape, pieces: list[RimPiece]):
+def chassis_inertial(p: RobotParams, shape: LegShape, pieces: list[RimPiece]):
     """Mass, COM and diagonal inertia of the chassis alone, so that the robot totals match."""
     m_leg, c_leg, i_leg = leg_mass_props_at_hip(shape, pieces)
     m_total = p.body.mass
@@ -236,7 +236,7 @@ def robot_spec(p: RobotParams, config: ModelConfig | None = None) -> mujoco.MjSp
     start_z = standing_height(p) + START_CLEARANCE_M
     chassis = spec.worldbody.add_body(name=C.CHASSIS, pos=[0, 0, start_z], childclass="rhex")
     chassis.add_freejoint(name=C.ROOT_JOINT)
-    m_body, c_body, i_body = _chassis_inertial(p, shape, pieces)
+    m_body, c_body, i_body = chassis_inertial(p, shape, pieces)
     chassis.explicitinertial = True
     chassis.mass = m_body
     chassis.ipos = c_body.tolist()

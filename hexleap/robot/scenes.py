@@ -51,6 +51,9 @@ RUNWAY_WIDTH_M = 1.5
 RUNWAY_NEAR_START_M = -1.0
 """Where the near runway begins [m] (behind the robot's start)."""
 RUNWAY_FAR_LENGTH_M = 6.0
+CLEARANCE_CAP_M = 0.1
+"""A trial's obstacle clearance above this [m] is reported as this (the distance search stops
+there): the robot's trial and the sagittal model's both."""
 DEFAULT_OBSTACLE_X_M = 3.0
 """Near face of the obstacle in the checked-in scene files [m]."""
 

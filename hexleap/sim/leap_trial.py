@@ -26,17 +26,15 @@ from hexleap.errors import HexleapError
 from hexleap.planning.leap_sequence import LeapSequence
 from hexleap.planning.stride_regulator import StrideMap
 from hexleap.robot.mounts import RangerMount
-from hexleap.robot.scenes import (DITCH_WIDTH_M, GROUND_GEOMS, GROUND_SENSOR, HURDLE_DEPTH_M,
-                                  OBSTACLE_GEOMS, TOUCH_SENSOR, compile_obstacle_scene,
-                                  place_obstacle)
+from hexleap.robot.scenes import (CLEARANCE_CAP_M, DITCH_WIDTH_M, GROUND_GEOMS, GROUND_SENSOR,
+                                  HURDLE_DEPTH_M, OBSTACLE_GEOMS, TOUCH_SENSOR,
+                                  compile_obstacle_scene, place_obstacle)
 from hexleap.sensors.rangefinder import ObstacleRanger, SharpGP2Y0A710
 from hexleap.sim.config import ExperimentConfig
 from hexleap.sim.leap_analysis import LeapTrialResult, TickRecord, analyse, regulation_record
 from hexleap.sim.leap_config import LeapSettings, leap_sequence, nominal_speed
 from hexleap.sim.simulation import RobotSim, SimulationDiverged
 
-CLEARANCE_CAP_M = 0.1
-"""Clearance above this [m] is reported as this (the distance search stops there)."""
 WATCH_BEFORE_M = 1.5
 """Contacts are watched at every physics step from this far before the obstacle [m] (the
 chassis frame; the leap's trigger comes at d_j < 0.5 m, its steps after it)."""

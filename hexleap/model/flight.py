@@ -13,6 +13,11 @@ from hexleap.model.stance_dynamics import (
 from hexleap.model.touchdown import TouchdownState
 from hexleap.params import G as GRAVITY, RobotParams
 
+MIN_FLIGHT_S = 0.004
+"""An airborne interval shorter than this [s] (two control ticks) is contact chatter, not a
+flight: the robot trial's flights (:mod:`hexleap.sim.leap_analysis`) and the sagittal
+model's."""
+
 
 def ballistic(y0: np.ndarray, tt: np.ndarray) -> np.ndarray:
     """States a time ``tt`` after ``y0`` in flight (eq. 14: ballistic COM, constant pitch

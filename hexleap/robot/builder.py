@@ -41,6 +41,10 @@ MARKER_INSET_M = 0.03
 START_CLEARANCE_M = 0.002
 """The robot's bodies are placed with its toes this far above the floor [m] (qpos0; the
 ``home`` keyframe puts the toes on the floor)."""
+CONTACT_DAMPRATIO = 1.0
+"""solref damping ratio of every robot contact (critically damped)."""
+SOLIMP_MIDPOINT_POWER = (0.5, 2.0)
+"""solimp's midpoint and power, after ``[model] contact_solimp`` (dmin, dmax, width)."""
 ROBOT_CONTACT_PRIORITY = 1
 """Geom priority of every robot geom: its contact parameters win against any scene geom of
 priority 0, so floors and obstacles need not restate them (models/README.md)."""
@@ -115,8 +119,8 @@ def add_defaults(spec: mujoco.MjSpec, p: RobotParams, config: ModelConfig) -> di
     it governs every contact of a robot geom with a plain scene geom (floor, obstacles)."""
     top = spec.add_default("rhex", spec.default)
     top.geom.friction = [p.ground.friction, 0.005, 0.0001]
-    top.geom.solref = [config.contact_timeconst, 1.0]
-    top.geom.solimp = list(config.contact_solimp) + [0.5, 2.0]
+    top.geom.solref = [config.contact_timeconst, CONTACT_DAMPRATIO]
+    top.geom.solimp = list(config.contact_solimp) + list(SOLIMP_MIDPOINT_POWER)
     top.geom.priority = ROBOT_CONTACT_PRIORITY
     hip = spec.add_default("hip", top)
     hip.joint.type = mujoco.mjtJoint.mjJNT_HINGE

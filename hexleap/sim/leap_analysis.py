@@ -26,6 +26,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from hexleap.control.leap_controller import FIRST_STEP, LeapController, plan_entry
+from hexleap.model.flight import MIN_FLIGHT_S
 from hexleap.planning.leap_sequence import LeapSequence
 
 UPRIGHT_LANDING = math.cos(math.radians(30.0))
@@ -36,8 +37,6 @@ RESUME_TIME_S = 1.0
 """Resumed running: at least this long running on after the landing [s]."""
 RESUME_SPEED_FRACTION = 0.5
 """... at no less than this fraction of the nominal running speed."""
-MIN_FLIGHT_S = 0.004
-"""An airborne interval shorter than this (two ticks) is contact chatter, not a flight."""
 
 
 

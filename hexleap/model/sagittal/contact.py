@@ -1,0 +1,668 @@
+"""Contacts as the MuJoCo robot has them, in the plane: geometry, soft-constraint parameters and
+the contact solve, compiled.
+
+**Geometry.** MuJoCo collides a rim piece by its mesh's convex hull: in the plane the outer arc
+(radius r) and the two inner-radius end vertices. Against the floor (z = 0) a piece touches at
+its lowest hull point (the arc's lowest point when that lies on the piece, else an end vertex),
+as ``mjc_PlaneConvex``; the shell box at its lowest corners (``mjc_PlaneBox``: corners below
+the floor and below the box's centre, at most four MuJoCo contacts). Against an obstacle box
+(a hurdle standing on the floor) every piece and the shell touch at their deepest point along
+the separating direction of least penetration: the exact planar signed distance, by support
+functions over the candidate directions of every feature pair (face normals of either shape,
+vertex-vertex and corner-to-arc-centre directions), which also gives the clearance (smallest
+distance to the obstacle) when apart. The contact point is midway between the surfaces, as
+MuJoCo's.
+
+**Soft constraints** (MuJoCo's ``mj_makeImpedance``): impedance ``imp`` from ``solimp`` at the
+penetration, reference acceleration ``a_ref = -b v - k imp dist`` on the normal row and
+``-b v`` on the friction row, ``b = 2 / (dmax tc)``, ``k = 1 / (dmax tc dr)^2``, and the
+regulariser ``R = (1 - imp) / imp * diagApprox`` (the bodies' ``invweight0``, MuJoCo's
+approximate diagonal), ``R_t = R_n / impratio``. A planar contact that stands for n co-located
+MuJoCo contacts (``[sagittal] contacts_per_piece``; a lumped pair doubles it) has R / n and
+carries their summed force: n equal rows give exactly that.
+
+**The solve** is MuJoCo's dual: minimise 1/2 f'(A + R) f + f'(a0 - a_ref) over the friction
+cone |f_t| <= mu f_n, A = J M^-1 J' and a0 = J M^-1 qfrc_smooth (no J-dot term, as MuJoCo's
+contacts). In the plane the elliptic cone is a wedge, so the problem is a small convex QP: a
+warm-started active-set step (the contacts' previous stick/slide/off state, one Cholesky
+solve, checked against every optimality condition) and, where that check fails, projected
+block Gauss-Seidel sweeps, then the active-set step again on the sweeps' active set.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from hexleap.model.sagittal.dynamics import S_ANG, S_COS, S_OX, S_OZ, S_SIN
+from hexleap.model.sagittal.structure import (
+    B_ARC_HI, B_ARC_LO, B_ARC_X, B_ARC_Z, B_BOUND_R, B_BOUND_X, B_BOUND_Z, B_DIAG_FLOOR,
+    B_DIAG_OBSTACLE, B_DOF, B_EDGE_NORMAL, B_HAS_ARC, B_LEG, B_VERTEX, D_BODY, D_KIND, D_MADR,
+    D_PARENT, HINGE, K_DAMPRATIO, K_DMAX, K_DMIN, K_IMPRATIO, K_MIDPOINT, K_POWER, K_RADIUS,
+    K_SHELL, K_SHELL_DIAG_FLOOR, K_SHELL_DIAG_OBSTACLE, K_SHELL_HALF_LENGTH,
+    K_SHELL_HALF_THICKNESS, K_TIMECONST, K_WIDTH, SLIDE_X)
+
+MJ_MINVAL = 1e-15
+"""MuJoCo's ``mjMINVAL``: the floor of a regulariser or a denominator."""
+MJ_MAX_BOX_CONTACTS = 4
+"""``mjc_PlaneBox`` returns at most this many corners."""
+
+# --- contact columns (con_f floats, con_i ints) -----------------------------------------
+C_PX, C_PZ, C_NX, C_NZ, C_DIST, C_DIAG = range(6)
+N_CF = 6
+C_BODY, C_KEY, C_KIND, C_LEG = range(4)
+N_CI = 4
+FLOOR_PIECE, FLOOR_SHELL, OBSTACLE_PIECE, OBSTACLE_SHELL = range(4)
+"""Contact kinds: a rim piece or a shell corner on the floor, a piece or the shell on the
+obstacle."""
+
+# --- obstacle array ----------------------------------------------------------------------
+O_ON, O_X0, O_X1, O_TOP = range(4)
+N_O = 4
+"""The obstacle box in world x, z: present (1/0), near face, far face, top (bottom on the
+floor)."""
+
+
+def contact_capacity(nb: int) -> int:
+    """Most contacts one state can have: one floor contact per body, four shell corners, one
+    obstacle contact per body."""
+    return 2 * nb + 4
+
+
+def warm_keys(nb: int) -> int:
+    """Warm-start slots: floor contact of body b at b, shell corner k at nb + k, obstacle
+    contact of body b at nb + 4 + b."""
+    return 2 * nb + 4
+
+
+@njit(cache=True)
+def impedance(consts, dist):
+    """MuJoCo's ``getimpedance`` at signed distance ``dist`` (margin 0)."""
+    dmin = consts[K_DMIN]
+    dmax = consts[K_DMAX]
+    width = consts[K_WIDTH]
+    if dmin == dmax or width <= MJ_MINVAL:
+        return 0.5 * (dmin + dmax)
+    x = abs(dist) / width
+    if x >= 1.0:
+        return dmax
+    if x <= 0.0:
+        return dmin
+    mid = consts[K_MIDPOINT]
+    pw = consts[K_POWER]
+    if pw == 1.0:
+        y = x
+    elif x <= mid:
+        y = x ** pw / mid ** (pw - 1.0)
+    else:
+        y = 1.0 - (1.0 - x) ** pw / (1.0 - mid) ** (pw - 1.0)
+    return dmin + y * (dmax - dmin)
+
+
+# --- support functions -------------------------------------------------------------------
+@njit(cache=True)
+def piece_support(body_f, b, c, s, ox, oz, r, dx, dz):
+    """Support of body b's hull along the world direction (dx, dz): (max of d . x, the
+    point x). The body frame: origin (ox, oz), angle with cos c, sin s."""
+    dlx = c * dx - s * dz
+    dlz = s * dx + c * dz
+    best = -1e300
+    px = 0.0
+    pz = 0.0
+    lo = body_f[b, B_ARC_LO]
+    hi = body_f[b, B_ARC_HI]
+    th = math.atan2(-dlx, -dlz)
+    th = lo + ((th - lo + math.pi) % (2.0 * math.pi)) - math.pi
+    if th < lo:
+        th += 2.0 * math.pi
+    if th <= hi:
+        px = body_f[b, B_ARC_X] + r * dlx
+        pz = body_f[b, B_ARC_Z] + r * dlz
+        best = dlx * px + dlz * pz
+    for k in range(4):
+        vx = body_f[b, B_VERTEX + 2 * k]
+        vz = body_f[b, B_VERTEX + 2 * k + 1]
+        v = dlx * vx + dlz * vz
+        if v > best:
+            best = v
+            px = vx
+            pz = vz
+    wx = ox + c * px + s * pz
+    wz = oz - s * px + c * pz
+    return best + dx * ox + dz * oz, wx, wz
+
+
+@njit(cache=True)
+def box_support(cx, cz, ex, ez, hl, ht, dx, dz):
+    """Support of a box (centre, unit axes e_x = (ex, ez) and e_z = (ez, -ex)... given as
+    its x axis; half sizes hl along it, ht across) along (dx, dz): (value, point)."""
+    ux = ex
+    uz = ez
+    wx = -ez
+    wz = ex
+    a = dx * ux + dz * uz
+    bb = dx * wx + dz * wz
+    sa = 1.0 if a >= 0.0 else -1.0
+    sb = 1.0 if bb >= 0.0 else -1.0
+    px = cx + sa * hl * ux + sb * ht * wx
+    pz = cz + sa * hl * uz + sb * ht * wz
+    return dx * px + dz * pz, px, pz
+
+
+@njit(cache=True)
+def _rect_min(obst, rx, rz, dx, dz):
+    """min over the obstacle box (shifted by (-rx, -rz): relative coordinates) of d . x."""
+    cx = 0.5 * (obst[O_X0] + obst[O_X1]) - rx
+    cz = 0.5 * obst[O_TOP] - rz
+    return dx * cx + dz * cz - abs(dx) * 0.5 * (obst[O_X1] - obst[O_X0]) \
+        - abs(dz) * 0.5 * obst[O_TOP]
+
+
+@njit(cache=True)
+def _rect_corner(obst, rx, rz, k):
+    x = (obst[O_X0] if k & 1 == 0 else obst[O_X1]) - rx
+    z = (0.0 if k & 2 == 0 else obst[O_TOP]) - rz
+    return x, z
+
+
+@njit(cache=True)
+def _circle_gap(obst, rx, rz, cx, cz):
+    """Distance from the point (cx, cz) (relative) to the obstacle box (0 inside)."""
+    x = cx + rx
+    z = cz + rz
+    gx = max(obst[O_X0] - x, 0.0, x - obst[O_X1])
+    gz = max(-z, 0.0, z - obst[O_TOP])
+    return math.sqrt(gx * gx + gz * gz)
+
+
+@njit(cache=True)
+def _try_dir(obst, rx, rz, body_f, b, c, s, ox, oz, r, hl, ht, dx, dz, shell, best):
+    """Separation along the unit direction (dx, dz) (robot -> obstacle); best = (sep, nx,
+    nz, px, pz) is replaced when larger."""
+    if shell:
+        h, px, pz = box_support(ox, oz, c, -s, hl, ht, dx, dz)
+    else:
+        h, px, pz = piece_support(body_f, b, c, s, ox, oz, r, dx, dz)
+    sep = _rect_min(obst, rx, rz, dx, dz) - h
+    if sep > best[0]:
+        best[0] = sep
+        best[1] = dx
+        best[2] = dz
+        best[3] = px
+        best[4] = pz
+
+
+@njit(cache=True)
+def _try_points(obst, rx, rz, body_f, b, c, s, ox, oz, r, hl, ht, ax, az, shell, best):
+    """The direction from the robot point (ax, az) to each obstacle corner."""
+    for k in range(4):
+        qx, qz = _rect_corner(obst, rx, rz, k)
+        dx = qx - ax
+        dz = qz - az
+        n = math.sqrt(dx * dx + dz * dz)
+        if n > 1e-12:
+            _try_dir(obst, rx, rz, body_f, b, c, s, ox, oz, r, hl, ht, dx / n, dz / n,
+                     shell, best)
+
+
+@njit(cache=True)
+def signed_distance(obst, rx, rz, body_f, b, bs, r, hl, ht, shell, best):
+    """Signed distance of body b's hull (or the shell, ``shell`` true) to the obstacle box:
+    best[0] (negative: penetration), along best[1:3] (robot -> obstacle), robot support
+    point best[3:5] (relative coordinates; (rx, rz) is the chassis origin)."""
+    c = bs[b, S_COS]
+    s = bs[b, S_SIN]
+    ox = bs[b, S_OX]
+    oz = bs[b, S_OZ]
+    best[0] = -1e300
+    # the obstacle's face normals
+    _try_dir(obst, rx, rz, body_f, b, c, s, ox, oz, r, hl, ht, 1.0, 0.0, shell, best)
+    _try_dir(obst, rx, rz, body_f, b, c, s, ox, oz, r, hl, ht, -1.0, 0.0, shell, best)
+    _try_dir(obst, rx, rz, body_f, b, c, s, ox, oz, r, hl, ht, 0.0, 1.0, shell, best)
+    _try_dir(obst, rx, rz, body_f, b, c, s, ox, oz, r, hl, ht, 0.0, -1.0, shell, best)
+    if shell:
+        # the shell's face normals, then its corners against the obstacle's
+        for k in range(4):
+            ux = c if k < 2 else s
+            uz = -s if k < 2 else c
+            sg = 1.0 if k % 2 == 0 else -1.0
+            _try_dir(obst, rx, rz, body_f, b, c, s, ox, oz, r, hl, ht, sg * ux, sg * uz,
+                     shell, best)
+        for k in range(4):
+            sx = hl if k & 1 else -hl
+            sz = ht if k & 2 else -ht
+            ax = ox + c * sx + s * sz
+            az = oz - s * sx + c * sz
+            _try_points(obst, rx, rz, body_f, b, c, s, ox, oz, r, hl, ht, ax, az, shell, best)
+        return
+    # the hull's straight edges
+    for k in range(3):
+        nx = body_f[b, B_EDGE_NORMAL + 2 * k]
+        nz = body_f[b, B_EDGE_NORMAL + 2 * k + 1]
+        _try_dir(obst, rx, rz, body_f, b, c, s, ox, oz, r, hl, ht, c * nx + s * nz,
+                 -s * nx + c * nz, shell, best)
+    # its vertices and its arc's centre against the obstacle's corners
+    for k in range(5):
+        if k < 4:
+            lx = body_f[b, B_VERTEX + 2 * k]
+            lz = body_f[b, B_VERTEX + 2 * k + 1]
+        else:
+            lx = body_f[b, B_ARC_X]
+            lz = body_f[b, B_ARC_Z]
+        ax = ox + c * lx + s * lz
+        az = oz - s * lx + c * lz
+        _try_points(obst, rx, rz, body_f, b, c, s, ox, oz, r, hl, ht, ax, az, shell, best)
+
+
+# --- contact detection -------------------------------------------------------------------
+@njit(cache=True)
+def _add(con_f, con_i, n, b, px, pz, nx, nz, dist, diag, key, kind, leg):
+    con_f[n, C_PX] = px
+    con_f[n, C_PZ] = pz
+    con_f[n, C_NX] = nx
+    con_f[n, C_NZ] = nz
+    con_f[n, C_DIST] = dist
+    con_f[n, C_DIAG] = diag
+    con_i[n, C_BODY] = b
+    con_i[n, C_KEY] = key
+    con_i[n, C_KIND] = kind
+    con_i[n, C_LEG] = leg
+    return n + 1
+
+
+@njit(cache=True)
+def detect(body_f, body_i, consts, bs, rx, rz, obst, contacts_per_corner, con_f, con_i,
+           best, clearance):
+    """Every contact of the state (bodies' frames in ``bs``; chassis origin (rx, rz) in the
+    world) into ``con_f``/``con_i``; returns their number. ``clearance[0]`` is lowered to the
+    smallest robot-obstacle signed distance found (bodies whose bounding circle cannot beat
+    it are skipped)."""
+    nb = body_f.shape[0]
+    r = consts[K_RADIUS]
+    n = 0
+    for b in range(nb):
+        if body_i[b, B_HAS_ARC] == 0:
+            continue
+        c = bs[b, S_COS]
+        s = bs[b, S_SIN]
+        ox = bs[b, S_OX]
+        oz = bs[b, S_OZ]
+        bx = body_f[b, B_BOUND_X]
+        bz = body_f[b, B_BOUND_Z]
+        if rz + oz - s * bx + c * bz - body_f[b, B_BOUND_R] < 0.0:
+            h, px, pz = piece_support(body_f, b, c, s, ox, oz, r, 0.0, -1.0)
+            dist = rz - h  # world height of the lowest point
+            if dist < 0.0:
+                n = _add(con_f, con_i, n, b, px, pz - 0.5 * dist, 0.0, 1.0, dist,
+                         body_f[b, B_DIAG_FLOOR], b, FLOOR_PIECE, body_i[b, B_LEG])
+    shell = consts[K_SHELL] > 0.0
+    hl = consts[K_SHELL_HALF_LENGTH]
+    ht = consts[K_SHELL_HALF_THICKNESS]
+    if shell:
+        c = bs[0, S_COS]
+        s = bs[0, S_SIN]
+        found = 0
+        for k in range(4):
+            sx = hl if k & 1 else -hl
+            sz = ht if k & 2 else -ht
+            lz = -s * sx + c * sz  # height of the corner above the box's centre
+            dist = rz + lz
+            if dist < 0.0 and lz <= 0.0 and found + contacts_per_corner <= MJ_MAX_BOX_CONTACTS:
+                n = _add(con_f, con_i, n, 0, c * sx + s * sz, lz - 0.5 * dist, 0.0, 1.0, dist,
+                         consts[K_SHELL_DIAG_FLOOR], nb + k, FLOOR_SHELL, -1)
+                found += contacts_per_corner
+    if obst[O_ON] > 0.0:
+        for b in range(nb):
+            is_shell = b == 0
+            if is_shell:
+                if not shell:
+                    continue
+                gap = _circle_gap(obst, rx, rz, bs[0, S_OX], bs[0, S_OZ]) - body_f[0, B_BOUND_R]
+            else:
+                if body_i[b, B_HAS_ARC] == 0:
+                    continue
+                c = bs[b, S_COS]
+                s = bs[b, S_SIN]
+                bx = body_f[b, B_BOUND_X]
+                bz = body_f[b, B_BOUND_Z]
+                gap = _circle_gap(obst, rx, rz, bs[b, S_OX] + c * bx + s * bz,
+                                  bs[b, S_OZ] - s * bx + c * bz) - body_f[b, B_BOUND_R]
+            if gap >= clearance[0] and gap >= 0.0:
+                continue
+            signed_distance(obst, rx, rz, body_f, b, bs, r, hl, ht, is_shell, best)
+            dist = best[0]
+            if dist < clearance[0]:
+                clearance[0] = dist
+            if dist < 0.0:
+                nx = best[1]
+                nz = best[2]
+                n = _add(con_f, con_i, n, b, best[3] + 0.5 * dist * nx,
+                         best[4] + 0.5 * dist * nz, -nx, -nz, dist,
+                         body_f[b, B_DIAG_OBSTACLE], nb + 4 + b,
+                         OBSTACLE_SHELL if is_shell else OBSTACLE_PIECE,
+                         -1 if is_shell else body_i[b, B_LEG])
+    return n
+
+
+# --- the constraint rows ---------------------------------------------------------------------
+@njit(cache=True)
+def jacobian_rows(body_i, dof_i, bs, L, dinv, con_f, con_i, nc, path, npath, rowj, rowy):
+    """Per contact c: its body's dof path (leaf to root) in ``path[c]`` (``npath[c]``
+    long); rows 2c (normal) and 2c + 1 (tangent t = (n_z, -n_x)) of J along the path in
+    ``rowj``, and of Y = J L^-1 (M = L' D L) in ``rowy``."""
+    for c in range(nc):
+        b = con_i[c, C_BODY]
+        px = con_f[c, C_PX]
+        pz = con_f[c, C_PZ]
+        nx = con_f[c, C_NX]
+        nz = con_f[c, C_NZ]
+        tx = nz
+        tz = -nx
+        j = body_i[b, B_DOF]
+        k = 0
+        while j >= 0:
+            path[c, k] = j
+            kind = dof_i[j, D_KIND]
+            if kind == HINGE:
+                bj = dof_i[j, D_BODY]
+                ux = pz - bs[bj, S_OZ]
+                uz = -(px - bs[bj, S_OX])
+            elif kind == SLIDE_X:
+                ux = 1.0
+                uz = 0.0
+            else:
+                ux = 0.0
+                uz = 1.0
+            rowj[2 * c, k] = nx * ux + nz * uz
+            rowj[2 * c + 1, k] = tx * ux + tz * uz
+            k += 1
+            j = dof_i[j, D_PARENT]
+        npath[c] = k
+        for row in range(2 * c, 2 * c + 2):
+            for t in range(k):
+                rowy[row, t] = rowj[row, t]
+            for t in range(k):
+                yi = rowy[row, t]
+                if yi != 0.0:
+                    adr = dof_i[path[c, t], D_MADR]
+                    for u in range(1, k - t):
+                        rowy[row, t + u] -= L[adr + u] * yi
+
+
+@njit(cache=True)
+def row_dot(path, npath, rowj, c, row, x):
+    """J[row] . x (row of contact c)."""
+    acc = 0.0
+    for t in range(npath[c]):
+        acc += rowj[row, t] * x[path[c, t]]
+    return acc
+
+
+@njit(cache=True)
+def delassus(con_i, nc, path, npath, rowy, dinv, A):
+    """A = J M^-1 J' = Y D^-1 Y' over the shared root-side part of the rows' paths."""
+    for c1 in range(nc):
+        n1 = npath[c1]
+        leg1 = con_i[c1, C_LEG]
+        for c2 in range(c1, nc):
+            n2 = npath[c2]
+            common = min(n1, n2) if con_i[c2, C_LEG] == leg1 else 3
+            for r1 in range(2):
+                i = 2 * c1 + r1
+                for r2 in range(2):
+                    j = 2 * c2 + r2
+                    if j < i:
+                        continue
+                    acc = 0.0
+                    for s in range(common):
+                        acc += rowy[i, n1 - 1 - s] * rowy[j, n2 - 1 - s] \
+                            * dinv[path[c1, n1 - 1 - s]]
+                    A[i, j] = acc
+                    A[j, i] = acc
+
+
+@njit(cache=True)
+def reference(consts, con_f, nc, vel, aref, rdiag):
+    """MuJoCo's a_ref and R of every row (``vel`` = J qd)."""
+    tc = consts[K_TIMECONST]
+    dr = consts[K_DAMPRATIO]
+    dmax = consts[K_DMAX]
+    kk = 1.0 / max(MJ_MINVAL, dmax * dmax * tc * tc * dr * dr)
+    bb = 2.0 / max(MJ_MINVAL, dmax * tc)
+    for c in range(nc):
+        dist = con_f[c, C_DIST]
+        imp = impedance(consts, dist)
+        aref[2 * c] = -bb * vel[2 * c] - kk * imp * dist
+        aref[2 * c + 1] = -bb * vel[2 * c + 1]
+        rr = max(MJ_MINVAL, (1.0 - imp) * con_f[c, C_DIAG] / imp)
+        rdiag[2 * c] = rr
+        rdiag[2 * c + 1] = rr / max(MJ_MINVAL, consts[K_IMPRATIO])
+
+
+# --- the dual problem ---------------------------------------------------------------------
+OFF, STICK, SLIDE_POS, SLIDE_NEG = 0, 1, 2, 3
+"""A contact's state in the active set: no force, sticking (both rows free), sliding with
+f_t = +mu f_n or -mu f_n."""
+ACTIVE_SET_TOLERANCE = 1e-9
+"""Relative slack of the active-set step's optimality checks (round-off of the solve)."""
+GAUSS_SEIDEL_ROUNDS = 4
+"""The sweeps are run in this many rounds, each followed by an active-set step."""
+
+
+@njit(cache=True)
+def _block(H, r, f, i0, mu):
+    """The best force of one contact given the others (r: the residual without its own
+    block's contribution): unconstrained 2 x 2 solve, else the nearer cone edge or zero."""
+    b00 = H[i0, i0]
+    b01 = H[i0, i0 + 1]
+    b11 = H[i0 + 1, i0 + 1]
+    g0 = r[0]
+    g1 = r[1]
+    det = b00 * b11 - b01 * b01
+    fn = (-b11 * g0 + b01 * g1) / det
+    ft = (b01 * g0 - b00 * g1) / det
+    if fn >= 0.0 and abs(ft) <= mu * fn:
+        return fn, ft
+    best = 0.0
+    bfn = 0.0
+    bft = 0.0
+    for sg in (-1.0, 1.0):
+        d1 = sg * mu
+        dbd = b00 + 2.0 * b01 * d1 + b11 * d1 * d1
+        dg = g0 + d1 * g1
+        lam = -dg / dbd
+        if lam > 0.0:
+            obj = 0.5 * lam * lam * dbd + lam * dg
+            if obj < best:
+                best = obj
+                bfn = lam
+                bft = lam * d1
+    return bfn, bft
+
+
+@njit(cache=True)
+def gauss_seidel(H, g, mu, nc, f, res, sweeps, tol):
+    """Projected block Gauss-Seidel from ``f``; ``res`` (2nc) is work space. Returns the
+    sweeps done."""
+    n = 2 * nc
+    for i in range(n):
+        acc = g[i]
+        for j in range(n):
+            acc += H[i, j] * f[j]
+        res[i] = acc
+    own = np.empty(2)
+    for it in range(sweeps):
+        change = 0.0
+        fmax = 0.0
+        for c in range(nc):
+            i0 = 2 * c
+            f0 = f[i0]
+            f1 = f[i0 + 1]
+            own[0] = res[i0] - H[i0, i0] * f0 - H[i0, i0 + 1] * f1
+            own[1] = res[i0 + 1] - H[i0 + 1, i0] * f0 - H[i0 + 1, i0 + 1] * f1
+            fn, ft = _block(H, own, f, i0, mu)
+            d0 = fn - f0
+            d1 = ft - f1
+            if d0 != 0.0 or d1 != 0.0:
+                for i in range(n):
+                    res[i] += H[i, i0] * d0 + H[i, i0 + 1] * d1
+                f[i0] = fn
+                f[i0 + 1] = ft
+            change = max(change, abs(d0), abs(d1))
+            fmax = max(fmax, abs(fn))
+        if change <= tol * max(fmax, MJ_MINVAL):
+            return it + 1
+    return sweeps
+
+
+@njit(cache=True)
+def classify(f, mu, nc, state):
+    """Each contact's active-set state from its force."""
+    for c in range(nc):
+        fn = f[2 * c]
+        ft = f[2 * c + 1]
+        if fn <= 0.0:
+            state[c] = OFF
+        elif abs(ft) >= mu * fn * (1.0 - ACTIVE_SET_TOLERANCE):
+            state[c] = SLIDE_POS if ft > 0.0 else SLIDE_NEG
+        else:
+            state[c] = STICK
+
+
+@njit(cache=True)
+def active_set_step(H, g, mu, nc, state, f, res, Hr, gr, col_row, col_coef):
+    """The optimum for the active set ``state`` (one Cholesky solve), into ``f``, if it is
+    optimal: feasible and every multiplier of the right sign; returns whether it is.
+
+    The free directions: a sticking contact's two rows, a sliding one's e_n + coef e_t
+    (coef = +-mu); column k of B is e_row + coef e_(row+1) (coef 0: e_row alone)."""
+    n = 2 * nc
+    k = 0
+    for c in range(nc):
+        st = state[c]
+        if st == STICK:
+            col_row[k] = 2 * c
+            col_coef[k] = 0.0
+            col_row[k + 1] = 2 * c + 1
+            col_coef[k + 1] = 0.0
+            k += 2
+        elif st == SLIDE_POS or st == SLIDE_NEG:
+            col_row[k] = 2 * c
+            col_coef[k] = mu if st == SLIDE_POS else -mu
+            k += 1
+    # the reduced system B' H B u = -B' g
+    for a in range(k):
+        ra = col_row[a]
+        ca = col_coef[a]
+        ga = g[ra]
+        if ca != 0.0:
+            ga += ca * g[ra + 1]
+        gr[a] = -ga
+        for bcol in range(a + 1):
+            rb = col_row[bcol]
+            cb = col_coef[bcol]
+            va = H[ra, rb]
+            if cb != 0.0:
+                va += cb * H[ra, rb + 1]
+            if ca != 0.0:
+                va += ca * H[ra + 1, rb]
+                if cb != 0.0:
+                    va += ca * cb * H[ra + 1, rb + 1]
+            Hr[a, bcol] = va
+    # Cholesky in place (lower), then solve
+    for j in range(k):
+        s = Hr[j, j]
+        for t in range(j):
+            s -= Hr[j, t] * Hr[j, t]
+        if s <= 0.0:
+            return False
+        d = math.sqrt(s)
+        Hr[j, j] = d
+        for i in range(j + 1, k):
+            s2 = Hr[i, j]
+            for t in range(j):
+                s2 -= Hr[i, t] * Hr[j, t]
+            Hr[i, j] = s2 / d
+    for i in range(k):
+        s = gr[i]
+        for t in range(i):
+            s -= Hr[i, t] * gr[t]
+        gr[i] = s / Hr[i, i]
+    for i in range(k - 1, -1, -1):
+        s = gr[i]
+        for t in range(i + 1, k):
+            s -= Hr[t, i] * gr[t]
+        gr[i] = s / Hr[i, i]
+    for i in range(n):
+        res[i] = 0.0
+    for a in range(k):
+        ra = col_row[a]
+        ca = col_coef[a]
+        res[ra] = gr[a]
+        if ca != 0.0:
+            res[ra + 1] = ca * gr[a]
+    # primal feasibility of the candidate (in res)
+    fscale = MJ_MINVAL
+    gscale = MJ_MINVAL
+    for i in range(n):
+        fscale = max(fscale, abs(res[i]))
+        gscale = max(gscale, abs(g[i]))
+    tol_f = ACTIVE_SET_TOLERANCE * fscale
+    for c in range(nc):
+        fn = res[2 * c]
+        ft = res[2 * c + 1]
+        st = state[c]
+        if st != OFF and fn < -tol_f:
+            return False
+        if st == STICK and abs(ft) > mu * fn + tol_f:
+            return False
+    # dual feasibility from the residual of the candidate
+    hscale = MJ_MINVAL
+    for c in range(nc):
+        st = state[c]
+        if st == STICK:
+            continue
+        r0 = g[2 * c]
+        r1 = g[2 * c + 1]
+        for j in range(n):
+            r0 += H[2 * c, j] * res[j]
+            r1 += H[2 * c + 1, j] * res[j]
+        for j in range(n):
+            hscale = max(hscale, abs(H[2 * c, j]) * fscale)
+        tol_r = ACTIVE_SET_TOLERANCE * (gscale + hscale)
+        if st == OFF:
+            if r0 < mu * abs(r1) - tol_r:
+                return False
+        elif st == SLIDE_POS:
+            if r1 > tol_r:
+                return False
+        else:
+            if r1 < -tol_r:
+                return False
+    for i in range(n):
+        f[i] = res[i]
+    return True
+
+
+@njit(cache=True)
+def solve_contacts(H, g, mu, nc, f, sweeps, tol, state, res, Hr, gr, col_row, col_coef):
+    """The dual's optimum into ``f`` (warm start: ``f`` on entry). Returns 0 when the
+    warm active set was optimal, else the Gauss-Seidel sweeps run (negative: the last
+    sweeps' forces kept, no active set verified)."""
+    classify(f, mu, nc, state)
+    if active_set_step(H, g, mu, nc, state, f, res, Hr, gr, col_row, col_coef):
+        return 0
+    done = 0
+    chunk = max(1, sweeps // GAUSS_SEIDEL_ROUNDS)
+    while done < sweeps:
+        ask = min(chunk, sweeps - done)
+        ran = gauss_seidel(H, g, mu, nc, f, res, ask, tol)
+        done += ran
+        classify(f, mu, nc, state)
+        if active_set_step(H, g, mu, nc, state, f, res, Hr, gr, col_row, col_coef):
+            return done
+        if ran < ask:  # converged to the tolerance: keep these forces
+            break
+    return -done

@@ -1,0 +1,70 @@
+"""What only the sagittal model has: its identified numbers, its variants and its solver.
+
+Everything else the model reads from the robot's own sources -- :class:`~hexleap.params.RobotParams`
+(masses, sizes, motor) and :class:`~hexleap.robot.config.ModelConfig` (leg variant, timestep,
+contact solref/solimp, rim pieces, hinge damping) -- the very values the MuJoCo builder reads.
+:class:`SagittalSettings` is a ``[sagittal]`` table (:func:`hexleap.config_tables.from_table`):
+the default plus a diff.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from hexleap.config_tables import check_fields, setting
+
+FRICTION_BOUNDS = (0.3, 1.5)
+"""Allowed effective friction [-]: a planar stand-in for the robot's 3-D friction (mu = 1 on
+the robot, part of it spent sideways), so below the robot's, and never far above it."""
+
+
+@dataclass(frozen=True)
+class SagittalSettings:
+    """The sagittal model's own settings. Units SI."""
+
+    friction_first_step: float = setting(
+        0.95, "Effective leg-ground friction of the leap's first stance (trigger to first "
+        "take-off). Identified on robot trials: the research replay fit on 11 MuJoCo trials "
+        "(/work/research/FINDINGS.md; refit with this package model in "
+        "/work/research/evaluate_sagittal.py). The planar model has no lateral friction row, "
+        "so this is less than the robot's [ground] friction.",
+        lo=FRICTION_BOUNDS[0], hi=FRICTION_BOUNDS[1])
+    friction_second_step: float = setting(
+        0.70, "Effective friction of the second stance (second touch-down, tail strike "
+        "included, to second take-off). Identified on robot trials as friction_first_step; "
+        "lower: the six landing legs slide sideways too (1.3-1.8 N s lateral impulse).",
+        lo=FRICTION_BOUNDS[0], hi=FRICTION_BOUNDS[1])
+    friction_landing: float = setting(
+        0.70, "Effective friction from the landing on (third stance and later). Not "
+        "identified: taken as the second stance's (a six-leg touch-down too).",
+        lo=FRICTION_BOUNDS[0], hi=FRICTION_BOUNDS[1])
+    contacts_per_piece: int = setting(
+        2, "MuJoCo contacts that one rim piece (or one shell corner) on the floor stands for: "
+        "its plane-mesh (plane-box) collision puts one under each edge of the tread "
+        "(y = +-width/2), at the same sagittal point. The planar contact carries their sum "
+        "(its regulariser is divided by this).", lo=1, hi=4)
+    lumped_pairs: bool = setting(
+        False, "Three legs, each a left/right pair lumped (two legs' mass, springs and "
+        "dampers, two motors): the three-leg model's convention. False: six legs.")
+    shell_contact: bool = setting(
+        True, "The chassis shell's corners touch the floor and the obstacle (the tail strike "
+        "of every second touch-down).")
+    contact_sweeps: int = setting(
+        60, "Most projected Gauss-Seidel sweeps of the contact solve per step (warm-started; "
+        "each solve ends with an exact active-set step when the sweeps found the active "
+        "set).", lo=1)
+    contact_tolerance: float = setting(
+        1e-9, "The contact solve stops when a sweep changes no force by more than this "
+        "times the largest force.", lo=0.0, lo_open=True, hi=1e-3)
+
+    def __post_init__(self) -> None:
+        check_fields(self, "sagittal")
+
+    def friction(self, stance: int) -> float:
+        """The effective friction of stance ``stance`` (1: first step, 2: second, >= 3:
+        landing and after)."""
+        return (self.friction_first_step if stance <= 1 else
+                self.friction_second_step if stance == 2 else self.friction_landing)
+
+
+__all__ = ["SagittalSettings", "FRICTION_BOUNDS"]

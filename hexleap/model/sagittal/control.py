@@ -14,6 +14,7 @@ and drives both its motors with one voltage.
 
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass
 
 import numpy as np
@@ -57,6 +58,7 @@ class HipReferences:
         """The references of ``reference`` at every tick from the one in progress at
         ``t_start`` to the first at or after ``t_end`` (read in time order, as the robot's
         controller reads them)."""
+        reference = copy.deepcopy(reference)  # reading past the resume time sets its shift
         first = int(np.floor(t_start / control_dt + 1e-9))
         last = int(np.ceil(t_end / control_dt - 1e-9))
         ticks = np.arange(first, max(last, first) + 1)

@@ -120,9 +120,14 @@ class LegShape:
         return n / np.linalg.norm(n)
 
     # -- mesh ------------------------------------------------------------------------------
+    def mesh_intervals(self, piece: RimPiece) -> int:
+        """Equal arc intervals of the piece's mesh (its rim sampled every 0.5 deg or finer,
+        ends included)."""
+        return max(2, math.ceil(piece.span / _MESH_STEP_RAD))
+
     def mesh(self, piece: RimPiece) -> tuple[np.ndarray, np.ndarray]:
         """Closed ring-sector mesh of the piece, in its frame: (vertices (n,3), faces (m,3))."""
-        n = max(2, math.ceil(piece.span / _MESH_STEP_RAD))
+        n = self.mesh_intervals(piece)
         th = np.linspace(piece.theta_lo, piece.theta_hi, n + 1)
         ox, oz = piece.origin
         r_out, r_in, hw = self.radius, self.radius - self.thickness, self.width / 2

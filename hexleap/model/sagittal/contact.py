@@ -2,16 +2,17 @@
 the contact solve, compiled.
 
 **Geometry.** MuJoCo collides a rim piece by its mesh's convex hull: in the plane the outer arc
-(radius r) and the two inner-radius end vertices. Against the floor (z = 0) a piece touches at
-its lowest hull point (the arc's lowest point when that lies on the piece, else an end vertex),
-as ``mjc_PlaneConvex``; the shell box at its lowest corners (``mjc_PlaneBox``: corners below
-the floor and below the box's centre, at most four MuJoCo contacts). Against an obstacle box
-(a hurdle standing on the floor) every piece and the shell touch at their deepest point along
-the separating direction of least penetration: the exact planar signed distance, by support
-functions over the candidate directions of every feature pair (face normals of either shape,
-vertex-vertex and corner-to-arc-centre directions), which also gives the clearance (smallest
-distance to the obstacle) when apart. The contact point is midway between the surfaces, as
-MuJoCo's.
+(radius r, sampled at the mesh's vertices every 0.5 deg) and the two inner-radius end vertices.
+On the floor (z = 0) a piece touches, as the robot's ``mjc_PlaneConvex`` does, at its lowest
+mesh vertex and at the lower of that vertex's two neighbours along the rim when it is below the
+floor too, each under both edges of the tread; the shell box at its lowest corners
+(``mjc_PlaneBox``: corners below the floor and below the box's centre, at most four MuJoCo
+contacts). Against an obstacle box (a hurdle standing on the floor) every piece and the shell
+touch at their deepest point along the separating direction of least penetration: the exact
+planar signed distance of the hull (the true arc), by support functions over the candidate
+directions of every feature pair (face normals of either shape, vertex-vertex and
+corner-to-arc-centre directions), which also gives the clearance (smallest distance to the
+obstacle) when apart. The contact point is midway between the surfaces, as MuJoCo's.
 
 **Soft constraints** (MuJoCo's ``mj_makeImpedance``): impedance ``imp`` from ``solimp`` at the
 penetration, reference acceleration ``a_ref = -b v - k imp dist`` on the normal row and
@@ -39,7 +40,8 @@ from numba import njit
 from hexleap.model.sagittal.dynamics import S_ANG, S_COS, S_OX, S_OZ, S_SIN
 from hexleap.model.sagittal.structure import (
     B_ARC_HI, B_ARC_LO, B_ARC_X, B_ARC_Z, B_BOUND_R, B_BOUND_X, B_BOUND_Z, B_DIAG_FLOOR,
-    B_DIAG_OBSTACLE, B_DOF, B_EDGE_NORMAL, B_HAS_ARC, B_LEG, B_VERTEX, D_BODY, D_KIND, D_MADR,
+    B_DIAG_OBSTACLE, B_DOF, B_EDGE_NORMAL, B_HAS_ARC, B_LEG, B_MESH_N, B_VERTEX, D_BODY, D_KIND,
+    D_MADR,
     D_PARENT, HINGE, K_DAMPRATIO, K_DMAX, K_DMIN, K_IMPRATIO, K_MIDPOINT, K_POWER, K_RADIUS,
     K_SHELL, K_SHELL_DIAG_FLOOR, K_SHELL_DIAG_OBSTACLE, K_SHELL_HALF_LENGTH,
     K_SHELL_HALF_THICKNESS, K_TIMECONST, K_WIDTH, SLIDE_X)
@@ -66,15 +68,15 @@ floor)."""
 
 
 def contact_capacity(nb: int) -> int:
-    """Most contacts one state can have: one floor contact per body, four shell corners, one
-    obstacle contact per body."""
-    return 2 * nb + 4
+    """Most contacts one state can have: two floor contacts per body, four shell corners,
+    one obstacle contact per body."""
+    return 3 * nb + 4
 
 
 def warm_keys(nb: int) -> int:
-    """Warm-start slots: floor contact of body b at b, shell corner k at nb + k, obstacle
-    contact of body b at nb + 4 + b."""
-    return 2 * nb + 4
+    """Warm-start slots: a body b's floor contacts at b and nb + b, shell corner k at
+    2 nb + k, the obstacle contact of body b at 2 nb + 4 + b."""
+    return 3 * nb + 4
 
 
 @njit(cache=True)
@@ -136,8 +138,8 @@ def piece_support(body_f, b, c, s, ox, oz, r, dx, dz):
 
 @njit(cache=True)
 def box_support(cx, cz, ex, ez, hl, ht, dx, dz):
-    """Support of a box (centre, unit axes e_x = (ex, ez) and e_z = (ez, -ex)... given as
-    its x axis; half sizes hl along it, ht across) along (dx, dz): (value, point)."""
+    """Support of a box along (dx, dz): (max of d . x, the point x). The box: centre (cx,
+    cz), unit x axis (ex, ez) (its z axis (-ez, ex)), half length hl, half thickness ht."""
     ux = ex
     uz = ez
     wx = -ez
@@ -258,6 +260,65 @@ def signed_distance(obst, rx, rz, body_f, b, bs, r, hl, ht, shell, best):
 
 # --- contact detection -------------------------------------------------------------------
 @njit(cache=True)
+def _rim_vertex_z(body_f, b, c, s, oz, r, theta):
+    """World height of the outer rim point at rim angle theta of body b, and its x (local
+    frame origin at 0)."""
+    lx = body_f[b, B_ARC_X] - r * math.sin(theta)
+    lz = body_f[b, B_ARC_Z] - r * math.cos(theta)
+    return oz - s * lx + c * lz, c * lx + s * lz
+
+
+@njit(cache=True)
+def _floor_vertices(body_f, body_i, b, bs, c, s, oz, r, con_f, con_i, n, nb):
+    """Body b's floor contacts, as MuJoCo's plane-mesh collision finds them on the robot's
+    mesh (the rim sampled at B_MESH_N equal intervals): its lowest hull vertex and, when that
+    is on the outer rim, the lower of its two neighbours along the rim if it is below the
+    floor too. Each stands for the tread's two edges (``contacts_per_piece``)."""
+    lo = body_f[b, B_ARC_LO]
+    hi = body_f[b, B_ARC_HI]
+    m = body_f[b, B_MESH_N]
+    dth = (hi - lo) / m
+    # the rim's lowest point, as a rim angle: -angle, wrapped to within pi of the piece
+    th = -bs[b, S_ANG]
+    th = lo + ((th - lo + math.pi) % (2.0 * math.pi)) - math.pi
+    mid = 0.5 * (lo + hi)
+    if th < mid - math.pi:
+        th += 2.0 * math.pi
+    k = min(max(round((th - lo) / dth), 0.0), m)
+    zo, xo = _rim_vertex_z(body_f, b, c, s, oz, r, lo + k * dth)
+    best_z = zo
+    best_x = xo
+    outer = True
+    for v in range(2, 4):  # the inner rim's end vertices
+        lx = body_f[b, B_VERTEX + 2 * v]
+        lz = body_f[b, B_VERTEX + 2 * v + 1]
+        z = oz - s * lx + c * lz
+        if z < best_z:
+            best_z = z
+            best_x = c * lx + s * lz
+            outer = False
+    if best_z >= 0.0:
+        return n
+    ox = bs[b, S_OX]
+    leg = body_i[b, B_LEG]
+    n = _add(con_f, con_i, n, b, ox + best_x, best_z - 0.5 * best_z - (oz - bs[b, S_OZ]),
+             0.0, 1.0, best_z, body_f[b, B_DIAG_FLOOR], b, FLOOR_PIECE, leg)
+    if outer:
+        z2 = 1.0
+        x2 = 0.0
+        for kk in (k - 1.0, k + 1.0):
+            if 0.0 <= kk <= m:
+                z, x = _rim_vertex_z(body_f, b, c, s, oz, r, lo + kk * dth)
+                if z < z2:
+                    z2 = z
+                    x2 = x
+        if z2 < 0.0:
+            n = _add(con_f, con_i, n, b, ox + x2, z2 - 0.5 * z2 - (oz - bs[b, S_OZ]), 0.0,
+                     1.0, z2, body_f[b, B_DIAG_FLOOR], nb + b, FLOOR_PIECE, leg)
+    return n
+
+
+@njit(cache=True)
 def _add(con_f, con_i, n, b, px, pz, nx, nz, dist, diag, key, kind, leg):
     con_f[n, C_PX] = px
     con_f[n, C_PZ] = pz
@@ -287,16 +348,12 @@ def detect(body_f, body_i, consts, bs, rx, rz, obst, contacts_per_corner, con_f,
             continue
         c = bs[b, S_COS]
         s = bs[b, S_SIN]
-        ox = bs[b, S_OX]
-        oz = bs[b, S_OZ]
         bx = body_f[b, B_BOUND_X]
         bz = body_f[b, B_BOUND_Z]
-        if rz + oz - s * bx + c * bz - body_f[b, B_BOUND_R] < 0.0:
-            h, px, pz = piece_support(body_f, b, c, s, ox, oz, r, 0.0, -1.0)
-            dist = rz - h  # world height of the lowest point
-            if dist < 0.0:
-                n = _add(con_f, con_i, n, b, px, pz - 0.5 * dist, 0.0, 1.0, dist,
-                         body_f[b, B_DIAG_FLOOR], b, FLOOR_PIECE, body_i[b, B_LEG])
+        oz = rz + bs[b, S_OZ]
+        if oz - s * bx + c * bz - body_f[b, B_BOUND_R] >= 0.0:
+            continue
+        n = _floor_vertices(body_f, body_i, b, bs, c, s, oz, r, con_f, con_i, n, nb)
     shell = consts[K_SHELL] > 0.0
     hl = consts[K_SHELL_HALF_LENGTH]
     ht = consts[K_SHELL_HALF_THICKNESS]
@@ -311,7 +368,7 @@ def detect(body_f, body_i, consts, bs, rx, rz, obst, contacts_per_corner, con_f,
             dist = rz + lz
             if dist < 0.0 and lz <= 0.0 and found + contacts_per_corner <= MJ_MAX_BOX_CONTACTS:
                 n = _add(con_f, con_i, n, 0, c * sx + s * sz, lz - 0.5 * dist, 0.0, 1.0, dist,
-                         consts[K_SHELL_DIAG_FLOOR], nb + k, FLOOR_SHELL, -1)
+                         consts[K_SHELL_DIAG_FLOOR], 2 * nb + k, FLOOR_SHELL, -1)
                 found += contacts_per_corner
     if obst[O_ON] > 0.0:
         for b in range(nb):
@@ -340,7 +397,7 @@ def detect(body_f, body_i, consts, bs, rx, rz, obst, contacts_per_corner, con_f,
                 nz = best[2]
                 n = _add(con_f, con_i, n, b, best[3] + 0.5 * dist * nx,
                          best[4] + 0.5 * dist * nz, -nx, -nz, dist,
-                         body_f[b, B_DIAG_OBSTACLE], nb + 4 + b,
+                         body_f[b, B_DIAG_OBSTACLE], 2 * nb + 4 + b,
                          OBSTACLE_SHELL if is_shell else OBSTACLE_PIECE,
                          -1 if is_shell else body_i[b, B_LEG])
     return n
@@ -666,3 +723,50 @@ def solve_contacts(H, g, mu, nc, f, sweeps, tol, state, res, Hr, gr, col_row, co
         if ran < ask:  # converged to the tolerance: keep these forces
             break
     return -done
+
+
+# --- Python views (tests, diagnostics) ------------------------------------------------------
+def contacts_at(model, state, obstacle=None) -> list[dict]:
+    """The contacts of ``state`` (a :class:`~hexleap.model.sagittal.state.SagittalState`):
+    body, kind, signed distance, point (world) and normal (on the robot), as the step sees
+    them, against the floor and ``obstacle``
+    (:class:`~hexleap.model.sagittal.simulate.Obstacle`, optional)."""
+    from hexleap.model.sagittal.state import body_states
+
+    q, qd = state.vectors(model)
+    bs = body_states(model, q, qd)
+    obst = obstacle.array() if obstacle is not None else np.zeros(N_O)
+    ncmax = contact_capacity(model.nb)
+    con_f = np.zeros((ncmax, N_CF))
+    con_i = np.zeros((ncmax, N_CI), dtype=np.int64)
+    clearance = np.array([1e300])
+    n = detect(model.body_f, model.body_i, model.consts, bs, q[0], q[1], obst,
+               model.settings.contacts_per_piece, con_f, con_i, np.zeros(5), clearance)
+    kinds = ("floor_piece", "floor_shell", "obstacle_piece", "obstacle_shell")
+    return [{"body": int(con_i[c, C_BODY]), "kind": kinds[con_i[c, C_KIND]],
+             "leg": int(con_i[c, C_LEG]), "dist": float(con_f[c, C_DIST]),
+             "point": (float(q[0] + con_f[c, C_PX]), float(q[1] + con_f[c, C_PZ])),
+             "normal": (float(con_f[c, C_NX]), float(con_f[c, C_NZ]))} for c in range(n)]
+
+
+def clearance_at(model, state, obstacle) -> float:
+    """Smallest signed distance [m] of the robot (every rim piece, and the shell if it
+    collides) to ``obstacle`` in ``state``, uncapped."""
+    from hexleap.model.sagittal.state import body_states
+
+    q, qd = state.vectors(model)
+    bs = body_states(model, q, qd)
+    obst = obstacle.array()
+    best = np.zeros(5)
+    r = model.consts[K_RADIUS]
+    hl = model.consts[K_SHELL_HALF_LENGTH]
+    ht = model.consts[K_SHELL_HALF_THICKNESS]
+    out = math.inf
+    for b in range(model.nb):
+        shell = b == 0
+        if (shell and model.consts[K_SHELL] == 0.0) or (not shell
+                                                       and model.body_i[b, B_HAS_ARC] == 0):
+            continue
+        signed_distance(obst, q[0], q[1], model.body_f, b, bs, r, hl, ht, shell, best)
+        out = min(out, float(best[0]))
+    return out

@@ -68,6 +68,14 @@ class HipReferences:
             q[j], w[j] = reference.reference(tick * control_dt)
         return cls(first, q, w, control_dt)
 
+    @classmethod
+    def hold(cls, angles, t_start: float, t_end: float, control_dt: float) -> "HipReferences":
+        """Constant references (angles [rad], six or one; speed 0) over [t_start, t_end]."""
+        first = int(np.floor(t_start / control_dt + 1e-9))
+        n = max(int(np.ceil(t_end / control_dt - 1e-9)) - first, 0) + 1
+        q = np.broadcast_to(np.asarray(angles, dtype=float), (n, len(SIX_LEGS))).copy()
+        return cls(first, q, np.zeros_like(q), control_dt)
+
     def for_model(self, model: SagittalModel) -> tuple[np.ndarray, np.ndarray]:
         """(q, w) in the model's legs: the robot's six, or each lumped pair's mean."""
         if model.legs_per_model_leg == 1:

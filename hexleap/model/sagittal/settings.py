@@ -30,12 +30,12 @@ class SagittalSettings:
         "the robot's 3-D friction ([ground] friction 1.0, part of it spent sideways).",
         lo=FRICTION_BOUNDS[0], hi=FRICTION_BOUNDS[1])
     friction_second_step: float = setting(
-        0.92, "Effective friction of the second stance (second touch-down, tail strike "
+        0.91, "Effective friction of the second stance (second touch-down, tail strike "
         "included, to second take-off). Identified on robot trials, as "
         "friction_first_step: its six landing legs also slide sideways.",
         lo=FRICTION_BOUNDS[0], hi=FRICTION_BOUNDS[1])
     friction_landing: float = setting(
-        0.92, "Effective friction from the landing on (third stance and later). Not "
+        0.91, "Effective friction from the landing on (third stance and later). Not "
         "identified: taken as the second stance's (a six-leg touch-down too).",
         lo=FRICTION_BOUNDS[0], hi=FRICTION_BOUNDS[1])
     contacts_per_piece: int = setting(

@@ -15,8 +15,10 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from hexleap.errors import HexleapError
-from hexleap.model.sagittal.dynamics import N_S, com_state, kinematics
-from hexleap.model.sagittal.structure import SagittalModel
+from hexleap.model.sagittal.dynamics import (N_S, S_CZ, com_state, kinematics, mass_matrix,
+                                             multiply)
+from hexleap.model.sagittal.structure import (B_MASS, D_STIFFNESS, K_GRAVITY,
+                                              SagittalModel)
 
 
 @dataclass(frozen=True)
@@ -104,4 +106,21 @@ def outputs(model: SagittalModel, state: SagittalState) -> dict[str, float]:
             "pitch_rate": state.pitch_rate}
 
 
-__all__ = ["SagittalState", "outputs", "body_states"]
+
+def energy(model: SagittalModel, state: SagittalState) -> dict[str, float]:
+    """Kinetic energy (1/2 qd' M qd, the hips' armature included), gravitational potential
+    (from z = 0) and the rim springs' energy [J]."""
+    q, qd = state.vectors(model)
+    bs = body_states(model, q, qd)
+    M = np.zeros(model.n_mass)
+    mass_matrix(model.body_f, model.body_i, model.dof_f, model.dof_i, bs,
+                np.zeros((model.nb, 4)), M)
+    mv = np.zeros(model.nv)
+    multiply(model.dof_i, M, qd, mv)
+    g = model.consts[K_GRAVITY]
+    return {"kinetic": 0.5 * float(qd @ mv),
+            "gravity": float(g * (model.body_f[:, B_MASS] * (q[1] + bs[:, S_CZ])).sum()),
+            "spring": 0.5 * float((model.dof_f[:, D_STIFFNESS] * q * q).sum())}
+
+
+__all__ = ["SagittalState", "outputs", "body_states", "energy"]

@@ -66,7 +66,9 @@ theta_hi, inner rim at theta_lo, at theta_hi."""
 B_EDGE_NORMAL = 23
 """+ 2k, 2k + 1 (k = 0..2): outward unit normals of the hull's straight edges in the body
 frame: the end at theta_lo, the end at theta_hi, the inner chord."""
-N_BF = 29
+B_MESH_N = 29
+"""Equal arc intervals of the piece's mesh (the MuJoCo robot collides its vertices)."""
+N_BF = 30
 # --- body_i columns -----------------------------------------------------------------------
 B_PARENT, B_DOF, B_LEG, B_HAS_ARC = range(4)
 N_BI = 4
@@ -247,6 +249,7 @@ def build_model(params: RobotParams, config: ModelConfig | None = None,
                 arc_mid = np.array(_rim_local(shape, 0.5 * (lo_t + hi_t), r_out, pc.origin))
                 if n_chord @ (arc_mid - verts[2]) > 0:
                     n_chord = -n_chord
+                row[B_MESH_N] = shape.mesh_intervals(pc)
                 row[B_EDGE_NORMAL:B_EDGE_NORMAL + 6] = (
                     math.cos(lo_t), -math.sin(lo_t), -math.cos(hi_t), math.sin(hi_t), *n_chord)
             iw = invweight[body_name] / n_per

@@ -504,8 +504,9 @@ OFF, STICK, SLIDE_POS, SLIDE_NEG = 0, 1, 2, 3
 f_t = +mu f_n or -mu f_n."""
 ACTIVE_SET_TOLERANCE = 1e-9
 """Relative slack of the active-set step's optimality checks (round-off of the solve)."""
-GAUSS_SEIDEL_ROUNDS = 4
-"""The sweeps are run in this many rounds, each followed by an active-set step."""
+MAX_PIVOTS = 12
+"""Most active-set steps per attempt (a step moves every contact that violates an
+optimality condition; they rarely need more than three)."""
 
 
 @njit(cache=True)
@@ -589,12 +590,13 @@ def classify(f, mu, nc, state):
 
 
 @njit(cache=True)
-def active_set_step(H, g, mu, nc, state, f, res, Hr, gr, col_row, col_coef):
-    """The optimum for the active set ``state`` (one Cholesky solve), into ``f``, if it is
-    optimal: feasible and every multiplier of the right sign; returns whether it is.
+def reduced_solve(H, g, mu, nc, state, cand, Hr, gr, col_row, col_coef):
+    """The optimum over the free directions of the active set ``state``, into ``cand``
+    (one Cholesky solve); False if the reduced system is singular.
 
     The free directions: a sticking contact's two rows, a sliding one's e_n + coef e_t
-    (coef = +-mu); column k of B is e_row + coef e_(row+1) (coef 0: e_row alone)."""
+    (coef = +-mu); column k of B is e_row + coef e_(row+1) (coef 0: e_row alone); the
+    system B' H B u = -B' g."""
     n = 2 * nc
     k = 0
     for c in range(nc):
@@ -609,7 +611,6 @@ def active_set_step(H, g, mu, nc, state, f, res, Hr, gr, col_row, col_coef):
             col_row[k] = 2 * c
             col_coef[k] = mu if st == SLIDE_POS else -mu
             k += 1
-    # the reduced system B' H B u = -B' g
     for a in range(k):
         ra = col_row[a]
         ca = col_coef[a]
@@ -628,14 +629,13 @@ def active_set_step(H, g, mu, nc, state, f, res, Hr, gr, col_row, col_coef):
                 if cb != 0.0:
                     va += ca * cb * H[ra + 1, rb + 1]
             Hr[a, bcol] = va
-    # Cholesky in place (lower), then solve
-    for j in range(k):
-        s = Hr[j, j]
+    for j in range(k):  # Cholesky (lower, in place), then the two triangular solves
+        sj = Hr[j, j]
         for t in range(j):
-            s -= Hr[j, t] * Hr[j, t]
-        if s <= 0.0:
+            sj -= Hr[j, t] * Hr[j, t]
+        if sj <= 0.0:
             return False
-        d = math.sqrt(s)
+        d = math.sqrt(sj)
         Hr[j, j] = d
         for i in range(j + 1, k):
             s2 = Hr[i, j]
@@ -643,86 +643,109 @@ def active_set_step(H, g, mu, nc, state, f, res, Hr, gr, col_row, col_coef):
                 s2 -= Hr[i, t] * Hr[j, t]
             Hr[i, j] = s2 / d
     for i in range(k):
-        s = gr[i]
+        si = gr[i]
         for t in range(i):
-            s -= Hr[i, t] * gr[t]
-        gr[i] = s / Hr[i, i]
+            si -= Hr[i, t] * gr[t]
+        gr[i] = si / Hr[i, i]
     for i in range(k - 1, -1, -1):
-        s = gr[i]
+        si = gr[i]
         for t in range(i + 1, k):
-            s -= Hr[t, i] * gr[t]
-        gr[i] = s / Hr[i, i]
+            si -= Hr[t, i] * gr[t]
+        gr[i] = si / Hr[i, i]
     for i in range(n):
-        res[i] = 0.0
+        cand[i] = 0.0
     for a in range(k):
         ra = col_row[a]
         ca = col_coef[a]
-        res[ra] = gr[a]
+        cand[ra] = gr[a]
         if ca != 0.0:
-            res[ra + 1] = ca * gr[a]
-    # primal feasibility of the candidate (in res)
-    fscale = MJ_MINVAL
-    gscale = MJ_MINVAL
-    for i in range(n):
-        fscale = max(fscale, abs(res[i]))
-        gscale = max(gscale, abs(g[i]))
-    tol_f = ACTIVE_SET_TOLERANCE * fscale
-    for c in range(nc):
-        fn = res[2 * c]
-        ft = res[2 * c + 1]
-        st = state[c]
-        if st != OFF and fn < -tol_f:
-            return False
-        if st == STICK and abs(ft) > mu * fn + tol_f:
-            return False
-    # dual feasibility from the residual of the candidate
-    hscale = MJ_MINVAL
-    for c in range(nc):
-        st = state[c]
-        if st == STICK:
-            continue
-        r0 = g[2 * c]
-        r1 = g[2 * c + 1]
-        for j in range(n):
-            r0 += H[2 * c, j] * res[j]
-            r1 += H[2 * c + 1, j] * res[j]
-        for j in range(n):
-            hscale = max(hscale, abs(H[2 * c, j]) * fscale)
-        tol_r = ACTIVE_SET_TOLERANCE * (gscale + hscale)
-        if st == OFF:
-            if r0 < mu * abs(r1) - tol_r:
-                return False
-        elif st == SLIDE_POS:
-            if r1 > tol_r:
-                return False
-        else:
-            if r1 < -tol_r:
-                return False
-    for i in range(n):
-        f[i] = res[i]
+            cand[ra + 1] = ca * gr[a]
     return True
 
 
 @njit(cache=True)
+def pivot(H, g, mu, nc, state, cand, resid):
+    """Check the candidate ``cand`` of the active set ``state`` against every optimality
+    condition (feasibility; the multipliers' signs, from its residual r = H cand + g, into
+    ``resid``) and move each contact that fails one to the state it asks for. Returns the
+    number moved (0: ``cand`` is the optimum)."""
+    n = 2 * nc
+    fscale = MJ_MINVAL
+    gscale = MJ_MINVAL
+    for i in range(n):
+        fscale = max(fscale, abs(cand[i]))
+        gscale = max(gscale, abs(g[i]))
+    hscale = MJ_MINVAL
+    for i in range(n):
+        acc = g[i]
+        for j in range(n):
+            acc += H[i, j] * cand[j]
+            hscale = max(hscale, abs(H[i, j]))
+        resid[i] = acc
+    tol_f = ACTIVE_SET_TOLERANCE * fscale
+    tol_r = ACTIVE_SET_TOLERANCE * (gscale + hscale * fscale)
+    moved = 0
+    own = np.empty(2)
+    for c in range(nc):
+        i0 = 2 * c
+        fn = cand[i0]
+        ft = cand[i0 + 1]
+        rn = resid[i0]
+        rt = resid[i0 + 1]
+        st = state[c]
+        new = st
+        if st == STICK:
+            if fn < -tol_f:
+                new = OFF
+            elif ft > mu * fn + tol_f:
+                new = SLIDE_POS
+            elif ft < -mu * fn - tol_f:
+                new = SLIDE_NEG
+        elif st == SLIDE_POS or st == SLIDE_NEG:
+            if fn < -tol_f:
+                new = OFF
+            elif (rt > tol_r) if st == SLIDE_POS else (rt < -tol_r):
+                new = STICK  # the friction's multiplier has the wrong sign
+        elif rn < mu * abs(rt) - tol_r:
+            # an idle contact that wants force: where its own best force lies
+            own[0] = rn
+            own[1] = rt
+            bn, bt = _block(H, own, cand, i0, mu)
+            if bn > 0.0:
+                new = STICK if abs(bt) < mu * bn * (1.0 - ACTIVE_SET_TOLERANCE) else (
+                    SLIDE_POS if bt > 0.0 else SLIDE_NEG)
+        if new != st:
+            state[c] = new
+            moved += 1
+    return moved
+
+
+@njit(cache=True)
 def solve_contacts(H, g, mu, nc, f, sweeps, tol, state, res, Hr, gr, col_row, col_coef):
-    """The dual's optimum into ``f`` (warm start: ``f`` on entry). Returns 0 when the
-    warm active set was optimal, else the Gauss-Seidel sweeps run (negative: the last
-    sweeps' forces kept, no active set verified)."""
+    """The dual's optimum into ``f`` (warm start: ``f`` on entry). Active-set steps from
+    the warm start's states (each contact that violates an optimality condition moved to the
+    state it asks for) until one is optimal; where they cycle, Gauss-Seidel sweeps and the
+    active-set steps again from the sweeps' states. Returns the active-set steps taken plus
+    100 times the sweeps run; negative: the sweeps' forces kept, no active set verified."""
+    n = 2 * nc
+    cand = gr[n:]  # work space after the reduced system's right-hand side
     classify(f, mu, nc, state)
-    if active_set_step(H, g, mu, nc, state, f, res, Hr, gr, col_row, col_coef):
-        return 0
+    steps = 0
     done = 0
-    chunk = max(1, sweeps // GAUSS_SEIDEL_ROUNDS)
-    while done < sweeps:
-        ask = min(chunk, sweeps - done)
-        ran = gauss_seidel(H, g, mu, nc, f, res, ask, tol)
-        done += ran
-        classify(f, mu, nc, state)
-        if active_set_step(H, g, mu, nc, state, f, res, Hr, gr, col_row, col_coef):
-            return done
-        if ran < ask:  # converged to the tolerance: keep these forces
+    for attempt in range(2):
+        for k in range(MAX_PIVOTS):
+            steps += 1
+            if not reduced_solve(H, g, mu, nc, state, cand, Hr, gr, col_row, col_coef):
+                break
+            if pivot(H, g, mu, nc, state, cand, res) == 0:
+                for i in range(n):
+                    f[i] = cand[i]
+                return steps + 100 * done
+        if attempt == 1:
             break
-    return -done
+        done = gauss_seidel(H, g, mu, nc, f, res, sweeps, tol)
+        classify(f, mu, nc, state)
+    return -(steps + 100 * done)
 
 
 # --- Python views (tests, diagnostics) ------------------------------------------------------

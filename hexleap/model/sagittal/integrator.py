@@ -65,7 +65,7 @@ def workspace(model, max_depth: int):
             np.zeros((nr, max_depth)), np.zeros((nr, max_depth)), np.zeros((nr, nr)),
             np.zeros((N_ROWV, nr)), np.zeros((nkeys, 2)),
             np.full(ncmax + 1, -1, dtype=np.int64), np.zeros(ncmax, dtype=np.int64),
-            np.zeros((nr, nr)), np.zeros(nr), np.zeros(nr, dtype=np.int64), np.zeros(nr),
+            np.zeros((nr, nr)), np.zeros(2 * nr), np.zeros(nr, dtype=np.int64), np.zeros(nr),
             np.zeros(5), np.zeros(ST_LEG + 3 * model.nlegs))
 
 

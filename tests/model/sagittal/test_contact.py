@@ -184,7 +184,7 @@ def test_the_contact_solve_finds_the_duals_optimum(seed):
     g = rng.normal(size=n) * 3.0
     f = np.zeros(n)
     state = np.zeros(nc, dtype=np.int64)
-    res, Hr, gr = np.zeros(n), np.zeros((n, n)), np.zeros(n)
+    res, Hr, gr = np.zeros(n), np.zeros((n, n)), np.zeros(2 * n)
     status = solve_contacts(H, g, mu, nc, f, 200, 1e-12, state, res, Hr, gr,
                             np.zeros(n, dtype=np.int64), np.zeros(n))
     assert status >= 0  # an active set was verified optimal

@@ -39,10 +39,11 @@ class SagittalSettings:
         "identified: taken as the second stance's (a six-leg touch-down too).",
         lo=FRICTION_BOUNDS[0], hi=FRICTION_BOUNDS[1])
     contacts_per_piece: int = setting(
-        2, "MuJoCo contacts that one rim piece (or one shell corner) on the floor stands for: "
-        "its plane-mesh (plane-box) collision puts one under each edge of the tread "
-        "(y = +-width/2), at the same sagittal point. The planar contact carries their sum "
-        "(its regulariser is divided by this).", lo=1, hi=4)
+        2, "MuJoCo contacts that one planar floor contact stands for: the robot's plane-mesh "
+        "(plane-box) collision puts one under each edge of the tread (y = +-width/2) at each "
+        "of a rim piece's lowest mesh vertices (at each of the shell's lowest corners), at "
+        "the same sagittal point. The planar contact carries their sum (its regulariser is "
+        "divided by this).", lo=1, hi=4)
     lumped_pairs: bool = setting(
         False, "Three legs, each a left/right pair lumped (two legs' mass, springs and "
         "dampers, two motors): the three-leg model's convention. False: six legs.")
@@ -50,12 +51,12 @@ class SagittalSettings:
         True, "The chassis shell's corners touch the floor and the obstacle (the tail strike "
         "of every second touch-down).")
     contact_sweeps: int = setting(
-        60, "Most projected Gauss-Seidel sweeps of the contact solve per step (warm-started; "
-        "each solve ends with an exact active-set step when the sweeps found the active "
-        "set).", lo=1)
+        60, "Projected Gauss-Seidel sweeps of a contact solve whose active-set steps cycle "
+        "(rare: one contact step in a thousand of a leap; the others are solved by the "
+        "active-set steps alone, from the last step's contact states).", lo=1)
     contact_tolerance: float = setting(
-        1e-9, "The contact solve stops when a sweep changes no force by more than this "
-        "times the largest force.", lo=0.0, lo_open=True, hi=1e-3)
+        1e-9, "Those sweeps stop when one changes no force by more than this times the "
+        "largest force.", lo=0.0, lo_open=True, hi=1e-3)
 
     def __post_init__(self) -> None:
         check_fields(self, "sagittal")

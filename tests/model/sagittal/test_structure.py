@@ -141,3 +141,11 @@ def test_the_model_names_the_robots_bodies(model):
     assert model.body_names[0] == C.CHASSIS
     assert model.body_names[1] == C.leg_body(C.LEGS[0])
     assert len(set(model.body_names)) == model.nb
+
+
+def test_the_docs_settings_table_is_the_codes():
+    from pathlib import Path
+
+    from hexleap.config_tables import describe
+    doc = (Path(__file__).resolve().parents[3] / "docs" / "sagittal_model.md").read_text()
+    assert describe(SagittalSettings, "sagittal") in doc, "docs/sagittal_model.md is stale"

@@ -24,10 +24,12 @@ carries their summed force: n equal rows give exactly that.
 
 **The solve** is MuJoCo's dual: minimise 1/2 f'(A + R) f + f'(a0 - a_ref) over the friction
 cone |f_t| <= mu f_n, A = J M^-1 J' and a0 = J M^-1 qfrc_smooth (no J-dot term, as MuJoCo's
-contacts). In the plane the elliptic cone is a wedge, so the problem is a small convex QP: a
-warm-started active-set step (the contacts' previous stick/slide/off state, one Cholesky
-solve, checked against every optimality condition) and, where that check fails, projected
-block Gauss-Seidel sweeps, then the active-set step again on the sweeps' active set.
+contacts). In the plane the elliptic cone is a wedge, so the problem is a small convex QP,
+solved exactly by active-set steps: from the contacts' states of the last step (stick, slide
+either way, off), each step solves the free directions (one Cholesky solve), checks every
+optimality condition and moves each contact that fails one to the state it asks for, until
+none does (one step for most contact steps of a leap, rarely more than three). Where they
+cycle, projected block Gauss-Seidel sweeps give new states to start from.
 """
 
 from __future__ import annotations
@@ -43,7 +45,7 @@ from hexleap.model.sagittal.structure import (
     B_DIAG_OBSTACLE, B_DOF, B_EDGE_NORMAL, B_HAS_ARC, B_LEG, B_MESH_N, B_VERTEX, D_BODY, D_KIND,
     D_MADR,
     D_PARENT, HINGE, K_DAMPRATIO, K_DMAX, K_DMIN, K_IMPRATIO, K_MIDPOINT, K_POWER, K_RADIUS,
-    K_SHELL, K_SHELL_DIAG_FLOOR, K_SHELL_DIAG_OBSTACLE, K_SHELL_HALF_LENGTH,
+    K_SHELL, K_SHELL_DIAG_FLOOR, K_SHELL_HALF_LENGTH,
     K_SHELL_HALF_THICKNESS, K_TIMECONST, K_WIDTH, SLIDE_X)
 
 MJ_MINVAL = 1e-15

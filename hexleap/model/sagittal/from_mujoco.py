@@ -19,6 +19,7 @@ hinge at rest.
 from __future__ import annotations
 
 import copy
+from dataclasses import replace
 
 import mujoco
 import numpy as np
@@ -95,7 +96,6 @@ def state_from_reading(model: SagittalModel, reading: dict, *, match: str = "com
     if match == "root":
         return state
     out = outputs(model, state)
-    from dataclasses import replace
     return replace(state, x=state.x + reading["com_x"] - out["x"],
                    z=state.z + reading["com_z"] - out["z"],
                    vx=state.vx + reading["com_vx"] - out["vx"],

@@ -27,14 +27,14 @@ import numpy as np
 from numba import njit
 
 import hexleap.model.sagittal.contact as ct
-from hexleap.model.sagittal.control import MOTORS_OFF, pd_voltages
+from hexleap.model.flight import MIN_FLIGHT_S
+from hexleap.model.sagittal.control import CONSTANT_VOLTAGE, MOTORS_OFF, PD_TABLE, pd_voltages
 from hexleap.model.sagittal.dynamics import (S_ANG, S_W, bias_forces, com_state, factor,
                                              kinematics, mass_matrix, solve)
-from hexleap.model.sagittal.structure import (D_DAMPING, D_MADR, D_STIFFNESS, K_BACK_EMF,
+from hexleap.model.sagittal.structure import (D_DAMPING, D_MADR, D_NANC, D_STIFFNESS, K_BACK_EMF,
                                               K_CURRENT_LIMIT, K_GRAVITY, K_MOTORS,
                                               K_RESISTANCE, K_SWEEPS, K_TIMESTEP, K_TOLERANCE,
                                               K_TORQUE_PER_AMP, L_HIP_DOF)
-from hexleap.model.flight import MIN_FLIGHT_S
 
 # --- the work space (a tuple, see :func:`workspace`) ---------------------------------------
 W_BS, W_COMP, W_WRENCH, W_M, W_L, W_DINV, W_M2, W_L2, W_DINV2, W_VEC = range(10)
@@ -51,9 +51,12 @@ N_ROWV = 7
 ST_LEG = 8  # + 3 l: fx, fz, touching (floor)
 
 
-def workspace(model, max_depth: int):
-    """The compiled step's work arrays for ``model`` (a tuple; see the W_* indices)."""
+def workspace(model, max_depth: int | None = None):
+    """The compiled step's work arrays for ``model`` (a tuple; see the W_* indices);
+    ``max_depth``: the longest dof path (default: the model's)."""
     nb, nv, nm = model.nb, model.nv, model.n_mass
+    if max_depth is None:
+        max_depth = int(model.dof_i[:, D_NANC].max())
     ncmax = ct.contact_capacity(nb)
     nkeys = ct.warm_keys(nb)
     nr = 2 * ncmax
@@ -287,10 +290,10 @@ def run(mod, work, q, qd, t0, g0, nsteps, substeps, ctrl_mode, kp, kd, supply, r
         record = tick or k == 0
         if tick:
             j = gk // substeps - tick0
-            if ctrl_mode == 0:
+            if ctrl_mode == PD_TABLE:
                 j = min(max(j, 0), ref_q.shape[0] - 1)
                 pd_voltages(kp, kd, supply, ref_q[j], ref_w[j], q, qd, leg_i, volt)
-            elif ctrl_mode == 1:
+            elif ctrl_mode == CONSTANT_VOLTAGE:
                 for leg in range(nl):
                     volt[leg] = volt_const[leg]
         if record:

@@ -2,11 +2,12 @@
 
 :func:`simulate` is the public run: one compiled loop
 (:func:`hexleap.model.sagittal.integrator.run`) from the start to the stop, Python only before
-and after. It returns a :class:`SagittalRun`: the trajectory at the control ticks (:class:`Trajectory`), each leg's contact intervals, every
-flight (:class:`Flight`: at least :data:`hexleap.model.flight.MIN_FLIGHT_S` with no robot geom
-on the floor, at physics-step resolution, with its take-off state), and the obstacle clearance
-(the smallest robot-obstacle distance over the run, negative: penetration, capped as the
-robot's trial caps it).
+and after. It returns a :class:`SagittalRun`: the trajectory at the control ticks
+(:class:`Trajectory`), each leg's contact intervals, every flight (:class:`Flight`: at least
+:data:`hexleap.model.flight.MIN_FLIGHT_S` with no robot geom on the floor, at physics-step
+resolution, with its take-off state), and the obstacle clearance (the smallest
+robot-obstacle distance over the run, negative: penetration, capped as the robot's trial caps
+it).
 
 Times are trial times: control ticks fall at whole multiples of the control period, as on the
 robot, so a run may start between two ticks (a stance's first physics step); the voltage of the
@@ -188,7 +189,7 @@ def simulate(model: SagittalModel, state: SagittalState, t_start: float, control
     flights = np.zeros((MAX_FLIGHTS, it.N_FL))
     clearance = np.array([CLEARANCE_CAP_M])
     mod = model_arrays(model)
-    work = it.workspace(model, int(model.dof_i[:, 4].max()))
+    work = it.workspace(model)
     after = math.inf if stop.after_takeoff is None else float(stop.after_takeoff)
     steps, n_rec, n_fl, reason = it.run(
         mod, work, q, qd, float(t_start), g0, nsteps, substeps, control.mode,

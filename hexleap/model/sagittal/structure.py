@@ -32,7 +32,7 @@ Packed arrays (index constants ``B_*``, ``D_*``, ``K_*`` below):
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import lru_cache
 
 import numpy as np
@@ -84,8 +84,8 @@ N_LI = 3
 (K_RADIUS, K_RADIUS_IN, K_GRAVITY, K_TIMESTEP, K_TIMECONST, K_DAMPRATIO, K_DMIN, K_DMAX,
  K_WIDTH, K_MIDPOINT, K_POWER, K_IMPRATIO, K_TORQUE_PER_AMP, K_BACK_EMF, K_RESISTANCE,
  K_CURRENT_LIMIT, K_SUPPLY, K_MOTORS, K_SHELL, K_SHELL_HALF_LENGTH, K_SHELL_HALF_THICKNESS,
- K_SHELL_DIAG_FLOOR, K_SHELL_DIAG_OBSTACLE, K_SWEEPS, K_TOLERANCE) = range(25)
-N_K = 25
+ K_SHELL_DIAG_FLOOR, K_SWEEPS, K_TOLERANCE) = range(24)
+N_K = 24
 
 
 
@@ -133,7 +133,6 @@ class SagittalModel:
 
     def with_settings(self, **changes) -> "SagittalModel":
         """The same robot with changed sagittal settings (rebuilt: variants change the tree)."""
-        from dataclasses import replace
         return build_model(self.params, self.config, replace(self.settings, **changes))
 
 
@@ -295,7 +294,6 @@ def build_model(params: RobotParams, config: ModelConfig | None = None,
     consts[K_SHELL_HALF_LENGTH] = p.body.length / 2
     consts[K_SHELL_HALF_THICKNESS] = p.body.thickness / 2
     consts[K_SHELL_DIAG_FLOOR] = invweight[C.CHASSIS] / cpp
-    consts[K_SHELL_DIAG_OBSTACLE] = invweight[C.CHASSIS]
     consts[K_SWEEPS] = settings.contact_sweeps
     consts[K_TOLERANCE] = settings.contact_tolerance
 

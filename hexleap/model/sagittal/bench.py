@@ -8,7 +8,7 @@ physics step from Python on the robot's own scene (the same timestep, the same s
 time; the robot standing at zero volts). Both alternate for ``rounds`` rounds; the medians are
 printed with their ratio and the machine.
 
-    python -m hexleap.model.sagittal.bench [--rounds 5]
+    python -m hexleap.model.sagittal.bench [--rounds 5]     # or bench() from Python
 """
 
 from __future__ import annotations
@@ -103,11 +103,19 @@ def run_benchmark(rounds: int = 5, params: RobotParams | None = None,
                          rounds, machine_description())
 
 
+def bench(rounds: int = 5) -> SagittalBench:
+    """Run :func:`run_benchmark` and print its report (us/step and s/leap of both loops and
+    their ratio)."""
+    result = run_benchmark(rounds)
+    print(result.report())
+    return result
+
+
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--rounds", type=int, default=5)
     a = ap.parse_args(argv)
-    print(run_benchmark(a.rounds).report())
+    bench(a.rounds)
 
 
 if __name__ == "__main__":

@@ -15,8 +15,8 @@ from hexleap.errors import HexleapError
 from hexleap.model.sagittal import SagittalSettings, build_model
 from hexleap.model.sagittal import integrator as it
 from hexleap.model.sagittal.contact import N_O
-from hexleap.model.sagittal.dynamics import (S_CX, S_CZ, bias_forces, factor, kinematics,
-                                             mass_matrix, solve)
+from hexleap.model.sagittal.dynamics import (S_CX, S_CZ, bias_forces, factor, mass_matrix,
+                                             solve)
 from hexleap.model.sagittal.from_mujoco import mujoco_state
 from hexleap.model.sagittal.simulate import model_arrays
 from hexleap.model.sagittal.state import body_states

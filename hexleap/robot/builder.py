@@ -47,6 +47,10 @@ MARKER_INSET_M = 0.03
 START_CLEARANCE_M = 0.002
 """The robot's bodies are placed with its toes this far above the floor [m] (qpos0; the
 ``home`` keyframe puts the toes on the floor)."""
+CONTACT_DAMPRATIO = 1.0
+"""solref damping ratio of every robot contact (critically damped)."""
+SOLIMP_MIDPOINT_POWER = (0.5, 2.0)
+"""solimp's midpoint and power, after ``[model] contact_solimp`` (dmin, dmax, width)."""
 ROBOT_CONTACT_PRIORITY = 1
 """Geom priority of every robot geom: its contact parameters win against any scene geom of
 priority 0, so floors and obstacles need not restate them (models/README.md)."""
@@ -68,7 +72,7 @@ def hip_positions(p: RobotParams) -> dict[str, tuple[float, float, float]]:
     return out
 
 
-def _chassis_inertial(p: RobotParams, shape: LegShape, pieces: list[RimPiece]):
+def chassis_inertial(p: RobotParams, shape: LegShape, pieces: list[RimPiece]):
     """Mass, COM and diagonal inertia of the chassis alone, so that the robot totals match."""
     m_leg, c_leg, i_leg = leg_mass_props_at_hip(shape, pieces)
     m_total = p.body.mass
@@ -120,8 +124,8 @@ def add_defaults(spec: mujoco.MjSpec, p: RobotParams, config: ModelConfig) -> di
     it governs every contact of a robot geom with a plain scene geom (floor, obstacles)."""
     top = spec.add_default("rhex", spec.default)
     top.geom.friction = [p.ground.friction, 0.005, 0.0001]
-    top.geom.solref = [config.contact_timeconst, 1.0]
-    top.geom.solimp = list(config.contact_solimp) + [0.5, 2.0]
+    top.geom.solref = [config.contact_timeconst, CONTACT_DAMPRATIO]
+    top.geom.solimp = list(config.contact_solimp) + list(SOLIMP_MIDPOINT_POWER)
     top.geom.priority = ROBOT_CONTACT_PRIORITY
     hip = spec.add_default("hip", top)
     hip.joint.type = mujoco.mjtJoint.mjJNT_HINGE
@@ -241,7 +245,7 @@ def robot_spec(p: RobotParams, config: ModelConfig | None = None) -> mujoco.MjSp
     start_z = standing_height(p) + START_CLEARANCE_M
     chassis = spec.worldbody.add_body(name=C.CHASSIS, pos=[0, 0, start_z], childclass="rhex")
     chassis.add_freejoint(name=C.ROOT_JOINT)
-    m_body, c_body, i_body = _chassis_inertial(p, shape, pieces)
+    m_body, c_body, i_body = chassis_inertial(p, shape, pieces)
     chassis.explicitinertial = True
     chassis.mass = m_body
     chassis.ipos = c_body.tolist()

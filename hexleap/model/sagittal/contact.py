@@ -394,7 +394,7 @@ def detect(body_f, body_i, consts, bs, rx, rz, obst, contacts_per_corner, con_f,
             dist = best[0]
             if dist < clearance[0]:
                 clearance[0] = dist
-            if dist < 0.0:
+            if dist < 0.0 and obst[O_ON] < 1.5:  # 2: a ghost, measured, not touched
                 nx = best[1]
                 nz = best[2]
                 n = _add(con_f, con_i, n, b, best[3] + 0.5 * dist * nx,

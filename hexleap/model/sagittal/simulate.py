@@ -39,15 +39,20 @@ _STOP_NAMES = {it.STOP_TIME: "time", it.STOP_AFTER_TAKEOFF: "after_takeoff",
 
 @dataclass(frozen=True)
 class Obstacle:
-    """A box on the floor across the runway (the hurdle): near face at ``x`` [m]."""
+    """A box on the floor across the runway (the hurdle): near face at ``x`` [m]. A ``ghost``
+    is measured but not touched: the robot passes through it, and the run's clearance is the
+    signed distance of that unhindered leap (how deep it would go in), a measure that keeps
+    falling as a leap gets worse, where a real touch stops the robot near zero."""
 
     x: float
     height: float = HURDLE_HEIGHT_M
     depth: float = HURDLE_DEPTH_M
+    ghost: bool = False
 
     def array(self) -> np.ndarray:
         a = np.zeros(N_O)
-        a[O_ON], a[O_X0], a[O_X1], a[O_TOP] = 1.0, self.x, self.x + self.depth, self.height
+        a[O_ON] = 2.0 if self.ghost else 1.0
+        a[O_X0], a[O_X1], a[O_TOP] = self.x, self.x + self.depth, self.height
         return a
 
 

@@ -9,8 +9,10 @@ from __future__ import annotations
 
 import argparse
 import json
-from dataclasses import asdict
+import sys
+from dataclasses import asdict, replace
 
+from hexleap import progress
 from hexleap.config_tables import check_number
 from hexleap.errors import HexleapError
 from hexleap.planning.stride_map_file import robot_stride_map
@@ -52,8 +54,61 @@ def _stride(args: argparse.Namespace) -> int:
     return 0
 
 
+def _design_experiment(args: argparse.Namespace) -> int:
+    """Design the leap on the sagittal model from the robot's approaches; write the
+    experiment (:mod:`hexleap.sim.design_experiment`)."""
+    from hexleap.config_tables import from_table
+    from hexleap.files import read_toml
+    from hexleap.planning.margin_design import DesignSettings
+    from hexleap.sim.design_experiment import check_design_outputs, design_experiment
+
+    check_design_outputs(args.write_config)  # before minutes of approaches and search
+    settings = DesignSettings()
+    if args.design:
+        data = read_toml(args.design, "--design file")
+        if set(data) - {"design"}:
+            raise HexleapError(f"--design {args.design}: only a [design] table, got "
+                               f"{sorted(set(data) - {'design'})}")
+        settings = from_table(DesignSettings, data.get("design", {}), "design")
+    if args.generations is not None:
+        check_number("--generations", args.generations, lo=1, hi=1000, integer=True)
+        settings = replace(settings, generations=args.generations)
+    check_number("--workers", args.workers, lo=1, hi=64, integer=True)
+    with progress.bar(None, " step", "design") as bar:
+        def say(msg: str) -> None:
+            bar.write(msg, file=sys.stdout)
+            sys.stdout.flush()
+            bar.update(1)
+        done = design_experiment(args.gait_config, args.write_config, settings,
+                                 workers=args.workers, running_state=args.running_state,
+                                 progress=say)
+    for lead in ("A", "B"):
+        d = done.leads[lead]
+        clear = [p.clearance for p in d.predictions]
+        rise = [p.rise for p in d.predictions if p.rise is not None]
+        print(f"tripod {lead}: loss {d.start_loss:.3f} (the three-leg design) -> {d.loss:.3f}; "
+              f"predicted on {len(clear)} approaches: clearance of the enlarged hurdle "
+              f"{1000 * min(clear):.1f} to {1000 * max(clear):.1f} mm, rise "
+              f"{100 * min(rise, default=0):.1f} to {100 * max(rise, default=0):.1f} cm")
+    print(f"targets: d_j {done.d_j:.4f} m (A), d_j_b {done.d_j_b:.4f} m (B); "
+          f"{done.wall_time_s:.0f} s")
+    for path in done.files.values():
+        print(f"wrote {path}")
+    print(f"run it: hexleap sim run {done.config}")
+    return 0
+
+
 def _leap(args: argparse.Namespace) -> int:
-    """Design the two-step leap on the three-leg model."""
+    """Design the two-step leap on the three-leg model (with --write-config: on the sagittal
+    model, from the robot's approaches)."""
+    if args.write_config:
+        if not args.gait_config:
+            raise HexleapError("--write-config needs --gait-config (the leap experiment whose "
+                               "gait, sensing and regulation the design runs on)")
+        if args.sequence or args.out:
+            raise HexleapError("--write-config writes the sequences and the prediction itself: "
+                               "leave out --sequence and --out")
+        return _design_experiment(args)
     from hexleap.files import check_output_file, read_config, write_text
     from hexleap.params import load_params
     from hexleap.planning.leap_design import (ROBOT_RUNNING_STATE_FILE, RobotRunningState,
@@ -167,4 +222,15 @@ def register(parser: argparse.ArgumentParser) -> None:
     p.add_argument("--gait-config", metavar="TOML", help="experiment whose [gait] the sequence "
                    "runs on (for --sequence)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--write-config", metavar="OUT.toml", help="design the leap on the "
+                   "sagittal model (the robot's own legs, contacts and control) for margin "
+                   "over the robot's approaches under --gait-config, and write a runnable "
+                   "experiment on it (sequences/OUT_a.json, _b.json, _prediction.json beside "
+                   "it); minutes")
+    p.add_argument("--design", metavar="TOML", help="with --write-config: a [design] table "
+                   "(margins, approaches, search; default: hexleap.planning.margin_design's)")
+    p.add_argument("--workers", type=int, default=1, metavar="K",
+                   help="with --write-config: processes for the search (default 1)")
+    p.add_argument("--generations", type=int, metavar="N",
+                   help="with --write-config: override [design] generations")
     p.set_defaults(func=_leap)

@@ -251,6 +251,16 @@ def model_arrays(design: dict, anchors: list[tuple[float, float]]) -> dict[str, 
     return _joined(parts, MODEL_KEYS) | model_grf_arrays(design, [t0 for t0, _ in anchors])
 
 
+def design_for_lead(design: dict, lead: str | None) -> dict:
+    """The steps (and knots) of the design's leap led by ``lead``: a design of both leads
+    (``hexleap plan leap --write-config``) has them per lead (``by_lead``, and each lead's
+    ``knots``); a design of one leap is that leap."""
+    steps = design.get("by_lead", {}).get(lead)
+    if steps is None:
+        return design
+    return dict(design, **steps, knots=design.get(lead, {}).get("knots", {}))
+
+
 def load_design(base: Path, name: str) -> dict:
     try:
         return json.loads((Path(base) / name).read_text())
@@ -333,6 +343,8 @@ def run_leap_lab(config, leap, base: Path, instruments, duration: float | None =
         for key in ("cleared", "passed_in_flight", "landed_upright", "resumed_running"):
             row.pop(key, None)
     used = trial.ctl.leap_sequence  # the lead tripod's (None: no leap)
+    if design is not None:
+        design = design_for_lead(design, trial.ctl.lead_tripod)
     lead = trial.ctl.lead_tripod or ""
     row.update(leap_sequence=leap.sequence_file(lead or "A") or "knots",
                lead_tripod=lead, model_design=leap.model_design or "",

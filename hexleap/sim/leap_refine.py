@@ -46,10 +46,11 @@ from typing import Mapping
 import numpy as np
 
 from hexleap.config_tables import check_fields, from_table, setting
-from hexleap.control.leap_controller import FIRST_STEP, sequence_from_knots
+from hexleap.control.leap_controller import sequence_from_knots
 from hexleap.errors import HexleapError
 from hexleap.files import check_output_file, read_config, write_text
 from hexleap.planning.leap_sequence import LeapSequence, SequenceKnots
+from hexleap.sim.approaches import robot_approach
 from hexleap.sim.config import ExperimentConfig
 from hexleap.sim.leap_config import LeapSettings, leap_config_from_dict, leap_sequence
 from hexleap.sim.leap_trial import LeapTrial
@@ -233,24 +234,12 @@ class Approaches:
         return asdict(SequenceKnots()) | dict(self.start.knots)
 
     def _approach(self, start_distance: float, seed: int):
-        c = replace(self.config, run=replace(self.config.run, seed=seed))
-        leap = replace(self.leap, start_distance=start_distance)
-        probe = LeapTrial(c, leap, self.base)
-        n = int(round(c.run.duration / probe.sim.control_dt))
-        probe.advance(n, stop=lambda ctl: ctl.state == FIRST_STEP)
-        trig = [tr for tr in probe.ctl.transitions if tr["state"] == FIRST_STEP]
-        if not trig:
-            raise HexleapError(f"approach from {start_distance} m (seed {seed}): the leap never "
-                               f"started ({probe.error or 'no trigger'})")
-        lead = trig[0].get("lead_tripod")
-        if self.settings.tripod != "both" and lead != self.settings.tripod:
+        app, trial = robot_approach(self.config, self.leap, self.base, start_distance, seed)
+        if self.settings.tripod != "both" and app.lead != self.settings.tripod:
             raise HexleapError(f"approach from {start_distance} m (seed {seed}): its leap is "
-                               f"led by tripod {lead}, and [refine] tripod = "
+                               f"led by tripod {app.lead}, and [refine] tripod = "
                                f"{self.settings.tripod!r}: choose approaches whose regulation "
                                f"ends on a {self.settings.tripod} touch-down")
-        trial = LeapTrial(c, leap, self.base)
-        t_trig = trig[0]["t"]
-        trial.advance(n, stop=lambda ctl: trial.sim.data.time >= t_trig - 1e-9)
         return trial, trial.snapshot(), trial.obstacle_x
 
     def knots(self, x: np.ndarray) -> tuple[SequenceKnots, float]:

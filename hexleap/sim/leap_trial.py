@@ -284,7 +284,8 @@ class LeapTrial:
         if leap.model_design:
             try:
                 design = json.loads((self.base / leap.model_design).read_text())
-                result.model_takeoff = {k: design[k]["takeoff"] for k in ("first", "second")}
+                steps = design.get("by_lead", {}).get(self.ctl.lead_tripod) or design
+                result.model_takeoff = {k: steps[k]["takeoff"] for k in ("first", "second")}
             except (OSError, KeyError, ValueError) as exc:
                 raise HexleapError(f"[leap] model_design {leap.model_design}: {exc}") from None
         result.wall_time_s = time.perf_counter() - self.wall0

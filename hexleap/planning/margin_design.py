@@ -1,0 +1,415 @@
+"""The two-step leap designed on the sagittal model, for margin over the robot's approaches.
+
+The three-leg model of the paper gives the leap's shape (:mod:`hexleap.planning.leap_design`);
+the sagittal model (:mod:`hexleap.model.sagittal`, the robot's own legs, contacts and control)
+predicts what the robot does with a sequence, so the sequence is chosen on it:
+
+1. **Approaches**: states the robot really reaches at its leap's trigger
+   (:class:`DesignApproach`; the simulator's :func:`hexleap.sim.approaches.robot_approaches`
+   runs them), both lead tripods. A leap led by B runs its sequence mirrored, as the
+   controller does, so each lead tripod has its own sequence, designed on its own approaches.
+2. **Prediction** (:func:`predict_leap`): from each approach the model runs the leap under the
+   robot's own control (the sequence's references through the PD law) past the landing,
+   against the obstacle made larger by what the planar model cannot see -- the robot yaws and
+   rolls a few degrees by the time it crosses (:class:`DesignSettings` ``yaw_allowance_deg``,
+   ``roll_allowance_deg``: the obstacle grows by the half-width times their sines, fore and
+   aft and on top), and as a ghost (measured, not touched), so its clearance is the signed
+   distance of the unhindered leap.
+3. **Margin** (:func:`approach_loss`): the clearance short of ``clearance_target``, the second
+   flight's rise short of ``rise_target``, the landing pitch beyond ``landing_pitch_deg``,
+   the left and right legs of each pair apart by more than ``sync_limit_deg`` through the
+   second stance (a tripod's legs that differ push the robot into yaw and roll the model does
+   not follow), not upright after the landing, not past the obstacle. A candidate's loss is
+   the mean over the approaches plus the worst: robust, not lucky.
+4. **Search**: differential evolution over the sequence's knots (:data:`DESIGN_VECTOR`) and a
+   shift of the obstacle (a change of the regulation's target ``d_j``), seeded with the
+   three-leg model's design.
+
+Nothing here imports MuJoCo or the simulator.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import asdict, dataclass, field
+from multiprocessing import get_context
+from typing import Callable, Sequence
+
+import numpy as np
+
+from hexleap.config_tables import check_fields, setting
+from hexleap.control.buehler_clock import GaitParams
+from hexleap.control.leap_controller import LeapReference, sequence_from_knots
+from hexleap.errors import HexleapError
+from hexleap.model.sagittal import (Obstacle, SagittalModel, SagittalRun, SagittalState, Stop,
+                                    leap_control, simulate)
+from hexleap.planning.leap_sequence import LeapSequence, SequenceKnots
+from hexleap.robot.scenes import HURDLE_DEPTH_M, HURDLE_HEIGHT_M
+from hexleap.workers import ignore_ctrl_c
+
+LANDING_WINDOW_S = 0.35
+"""The prediction runs this long past the second take-off: the flight and the landing."""
+LEAP_TIME_LIMIT_S = 0.9
+"""... and at most this long after the trigger [s]."""
+FIRST_STEP_MIN_S = 0.03
+"""A take-off sooner than this after the trigger is the running stride's, not the leap's."""
+FAILED_LOSS = 10.0
+"""The loss of an approach whose leap has no second flight, or diverged."""
+RESUME_MARGIN_S = 0.01
+"""The hind legs' landing swing ends at least this long before the resume [s]."""
+BAD_KNOTS_LOSS = 50.0
+"""The loss of a candidate whose knots are not a sequence (times out of order)."""
+
+DESIGN_VECTOR: tuple[tuple[str, float, float, str], ...] = (
+    ("a_release1", 0.0, 60.0, "deg: the lead tripod's first release"),
+    ("t_release1", 0.03, 0.12, "s: ... reached then"),
+    ("touchdown2", -60.0, 20.0, "deg: all six legs' second touch-down angle"),
+    ("flight1", 0.04, 0.18, "s: from there to the second touch-down (t_touchdown2 - "
+     "t_release1), when all six legs reach it together (the synchronisation)"),
+    ("thrust2", 0.05, 0.16, "s: the second thrust's length (t_release2 - t_touchdown2)"),
+    ("release2", 20.0, 130.0, "deg: the second release"),
+    ("hold2", 0.0, 0.15, "s: held there before the landing swing"),
+    ("release2_front", -20.0, 50.0, "deg: the front legs' release, relative"),
+    ("release2_hind", -20.0, 40.0, "deg: the hind legs' release, relative"),
+    ("land_swing", 0.03, 0.20, "s: the landing swing's length (t_land - t_release2 - hold2)"),
+    ("land_angle", -40.0, 30.0, "deg: the six legs' landing angle"),
+    ("land_stagger", 0.0, 0.08, "s: middle and hind pairs' landing lag"),
+    ("b_start", 0.0, 0.6, "when the other tripod starts to recirculate, as a share of the "
+     "time to the second touch-down"),
+    ("land_backward", 0.0, 3.0, "leg pairs that swing back under the body (rounded)"),
+    ("shift", -0.05, 0.08, "m: the obstacle shift (added to the regulation's target d_j)"),
+)
+"""The search's vector: name, lower and upper bound, what it is. Times are lengths where a
+knot follows another (the hold, the landing swing and its lags scaled to end before the
+resume), so every vector in the bounds is a sequence with ordered times."""
+VECTOR_NAMES = tuple(v[0] for v in DESIGN_VECTOR)
+
+
+@dataclass(frozen=True)
+class DesignSettings:
+    """How the sagittal design judges a leap (``hexleap plan leap``). SI units, degrees."""
+
+    clearance_target: float = setting(
+        0.02, "Clearance the design asks of every approach's leap over the enlarged obstacle "
+        "(the robot's crossing yaw and roll allowed for).", unit="m", lo=0.0, hi=0.1)
+    yaw_allowance_deg: float = setting(
+        5.0, "Yaw the robot may have while it crosses (measured on its leaps: a few degrees, "
+        "from the approach and the tripod's first step); the obstacle grows fore and aft "
+        "by the robot's half-width times its sine.", unit="deg", lo=0.0, hi=30.0)
+    roll_allowance_deg: float = setting(
+        4.0, "Roll the robot may have while it crosses; the obstacle grows on top by the "
+        "half-width times its sine.", unit="deg", lo=0.0, hi=30.0)
+    rise_target: float = setting(
+        0.08, "The second flight's rise, COM apex above its take-off, that the design asks "
+        "for (the paper's robot: about 0.1 m).", unit="m", lo=0.0, hi=0.3)
+    landing_pitch_deg: float = setting(
+        5.0, "Landing pitch beyond this costs (a level landing).", unit="deg", lo=0.0,
+        hi=45.0)
+    sync_limit_deg: float = setting(
+        5.0, "Mean left/right difference of each pair's hip angle over the second stance "
+        "beyond which the design pays (six legs alike: no yaw or roll pushed into the "
+        "robot).", unit="deg", lo=0.0, hi=90.0)
+    t_resume: float = setting(
+        0.705, "When the running clock takes over again, from the trigger.", unit="s",
+        lo=0.3, hi=1.5)
+    upright_deg: float = setting(
+        45.0, "Landed upright: the body's pitch stays within this from the landing on.",
+        unit="deg", lo=5.0, hi=90.0)
+    clearance_weight: float = setting(40.0, "Loss per metre of clearance short of the "
+                                      "target.", unit="1/m", lo=0.0)
+    rise_weight: float = setting(10.0, "Loss per metre of rise short of the target.",
+                                 unit="1/m", lo=0.0)
+    approach_starts: tuple[float, ...] = setting(
+        tuple(np.round(np.linspace(2.90, 3.10, 12), 4)), "Start distances of the approaches "
+        "the design is chosen on (front of the robot to the hurdle).", unit="m", lo=0.5,
+        hi=20.0)
+    approach_seeds: tuple[float, ...] = setting(
+        tuple(float(s) for s in range(3000, 3012)), "One seed per start (the rangefinder's "
+        "noise, the start's perturbation): seeds no judging set uses.", lo=0.0)
+    rounds: int = setting(
+        2, "Design rounds: after each, the approaches are run again to the new targets d_j "
+        "(a new target changes the regulation's strides, so the trigger's state) and the "
+        "search goes on from the last design.", lo=1, hi=5)
+    generations: int = setting(40, "Differential-evolution generations per round.", lo=1,
+                               hi=1000)
+    popsize: int = setting(6, "Population per design variable (scipy's popsize).", lo=2,
+                           hi=50)
+    seed: int = setting(1, "The search's random seed.", lo=0)
+
+    def __post_init__(self) -> None:
+        check_fields(self, "design")
+        if len(self.approach_starts) != len(self.approach_seeds) or not self.approach_seeds:
+            raise HexleapError(f"[design] approach_starts ({len(self.approach_starts)}) and "
+                               f"approach_seeds ({len(self.approach_seeds)}) need one seed "
+                               "per start")
+        if any(s != int(s) for s in self.approach_seeds):
+            raise HexleapError(f"[design] approach_seeds {list(self.approach_seeds)} must be "
+                               "whole numbers")
+
+    def obstacle(self, x: float, half_width: float) -> Obstacle:
+        """The enlarged ghost of a hurdle whose near face is at ``x``."""
+        dx = half_width * math.sin(math.radians(self.yaw_allowance_deg))
+        dz = half_width * math.sin(math.radians(self.roll_allowance_deg))
+        return Obstacle(x - dx, HURDLE_HEIGHT_M + dz, HURDLE_DEPTH_M + 2 * dx, ghost=True)
+
+
+@dataclass(frozen=True)
+class DesignApproach:
+    """One approach as the design sees it: the sagittal state at the trigger and what the
+    controller starts the leap from (:class:`hexleap.sim.approaches.Approach`)."""
+
+    state: SagittalState
+    t_trigger: float
+    lead: str
+    clock_angles: np.ndarray
+    obstacle_x: float
+
+
+@dataclass
+class LeapPrediction:
+    """What the sagittal model predicts of one leap (None where it did not happen)."""
+
+    clearance: float
+    """Signed clearance of the enlarged ghost obstacle [m]."""
+    takeoff: list[dict] = field(default_factory=list)
+    """The first and second take-off states (t from the trigger; COM x, z, vx, vz; pitch and
+    pitch rate in degrees)."""
+    rise: float | None = None
+    landing_pitch_deg: float | None = None
+    upright: bool = False
+    passed: bool = False
+    sync_deg: float | None = None
+    failed: str = ""
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+def knots_of(x: Sequence[float], t_resume: float) -> tuple[SequenceKnots, float]:
+    """A design vector (:data:`DESIGN_VECTOR`) as knots and the obstacle shift [m]."""
+    d = dict(zip(VECTOR_NAMES, (float(v) for v in x)))
+    t_td2 = d["t_release1"] + d["flight1"]
+    t_rel2 = t_td2 + d["thrust2"]
+    # the hold, the landing swing and the pairs' lags share the time left before the resume
+    # (scaled down together when they would run past it)
+    left = t_resume - RESUME_MARGIN_S - t_rel2
+    need = d["hold2"] + d["land_swing"] + 2 * d["land_stagger"]
+    if need > left > 0:
+        for name in ("hold2", "land_swing", "land_stagger"):
+            d[name] *= left / need
+    t_land = t_rel2 + d["hold2"] + d["land_swing"]
+    knots = SequenceKnots(
+        a_release1=d["a_release1"], t_release1=d["t_release1"], touchdown2=d["touchdown2"],
+        t_touchdown2=t_td2, release2=d["release2"], t_release2=t_rel2, t_resume=t_resume,
+        b_start=d["b_start"] * t_td2, land_backward=float(round(d["land_backward"])),
+        hold2=d["hold2"], release2_front=d["release2_front"],
+        release2_hind=d["release2_hind"], t_land=t_land, land_angle=d["land_angle"],
+        land_stagger=d["land_stagger"])
+    return knots, d["shift"]
+
+
+def vector_of(knots: SequenceKnots, shift: float = 0.0) -> np.ndarray:
+    """The design vector of ``knots`` (the inverse of :func:`knots_of`, clipped to the
+    bounds; knots without a six-leg landing get the middle of its bounds)."""
+    k = asdict(knots)
+    land_swing = (k["t_land"] - k["t_release2"] - k["hold2"]) if k["t_land"] else 0.1
+    d = dict(k, flight1=k["t_touchdown2"] - k["t_release1"],
+             thrust2=k["t_release2"] - k["t_touchdown2"], land_swing=land_swing,
+             b_start=k["b_start"] / k["t_touchdown2"], shift=shift)
+    return np.array([min(max(d[name], lo), hi) for name, lo, hi, _ in DESIGN_VECTOR])
+
+
+def predict_leap(model: SagittalModel, approach: DesignApproach, sequence: LeapSequence,
+                 gait: GaitParams, settings: DesignSettings, shift: float = 0.0
+                 ) -> tuple[LeapPrediction, SagittalRun]:
+    """The leap of ``sequence`` (written as led by A; a B-led approach runs it mirrored, as
+    the controller does) from ``approach``, the obstacle ``shift`` m further."""
+    t0 = approach.t_trigger
+    ref = LeapReference.start(sequence, sequence, approach.lead, t0, approach.clock_angles,
+                              gait)
+    t_end = t0 + LEAP_TIME_LIMIT_S
+    control_dt = 1.0 / model.params.electronics.control_rate
+    half_width = model.params.body.width / 2
+    run = simulate(model, approach.state, t0, leap_control(ref, gait, t0, t_end, control_dt),
+                   Stop(t_end, after_takeoff=LANDING_WINDOW_S, takeoffs=2),
+                   obstacle=settings.obstacle(approach.obstacle_x + shift, half_width))
+    out = LeapPrediction(clearance=float(run.clearance))
+    if run.stop == "diverged":
+        out.failed = "the model diverged"
+        return out, run
+    flights = [f for f in run.flights
+               if f.takeoff is not None and f.takeoff["t"] - t0 >= FIRST_STEP_MIN_S]
+    out.takeoff = [{"t": f.takeoff["t"] - t0, "x": f.takeoff["x"], "z": f.takeoff["z"],
+                    "vx": f.takeoff["vx"], "vz": f.takeoff["vz"],
+                    "pitch_deg": math.degrees(f.takeoff["pitch"]),
+                    "pitch_rate_deg_s": math.degrees(f.takeoff["pitch_rate"])}
+                   for f in flights[:2]]
+    if len(flights) < 2 or flights[1].touchdown is None:
+        out.failed = "no second flight and landing"
+        return out, run
+    first, second = flights[0], flights[1]
+    tr = run.trajectory
+    airborne = (tr.t >= second.liftoff) & (tr.t <= second.touchdown)
+    out.rise = float(tr.z[airborne].max() - second.takeoff["z"]) if airborne.any() else 0.0
+    k = min(int(np.searchsorted(tr.t, second.touchdown)), len(tr.t) - 1)
+    out.landing_pitch_deg = math.degrees(tr.pitch[k])
+    out.upright = bool(np.abs(np.degrees(tr.pitch[k:])).max() < settings.upright_deg)
+    out.passed = bool(tr.x[k] > approach.obstacle_x + shift + HURDLE_DEPTH_M)
+    stance2 = (tr.t >= (first.touchdown or second.liftoff) - control_dt) & (
+        tr.t <= second.takeoff["t"])
+    out.sync_deg = _pair_sync_deg(model, tr.hip[stance2])
+    return out, run
+
+
+def _pair_sync_deg(model: SagittalModel, hips: np.ndarray) -> float:
+    """Mean |left - right| hip angle of the leg pairs over the rows of ``hips`` [deg]."""
+    if not len(hips) or model.legs_per_model_leg != 1:
+        return 0.0
+    legs = list(model.legs)
+    diffs = []
+    for pair in ("front", "middle", "hind"):
+        a, b = legs.index(f"{pair}_left"), legs.index(f"{pair}_right")
+        diffs.append(np.abs(np.remainder(hips[:, a] - hips[:, b] + math.pi, 2 * math.pi)
+                            - math.pi).mean())
+    return float(np.degrees(np.mean(diffs)))
+
+
+def approach_loss(p: LeapPrediction, s: DesignSettings) -> float:
+    """One approach's loss (module docstring, step 3); 0: every margin met."""
+    short = s.clearance_weight * max(0.0, s.clearance_target - p.clearance)
+    if p.failed:
+        return FAILED_LOSS + short
+    loss = short + s.rise_weight * max(0.0, s.rise_target - p.rise)
+    loss += max(0.0, abs(p.landing_pitch_deg) - s.landing_pitch_deg) / 10.0
+    loss += 0.0 if p.upright else 2.0
+    loss += 0.0 if p.passed else 2.0
+    loss += max(0.0, p.sync_deg - s.sync_limit_deg) / 10.0
+    return loss
+
+
+def candidate_loss(model: SagittalModel, approaches: Sequence[DesignApproach],
+                   gait: GaitParams, s: DesignSettings, x) -> float:
+    """A candidate vector's loss: mean plus worst over ``approaches``."""
+    knots, shift = knots_of(x, s.t_resume)
+    try:
+        knots.check()
+        seq = sequence_from_knots(knots, gait).as_saved()
+    except HexleapError:
+        return BAD_KNOTS_LOSS
+    losses = [approach_loss(predict_leap(model, a, seq, gait, s, shift)[0], s)
+              for a in approaches]
+    return float(np.mean(losses) + max(losses))
+
+
+@dataclass
+class LeadDesign:
+    """One lead tripod's designed sequence and what the model predicts of it."""
+
+    lead: str
+    knots: SequenceKnots
+    shift: float
+    loss: float
+    start_loss: float
+    evaluations: int
+    predictions: list[LeapPrediction]
+
+
+_WORKER: tuple | None = None
+
+
+def _init_worker(model, approaches, gait, settings) -> None:
+    global _WORKER
+    ignore_ctrl_c()  # a Ctrl-C stops the design in the parent, quietly
+    _WORKER = (model, approaches, gait, settings)
+
+
+def _worker_loss(x) -> float:
+    assert _WORKER is not None
+    return candidate_loss(*_WORKER, x)
+
+
+def design_lead(model: SagittalModel, approaches: Sequence[DesignApproach], gait: GaitParams,
+                settings: DesignSettings, start: SequenceKnots, workers: int = 1,
+                progress: Callable[[float], None] | None = None) -> LeadDesign:
+    """The sequence (and obstacle shift) of one lead tripod, searched on ``approaches`` (all
+    led by that tripod) from ``start`` (the three-leg model's design)."""
+    from scipy.optimize import differential_evolution
+
+    leads = {a.lead for a in approaches}
+    if len(leads) != 1:
+        raise HexleapError(f"design_lead needs approaches of one lead tripod, got {leads}")
+    x0 = vector_of(start)
+    start_loss = candidate_loss(model, approaches, gait, settings, x0)
+    bounds = [(lo, hi) for _, lo, hi, _ in DESIGN_VECTOR]
+    callback = None if progress is None else (lambda xk, convergence=0.0: progress(
+        float(candidate_loss(model, approaches, gait, settings, xk))) and False)
+    if workers > 1:
+        with get_context("spawn").Pool(workers, _init_worker,
+                                       (model, list(approaches), gait, settings)) as pool:
+            res = differential_evolution(_worker_loss, bounds, x0=x0,
+                                         maxiter=settings.generations,
+                                         popsize=settings.popsize, seed=settings.seed,
+                                         workers=pool.map, updating="deferred",
+                                         polish=False, tol=1e-8, callback=callback)
+    else:
+        res = differential_evolution(lambda x: candidate_loss(model, approaches, gait,
+                                                              settings, x),
+                                     bounds, x0=x0, maxiter=settings.generations,
+                                     popsize=settings.popsize, seed=settings.seed,
+                                     polish=False, tol=1e-8, callback=callback)
+    knots, shift = knots_of(res.x, settings.t_resume)
+    seq = sequence_from_knots(knots, gait).as_saved()
+    preds = [predict_leap(model, a, seq, gait, settings, shift)[0] for a in approaches]
+    return LeadDesign(approaches[0].lead, knots, shift, float(res.fun), float(start_loss),
+                      int(res.nfev), preds)
+
+
+def design_time_per_leap(model: SagittalModel, approach: DesignApproach, gait: GaitParams,
+                         settings: DesignSettings, knots: SequenceKnots,
+                         repeat: int = 5) -> float:
+    """Wall time of one predicted leap [s] (the median of ``repeat``; the bench's model
+    side)."""
+    seq = sequence_from_knots(knots, gait).as_saved()
+    times = []
+    for _ in range(repeat):
+        t = time.perf_counter()
+        predict_leap(model, approach, seq, gait, settings)
+        times.append(time.perf_counter() - t)
+    return float(np.median(times))
+
+
+def prediction_steps(run: SagittalRun, t_trigger: float) -> dict[str, dict]:
+    """A predicted leap as the lab reads a design (``[leap] model_design``): per step
+    (``first`` from the trigger, ``second`` from the second touch-down) its ``takeoff`` (t
+    from that step's touch-down; COM x, z, vx, vz; pitch and pitch rate in degrees), its
+    ``trajectory`` (t from the step's touch-down, COM x relative to it, z, pitch_deg: the
+    stance and the flight), its ``flight_time`` and ``grf`` (the ground's force on the whole
+    robot over the stance: t, vertical, fore_aft [N])."""
+    tr = run.trajectory
+    flights = [f for f in run.flights
+               if f.takeoff is not None and f.takeoff["t"] - t_trigger >= FIRST_STEP_MIN_S]
+    out: dict[str, dict] = {}
+    start = t_trigger
+    for name, f in zip(("first", "second"), flights[:2]):
+        end = f.touchdown if f.touchdown is not None else tr.t[-1]
+        sel = (tr.t >= start - 1e-9) & (tr.t <= end + 1e-9)
+        x0 = float(np.interp(start, tr.t, tr.x))
+        stance = sel & (tr.t <= f.takeoff["t"] + 1e-9)
+        to = f.takeoff
+        out[name] = {
+            "takeoff": {"t": to["t"] - start, "x": to["x"] - x0, "z": to["z"], "vx": to["vx"],
+                        "vz": to["vz"], "pitch_deg": math.degrees(to["pitch"]),
+                        "pitch_rate_deg_s": math.degrees(to["pitch_rate"])},
+            "flight_time": float(end - to["t"]),
+            "trajectory": {"t": np.round(tr.t[sel] - start, 5).tolist(),
+                           "x": np.round(tr.x[sel] - x0, 5).tolist(),
+                           "z": np.round(tr.z[sel], 5).tolist(),
+                           "pitch_deg": np.round(np.degrees(tr.pitch[sel]), 3).tolist()},
+            "grf": {"t": np.round(tr.t[stance] - start, 5).tolist(),
+                    "vertical": np.round(tr.fn[stance].sum(axis=1) + tr.shell_fn[stance],
+                                         3).tolist(),
+                    "fore_aft": np.round(tr.ft[stance].sum(axis=1) + tr.shell_ft[stance],
+                                         3).tolist()}}
+        start = end
+    return out

@@ -1,0 +1,191 @@
+"""A leap experiment designed on the model: ``hexleap plan leap --gait-config CONFIG
+--write-config OUT.toml``.
+
+The robot (MuJoCo) runs its approaches to the leap's trigger under CONFIG's gait, sensing and
+regulation (:func:`hexleap.sim.approaches.robot_approaches`); the sagittal model designs each
+lead tripod's sequence on them from the three-leg model's design
+(:func:`hexleap.planning.margin_design.design_lead`); after each round the approaches run again
+to the new targets ``d_j`` (a new target changes the regulated strides, so the state at the
+trigger). The result is written as a runnable experiment: CONFIG's tables with its ``[leap]``
+on the new sequences and targets, the sequences beside it (``sequences/<OUT>_a.json``,
+``_b.json``) and the model's prediction of both leads' leaps
+(``sequences/<OUT>_prediction.json``, the experiment's ``[leap] model_design``). Nothing is
+refined on the robot: the robot only supplies the states the leap starts from.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+from dataclasses import asdict, dataclass, replace
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+
+from hexleap.control.leap_controller import sequence_from_knots
+from hexleap.errors import HexleapError
+from hexleap.files import (PATH_KEYS, check_output_file, output_dir, read_config, toml_text,
+                           write_text)
+from hexleap.model.sagittal import build_model
+from hexleap.planning.leap_design import (ROBOT_RUNNING_STATE_FILE, RobotRunningState,
+                                          design_knots, design_leap)
+from hexleap.planning.margin_design import (DesignApproach, DesignSettings, LeadDesign,
+                                            design_lead, predict_leap, prediction_steps)
+from hexleap.robot.scenes import compile_obstacle_scene
+from hexleap.sim.approaches import Approach, robot_approaches
+from hexleap.sim.leap_config import leap_config_from_dict
+
+SEQUENCES_DIR = "sequences"
+"""The designed sequences go here, beside the written experiment."""
+
+
+@dataclass
+class DesignOutcome:
+    """What :func:`design_experiment` wrote and found."""
+
+    config: Path
+    files: dict[str, Path]
+    leads: dict[str, LeadDesign]
+    d_j: float
+    d_j_b: float
+    approaches: list[Approach]
+    wall_time_s: float
+
+
+def check_design_outputs(out: str | Path) -> dict[str, Path]:
+    """The files the design will write, each checked now (before minutes of work)."""
+    out = Path(out)
+    if out.suffix != ".toml":
+        raise HexleapError(f"--write-config {out}: give a .toml file (a leap experiment)")
+    check_output_file(out, "--write-config")
+    seq_dir = output_dir(out.parent / SEQUENCES_DIR)
+    files = {"config": out, "a": seq_dir / f"{out.stem}_a.json",
+             "b": seq_dir / f"{out.stem}_b.json",
+             "prediction": seq_dir / f"{out.stem}_prediction.json"}
+    for name, path in files.items():
+        if name != "config":
+            check_output_file(path, "--write-config")
+    return files
+
+
+def design_experiment(gait_config: str | Path, out: str | Path,
+                      settings: DesignSettings = DesignSettings(), workers: int = 1,
+                      running_state: str | Path | None = None,
+                      progress: Callable[[str], None] | None = None) -> DesignOutcome:
+    """Design the leap of ``gait_config`` on the model and write the experiment ``out``."""
+    wall0 = time.perf_counter()
+    gait_config = Path(gait_config)
+    files = check_design_outputs(out)
+    data = read_config(gait_config, "--gait-config")
+    config, leap = leap_config_from_dict(data, gait_config.parent)
+    if leap.scene != "hurdle" or leap.trigger != "range":
+        raise HexleapError(f"--gait-config {gait_config}: the design is for the hurdle leap "
+                           "triggered by the rangefinder ([leap] scene = \"hurdle\", trigger = "
+                           "\"range\")")
+    leap = replace(leap, sweep_starts=None, sweep_seeds=None)
+    say = progress or (lambda _msg: None)
+    # the three-leg model's design: the leap's shape, where the search starts
+    running = RobotRunningState.load(running_state or ROBOT_RUNNING_STATE_FILE)
+    start = design_knots(config.params, design_leap(config.params, running))
+    start = replace(start, t_resume=settings.t_resume)
+    model = build_model(config.params, config.model)
+    scene = compile_obstacle_scene("hurdle", config.params, config.model, 1.0)
+    starts = {"A": start, "B": start}
+    targets = {"A": leap.d_j, "B": leap.d_j if leap.d_j_b is None else leap.d_j_b}
+    leads: dict[str, LeadDesign] = {}
+    approaches: list[Approach] = []
+    for rnd in range(settings.rounds):
+        run_leap = replace(leap, d_j=targets["A"], d_j_b=targets["B"])
+        say(f"round {rnd + 1} of {settings.rounds}: {len(settings.approach_seeds)} robot "
+            f"approaches to d_j {targets['A']:.4f} (A), {targets['B']:.4f} m (B)")
+        approaches = robot_approaches(config, run_leap, gait_config.parent,
+                                      settings.approach_starts,
+                                      [int(s) for s in settings.approach_seeds])
+        for lead in ("A", "B"):
+            mine = [DesignApproach(a.sagittal_state(model, scene), a.t_trigger, a.lead,
+                                   np.asarray(a.clock_angles), a.obstacle_x)
+                    for a in approaches if a.lead == lead]
+            if not mine:
+                raise HexleapError(f"no approach of {gait_config} led by tripod {lead}: "
+                                   "give [design] approach starts that end on both tripods")
+            say(f"  tripod {lead}: searching on {len(mine)} approaches")
+            done = design_lead(model, mine, config.gait, settings, starts[lead], workers,
+                               progress=lambda loss, lead=lead: say(
+                                   f"    tripod {lead}: best loss {loss:.4f}"))
+            shift = done.shift
+            targets[lead] += shift
+            starts[lead] = done.knots
+            leads[lead] = done
+            say(f"  tripod {lead}: loss {done.start_loss:.3f} -> {done.loss:.3f}, d_j "
+                f"{targets[lead]:.4f} m")
+        # the next round searches on from this one's design, on the new approaches
+        settings = replace(settings, generations=max(1, settings.generations // 2))
+    _write(files, data, gait_config, config, leads, targets, model, scene, approaches,
+           settings)
+    return DesignOutcome(files["config"], files, leads, targets["A"], targets["B"],
+                         approaches, time.perf_counter() - wall0)
+
+
+def _write(files, data: dict[str, Any], gait_config: Path, config, leads, targets, model,
+           scene, approaches, settings) -> None:
+    out = files["config"]
+    note = (f"designed on the sagittal model by `hexleap plan leap --gait-config "
+            f"{gait_config.name} --write-config {out.name}` from {len(approaches)} robot "
+            "approaches to the trigger, not refined on the robot")
+    for lead, key in (("A", "a"), ("B", "b")):
+        seq = sequence_from_knots(leads[lead].knots, config.gait).as_saved()
+        seq.note = f"leaps led by tripod {lead}, {note}"
+        seq.save(files[key])
+    prediction = {"note": f"the sagittal model's prediction of the leap, {note}",
+                  "settings": asdict(settings), "by_lead": {}}
+    for lead in ("A", "B"):
+        d = leads[lead]
+        mine = [a for a in approaches if a.lead == lead]
+        # the steps drawn beside a trial: the approach whose predicted clearance is the median
+        k = int(np.argsort([p.clearance for p in d.predictions])[len(mine) // 2])
+        a = mine[k]
+        seq = sequence_from_knots(d.knots, config.gait).as_saved()
+        _, run = predict_leap(model, DesignApproach(a.sagittal_state(model, scene), a.t_trigger,
+                                                    a.lead, np.asarray(a.clock_angles),
+                                                    a.obstacle_x), seq, config.gait,
+                              settings, d.shift)
+        prediction["by_lead"][lead] = prediction_steps(run, a.t_trigger)
+        prediction[lead] = {"knots": asdict(d.knots), "d_j": targets[lead],
+                            "loss": d.loss, "start_loss": d.start_loss,
+                            "evaluations": d.evaluations,
+                            "approaches": [{"start_distance": a.start_distance,
+                                            "seed": a.seed} | p.to_dict()
+                                           for a, p in zip(mine, d.predictions)]}
+    prediction.update(prediction["by_lead"]["A"])  # first / second: the A-led leap's
+    write_text(files["prediction"], json.dumps(prediction), "--write-config")
+    body = _rebased({k: v for k, v in data.items() if k != "base"}, gait_config.parent,
+                    out.parent)
+    leap = body["leap"]
+    for key in ("sweep_starts", "sweep_seeds", "knots"):
+        leap.pop(key, None)
+    rel = f"{SEQUENCES_DIR}/{out.stem}"
+    leap.update(sequence=f"{rel}_a.json", sequence_b=f"{rel}_b.json",
+                model_design=f"{rel}_prediction.json", d_j=round(targets["A"], 4),
+                d_j_b=round(targets["B"], 4))
+    header = ("A leap experiment " + note + ".\n"
+              f"Gait, sensing and regulation are {gait_config.name}'s; the sequences and the "
+              "targets d_j, d_j_b are the design's.\n"
+              f"`hexleap sim run {out.as_posix()} --json`")
+    write_text(out, toml_text(body, header), "--write-config")
+
+
+def _rebased(data: dict[str, Any], src: Path, dst: Path) -> dict[str, Any]:
+    """``data`` (a merged config, its paths relative to ``src``) with every path key
+    (:data:`hexleap.files.PATH_KEYS`) relative to ``dst``."""
+    out = {k: dict(v) if isinstance(v, dict) else v for k, v in data.items()}
+    for keys in PATH_KEYS:
+        table = out
+        for k in keys[:-1]:
+            table = table.get(k) if isinstance(table.get(k), dict) else {}
+        value = table.get(keys[-1])
+        if isinstance(value, str):
+            table[keys[-1]] = Path(os.path.relpath((src / value).resolve(),
+                                                   dst.resolve())).as_posix()
+    return out

@@ -1,0 +1,113 @@
+"""The leap designed on the sagittal model: its search vector, its margins, its predictions."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from hexleap.cli import main
+from hexleap.errors import HexleapError
+from hexleap.planning.margin_design import (DESIGN_VECTOR, DesignSettings, approach_loss,
+                                            knots_of, vector_of)
+from hexleap.robot.scenes import HURDLE_DEPTH_M, HURDLE_HEIGHT_M
+
+REPO = Path(__file__).resolve().parents[2]
+HURDLE = REPO / "experiments" / "hurdle.toml"
+
+
+def test_every_vector_in_the_bounds_is_a_sequence_with_ordered_times():
+    """The search never proposes knots that are no sequence: times are lengths where a knot
+    follows another."""
+    rng = np.random.default_rng(0)
+    lo = np.array([b[1] for b in DESIGN_VECTOR])
+    hi = np.array([b[2] for b in DESIGN_VECTOR])
+    s = DesignSettings()
+    for _ in range(200):
+        knots, shift = knots_of(lo + (hi - lo) * rng.random(len(lo)), s.t_resume)
+        knots.check()  # raises on times out of order
+        assert lo[-1] <= shift <= hi[-1]
+
+
+def test_a_vector_and_its_knots_are_one_thing():
+    rng = np.random.default_rng(1)
+    lo = np.array([b[1] for b in DESIGN_VECTOR])
+    hi = np.array([b[2] for b in DESIGN_VECTOR])
+    x = lo + (hi - lo) * rng.random(len(lo))
+    x[[n for n, b in enumerate(DESIGN_VECTOR) if b[0] == "land_backward"][0]] = 2.0
+    knots, shift = knots_of(x, 0.705)
+    assert np.allclose(vector_of(knots, shift), x)
+
+
+def test_the_design_obstacle_allows_for_the_robots_yaw_and_roll():
+    """A robot yawed by psi reaches half-width sin(psi) further fore and aft, rolled by phi
+    half-width sin(phi) lower: the design's ghost hurdle grows by just that."""
+    s = DesignSettings(yaw_allowance_deg=6.0, roll_allowance_deg=3.0)
+    ob = s.obstacle(3.0, 0.185)
+    dx, dz = 0.185 * math.sin(math.radians(6.0)), 0.185 * math.sin(math.radians(3.0))
+    assert ob.ghost and ob.x == pytest.approx(3.0 - dx)
+    assert ob.depth == pytest.approx(HURDLE_DEPTH_M + 2 * dx)
+    assert ob.height == pytest.approx(HURDLE_HEIGHT_M + dz)
+    none = DesignSettings(yaw_allowance_deg=0.0, roll_allowance_deg=0.0).obstacle(3.0, 0.185)
+    assert (none.x, none.depth, none.height) == (3.0, HURDLE_DEPTH_M, HURDLE_HEIGHT_M)
+
+
+def test_design_settings_need_one_seed_per_start():
+    with pytest.raises(HexleapError, match="one seed per start"):
+        DesignSettings(approach_starts=(2.9, 3.0), approach_seeds=(1.0,))
+
+
+@pytest.fixture(scope="module")
+def approach_prediction():
+    """The shipped A sequence predicted from one real robot approach led by A."""
+    from hexleap.model.sagittal import build_model
+    from hexleap.planning.margin_design import DesignApproach, predict_leap
+    from hexleap.robot.scenes import compile_obstacle_scene
+    from hexleap.sim.approaches import robot_approach
+    from hexleap.sim.leap_config import leap_sequence, load_leap_config
+
+    config, leap, base = load_leap_config(HURDLE)
+    app, trial = robot_approach(config, leap, base, 3.03, 3007)
+    model = build_model(config.params, config.model)
+    scene = compile_obstacle_scene("hurdle", config.params, config.model, 1.0)
+    da = DesignApproach(app.sagittal_state(model, scene), app.t_trigger, app.lead,
+                        np.asarray(app.clock_angles), app.obstacle_x)
+    seq = leap_sequence(config, leap, base, app.lead)
+    s = DesignSettings()
+    pred, run = predict_leap(model, da, seq, config.gait, s)
+    return app, trial, pred, run, s
+
+
+def test_an_approach_stops_at_the_tick_that_triggers_its_leap(approach_prediction):
+    from hexleap.control.leap_controller import FIRST_STEP
+    app, trial, *_ = approach_prediction
+    assert trial.sim.data.time == pytest.approx(app.t_trigger)
+    assert trial.ctl.state != FIRST_STEP  # its controller has not started the leap yet
+    trial.advance(1)
+    assert trial.ctl.state == FIRST_STEP
+    assert 0.2 < app.d_j < 0.5 and app.lead in ("A", "B")
+
+
+def test_the_prediction_is_a_two_step_leap_that_rises_and_lands(approach_prediction):
+    _, _, pred, run, s = approach_prediction
+    assert not pred.failed, pred.failed
+    first, second = pred.takeoff
+    assert 0.03 < first["t"] < second["t"] < 0.5
+    assert second["vz"] > 0.5 and pred.rise > 0.02  # the second step throws the body up
+    assert pred.upright and pred.passed
+    assert math.isfinite(approach_loss(pred, s)) and approach_loss(pred, s) >= 0.0
+
+
+def test_write_config_needs_a_gait_config_and_a_toml_file_before_any_work(tmp_path, capsys):
+    assert main(["plan", "leap", "--write-config", str(tmp_path / "x.toml")]) == 2
+    assert "--gait-config" in capsys.readouterr().err
+    assert main(["plan", "leap", "--gait-config", str(HURDLE), "--write-config",
+                 str(tmp_path / "x.json")]) == 2
+    assert ".toml" in capsys.readouterr().err
+    assert main(["plan", "leap", "--gait-config", str(HURDLE), "--write-config",
+                 str(tmp_path / "none" / "x.toml")]) == 2
+    assert "does not exist" in capsys.readouterr().err
+    assert not list(tmp_path.rglob("*.json"))
+

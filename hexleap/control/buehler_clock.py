@@ -60,6 +60,15 @@ class GaitParams:
         "leg reaching forward.", unit="deg", lo=-90.0, hi=90.0)
     kp: float = setting(100.0, "Proportional gain.", unit="V/rad", lo=0.0, lo_open=True)
     kd: float = setting(3.0, "Derivative gain.", unit="V s/rad", lo=0.0)
+    steer_gain: float = setting(
+        0.0, "Heading hold: the left legs' slow swing is longer than the right legs' by this "
+        "times the heading error (a robot turned left steers right; 0: no steering).",
+        lo=0.0, hi=20.0)
+    steer_rate_gain: float = setting(
+        0.0, "... plus this times the yaw rate (damping).", unit="s", lo=0.0, hi=5.0)
+    steer_limit_deg: float = setting(
+        10.0, "Largest left-right difference of the slow swing the heading hold asks for.",
+        unit="deg", lo=0.0, hi=45.0)
 
     def __post_init__(self) -> None:
         check_fields(self, "gait")
@@ -94,6 +103,10 @@ class TripodClock:
         self.align_half: bool = False
         self.planned = False
         self.cycles = 0
+        self.steer = 0.0
+        """This cycle's left-right difference of the slow swing [rad] (latched at the
+        touch-down, where its term is zero: the reference stays continuous)."""
+        self.steer_next = 0.0
 
     def _plan_fast(self) -> None:
         """At lift-off: where and when the next slow swing starts."""
@@ -126,8 +139,18 @@ class TripodClock:
                 self.ts = self.gait.slow_duration
                 self.planned = False
                 self.cycles += 1
+                self.steer = self.steer_next
                 continue
             return
+
+    def steer_shape(self, t: float) -> tuple[float, float]:
+        """(f, df/dt) of the steering term at ``t``: 0 to 1 over the slow swing, back to 0
+        over the fast swing (call after :meth:`reference` at ``t``)."""
+        dt = t - self.t0
+        if dt < self.ts:
+            return dt / self.ts, 1.0 / self.ts
+        fast = self.t1 - (self.t0 + self.ts)
+        return 1.0 - (dt - self.ts) / fast, -1.0 / fast
 
     def reference(self, t: float) -> tuple[float, float]:
         """(angle [rad], speed [rad/s]) at time t (t must not go backward)."""
@@ -156,6 +179,8 @@ class BuehlerClock:
         self.b.t1, self.b.a1, self.b.planned = tb, a0, True
         self._index_a = np.array([LEGS.index(leg) for leg in TRIPOD_A])
         self._index_b = np.array([LEGS.index(leg) for leg in TRIPOD_B])
+        self._side_a = np.array([1.0 if leg.endswith("left") else -1.0 for leg in TRIPOD_A])
+        self._side_b = np.array([1.0 if leg.endswith("left") else -1.0 for leg in TRIPOD_B])
         self._angle = np.zeros(len(LEGS))
         self._speed = np.zeros(len(LEGS))
 
@@ -181,6 +206,14 @@ class BuehlerClock:
         for k, ang in enumerate(angles_deg):
             order[k % 2].next_phi.append(self._check_angle(ang))
 
+    def set_steer(self, difference: float) -> None:
+        """Each tripod's next cycles (from its next touch-down) sweep the left legs'
+        slow swing ``difference`` [rad] longer than the right legs' (negative: shorter): the
+        left side strides further and the robot turns right. Half of it is added on each
+        side, ramped over the slow swing and back over the fast swing, so the period, the
+        mean stride and the tripods' timing stay as they are."""
+        self.a.steer_next = self.b.steer_next = float(difference)
+
     def synchronise(self) -> None:
         """Bring tripod B into phase with tripod A (at B's next lift-off)."""
         self.b.align_to, self.b.align_half = self.a, False
@@ -202,6 +235,12 @@ class BuehlerClock:
         self._angle[self._index_b] = qb
         self._speed[self._index_a] = wa
         self._speed[self._index_b] = wb
+        for tc, idx, side in ((self.a, self._index_a, self._side_a),
+                              (self.b, self._index_b, self._side_b)):
+            if tc.steer:
+                f, df = tc.steer_shape(t)
+                self._angle[idx] += 0.5 * tc.steer * f * side
+                self._speed[idx] += 0.5 * tc.steer * df * side
         return self._angle, self._speed
 
 

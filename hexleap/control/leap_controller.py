@@ -213,6 +213,9 @@ class LeapController:
         self._q_seq = None
         self._reference: LeapReference | None = None
         self._touchdowns = {"A": self.clock.a.cycles, "B": self.clock.b.cycles}
+        self.heading = 0.0
+        """The heading from the start [rad] (+ left), integrated from the IMU's yaw rate."""
+        self._t_last: float | None = None
         self.d_m = None
         self.plan = None
         self.front_at_trigger = None
@@ -246,14 +249,32 @@ class LeapController:
 
     # -- the state machine ----------------------------------------------------------------------
     def step(self, t: float, q: np.ndarray, w: np.ndarray, front: float | None,
-             fresh: bool = True) -> np.ndarray:
+             fresh: bool = True, yaw_rate: float = 0.0) -> np.ndarray:
+        """The six voltages at time ``t`` from the hip angles ``q`` and speeds ``w``, the
+        rangefinder's front distance (``fresh``: a new reading) and the IMU's yaw rate
+        [rad/s] (the heading hold, :attr:`GaitParams.steer_gain`)."""
+        if self._t_last is not None:
+            self.heading += yaw_rate * (t - self._t_last)
+        self._t_last = t
         if self._leap_t0 is None:
             td = self._touchdown(t)
             self._update_running(t, td, front, fresh)
         if self._leap_t0 is not None:
+            if self._reference.resumed:  # running on after the landing: steer back
+                self._steer(self._reference.clock, yaw_rate)
             return self._leap_voltage(t, q, w)
+        self._steer(self.clock, yaw_rate)
         q_ref, w_ref = self.clock.reference(t)
         return self.pd(q_ref, w_ref, q, w)
+
+    def _steer(self, clock: BuehlerClock, yaw_rate: float) -> None:
+        """The heading hold: the running clock's left-right slow-swing difference from the
+        heading error and the yaw rate (a robot turned left, heading > 0, steers right)."""
+        g = self.gait
+        if g.steer_gain or g.steer_rate_gain:
+            limit = math.radians(g.steer_limit_deg)
+            clock.set_steer(min(max(g.steer_gain * self.heading + g.steer_rate_gain
+                                    * yaw_rate, -limit), limit))
 
     def _update_running(self, t, td, front, fresh) -> None:
         reg, st = self.reg, self.state

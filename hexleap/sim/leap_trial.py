@@ -129,6 +129,7 @@ class LeapTrial:
         front_off = self.config.params.body.length / 2
         root, dof = ix.root_qpos, ix.root_dof
         sd = d.sensordata
+        gyro_z = ix.imu_gyro.start + 2  # the IMU's yaw rate (body z)
         touch, ground = self._touch_adr, self._ground_adr
         seen = self._seen  # per tick: obstacle touched (per geom), ground x range
         substeps = sim.substeps
@@ -158,7 +159,7 @@ class LeapTrial:
                 reading = sensor.update(t, sim.rangefinder())
                 front = ranger.front_distance(reading, pitch) if sensor.fresh else None
                 d.ctrl[:] = ctl.step(t, sim.hip_angles(), sim.hip_speeds(), front,
-                                     sensor.fresh)
+                                     sensor.fresh, sd[gyro_z])
                 seen[:] = 0.0
                 seen[-2:] = math.nan
                 x_now = d.qpos[root]

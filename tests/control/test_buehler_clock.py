@@ -106,3 +106,76 @@ def test_pd_voltage_is_clipped_to_the_supply():
 def test_bad_gait_parameters_are_rejected(bad):
     with pytest.raises(HexleapError):
         GaitParams(**{**dict(period=0.3, slow_duration=0.12), **bad})
+
+
+def _sweep(clock, leg: str, t0: float, t1: float) -> float:
+    """The reference's travel of ``leg`` from t0 to t1 [rad]."""
+    from hexleap.robot.constants import LEGS
+    i = LEGS.index(leg)
+    return float(clock.reference(t1)[0][i] - clock.reference(t0)[0][i])
+
+
+def test_steering_lengthens_one_sides_slow_swing_and_keeps_the_period():
+    """set_steer(d): from each tripod's next touch-down its left legs sweep d/2 more in the
+    slow swing and its right legs d/2 less, recovered in the fast swing (the period and the
+    tripods' timing unchanged); the reference stays continuous."""
+    import math
+
+    import numpy as np
+
+    from hexleap.control.buehler_clock import BuehlerClock, GaitParams
+    g = GaitParams()
+    plain, steered = BuehlerClock(g), BuehlerClock(g)
+    d = math.radians(8.0)
+    steered.set_steer(d)
+    # tripod A is mid-slow-swing at the start: it touches down at k periods - slow/2
+    t_td = 2 * g.period - g.slow_duration / 2
+    t_lo = t_td + g.slow_duration
+    for clock in (plain, steered):
+        clock.reference(t_td - 0.01)
+    for leg, side in (("front_left", 1.0), ("middle_right", -1.0), ("hind_left", 1.0)):
+        extra = _sweep(steered, leg, t_td, t_lo) - _sweep(plain, leg, t_td, t_lo)
+        assert extra == pytest.approx(side * d / 2, abs=1e-9), leg
+    # continuous, and each tripod back on the plain clock at each of its touch-downs: the
+    # steering only redistributes a cycle's sweep, period and timing are kept
+    a, b = BuehlerClock(g), BuehlerClock(g)
+    b.set_steer(d)
+    ts = np.arange(0.0, 3 * g.period, 0.002)
+    qb = np.array([b.reference(t)[0].copy() for t in ts])
+    assert np.abs(np.diff(qb, axis=0)).max() < 0.2  # no jump where a new steer is latched
+    from hexleap.robot.constants import LEGS, TRIPOD_A
+    ia = [LEGS.index(leg) for leg in TRIPOD_A]
+    a, b = BuehlerClock(g), BuehlerClock(g)
+    b.set_steer(d)
+    for k in (1, 2, 3):
+        t = k * g.period - g.slow_duration / 2  # tripod A's touch-downs
+        assert np.allclose(a.reference(t)[0][ia], b.reference(t)[0][ia], atol=1e-12)
+
+
+def test_the_heading_hold_steers_against_a_scripted_yaw():
+    """A controller fed a yaw rate turns its heading estimate into a steer on its clock: a
+    robot turned left (heading > 0) makes the left legs sweep more (it turns right), in
+    proportion to the error, clipped at the limit; no gain, no steering."""
+    import math
+
+    import numpy as np
+
+    from hexleap.control.buehler_clock import GaitParams
+    from hexleap.control.leap_controller import LeapController, sequence_from_knots
+    from hexleap.planning.leap_sequence import SequenceKnots
+    g = GaitParams(steer_gain=2.0, steer_rate_gain=0.0, steer_limit_deg=20.0)
+    seq = sequence_from_knots(SequenceKnots(), g)
+    ctl = LeapController(g, seq, 24.0, trigger_time=100.0)
+    zeros = np.zeros(6)
+    rate = math.radians(3.0)  # 3 deg/s to the left for 1 s
+    for k in range(501):
+        ctl.step(k * 0.002, zeros, zeros, None, False, yaw_rate=rate)
+    assert ctl.heading == pytest.approx(math.radians(3.0), rel=1e-9)
+    assert ctl.clock.a.steer_next == pytest.approx(2.0 * math.radians(3.0), rel=1e-9)
+    for k in range(501, 5001):  # heading 30 deg: the steer stays at its limit
+        ctl.step(k * 0.002, zeros, zeros, None, False, yaw_rate=math.radians(3.0))
+    assert ctl.clock.a.steer_next == pytest.approx(math.radians(20.0))
+    off = LeapController(GaitParams(), seq, 24.0, trigger_time=100.0)
+    for k in range(100):
+        off.step(k * 0.002, zeros, zeros, None, False, yaw_rate=rate)
+    assert off.clock.a.steer_next == 0.0

@@ -33,5 +33,7 @@
     <contact name="touch_floor" geom1="floor" subtree2="chassis" data="found"/>
     <contact name="ground_runway_near" geom1="runway_near" subtree2="chassis" data="found pos" reduce="mindist" num="1"/>
     <contact name="ground_runway_far" geom1="runway_far" subtree2="chassis" data="found pos" reduce="mindist" num="1"/>
+    <contact name="shell_runway_near" geom1="runway_near" geom2="chassis_shell" data="found"/>
+    <contact name="shell_runway_far" geom1="runway_far" geom2="chassis_shell" data="found"/>
   </sensor>
 </mujoco>

@@ -27,5 +27,6 @@
   <sensor>
     <contact name="touch_hurdle" geom1="hurdle" subtree2="chassis" data="found"/>
     <contact name="ground_floor" geom1="floor" subtree2="chassis" data="found pos" reduce="mindist" num="1"/>
+    <contact name="shell_floor" geom1="floor" geom2="chassis_shell" data="found"/>
   </sensor>
 </mujoco>

@@ -19,7 +19,7 @@ Any controller plugs in the way :meth:`RobotSim.step` takes one: a callable ``si
 voltages``. If it has a ``phase`` attribute (a string: the leap state machine's state), the
 phase is recorded every control step as ``sim_phase``; if it has a ``row()`` method, the dict
 it returns at the end (nested tables flattened by :func:`~hexleap.lab.trial.flatten_record`)
-joins the trial's row (a leap's ``cleared``, ``d_j``, ``takeoff_s``, ...).
+joins the trial's row (a leap's ``cleared``, ``d_j``, ``second_takeoff_s``, ...).
 """
 
 from __future__ import annotations
@@ -61,8 +61,9 @@ class Instruments:
     imu: ImuSpec | None = field(default_factory=ImuSpec)
     rangefinder: bool = True
     full_state: bool = False
-    """Also keep ``sim_qpos`` (n, nq), every joint, for a 3-D replay (a recording); it is the
-    state one physics step (0.25 ms) after the row's stamp, invisible in a replay."""
+    """Also keep ``sim_qpos`` (n, nq) and ``sim_qvel`` (n, nv), every joint: the robot's whole
+    state at the row's stamp, for a 3-D replay (a recording, the filmstrip) and for starting
+    a model from the robot's own state (:mod:`hexleap.lab.replay`)."""
 
 
 def pitch_rate(quat: np.ndarray, omega: np.ndarray) -> np.ndarray:
@@ -124,10 +125,11 @@ class _Truth:
     :class:`~hexleap.sim.simulation.Trajectory` (what :meth:`RobotSim.run` records, so
     :func:`~hexleap.sim.simulation.measure` reads it) plus what the lab keeps beside it."""
 
-    def __init__(self, n: int, phases: bool, nq: int = 0) -> None:
+    def __init__(self, n: int, phases: bool, nq: int = 0, nv: int = 0) -> None:
         self.n = 0
         self.traj = Trajectory.empty(n)
         self.qpos = np.zeros((n, nq)) if nq else None
+        self.qvel = np.zeros((n, nv)) if nq else None
         self.vel = np.zeros((n, 2))  # COM vx, vz
         self.omega = np.zeros((n, 3))  # body angular velocity, world frame
         self.range = np.zeros(n)
@@ -150,6 +152,7 @@ class _Truth:
         self.omega[i] = d.cvel[sim.index.chassis, :3]
         if self.qpos is not None:
             self.qpos[i] = d.qpos
+            self.qvel[i] = d.qvel
         if rangefinder:
             self.range[i] = sim.rangefinder()
         if self.phase is not None:
@@ -177,6 +180,7 @@ class _Truth:
                "sim_contacts": tr.n_contacts[:k].astype(np.int32)}
         if self.qpos is not None:
             out["sim_qpos"] = self.qpos[:k].copy()
+            out["sim_qvel"] = self.qvel[:k].copy()
         if self.phase is not None:
             out["sim_phase"] = np.array(self.phase, dtype=str)
         if with_range:
@@ -236,7 +240,7 @@ def run_instrumented(config: ExperimentConfig, seed: int | None = None,
     imu = Imu(instruments.imu, np.random.default_rng(s_imu)) if instruments.imu else None
     plate = ForcePlate(m, instruments.plate) if instruments.plate else None
     truth = _Truth(n, phases=hasattr(controller, "phase"),
-                   nq=m.nq if instruments.full_state else 0)
+                   nq=m.nq if instruments.full_state else 0, nv=m.nv)
     substeps = sim.substeps
     chunk = math.gcd(substeps, plate.every) if plate else substeps
     steps = 0  # physics steps done

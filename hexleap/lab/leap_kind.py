@@ -32,11 +32,12 @@ lab (a test checks). What that costs:
   the step's flight), on the same clock and anchors, NaN rows between the steps.
 
 Row: the leap record (``cleared``, ``d_j``, ``first_step_distance``, ..., ``transitions`` as
-JSON text, ``robot_takeoff_*``, ``model_takeoff_*``) by :func:`flatten_record`, plus the times
-the report reads: ``first_touchdown_s`` (the leap's trigger, where d_j is measured: the
-tripod's touch-down that starts the first step, P_A), ``second_touchdown_s`` (P_C: the end of
-the first step's flight, ``robot_takeoff.first.t`` + one tick + ``first_flight_s``),
-``takeoff_s`` (the second step's last tick on the ground) and ``landing_s`` (P_E); and
+JSON text, ``robot_takeoff_*``, ``model_takeoff_*``, ``shell_touched_ground``) by
+:func:`flatten_record`, with the leap's events at physics-step resolution the report reads:
+``first_touchdown_s`` (the leap's trigger, where d_j is measured: the tripod's touch-down that
+starts the first step, P_A), ``first_takeoff_s``, ``second_touchdown_s`` (P_C: the first
+physics state on the ground after the first flight), ``second_takeoff_s`` (the second step's
+last state on the ground) and ``landing_s`` (P_E); and
 ``leap_sequence`` (the file the leap ran: ``sequence``, or ``sequence_b`` when tripod B
 led), ``lead_tripod``, ``model_design``, ``model_design_is_sequence`` (did the robot run the
 design's own sequence?), ``obstacle_x`` / ``obstacle_height`` / ``obstacle_depth``,
@@ -71,6 +72,9 @@ from hexleap.sensors.imu import Imu
 from hexleap.sensors.markers import marker_logger
 from hexleap.sim.leap_trial import LeapTrial
 
+EVENT_KEYS = ("first_touchdown_s", "first_takeoff_s", "second_touchdown_s", "second_takeoff_s",
+              "landing_s")
+"""The leap's events in the row (the record's, at physics-step resolution)."""
 PLATE_BEHIND_D_J_M = 0.035
 """The force plate's centre lies ``[leap] d_j`` minus this before the hurdle's near face [m]
 (with a ``d_j_b``, the mean of the two targets: a B-led leap starts closer):
@@ -105,7 +109,8 @@ class LeapLab:
                            center=(trial.obstacle_x - (d_j - PLATE_BEHIND_D_J_M),
                                    instruments.plate.center[1]))
             self.plate = ForcePlate(sim.model, spec)
-        self.truth = _Truth(n, phases=False, nq=sim.model.nq if instruments.full_state else 0)
+        self.truth = _Truth(n, phases=False, nq=sim.model.nq if instruments.full_state else 0,
+                            nv=sim.model.nv)
         self.phase: list[str] = []
         self.range_t: list[float] = []
         self.range_m: list[float] = []
@@ -147,45 +152,6 @@ class LeapLab:
             front = fit.point(np.array([self.sim.config.params.body.length / 2, 0.0, 0.0]))
             out["markers_obstacle_distance"] = self.trial.obstacle_x - front[:, 0]
         return out
-
-
-# -- the record's times ---------------------------------------------------------------------------
-
-
-def _contact_run_start(contact: np.ndarray, end: int) -> int:
-    """First index of the run of contact ticks that ends just before ``end``."""
-    i = end
-    while i > 0 and contact[i - 1]:
-        i -= 1
-    return i
-
-
-def leap_times(trial, record: dict) -> dict[str, float]:
-    """``first_touchdown_s``, ``second_touchdown_s``, ``takeoff_s``, ``landing_s`` (those the
-    record has the events for) from the trial's per-tick record."""
-
-    rec = trial.rec
-    t = np.array(rec.t)
-    contact = np.isfinite(np.array(rec.ground_lo))
-    out: dict[str, float] = {}
-    trig = [tr for tr in record.get("transitions", []) if tr["state"] == FIRST_STEP]
-    if trig:
-        out["first_touchdown_s"] = float(trig[0]["t"])
-    takeoffs = record.get("robot_takeoff", {})
-    second, flight = takeoffs.get("second"), record.get("second_flight_s")
-    if second and flight is not None and len(t):
-        i_to = int(np.searchsorted(t, second["t"] - 1e-9))  # the last tick on the ground
-        out["takeoff_s"] = float(t[i_to])
-        if i_to + 1 < len(t):
-            out["landing_s"] = float(t[i_to + 1] + flight)
-        first, flight1 = takeoffs.get("first"), record.get("first_flight_s")
-        if first and flight1 is not None:
-            # P_C: the first step's flight ends (its lift-off is the tick after the take-off)
-            i1 = int(np.searchsorted(t, first["t"] - 1e-9)) + 1
-            out["second_touchdown_s"] = float(t[min(i1, len(t) - 1)] + flight1)
-        else:  # no first flight: the start of the contact run the second flight leaves
-            out["second_touchdown_s"] = float(t[_contact_run_start(contact, i_to + 1)])
-    return out
 
 
 # -- the model's prediction -------------------------------------------------------------------
@@ -321,14 +287,13 @@ def run_leap_lab(config, leap, base: Path, instruments, duration: float | None =
     result = trial.result()
     record = result.to_dict()
     arrays = lab.arrays()
-    times = leap_times(trial, record)
+    times = {k: record[k] for k in EVENT_KEYS if record.get(k) is not None}
     row: dict[str, Any] = {"seed": int(config.run.seed), "failed": bool(result.failed),
                            "reason": result.error if result.failed else "",
                            "note": "" if result.failed else result.error,
                            "warnings": ",".join(result.warnings), "lab_stop": stop}
     row.update(flatten_record({k: v for k, v in record.items()
                                if k not in ("failed", "error", "warnings")}))
-    row.update(times)
     if stop == "trigger":  # no leap was run to its end: what it would have done is unknown
         for key in ("cleared", "passed_in_flight", "landed_upright", "resumed_running"):
             row.pop(key, None)

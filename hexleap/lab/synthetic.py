@@ -126,7 +126,7 @@ def run(spec: TrialSpec) -> TrialOutcome:
     xo, zo, po, vzo, flo = truth(tmod)
     row = {**spec.row(), "cleared": spec.index not in s["not_cleared"], "d_j": float(d_j),
            "first_touchdown_s": float(t_a), "second_touchdown_s": float(t_to - push),
-           "takeoff_s": float(t_to), "landing_s": float(t_land), "takeoff_vz": float(vz),
+           "second_takeoff_s": float(t_to), "landing_s": float(t_land), "takeoff_vz": float(vz),
            "duration": float(t_end), "robot_mass": float(s["mass"]),
            "model_takeoff_second_t": float(push)}
     arrays = {

@@ -31,8 +31,8 @@ Further keys :func:`hexleap.lab.instrumented.run_instrumented` adds (same conven
   ``sim_vx``, ``sim_vz``: the COM's velocity; ``sim_pitch_rate``: d(pitch)/dt;
   ``sim_angvel`` (n, 3): the body's angular velocity, world frame; ``sim_upright`` (n,);
   ``sim_hip_angle``, ``sim_voltage`` (n, 6); ``sim_contacts`` (n,); ``sim_phase`` (n,) the
-  controller's phase (strings, if it has one); ``sim_qpos`` (n, nq) only when asked for (a
-  recording's 3-D replay);
+  controller's phase (strings, if it has one); ``sim_qpos`` (n, nq) and ``sim_qvel`` (n, nv) only
+  when asked for (the whole state at the stamp: a recording's 3-D replay, a model replay);
 * ``markers_rotation`` (m, 3, 3): the rebuilt body orientation; ``markers_vx``,
   ``markers_vz``, ``markers_pitch_rate`` (m,): their rates, Savitzky-Golay filtered (11 frames,
   quadratic; NaN within 5 frames of the ends or of a lost frame);

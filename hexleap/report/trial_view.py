@@ -4,8 +4,9 @@ figures and tables compare (take-off states, the second step's forces and impuls
 
 What a trial row may carry (all optional; the leap runner provides them): ``cleared`` (bool),
 ``d_j`` [m], ``first_touchdown_s`` / ``second_touchdown_s`` / ``landing_s`` (P_A, P_C, P_E on
-the trial clock), ``takeoff_s`` (the leap's last take-off), ``first_step_distance``,
-``second_step_distance``, ``landing_pitch_deg``, ``second_flight_s``. Arrays follow
+the trial clock), ``first_takeoff_s`` / ``second_takeoff_s`` (each step's take-off),
+``first_step_distance``, ``second_step_distance``, ``landing_pitch_deg``,
+``second_flight_s``. Arrays follow
 :mod:`hexleap.lab.trial`.
 """
 
@@ -111,7 +112,7 @@ class Trial:
     def flight_window(self):
         """(t0, t1, how): the leap's flight from the row, else the longest contact-free
         stretch of the simulator's contacts; None if neither is known."""
-        t0, t1 = self._time("takeoff_s"), self._time("landing_s")
+        t0, t1 = self._time("second_takeoff_s"), self._time("landing_s")
         flight = self._time("second_flight_s")
         if t0 is None and t1 is not None and flight is not None:
             t0 = t1 - flight  # the leap's record gives the flight's length and its end
@@ -203,7 +204,7 @@ class Trial:
             out["plate"] = (plate[0] - t_c, plate[1])
         if model is not None:
             out["model"] = (model["t"] - t_c, model["vertical"], model["fore_aft"])
-        t_to = self._time("takeoff_s")
+        t_to = self._time("second_takeoff_s")
         out["robot_takeoff"] = None if t_to is None else t_to - t_c
         m_to = self._time("model_takeoff_second_t")
         out["model_takeoff"] = m_to
@@ -229,7 +230,7 @@ class Trial:
 
     def takeoff_time(self):
         """(t, how) of the take-off the model and robot are compared at."""
-        t = self._time("takeoff_s")
+        t = self._time("second_takeoff_s")
         if t is not None:
             return t, "the trial's take-off"
         m = self.model_state()
@@ -257,7 +258,7 @@ class Trial:
         if r is None or m is None or to is None:
             return None
         t = to[0]
-        own = self.model_takeoff() if self._time("takeoff_s") is not None else None
+        own = self.model_takeoff() if self._time("second_takeoff_s") is not None else None
         out = {}
         for key in ("vx", "vz", "pitch", "z"):
             k = 180 / math.pi if key == "pitch" else 1.0
@@ -270,7 +271,7 @@ class Trial:
         to = self.takeoff_time()
         if to is None:
             return ""
-        if self.model_takeoff() is not None and self._time("takeoff_s") is not None:
+        if self.model_takeoff() is not None and self._time("second_takeoff_s") is not None:
             return ("each at its own take-off: the robot at its last tick on the ground before "
                     "the second flight, the model at its predicted take-off")
         return to[1]

@@ -71,6 +71,9 @@ GROUND_SENSOR = "ground_{}"
 """Contact sensor (``data="found pos"``, the deepest contact) of a ground geom against the
 whole robot."""
 GROUND_SENSOR_DIM = 4
+SHELL_GROUND_SENSOR = "shell_{}"
+"""Contact sensor (``data="found"``) of a ground geom against the chassis shell alone: the
+shell on the floor (the tail strike of a leap's second touch-down)."""
 
 
 def obstacle_position(p: RobotParams, start_distance: float) -> float:
@@ -112,7 +115,8 @@ def _obstacle_geoms(kind: str, p: RobotParams, config: ModelConfig, x: float) ->
 
 
 def _contact_sensors(kind: str) -> str:
-    """MuJoCo ``contact`` sensors (position stage) for every obstacle and ground geom.
+    """MuJoCo ``contact`` sensors (position stage) for every obstacle and ground geom against
+    the robot, and for every ground geom against the shell.
 
     They are evaluated at every physics step, so a touch that begins and ends between two
     500 Hz control ticks is still seen (a graze of the hurdle lasts ~0.5 ms)."""
@@ -121,6 +125,8 @@ def _contact_sensors(kind: str) -> str:
     rows += [f'    <contact name="{GROUND_SENSOR.format(g)}" geom1="{g}" '
              f'subtree2="{C.CHASSIS}" data="found pos" reduce="mindist" num="1"/>\n'
              for g in GROUND_GEOMS[kind]]
+    rows += [f'    <contact name="{SHELL_GROUND_SENSOR.format(g)}" geom1="{g}" '
+             f'geom2="{C.CHASSIS_GEOM}" data="found"/>\n' for g in GROUND_GEOMS[kind]]
     return "  <sensor>\n" + "".join(rows) + "  </sensor>\n"
 
 

@@ -8,14 +8,21 @@
   before the obstacle's near face, every one at the landing beyond its far face: no leg on
   the ground in between, the paper's leap, not a step over), and the robot landed upright
   (body up within 30 deg of vertical at landing and never beyond 60 deg after).
-* ``second_flight_s``, ``first_step_distance``, ``second_step_distance`` (COM travel,
-  touch-down to touch-down, m: the first step from the trigger, the lead tripod's
-  touch-down, to the second touch-down; the second from there to the landing),
+* The leap's events at physics-step resolution (0.25 ms; the trial watches every physics
+  step near the obstacle): ``first_touchdown_s`` (the trigger), ``first_takeoff_s``,
+  ``second_touchdown_s``, ``second_takeoff_s``, ``landing_s``; a take-off is a step's last
+  physics state with a robot geom on the ground, a touch-down the first one after a flight.
+* ``second_flight_s``, ``first_step_distance``, ``second_step_distance`` (the whole robot's
+  COM travel, touch-down to touch-down, m: the first step from the trigger, the lead
+  tripod's touch-down, to the second touch-down; the second from there to the landing),
   ``landing_pitch_deg`` (paper sign: + = head down), ``resumed_running`` (ran on >= 1 s
   after landing, upright, at >= half the nominal speed along its path),
   ``heading_change_deg`` (the robot may land turned), ``d_j`` (front of the robot to the
   obstacle at the leap's trigger), ``transitions``, ``regulation``, ``robot_takeoff`` (first
-  and second step) and ``model_takeoff`` (the design's prediction).
+  and second step: the whole robot's COM, velocity, pitch and pitch rate at the take-off's
+  physics step) and ``model_takeoff`` (the design's prediction).
+* ``shell_touched_ground``, ``shell_ground_s``, ``shell_ground_phase``: the chassis shell on
+  the ground (the second touch-down's tail strike), reported beside ``cleared``, not in it.
 """
 
 from __future__ import annotations
@@ -43,7 +50,10 @@ RESUME_SPEED_FRACTION = 0.5
 
 @dataclass
 class TickRecord:
-    """The trial's state at the end of every control tick (appended as it runs)."""
+    """The trial's state at the end of every control tick (appended as it runs): the whole
+    robot's COM (``x``, ``y``, ``z``) and its velocity, pitch and pitch rate (the IMU's),
+    uprightness, the front of the robot (the chassis frame plus half the body), heading; and
+    what the tick's physics steps saw of the ground."""
 
     t: list = field(default_factory=list)
     x: list = field(default_factory=list)
@@ -58,6 +68,16 @@ class TickRecord:
     ground_hi: list = field(default_factory=list)
     y: list = field(default_factory=list)
     yaw: list = field(default_factory=list)
+    ground_first: list = field(default_factory=list)
+    """Time [s] of the tick's first physics state with a robot geom on the ground (nan: none)."""
+    ground_first_x: list = field(default_factory=list)
+    """The COM's x [m] then."""
+    ground_last: list = field(default_factory=list)
+    """Time [s] of the tick's last physics state on the ground (nan: none) ..."""
+    last_contact: list = field(default_factory=list)
+    """... and the robot then: (COM x, z, vx, vz, pitch, pitch rate), None without contact."""
+    shell_first: list = field(default_factory=list)
+    """Time [s] of the tick's first physics state with the chassis shell on the ground."""
 
 
 @dataclass
@@ -68,6 +88,17 @@ class LeapTrialResult:
     scene: str = ""
     start_distance: float = 0.0
     d_j: float | None = None
+    first_touchdown_s: float | None = None
+    """The leap's trigger [s] (the lead tripod's touch-down of the clock: the first step)."""
+    first_takeoff_s: float | None = None
+    """The first step's take-off [s]: its last physics state on the ground."""
+    second_touchdown_s: float | None = None
+    """The second touch-down P_C [s]: the first physics state on the ground after the first
+    flight (often the shell's: ``shell_ground_s``)."""
+    second_takeoff_s: float | None = None
+    """The second step's take-off [s]: its last physics state on the ground."""
+    landing_s: float | None = None
+    """The landing P_E [s]: the first physics state on the ground after the second flight."""
     second_flight_s: float | None = None
     first_flight_s: float | None = None
     first_step_distance: float | None = None
@@ -97,7 +128,17 @@ class LeapTrialResult:
     against the gait's angle), ``replans`` applied and ``replans_rejected``; empty when the
     leap was triggered by time or the regulation never started."""
     robot_takeoff: dict = field(default_factory=dict)
+    """Per step (``first``, ``second``), the robot at its take-off (``*_takeoff_s``): the whole
+    robot's COM ``x``, ``z`` [m] and velocity ``vx``, ``vz`` [m/s], ``pitch_deg``,
+    ``pitch_rate_deg_s`` (the IMU's); no ``first`` without a first flight."""
     model_takeoff: dict = field(default_factory=dict)
+    shell_touched_ground: bool = False
+    """The chassis shell touched the ground (at any physics step; the ditch: its runways),
+    e.g. the tail strike of a second touch-down. Not part of ``cleared``."""
+    shell_ground_s: float | None = None
+    """When it first did [s] ..."""
+    shell_ground_phase: str = ""
+    """... and in which of the controller's states."""
     duration: float = 0.0
     wall_time_s: float = 0.0
     warnings: list = field(default_factory=list)
@@ -130,6 +171,11 @@ def _intervals(mask: np.ndarray) -> list[tuple[int, int]]:
 
 def analyse(res: LeapTrialResult, rec: TickRecord, ctl: LeapController, seq: LeapSequence,
             near: float, far: float, nominal_speed: float) -> None:
+    shell = np.array(rec.shell_first, dtype=float)
+    if np.isfinite(shell).any():
+        res.shell_touched_ground = True
+        res.shell_ground_s = float(shell[np.isfinite(shell)][0])
+        res.shell_ground_phase = _phase_at(ctl.transitions, res.shell_ground_s)
     if len(rec.t) < 3:
         return
     t = np.array(rec.t)
@@ -142,9 +188,12 @@ def analyse(res: LeapTrialResult, rec: TickRecord, ctl: LeapController, seq: Lea
     if not trig:
         res.error = res.error or "the leap never started"
         return
-    t0 = trig[0]["t"]
-    i0 = int(np.searchsorted(t, t0))
-    res.d_j = near - rec.front[max(i0 - 1, 0)]
+    # the trigger's tick: the state the controller read when it started the leap (the log
+    # rounds its times to 0.1 ms)
+    i0 = min(int(np.searchsorted(t, trig[0]["t"] - 5e-5)), len(t) - 1)
+    t0 = float(t[i0])
+    res.d_j = near - rec.front[i0]
+    res.first_touchdown_s = t0
     knots = _knot_times(seq)
     t_td2, t_res = t0 + knots["t_touchdown2"], t0 + seq.resume_time
     flights = [(a, b) for a, b in _intervals(~contact)
@@ -154,25 +203,28 @@ def analyse(res: LeapTrialResult, rec: TickRecord, ctl: LeapController, seq: Lea
         res.error = res.error or "no second-step flight"
         return
     a2, b2 = max(second, key=lambda ab: t[ab[1]] - t[ab[0]])
-    res.second_flight_s = float(t[b2] - t[a2])
     first = [(a, b) for a, b in flights if t0 <= t[a] and b <= a2 and (a, b) != (a2, b2)]
     # second touch-down: start of the contact run that ends at the second lift-off
     runs = [(a, b) for a, b in _intervals(contact) if b == a2]
     td2 = runs[0][0] if runs else a2
+    # each event at its physics step: a take-off is the last state on the ground before a
+    # flight, a touch-down the first one after it
+    res.second_touchdown_s = rec.ground_first[td2]
+    res.second_takeoff_s = rec.ground_last[a2 - 1]
+    res.landing_s = rec.ground_first[b2]
+    res.second_flight_s = float(res.landing_s - res.second_takeoff_s)
+    res.robot_takeoff = {"second": _state(rec, a2 - 1)}
     if first:
         a1, b1 = max(first, key=lambda ab: t[ab[1]] - t[ab[0]])
-        res.first_flight_s = float(t[b1] - t[a1])
-        lo1 = a1
-    else:
-        lo1 = td2
+        res.first_takeoff_s = rec.ground_last[a1 - 1]
+        res.first_flight_s = float(rec.ground_first[b1] - res.first_takeoff_s)
+        res.robot_takeoff = {"first": _state(rec, a1 - 1), **res.robot_takeoff}
     # the first step begins at the trigger: tripod A's touch-down (a running robot may never
     # leave the ground between strides, so "the contact run before the flight" can be the
-    # whole approach)
-    res.first_step_distance = float(x[td2] - x[i0])
-    res.second_step_distance = float(x[b2] - x[td2])
+    # whole approach); the COM's travel, touch-down to touch-down
+    res.first_step_distance = float(rec.ground_first_x[td2] - x[i0])
+    res.second_step_distance = float(rec.ground_first_x[b2] - rec.ground_first_x[td2])
     res.landing_pitch_deg = math.degrees(pitch[b2])
-    res.robot_takeoff = {
-        "first": _state(rec, lo1 - 1), "second": _state(rec, a2 - 1)}
     before = hi[:a2][np.isfinite(hi[:a2])]
     after = lo[b2:b2 + 25][np.isfinite(lo[b2:b2 + 25])]
     res.passed_in_flight = bool(len(before) and before.max() < near and len(after)
@@ -181,7 +233,7 @@ def analyse(res: LeapTrialResult, rec: TickRecord, ctl: LeapController, seq: Lea
     res.cleared = bool(not res.touched_obstacle and res.passed_in_flight and res.landed_upright
                        and not res.failed)
     yaw = np.unwrap(np.array(rec.yaw))
-    res.heading_change_deg = math.degrees(yaw[-1] - yaw[max(i0 - 1, 0)])
+    res.heading_change_deg = math.degrees(yaw[-1] - yaw[i0])
     tail = t >= t[b2] + RESUME_TIME_S - 1e-9
     if tail.any() and not res.failed:
         w = t >= t[-1] - RESUME_TIME_S
@@ -193,10 +245,20 @@ def analyse(res: LeapTrialResult, rec: TickRecord, ctl: LeapController, seq: Lea
                                    and speed >= RESUME_SPEED_FRACTION * nominal_speed)
 
 
+def _phase_at(transitions: list, t: float) -> str:
+    """The controller's state at time ``t`` (its last transition at or before ``t``)."""
+    state = ""
+    for tr in transitions:
+        if tr["t"] <= t + 1e-12:
+            state = tr["state"]
+    return state
+
+
 def _state(rec: TickRecord, i: int) -> dict:
-    return {"t": rec.t[i], "x": rec.x[i], "z": rec.z[i], "vx": rec.vx[i], "vz": rec.vz[i],
-            "pitch_deg": math.degrees(rec.pitch[i]),
-            "pitch_rate_deg_s": math.degrees(rec.rate[i])}
+    """The robot at tick ``i``'s last physics state on the ground (a take-off)."""
+    x, z, vx, vz, pitch, rate = rec.last_contact[i]
+    return {"t": rec.ground_last[i], "x": x, "z": z, "vx": vx, "vz": vz,
+            "pitch_deg": math.degrees(pitch), "pitch_rate_deg_s": math.degrees(rate)}
 
 
 def _knot_times(seq: LeapSequence) -> dict:

@@ -31,8 +31,9 @@ from hexleap.planning.leap_sequence import LeapSequence
 from hexleap.planning.stride_regulator import StrideMap
 from hexleap.robot.mounts import RangerMount
 from hexleap.robot.scenes import (CLEARANCE_CAP_M, DITCH_WIDTH_M, GROUND_GEOMS, GROUND_SENSOR,
-                                  HURDLE_DEPTH_M, OBSTACLE_GEOMS, TOUCH_SENSOR,
-                                  compile_obstacle_scene, obstacle_position, place_obstacle)
+                                  HURDLE_DEPTH_M, OBSTACLE_GEOMS, SHELL_GROUND_SENSOR,
+                                  TOUCH_SENSOR, compile_obstacle_scene, obstacle_position,
+                                  place_obstacle)
 from hexleap.sensors.rangefinder import ObstacleRanger, SharpGP2Y0A710
 from hexleap.sim.config import ExperimentConfig
 from hexleap.sim.leap_analysis import (
@@ -99,6 +100,11 @@ class LeapTrial:
                                     for g in self.obstacle_names], dtype=int)
         self._ground_adr = np.array([m.sensor_adr[m.sensor(GROUND_SENSOR.format(g)).id]
                                      for g in GROUND_GEOMS[leap.scene]], dtype=int)
+        self._shell_adr = np.array([m.sensor_adr[m.sensor(SHELL_GROUND_SENSOR.format(g)).id]
+                                    for g in GROUND_GEOMS[leap.scene]], dtype=int)
+        ix = sim.index
+        sd = sim.data.sensordata
+        self._com, self._com_vel, self._quat = sd[ix.com_pos], sd[ix.com_vel], sd[ix.imu_quat]
         self._seen = np.zeros(len(self._touch_adr) + 2)
         self._robot_geoms = np.flatnonzero(sim.index.robot_geoms
                                            & (m.geom_contype | m.geom_conaffinity).astype(bool))
@@ -119,7 +125,10 @@ class LeapTrial:
 
         Each tick is one :meth:`RobotSim.advance` whose ``watch`` reads the scene's contact
         sensors at every physics step: a touch of the obstacle, or of the ground, that begins
-        and ends between two ticks counts (a tick-end contact list misses them).
+        and ends between two ticks counts (a tick-end contact list misses them). The watch
+        also notes the tick's first and last physics state with a ground contact, the whole
+        robot's state at the last one (its COM and velocity, pitch and pitch rate: a take-off
+        at physics-step resolution) and the first state with the shell on the ground.
 
         ``on_tick(trial)``, if given, is called after each tick's step and bookkeeping: an
         observer (the lab's instruments) that may read the state but must not change it; the
@@ -127,27 +136,50 @@ class LeapTrial:
         sim, ctl, sensor, ranger, rec = self.sim, self.ctl, self.sensor, self.ranger, self.rec
         d, ix = sim.data, sim.index
         front_off = self.config.params.body.length / 2
-        root, dof = ix.root_qpos, ix.root_dof
+        root = ix.root_qpos
         sd = d.sensordata
-        touch, ground = self._touch_adr, self._ground_adr
+        touch, ground, shell = self._touch_adr, self._ground_adr, self._shell_adr
         seen = self._seen  # per tick: obstacle touched (per geom), ground x range
-        substeps = sim.substeps
+        com, com_vel, quat = self._com, self._com_vel, self._quat  # live sensor views
+        gyro_y = ix.imu_gyro.start + 1
+        substeps, h = sim.substeps, sim.model.opt.timestep
+        # per tick, the physics states (1 .. substeps) the watch saw: the first and last with
+        # a ground contact, the first with the shell on the ground; the state at the last
+        k_on = [0, 0, 0, 0]  # state index now, first ground, last ground, first shell
+        first_x = [math.nan]
+        last = np.zeros(11)  # COM x, y, z, vx, vy, vz, quaternion (w, x, y, z), gyro y
 
         near = [False]
 
         def watch() -> None:
+            k_on[0] += 1
             if near[0]:
                 self.clearance = min(self.clearance, self._obstacle_distance())
             for k, adr in enumerate(touch):
                 if sd[adr] > 0.0:
                     seen[k] = 1.0
+            on = False
             for adr in ground:
                 if sd[adr] > 0.0:
+                    on = True
                     x = sd[adr + 1]
                     if not x >= seen[-2]:  # NaN-safe min / max
                         seen[-2] = x
                     if not x <= seen[-1]:
                         seen[-1] = x
+            if on:
+                if not k_on[1]:
+                    k_on[1] = k_on[0]
+                    first_x[0] = com[0]
+                k_on[2] = k_on[0]
+                last[:3] = com
+                last[3:6] = com_vel
+                last[6:10] = quat
+                last[10] = sd[gyro_y]
+                if not k_on[3]:
+                    for adr in shell:
+                        if sd[adr] > 0.0:
+                            k_on[3] = k_on[0]
 
         try:
             for _ in range(n):
@@ -161,40 +193,66 @@ class LeapTrial:
                                      sensor.fresh)
                 seen[:] = 0.0
                 seen[-2:] = math.nan
+                k_on[:] = 0, 0, 0, 0
                 x_now = d.qpos[root]
                 near[0] = self._near_obstacle(x_now)
                 # far from the obstacle nothing can touch it and no leap flight happens: the
                 # plain step (the same trajectory) without the per-step watch
-                sim.advance(substeps, watch if x_now >= self._watch_from else None)
+                watched = x_now >= self._watch_from
+                sim.advance(substeps, watch if watched else None)
                 if seen[:-2].any():
                     for k in np.flatnonzero(seen[:-2]):
                         self.touched.add(self.obstacle_names[k])
-                x, y, z = d.qpos[root:root + 3].tolist()
-                qw, qx, qy, qz = d.qpos[root + 3:root + 7].tolist()
-                rec.y.append(y)
+                cx, cy, cz = com.tolist()
+                vx, _, vz = com_vel.tolist()
+                qw, qx, qy, qz = quat.tolist()
+                rec.y.append(cy)
                 rec.yaw.append(math.atan2(2.0 * (qw * qz + qx * qy),
                                           1.0 - 2.0 * (qy * qy + qz * qz)))
-                vx, _, vz, _, rate, _ = d.qvel[dof:dof + 6].tolist()
                 rec.t.append(d.time)
-                rec.x.append(x)
-                rec.z.append(z)
+                rec.x.append(cx)
+                rec.z.append(cz)
                 rec.vx.append(vx)
                 rec.vz.append(vz)
                 rec.pitch.append(sim.pitch())
-                rec.rate.append(rate)
+                rec.rate.append(sd[gyro_y])
                 rec.up.append(sim.upright())
-                rec.front.append(x + front_off)
+                rec.front.append(d.qpos[root] + front_off)
                 lo, hi = float(seen[-2]), float(seen[-1])
                 nc = d.ncon  # every ground contact of the tick's end (the sensors: the deepest)
+                end_on = False
                 if nc:
                     on_ground = self._is_ground[d.contact.geom[:nc]].any(axis=1)
                     if on_ground.any():
+                        end_on = True
                         xs = d.contact.pos[:nc, 0][on_ground]
                         lo, hi = min(lo, float(xs.min())), max(hi, float(xs.max()))
                         if math.isnan(lo):
                             lo, hi = float(xs.min()), float(xs.max())
                 rec.ground_lo.append(lo)
                 rec.ground_hi.append(hi)
+                t_tick = d.time - substeps * h  # the tick's start: state k at t_tick + k h
+                if k_on[2]:
+                    rec.ground_first.append(t_tick + k_on[1] * h)
+                    rec.ground_first_x.append(first_x[0])
+                    rec.ground_last.append(t_tick + k_on[2] * h)
+                    rec.last_contact.append(_contact_state(last))
+                elif end_on or (not watched and math.isfinite(lo)):
+                    # no watch (or a tick-end contact the sensors did not count): the tick's end
+                    rec.ground_first.append(d.time)
+                    rec.ground_first_x.append(cx)
+                    rec.ground_last.append(d.time)
+                    last[:3], last[3:6], last[6:10] = com, com_vel, quat
+                    last[10] = sd[gyro_y]
+                    rec.last_contact.append(_contact_state(last))
+                else:
+                    rec.ground_first.append(math.nan)
+                    rec.ground_first_x.append(math.nan)
+                    rec.ground_last.append(math.nan)
+                    rec.last_contact.append(None)
+                if not k_on[3] and not watched:
+                    k_on[3] = substeps if any(sd[adr] > 0.0 for adr in shell) else 0
+                rec.shell_first.append(t_tick + k_on[3] * h if k_on[3] else math.nan)
                 if on_tick is not None:
                     on_tick(self)
         except SimulationDiverged as exc:
@@ -304,6 +362,14 @@ class LeapTrial:
             result.error = (f"ended at {result.duration:.3g} s, before the leap's trigger "
                             f"(the robot's front {self.obstacle_x - front:.2f} m before the "
                             f"{self.leap.scene}): a longer duration is needed")
+
+
+def _contact_state(s: np.ndarray) -> tuple:
+    """(COM x, z, vx, vz, pitch [rad], pitch rate [rad/s]) from the watch's buffer (COM x, y,
+    z, vx, vy, vz, the IMU quaternion w, x, y, z, the body-y gyro)."""
+    w, x, y, z = s[6:10].tolist()
+    return (float(s[0]), float(s[2]), float(s[3]), float(s[5]),
+            math.asin(min(1.0, max(-1.0, 2.0 * (w * y - z * x)))), float(s[10]))
 
 
 def run_leap_trial(config: ExperimentConfig, leap: LeapSettings, base: Path = Path("."),

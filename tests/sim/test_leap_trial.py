@@ -6,21 +6,29 @@ import json
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 from hexleap.control import leap_controller as lc
 from hexleap.errors import HexleapError
 from hexleap.sim.leap_config import LeapSettings, load_leap_config
 from hexleap.sim.leap_sweep import run_sweep
-from hexleap.sim.leap_trial import run_leap_trial
+from hexleap.sim.leap_trial import LeapTrial, run_leap_trial
 
 HURDLE = "experiments/hurdle.toml"
 
 
 @pytest.fixture(scope="module")
-def hurdle():
+def trial():
     config, leap, base = load_leap_config(HURDLE)
-    return leap, run_leap_trial(config, leap, base)
+    trial = LeapTrial(config, leap, base)  # what run_leap_trial does, its record kept
+    trial.advance(int(round(config.run.duration / trial.sim.control_dt)))
+    return trial
+
+
+@pytest.fixture(scope="module")
+def hurdle(trial):
+    return trial.leap, trial.result()
 
 
 def test_the_shipped_leap_flies_over_the_hurdle_lands_upright_and_runs_on(hurdle):
@@ -106,12 +114,47 @@ def test_transitions_follow_the_state_machine(hurdle):
     assert [tr["t"] for tr in r.transitions] == sorted(tr["t"] for tr in r.transitions)
 
 
+def test_the_leaps_events_are_physics_steps_and_its_takeoffs_the_whole_robots(trial, hurdle):
+    """Touch-downs and take-offs at physics-step resolution, in order; each take-off state is
+    the whole robot's COM: from it the COM flies as a projectile to the next control tick
+    (only gravity acts on it in the air, whatever the legs do), but for the last contact
+    step's own impulse (the take-off is the last state on the ground, before its step)."""
+    _, r = hurdle
+    h = trial.sim.model.opt.timestep
+    events = [r.first_touchdown_s, r.first_takeoff_s, r.second_touchdown_s,
+              r.second_takeoff_s, r.landing_s]
+    assert events == sorted(events)
+    for t in events:
+        assert t / h == pytest.approx(round(t / h), abs=1e-6)
+    assert r.second_flight_s == pytest.approx(r.landing_s - r.second_takeoff_s)
+    assert r.first_flight_s == pytest.approx(r.second_touchdown_s - r.first_takeoff_s)
+    rec, g = trial.rec, 9.81
+    for step in ("first", "second"):
+        to = r.robot_takeoff[step]
+        assert to["t"] == getattr(r, f"{step}_takeoff_s")
+        i = int(np.searchsorted(rec.t, to["t"] + 1e-9))  # the tick the flight starts in
+        dt = rec.t[i] - to["t"]
+        assert 0.0 < dt <= trial.sim.control_dt
+        assert rec.vx[i] == pytest.approx(to["vx"], abs=0.005)
+        assert rec.vz[i] == pytest.approx(to["vz"] - g * dt, abs=0.005)
+        assert rec.x[i] == pytest.approx(to["x"] + to["vx"] * dt, abs=2e-5)
+        assert rec.z[i] == pytest.approx(to["z"] + to["vz"] * dt - g * dt * dt / 2, abs=2e-5)
+    # step distances are the COM's travel between touch-downs
+    x_at = lambda t: float(np.interp(t, rec.t, rec.x))  # noqa: E731
+    assert r.first_step_distance == pytest.approx(
+        x_at(r.second_touchdown_s) - x_at(r.first_touchdown_s), abs=1e-3)
+    assert r.second_step_distance == pytest.approx(
+        x_at(r.landing_s) - x_at(r.second_touchdown_s), abs=1e-3)
+
+
 def test_record_has_every_promised_key(hurdle):
     _, r = hurdle
     d = r.to_dict()
     for key in ("cleared", "second_flight_s", "d_j", "first_step_distance",
                 "second_step_distance", "landing_pitch_deg", "resumed_running", "transitions",
-                "robot_takeoff", "model_takeoff"):
+                "robot_takeoff", "model_takeoff", "first_touchdown_s", "first_takeoff_s",
+                "second_touchdown_s", "second_takeoff_s", "landing_s",
+                "shell_touched_ground", "shell_ground_s", "shell_ground_phase"):
         assert key in d
     assert set(d["robot_takeoff"]) == {"first", "second"}
     json.dumps(d)

@@ -37,20 +37,21 @@ def both():
     trial.advance(int(round(config.run.duration / trial.sim.control_dt)))
     plain = trial.result().to_dict()
     plain_qpos = (np.array(trial.rec.x), trial.sim.data.qpos.copy(), trial.sim.index.root_qpos)
+    # (the record's x is the whole robot's COM; the lab's sim_com reads the same sensor)
     outcome = TRIAL_KINDS["hurdle"].run(_spec(config, leap))
     return plain, outcome, plain_qpos
 
 
 def test_observer_leaves_the_leap_bit_identical(both):
-    plain, outcome, (x_plain, qpos_end, root) = both
+    plain, outcome, (x_plain, qpos_end, _) = both
     lab = outcome.result.to_dict()
     plain.pop("wall_time_s")
     lab.pop("wall_time_s")
     assert lab == plain  # the record (rounded to 5 digits by to_dict)
-    # bit for bit: the chassis x at every tick and the whole final state
+    # bit for bit: the COM's x at every tick and the whole final state
     qpos = outcome.arrays["sim_qpos"]
     assert len(qpos) == len(x_plain)
-    assert np.array_equal(qpos[:, root], x_plain)
+    assert np.array_equal(outcome.arrays["sim_com"][:, 0], x_plain)
     assert np.array_equal(qpos[-1], qpos_end)
 
 
@@ -59,9 +60,9 @@ def test_shipped_hurdle_runs_through_the_kind_with_the_trials_verdict(both):
     row, a = out.row, out.arrays
     assert row["cleared"] is plain["cleared"] and not row["failed"]
     # the times the report reads are in order: trigger, second touch-down, take-off, landing
-    assert (row["first_touchdown_s"] < row["second_touchdown_s"] < row["takeoff_s"]
+    assert (row["first_touchdown_s"] < row["second_touchdown_s"] < row["second_takeoff_s"]
             < row["landing_s"])
-    assert row["landing_s"] - row["takeoff_s"] == pytest.approx(row["second_flight_s"],
+    assert row["landing_s"] - row["second_takeoff_s"] == pytest.approx(row["second_flight_s"],
                                                                 abs=0.0021)
     # the target Fig. 10 draws is the one the plan regulated to, within the regulation's
     # tolerance of where the leap really started

@@ -99,3 +99,35 @@ def test_a_robot_in_the_air_with_its_legs_driven_falls_at_g():
         vz.append(sim.vertical_speed())
     slope = np.polyfit(t, vz, 1)[0]
     assert slope == pytest.approx(-9.81, abs=1e-3)
+
+
+def test_the_shell_on_the_ground_is_seen_at_its_physics_step_and_reported():
+    """A robot dropped on its back's underside (legs turned up) lands on its shell: the trial
+    notes the first physics state with the shell on the floor, and the record reports it
+    beside ``cleared``; a robot on its legs never does."""
+    config, leap, base = load_leap_config(HURDLE)
+    settings = LeapSettings(scene="hurdle", start_distance=0.5,
+                            knots=(45, 0.06, -35, 0.2, 60, 0.28, 0.45))
+    trial = LeapTrial(config, settings, base)
+    assert trial.advance(10)
+    assert np.isnan(trial.rec.shell_first).all()
+    assert not trial.result().shell_touched_ground
+    trial = LeapTrial(config, settings, base)
+    sim = trial.sim
+    sim.set_hip_angles(np.full(6, np.pi))  # legs straight up
+    pos = sim.root_position()
+    h = sim.model.opt.timestep
+    sim.set_root_pose([pos[0], pos[1], config.params.body.thickness / 2 + 0.002],
+                      [1, 0, 0, 0])
+    trial.ctl.step = lambda *a, **k: np.zeros(6)  # motors at 0 V: nothing but the fall
+    assert trial.advance(15)
+    first = np.array(trial.rec.shell_first)
+    hit = int(np.flatnonzero(np.isfinite(first))[0])
+    t_tick = trial.rec.t[hit] - sim.control_dt
+    assert t_tick < first[hit] <= trial.rec.t[hit] + 1e-12
+    assert (first[hit] / h) == pytest.approx(round(first[hit] / h), abs=1e-6)
+    # 2 mm of free fall: about 20 ms
+    assert 0.01 < first[hit] < 0.03
+    r = trial.result()
+    assert r.shell_touched_ground and r.shell_ground_s == pytest.approx(first[hit])
+    assert not r.cleared

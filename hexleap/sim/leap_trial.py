@@ -138,22 +138,33 @@ class LeapTrial:
         front_off = self.config.params.body.length / 2
         root = ix.root_qpos
         sd = d.sensordata
-        touch, ground, shell = self._touch_adr, self._ground_adr, self._shell_adr
+        # sensordata addresses as Python ints (numpy scalars index a numpy array slower)
+        touch = [int(a) for a in self._touch_adr]
+        ground = [int(a) for a in self._ground_adr]
+        shell = [int(a) for a in self._shell_adr]
         seen = self._seen  # per tick: obstacle touched (per geom), ground x range
         com, com_vel, quat = self._com, self._com_vel, self._quat  # live sensor views
         gyro_y = ix.imu_gyro.start + 1
+        com_x = ix.com_pos.start
         substeps, h = sim.substeps, sim.model.opt.timestep
+        # the whole robot's state at a ground contact: one copy of the sensordata span that
+        # holds the COM, its velocity, the IMU quaternion and gyro (whatever lies between)
+        blocks = (ix.com_pos, ix.com_vel, ix.imu_quat, ix.imu_gyro)
+        lo_adr = min(b.start for b in blocks)
+        span = sd[lo_adr:max(b.stop for b in blocks)]
+        at = {name: b.start - lo_adr for name, b in zip(("com", "vel", "quat", "gyro"), blocks)}
+        state = np.zeros(len(span))
         # per tick, the physics states (1 .. substeps) the watch saw: the first and last with
-        # a ground contact, the first with the shell on the ground; the state at the last
-        k_on = [0, 0, 0, 0]  # state index now, first ground, last ground, first shell
-        first_x = [math.nan]
-        last = np.zeros(11)  # COM x, y, z, vx, vy, vz, quaternion (w, x, y, z), gyro y
-
-        near = [False]
+        # a ground contact (and the COM's x at the first), the first with the shell on the
+        # ground
+        k_now = k_first = k_last = k_shell = 0
+        first_x = math.nan
+        near = False
 
         def watch() -> None:
-            k_on[0] += 1
-            if near[0]:
+            nonlocal k_now, k_first, k_last, k_shell, first_x
+            k_now += 1
+            if near:
                 self.clearance = min(self.clearance, self._obstacle_distance())
             for k, adr in enumerate(touch):
                 if sd[adr] > 0.0:
@@ -168,18 +179,23 @@ class LeapTrial:
                     if not x <= seen[-1]:
                         seen[-1] = x
             if on:
-                if not k_on[1]:
-                    k_on[1] = k_on[0]
-                    first_x[0] = com[0]
-                k_on[2] = k_on[0]
-                last[:3] = com
-                last[3:6] = com_vel
-                last[6:10] = quat
-                last[10] = sd[gyro_y]
-                if not k_on[3]:
+                if not k_first:
+                    k_first = k_now
+                    first_x = sd[com_x]
+                k_last = k_now
+                state[:] = span
+                if not k_shell:
                     for adr in shell:
                         if sd[adr] > 0.0:
-                            k_on[3] = k_on[0]
+                            k_shell = k_now
+
+        def contact_state() -> tuple:
+            """(COM x, z, vx, vz, pitch, pitch rate) at the last state ``state`` copied."""
+            c, v, q, g = at["com"], at["vel"], at["quat"], at["gyro"]
+            w, x, y, z = state[q:q + 4].tolist()
+            return (float(state[c]), float(state[c + 2]), float(state[v]), float(state[v + 2]),
+                    math.asin(min(1.0, max(-1.0, 2.0 * (w * y - z * x)))),
+                    float(state[g + 1]))
 
         try:
             for _ in range(n):
@@ -193,9 +209,9 @@ class LeapTrial:
                                      sensor.fresh)
                 seen[:] = 0.0
                 seen[-2:] = math.nan
-                k_on[:] = 0, 0, 0, 0
+                k_now = k_first = k_last = k_shell = 0
                 x_now = d.qpos[root]
-                near[0] = self._near_obstacle(x_now)
+                near = self._near_obstacle(x_now)
                 # far from the obstacle nothing can touch it and no leap flight happens: the
                 # plain step (the same trajectory) without the per-step watch
                 watched = x_now >= self._watch_from
@@ -232,27 +248,26 @@ class LeapTrial:
                 rec.ground_lo.append(lo)
                 rec.ground_hi.append(hi)
                 t_tick = d.time - substeps * h  # the tick's start: state k at t_tick + k h
-                if k_on[2]:
-                    rec.ground_first.append(t_tick + k_on[1] * h)
-                    rec.ground_first_x.append(first_x[0])
-                    rec.ground_last.append(t_tick + k_on[2] * h)
-                    rec.last_contact.append(_contact_state(last))
-                elif end_on or (not watched and math.isfinite(lo)):
+                if k_last:
+                    rec.ground_first.append(t_tick + k_first * h)
+                    rec.ground_first_x.append(first_x)
+                    rec.ground_last.append(t_tick + k_last * h)
+                    rec.last_contact.append(contact_state())
+                elif end_on:
                     # no watch (or a tick-end contact the sensors did not count): the tick's end
                     rec.ground_first.append(d.time)
                     rec.ground_first_x.append(cx)
                     rec.ground_last.append(d.time)
-                    last[:3], last[3:6], last[6:10] = com, com_vel, quat
-                    last[10] = sd[gyro_y]
-                    rec.last_contact.append(_contact_state(last))
+                    state[:] = span
+                    rec.last_contact.append(contact_state())
                 else:
                     rec.ground_first.append(math.nan)
                     rec.ground_first_x.append(math.nan)
                     rec.ground_last.append(math.nan)
                     rec.last_contact.append(None)
-                if not k_on[3] and not watched:
-                    k_on[3] = substeps if any(sd[adr] > 0.0 for adr in shell) else 0
-                rec.shell_first.append(t_tick + k_on[3] * h if k_on[3] else math.nan)
+                if not k_shell and not watched and any(sd[adr] > 0.0 for adr in shell):
+                    k_shell = substeps
+                rec.shell_first.append(t_tick + k_shell * h if k_shell else math.nan)
                 if on_tick is not None:
                     on_tick(self)
         except SimulationDiverged as exc:
@@ -362,14 +377,6 @@ class LeapTrial:
             result.error = (f"ended at {result.duration:.3g} s, before the leap's trigger "
                             f"(the robot's front {self.obstacle_x - front:.2f} m before the "
                             f"{self.leap.scene}): a longer duration is needed")
-
-
-def _contact_state(s: np.ndarray) -> tuple:
-    """(COM x, z, vx, vz, pitch [rad], pitch rate [rad/s]) from the watch's buffer (COM x, y,
-    z, vx, vy, vz, the IMU quaternion w, x, y, z, the body-y gyro)."""
-    w, x, y, z = s[6:10].tolist()
-    return (float(s[0]), float(s[2]), float(s[3]), float(s[5]),
-            math.asin(min(1.0, max(-1.0, 2.0 * (w * y - z * x)))), float(s[10]))
 
 
 def run_leap_trial(config: ExperimentConfig, leap: LeapSettings, base: Path = Path("."),

@@ -1,6 +1,8 @@
 """``hexleap lab run``, the main job: a batch, its report, and a rerun recording of one trial
 (from its stored full state, not run again), telling the user where each is and how to open
-it; and ``hexleap lab bench`` (trials per second on 1 and 2 workers).
+it; ``hexleap lab bench`` (trials per second on 1 and 2 workers); ``hexleap lab replay DIR``
+(the sagittal model on a batch's stored leaps, against the paper's tolerance) and ``hexleap
+lab identify DIR`` (the model's effective frictions fitted on them).
 
 ```
 out/<config name>/              the batch's results directory (``hexleap report`` reads it)
@@ -74,6 +76,154 @@ def _lab_bench(args: argparse.Namespace) -> int:
     return 0
 
 
+QUANTITY_NAMES = {"vx_m_s": ("COM vx", "m/s", 3), "vz_m_s": ("COM vz", "m/s", 3),
+                  "pitch_deg": ("pitch", "deg", 2), "z_m": ("COM height", "m", 4),
+                  "stance_s": ("stance time", "s", 4)}
+"""How the replay's quantities are printed: name, unit, decimals."""
+
+
+def _identification_words(ident: dict, path) -> str:
+    info = ident.get("identification", {})
+    if not info:
+        return f"{path} (no provenance recorded)"
+    return (f"identified on batch {info.get('batch', '?')!r} (config "
+            f"{str(info.get('config_hash', ''))[:12]}, {len(info.get('trials', []))} trials) by "
+            f"`{info.get('command', 'hexleap lab identify')}`; {path}")
+
+
+def _replay_summary(rep, tol: dict, ident: dict, path, overlap: list[int]) -> dict:
+    from hexleap.lab.replay import STEPS
+
+    med, worst = rep.medians(), rep.worst()
+    s = rep.settings
+    m = rep.batch.manifest
+    return {
+        "results": str(rep.batch.results), "batch": m.get("config_name"),
+        "config_hash": m.get("config_hash"), "trials": len(rep.replays),
+        **{step: med[step] for step in STEPS},
+        "worst": worst, "tolerance": tol,
+        "within_tolerance": {step: all(med[step][q] <= tol[q] for q in tol) for step in STEPS},
+        "per_trial": rep.per_trial(),
+        "skipped": [{"trial": i, "reason": why} for i, why in rep.batch.skipped],
+        "model": {"sagittal": {"friction_first_step": s.friction_first_step,
+                               "friction_second_step": s.friction_second_step,
+                               "friction_landing": s.friction_landing,
+                               "lumped_pairs": s.lumped_pairs,
+                               "shell_contact": s.shell_contact},
+                  "identification_file": str(path),
+                  "identification": {k: v for k, v in ident.get("identification", {}).items()
+                                     if k in ("batch", "config_hash", "command", "master_seed")}
+                  | {"trials": len(ident.get("identification", {}).get("trials", []))}},
+        "identified_on_these_trials": overlap,
+        "held_out": not overlap,
+    }
+
+
+def _print_replay(summary: dict, ident_words: str) -> None:
+    from hexleap.lab.replay import QUANTITIES, STEPS
+
+    tol, worst = summary["tolerance"], summary["worst"]
+    n = summary["trials"]
+    print(f"{summary['results']}: {n} trials of batch {summary['batch']!r} (config "
+          f"{str(summary['config_hash'])[:12]}) replayed on the sagittal model"
+          + (f", {len(summary['skipped'])} skipped" if summary["skipped"] else ""))
+    sag = summary["model"]["sagittal"]
+    print(f"model: [sagittal] friction_first_step = {sag['friction_first_step']}, "
+          f"friction_second_step = {sag['friction_second_step']}; {ident_words}")
+    overlap = summary["identified_on_these_trials"]
+    if overlap:
+        print(f"WARNING: {len(overlap)} of these {n} trials are ones the model was identified "
+              f"on (trials {', '.join(map(str, overlap))}): this is NOT a held-out judgement")
+    else:
+        print("held out: none of these trials is one the model was identified on")
+    print()
+    print(f"|model - robot| at take-off, median (worst) over {n} trials")
+    head = f"{'':<22}" + "".join(f"{s + ' step':>22}" for s in STEPS) + f"{'tolerance':>12}"
+    print(head)
+    for q in QUANTITIES:
+        name, unit, dec = QUANTITY_NAMES[q]
+        cells = ""
+        for s in STEPS:
+            mark = "" if summary[s][q] <= tol[q] else " !"
+            cells += f"{summary[s][q]:>12.{dec}f} ({worst[s][q]:.{dec}f}){mark:2}"
+        print(f"{name + ' [' + unit + ']':<22}{cells}{tol[q]:>12.{dec}f}")
+    ok = summary["within_tolerance"]
+    print()
+    print("medians within the tolerance: " + ", ".join(
+        f"{s} step {'yes' if ok[s] else 'NO'}" for s in STEPS)
+          + "  (tolerance: the paper's model-robot differences; stance time: ours)")
+    for e in summary["per_trial"]:
+        if "reason" in e:
+            print(f"  trial {e['trial']}: {e['reason']}")
+    for e in summary["skipped"]:
+        print(f"  skipped trial {e['trial']}: {e['reason']}")
+
+
+def _lab_replay(args: argparse.Namespace) -> int:
+    import json
+
+    from hexleap.lab.model_replay import identified_on, load_batch, replay_batch
+    from hexleap.lab.replay import tolerance
+    from hexleap.model.sagittal.settings import IDENTIFIED_FILE, read_identified
+    from hexleap.report.paper_numbers import load_paper_numbers
+
+    tol = tolerance(load_paper_numbers(args.paper_numbers))
+    ident = read_identified(IDENTIFIED_FILE)
+    batch = load_batch(args.results)
+    rep = replay_batch(batch)
+    overlap = identified_on(batch, ident.get("identification", {}))
+    summary = _replay_summary(rep, tol, ident, IDENTIFIED_FILE, overlap)
+    if args.json:
+        print(json.dumps(summary, indent=1, default=float))
+    else:
+        _print_replay(summary, _identification_words(ident, IDENTIFIED_FILE))
+    return 0
+
+
+def _lab_identify(args: argparse.Namespace) -> int:
+    import shlex
+
+    from hexleap.files import check_output_file
+    from hexleap.lab.batch import git_revision
+    from hexleap.lab.identify import identify, residuals, write_identification
+    from hexleap.lab.model_replay import load_batch
+    from hexleap.lab.replay import QUANTITIES, STEPS, tolerance
+    from hexleap.model.sagittal.settings import FRICTION_BOUNDS, IDENTIFIED_FILE
+    from hexleap.report.paper_numbers import load_paper_numbers
+
+    write_to = None if args.write is None else Path(args.write or IDENTIFIED_FILE)
+    if write_to is not None:
+        check_output_file(write_to, "--write")  # before the work
+    tol = tolerance(load_paper_numbers(args.paper_numbers))
+    batch = load_batch(args.results)
+    print(f"{args.results}: identifying on {len(batch.trials)} trials of batch "
+          f"{batch.manifest.get('config_name')!r}"
+          + (f" ({len(batch.skipped)} skipped)" if batch.skipped else ""))
+    ident = identify(batch, tol)
+    lo, hi = FRICTION_BOUNDS
+    for key, value in ident.values.items():
+        print(f"  [sagittal] {key} = {value}   (bounds {lo}-{hi})")
+    res = residuals(ident)
+    for step, pairs in ident.grid.items():
+        print(f"  objective of the {step} step over the friction (" + ", ".join(
+            f"{mu:g}: {c:.3g}" for mu, c in pairs[::4]) + f"); at the fit {ident.cost[step]:.3g}")
+    print(f"residual |model - robot| at take-off on these trials, median (worst) "
+          f"({ident.evaluations} evaluations of the objective, each replaying every trial's "
+          "stance):")
+    for q in QUANTITIES:
+        name, unit, dec = QUANTITY_NAMES[q]
+        cells = "".join(f"  {s}: {res['median'][s][q]:.{dec}f} ({res['worst'][s][q]:.{dec}f})"
+                        for s in STEPS)
+        print(f"  {name} [{unit}]:{cells}   tolerance {tol[q]:.{dec}f}")
+    if write_to is not None:
+        words = ["hexleap", "lab", "identify", str(args.results), "--write"]
+        if args.write:
+            words.append(str(args.write))
+        write_identification(write_to, ident, shlex.join(words), git_revision())
+        print(f"wrote {write_to}")
+    return 0
+
+
 def register(parser: argparse.ArgumentParser) -> None:
     sub = parser.add_subparsers(dest="lab_cmd", required=True)
     p = sub.add_parser("run", help="the default lab experiment end to end",
@@ -95,3 +245,26 @@ def register(parser: argparse.ArgumentParser) -> None:
     p.add_argument("--repeat", type=int, default=2, metavar="R",
                    help="runs of each setting; the best rate counts (default: 2)")
     p.set_defaults(func=_lab_bench)
+    p = sub.add_parser("replay", help="the sagittal model on a batch's stored leaps",
+                       description="Replay every stored hurdle trial of a batch results "
+                       "directory on the sagittal model (its current parameters), from the "
+                       "robot's own state at each step, and compare the take-offs with the "
+                       "robot's: the median and worst |model - robot| per step beside the "
+                       "paper's tolerance. Says when the trials are ones the model was "
+                       "identified on.")
+    p.add_argument("results", metavar="DIR")
+    p.add_argument("--json", action="store_true",
+                   help="print the summary as JSON (trials, first, second, per_trial, ...)")
+    p.add_argument("--paper-numbers", metavar="FILE", help=PAPER_NUMBERS_HELP)
+    p.set_defaults(func=_lab_replay)
+    p = sub.add_parser("identify", help="fit the sagittal model's effective frictions",
+                       description="Fit each stance's effective friction ([sagittal] "
+                       "friction_first_step, friction_second_step, within their bounds) by the "
+                       "replay error on a batch's stored hurdle trials; print the values and "
+                       "the residual errors.")
+    p.add_argument("results", metavar="DIR")
+    p.add_argument("--write", nargs="?", const="", metavar="TOML",
+                   help="write the values and their provenance (default: the package's "
+                   "hexleap/data/sagittal_identified.toml, the model's defaults)")
+    p.add_argument("--paper-numbers", metavar="FILE", help=PAPER_NUMBERS_HELP)
+    p.set_defaults(func=_lab_identify)

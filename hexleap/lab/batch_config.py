@@ -41,6 +41,7 @@ import copy
 import hashlib
 import json
 import math
+import tomllib
 import zlib
 from dataclasses import dataclass
 from pathlib import Path
@@ -297,6 +298,23 @@ def batch_config_from_dict(data: Mapping[str, Any], path: Path,
     name = batch.name or path.stem
     return BatchConfig(path, name, batch.trials, batch.seed, kind, experiment, duration, start,
                        tuple(instruments), fixed, tuple(vary), data, tuple(bases))
+
+
+def stored_batch_config(manifest: Mapping[str, Any]) -> BatchConfig:
+    """The batch config a results directory's manifest holds (its text, base merged in),
+    rebuilt; a one-line error when its parameter file changed since the batch ran (the hash
+    no longer matches) or the manifest lacks it."""
+    try:
+        text, path = manifest["config_text"], Path(manifest["config_path"])
+    except KeyError as exc:
+        raise HexleapError(f"the batch manifest has no {exc.args[0]}") from None
+    try:
+        config = batch_config_from_dict(tomllib.loads(text), path)
+    except tomllib.TOMLDecodeError as exc:
+        raise HexleapError(f"the batch manifest's config is not valid TOML: {exc}") from None
+    if config.config_hash != manifest.get("config_hash"):
+        raise HexleapError("the config's parameter file changed since the batch ran")
+    return config
 
 
 def check_trials(n: Any, what: str = "--trials") -> int:

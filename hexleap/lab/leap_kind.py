@@ -21,6 +21,10 @@ lab (a test checks). What that costs:
   frame's front edge, rebuilt from the markers) to the hurdle's near face, the lab's measure of
   the approach (Fig. 10; the IR sensor folds readings below its 0.8 m-class minimum range).
 * ``sim_phase``: the leap state machine's state every tick.
+* ``replay_*``: the sagittal model's replay of the trial's two stances from the robot's own
+  stored state (:mod:`hexleap.lab.replay`): its trajectory (``replay_time_s``, ...) and in
+  the row its take-offs and |model - robot| at each (``replay_takeoff_*``,
+  ``replay_error_*``); a replay that cannot run leaves its ``replay_reason``.
 * ``model_*``: the three-leg model's prediction from the design ``[leap] model_design`` names
   (``hexleap plan leap --out``). The design records each step's trajectory (``t, x, z,
   pitch_deg`` from that step's touch-down); the model's velocities here are finite differences
@@ -65,6 +69,7 @@ import numpy as np
 from hexleap.control.leap_controller import FIRST_STEP
 from hexleap.errors import HexleapError
 from hexleap.lab.instrumented import _Truth
+from hexleap.lab.replay import replay_trial
 from hexleap.lab.trial import TrialOutcome, flatten_record
 from hexleap.robot.scenes import HURDLE_DEPTH_M, HURDLE_HEIGHT_M
 from hexleap.sensors.force_plate import ForcePlate
@@ -320,4 +325,18 @@ def run_leap_lab(config, leap, base: Path, instruments, duration: float | None =
         anchors = [(times[k], float(np.interp(times[k], t_sim, x_sim)))
                    for k in ("first_touchdown_s", "second_touchdown_s")]
         arrays.update(model_arrays(design, anchors))
+    _replay(row, arrays, config, leap, base, trial.sim.model)
     return TrialOutcome(row, arrays, result)
+
+
+def _replay(row: dict, arrays: dict, config, leap, base: Path, mj_model) -> None:
+    """The sagittal model's replay of the trial's two stances from its stored state
+    (:mod:`hexleap.lab.replay`): ``replay_*`` row keys and arrays. A replay that cannot run
+    is its ``replay_reason``, never a failed trial."""
+    try:
+        rep = replay_trial(row, arrays, config, leap, base, mj_model)
+    except Exception as exc:  # noqa: BLE001 -- the model's failure is not the trial's
+        row["replay_reason"] = f"{type(exc).__name__}: {exc}"[:300]
+        return
+    row.update(rep.row())
+    arrays.update(rep.arrays())

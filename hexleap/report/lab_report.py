@@ -13,7 +13,6 @@ every caption says so (:class:`~hexleap.report.trial_view.Trial`).
 from __future__ import annotations
 
 import os
-import tomllib
 import warnings
 from pathlib import Path
 
@@ -23,7 +22,7 @@ from hexleap.control.buehler_clock import GaitParams
 from hexleap.errors import HexleapError
 from hexleap.files import output_dir, write_text
 from hexleap.lab import analysis as A
-from hexleap.lab.batch_config import batch_config_from_dict
+from hexleap.lab.batch_config import stored_batch_config
 from hexleap.lab.kinds import TRIAL_KINDS
 from hexleap.lab.leap_kind import STOP_AFTER_TRIGGER_S
 from hexleap.lab.store import ResultStore
@@ -222,15 +221,12 @@ def _filmstrip_section(doc: Document, manifest: dict, trials: list[Trial], out: 
         return
     trial = pick[0]
     try:
-        text = manifest["config_text"]
-        cfg = batch_config_from_dict(tomllib.loads(text), Path(manifest["config_path"]))
-        if cfg.config_hash != manifest["config_hash"]:
-            raise HexleapError("the config's parameter file changed since the batch ran")
+        cfg = stored_batch_config(manifest)
         kind = TRIAL_KINDS[cfg.kind]
         if kind.build_model is None:
             raise HexleapError(f"trial kind {cfg.kind!r} has no scene builder")
         model = kind.build_model(cfg.spec(trial.index))
-    except (HexleapError, OSError, KeyError, tomllib.TOMLDecodeError) as exc:
+    except (HexleapError, OSError, KeyError) as exc:
         doc.note(f"trial {trial.index}'s scene could not be rebuilt to render it: {exc}",
                  "Not drawn")
         return

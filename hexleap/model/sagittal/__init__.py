@@ -1,7 +1,7 @@
 """The sagittal model: a planar multibody copy of the MuJoCo robot that predicts its leaps.
 
 The paper's three-leg R-SLIP model cannot predict the MuJoCo robot's take-offs (errors of
-0.5-1.6 m/s; /work/research/FINDINGS.md, issue 20). This model can: the body's three degrees
+0.5-1.6 m/s in the take-off velocities). This model can: the body's three degrees
 of freedom and six separate hips (left and right legs at the same x share the plane), each leg
 the robot's own flexible rim (its pieces with mass, on its hinges), MuJoCo's soft contacts on
 every rim piece and on the shell's corners (and an optional obstacle box), eq. (8) with the

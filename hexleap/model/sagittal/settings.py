@@ -5,13 +5,43 @@ Everything else the model reads from the robot's own sources -- :class:`~hexleap
 contact solref/solimp, rim pieces, hinge damping) -- the very values the MuJoCo builder reads.
 :class:`SagittalSettings` is a ``[sagittal]`` table (:func:`hexleap.config_tables.from_table`):
 the default plus a diff.
+
+The identified numbers (the effective friction of each stance) are facts about the robot, kept
+in one data file, :data:`IDENTIFIED_FILE` (``hexleap/data/sagittal_identified.toml``), with
+where they come from: ``hexleap lab identify DIR --write`` fits them on a batch of the
+robot's own leaps and writes them there with the batch, its trials and the fit's residuals.
+The defaults below read that file.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 from hexleap.config_tables import check_fields, setting
+from hexleap.errors import HexleapError
+from hexleap.files import read_toml
+
+IDENTIFIED_FILE = Path(__file__).resolve().parents[2] / "data" / "sagittal_identified.toml"
+"""The identified values and their provenance (``hexleap lab identify --write``)."""
+IDENTIFIED_KEYS = ("friction_first_step", "friction_second_step")
+"""The settings an identification fits (its ``[sagittal]`` table)."""
+
+
+def read_identified(path: str | Path = IDENTIFIED_FILE) -> dict:
+    """An identification file: ``[sagittal]`` (the values of :data:`IDENTIFIED_KEYS`) and
+    ``[identification]`` (where they come from)."""
+    data = read_toml(path, "sagittal identification file")
+    values = data.get("sagittal")
+    if not isinstance(values, dict) or any(
+            not isinstance(values.get(k), (int, float)) or isinstance(values.get(k), bool)
+            for k in IDENTIFIED_KEYS):
+        raise HexleapError(f"{path}: needs a [sagittal] table with "
+                           f"{', '.join(IDENTIFIED_KEYS)}")
+    return data
+
+
+_IDENTIFIED = read_identified()["sagittal"]
 
 FRICTION_BOUNDS = (0.3, 1.5)
 """Allowed effective friction [-]: a planar stand-in for the robot's 3-D friction (mu = 1 on
@@ -23,20 +53,21 @@ class SagittalSettings:
     """The sagittal model's own settings. Units SI."""
 
     friction_first_step: float = setting(
-        0.97, "Effective leg-ground friction of the leap's first stance (trigger to first "
-        "take-off). Identified on robot trials: fitted on the 11 training trials of "
-        "/work/research/data (the shipped hurdle trial and sweep 0-9, MuJoCo at 44bbff9; "
-        "/work/research/evaluate_sagittal.py), judged on 20 others. A planar stand-in for "
-        "the robot's 3-D friction ([ground] friction 1.0, part of it spent sideways).",
+        float(_IDENTIFIED["friction_first_step"]), "Effective leg-ground friction of the "
+        "leap's first stance (trigger to first take-off). Identified on the robot's own "
+        "leaps (hexleap/data/sagittal_identified.toml: the batch and trials it was fitted "
+        "on, the fit's residuals; `hexleap lab identify`). A planar stand-in for the "
+        "robot's 3-D friction ([ground] friction 1.0, part of it spent sideways).",
         lo=FRICTION_BOUNDS[0], hi=FRICTION_BOUNDS[1])
     friction_second_step: float = setting(
-        0.94, "Effective friction of the second stance (second touch-down, tail strike "
-        "included, to second take-off). Identified on robot trials, as "
-        "friction_first_step: its six landing legs also slide sideways.",
+        float(_IDENTIFIED["friction_second_step"]), "Effective friction of the second "
+        "stance (second touch-down, tail strike included, to second take-off). Identified "
+        "as friction_first_step: its six landing legs also slide sideways.",
         lo=FRICTION_BOUNDS[0], hi=FRICTION_BOUNDS[1])
     friction_landing: float = setting(
-        0.94, "Effective friction from the landing on (third stance and later). Not "
-        "identified: taken as the second stance's (a six-leg touch-down too).",
+        float(_IDENTIFIED["friction_second_step"]), "Effective friction from the landing on "
+        "(third stance and later). Not identified (no replay reaches a landing): taken as "
+        "the second stance's (a six-leg touch-down too).",
         lo=FRICTION_BOUNDS[0], hi=FRICTION_BOUNDS[1])
     contacts_per_piece: int = setting(
         2, "MuJoCo contacts that one planar floor contact stands for: the robot's plane-mesh "
@@ -68,4 +99,5 @@ class SagittalSettings:
                 self.friction_second_step if stance == 2 else self.friction_landing)
 
 
-__all__ = ["SagittalSettings", "FRICTION_BOUNDS"]
+__all__ = ["SagittalSettings", "FRICTION_BOUNDS", "IDENTIFIED_FILE", "IDENTIFIED_KEYS",
+           "read_identified"]

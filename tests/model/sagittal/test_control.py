@@ -77,7 +77,7 @@ def test_a_pd_held_leg_settles_at_its_reference(model, params):
     run = simulate(model, SagittalState.at_rest(model, z=3.0), 0.0, control, Stop(0.4))
     tr = run.trajectory
     last = tr.t >= tr.t[-1] - 0.02
-    # the robot's 500 Hz PD on the rotor chatters at half the tick rate (FINDINGS.md): the
+    # the robot's 500 Hz PD on the rotor chatters at half the tick rate (as the robot's): the
     # angle sits at the reference, the rate averages out
     assert np.abs(tr.hip[last] - target).max() < 2e-3
     assert np.abs(tr.hip_rate[last].mean(axis=0)).max() < 0.5

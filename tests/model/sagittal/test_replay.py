@@ -7,7 +7,8 @@ robot geom on the floor after the first flight: the tail strike), the robot's st
 to the sagittal model (``state_from_sim``), which runs on with the same leap control (the
 controller's LeapReference at the robot's ticks through the PD law). Each stance is compared
 at the take-off that ends it (the last contact state before the first flight of at least 4 ms)
-in issue 20's terms: COM vx, vz, height, pitch, and the stance time from the stance's start
+against the replay tolerance (the paper's model-robot differences; stance time ours): COM vx,
+vz, height, pitch, and the stance time from the stance's start
 (the trigger; the robot's touch-down, where the replay starts).
 """
 
@@ -27,7 +28,7 @@ from hexleap.sim.leap_trial import LeapTrial
 
 HURDLE = Path(__file__).resolve().parents[3] / "experiments" / "hurdle.toml"
 TOLERANCE = {"vx": 0.1, "vz": 0.1, "pitch_deg": 3.0, "z": 0.01, "stance_s": 0.005}
-"""Issue 20's tolerance at take-off (|model - robot|)."""
+"""The replay tolerance at take-off (|model - robot|): hexleap.lab.replay.tolerance's."""
 AFTER_S = 0.005
 """Both run this long past the take-off."""
 
@@ -104,7 +105,7 @@ def replays():
 
 
 @pytest.mark.parametrize("stance", [1, 2])
-def test_each_stance_takes_off_as_the_robots_within_the_issue_tolerance(replays, stance):
+def test_each_stance_takes_off_as_the_robots_within_the_tolerance(replays, stance):
     robot, run, t0 = replays[stance]
     take = run.takeoff(1)
     assert take is not None, "the model did not take off"

@@ -1,0 +1,160 @@
+"""The sagittal model replays a lab trial's own leap: a one-trial hurdle batch, stored as the
+batch stores it, replayed at the end of the trial (its ``replay_*`` row keys and arrays) and
+again from the stored state by ``hexleap lab replay``; the take-offs agree with the robot's
+within the tolerance. Identification and judging use disjoint trials, and the shipped
+identified values lie in their physical bounds."""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from hexleap.cli import main
+from hexleap.lab.batch import execute, manifest
+from hexleap.lab.batch_config import load_batch_config
+from hexleap.lab.kinds import TRIAL_KINDS, leap_config
+from hexleap.lab.model_replay import StoredBatch, StoredLeap, identified_on, load_batch
+from hexleap.lab.replay import ARRAY_KEYS, QUANTITIES, STEPS, replay_trial, tolerance
+from hexleap.lab.store import ResultStore
+from hexleap.model.sagittal import SagittalSettings
+from hexleap.model.sagittal import settings as sagittal_settings
+from hexleap.model.sagittal.settings import FRICTION_BOUNDS, IDENTIFIED_KEYS, read_identified
+from hexleap.report.paper_numbers import load_paper_numbers
+
+EXPERIMENTS = Path(__file__).resolve().parents[2] / "experiments"
+TOL = tolerance(load_paper_numbers())
+ONE_TRIAL = """base = "{base}"
+
+[batch]
+trials = 1
+seed = 2
+
+[trial]
+kind = "hurdle"
+duration = 5.3
+start_distance = 2.98
+instruments = []
+"""
+
+
+@pytest.fixture(scope="module")
+def stored(tmp_path_factory):
+    """A one-trial hurdle batch's results directory (no instruments: the simulator's state).
+    Its trial's replay errors are typical ones (second step: vx 0.014, vz 0.000 m/s, 0.23 deg,
+    1.9 mm, 1.2 ms); single trials spread about the batch medians the tolerance is stated for
+    (docs/sagittal_model.md: held-out worst cases up to about 0.15 m/s)."""
+    root = tmp_path_factory.mktemp("replay")
+    path = root / "one_leap.toml"
+    path.write_text(ONE_TRIAL.format(base=EXPERIMENTS / "hurdle.toml"))
+    config = load_batch_config(path)
+    store = ResultStore(root / "results")
+    store.open(manifest(config))
+    store.save(0, execute(config.spec(0)))
+    store.write_table()
+    return config, store
+
+
+def test_a_trials_replay_reproduces_its_own_takeoffs_within_the_tolerance(stored):
+    _, store = stored
+    row = store.load(0, arrays=False).row
+    assert not row["failed"] and row["replay_reason"] == ""
+    for step in STEPS:
+        for q in QUANTITIES:
+            assert row[f"replay_error_{step}_{q}"] <= TOL[q], (step, q)
+    # a real leap: the second step leaves the ground fast and rising
+    assert row["robot_takeoff_second_vx"] > 2.0 and row["robot_takeoff_second_vz"] > 0.7
+    assert row["replay_friction_first_step"] == SagittalSettings().friction_first_step
+
+
+def test_the_replay_starts_from_the_robots_own_state_at_its_ticks(stored):
+    _, store = stored
+    out = store.load(0)
+    row, a = out.row, out.arrays
+    t = a["sim_time_s"]
+    # step 1 at the trigger tick; step 2 at the last tick before the second touch-down
+    assert row["replay_start_first_s"] == pytest.approx(row["first_touchdown_s"], abs=1e-9)
+    start2 = row["replay_start_second_s"]
+    assert start2 in t and row["second_touchdown_s"] - 0.002 < start2 < row["second_touchdown_s"]
+    # the model's COM and its velocity start as the robot's (the stored state is the state at
+    # its stamp: its COM is the COM sensor's)
+    times = a["replay_time_s"]
+    for t0 in (row["replay_start_first_s"], start2):
+        i, j = int(np.argmin(abs(t - t0))), int(np.flatnonzero(times == t0)[0])
+        assert a["replay_x"][j] == pytest.approx(a["sim_com"][i, 0], abs=1e-9)
+        assert a["replay_z"][j] == pytest.approx(a["sim_com"][i, 2], abs=1e-9)
+        assert a["replay_vx"][j] == pytest.approx(a["sim_vx"][i], abs=1e-9)
+        assert a["replay_vz"][j] == pytest.approx(a["sim_vz"][i], abs=1e-9)
+        assert a["replay_pitch"][j] == pytest.approx(a["sim_pitch"][i], abs=1e-9)
+    assert set(ARRAY_KEYS) <= set(a) and np.isnan(times).sum() == 1
+    # the model took off as the robot did, and stops a few ms after
+    for step in STEPS:
+        t_to = row[f"replay_takeoff_{step}_t"]
+        assert abs(t_to - row[f"{step}_takeoff_s"]) < TOL["stance_s"]
+
+
+def test_lab_replay_recomputes_the_rows_numbers_from_the_stored_state(stored, capsys):
+    config, store = stored
+    assert main(["lab", "replay", str(store.root), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    row = store.load(0, arrays=False).row
+    assert out["trials"] == 1 and out["batch"] == config.name
+    for step in STEPS:
+        assert set(out[step]) == set(QUANTITIES)
+        for q in QUANTITIES:  # the median of one trial: its own error, as the trial stored it
+            assert out[step][q] == pytest.approx(row[f"replay_error_{step}_{q}"], abs=1e-12)
+        assert out["within_tolerance"][step]
+    assert out["tolerance"] == TOL
+    assert out["per_trial"][0]["trial"] == 0 and "robot" in out["per_trial"][0]["first"]
+    assert out["identified_on_these_trials"] == [] and out["held_out"]
+    assert main(["lab", "replay", str(store.root)]) == 0
+    text = capsys.readouterr().out
+    assert "held out" in text and "tolerance" in text and "friction_first_step" in text
+
+
+def test_a_sequence_changed_since_the_trial_is_a_reason_not_a_wrong_replay(stored):
+    config, store = stored
+    out = store.load(0)
+    spec = config.spec(0)
+    run_config, leap, _ = leap_config(spec)
+    lead = out.row["lead_tripod"]
+    # the lead tripod's sequence file swapped for the other tripod's
+    changed = replace(leap, **({"sequence": leap.sequence_b} if lead == "A"
+                               else {"sequence_b": leap.sequence}))
+    scene = TRIAL_KINDS["hurdle"].build_model(spec)
+    rep = replay_trial(out.row, out.arrays, run_config, changed, Path(spec.base_dir), scene)
+    assert not rep.ok and "differs from the robot's" in rep.reason
+    assert replay_trial(out.row, out.arrays, run_config, leap, Path(spec.base_dir), scene).ok
+    # no full state stored: a reason too
+    bare = {k: v for k, v in out.arrays.items() if k != "sim_qvel"}
+    assert "sim_qvel" in replay_trial(out.row, bare, run_config, leap, Path(spec.base_dir),
+                                      scene).reason
+
+
+def test_identify_writes_values_in_bounds_with_provenance_and_flags_its_own_trials(
+        stored, tmp_path, capsys, monkeypatch):
+    config, store = stored
+    path = tmp_path / "identified.toml"
+    assert main(["lab", "identify", str(store.root), "--write", str(path)]) == 0
+    assert f"wrote {path}" in capsys.readouterr().out
+    ident = read_identified(path)
+    lo, hi = FRICTION_BOUNDS
+    assert all(lo <= ident["sagittal"][k] <= hi for k in IDENTIFIED_KEYS)
+    info = ident["identification"]
+    spec = config.spec(0)
+    assert info["batch"] == config.name and info["config_hash"] == config.config_hash
+    assert info["trials"] == [{"trial": 0, "seed": spec.seed,
+                               "start_distance": spec.start_distance}]
+    assert set(info["residual_median"]) == set(STEPS)
+    # judged on the trial it was identified on: the replay says so, loudly and in its JSON
+    monkeypatch.setattr(sagittal_settings, "IDENTIFIED_FILE", path)
+    assert main(["lab", "replay", str(store.root), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["identified_on_these_trials"] == [0] and not out["held_out"]
+    assert main(["lab", "replay", str(store.root)]) == 0
+    assert "WARNING" in capsys.readouterr().out
+    assert identified_on(load_batch(store.root), info) == [0]

@@ -148,13 +148,13 @@ def write_identification(path: str | Path, ident: Identification, command: str,
             "skipped": [{"trial": i, "reason": why} for i, why in batch.skipped],
         },
     }
-    header = ("The sagittal model's identified parameters: what the planar copy of the robot "
-              "cannot know (each stance's\neffective friction), fitted on the MuJoCo robot's "
-              "own leaps by `hexleap lab identify DIR --write`\n(hexleap/lab/identify.py). "
+    header = ("The sagittal model's identified parameters: what the planar copy of the robot\n"
+              "cannot know (each stance's effective friction), fitted on the MuJoCo robot's\n"
+              "own leaps by `hexleap lab identify DIR --write` (hexleap/lab/identify.py).\n"
               "hexleap.model.sagittal.settings reads [sagittal] as its defaults;\n"
-              "[identification] says where the values come from: the batch, its trials (seed, "
-              "start distance),\nthe fit's objective and its residual |model - robot| on those "
-              "trials (median and worst per step).")
+              "[identification] says where the values come from: the batch, its trials (seed,\n"
+              "start distance), the fit's objective over the friction and its residual\n"
+              "|model - robot| on those trials (median and worst per step).")
     write_toml(path, data, header=header)
     return Path(path)
 

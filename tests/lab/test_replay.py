@@ -158,3 +158,41 @@ def test_identify_writes_values_in_bounds_with_provenance_and_flags_its_own_tria
     assert main(["lab", "replay", str(store.root)]) == 0
     assert "WARNING" in capsys.readouterr().out
     assert identified_on(load_batch(store.root), info) == [0]
+
+
+def _specs(name: str) -> set[tuple[int, float]]:
+    config = load_batch_config(EXPERIMENTS / f"{name}.toml")
+    return {(config.spec(i).seed, round(config.spec(i).start_distance, 9))
+            for i in range(config.trials)}
+
+
+def test_identification_and_judging_use_disjoint_trials():
+    training, heldout = _specs("model_training"), _specs("model_heldout")
+    assert len(training) >= 12 and len(heldout) >= 20
+    assert not training & heldout
+    assert not {s for s, _ in training} & {s for s, _ in heldout}
+    # the shipped values were identified on the training batch, all of it
+    info = read_identified()["identification"]
+    config = load_batch_config(EXPERIMENTS / "model_training.toml")
+    assert info["batch"] == "model_training" and info["config_hash"] == config.config_hash
+    assert {(t["seed"], round(t["start_distance"], 9)) for t in info["trials"]} == training
+    # and the overlap check finds none of the held-out trials among them, all training ones
+    as_batch = lambda specs: StoredBatch(Path("."), {}, None, [  # noqa: E731
+        StoredLeap(i, s, d, {}) for i, (s, d) in enumerate(sorted(specs))], [])
+    assert identified_on(as_batch(heldout), info) == []
+    assert len(identified_on(as_batch(training), info)) == len(training)
+
+
+def test_the_shipped_identified_values_lie_in_their_bounds_and_are_the_defaults():
+    data = read_identified()
+    lo, hi = FRICTION_BOUNDS
+    defaults = SagittalSettings()
+    for key in IDENTIFIED_KEYS:
+        assert lo < data["sagittal"][key] < hi  # not pinned at a bound
+        assert getattr(defaults, key) == data["sagittal"][key]
+    assert defaults.friction_landing == data["sagittal"]["friction_second_step"]
+    # the fit's own residuals are within the tolerance (the identification is a fair fit)
+    for step in STEPS:
+        for q in QUANTITIES:
+            assert data["identification"]["residual_median"][step][q] <= TOL[q]
+    assert math.isclose(data["identification"]["bounds"][0], lo)

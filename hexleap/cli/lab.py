@@ -138,14 +138,15 @@ def _print_replay(summary: dict, ident_words: str) -> None:
         print("held out: none of these trials is one the model was identified on")
     print()
     print(f"|model - robot| at take-off, median (worst) over {n} trials")
-    head = f"{'':<22}" + "".join(f"{s + ' step':>22}" for s in STEPS) + f"{'tolerance':>12}"
+    head = (f"{'':<22}" + "".join(f"{s + ' step':>20}  " for s in STEPS)
+            + f"{'tolerance':>12}")
     print(head)
     for q in QUANTITIES:
         name, unit, dec = QUANTITY_NAMES[q]
         cells = ""
         for s in STEPS:
-            mark = "" if summary[s][q] <= tol[q] else " !"
-            cells += f"{summary[s][q]:>12.{dec}f} ({worst[s][q]:.{dec}f}){mark:2}"
+            mark = "  " if summary[s][q] <= tol[q] else " !"
+            cells += f"{summary[s][q]:.{dec}f} ({worst[s][q]:.{dec}f}){mark}".rjust(22)
         print(f"{name + ' [' + unit + ']':<22}{cells}{tol[q]:>12.{dec}f}")
     ok = summary["within_tolerance"]
     print()

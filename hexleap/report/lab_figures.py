@@ -21,11 +21,15 @@ import matplotlib.pyplot as plt  # noqa: E402
 plt.rcParams.update({"font.size": 9, "axes.grid": True, "grid.alpha": 0.3,
                      "axes.spines.top": False, "axes.spines.right": False})
 DPI = 130
-MEAN_COLOR, MODEL_COLOR = "tab:blue", "tab:red"
+MEAN_COLOR, MODEL_COLOR, REPLAY_COLOR = "tab:blue", "tab:red", "tab:green"
+"""The robot (a mean), the three-leg model's design, the sagittal model's replay."""
 
 
-def _save(fig, path: Path) -> Path:
-    fig.tight_layout()
+def _save(fig, path: Path, tight: bool = True) -> Path:
+    """Lay the figure out (``tight``; a figure made with a layout engine of its own keeps
+    it) and write it."""
+    if tight:
+        fig.tight_layout()
     return save_figure(fig, path, dpi=DPI)
 
 
@@ -295,73 +299,113 @@ PLATE_LOAD_MIN_N = 1.0
 PLATE_COLOR = "0.15"
 
 
+def _tolerances(paper: dict | None) -> dict:
+    """The paper's model-robot tolerance per panel quantity (pitch in degrees)."""
+    return {"vx": _paper(paper, "model_vs_robot", "final_velocity_difference"),
+            "vz": _paper(paper, "model_vs_robot", "final_velocity_difference"),
+            "pitch": _paper(paper, "model_vs_robot", "pitch_difference_deg"),
+            "z": _paper(paper, "model_vs_robot", "vertical_com_difference")}
+
+
+def _takeoffs(trial: Trial, robot: dict) -> list[dict]:
+    """The robot's take-off states the tolerance is drawn about: each step's from the record
+    (the simulator's, at the take-off's physics step), else the one take-off instant the
+    trial knows, read off the robot's curves."""
+    states = [s for step in ("first", "second") for s in [trial.robot_takeoff_state(step)]
+              if s is not None]
+    if states:
+        return states
+    to = trial.takeoff_time()
+    if to is None:
+        return []
+    return [{"t": to[0], **{k: A.value_at(robot["t"], robot[k], to[0])
+                            for k in ("vx", "vz", "pitch", "z", "x")}}]
+
+
 def fig12_model(trial: Trial, path: Path, paper: dict | None = None) -> dict:
-    """The model's design against the robot's trial: velocities, pitch, pitch rate, COM path
-    (trial clock, each model step from the robot's touch-down of that step), the paper's
-    model-robot tolerance drawn about the robot's take-off, and the second step's vertical
-    and fore-aft ground reaction forces, robot (force plate) against model, both from the
-    second touch-down. Returns what it drew and the impulses it measured."""
-    robot = trial.robot_state()
-    model = trial.model_state()
-    if robot is None or model is None:
+    """The model against the robot's trial, both models: the sagittal model's replay of the
+    same leap (``replay_*``: each step from the robot's own state, the robot's control) and
+    the design the leap came from (``model_*``, each step from the robot's touch-down of
+    it). Velocities, pitch, pitch rate on the trial's clock and the COM path, the robot from
+    the simulator's state where the trial has it; the paper's model-robot tolerance drawn
+    about the robot's state at each take-off; the second step's vertical and fore-aft ground
+    reaction forces, robot (force plate), replay and design, from the second touch-down.
+    Returns what it drew and the impulses it measured."""
+    robot = trial.robot_truth() or trial.robot_state()
+    replay, design = trial.replay_state(), trial.model_state()
+    if robot is None or (replay is None and design is None):
         return {"drawn": False}
-    t_to = trial.takeoff_time()
-    fig = plt.figure(figsize=(13, 6.6))
+    fig = plt.figure(figsize=(13, 7.6), layout="constrained")
     gs = fig.add_gridspec(2, 12)
     top = [fig.add_subplot(gs[0, 3 * k:3 * k + 3]) for k in range(4)]
     bottom = [fig.add_subplot(gs[1, 4 * k:4 * k + 4]) for k in range(3)]
     panels = [("vx", "forward velocity [m/s]", 1.0), ("vz", "vertical velocity [m/s]", 1.0),
               ("pitch", "pitch [deg] (+ head down)", 180 / math.pi),
               ("pitch_rate", "pitch rate [deg/s]", 180 / math.pi)]
-    t0, t1 = np.nanmin(model["t"]) - 0.05, np.nanmax(model["t"]) + 0.05
+    lines = [m for m in (replay, design) if m is not None]
+    t0 = min(float(np.nanmin(m["t"])) for m in lines) - 0.05
+    t1 = max(float(np.nanmax(m["t"])) for m in lines) + 0.05
     sel = (robot["t"] >= t0) & (robot["t"] <= t1)
-    tol = {"vx": _paper(paper, "model_vs_robot", "final_velocity_difference"),
-           "vz": _paper(paper, "model_vs_robot", "final_velocity_difference"),
-           "pitch": _paper(paper, "model_vs_robot", "pitch_difference_deg"),
-           "z": _paper(paper, "model_vs_robot", "vertical_com_difference")}
+    tol = _tolerances(paper)
+    takeoffs = _takeoffs(trial, robot)
     tol_drawn = False
+    robot_label = f"robot ({robot['source']})"
     for ax, (key, name, k) in zip(top, panels):
-        ax.plot(robot["t"][sel], k * robot[key][sel], color=MEAN_COLOR, label="robot (trial)")
-        ax.plot(model["t"], k * model[key], color=MODEL_COLOR, ls="--",
-                label="model (its design)")
-        if t_to is not None:
-            ax.axvline(t_to[0], color="k", lw=0.6, ls=":")
-            if tol.get(key) is not None:  # pitch's tolerance is in degrees already
-                at = k * A.value_at(robot["t"], robot[key], t_to[0])
-                ax.errorbar([t_to[0]], [at], yerr=[tol[key]], color=PAPER_COLOR, capsize=4,
-                            lw=1.4, label="the paper's model-robot tolerance at take-off")
+        ax.plot(robot["t"][sel], k * robot[key][sel], color=MEAN_COLOR, lw=2.8, alpha=0.55,
+                label=robot_label)
+        if replay is not None:
+            ax.plot(replay["t"], k * replay[key], color=REPLAY_COLOR, lw=1.3,
+                    label="model: its replay of this leap")
+        if design is not None:
+            ax.plot(design["t"], k * design[key], color=MODEL_COLOR, ls="--", lw=1.1,
+                    label="model: the design (another leap)")
+        for to in takeoffs:
+            ax.axvline(to["t"], color="k", lw=0.6, ls=":")
+            if tol.get(key) is not None and key in to:  # pitch's tolerance is in degrees
+                ax.errorbar([to["t"]], [k * to[key]], yerr=[tol[key]], color=PAPER_COLOR,
+                            capsize=4, lw=1.6, zorder=5,
+                            label="the paper's model-robot tolerance at take-off")
                 tol_drawn = True
+        ax.set_xlim(t0, t1)
         ax.set_xlabel("trial time [s]")
         ax.set_ylabel(name)
-    top[0].legend(fontsize=8)
     ax = bottom[0]
-    ax.plot(robot["x"][sel], robot["z"][sel], color=MEAN_COLOR, label="robot")
-    ax.plot(model["x"], model["z"], color=MODEL_COLOR, ls="--", label="model")
-    if t_to is not None and tol["z"] is not None:
-        ax.errorbar([A.value_at(robot["t"], robot["x"], t_to[0])],
-                    [A.value_at(robot["t"], robot["z"], t_to[0])], yerr=[tol["z"]],
-                    color=PAPER_COLOR, capsize=4, lw=1.4,
-                    label=f"the paper's tolerance (±{tol['z']:g} m)")
-        ax.legend(fontsize=7)
+    ax.plot(robot["x"][sel], robot["z"][sel], color=MEAN_COLOR, lw=2.8, alpha=0.55,
+            label="robot")
+    if replay is not None:
+        ax.plot(replay["x"], replay["z"], color=REPLAY_COLOR, lw=1.3, label="replay")
+    if design is not None:
+        ax.plot(design["x"], design["z"], color=MODEL_COLOR, ls="--", lw=1.1, label="design")
+    if tol["z"] is not None:
+        for to in takeoffs:
+            x = to.get("x", A.value_at(robot["t"], robot["x"], to["t"]))
+            ax.errorbar([x], [to["z"]], yerr=[tol["z"]], color=PAPER_COLOR, capsize=4, lw=1.6,
+                        zorder=5)
     ax.set_xlabel("forward position [m]")
     ax.set_ylabel("COM height [m]")
-    ax.set_title("COM path", fontsize=9)
-    grf = _fig12_forces(trial, bottom[1], bottom[2])
+    ax.set_title("COM path" + (f" (purple: ±{tol['z']:g} m at take-off)" if tol["z"] else ""),
+                 fontsize=9)
+    grf = _fig12_forces(trial, bottom[1], bottom[2], replay)
+    handles, labels = top[0].get_legend_handles_labels()
+    seen = dict(zip(labels, handles))
+    fig.legend(seen.values(), seen.keys(), loc="outside lower center", ncol=len(seen),
+               fontsize=8.5, frameon=False)
     seq = trial.row.get("leap_sequence")
     same = trial.row.get("model_design_is_sequence")
-    ran = (f"the robot ran {seq}, NOT the model's design ({trial.row.get('model_design')}): "
-           "differences = refinement + model error" if same is False and seq else
-           "the robot ran the model design's own sequence" if same is True else "")
-    fig.suptitle(f"Fig. 12: model against robot, trial {trial.index} (robot: {robot['source']}"
-                 "; dotted: the robot's take-off)" + (f"\n{ran}" if ran else ""), fontsize=10)
-    _save(fig, path)
+    ran = (f"the design is NOT the leap the robot ran ({seq}): design - robot = "
+           "refinement + model error; the replay runs the robot's own leap" if same is False
+           and seq else "the robot ran the design's own sequence" if same is True else "")
+    fig.suptitle(f"Fig. 12: model against robot, trial {trial.index}; dotted: the robot's "
+                 "take-offs" + (f"\n{ran}" if ran else ""), fontsize=10)
+    _save(fig, path, tight=False)
     return {"drawn": True, "source": robot["source"], "rates": robot["rates"], "grf": grf,
-            "tolerance": tol_drawn}
+            "tolerance": tol_drawn, "replay": replay is not None, "design": design is not None}
 
 
-def _fig12_forces(trial: Trial, ax_z, ax_x) -> dict:
+def _fig12_forces(trial: Trial, ax_z, ax_x, replay: dict | None = None) -> dict:
     """The second step's ground reaction forces on two axes (vertical, fore-aft), robot's
-    plate solid, model dashed, from the second touch-down P_C; what was drawn and measured."""
+    plate solid, the replay's (the floor's whole force on the model) and the design's
+    dashed, from the second touch-down P_C; what was drawn and measured."""
     g = trial.second_step_grf()
     if g is None:
         for ax in (ax_z, ax_x):
@@ -399,8 +443,18 @@ def _fig12_forces(trial: Trial, ax_z, ax_x) -> dict:
             jump = g.get("model_touchdown_impulse", 0.0)
             impact = (f"\n+ {jump:.2f} N s at P_C: its legs' touch-down impact" if
                       k == 2 and jump > 0.0 else "")
-            ax.plot(1e3 * tm[sm], g["model"][mk][sm], color=MODEL_COLOR, ls="--", lw=1.3,
-                    label="model: its design's second step\n(sum of its legs' forces)" + impact)
+            ax.plot(1e3 * tm[sm], g["model"][mk][sm], color=MODEL_COLOR, ls="--", lw=1.1,
+                    label="model: the design's second step\n(sum of its legs' forces)" + impact)
+        if replay is not None and "grf_vertical" in replay:
+            tr = replay["t"] - g["t_c"]
+            sr = ((tr >= lo) & (tr <= hi)) | np.isnan(tr)
+            ax.plot(1e3 * tr[sr], replay["grf_vertical" if k == 2 else "grf_fore_aft"][sr],
+                    color=REPLAY_COLOR, lw=1.2,
+                    label="model: its replay (the floor's whole force,\nmean over each 2 ms "
+                    "tick)")
+            t_rep = trial._time("replay_takeoff_second_t")
+            if t_rep is not None:
+                ax.axvline(1e3 * (t_rep - g["t_c"]), color=REPLAY_COLOR, lw=0.6, ls=":")
         if g["robot_takeoff"] is not None:
             ax.axvline(1e3 * g["robot_takeoff"], color="k", lw=0.6, ls=":")
         if g["model_takeoff"] is not None:

@@ -1,6 +1,7 @@
-"""The report's model-against-robot section (the paper's Fig. 12): the model's prediction beside
-the robot's measured leap, the take-off differences against the paper's tolerance, and the
-second step's forces and impulses."""
+"""The report's model-against-robot section (the paper's Fig. 12): the sagittal model's replay
+of each trial's own leap and the three-leg model's design beside the robot's leap, the replay's
+|model - robot| at both take-offs against the paper's tolerance, the design's take-off
+differences (another leap, labelled so), and the second step's forces and impulses."""
 
 from __future__ import annotations
 
@@ -8,6 +9,9 @@ import math
 
 import numpy as np
 
+from hexleap.errors import HexleapError
+from hexleap.lab.replay import QUANTITIES, STEPS, tolerance
+from hexleap.model.sagittal.settings import read_identified
 from hexleap.report import lab_figures as F
 from hexleap.report.document import Document
 from hexleap.report.formatting import fmt, mean_std, percent
@@ -20,54 +24,49 @@ have seen all of it (the margin: the velocity samples' interpolation at the wind
 
 
 def model_vs_robot_section(doc: Document, trials: list[Trial], paper: dict, out) -> None:
-    """Fig. 12: the model against the robot, with the paper's tolerance."""
+    """Fig. 12: the model against the robot, with the paper's tolerance: the sagittal model's
+    replay of each trial's own leap (its error), and the design the leap came from."""
     doc.h("Model against robot (Fig. 12)")
-    with_model = [t for t in trials if t.model_state() is not None]
-    if not with_model:
-        doc.note("these trials carry no model prediction (model_* arrays), so the model "
-                 "cannot be compared with the robot.")
+    with_replay = [t for t in trials if t.replay_errors() is not None]
+    with_design = [t for t in trials if t.model_state() is not None]
+    if not with_replay and not with_design:
+        doc.note("these trials carry no model replay (replay_* arrays) and no model "
+                 "prediction (model_* arrays), so the model cannot be compared with the "
+                 "robot.")
         return
-    r = F.fig12_model(with_model[0], out / "fig12_model.png", paper)
+    drawn = next((t for t in trials if t.replay_state() is not None
+                  and t.model_state() is not None), (with_replay or with_design)[0])
+    r = F.fig12_model(drawn, out / "fig12_model.png", paper)
     if r["drawn"]:
-        grf = r["grf"]
-        forces = ""
-        if grf["drawn"]:
-            forces = (" Bottom middle and right: the second step's vertical and fore-aft ground "
-                      "reaction forces on the robot, both curves on one clock from the second "
-                      "touch-down P_C (the robot's: the end of its first flight in the trial "
-                      "record; the model's second step is started there, so the two "
-                      "touch-downs coincide); dotted: the robot's (black) and the model's "
-                      "(red) take-off. Robot (solid): the force plate, which weighs only the "
-                      "legs standing on it. Model (dashed): the sum of its three legs' "
-                      "forces (each of the second step's model legs stands for two real legs, "
-                      "so the sum is all six legs) from the design file.")
-            if not grf["model"]:
-                forces += (" The design file records no forces (written before the planner "
-                           "recorded them): re-run `hexleap plan leap --out`.")
-        doc.figure("fig12_model.png", "The three-leg model's prediction (dashed) against the "
-                   f"robot (from the {r['source']}; velocities and pitch rate: {r['rates']}): "
-                   "top, forward and vertical velocity, pitch and pitch rate on the trial's "
-                   "clock (each model step started at the robot's touch-down of that step); "
-                   "bottom left, the COM path." + forces)
-    other = sorted({str(t.row.get("leap_sequence")) for t in with_model
+        _fig12_caption(doc, r)
+    if with_replay:
+        _replay_table(doc, trials, with_replay, paper)
+    else:
+        doc.note("these trials carry no replay of the sagittal model (replay_* row keys: "
+                 "trials run before the lab replayed them, or without their full state); "
+                 "`hexleap lab replay DIR` replays them from their stored state.",
+                 "No replay")
+    other = sorted({str(t.row.get("leap_sequence")) for t in with_design
                     if t.row.get("model_design_is_sequence") is False})
     if other:
-        design = with_model[0].row.get("model_design", "")
+        design = with_design[0].row.get("model_design", "")
         doc.note(f"the robot ran the leap sequence {', '.join(other)} (relative to the "
                  f"experiment file), not the model's design {design}. The shipped sequence was "
                  "refined on the robot by optimisation (from an earlier model design), and "
-                 "its knots differ from this design's (docs/leap.md). So every model-robot "
+                 "its knots differ from this design's (docs/leap.md). So every design-robot "
                  "difference in this section measures the refinement plus the model's error, "
-                 "not the model's error alone (the paper's comparison runs the model's own "
-                 "leap). To run the design's own sequence, write it with `hexleap plan leap "
-                 "--sequence FILE.json` and name it as [leap] sequence in a config with "
-                 "base = \"hurdle.toml\".",
-                 "Not the same leap")
-    if r["drawn"]:
-        _fig12_force_table(doc, with_model, r["grf"])
-    diffs = [d for t in with_model for d in [t.takeoff_differences()] if d is not None]
+                 "not the model's error alone; the replay above is the model's error alone "
+                 "(the paper's comparison runs the model's own leap). To run the design's own "
+                 "sequence, write it with `hexleap plan leap --sequence FILE.json` and name it "
+                 "as [leap] sequence in a config with base = \"hurdle.toml\".",
+                 "The design is not the leap the robot ran")
+    if r["drawn"] and with_design:
+        _fig12_force_table(doc, with_design, r["grf"])
+    diffs = [d for t in with_design for d in [t.takeoff_differences()] if d is not None]
     if not diffs:
-        doc.note("no take-off instant in these trials, so no take-off differences.")
+        if with_design:
+            doc.note("no take-off instant in these trials, so no design-robot take-off "
+                     "differences.")
         return
     mv = "model_vs_robot"
     rows = [["forward velocity vx [m/s]", mean_std([d["vx"] for d in diffs]),
@@ -78,13 +77,105 @@ def model_vs_robot_section(doc: Document, trials: list[Trial], paper: dict, out)
              fmt(paper_value(paper, mv, "pitch_difference_deg"))],
             ["COM height [m]", mean_std([d["z"] for d in diffs]),
              fmt(paper_value(paper, mv, "vertical_com_difference"))]]
-    doc.p(f"Model minus robot at take-off ({with_model[0].takeoff_comparison()}), mean ± std over "
-          f"{len(diffs)} trials, beside the paper's stated model-robot differences (magnitudes: "
-          "'around 0.1 m/s', '3 deg', 'within 0.01 m').")
-    doc.table(["at take-off", "model − robot (these trials)", "paper (magnitude)"], rows)
-    which = " (the model's design vs the robot's other sequence)" if other else ""
-    doc.glance.extend([[f"model − robot at take-off{which}, {r[0]}", r[1], r[2]]
+    doc.p(f"The design against the robot: the three-leg model's design minus the robot at the "
+          f"second take-off ({with_design[0].takeoff_comparison()}), mean ± std over "
+          f"{len(diffs)} trials, beside the paper's stated model-robot differences "
+          "(magnitudes: 'around 0.1 m/s', '3 deg', 'within 0.01 m')."
+          + (" Not the model's error: the design is another leap than the one the robot ran."
+             if other else ""))
+    doc.table(["at the second take-off", "design − robot (these trials)",
+               "paper (magnitude)"], rows)
+    which = " (another leap)" if other else ""
+    doc.glance.extend([[f"design − robot at the second take-off{which}, {r[0]}", r[1], r[2]]
                        for r in rows])
+
+
+def _fig12_caption(doc: Document, r: dict) -> None:
+    grf = r["grf"]
+    forces = ""
+    if grf["drawn"]:
+        forces = (" Bottom middle and right: the second step's vertical and fore-aft ground "
+                  "reaction forces on the robot, on one clock from the second touch-down P_C; "
+                  "dotted: the robot's (black), the replay's (green) and the design's (red) "
+                  "take-off. Robot (black): the force plate, which weighs only the legs "
+                  "standing on it. Replay (green): the floor's whole force on the sagittal "
+                  "model (every leg and the shell), mean over each tick. Design (red, dashed): "
+                  "the sum of its three legs' forces (each of the second step's model legs "
+                  "stands for two real legs), from the design file, its second step started "
+                  "at P_C.")
+        if not grf["model"]:
+            forces += (" The design file records no forces (written before the planner "
+                       "recorded them): re-run `hexleap plan leap --out`.")
+    models = []
+    if r.get("replay"):
+        models.append("the sagittal model's replay of this very leap (green: each step started "
+                      "from the robot's own state, at the trigger and at the last tick before "
+                      "the second touch-down, driven by the robot's own leap control)")
+    if r.get("design"):
+        models.append("the three-leg model's design (red, dashed: each step started at the "
+                      "robot's touch-down of that step)")
+    doc.figure("fig12_model.png", f"The robot ({r['source']}; {r['rates']}) against "
+               + " and ".join(models) + ": top, forward and vertical velocity, pitch and pitch "
+               "rate on the trial's clock; bottom left, the COM path. Purple: the paper's "
+               "model-robot tolerance about the robot's state at each take-off." + forces)
+
+
+def _replay_table(doc: Document, trials: list[Trial], with_replay: list[Trial],
+                  paper: dict) -> None:
+    """The replay's |model - robot| at both take-offs over the trials, beside the paper's
+    tolerance; which parameters the model replayed with and what it was identified on."""
+    try:
+        tol = tolerance(paper)
+    except HexleapError:
+        tol = {q: None for q in QUANTITIES}
+    errors = [t.replay_errors() for t in with_replay]
+    names = {"vx_m_s": ("COM forward velocity vx [m/s]", 3),
+             "vz_m_s": ("COM vertical velocity vz [m/s]", 3), "pitch_deg": ("pitch [deg]", 2),
+             "z_m": ("COM height [m]", 4), "stance_s": ("stance time [ms]", 1)}
+    rows = []
+    for q in QUANTITIES:
+        name, dec = names[q]
+        k = 1000.0 if q == "stance_s" else 1.0
+        cells = []
+        for step in STEPS:
+            v = np.array([e[step][q] for e in errors]) * k
+            cells.append(f"{np.median(v):.{dec}f} ({v.max():.{dec}f})")
+        limit = tol[q]
+        cells.append("–" if limit is None else f"{k * limit:.{dec}f}"
+                     + (" (ours; the paper gives none)" if q == "stance_s" else ""))
+        rows.append([name, *cells])
+    skipped = [t for t in trials if t not in with_replay and t.row.get("replay_reason")]
+    frictions = sorted({(t.row.get("replay_friction_first_step"),
+                         t.row.get("replay_friction_second_step")) for t in with_replay},
+                       key=str)
+    used = "; ".join(f"friction_first_step {a}, friction_second_step {b}"
+                     for a, b in frictions)
+    ident = read_identified().get("identification", {})
+    fitted = {(int(x["seed"]), round(float(x["start_distance"]), 9))
+              for x in ident.get("trials", [])}
+    own = [t.index for t in with_replay
+           if (t.row.get("seed"), round(float(t.row.get("start_distance", math.nan)), 9))
+           in fitted]
+    doc.p(f"The model's replay against the robot: the sagittal model (hexleap.model.sagittal) "
+          f"replays each trial's own leap from the robot's state, step by step, with the "
+          f"robot's control, and is compared at each take-off (the last physics state on the "
+          f"ground; stance time from the stance's start). Median (worst) |model − robot| over "
+          f"{len(with_replay)} trials, beside the paper's tolerance. The model replayed with "
+          f"[sagittal] {used or '–'} (identified on batch {ident.get('batch', '?')!r}, "
+          f"{len(fitted)} trials; `hexleap lab replay DIR` replays with the current "
+          "parameters).")
+    doc.table(["|model − robot| (replay)", "first take-off", "second take-off",
+               "paper's tolerance"], rows)
+    if own:
+        doc.note(f"{len(own)} of these {len(with_replay)} trials (trials "
+                 f"{', '.join(map(str, own))}) are ones the model was identified on: for them "
+                 "this is not a held-out judgement.", "Training trials")
+    if skipped:
+        doc.note("not replayed: " + "; ".join(f"trial {t.index}: {t.row['replay_reason']}"
+                                             for t in skipped), "Replay")
+    for k, q in enumerate(QUANTITIES):
+        doc.glance.append([f"model replay − robot at the first / second take-off, median (worst) |·|, "
+                           f"{names[q][0]}", f"{rows[k][1]} / {rows[k][2]}", rows[k][3]])
 
 
 def _fig12_force_table(doc, trials, drawn: dict) -> None:
@@ -124,7 +215,7 @@ def _fig12_force_table(doc, trials, drawn: dict) -> None:
                      f"{mean_std([p for p, _ in seen])} ({percent([p / n for p, n in seen])})",
                      "–"])
     doc.p(f"The second step's forces over {len(g)} trials (mean ± std; robot: from P_C to its "
-          f"last tick on the ground; the impulse windows reach {1000 * IMPULSE_MARGIN_S:.0f} ms "
+          f"take-off, its last physics state on the ground; the impulse windows reach {1000 * IMPULSE_MARGIN_S:.0f} ms "
           "beyond P_C and the take-off, in a leap into the flights, where only gravity "
           "acts). The robot's need is "
           f"its own COM's momentum change ({g[0].get('velocity_source', '–')}) and gravity's "

@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from hexleap.lab import analysis as A
+from hexleap.lab.replay import QUANTITIES, STEPS
 from hexleap.params import default_params
 
 MEASURED, TRUTH = "markers", "simulator state, no markers in these trials"
@@ -156,6 +157,57 @@ class Trial:
                 "pitch": np.interp(t, tp, pitch), "pitch_rate": np.interp(t, tp, rate),
                 "source": src, "rates": rates}
 
+    def robot_truth(self):
+        """The robot's true state (the simulator's: whole-robot COM, its exact velocity,
+        pitch and pitch rate) in :meth:`robot_state`'s keys, or None without it: what a model
+        is compared with (a statement about the model, not about the instruments)."""
+        names = ("sim_time_s", "sim_com", "sim_vx", "sim_vz", "sim_pitch", "sim_pitch_rate")
+        if not self._has(*names):
+            return None
+        a = self.arrays
+        return {"t": a["sim_time_s"], "x": a["sim_com"][:, 0], "z": a["sim_com"][:, 2],
+                "vx": a["sim_vx"], "vz": a["sim_vz"], "pitch": a["sim_pitch"],
+                "pitch_rate": a["sim_pitch_rate"], "source": "the simulator's state",
+                "rates": "the simulator's exact velocities"}
+
+    def robot_takeoff_state(self, step: str) -> dict[str, float] | None:
+        """The robot at ``step``'s take-off from the trial record (the simulator's state at
+        the take-off's physics step): t [s], vx, vz [m/s], pitch [rad], z [m]."""
+        keys = {"vx": "vx", "vz": "vz", "pitch": "pitch_deg", "z": "z"}
+        vals = {k: self.row.get(f"robot_takeoff_{step}_{v}") for k, v in keys.items()}
+        vals["t"] = self._time(f"{step}_takeoff_s")
+        if not all(isinstance(v, (int, float)) for v in vals.values()):
+            return None
+        vals["pitch"] = math.radians(vals["pitch"])
+        return vals
+
+    def replay_state(self):
+        """The sagittal model's replay of this leap (``replay_*``: both steps from the robot's
+        own state, a NaN row between them) in :meth:`robot_state`'s keys plus the floor's
+        force on it (``grf_vertical``, ``grf_fore_aft`` [N]), or None."""
+        names = ("replay_time_s", "replay_x", "replay_z", "replay_vx", "replay_vz",
+                 "replay_pitch", "replay_pitch_rate")
+        if not self._has(*names):
+            return None
+        a = self.arrays
+        out = {k: a[f"replay_{k}"] for k in ("x", "z", "vx", "vz", "pitch", "pitch_rate")}
+        out["t"] = a["replay_time_s"]
+        for k in ("grf_vertical", "grf_fore_aft"):
+            if self._has(f"replay_{k}"):
+                out[k] = a[f"replay_{k}"]
+        return out
+
+    def replay_errors(self) -> dict[str, dict[str, float]] | None:
+        """|model - robot| at each take-off of the trial's replay (its row's
+        ``replay_error_<step>_<quantity>``), None when the trial has no complete replay."""
+        out: dict[str, dict[str, float]] = {}
+        for step in STEPS:
+            vals = {q: self.row.get(f"replay_error_{step}_{q}") for q in QUANTITIES}
+            if not all(isinstance(v, (int, float)) and math.isfinite(v) for v in vals.values()):
+                return None
+            out[step] = {q: float(v) for q, v in vals.items()}
+        return out
+
     def model_state(self):
         names = ("model_time_s", "model_x", "model_z", "model_pitch", "model_vx", "model_vz",
                  "model_pitch_rate")
@@ -251,19 +303,24 @@ class Trial:
         return vals
 
     def takeoff_differences(self) -> dict[str, float] | None:
-        """Model minus robot at take-off: vx, vz [m/s], pitch [deg], COM height [m]. The robot
-        at its take-off (:meth:`takeoff_time`); the model at its own predicted take-off when
-        the row has it (the paper compares the take-off states), else at the same instant."""
+        """The design minus the robot at the second take-off: vx, vz [m/s], pitch [deg], COM
+        height [m]. The robot at its take-off: the record's state there (the simulator's, at
+        the take-off's physics step) when the row has it, else its curve
+        (:meth:`robot_state`) at :meth:`takeoff_time`; the model at its own predicted
+        take-off when the row has it (the paper compares the take-off states), else at the
+        same instant."""
         r, m, to = self.robot_state(), self.model_state(), self.takeoff_time()
         if r is None or m is None or to is None:
             return None
         t = to[0]
         own = self.model_takeoff() if self._time("second_takeoff_s") is not None else None
+        at = self.robot_takeoff_state("second")
         out = {}
         for key in ("vx", "vz", "pitch", "z"):
             k = 180 / math.pi if key == "pitch" else 1.0
             model = own[key] if own else A.value_at(m["t"], m[key], t)
-            out[key] = k * (model - A.value_at(r["t"], r[key], t))
+            robot = at[key] if at else A.value_at(r["t"], r[key], t)
+            out[key] = k * (model - robot)
         return out
 
     def takeoff_comparison(self) -> str:
@@ -272,8 +329,11 @@ class Trial:
         if to is None:
             return ""
         if self.model_takeoff() is not None and self._time("second_takeoff_s") is not None:
-            return ("each at its own take-off: the robot at its last tick on the ground before "
-                    "the second flight, the model at its predicted take-off")
+            robot = ("the simulator's state at its last physics step on the ground before the "
+                     "second flight" if self.robot_takeoff_state("second") else
+                     "its last sample on the ground before the second flight")
+            return (f"each at its own take-off: the robot ({robot}), the design at its "
+                    "predicted take-off")
         return to[1]
 
 

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import math
+import warnings
 from dataclasses import replace
 from pathlib import Path
 
@@ -24,7 +25,10 @@ from hexleap.lab.store import ResultStore
 from hexleap.model.sagittal import SagittalSettings
 from hexleap.model.sagittal import settings as sagittal_settings
 from hexleap.model.sagittal.settings import FRICTION_BOUNDS, IDENTIFIED_KEYS, read_identified
+from hexleap.report import lab_figures as F
+from hexleap.report.lab_report import write_report
 from hexleap.report.paper_numbers import load_paper_numbers
+from hexleap.report.trial_view import Trial
 
 EXPERIMENTS = Path(__file__).resolve().parents[2] / "experiments"
 TOL = tolerance(load_paper_numbers())
@@ -158,6 +162,26 @@ def test_identify_writes_values_in_bounds_with_provenance_and_flags_its_own_tria
     assert main(["lab", "replay", str(store.root)]) == 0
     assert "WARNING" in capsys.readouterr().out
     assert identified_on(load_batch(store.root), info) == [0]
+
+
+def test_the_reports_fig12_shows_robot_replay_and_design_with_the_tolerance(stored, tmp_path):
+    _, store = stored
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no layout warning
+        html, md = write_report(store.root, tmp_path / "report", filmstrip=False)
+    text = md.read_text()
+    assert (tmp_path / "report" / "fig12_model.png").stat().st_size > 10_000
+    section = text[text.index("## Model against robot"):]
+    # the replay's table beside the paper's tolerance, and the design's, each named for what
+    # it is
+    assert "| |model − robot| (replay) | first take-off | second take-off | paper's tolerance |" \
+        in section.replace("\\|", "|")
+    assert "design − robot" in section and "The design is not the leap the robot ran" in section
+    row = store.load(0, arrays=False).row
+    assert f"{row['replay_error_second_vx_m_s']:.3f}" in section
+    out = store.load(0)
+    r = F.fig12_model(Trial(0, out.row, out.arrays), tmp_path / "f.png", load_paper_numbers())
+    assert r["drawn"] and r["replay"] and r["design"] and r["tolerance"]
 
 
 def _specs(name: str) -> set[tuple[int, float]]:

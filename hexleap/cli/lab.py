@@ -76,6 +76,9 @@ def _lab_bench(args: argparse.Namespace) -> int:
     return 0
 
 
+VARIANT_HELP = ("a change to the model (repeatable): a [sagittal] key (friction_first_step=0.9, "
+                "lumped_pairs=true, shell_contact=false, ...) or leg_variant=rslip|rigid (the "
+                "model's legs, not the robot's): what matters")
 QUANTITY_NAMES = {"vx_m_s": ("COM vx", "m/s", 3), "vz_m_s": ("COM vz", "m/s", 3),
                   "pitch_deg": ("pitch", "deg", 2), "z_m": ("COM height", "m", 4),
                   "stance_s": ("stance time", "s", 4)}
@@ -163,40 +166,52 @@ def _print_replay(summary: dict, ident_words: str) -> None:
 def _lab_replay(args: argparse.Namespace) -> int:
     import json
 
-    from hexleap.lab.model_replay import identified_on, load_batch, replay_batch
+    from hexleap.lab.model_replay import identified_on, load_batch, model_variant, replay_batch
     from hexleap.lab.replay import tolerance
-    from hexleap.model.sagittal.settings import IDENTIFIED_FILE, read_identified
+    from hexleap.model.sagittal import settings as sagittal_settings
     from hexleap.report.paper_numbers import load_paper_numbers
 
+    settings, leg = model_variant(args.variant)
     tol = tolerance(load_paper_numbers(args.paper_numbers))
-    ident = read_identified(IDENTIFIED_FILE)
-    batch = load_batch(args.results)
+    path = sagittal_settings.IDENTIFIED_FILE
+    ident = sagittal_settings.read_identified(path)
+    batch = load_batch(args.results, settings, leg)
     rep = replay_batch(batch)
     overlap = identified_on(batch, ident.get("identification", {}))
-    summary = _replay_summary(rep, tol, ident, IDENTIFIED_FILE, overlap)
+    summary = _replay_summary(rep, tol, ident, path, overlap)
+    summary["model"]["variant"] = list(args.variant)
+    summary["model"]["leg_variant"] = leg or "the robot's"
     if args.json:
         print(json.dumps(summary, indent=1, default=float))
     else:
-        _print_replay(summary, _identification_words(ident, IDENTIFIED_FILE))
+        words = _identification_words(ident, path)
+        if args.variant:
+            words = f"a variant ({', '.join(args.variant)}) of the package's model, {words}"
+        _print_replay(summary, words)
     return 0
 
 
 def _lab_identify(args: argparse.Namespace) -> int:
     import shlex
 
+    from hexleap.errors import HexleapError
     from hexleap.files import check_output_file
     from hexleap.lab.batch import git_revision
     from hexleap.lab.identify import identify, residuals, write_identification
-    from hexleap.lab.model_replay import load_batch
+    from hexleap.lab.model_replay import load_batch, model_variant
     from hexleap.lab.replay import QUANTITIES, STEPS, tolerance
     from hexleap.model.sagittal.settings import FRICTION_BOUNDS, IDENTIFIED_FILE
     from hexleap.report.paper_numbers import load_paper_numbers
 
+    settings, leg = model_variant(args.variant)
     write_to = None if args.write is None else Path(args.write or IDENTIFIED_FILE)
     if write_to is not None:
+        if args.variant:
+            raise HexleapError("--write with --variant: the package's identification is of "
+                               "the package's model; identify a variant without --write")
         check_output_file(write_to, "--write")  # before the work
     tol = tolerance(load_paper_numbers(args.paper_numbers))
-    batch = load_batch(args.results)
+    batch = load_batch(args.results, settings, leg)
     print(f"{args.results}: identifying on {len(batch.trials)} trials of batch "
           f"{batch.manifest.get('config_name')!r}"
           + (f" ({len(batch.skipped)} skipped)" if batch.skipped else ""))
@@ -257,6 +272,8 @@ def register(parser: argparse.ArgumentParser) -> None:
     p.add_argument("--json", action="store_true",
                    help="print the summary as JSON (trials, first, second, per_trial, ...)")
     p.add_argument("--paper-numbers", metavar="FILE", help=PAPER_NUMBERS_HELP)
+    p.add_argument("--variant", action="append", default=[], metavar="KEY=VALUE",
+                   help=VARIANT_HELP)
     p.set_defaults(func=_lab_replay)
     p = sub.add_parser("identify", help="fit the sagittal model's effective frictions",
                        description="Fit each stance's effective friction ([sagittal] "
@@ -268,4 +285,6 @@ def register(parser: argparse.ArgumentParser) -> None:
                    help="write the values and their provenance (default: the package's "
                    "hexleap/data/sagittal_identified.toml, the model's defaults)")
     p.add_argument("--paper-numbers", metavar="FILE", help=PAPER_NUMBERS_HELP)
+    p.add_argument("--variant", action="append", default=[], metavar="KEY=VALUE",
+                   help=VARIANT_HELP)
     p.set_defaults(func=_lab_identify)

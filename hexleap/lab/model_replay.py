@@ -16,11 +16,13 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import dataclass, field
+import tomllib
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 
+from hexleap.config_tables import from_table
 from hexleap.errors import HexleapError
 from hexleap.lab.batch_config import stored_batch_config
 from hexleap.lab.kinds import TRIAL_KINDS, leap_config
@@ -28,6 +30,7 @@ from hexleap.lab.replay import (QUANTITIES, STEPS, ReplayError, StepInput, Trial
                                 replay_inputs, step_inputs)
 from hexleap.lab.store import ResultStore
 from hexleap.model.sagittal import SagittalModel, SagittalSettings, build_model
+from hexleap.robot.config import ModelConfig
 
 
 @dataclass
@@ -51,15 +54,21 @@ class StoredBatch:
     skipped: list[tuple[int, str]]
 
 
+def _legs(config: ModelConfig, leg_variant: str | None) -> ModelConfig:
+    return config if leg_variant is None else replace(config, leg_variant=leg_variant)
+
+
 def _key(spec) -> str:
     """What a trial's robot and scene depend on but its start distance."""
     return json.dumps([spec.experiment, spec.params_overrides], sort_keys=True, default=str)
 
 
-def load_batch(results: str | Path, settings: SagittalSettings | None = None) -> StoredBatch:
+def load_batch(results: str | Path, settings: SagittalSettings | None = None,
+               leg_variant: str | None = None) -> StoredBatch:
     """Every finished trial of the hurdle batch in ``results``, as replay inputs on the model
-    with ``settings`` (default: the package's); failed trials and trials that cannot be
-    replayed are listed with their reasons."""
+    with ``settings`` (default: the package's) and the robot's legs (``leg_variant``: the
+    model's own instead, ``[model] leg_variant``'s names, for a study of what matters);
+    failed trials and trials that cannot be replayed are listed with their reasons."""
     results = Path(results)
     if not results.is_dir():
         raise HexleapError(f"results directory not found: {results}")
@@ -88,7 +97,8 @@ def load_batch(results: str | Path, settings: SagittalSettings | None = None) ->
         key = _key(spec)
         if key not in scenes:  # one compile per robot: the obstacle's place does not matter
             scenes[key] = kind.build_model(spec)
-            models[key] = build_model(run_config.params, run_config.model, settings)
+            models[key] = build_model(run_config.params, _legs(run_config.model, leg_variant),
+                                      settings)
         model = models[key]
         try:
             inputs = step_inputs(row, outcome.arrays, run_config, leap, Path(spec.base_dir),
@@ -103,7 +113,7 @@ def load_batch(results: str | Path, settings: SagittalSettings | None = None) ->
                            "replay one robot's batch at a time")
     if model is None:  # no trial ran: the batch's robot all the same
         run_config = leap_config(config.spec(finished[0]))[0]
-        model = build_model(run_config.params, run_config.model, settings)
+        model = build_model(run_config.params, _legs(run_config.model, leg_variant), settings)
     return StoredBatch(results, manifest, model, trials, skipped)
 
 
@@ -155,6 +165,28 @@ def replay_batch(batch: StoredBatch, model: SagittalModel | None = None) -> Batc
                        [(t, replay_inputs(t.inputs, model)) for t in batch.trials])
 
 
+def model_variant(changes: list[str]) -> tuple[SagittalSettings, str | None]:
+    """The package's model with ``KEY=VALUE`` changes (``[sagittal]`` keys, or
+    ``leg_variant``: the model's legs), TOML values; unknown keys and bad values are
+    one-line errors."""
+    table: dict = {}
+    leg = None
+    for change in changes:
+        key, sep, text = change.partition("=")
+        key = key.strip()
+        if not sep or not key:
+            raise HexleapError(f"--variant {change!r}: write KEY=VALUE")
+        try:
+            value = tomllib.loads(f"v = {text.strip()}")["v"]
+        except tomllib.TOMLDecodeError:
+            value = text.strip()  # a bare word: a string
+        if key == "leg_variant":
+            leg = ModelConfig(leg_variant=str(value)).leg_variant  # its own check
+        else:
+            table[key] = value
+    return from_table(SagittalSettings, table, "sagittal"), leg
+
+
 def identified_on(batch: StoredBatch, identification: dict) -> list[int]:
     """The trials of ``batch`` that are among those an identification (its
     ``[identification]`` table) was fitted on: the same seed and start distance."""
@@ -164,5 +196,5 @@ def identified_on(batch: StoredBatch, identification: dict) -> list[int]:
             if (t.seed, round(t.start_distance, 9)) in fitted]
 
 
-__all__ = ["load_batch", "replay_batch", "identified_on", "StoredBatch", "StoredLeap",
+__all__ = ["load_batch", "replay_batch", "identified_on", "model_variant", "StoredBatch", "StoredLeap",
            "BatchReplay"]

@@ -220,3 +220,20 @@ def test_the_shipped_identified_values_lie_in_their_bounds_and_are_the_defaults(
         for q in QUANTITIES:
             assert data["identification"]["residual_median"][step][q] <= TOL[q]
     assert math.isclose(data["identification"]["bounds"][0], lo)
+
+
+def test_bad_replay_and_identify_inputs_are_one_line_errors(stored, tmp_path, capsys):
+    _, store = stored
+    cases = [(["lab", "replay", str(tmp_path / "nothing")], "not found"),
+             (["lab", "replay", str(store.root), "--variant", "bogus=1"], "bogus"),
+             (["lab", "replay", str(store.root), "--variant", "leg_variant=wobbly"],
+              "leg_variant"),
+             (["lab", "replay", str(store.root), "--variant", "friction_first_step=9"],
+              "friction_first_step"),
+             (["lab", "identify", str(store.root), "--variant", "shell_contact=false",
+               "--write", str(tmp_path / "x.toml")], "--variant")]
+    for argv, word in cases:
+        assert main(argv) == 2, argv
+        err = capsys.readouterr().err.strip()
+        assert len(err.splitlines()) == 1 and word in err, (argv, err)
+    assert not (tmp_path / "x.toml").exists()

@@ -23,7 +23,10 @@ convention so that every producer and consumer agrees without importing each oth
 * ``model_time_s``, ``model_x``, ``model_z``, ``model_pitch``, ``model_vx``, ``model_vz``,
   ``model_pitch_rate``: the three-leg model's predicted trajectory, on the trial's clock;
   ``model_grf_time_s``, ``model_grf_vertical``, ``model_grf_fore_aft``: its predicted ground
-  reaction force on the whole robot [N], on the same clock (its own time base).
+  reaction force on the whole robot [N], on the same clock (its own time base);
+* ``replay_time_s``, ``replay_x``, ``replay_z``, ``replay_vx``, ``replay_vz``,
+  ``replay_pitch``, ``replay_pitch_rate``, ``replay_grf_vertical``, ``replay_grf_fore_aft``:
+  the sagittal model's replay of a leap trial's own two stances (:mod:`hexleap.lab.replay`).
 
 Further keys :func:`hexleap.lab.instrumented.run_instrumented` adds (same convention):
 

@@ -37,6 +37,7 @@ LABELS = {
     "forward_speed": "forward speed [m/s]", "stride_length": "stride length [m]",
     "pitch_range_deg": "pitch range [deg]", "flight_fraction": "flight fraction [-]",
     "mean_height": "mean COM height [m]", "d_j": "leap distance d_j [m]",
+    "shell_touched_ground": "shell on the ground",
     "first_step_distance": "first step distance [m]",
     "second_step_distance": "second step distance [m]",
     "landing_pitch_deg": "landing pitch [deg]", "second_flight_s": "second flight [s]",

@@ -37,7 +37,7 @@ from hexleap.report.trial_view import Trial, why_not_cleared
 
 MAX_TRIALS_LOADED = 60
 """Trials whose arrays the figures use (the first finished ones); the table uses every row."""
-OUTCOMES = ("cleared", "d_j", "first_step_distance", "second_step_distance",
+OUTCOMES = ("cleared", "shell_touched_ground", "d_j", "first_step_distance", "second_step_distance",
             "landing_pitch_deg", "second_flight_s", "heading_change_deg", "forward_speed",
             "stride_length",
             "pitch_range_deg", "flight_fraction", "mean_height")
@@ -177,6 +177,17 @@ def _summary(doc, manifest, rows, trials, paper, results) -> None:
                        f"({100 * ci.low:.0f}–{100 * ci.high:.0f} %)",
                        f"{100 * ps:.0f} % of {pn:.0f}" if has_cleared and ps is not None and pn
                        else "–"])
+    shell = [r for r in rows if isinstance(r.get("shell_touched_ground"), bool)
+             and not r.get("failed")]
+    if shell:
+        hit = [r for r in shell if r["shell_touched_ground"]]
+        phases = sorted({str(r.get("shell_ground_phase") or "?") for r in hit})
+        words = (f"{len(hit)} of {len(shell)} trials" + (f", first in the controller's "
+                 f"{' or '.join(phases)} phase" if hit else ""))
+        doc.p(f"The chassis shell touched the ground in {words} (shell_touched_ground, "
+              "shell_ground_s); reported beside cleared, not part of it.")
+        doc.glance.append(["shell on the ground (not part of cleared)",
+                           f"{len(hit)} of {len(shell)}", "–"])
     if failed:
         doc.p("Failed trials:")
         doc.table(["trial", "reason"], [[r["trial"], r.get("reason", "")] for r in failed])

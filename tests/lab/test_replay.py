@@ -177,6 +177,8 @@ def test_the_reports_fig12_shows_robot_replay_and_design_with_the_tolerance(stor
     assert "| |model − robot| (replay) | first take-off | second take-off | paper's tolerance |" \
         in section.replace("\\|", "|")
     assert "design − robot" in section and "The design is not the leap the robot ran" in section
+    # the shell on the ground is reported beside cleared
+    assert "shell on the ground (not part of cleared)" in text
     row = store.load(0, arrays=False).row
     assert f"{row['replay_error_second_vx_m_s']:.3f}" in section
     out = store.load(0)

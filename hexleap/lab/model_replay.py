@@ -26,8 +26,8 @@ from hexleap.config_tables import from_table
 from hexleap.errors import HexleapError
 from hexleap.lab.batch_config import stored_batch_config
 from hexleap.lab.kinds import TRIAL_KINDS, leap_config
-from hexleap.lab.replay import (QUANTITIES, STEPS, ReplayError, StepInput, TrialReplay,
-                                replay_inputs, step_inputs)
+from hexleap.lab.replay import (QUANTITIES, STEPS, StepInput, TrialReplay, replay_inputs,
+                                step_inputs)
 from hexleap.lab.store import ResultStore
 from hexleap.model.sagittal import SagittalModel, SagittalSettings, build_model
 from hexleap.robot.config import ModelConfig
@@ -103,7 +103,7 @@ def load_batch(results: str | Path, settings: SagittalSettings | None = None,
         try:
             inputs = step_inputs(row, outcome.arrays, run_config, leap, Path(spec.base_dir),
                                  scenes[key], model)
-        except ReplayError as exc:
+        except HexleapError as exc:  # ReplayError, or a sequence file gone: that trial's reason
             skipped.append((i, str(exc)))
             continue
         trials.append(StoredLeap(i, int(row.get("seed", spec.seed)), float(spec.start_distance),

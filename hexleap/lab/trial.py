@@ -23,7 +23,10 @@ convention so that every producer and consumer agrees without importing each oth
 * ``model_time_s``, ``model_x``, ``model_z``, ``model_pitch``, ``model_vx``, ``model_vz``,
   ``model_pitch_rate``: the three-leg model's predicted trajectory, on the trial's clock;
   ``model_grf_time_s``, ``model_grf_vertical``, ``model_grf_fore_aft``: its predicted ground
-  reaction force on the whole robot [N], on the same clock (its own time base).
+  reaction force on the whole robot [N], on the same clock (its own time base);
+* ``replay_time_s``, ``replay_x``, ``replay_z``, ``replay_vx``, ``replay_vz``,
+  ``replay_pitch``, ``replay_pitch_rate``, ``replay_grf_vertical``, ``replay_grf_fore_aft``:
+  the sagittal model's replay of a leap trial's own two stances (:mod:`hexleap.lab.replay`).
 
 Further keys :func:`hexleap.lab.instrumented.run_instrumented` adds (same convention):
 
@@ -31,8 +34,8 @@ Further keys :func:`hexleap.lab.instrumented.run_instrumented` adds (same conven
   ``sim_vx``, ``sim_vz``: the COM's velocity; ``sim_pitch_rate``: d(pitch)/dt;
   ``sim_angvel`` (n, 3): the body's angular velocity, world frame; ``sim_upright`` (n,);
   ``sim_hip_angle``, ``sim_voltage`` (n, 6); ``sim_contacts`` (n,); ``sim_phase`` (n,) the
-  controller's phase (strings, if it has one); ``sim_qpos`` (n, nq) only when asked for (a
-  recording's 3-D replay);
+  controller's phase (strings, if it has one); ``sim_qpos`` (n, nq) and ``sim_qvel`` (n, nv) only
+  when asked for (the whole state at the stamp: a recording's 3-D replay, a model replay);
 * ``markers_rotation`` (m, 3, 3): the rebuilt body orientation; ``markers_vx``,
   ``markers_vz``, ``markers_pitch_rate`` (m,): their rates, Savitzky-Golay filtered (11 frames,
   quadratic; NaN within 5 frames of the ends or of a lost frame);

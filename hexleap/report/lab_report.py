@@ -13,7 +13,6 @@ every caption says so (:class:`~hexleap.report.trial_view.Trial`).
 from __future__ import annotations
 
 import os
-import tomllib
 import warnings
 from pathlib import Path
 
@@ -23,7 +22,7 @@ from hexleap.control.buehler_clock import GaitParams
 from hexleap.errors import HexleapError
 from hexleap.files import output_dir, write_text
 from hexleap.lab import analysis as A
-from hexleap.lab.batch_config import batch_config_from_dict
+from hexleap.lab.batch_config import stored_batch_config
 from hexleap.lab.kinds import TRIAL_KINDS
 from hexleap.lab.leap_kind import STOP_AFTER_TRIGGER_S
 from hexleap.lab.store import ResultStore
@@ -38,7 +37,7 @@ from hexleap.report.trial_view import Trial, why_not_cleared
 
 MAX_TRIALS_LOADED = 60
 """Trials whose arrays the figures use (the first finished ones); the table uses every row."""
-OUTCOMES = ("cleared", "d_j", "first_step_distance", "second_step_distance",
+OUTCOMES = ("cleared", "shell_touched_ground", "d_j", "first_step_distance", "second_step_distance",
             "landing_pitch_deg", "second_flight_s", "heading_change_deg", "forward_speed",
             "stride_length",
             "pitch_range_deg", "flight_fraction", "mean_height")
@@ -178,6 +177,17 @@ def _summary(doc, manifest, rows, trials, paper, results) -> None:
                        f"({100 * ci.low:.0f}–{100 * ci.high:.0f} %)",
                        f"{100 * ps:.0f} % of {pn:.0f}" if has_cleared and ps is not None and pn
                        else "–"])
+    shell = [r for r in rows if isinstance(r.get("shell_touched_ground"), bool)
+             and not r.get("failed")]
+    if shell:
+        hit = [r for r in shell if r["shell_touched_ground"]]
+        phases = sorted({str(r.get("shell_ground_phase") or "?") for r in hit})
+        words = (f"{len(hit)} of {len(shell)} trials" + (f", first in the controller's "
+                 f"{' or '.join(phases)} phase" if hit else ""))
+        doc.p(f"The chassis shell touched the ground in {words} (shell_touched_ground, "
+              "shell_ground_s); reported beside cleared, not part of it.")
+        doc.glance.append(["shell on the ground (not part of cleared)",
+                           f"{len(hit)} of {len(shell)}", "–"])
     if failed:
         doc.p("Failed trials:")
         doc.table(["trial", "reason"], [[r["trial"], r.get("reason", "")] for r in failed])
@@ -222,15 +232,12 @@ def _filmstrip_section(doc: Document, manifest: dict, trials: list[Trial], out: 
         return
     trial = pick[0]
     try:
-        text = manifest["config_text"]
-        cfg = batch_config_from_dict(tomllib.loads(text), Path(manifest["config_path"]))
-        if cfg.config_hash != manifest["config_hash"]:
-            raise HexleapError("the config's parameter file changed since the batch ran")
+        cfg = stored_batch_config(manifest)
         kind = TRIAL_KINDS[cfg.kind]
         if kind.build_model is None:
             raise HexleapError(f"trial kind {cfg.kind!r} has no scene builder")
         model = kind.build_model(cfg.spec(trial.index))
-    except (HexleapError, OSError, KeyError, tomllib.TOMLDecodeError) as exc:
+    except (HexleapError, OSError, KeyError) as exc:
         doc.note(f"trial {trial.index}'s scene could not be rebuilt to render it: {exc}",
                  "Not drawn")
         return

@@ -31,8 +31,9 @@ from hexleap.planning.leap_sequence import LeapSequence
 from hexleap.planning.stride_regulator import StrideMap
 from hexleap.robot.mounts import RangerMount
 from hexleap.robot.scenes import (CLEARANCE_CAP_M, DITCH_WIDTH_M, GROUND_GEOMS, GROUND_SENSOR,
-                                  HURDLE_DEPTH_M, OBSTACLE_GEOMS, TOUCH_SENSOR,
-                                  compile_obstacle_scene, obstacle_position, place_obstacle)
+                                  HURDLE_DEPTH_M, OBSTACLE_GEOMS, SHELL_GROUND_SENSOR,
+                                  TOUCH_SENSOR, compile_obstacle_scene, obstacle_position,
+                                  place_obstacle)
 from hexleap.sensors.rangefinder import ObstacleRanger, SharpGP2Y0A710
 from hexleap.sim.config import ExperimentConfig
 from hexleap.sim.leap_analysis import (
@@ -99,6 +100,11 @@ class LeapTrial:
                                     for g in self.obstacle_names], dtype=int)
         self._ground_adr = np.array([m.sensor_adr[m.sensor(GROUND_SENSOR.format(g)).id]
                                      for g in GROUND_GEOMS[leap.scene]], dtype=int)
+        self._shell_adr = np.array([m.sensor_adr[m.sensor(SHELL_GROUND_SENSOR.format(g)).id]
+                                    for g in GROUND_GEOMS[leap.scene]], dtype=int)
+        ix = sim.index
+        sd = sim.data.sensordata
+        self._com, self._com_vel, self._quat = sd[ix.com_pos], sd[ix.com_vel], sd[ix.imu_quat]
         self._seen = np.zeros(len(self._touch_adr) + 2)
         self._robot_geoms = np.flatnonzero(sim.index.robot_geoms
                                            & (m.geom_contype | m.geom_conaffinity).astype(bool))
@@ -119,7 +125,10 @@ class LeapTrial:
 
         Each tick is one :meth:`RobotSim.advance` whose ``watch`` reads the scene's contact
         sensors at every physics step: a touch of the obstacle, or of the ground, that begins
-        and ends between two ticks counts (a tick-end contact list misses them).
+        and ends between two ticks counts (a tick-end contact list misses them). The watch
+        also notes the tick's first and last physics state with a ground contact, the whole
+        robot's state at the last one (its COM and velocity, pitch and pitch rate: a take-off
+        at physics-step resolution) and the first state with the shell on the ground.
 
         ``on_tick(trial)``, if given, is called after each tick's step and bookkeeping: an
         observer (the lab's instruments) that may read the state but must not change it; the
@@ -127,28 +136,67 @@ class LeapTrial:
         sim, ctl, sensor, ranger, rec = self.sim, self.ctl, self.sensor, self.ranger, self.rec
         d, ix = sim.data, sim.index
         front_off = self.config.params.body.length / 2
-        root, dof = ix.root_qpos, ix.root_dof
+        root = ix.root_qpos
         sd = d.sensordata
         gyro_z = ix.imu_gyro.start + 2  # the IMU's yaw rate (body z)
-        touch, ground = self._touch_adr, self._ground_adr
+        # sensordata addresses as Python ints (numpy scalars index a numpy array slower)
+        touch = [int(a) for a in self._touch_adr]
+        ground = [int(a) for a in self._ground_adr]
+        shell = [int(a) for a in self._shell_adr]
         seen = self._seen  # per tick: obstacle touched (per geom), ground x range
-        substeps = sim.substeps
-
-        near = [False]
+        com, com_vel, quat = self._com, self._com_vel, self._quat  # live sensor views
+        gyro_y = ix.imu_gyro.start + 1
+        com_x = ix.com_pos.start
+        substeps, h = sim.substeps, sim.model.opt.timestep
+        # the whole robot's state at a ground contact: one copy of the sensordata span that
+        # holds the COM, its velocity, the IMU quaternion and gyro (whatever lies between)
+        blocks = (ix.com_pos, ix.com_vel, ix.imu_quat, ix.imu_gyro)
+        lo_adr = min(b.start for b in blocks)
+        span = sd[lo_adr:max(b.stop for b in blocks)]
+        at = {name: b.start - lo_adr for name, b in zip(("com", "vel", "quat", "gyro"), blocks)}
+        state = np.zeros(len(span))
+        # per tick, the physics states (1 .. substeps) the watch saw: the first and last with
+        # a ground contact (and the COM's x at the first), the first with the shell on the
+        # ground
+        k_now = k_first = k_last = k_shell = 0
+        first_x = math.nan
+        near = False
 
         def watch() -> None:
-            if near[0]:
+            nonlocal k_now, k_first, k_last, k_shell, first_x
+            k_now += 1
+            if near:
                 self.clearance = min(self.clearance, self._obstacle_distance())
             for k, adr in enumerate(touch):
                 if sd[adr] > 0.0:
                     seen[k] = 1.0
+            on = False
             for adr in ground:
                 if sd[adr] > 0.0:
+                    on = True
                     x = sd[adr + 1]
                     if not x >= seen[-2]:  # NaN-safe min / max
                         seen[-2] = x
                     if not x <= seen[-1]:
                         seen[-1] = x
+            if on:
+                if not k_first:
+                    k_first = k_now
+                    first_x = sd[com_x]
+                k_last = k_now
+                state[:] = span
+                if not k_shell:
+                    for adr in shell:
+                        if sd[adr] > 0.0:
+                            k_shell = k_now
+
+        def contact_state() -> tuple:
+            """(COM x, z, vx, vz, pitch, pitch rate) at the last state ``state`` copied."""
+            c, v, q, g = at["com"], at["vel"], at["quat"], at["gyro"]
+            w, x, y, z = state[q:q + 4].tolist()
+            return (float(state[c]), float(state[c + 2]), float(state[v]), float(state[v + 2]),
+                    math.asin(min(1.0, max(-1.0, 2.0 * (w * y - z * x)))),
+                    float(state[g + 1]))
 
         try:
             for _ in range(n):
@@ -162,40 +210,65 @@ class LeapTrial:
                                      sensor.fresh, sd[gyro_z])
                 seen[:] = 0.0
                 seen[-2:] = math.nan
+                k_now = k_first = k_last = k_shell = 0
                 x_now = d.qpos[root]
-                near[0] = self._near_obstacle(x_now)
+                near = self._near_obstacle(x_now)
                 # far from the obstacle nothing can touch it and no leap flight happens: the
                 # plain step (the same trajectory) without the per-step watch
-                sim.advance(substeps, watch if x_now >= self._watch_from else None)
+                watched = x_now >= self._watch_from
+                sim.advance(substeps, watch if watched else None)
                 if seen[:-2].any():
                     for k in np.flatnonzero(seen[:-2]):
                         self.touched.add(self.obstacle_names[k])
-                x, y, z = d.qpos[root:root + 3].tolist()
-                qw, qx, qy, qz = d.qpos[root + 3:root + 7].tolist()
-                rec.y.append(y)
+                cx, cy, cz = com.tolist()
+                vx, _, vz = com_vel.tolist()
+                qw, qx, qy, qz = quat.tolist()
+                rec.y.append(cy)
                 rec.yaw.append(math.atan2(2.0 * (qw * qz + qx * qy),
                                           1.0 - 2.0 * (qy * qy + qz * qz)))
-                vx, _, vz, _, rate, _ = d.qvel[dof:dof + 6].tolist()
                 rec.t.append(d.time)
-                rec.x.append(x)
-                rec.z.append(z)
+                rec.x.append(cx)
+                rec.z.append(cz)
                 rec.vx.append(vx)
                 rec.vz.append(vz)
                 rec.pitch.append(sim.pitch())
-                rec.rate.append(rate)
+                rec.rate.append(sd[gyro_y])
                 rec.up.append(sim.upright())
-                rec.front.append(x + front_off)
+                rec.front.append(d.qpos[root] + front_off)
                 lo, hi = float(seen[-2]), float(seen[-1])
                 nc = d.ncon  # every ground contact of the tick's end (the sensors: the deepest)
+                end_on = False
                 if nc:
                     on_ground = self._is_ground[d.contact.geom[:nc]].any(axis=1)
                     if on_ground.any():
+                        end_on = True
                         xs = d.contact.pos[:nc, 0][on_ground]
                         lo, hi = min(lo, float(xs.min())), max(hi, float(xs.max()))
                         if math.isnan(lo):
                             lo, hi = float(xs.min()), float(xs.max())
                 rec.ground_lo.append(lo)
                 rec.ground_hi.append(hi)
+                t_tick = d.time - substeps * h  # the tick's start: state k at t_tick + k h
+                if k_last:
+                    rec.ground_first.append(t_tick + k_first * h)
+                    rec.ground_first_x.append(first_x)
+                    rec.ground_last.append(t_tick + k_last * h)
+                    rec.last_contact.append(contact_state())
+                elif end_on:
+                    # no watch (or a tick-end contact the sensors did not count): the tick's end
+                    rec.ground_first.append(d.time)
+                    rec.ground_first_x.append(cx)
+                    rec.ground_last.append(d.time)
+                    state[:] = span
+                    rec.last_contact.append(contact_state())
+                else:
+                    rec.ground_first.append(math.nan)
+                    rec.ground_first_x.append(math.nan)
+                    rec.ground_last.append(math.nan)
+                    rec.last_contact.append(None)
+                if not k_shell and not watched and any(sd[adr] > 0.0 for adr in shell):
+                    k_shell = substeps
+                rec.shell_first.append(t_tick + k_shell * h if k_shell else math.nan)
                 if on_tick is not None:
                     on_tick(self)
         except SimulationDiverged as exc:

@@ -22,7 +22,7 @@ import numpy as np
 from hexleap.errors import HexleapError
 from hexleap.robot import constants as C
 
-__all__ = ["RobotIndex", "RobotReadout", "lowest_leg_point", "pitch", "upright"]
+__all__ = ["RobotIndex", "RobotReadout", "lowest_leg_point", "pitch", "roll", "upright"]
 
 
 def _sensor_block(m: mujoco.MjModel, names: list[str]) -> slice:
@@ -147,6 +147,17 @@ class RobotReadout:
         head down)."""
         return float(self.data.sensordata[self.index.imu_gyro][1])
 
+    def roll(self) -> float:
+        """Body roll [rad] about its forward (x) axis, the Euler angle after yaw and pitch
+        (z-y-x, as :meth:`pitch`): positive = the left side up."""
+        w, x, y, z = self._quat.tolist()
+        return math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
+
+    def roll_rate(self) -> float:
+        """Roll rate [rad/s]: the IMU gyro about the body's x axis (positive = the left side
+        rising)."""
+        return float(self.data.sensordata[self.index.imu_gyro][0])
+
     def upright(self) -> float:
         """Cosine between the body's up axis and world up (1 = level)."""
         _, x, y, _ = self._quat.tolist()
@@ -239,3 +250,10 @@ def pitch(quat: np.ndarray) -> np.ndarray:
     (..., 4) w-first."""
     w, x, y, z = np.moveaxis(np.asarray(quat), -1, 0)
     return np.arcsin(np.clip(2.0 * (w * y - z * x), -1.0, 1.0))
+
+
+def roll(quat: np.ndarray) -> np.ndarray:
+    """Body roll [rad] about its x axis (positive = the left side up; :meth:`RobotReadout.roll`),
+    quaternions (..., 4) w-first."""
+    w, x, y, z = np.moveaxis(np.asarray(quat), -1, 0)
+    return np.arctan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))

@@ -14,6 +14,14 @@ directions of every feature pair (face normals of either shape, vertex-vertex an
 corner-to-arc-centre directions), which also gives the clearance (smallest distance to the
 obstacle) when apart. The contact point is midway between the surfaces, as MuJoCo's.
 
+**Across the robot** (``[sagittal] roll``): every contact has a lateral place y, which a roll
+phi lifts by y phi along the chassis' z axis. A piece's vertex touches under each edge of its
+tread (y_leg +- width/2: ``contacts_per_piece`` places evenly across the tread), each edge its
+own contact at its own depth, as the robot's plane-mesh collision finds them; the shell at its
+own corners (+-length/2, +-width/2, +-thickness/2: ``mjc_PlaneBox``'s order and its cap of
+four); against the obstacle (across the whole runway) a piece's or the shell's deeper side.
+Without roll every contact is at y = 0 and stands for the co-located ones (below).
+
 **Soft constraints** (MuJoCo's ``mj_makeImpedance``): impedance ``imp`` from ``solimp`` at the
 penetration, reference acceleration ``a_ref = -b v - k imp dist`` on the normal row and
 ``-b v`` on the friction row, ``b = 2 / (dmax tc)``, ``k = 1 / (dmax tc dr)^2``, and the
@@ -42,11 +50,11 @@ from numba import njit
 from hexleap.model.sagittal.dynamics import S_ANG, S_COS, S_OX, S_OZ, S_SIN
 from hexleap.model.sagittal.structure import (
     B_ARC_HI, B_ARC_LO, B_ARC_X, B_ARC_Z, B_BOUND_R, B_BOUND_X, B_BOUND_Z, B_DIAG_FLOOR,
-    B_DIAG_OBSTACLE, B_DOF, B_EDGE_NORMAL, B_HAS_ARC, B_LEG, B_MESH_N, B_VERTEX, D_BODY, D_KIND,
-    D_MADR,
-    D_PARENT, HINGE, K_DAMPRATIO, K_DMAX, K_DMIN, K_IMPRATIO, K_MIDPOINT, K_POWER, K_RADIUS,
-    K_SHELL, K_SHELL_DIAG_FLOOR, K_SHELL_HALF_LENGTH,
-    K_SHELL_HALF_THICKNESS, K_TIMECONST, K_WIDTH, SLIDE_X)
+    B_DIAG_OBSTACLE, B_DOF, B_EDGE_NORMAL, B_HAS_ARC, B_LEG, B_MESH_N, B_VERTEX, B_Y, D_BODY,
+    D_KIND, D_MADR, D_PARENT, HINGE, K_DAMPRATIO, K_DMAX, K_DMIN, K_IMPRATIO, K_LATERAL,
+    K_MIDPOINT, K_POWER, K_RADIUS, K_ROLL_DOF, K_SHELL, K_SHELL_DIAG_FLOOR,
+    K_SHELL_HALF_LENGTH, K_SHELL_HALF_THICKNESS, K_SHELL_HALF_WIDTH, K_TIMECONST,
+    K_TREAD_HALF_WIDTH, K_WIDTH, ROLL, SLIDE_X)
 
 MJ_MINVAL = 1e-15
 """MuJoCo's ``mjMINVAL``: the floor of a regulariser or a denominator."""
@@ -54,8 +62,9 @@ MJ_MAX_BOX_CONTACTS = 4
 """``mjc_PlaneBox`` returns at most this many corners."""
 
 # --- contact columns (con_f floats, con_i ints) -----------------------------------------
-C_PX, C_PZ, C_NX, C_NZ, C_DIST, C_DIAG = range(6)
-N_CF = 6
+C_PX, C_PZ, C_NX, C_NZ, C_DIST, C_DIAG, C_PY = range(7)
+N_CF = 7
+"""C_PY: the contact's lateral place (its roll lever; 0 without roll)."""
 C_BODY, C_KEY, C_KIND, C_LEG = range(4)
 N_CI = 4
 FLOOR_PIECE, FLOOR_SHELL, OBSTACLE_PIECE, OBSTACLE_SHELL = range(4)
@@ -69,16 +78,23 @@ N_O = 4
 floor)."""
 
 
-def contact_capacity(nb: int) -> int:
-    """Most contacts one state can have: two floor contacts per body, four shell corners,
-    one obstacle contact per body."""
-    return 3 * nb + 4
+def contact_capacity(nb: int, lateral: int = 0) -> int:
+    """Most contacts one state can have: two floor contacts per body (each at ``lateral``
+    places across its tread with roll), four shell corners, one obstacle contact per body."""
+    return (2 * max(lateral, 1) + 1) * nb + MJ_MAX_BOX_CONTACTS
 
 
-def warm_keys(nb: int) -> int:
-    """Warm-start slots: a body b's floor contacts at b and nb + b, shell corner k at
-    2 nb + k, the obstacle contact of body b at 2 nb + 4 + b."""
-    return 3 * nb + 4
+@njit(cache=True)
+def _corner_keys(lateral):
+    """Warm-start slots of the shell's corners: all eight with roll, four without."""
+    return 8 if lateral > 0 else 4
+
+
+def warm_keys(nb: int, lateral: int = 0) -> int:
+    """Warm-start slots: a body b's floor contacts at (2 e + s) nb + b (its vertex s = 0, 1
+    at its tread place e), shell corner k at 2 L nb + k (L = max(lateral, 1); k < 8 with
+    roll, 4 without), the obstacle contact of body b after them."""
+    return 2 * max(lateral, 1) * nb + _corner_keys(lateral) + nb
 
 
 @njit(cache=True)
@@ -271,11 +287,21 @@ def _rim_vertex_z(body_f, b, c, s, oz, r, theta):
 
 
 @njit(cache=True)
-def _floor_vertices(body_f, body_i, b, bs, c, s, oz, r, con_f, con_i, n, nb):
+def _tread_offset(consts, e, lateral):
+    """Place e of ``lateral`` across a tread, from its centre line [m]."""
+    if lateral <= 1:
+        return 0.0
+    return consts[K_TREAD_HALF_WIDTH] * (2.0 * e / (lateral - 1) - 1.0)
+
+
+@njit(cache=True)
+def _floor_vertices(body_f, body_i, consts, b, bs, c, s, oz, r, phi, con_f, con_i, n, nb):
     """Body b's floor contacts, as MuJoCo's plane-mesh collision finds them on the robot's
     mesh (the rim sampled at B_MESH_N equal intervals): its lowest hull vertex and, when that
     is on the outer rim, the lower of its two neighbours along the rim if it is below the
-    floor too. Each stands for the tread's two edges (``contacts_per_piece``)."""
+    floor too. Without roll each stands for the tread's two edges (``contacts_per_piece``);
+    with roll (``phi``) each is one contact at each place across the tread, lifted by its
+    offset from the centre line times phi along the chassis' z axis."""
     lo = body_f[b, B_ARC_LO]
     hi = body_f[b, B_ARC_HI]
     m = body_f[b, B_MESH_N]
@@ -299,29 +325,51 @@ def _floor_vertices(body_f, body_i, b, bs, c, s, oz, r, con_f, con_i, n, nb):
             best_z = z
             best_x = c * lx + s * lz
             outer = False
-    if best_z >= 0.0:
+    lateral = int(consts[K_LATERAL])
+    lift = abs(phi) * consts[K_TREAD_HALF_WIDTH] * bs[0, S_COS] if lateral > 1 else 0.0
+    if best_z - lift >= 0.0:
         return n
     ox = bs[b, S_OX]
+    rz = oz - bs[b, S_OZ]
     leg = body_i[b, B_LEG]
-    n = _add(con_f, con_i, n, b, ox + best_x, best_z - 0.5 * best_z - (oz - bs[b, S_OZ]),
-             0.0, 1.0, best_z, body_f[b, B_DIAG_FLOOR], b, FLOOR_PIECE, leg)
+    z2 = 1.0
+    x2 = 0.0
     if outer:
-        z2 = 1.0
-        x2 = 0.0
         for kk in (k - 1.0, k + 1.0):
             if 0.0 <= kk <= m:
                 z, x = _rim_vertex_z(body_f, b, c, s, oz, r, lo + kk * dth)
                 if z < z2:
                     z2 = z
                     x2 = x
+    if lateral == 0:
+        n = _add(con_f, con_i, n, b, ox + best_x, best_z - 0.5 * best_z - rz, 0.0, 1.0,
+                 best_z, body_f[b, B_DIAG_FLOOR], b, FLOOR_PIECE, leg, 0.0)
         if z2 < 0.0:
-            n = _add(con_f, con_i, n, b, ox + x2, z2 - 0.5 * z2 - (oz - bs[b, S_OZ]), 0.0,
-                     1.0, z2, body_f[b, B_DIAG_FLOOR], nb + b, FLOOR_PIECE, leg)
+            n = _add(con_f, con_i, n, b, ox + x2, z2 - 0.5 * z2 - rz, 0.0, 1.0, z2,
+                     body_f[b, B_DIAG_FLOOR], nb + b, FLOOR_PIECE, leg, 0.0)
+        return n
+    ux = bs[0, S_SIN]
+    uz = bs[0, S_COS]
+    y0 = body_f[b, B_Y]
+    diag = body_f[b, B_DIAG_OBSTACLE]  # one MuJoCo contact each
+    for e in range(lateral):
+        off = _tread_offset(consts, e, lateral)
+        dx = off * phi * ux
+        dz = off * phi * uz
+        d1 = best_z + dz
+        if d1 < 0.0:
+            n = _add(con_f, con_i, n, b, ox + best_x + dx, d1 - 0.5 * d1 - rz, 0.0, 1.0, d1,
+                     diag, 2 * e * nb + b, FLOOR_PIECE, leg, y0 + off)
+        d2 = z2 + dz
+        if outer and d2 < 0.0:
+            n = _add(con_f, con_i, n, b, ox + x2 + dx, d2 - 0.5 * d2 - rz, 0.0, 1.0, d2,
+                     diag, (2 * e + 1) * nb + b, FLOOR_PIECE, leg, y0 + off)
     return n
 
 
 @njit(cache=True)
-def _add(con_f, con_i, n, b, px, pz, nx, nz, dist, diag, key, kind, leg):
+def _add(con_f, con_i, n, b, px, pz, nx, nz, dist, diag, key, kind, leg, py):
+    con_f[n, C_PY] = py
     con_f[n, C_PX] = px
     con_f[n, C_PZ] = pz
     con_f[n, C_NX] = nx
@@ -336,14 +384,16 @@ def _add(con_f, con_i, n, b, px, pz, nx, nz, dist, diag, key, kind, leg):
 
 
 @njit(cache=True)
-def detect(body_f, body_i, consts, bs, rx, rz, obst, contacts_per_corner, con_f, con_i,
-           best, clearance):
+def detect(body_f, body_i, consts, bs, rx, rz, phi, obst, contacts_per_corner, con_f,
+           con_i, best, clearance):
     """Every contact of the state (bodies' frames in ``bs``; chassis origin (rx, rz) in the
-    world) into ``con_f``/``con_i``; returns their number. ``clearance[0]`` is lowered to the
-    smallest robot-obstacle signed distance found (bodies whose bounding circle cannot beat
-    it are skipped)."""
+    world; roll ``phi``, 0 without) into ``con_f``/``con_i``; returns their number.
+    ``clearance[0]`` is lowered to the smallest robot-obstacle signed distance found (bodies
+    whose bounding circle cannot beat it are skipped)."""
     nb = body_f.shape[0]
     r = consts[K_RADIUS]
+    lateral = int(consts[K_LATERAL])
+    tread_lift = abs(phi) * consts[K_TREAD_HALF_WIDTH]
     n = 0
     for b in range(nb):
         if body_i[b, B_HAS_ARC] == 0:
@@ -353,28 +403,59 @@ def detect(body_f, body_i, consts, bs, rx, rz, obst, contacts_per_corner, con_f,
         bx = body_f[b, B_BOUND_X]
         bz = body_f[b, B_BOUND_Z]
         oz = rz + bs[b, S_OZ]
-        if oz - s * bx + c * bz - body_f[b, B_BOUND_R] >= 0.0:
+        if oz - s * bx + c * bz - body_f[b, B_BOUND_R] - tread_lift >= 0.0:
             continue
-        n = _floor_vertices(body_f, body_i, b, bs, c, s, oz, r, con_f, con_i, n, nb)
+        n = _floor_vertices(body_f, body_i, consts, b, bs, c, s, oz, r, phi, con_f, con_i, n,
+                            nb)
     shell = consts[K_SHELL] > 0.0
     hl = consts[K_SHELL_HALF_LENGTH]
     ht = consts[K_SHELL_HALF_THICKNESS]
+    hw = consts[K_SHELL_HALF_WIDTH]
+    corner0 = 2 * max(lateral, 1) * nb
     if shell:
         c = bs[0, S_COS]
         s = bs[0, S_SIN]
         found = 0
-        for k in range(4):
-            sx = hl if k & 1 else -hl
-            sz = ht if k & 2 else -ht
-            lz = -s * sx + c * sz  # height of the corner above the box's centre
-            dist = rz + lz
-            if dist < 0.0 and lz <= 0.0 and found + contacts_per_corner <= MJ_MAX_BOX_CONTACTS:
-                n = _add(con_f, con_i, n, 0, c * sx + s * sz, lz - 0.5 * dist, 0.0, 1.0, dist,
-                         consts[K_SHELL_DIAG_FLOOR], 2 * nb + k, FLOOR_SHELL, -1)
-                found += contacts_per_corner
+        if lateral == 0:
+            for k in range(4):
+                sx = hl if k & 1 else -hl
+                sz = ht if k & 2 else -ht
+                lz = -s * sx + c * sz  # height of the corner above the box's centre
+                dist = rz + lz
+                if dist < 0.0 and lz <= 0.0 and \
+                        found + contacts_per_corner <= MJ_MAX_BOX_CONTACTS:
+                    n = _add(con_f, con_i, n, 0, c * sx + s * sz, lz - 0.5 * dist, 0.0, 1.0,
+                             dist, consts[K_SHELL_DIAG_FLOOR], corner0 + k, FLOOR_SHELL, -1,
+                             0.0)
+                    found += contacts_per_corner
+        else:
+            for k in range(8):  # mjc_PlaneBox's order: x, then y, then z
+                sx = hl if k & 1 else -hl
+                sy = hw if k & 2 else -hw
+                sz = (ht if k & 4 else -ht) + sy * phi
+                lz = -s * sx + c * sz
+                dist = rz + lz
+                if dist < 0.0 and lz <= 0.0 and found < MJ_MAX_BOX_CONTACTS:
+                    n = _add(con_f, con_i, n, 0, c * sx + s * sz, lz - 0.5 * dist, 0.0, 1.0,
+                             dist, body_f[0, B_DIAG_OBSTACLE], corner0 + k, FLOOR_SHELL, -1,
+                             sy)
+                    found += 1
     if obst[O_ON] > 0.0:
+        ux = bs[0, S_SIN]
+        uz = bs[0, S_COS]
+        obstacle0 = corner0 + _corner_keys(lateral)
         for b in range(nb):
             is_shell = b == 0
+            if lateral == 0:
+                off_lo = 0.0
+                off_hi = 0.0
+            elif is_shell:
+                off_lo = -hw
+                off_hi = hw
+            else:
+                off_lo = _tread_offset(consts, 0, lateral)
+                off_hi = _tread_offset(consts, lateral - 1, lateral)
+            margin = max(abs(off_lo), abs(off_hi)) * abs(phi)
             if is_shell:
                 if not shell:
                     continue
@@ -388,20 +469,34 @@ def detect(body_f, body_i, consts, bs, rx, rz, obst, contacts_per_corner, con_f,
                 bz = body_f[b, B_BOUND_Z]
                 gap = _circle_gap(obst, rx, rz, bs[b, S_OX] + c * bx + s * bz,
                                   bs[b, S_OZ] - s * bx + c * bz) - body_f[b, B_BOUND_R]
+            gap -= margin
             if gap >= clearance[0] and gap >= 0.0:
                 continue
-            signed_distance(obst, rx, rz, body_f, b, bs, r, hl, ht, is_shell, best)
+            # the body's deeper side (a side lifted by off phi along the chassis z is the
+            # body with the obstacle shifted the other way)
+            signed_distance(obst, rx + off_lo * phi * ux, rz + off_lo * phi * uz, body_f, b,
+                            bs, r, hl, ht, is_shell, best)
+            off = off_lo
+            if off_hi != off_lo:
+                d_lo = best[0]
+                n1, n2, p1, p2 = best[1], best[2], best[3], best[4]
+                signed_distance(obst, rx + off_hi * phi * ux, rz + off_hi * phi * uz, body_f,
+                                b, bs, r, hl, ht, is_shell, best)
+                off = off_hi
+                if d_lo <= best[0]:
+                    best[0], best[1], best[2], best[3], best[4] = d_lo, n1, n2, p1, p2
+                    off = off_lo
             dist = best[0]
             if dist < clearance[0]:
                 clearance[0] = dist
             if dist < 0.0 and obst[O_ON] < 1.5:  # 2: a ghost, measured, not touched
                 nx = best[1]
                 nz = best[2]
-                n = _add(con_f, con_i, n, b, best[3] + 0.5 * dist * nx,
-                         best[4] + 0.5 * dist * nz, -nx, -nz, dist,
-                         body_f[b, B_DIAG_OBSTACLE], 2 * nb + 4 + b,
+                n = _add(con_f, con_i, n, b, best[3] + off * phi * ux + 0.5 * dist * nx,
+                         best[4] + off * phi * uz + 0.5 * dist * nz, -nx, -nz, dist,
+                         body_f[b, B_DIAG_OBSTACLE], obstacle0 + b,
                          OBSTACLE_SHELL if is_shell else OBSTACLE_PIECE,
-                         -1 if is_shell else body_i[b, B_LEG])
+                         -1 if is_shell else body_i[b, B_LEG], body_f[b, B_Y] + off)
     return n
 
 
@@ -428,6 +523,10 @@ def jacobian_rows(body_i, dof_i, bs, L, dinv, con_f, con_i, nc, path, npath, row
                 bj = dof_i[j, D_BODY]
                 ux = pz - bs[bj, S_OZ]
                 uz = -(px - bs[bj, S_OX])
+            elif kind == ROLL:  # the point's lift y (chassis z) per unit roll
+                py = con_f[c, C_PY]
+                ux = py * bs[0, S_SIN]
+                uz = py * bs[0, S_COS]
             elif kind == SLIDE_X:
                 ux = 1.0
                 uz = 0.0
@@ -460,14 +559,15 @@ def row_dot(path, npath, rowj, c, row, x):
 
 
 @njit(cache=True)
-def delassus(con_i, nc, path, npath, rowy, dinv, A):
-    """A = J M^-1 J' = Y D^-1 Y' over the shared root-side part of the rows' paths."""
+def delassus(con_i, nc, path, npath, rowy, dinv, A, nroot):
+    """A = J M^-1 J' = Y D^-1 Y' over the shared root-side part of the rows' paths (the
+    ``nroot`` chassis dofs for two legs or a leg and the shell)."""
     for c1 in range(nc):
         n1 = npath[c1]
         leg1 = con_i[c1, C_LEG]
         for c2 in range(c1, nc):
             n2 = npath[c2]
-            common = min(n1, n2) if con_i[c2, C_LEG] == leg1 else 3
+            common = min(n1, n2) if con_i[c2, C_LEG] == leg1 else nroot
             for r1 in range(2):
                 i = 2 * c1 + r1
                 for r2 in range(2):
@@ -761,37 +861,41 @@ def contacts_at(model, state, obstacle=None) -> list[dict]:
     q, qd = state.vectors(model)
     bs = body_states(model, q, qd)
     obst = obstacle.array() if obstacle is not None else np.zeros(N_O)
-    ncmax = contact_capacity(model.nb)
+    lateral = int(model.consts[K_LATERAL])
+    ncmax = contact_capacity(model.nb, lateral)
     con_f = np.zeros((ncmax, N_CF))
     con_i = np.zeros((ncmax, N_CI), dtype=np.int64)
     clearance = np.array([1e300])
-    n = detect(model.body_f, model.body_i, model.consts, bs, q[0], q[1], obst,
-               model.settings.contacts_per_piece, con_f, con_i, np.zeros(5), clearance)
+    n = detect(model.body_f, model.body_i, model.consts, bs, q[0], q[1], roll_angle(model, q),
+               obst, model.settings.contacts_per_piece, con_f, con_i, np.zeros(5), clearance)
     kinds = ("floor_piece", "floor_shell", "obstacle_piece", "obstacle_shell")
     return [{"body": int(con_i[c, C_BODY]), "kind": kinds[con_i[c, C_KIND]],
              "leg": int(con_i[c, C_LEG]), "dist": float(con_f[c, C_DIST]),
              "point": (float(q[0] + con_f[c, C_PX]), float(q[1] + con_f[c, C_PZ])),
+             "y": float(con_f[c, C_PY]),
              "normal": (float(con_f[c, C_NX]), float(con_f[c, C_NZ]))} for c in range(n)]
+
+
+def roll_angle(model, q) -> float:
+    """The roll angle in q (0 for a model without roll)."""
+    r = int(model.consts[K_ROLL_DOF])
+    return float(q[r]) if r >= 0 else 0.0
 
 
 def clearance_at(model, state, obstacle) -> float:
     """Smallest signed distance [m] of the robot (every rim piece, and the shell if it
-    collides) to ``obstacle`` in ``state``, uncapped."""
+    collides) to ``obstacle`` in ``state``, uncapped (the detection's own, every body
+    measured: as a ghost obstacle's)."""
     from hexleap.model.sagittal.state import body_states
 
     q, qd = state.vectors(model)
     bs = body_states(model, q, qd)
     obst = obstacle.array()
-    best = np.zeros(5)
-    r = model.consts[K_RADIUS]
-    hl = model.consts[K_SHELL_HALF_LENGTH]
-    ht = model.consts[K_SHELL_HALF_THICKNESS]
-    out = math.inf
-    for b in range(model.nb):
-        shell = b == 0
-        if (shell and model.consts[K_SHELL] == 0.0) or (not shell
-                                                       and model.body_i[b, B_HAS_ARC] == 0):
-            continue
-        signed_distance(obst, q[0], q[1], model.body_f, b, bs, r, hl, ht, shell, best)
-        out = min(out, float(best[0]))
-    return out
+    obst[O_ON] = 2.0  # measured, not touched
+    lateral = int(model.consts[K_LATERAL])
+    ncmax = contact_capacity(model.nb, lateral)
+    clearance = np.array([math.inf])
+    detect(model.body_f, model.body_i, model.consts, bs, q[0], q[1], roll_angle(model, q),
+           obst, model.settings.contacts_per_piece, np.zeros((ncmax, N_CF)),
+           np.zeros((ncmax, N_CI), dtype=np.int64), np.zeros(5), clearance)
+    return float(clearance[0])

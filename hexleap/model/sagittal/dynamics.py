@@ -6,6 +6,10 @@ so that numbers stay small wherever the robot is): a motion is (omega, v_x, v_z)
 velocity of the body point at the reference, a force is (n, F_x, F_z) with n its moment about
 the reference (about +y). A point r of a body turning at omega moves at v + omega (r_z, -r_x).
 A hinge at p has the motion axis (1, -p_z, p_x); the chassis' x and z slides (1, 0) and (0, 1).
+The roll (:mod:`~hexleap.model.sagittal.structure`) moves leg l's subtree as a slide along the
+chassis' z axis u = (sin pitch, cos pitch) of y_l per unit rate, so its axis on that subtree is
+(0, y_l u); its rows and columns sum over the legs (the left legs' sum and the right legs' sum
+added last, so that two sides alike cancel exactly).
 
 * :func:`kinematics`: each body's angle, joint origin, angular velocity, origin velocity and
   velocity-product acceleration, and its centre of mass (parents before children).
@@ -26,9 +30,10 @@ import math
 
 from numba import njit
 
-from hexleap.model.sagittal.structure import (B_CX, B_CZ, B_DOF, B_INERTIA, B_JX, B_JZ, B_MASS,
-                                              B_PARENT, D_ARMATURE, D_BODY, D_KIND, D_MADR,
-                                              D_NANC, D_PARENT, HINGE, SLIDE_X)
+from hexleap.model.sagittal.structure import (B_CX, B_CZ, B_DOF, B_INERTIA, B_JX, B_JZ, B_LIFT,
+                                              B_MASS, B_PARENT, B_Y, D_ARMATURE, D_BODY,
+                                              D_KIND, D_MADR, D_NANC, D_PARENT, HINGE, ROLL,
+                                              SLIDE_X)
 
 (S_ANG, S_COS, S_SIN, S_OX, S_OZ, S_W, S_VX, S_VZ, S_AX, S_AZ, S_CX, S_CZ) = range(12)
 N_S = 12
@@ -56,6 +61,12 @@ def kinematics(body_f, body_i, q, qd, bs):
             sp = bs[p, S_SIN]
             jx = body_f[b, B_JX]
             jz = body_f[b, B_JZ]
+            r = body_i[b, B_LIFT]
+            lift_w = 0.0
+            if r >= 0:  # the roll's slide of this leg along the chassis z
+                y = body_f[b, B_Y]
+                jz += y * q[r]
+                lift_w = y * qd[r]
             dx = cp * jx + sp * jz
             dz = -sp * jx + cp * jz
             ox = bs[p, S_OX] + dx
@@ -68,6 +79,11 @@ def kinematics(body_f, body_i, q, qd, bs):
             vz = bs[p, S_VZ] - wp * dx
             ax = bs[p, S_AX] - wp * wp * dx
             az = bs[p, S_AZ] - wp * wp * dz
+            if r >= 0:  # the slide's rate and its Coriolis term 2 w x (lift_w u)
+                vx += lift_w * sp
+                vz += lift_w * cp
+                ax += 2.0 * wp * lift_w * cp
+                az -= 2.0 * wp * lift_w * sp
         c = math.cos(a)
         s = math.sin(a)
         lx = body_f[b, B_CX]
@@ -97,6 +113,34 @@ def _axis_dot(kind, px, pz, fn, fx, fz):
 
 
 @njit(cache=True)
+def _roll_force(body_f, body_i, bs, comp):
+    """The roll's unit motion times the composite inertia: the momentum (n, F_x, F_z) of
+    every leg's subtree sliding at y_l u, and sum y_l^2 m_l (the left legs' sums, then the
+    right legs')."""
+    ux = bs[0, S_SIN]
+    uz = bs[0, S_COS]
+    n0 = x0 = z0 = yy0 = 0.0  # left
+    n1 = x1 = z1 = yy1 = 0.0  # right
+    for b in range(body_f.shape[0]):
+        if body_i[b, B_LIFT] < 0:
+            continue
+        y = body_f[b, B_Y]
+        m = comp[b, 0]
+        n = y * (comp[b, 2] * ux - comp[b, 1] * uz)
+        if y >= 0.0:
+            n0 += n
+            x0 += y * m * ux
+            z0 += y * m * uz
+            yy0 += y * y * m
+        else:
+            n1 += n
+            x1 += y * m * ux
+            z1 += y * m * uz
+            yy1 += y * y * m
+    return n0 + n1, x0 + x1, z0 + z1, yy0 + yy1
+
+
+@njit(cache=True)
 def mass_matrix(body_f, body_i, dof_f, dof_i, bs, comp, M):
     """The joint-space inertia (armature included) into the packed rows ``M``; ``comp``
     (nb, 4) is work space: each subtree's mass, first moments and second moment about the
@@ -115,6 +159,8 @@ def mass_matrix(body_f, body_i, dof_f, dof_i, bs, comp, M):
         for k in range(4):
             comp[p, k] += comp[b, k]
     nv = dof_i.shape[0]
+    ux = bs[0, S_SIN]
+    uz = bs[0, S_COS]
     for i in range(nv):
         b = dof_i[i, D_BODY]
         mt = comp[b, 0]
@@ -122,6 +168,18 @@ def mass_matrix(body_f, body_i, dof_f, dof_i, bs, comp, M):
         mz = comp[b, 2]
         jj = comp[b, 3]
         kind = dof_i[i, D_KIND]
+        adr = dof_i[i, D_MADR]
+        if kind == ROLL:
+            fn, fx, fz, yy = _roll_force(body_f, body_i, bs, comp)
+            M[adr] = yy + dof_f[i, D_ARMATURE]
+            j = dof_i[i, D_PARENT]
+            k = 1
+            while j >= 0:
+                bj = dof_i[j, D_BODY]
+                M[adr + k] = _axis_dot(dof_i[j, D_KIND], bs[bj, S_OX], bs[bj, S_OZ], fn, fx, fz)
+                k += 1
+                j = dof_i[j, D_PARENT]
+            continue
         if kind == HINGE:
             px = bs[b, S_OX]
             pz = bs[b, S_OZ]
@@ -136,12 +194,16 @@ def mass_matrix(body_f, body_i, dof_f, dof_i, bs, comp, M):
             fn = -mx
             fx = 0.0
             fz = mt
-        adr = dof_i[i, D_MADR]
+        y = body_f[b, B_Y]
         j = i
         k = 0
         while j >= 0:
             bj = dof_i[j, D_BODY]
-            M[adr + k] = _axis_dot(dof_i[j, D_KIND], bs[bj, S_OX], bs[bj, S_OZ], fn, fx, fz)
+            kj = dof_i[j, D_KIND]
+            if kj == ROLL:  # this leg's slide
+                M[adr + k] = y * (ux * fx + uz * fz)
+            else:
+                M[adr + k] = _axis_dot(kj, bs[bj, S_OX], bs[bj, S_OZ], fn, fx, fz)
             k += 1
             j = dof_i[j, D_PARENT]
         M[adr] += dof_f[i, D_ARMATURE]
@@ -169,8 +231,32 @@ def bias_forces(body_f, body_i, dof_i, bs, gravity, wrench, c):
         wrench[p, 2] += wrench[b, 2]
     for i in range(dof_i.shape[0]):
         b = dof_i[i, D_BODY]
-        c[i] = _axis_dot(dof_i[i, D_KIND], bs[b, S_OX], bs[b, S_OZ], wrench[b, 0],
-                         wrench[b, 1], wrench[b, 2])
+        kind = dof_i[i, D_KIND]
+        if kind == ROLL:
+            c[i] = _roll_dot(body_f, body_i, bs, wrench)
+        else:
+            c[i] = _axis_dot(kind, bs[b, S_OX], bs[b, S_OZ], wrench[b, 0], wrench[b, 1],
+                             wrench[b, 2])
+
+
+@njit(cache=True)
+def _roll_dot(body_f, body_i, bs, wrench):
+    """The roll's axis dotted with the subtrees' wrenches: sum over the legs of y_l u . F_l
+    (the left legs' sum, then the right legs')."""
+    ux = bs[0, S_SIN]
+    uz = bs[0, S_COS]
+    left = 0.0
+    right = 0.0
+    for b in range(body_f.shape[0]):
+        if body_i[b, B_LIFT] < 0:
+            continue
+        y = body_f[b, B_Y]
+        v = y * (ux * wrench[b, 1] + uz * wrench[b, 2])
+        if y >= 0.0:
+            left += v
+        else:
+            right += v
+    return left + right
 
 
 @njit(cache=True)

@@ -2,14 +2,16 @@
 
 :func:`state_from_mujoco` reads the robot through its named accessors
 (:class:`hexleap.sim.readout.RobotReadout`) and joints (:mod:`hexleap.robot.constants`):
-pitch (the IMU quaternion's, the trial's sign), pitch rate (the body-y gyro), the hips' angles
-and speeds, the rim hinges' angles and rates, the chassis origin and its velocity (world x, z).
-The robot also rolls and yaws a little (a few degrees; roll rates of a few rad/s), which the
-plane cannot hold; ``match="com"`` (the default) then places the chassis origin so that the
-sagittal robot's whole-body COM and its velocity are the MuJoCo robot's exactly (the robot's
-``subtreecom`` / ``subtreelinvel`` of the chassis, x and z: the quantities a replay is judged
-on), ``match="root"`` keeps the chassis origin's own position and velocity. For a robot moving
-in its sagittal plane the two agree (tests/model/sagittal/test_from_mujoco.py).
+pitch (the IMU quaternion's, the trial's sign), pitch rate (the body-y gyro), roll (the
+quaternion's body-x Euler angle, after pitch) and roll rate (the body-x gyro), the hips'
+angles and speeds, the rim hinges' angles and rates, the chassis origin and its velocity
+(world x, z). The robot also yaws and drifts sideways a little, which the model cannot hold
+(nor its roll, when roll is held at zero); ``match="com"`` (the default) then places the
+chassis origin so that the sagittal robot's whole-body COM and its velocity are the MuJoCo
+robot's exactly (the robot's ``subtreecom`` / ``subtreelinvel`` of the chassis, x and z: the
+quantities a replay is judged on), ``match="root"`` keeps the chassis origin's own position
+and velocity. For a robot moving in its sagittal plane the two agree
+(tests/model/sagittal/test_from_mujoco.py).
 
 A six-leg state maps to a lumped model as each pair's mean (the right hip unwrapped to the
 left's), to a rigid-leg model without its rim hinges, to an ``rslip`` model with its torsion
@@ -62,6 +64,7 @@ def robot_reading(mj_model: mujoco.MjModel, mj_data: mujoco.MjData) -> dict:
         "x": float(r.root_position()[0]), "z": float(r.root_position()[2]),
         "vx": float(root_v[0]), "vz": float(root_v[2]),
         "pitch": r.pitch(), "pitch_rate": r.pitch_rate(),
+        "roll": r.roll(), "roll_rate": r.roll_rate(),
         "hip": r.hip_angles(), "hip_rate": r.hip_speeds(),
         "rim": np.array([[d.qpos[a] for a in adr] for adr in qadr]).reshape(6, -1),
         "rim_rate": np.array([[d.qvel[a] for a in adr] for adr in dadr]).reshape(6, -1),
@@ -73,7 +76,7 @@ def robot_reading(mj_model: mujoco.MjModel, mj_data: mujoco.MjData) -> dict:
 def state_from_reading(model: SagittalModel, reading: dict, *, match: str = "com"
                        ) -> SagittalState:
     """A sagittal state of ``model`` from a robot reading (:func:`robot_reading`, or the
-    same keys from a recording)."""
+    same keys from a recording; ``roll`` and ``roll_rate`` may be missing: 0)."""
     if match not in MATCHES:
         raise HexleapError(f"match = {match!r}; known: {', '.join(MATCHES)}")
     hip, hip_w = np.asarray(reading["hip"], float), np.asarray(reading["hip_rate"], float)
@@ -92,7 +95,9 @@ def state_from_reading(model: SagittalModel, reading: dict, *, match: str = "com
             raise HexleapError(f"the robot's legs have {rim.shape[1]} rim hinges, the model's "
                                f"{nh}")
     state = SagittalState(reading["x"], reading["z"], reading["pitch"], hip, rim,
-                          reading["vx"], reading["vz"], reading["pitch_rate"], hip_w, rim_w)
+                          reading["vx"], reading["vz"], reading["pitch_rate"], hip_w, rim_w,
+                          float(reading.get("roll", 0.0)) if model.has_roll else 0.0,
+                          float(reading.get("roll_rate", 0.0)) if model.has_roll else 0.0)
     if match == "root":
         return state
     out = outputs(model, state)
@@ -116,20 +121,24 @@ def state_from_sim(model: SagittalModel, sim: RobotReadout, *, match: str = "com
 
 def robot_outputs(mj_model: mujoco.MjModel, mj_data: mujoco.MjData) -> dict[str, float]:
     """What the trial records of the MuJoCo robot, in :func:`outputs`' names: COM x, z,
-    vx, vz (``subtreecom``, ``subtreelinvel``), pitch and pitch rate."""
+    vx, vz (``subtreecom``, ``subtreelinvel``), pitch and pitch rate, roll and roll rate."""
     r = robot_reading(mj_model, mj_data)
     return {"x": r["com_x"], "z": r["com_z"], "vx": r["com_vx"], "vz": r["com_vz"],
-            "pitch": r["pitch"], "pitch_rate": r["pitch_rate"]}
+            "pitch": r["pitch"], "pitch_rate": r["pitch_rate"], "roll": r["roll"],
+            "roll_rate": r["roll_rate"]}
 
 
-def sagittal_kinetic_energy(mj_model: mujoco.MjModel, mj_data: mujoco.MjData) -> float:
+def sagittal_kinetic_energy(mj_model: mujoco.MjModel, mj_data: mujoco.MjData, *,
+                            roll: bool = False) -> float:
     """The MuJoCo robot's kinetic energy in its sagittal motion [J]: 1/2 v' M v (armature
-    included) with the root's lateral, roll and yaw rates set to zero."""
+    included) with the root's lateral, roll and yaw rates set to zero (``roll``: its roll
+    rate kept, the motion of a model with roll)."""
     d = copy.copy(mj_data)
     ix = RobotReadout(mj_model, d).index
     a = ix.root_dof
     d.qvel[a + 1] = 0.0   # lateral
-    d.qvel[a + 3] = 0.0   # roll (body x)
+    if not roll:
+        d.qvel[a + 3] = 0.0   # roll (body x)
     d.qvel[a + 5] = 0.0   # yaw (body z)
     mujoco.mj_forward(mj_model, d)
     mv = np.zeros(mj_model.nv)
@@ -140,7 +149,7 @@ def sagittal_kinetic_energy(mj_model: mujoco.MjModel, mj_data: mujoco.MjData) ->
 def mujoco_state(model: SagittalModel, mj_model: mujoco.MjModel, state: SagittalState
                  ) -> tuple[np.ndarray, np.ndarray]:
     """(qpos, qvel) of the MuJoCo robot moving in its sagittal plane in ``state`` (a six-leg
-    model of the robot's own leg variant)."""
+    model of the robot's own leg variant), rolled by its roll (a model with roll)."""
     if model.legs_per_model_leg != 1:
         raise HexleapError("a lumped state has no single MuJoCo robot state")
     ix = RobotReadout(mj_model, mujoco.MjData(mj_model)).index
@@ -148,9 +157,15 @@ def mujoco_state(model: SagittalModel, mj_model: mujoco.MjModel, state: Sagittal
     qpos = mj_model.qpos0.copy()
     qvel = np.zeros(mj_model.nv)
     a, v = ix.root_qpos, ix.root_dof
+    roll, rate = (state.roll, state.roll_rate) if model.has_roll else (0.0, 0.0)
+    cp, sp = np.cos(state.pitch / 2), np.sin(state.pitch / 2)
+    cr, sr = np.cos(roll / 2), np.sin(roll / 2)
     qpos[a:a + 3] = state.x, 0.0, state.z
-    qpos[a + 3:a + 7] = np.cos(state.pitch / 2), 0.0, np.sin(state.pitch / 2), 0.0
-    qvel[v:v + 6] = state.vx, 0.0, state.vz, 0.0, state.pitch_rate, 0.0
+    qpos[a + 3:a + 7] = cp * cr, cp * sr, sp * cr, -sp * sr  # pitch, then roll (z-y-x)
+    # the body-frame angular velocity of pitch and roll rates: (roll rate, pitch rate cos
+    # roll, -pitch rate sin roll)
+    qvel[v:v + 6] = (state.vx, 0.0, state.vz, rate, state.pitch_rate * np.cos(roll),
+                     -state.pitch_rate * np.sin(roll))
     qpos[ix.hip_qpos] = state.hip
     qvel[ix.hip_dof] = state.hip_rate
     for leg in range(6):

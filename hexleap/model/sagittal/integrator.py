@@ -32,9 +32,10 @@ from hexleap.model.sagittal.control import CONSTANT_VOLTAGE, MOTORS_OFF, PD_TABL
 from hexleap.model.sagittal.dynamics import (S_ANG, S_W, bias_forces, com_state, factor,
                                              kinematics, mass_matrix, solve)
 from hexleap.model.sagittal.structure import (D_DAMPING, D_MADR, D_NANC, D_STIFFNESS, K_BACK_EMF,
-                                              K_CURRENT_LIMIT, K_GRAVITY, K_MOTORS,
-                                              K_RESISTANCE, K_SWEEPS, K_TIMESTEP, K_TOLERANCE,
-                                              K_TORQUE_PER_AMP, L_HIP_DOF)
+                                              K_CURRENT_LIMIT, K_GRAVITY, K_LATERAL, K_MOTORS,
+                                              K_RESISTANCE, K_ROLL_DOF, K_ROOT_DOFS, K_SWEEPS,
+                                              K_TIMESTEP, K_TOLERANCE, K_TORQUE_PER_AMP,
+                                              L_HIP_DOF)
 
 # --- the work space (a tuple, see :func:`workspace`) ---------------------------------------
 W_BS, W_COMP, W_WRENCH, W_M, W_L, W_DINV, W_M2, W_L2, W_DINV2, W_VEC = range(10)
@@ -57,8 +58,9 @@ def workspace(model, max_depth: int | None = None):
     nb, nv, nm = model.nb, model.nv, model.n_mass
     if max_depth is None:
         max_depth = int(model.dof_i[:, D_NANC].max())
-    ncmax = ct.contact_capacity(nb)
-    nkeys = ct.warm_keys(nb)
+    lateral = int(model.consts[K_LATERAL])
+    ncmax = ct.contact_capacity(nb, lateral)
+    nkeys = ct.warm_keys(nb, lateral)
     nr = 2 * ncmax
     return (np.zeros((nb, 12)), np.zeros((nb, 4)), np.zeros((nb, 3)), np.zeros(nm),
             np.zeros(nm), np.zeros(nv), np.zeros(nm), np.zeros(nm), np.zeros(nv),
@@ -123,7 +125,9 @@ def physics_step(mod, work, q, qd, volt, motor_mode, mu, obst, clearance):
     # contacts at this state
     con_f = work[W_CON_F]
     con_i = work[W_CON_I]
-    nc = ct.detect(body_f, body_i, consts, bs, q[0], q[1], obst, cpc, con_f, con_i,
+    roll = int(consts[K_ROLL_DOF])
+    phi = q[roll] if roll >= 0 else 0.0
+    nc = ct.detect(body_f, body_i, consts, bs, q[0], q[1], phi, obst, cpc, con_f, con_i,
                    work[W_BEST], clearance)
     qc = vec[V_QFRC_CONSTRAINT]
     for i in range(nv):
@@ -147,7 +151,7 @@ def physics_step(mod, work, q, qd, volt, motor_mode, mu, obst, clearance):
                 rv[R_A0, r] = ct.row_dot(path, npath, rowj, c, r, qs)
                 rv[R_VEL, r] = ct.row_dot(path, npath, rowj, c, r, qd)
         ct.reference(consts, con_f, nc, rv[R_VEL], rv[R_AREF], rv[R_RDIAG])
-        ct.delassus(con_i, nc, path, npath, rowy, dinv, H)
+        ct.delassus(con_i, nc, path, npath, rowy, dinv, H, int(consts[K_ROOT_DOFS]))
         f = rv[R_F]
         g = rv[R_G]
         for r in range(2 * nc):
@@ -224,14 +228,17 @@ def physics_step(mod, work, q, qd, volt, motor_mode, mu, obst, clearance):
 
 
 # --- the run ------------------------------------------------------------------------------
-# record columns (rec_s): t, COM x, z, vx, vz (world), pitch, pitch rate
-RS_T, RS_X, RS_Z, RS_VX, RS_VZ, RS_PITCH, RS_RATE = range(7)
-N_RS = 7
+# record columns (rec_s): t, COM x, z, vx, vz (world), pitch, pitch rate, roll, roll rate
+RS_T, RS_X, RS_Z, RS_VX, RS_VZ, RS_PITCH, RS_RATE, RS_ROLL, RS_ROLL_RATE = range(9)
+N_RS = 9
 # flight columns: lift-off (first airborne state), touch-down (first contact after; nan:
-# none yet), the take-off state (last contact state: t, COM x, z, vx, vz, pitch, rate), the
-# stance it ended
-(FL_OFF, FL_ON, FL_T, FL_X, FL_Z, FL_VX, FL_VZ, FL_PITCH, FL_RATE, FL_STANCE) = range(10)
-N_FL = 10
+# none yet), the take-off state (last contact state: t, COM x, z, vx, vz, pitch, rate, roll,
+# roll rate), the stance it ended
+(FL_OFF, FL_ON, FL_T, FL_X, FL_Z, FL_VX, FL_VZ, FL_PITCH, FL_RATE, FL_ROLL, FL_ROLL_RATE,
+ FL_STANCE) = range(12)
+N_FL = 12
+N_LAST = 9
+"""Entries of a take-off state (FL_T .. FL_ROLL_RATE)."""
 STOP_TIME, STOP_AFTER_TAKEOFF, STOP_LANDING, STOP_DIVERGED = range(4)
 
 
@@ -262,6 +269,7 @@ def run(mod, work, q, qd, t0, g0, nsteps, substeps, ctrl_mode, kp, kd, supply, r
     consts = mod[5]
     leg_i = mod[4]
     h = consts[K_TIMESTEP]
+    roll = int(consts[K_ROLL_DOF])
     nl = leg_i.shape[0]
     bs = work[W_BS]
     out = work[W_STEP]
@@ -276,7 +284,8 @@ def run(mod, work, q, qd, t0, g0, nsteps, substeps, ctrl_mode, kp, kd, supply, r
     counted = False  # the flight in progress began after a contact (a take-off)
     seen_contact = False
     prev_on = np.zeros(nl + 1, dtype=np.bool_)
-    last = np.full(7, np.nan)  # the last contact state: t, COM x, z, vx, vz, pitch, rate
+    last = np.full(N_LAST, np.nan)  # the last contact state: t, COM x, z, vx, vz, pitch,
+    # rate, roll, roll rate
     steps_in_rec = 0
     reason = STOP_TIME
     t_takeoff = np.inf
@@ -302,6 +311,8 @@ def run(mod, work, q, qd, t0, g0, nsteps, substeps, ctrl_mode, kp, kd, supply, r
                 hw[leg] = qd[leg_i[leg, L_HIP_DOF]]
         rx = q[0]
         rz = q[1]
+        phi = q[roll] if roll >= 0 else 0.0
+        phi_w = qd[roll] if roll >= 0 else 0.0
         mu = mu_stance[min(stance, mu_stance.shape[0]) - 1]
         physics_step(mod, work, q, qd, volt, ctrl_mode, mu, obst, clearance)
         if not (math.isfinite(q[0]) and math.isfinite(q[1]) and math.isfinite(q[2])):
@@ -326,6 +337,8 @@ def run(mod, work, q, qd, t0, g0, nsteps, substeps, ctrl_mode, kp, kd, supply, r
                 rec_s[nrec, RS_VZ] = vz
                 rec_s[nrec, RS_PITCH] = bs[0, S_ANG]
                 rec_s[nrec, RS_RATE] = bs[0, S_W]
+                rec_s[nrec, RS_ROLL] = phi
+                rec_s[nrec, RS_ROLL_RATE] = phi_w
                 for leg in range(nl):
                     rec_hq[nrec, leg] = hq[leg]
                     rec_hw[nrec, leg] = hw[leg]
@@ -379,6 +392,8 @@ def run(mod, work, q, qd, t0, g0, nsteps, substeps, ctrl_mode, kp, kd, supply, r
             last[4] = vz
             last[5] = bs[0, S_ANG]
             last[6] = bs[0, S_W]
+            last[7] = phi
+            last[8] = phi_w
         else:
             airborne += 1
             if airborne >= min_air and not in_flight:
@@ -387,7 +402,7 @@ def run(mod, work, q, qd, t0, g0, nsteps, substeps, ctrl_mode, kp, kd, supply, r
                 if nfl < flights.shape[0]:
                     flights[nfl, FL_OFF] = t - (airborne - 1) * h
                     flights[nfl, FL_ON] = np.nan
-                    for c in range(7):
+                    for c in range(N_LAST):
                         flights[nfl, FL_T + c] = last[c] if seen_contact else np.nan
                     flights[nfl, FL_STANCE] = stance if seen_contact else stance - 1
                 nfl += 1

@@ -42,8 +42,17 @@ class SagittalSettings:
         2, "MuJoCo contacts that one planar floor contact stands for: the robot's plane-mesh "
         "(plane-box) collision puts one under each edge of the tread (y = +-width/2) at each "
         "of a rim piece's lowest mesh vertices (at each of the shell's lowest corners), at "
-        "the same sagittal point. The planar contact carries their sum (its regulariser is "
-        "divided by this).", lo=1, hi=4)
+        "the same sagittal point. Without roll the planar contact carries their sum (its "
+        "regulariser is divided by this); with roll they are separate contacts spread evenly "
+        "across the tread (2: its two edges; 1: its centre line), the shell's at its own "
+        "corners.", lo=1, hi=4)
+    roll: bool = setting(
+        True, "The body rolls: a fourth body degree of freedom (rotation about the chassis' "
+        "forward axis, small-angle), the legs at their hips' lateral offsets and every floor "
+        "contact at its own lateral place (each tread edge, each shell corner), so that the "
+        "legs' normal forces balance in roll as on the robot (a tripod's lone leg carries "
+        "half the weight). False: roll held at zero, the planar model (the tread's edges and "
+        "the shell's side corners merged). Six legs only: lumped pairs have no roll.")
     lumped_pairs: bool = setting(
         False, "Three legs, each a left/right pair lumped (two legs' mass, springs and "
         "dampers, two motors): the three-leg model's convention. False: six legs.")

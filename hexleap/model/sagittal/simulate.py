@@ -73,8 +73,8 @@ class Flight:
     """An airborne interval of at least MIN_FLIGHT_S. ``liftoff``: its first airborne
     physics state; ``touchdown``: the first contact state after it (None: still flying at
     the end). ``takeoff``: the last contact state before it (t, COM x, z, vx, vz, pitch,
-    pitch_rate), None for a flight already in progress at the start. ``stance``: the stance
-    it ended (1 = the leap's first step)."""
+    pitch_rate, roll, roll_rate), None for a flight already in progress at the start.
+    ``stance``: the stance it ended (1 = the leap's first step)."""
 
     liftoff: float
     touchdown: float | None
@@ -84,8 +84,8 @@ class Flight:
 
 @dataclass
 class Trajectory:
-    """At the start and at every control tick t: the state at t (COM, pitch, hips), the
-    voltage set at t, and over the tick that starts at t the mean contact forces on the
+    """At the start and at every control tick t: the state at t (COM, pitch, roll, hips),
+    the voltage set at t, and over the tick that starts at t the mean contact forces on the
     robot (per leg and the shell: ``fn`` the floor's normal, ``ft`` its tangential, world
     z and x) and whether it touched (the floor; the obstacle: ``obstacle_contact``)."""
 
@@ -107,6 +107,9 @@ class Trajectory:
     shell_contact: np.ndarray
     obstacle_force: np.ndarray
     obstacle_contact: np.ndarray
+    roll: np.ndarray = field(default=None)
+    """Roll [rad] (0 without roll), and its rate [rad/s]."""
+    roll_rate: np.ndarray = field(default=None)
 
 
 @dataclass
@@ -211,7 +214,8 @@ def simulate(model: SagittalModel, state: SagittalState, t_start: float, control
         fn=rec_fz[:n, :nl].copy(), ft=rec_fx[:n, :nl].copy(), contact=rec_on[:n, :nl] > 0,
         shell_fn=rec_fz[:n, nl].copy(), shell_ft=rec_fx[:n, nl].copy(),
         shell_contact=rec_on[:n, nl] > 0, obstacle_force=rec_obst[:n, :2].copy(),
-        obstacle_contact=rec_obst[:n, 2] > 0)
+        obstacle_contact=rec_obst[:n, 2] > 0, roll=rec_s[:n, it.RS_ROLL].copy(),
+        roll_rate=rec_s[:n, it.RS_ROLL_RATE].copy())
     names = list(model.legs) + ["shell"]
     intervals = {name: [(float(a), float(b)) for a, b in iv[j, :min(niv[j], iv.shape[1])]]
                  for j, name in enumerate(names)}
@@ -222,7 +226,8 @@ def simulate(model: SagittalModel, state: SagittalState, t_start: float, control
             take = {"t": float(row[it.FL_T]), "x": float(row[it.FL_X]),
                     "z": float(row[it.FL_Z]), "vx": float(row[it.FL_VX]),
                     "vz": float(row[it.FL_VZ]), "pitch": float(row[it.FL_PITCH]),
-                    "pitch_rate": float(row[it.FL_RATE])}
+                    "pitch_rate": float(row[it.FL_RATE]), "roll": float(row[it.FL_ROLL]),
+                    "roll_rate": float(row[it.FL_ROLL_RATE])}
         on = float(row[it.FL_ON])
         fl.append(Flight(float(row[it.FL_OFF]), on if math.isfinite(on) else None, take,
                          int(row[it.FL_STANCE])))

@@ -1,11 +1,15 @@
-"""The sagittal state, named: the chassis origin, the hips and the rim hinges, and their rates.
+"""The sagittal state, named: the chassis origin, its roll, the hips and the rim hinges, and
+their rates.
 
-``q = (x, z, pitch, per leg: hip, its rim hinges hip to toe)``, ``qd`` the same rates; x, z
-the chassis origin (the middle hips' midpoint) in the world, pitch the paper's sign (positive
-head down), hip angles relative to the body (0 = straight down), rim angles relative to the
-piece above. :meth:`SagittalState.vectors` and :meth:`SagittalState.of_vectors` convert;
+``q = (x, z, pitch, [roll,] per leg: hip, its rim hinges hip to toe)``, ``qd`` the same rates;
+x, z the chassis origin (the middle hips' midpoint) in the world, pitch the paper's sign
+(positive head down), roll about the chassis' forward axis (positive: the left side up; the
+robot's body-x Euler angle after pitch), hip angles relative to the body (0 = straight down),
+rim angles relative to the piece above. A model without roll holds it at zero (a state's roll
+is not used). :meth:`SagittalState.vectors` and :meth:`SagittalState.of_vectors` convert;
 :func:`outputs` gives what the robot's trial records: the whole robot's COM position and
-velocity (MuJoCo's ``subtreecom``/``subtreelinvel`` of the chassis), pitch and pitch rate.
+velocity (MuJoCo's ``subtreecom``/``subtreelinvel`` of the chassis), pitch, pitch rate, roll
+and roll rate.
 """
 
 from __future__ import annotations
@@ -37,6 +41,8 @@ class SagittalState:
     pitch_rate: float = 0.0
     hip_rate: np.ndarray = field(default=None)
     rim_rate: np.ndarray = field(default=None)
+    roll: float = 0.0
+    roll_rate: float = 0.0
 
     def __post_init__(self) -> None:
         hip = np.asarray(self.hip, dtype=float)
@@ -64,6 +70,9 @@ class SagittalState:
         qd = np.zeros(model.nv)
         q[:3] = self.x, self.z, self.pitch
         qd[:3] = self.vx, self.vz, self.pitch_rate
+        if model.has_roll:
+            q[model.roll_dof] = self.roll
+            qd[model.roll_dof] = self.roll_rate
         q[model.hip_dofs] = self.hip
         qd[model.hip_dofs] = self.hip_rate
         for leg, dofs in enumerate(model.rim_dofs):
@@ -76,19 +85,23 @@ class SagittalState:
         q = np.asarray(q, dtype=float)
         qd = np.asarray(qd, dtype=float)
         rims = [list(d) for d in model.rim_dofs]
+        r = model.roll_dof
         return cls(float(q[0]), float(q[1]), float(q[2]), q[model.hip_dofs].copy(),
                    np.array([q[d] for d in rims]).reshape(model.nlegs, -1), float(qd[0]),
                    float(qd[1]), float(qd[2]), qd[model.hip_dofs].copy(),
-                   np.array([qd[d] for d in rims]).reshape(model.nlegs, -1))
+                   np.array([qd[d] for d in rims]).reshape(model.nlegs, -1),
+                   float(q[r]) if r >= 0 else 0.0, float(qd[r]) if r >= 0 else 0.0)
 
     def mirrored(self) -> "SagittalState":
-        """Left and right legs exchanged (six legs; the robot's tripod mirror)."""
+        """Left and right legs exchanged and the roll reversed (six legs; the robot's tripod
+        mirror: its reflection in its sagittal plane)."""
         n = len(self.hip)
         if n != 6:
             raise HexleapError("only a six-leg state has a tripod mirror")
         swap = [3, 4, 5, 0, 1, 2]
         return replace(self, hip=self.hip[swap], rim=self.rim[swap],
-                       hip_rate=self.hip_rate[swap], rim_rate=self.rim_rate[swap])
+                       hip_rate=self.hip_rate[swap], rim_rate=self.rim_rate[swap],
+                       roll=-self.roll, roll_rate=-self.roll_rate)
 
 
 def body_states(model: SagittalModel, q, qd) -> np.ndarray:
@@ -99,11 +112,14 @@ def body_states(model: SagittalModel, q, qd) -> np.ndarray:
 
 
 def outputs(model: SagittalModel, state: SagittalState) -> dict[str, float]:
-    """The whole robot's COM (x, z) and velocity, pitch and pitch rate (the trial's names)."""
+    """The whole robot's COM (x, z) and velocity, pitch and pitch rate, roll and roll rate
+    (the trial's names; roll 0 for a model without it)."""
     q, qd = state.vectors(model)
     cx, cz, vx, vz = com_state(model.body_f, body_states(model, q, qd))
+    roll = model.has_roll
     return {"x": state.x + cx, "z": state.z + cz, "vx": vx, "vz": vz, "pitch": state.pitch,
-            "pitch_rate": state.pitch_rate}
+            "pitch_rate": state.pitch_rate, "roll": state.roll if roll else 0.0,
+            "roll_rate": state.roll_rate if roll else 0.0}
 
 
 

@@ -2,7 +2,8 @@
 
 :func:`build_model` turns the robot's parameter set and MuJoCo settings into a
 :class:`SagittalModel`: a tree of planar rigid bodies with one degree of freedom each, the
-chassis first (three: x, z, pitch), then per leg its rim pieces from the hip
+chassis first (three: x, z, pitch; four with ``[sagittal] roll``: and roll), then per leg its
+rim pieces from the hip
 (:meth:`hexleap.robot.legs.LegShape.pieces`, the builder's own layout: ``flexible`` six pieces
 on five flexure hinges, ``rslip`` a link and the rim on the torsion hinge, ``rigid`` one
 piece), with their masses, centres and pitch inertias (:meth:`LegShape.piece_mass_props`), the
@@ -16,6 +17,17 @@ down-pointing vector backward (pitch positive = head down). A body's frame has i
 its joint; body 0 (the chassis) has its origin at the chassis frame (the middle hips'
 midpoint, the shell's centre). Left and right legs at the same x share the plane: each has its
 own angle, rate and contacts.
+
+**Roll** (small-angle): the chassis turns by phi about its own forward axis through its
+origin, which lifts every point at lateral offset y by y phi along the chassis' z axis (the
+lateral shift -z phi and the terms of order phi^2 are left out: at the robot's few degrees
+they move a point by well under a millimetre). Each leg stays in its vertical plane at its
+hip's lateral offset (:func:`hexleap.robot.builder.hip_positions`), so to the planar tree a
+roll is a slide of every leg at its hip, along the chassis z, of y_leg phi: one more dof
+(``ROLL``, after pitch, the legs' parent) whose motion on leg l's subtree is that slide, plus
+the rotational inertia no slide carries (``roll_inertia``: the whole robot's I_xx about the
+chassis' forward axis with the legs straight down, the builder's inertials, less the legs'
+y^2 m). A contact at lateral offset y has y (n . z_chassis) in the roll's Jacobian column.
 
 The contact regulariser uses MuJoCo's approximate diagonal (``body_invweight0`` of the
 compiled robot, mean translational inverse inertia at qpos0: MuJoCo's ``mj_diagApprox``),
@@ -55,7 +67,7 @@ PAIRS = ("front", "middle", "hind")
 PAIR_LEGS = {pair: (f"{pair}_left", f"{pair}_right") for pair in PAIRS}
 
 # --- dof kinds --------------------------------------------------------------------------
-SLIDE_X, SLIDE_Z, HINGE = 0, 1, 2
+SLIDE_X, SLIDE_Z, HINGE, ROLL = 0, 1, 2, 3
 
 # --- body_f columns -----------------------------------------------------------------------
 (B_JX, B_JZ, B_MASS, B_CX, B_CZ, B_INERTIA, B_ARC_X, B_ARC_Z, B_ARC_LO, B_ARC_HI,
@@ -68,10 +80,14 @@ B_EDGE_NORMAL = 23
 frame: the end at theta_lo, the end at theta_hi, the inner chord."""
 B_MESH_N = 29
 """Equal arc intervals of the piece's mesh (the MuJoCo robot collides its vertices)."""
-N_BF = 30
+B_Y = 30
+"""The body's lateral offset [m] (its leg's hip's; 0 for the chassis): the centre line of its
+tread, where a roll lifts it by B_Y phi."""
+N_BF = 31
 # --- body_i columns -----------------------------------------------------------------------
-B_PARENT, B_DOF, B_LEG, B_HAS_ARC = range(4)
-N_BI = 4
+B_PARENT, B_DOF, B_LEG, B_HAS_ARC, B_LIFT = range(5)
+N_BI = 5
+"""B_LIFT: the roll dof that lifts the body at its joint (a leg's first piece), else -1."""
 # --- dof_f / dof_i columns ----------------------------------------------------------------
 D_STIFFNESS, D_DAMPING, D_ARMATURE = range(3)
 N_DF = 3
@@ -84,8 +100,12 @@ N_LI = 3
 (K_RADIUS, K_RADIUS_IN, K_GRAVITY, K_TIMESTEP, K_TIMECONST, K_DAMPRATIO, K_DMIN, K_DMAX,
  K_WIDTH, K_MIDPOINT, K_POWER, K_IMPRATIO, K_TORQUE_PER_AMP, K_BACK_EMF, K_RESISTANCE,
  K_CURRENT_LIMIT, K_SUPPLY, K_MOTORS, K_SHELL, K_SHELL_HALF_LENGTH, K_SHELL_HALF_THICKNESS,
- K_SHELL_DIAG_FLOOR, K_SWEEPS, K_TOLERANCE) = range(24)
-N_K = 24
+ K_SHELL_DIAG_FLOOR, K_SWEEPS, K_TOLERANCE, K_ROLL_DOF, K_ROOT_DOFS, K_LATERAL,
+ K_TREAD_HALF_WIDTH, K_SHELL_HALF_WIDTH) = range(29)
+N_K = 29
+"""K_ROLL_DOF: the roll dof (-1: none); K_ROOT_DOFS: the chassis' dofs (3 or 4), which every
+leg's dof path ends in; K_LATERAL: floor contacts across a tread with roll (0: without roll,
+the planar contacts); the tread's and the shell's half widths."""
 
 
 
@@ -114,6 +134,19 @@ class SagittalModel:
     """Per leg: its rim hinges' dofs, hip to toe (empty for a rigid leg)."""
     body_names: tuple[str, ...] = field(default=())
     """The MuJoCo body each sagittal body copies (a left leg's for a lumped pair)."""
+    roll_dof: int = -1
+    """The roll's dof (3), or -1 when roll is held at zero (``[sagittal] roll = false``, or
+    lumped pairs)."""
+
+    @property
+    def has_roll(self) -> bool:
+        return self.roll_dof >= 0
+
+    @property
+    def roll_inertia(self) -> float:
+        """The roll's own inertia [kg m^2] beside the legs' slides (the armature of its dof;
+        0 without roll)."""
+        return float(self.dof_f[self.roll_dof, D_ARMATURE]) if self.has_roll else 0.0
 
     @property
     def nlegs(self) -> int:
@@ -168,6 +201,7 @@ def build_model(params: RobotParams, config: ModelConfig | None = None,
     hips = hip_positions(p)
     invweight, impratio = _mujoco_facts(p, config)
     n_per = 2 if settings.lumped_pairs else 1
+    roll = settings.roll and not settings.lumped_pairs
     legs = PAIRS if settings.lumped_pairs else SIX_LEGS
     robot_leg = {leg: (PAIR_LEGS[leg][0] if settings.lumped_pairs else leg) for leg in legs}
     cpp = settings.contacts_per_piece
@@ -192,18 +226,21 @@ def build_model(params: RobotParams, config: ModelConfig | None = None,
     row[B_DIAG_FLOOR] = invweight[C.CHASSIS] / cpp
     row[B_DIAG_OBSTACLE] = invweight[C.CHASSIS]
     bf.append(row)
-    bi.append([-1, 2, -1, 0])
+    bi.append([-1, 3 if roll else 2, -1, 0, -1])
     names.append(C.CHASSIS)
     add_dof(-1, 0, SLIDE_X)
     add_dof(0, 0, SLIDE_Z)
     add_dof(1, 0, HINGE)
+    root_dof = 2
+    if roll:
+        root_dof = add_dof(2, 0, ROLL)
 
     leg_i, hip_dofs, rim_dofs = [], [], []
     for li, leg in enumerate(legs):
         name = robot_leg[leg]
         first = len(bf)
         hinge_dofs = []
-        prev_dof, prev_body, prev_origin = 2, 0, None
+        prev_dof, prev_body, prev_origin = root_dof, 0, None
         for pc, mp in zip(pieces, masses):
             b = len(bf)
             row = np.zeros(N_BF)
@@ -254,8 +291,10 @@ def build_model(params: RobotParams, config: ModelConfig | None = None,
             iw = invweight[body_name] / n_per
             row[B_DIAG_FLOOR] = iw / cpp
             row[B_DIAG_OBSTACLE] = iw
+            row[B_Y] = hips[name][1] if roll else 0.0
             bf.append(row)
-            bi.append([prev_body, dof, li, int(has_arc)])
+            bi.append([prev_body, dof, li, int(has_arc),
+                       root_dof if roll and pc.index == 0 else -1])
             names.append(body_name)
             prev_dof, prev_body, prev_origin = dof, b, pc.origin
         leg_i.append([hip_dofs[-1], first, len(bf) - first])
@@ -296,14 +335,46 @@ def build_model(params: RobotParams, config: ModelConfig | None = None,
     consts[K_SHELL_DIAG_FLOOR] = invweight[C.CHASSIS] / cpp
     consts[K_SWEEPS] = settings.contact_sweeps
     consts[K_TOLERANCE] = settings.contact_tolerance
+    consts[K_ROLL_DOF] = root_dof if roll else -1
+    consts[K_ROOT_DOFS] = root_dof + 1
+    consts[K_LATERAL] = cpp if roll else 0
+    consts[K_TREAD_HALF_WIDTH] = p.leg.width / 2
+    consts[K_SHELL_HALF_WIDTH] = p.body.width / 2
+
+    body_f = np.array(bf)
+    dof_f = np.array(df, dtype=float)
+    if roll:
+        dof_f[root_dof, D_ARMATURE] = _roll_inertia(body_f, np.array(bi, dtype=np.int64),
+                                                    i_body[0], c_body[1],
+                                                    [mp.fullinertia[0] for mp in masses])
 
     return SagittalModel(
         params=p, config=config, settings=settings, legs=tuple(legs),
-        legs_per_model_leg=n_per, nb=len(bf), nv=nv, body_f=np.array(bf),
-        body_i=np.array(bi, dtype=np.int64), dof_f=np.array(df, dtype=float), dof_i=dof_i,
+        legs_per_model_leg=n_per, nb=len(bf), nv=nv, body_f=body_f,
+        body_i=np.array(bi, dtype=np.int64), dof_f=dof_f, dof_i=dof_i,
         leg_i=np.array(leg_i, dtype=np.int64), consts=consts, n_mass=adr,
         hip_dofs=np.array(hip_dofs, dtype=np.int64), rim_dofs=tuple(rim_dofs),
-        body_names=tuple(names))
+        body_names=tuple(names), roll_dof=root_dof if roll else -1)
+
+
+def _roll_inertia(body_f, body_i, chassis_ixx: float, chassis_y: float,
+                  piece_ixx: list[float]) -> float:
+    """The roll's own inertia: the whole robot's I_xx about the chassis' forward axis with
+    the legs straight down (every body's own I_xx, as the builder gives it, and m (y^2 + z^2)
+    of its centre), less what the legs' slides carry (m y_leg^2). Constant: as the legs turn,
+    their share of the robot's I_xx (m z^2, their pieces' orientation) changes by under 2 %
+    of it (tests/model/sagittal/test_roll.py)."""
+    nb = body_f.shape[0]
+    cz = np.zeros(nb)  # centres' heights below the chassis origin, everything at q = 0
+    oz = np.zeros(nb)
+    for b in range(1, nb):
+        oz[b] = oz[body_i[b, B_PARENT]] + body_f[b, B_JZ]
+        cz[b] = oz[b] + body_f[b, B_CZ]
+    cz[0] = body_f[0, B_CZ]
+    m = body_f[:, B_MASS]
+    npieces = len(piece_ixx)
+    own = chassis_ixx + sum(piece_ixx[(b - 1) % npieces] for b in range(1, nb))
+    return float(own + (m * cz * cz).sum() + m[0] * chassis_y ** 2)
 
 
 __all__ = ["SagittalModel", "build_model", "SIX_LEGS", "PAIRS", "PAIR_LEGS"]

@@ -50,6 +50,8 @@ def _mujoco_dofs(model, m: mujoco.MjModel) -> np.ndarray:
     ix = RobotIndex.of(m)
     out = np.zeros(model.nv, dtype=int)
     out[:3] = ix.root_dof + np.array([0, 2, 4])  # x, z, pitch (body y)
+    if model.has_roll:
+        out[model.roll_dof] = ix.root_dof + 3  # roll (body x)
     for li, leg in enumerate(model.legs):
         out[model.hip_dofs[li]] = m.jnt_dofadr[m.joint(C.hip_joint(leg)).id]
         for k, dof in enumerate(model.rim_dofs[li]):

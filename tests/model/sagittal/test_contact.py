@@ -10,8 +10,8 @@ import pytest
 from scipy.optimize import minimize
 
 from hexleap.control.buehler_clock import GaitParams
-from hexleap.model.sagittal import (HipReferences, Obstacle, SagittalState, Stop, build_model,
-                                    simulate, table_control)
+from hexleap.model.sagittal import (HipReferences, Obstacle, SagittalSettings, SagittalState,
+                                    Stop, build_model, simulate, table_control)
 from hexleap.model.sagittal import integrator as it
 from hexleap.model.sagittal.contact import N_O, clearance_at, contacts_at, solve_contacts
 from hexleap.model.sagittal.from_mujoco import mujoco_state
@@ -69,9 +69,12 @@ def test_its_penetration_is_mujocos_order(standing, model):
     assert 0.5 < deepest / mj_deepest < 2.0
 
 
-def test_one_step_on_the_floor_is_mujocos(model, params, exact_scene, random_state, mujoco_dofs):
+@pytest.mark.parametrize("roll", [True, False])
+def test_one_step_on_the_floor_is_mujocos(params, exact_scene, random_state, mujoco_dofs, roll):
     """A robot moving in its plane, four rim pieces pressed into the floor, sliding: the
-    step's velocity change is MuJoCo's (the contacts where MuJoCo puts them)."""
+    step's velocity change is MuJoCo's (the contacts where MuJoCo puts them: with roll each
+    tread edge its own, without one for both)."""
+    model = build_model(params, ModelConfig(), SagittalSettings(roll=roll))
     state = random_state(model, params, 1, symmetric=True)
     d = mujoco.MjData(exact_scene)
     d.qpos[:], d.qvel[:] = mujoco_state(model, exact_scene, state)
@@ -79,15 +82,20 @@ def test_one_step_on_the_floor_is_mujocos(model, params, exact_scene, random_sta
     d.ctrl[:] = volt
     mujoco.mj_forward(exact_scene, d)
     mj_points = np.sort([c.pos[0] for c in d.contact[:d.ncon]])
+    d_contacts = [c for c in d.contact[:d.ncon]]
     qvel0 = d.qvel.copy()
     mujoco.mj_step(exact_scene, d)
     mj_dv = (d.qvel - qvel0)[mujoco_dofs(model, exact_scene)]
     ours = contacts_at(model, state)
-    points = np.sort([c["point"][0] for c in ours for _ in range(2)])  # two tread edges each
+    each = 1 if roll else model.settings.contacts_per_piece  # MuJoCo contacts in one of ours
+    points = np.sort([c["point"][0] for c in ours for _ in range(each)])
     assert points == pytest.approx(mj_points, abs=1e-7)
+    if roll:
+        sides = np.sort([c["y"] for c in ours])
+        assert sides == pytest.approx(np.sort([c.pos[1] for c in d_contacts]), abs=1e-9)
     q, qd = state.vectors(model)
     qd0 = qd.copy()
-    it.physics_step(model_arrays(model), it.workspace(model, 9), q, qd, volt, 0,
+    it.physics_step(model_arrays(model), it.workspace(model), q, qd, volt, 0,
                     params.ground.friction, np.zeros(N_O), np.array([0.1]))
     dv = qd - qd0
     assert np.abs(dv - mj_dv).max() < 2e-3 * np.abs(mj_dv).max()

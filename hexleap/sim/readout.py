@@ -148,10 +148,11 @@ class RobotReadout:
         return float(self.data.sensordata[self.index.imu_gyro][1])
 
     def roll(self) -> float:
-        """Body roll [rad] about its forward (x) axis, the Euler angle after yaw and pitch
-        (z-y-x, as :meth:`pitch`): positive = the left side up."""
+        """Body roll [rad] about its forward axis, positive = the left side up: the tilt of its
+        lateral (y) axis, asin of that axis' world-z component (as :meth:`pitch` is the
+        forward axis'; the z-y-x Euler roll to within 1 - cos(pitch))."""
         w, x, y, z = self._quat.tolist()
-        return math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
+        return math.asin(min(1.0, max(-1.0, 2.0 * (w * x + y * z))))
 
     def roll_rate(self) -> float:
         """Roll rate [rad/s]: the IMU gyro about the body's x axis (positive = the left side
@@ -253,7 +254,7 @@ def pitch(quat: np.ndarray) -> np.ndarray:
 
 
 def roll(quat: np.ndarray) -> np.ndarray:
-    """Body roll [rad] about its x axis (positive = the left side up; :meth:`RobotReadout.roll`),
-    quaternions (..., 4) w-first."""
+    """Body roll [rad] (positive = the left side up; :meth:`RobotReadout.roll`: the tilt of
+    its lateral axis), quaternions (..., 4) w-first."""
     w, x, y, z = np.moveaxis(np.asarray(quat), -1, 0)
-    return np.arctan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
+    return np.arcsin(np.clip(2.0 * (w * x + y * z), -1.0, 1.0))

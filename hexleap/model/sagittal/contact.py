@@ -15,7 +15,7 @@ corner-to-arc-centre directions), which also gives the clearance (smallest dista
 obstacle) when apart. The contact point is midway between the surfaces, as MuJoCo's.
 
 **Across the robot** (``[sagittal] roll``): every contact has a lateral place y, which a roll
-phi lifts by y phi along the chassis' z axis. A piece's vertex touches under each edge of its
+phi lifts by y phi (along the world z). A piece's vertex touches under each edge of its
 tread (y_leg +- width/2: ``contacts_per_piece`` places evenly across the tread), each edge its
 own contact at its own depth, as the robot's plane-mesh collision finds them; the shell at its
 own corners (+-length/2, +-width/2, +-thickness/2: ``mjc_PlaneBox``'s order and its cap of
@@ -301,7 +301,7 @@ def _floor_vertices(body_f, body_i, consts, b, bs, c, s, oz, r, phi, con_f, con_
     is on the outer rim, the lower of its two neighbours along the rim if it is below the
     floor too. Without roll each stands for the tread's two edges (``contacts_per_piece``);
     with roll (``phi``) each is one contact at each place across the tread, lifted by its
-    offset from the centre line times phi along the chassis' z axis."""
+    offset from the centre line times phi."""
     lo = body_f[b, B_ARC_LO]
     hi = body_f[b, B_ARC_HI]
     m = body_f[b, B_MESH_N]
@@ -326,7 +326,7 @@ def _floor_vertices(body_f, body_i, consts, b, bs, c, s, oz, r, phi, con_f, con_
             best_x = c * lx + s * lz
             outer = False
     lateral = int(consts[K_LATERAL])
-    lift = abs(phi) * consts[K_TREAD_HALF_WIDTH] * bs[0, S_COS] if lateral > 1 else 0.0
+    lift = abs(phi) * consts[K_TREAD_HALF_WIDTH] if lateral > 1 else 0.0
     if best_z - lift >= 0.0:
         return n
     ox = bs[b, S_OX]
@@ -348,21 +348,18 @@ def _floor_vertices(body_f, body_i, consts, b, bs, c, s, oz, r, phi, con_f, con_
             n = _add(con_f, con_i, n, b, ox + x2, z2 - 0.5 * z2 - rz, 0.0, 1.0, z2,
                      body_f[b, B_DIAG_FLOOR], nb + b, FLOOR_PIECE, leg, 0.0)
         return n
-    ux = bs[0, S_SIN]
-    uz = bs[0, S_COS]
     y0 = body_f[b, B_Y]
     diag = body_f[b, B_DIAG_OBSTACLE]  # one MuJoCo contact each
     for e in range(lateral):
         off = _tread_offset(consts, e, lateral)
-        dx = off * phi * ux
-        dz = off * phi * uz
+        dz = off * phi
         d1 = best_z + dz
         if d1 < 0.0:
-            n = _add(con_f, con_i, n, b, ox + best_x + dx, d1 - 0.5 * d1 - rz, 0.0, 1.0, d1,
+            n = _add(con_f, con_i, n, b, ox + best_x, d1 - 0.5 * d1 - rz, 0.0, 1.0, d1,
                      diag, 2 * e * nb + b, FLOOR_PIECE, leg, y0 + off)
         d2 = z2 + dz
         if outer and d2 < 0.0:
-            n = _add(con_f, con_i, n, b, ox + x2 + dx, d2 - 0.5 * d2 - rz, 0.0, 1.0, d2,
+            n = _add(con_f, con_i, n, b, ox + x2, d2 - 0.5 * d2 - rz, 0.0, 1.0, d2,
                      diag, (2 * e + 1) * nb + b, FLOOR_PIECE, leg, y0 + off)
     return n
 
@@ -432,8 +429,8 @@ def detect(body_f, body_i, consts, bs, rx, rz, phi, obst, contacts_per_corner, c
             for k in range(8):  # mjc_PlaneBox's order: x, then y, then z
                 sx = hl if k & 1 else -hl
                 sy = hw if k & 2 else -hw
-                sz = (ht if k & 4 else -ht) + sy * phi
-                lz = -s * sx + c * sz
+                sz = ht if k & 4 else -ht
+                lz = -s * sx + c * sz + sy * phi
                 dist = rz + lz
                 if dist < 0.0 and lz <= 0.0 and found < MJ_MAX_BOX_CONTACTS:
                     n = _add(con_f, con_i, n, 0, c * sx + s * sz, lz - 0.5 * dist, 0.0, 1.0,
@@ -441,8 +438,6 @@ def detect(body_f, body_i, consts, bs, rx, rz, phi, obst, contacts_per_corner, c
                              sy)
                     found += 1
     if obst[O_ON] > 0.0:
-        ux = bs[0, S_SIN]
-        uz = bs[0, S_COS]
         obstacle0 = corner0 + _corner_keys(lateral)
         for b in range(nb):
             is_shell = b == 0
@@ -472,16 +467,16 @@ def detect(body_f, body_i, consts, bs, rx, rz, phi, obst, contacts_per_corner, c
             gap -= margin
             if gap >= clearance[0] and gap >= 0.0:
                 continue
-            # the body's deeper side (a side lifted by off phi along the chassis z is the
-            # body with the obstacle shifted the other way)
-            signed_distance(obst, rx + off_lo * phi * ux, rz + off_lo * phi * uz, body_f, b,
-                            bs, r, hl, ht, is_shell, best)
+            # the body's deeper side (a side lifted by off phi is the body with the obstacle
+            # lowered as much)
+            signed_distance(obst, rx, rz + off_lo * phi, body_f, b, bs, r, hl, ht, is_shell,
+                            best)
             off = off_lo
             if off_hi != off_lo:
                 d_lo = best[0]
                 n1, n2, p1, p2 = best[1], best[2], best[3], best[4]
-                signed_distance(obst, rx + off_hi * phi * ux, rz + off_hi * phi * uz, body_f,
-                                b, bs, r, hl, ht, is_shell, best)
+                signed_distance(obst, rx, rz + off_hi * phi, body_f, b, bs, r, hl, ht,
+                                is_shell, best)
                 off = off_hi
                 if d_lo <= best[0]:
                     best[0], best[1], best[2], best[3], best[4] = d_lo, n1, n2, p1, p2
@@ -492,8 +487,8 @@ def detect(body_f, body_i, consts, bs, rx, rz, phi, obst, contacts_per_corner, c
             if dist < 0.0 and obst[O_ON] < 1.5:  # 2: a ghost, measured, not touched
                 nx = best[1]
                 nz = best[2]
-                n = _add(con_f, con_i, n, b, best[3] + off * phi * ux + 0.5 * dist * nx,
-                         best[4] + off * phi * uz + 0.5 * dist * nz, -nx, -nz, dist,
+                n = _add(con_f, con_i, n, b, best[3] + 0.5 * dist * nx,
+                         best[4] + off * phi + 0.5 * dist * nz, -nx, -nz, dist,
                          body_f[b, B_DIAG_OBSTACLE], obstacle0 + b,
                          OBSTACLE_SHELL if is_shell else OBSTACLE_PIECE,
                          -1 if is_shell else body_i[b, B_LEG], body_f[b, B_Y] + off)
@@ -502,10 +497,13 @@ def detect(body_f, body_i, consts, bs, rx, rz, phi, obst, contacts_per_corner, c
 
 # --- the constraint rows ---------------------------------------------------------------------
 @njit(cache=True)
-def jacobian_rows(body_i, dof_i, bs, L, dinv, con_f, con_i, nc, path, npath, rowj, rowy):
+def jacobian_rows(body_i, dof_i, bs, L, dinv, con_f, con_i, nc, path, npath, rowj, rowy,
+                  phi):
     """Per contact c: its body's dof path (leaf to root) in ``path[c]`` (``npath[c]``
     long); rows 2c (normal) and 2c + 1 (tangent t = (n_z, -n_x)) of J along the path in
-    ``rowj``, and of Y = J L^-1 (M = L' D L) in ``rowy``."""
+    ``rowj``, and of Y = J L^-1 (M = L' D L) in ``rowy``. With roll ``phi`` a contact at
+    lateral place y is lifted by y phi: the roll moves it at (0, y), the pitch turns it about
+    (0, y phi)."""
     for c in range(nc):
         b = con_i[c, C_BODY]
         px = con_f[c, C_PX]
@@ -521,12 +519,15 @@ def jacobian_rows(body_i, dof_i, bs, L, dinv, con_f, con_i, nc, path, npath, row
             kind = dof_i[j, D_KIND]
             if kind == HINGE:
                 bj = dof_i[j, D_BODY]
-                ux = pz - bs[bj, S_OZ]
-                uz = -(px - bs[bj, S_OX])
-            elif kind == ROLL:  # the point's lift y (chassis z) per unit roll
-                py = con_f[c, C_PY]
-                ux = py * bs[0, S_SIN]
-                uz = py * bs[0, S_COS]
+                if bj == 0:  # the pitch, about the chassis origin lifted with the point
+                    ux = pz - con_f[c, C_PY] * phi
+                    uz = -px
+                else:
+                    ux = pz - bs[bj, S_OZ]
+                    uz = -(px - bs[bj, S_OX])
+            elif kind == ROLL:  # the point's lift y per unit roll
+                ux = 0.0
+                uz = con_f[c, C_PY]
             elif kind == SLIDE_X:
                 ux = 1.0
                 uz = 0.0

@@ -6,10 +6,11 @@ so that numbers stay small wherever the robot is): a motion is (omega, v_x, v_z)
 velocity of the body point at the reference, a force is (n, F_x, F_z) with n its moment about
 the reference (about +y). A point r of a body turning at omega moves at v + omega (r_z, -r_x).
 A hinge at p has the motion axis (1, -p_z, p_x); the chassis' x and z slides (1, 0) and (0, 1).
-The roll (:mod:`~hexleap.model.sagittal.structure`) moves leg l's subtree as a slide along the
-chassis' z axis u = (sin pitch, cos pitch) of y_l per unit rate, so its axis on that subtree is
-(0, y_l u); its rows and columns sum over the legs (the left legs' sum and the right legs' sum
-added last, so that two sides alike cancel exactly).
+The roll (:mod:`~hexleap.model.sagittal.structure`) lifts leg l's subtree along the world z by
+P_l = y_l phi: its axis on that subtree is the slide (0, 0, y_l), and the pitch turns that
+subtree about its lifted origin (0, P_l): the axis (1, -P_l, 0). The roll's and the pitch's
+rows sum over the legs (the left legs' sums and the right legs' added last, so that two sides
+alike cancel exactly).
 
 * :func:`kinematics`: each body's angle, joint origin, angular velocity, origin velocity and
   velocity-product acceleration, and its centre of mass (parents before children).
@@ -35,10 +36,11 @@ from hexleap.model.sagittal.structure import (B_CX, B_CZ, B_DOF, B_INERTIA, B_JX
                                               D_KIND, D_MADR, D_NANC, D_PARENT, HINGE, ROLL,
                                               SLIDE_X)
 
-(S_ANG, S_COS, S_SIN, S_OX, S_OZ, S_W, S_VX, S_VZ, S_AX, S_AZ, S_CX, S_CZ) = range(12)
-N_S = 12
+(S_ANG, S_COS, S_SIN, S_OX, S_OZ, S_W, S_VX, S_VZ, S_AX, S_AZ, S_CX, S_CZ, S_LIFT) = range(13)
+N_S = 13
 """Body state columns: angle, its cos and sin, joint origin (x, z), angular velocity, origin
-velocity (x, z), origin velocity-product acceleration (x, z), centre of mass (x, z)."""
+velocity (x, z), origin velocity-product acceleration (x, z), centre of mass (x, z), and for a
+leg's first piece the roll's lift P_l of its leg (0 for every other body)."""
 
 
 @njit(cache=True)
@@ -47,6 +49,7 @@ def kinematics(body_f, body_i, q, qd, bs):
     nb = body_f.shape[0]
     for b in range(nb):
         p = body_i[b, B_PARENT]
+        lift = 0.0
         if p < 0:
             a = q[2]
             ox = 0.0
@@ -61,12 +64,6 @@ def kinematics(body_f, body_i, q, qd, bs):
             sp = bs[p, S_SIN]
             jx = body_f[b, B_JX]
             jz = body_f[b, B_JZ]
-            r = body_i[b, B_LIFT]
-            lift_w = 0.0
-            if r >= 0:  # the roll's slide of this leg along the chassis z
-                y = body_f[b, B_Y]
-                jz += y * q[r]
-                lift_w = y * qd[r]
             dx = cp * jx + sp * jz
             dz = -sp * jx + cp * jz
             ox = bs[p, S_OX] + dx
@@ -79,11 +76,12 @@ def kinematics(body_f, body_i, q, qd, bs):
             vz = bs[p, S_VZ] - wp * dx
             ax = bs[p, S_AX] - wp * wp * dx
             az = bs[p, S_AZ] - wp * wp * dz
-            if r >= 0:  # the slide's rate and its Coriolis term 2 w x (lift_w u)
-                vx += lift_w * sp
-                vz += lift_w * cp
-                ax += 2.0 * wp * lift_w * cp
-                az -= 2.0 * wp * lift_w * sp
+            r = body_i[b, B_LIFT]
+            if r >= 0:  # the roll's lift of this leg, along the world z
+                y = body_f[b, B_Y]
+                lift = y * q[r]
+                oz += lift
+                vz += y * qd[r]
         c = math.cos(a)
         s = math.sin(a)
         lx = body_f[b, B_CX]
@@ -100,6 +98,7 @@ def kinematics(body_f, body_i, q, qd, bs):
         bs[b, S_AZ] = az
         bs[b, S_CX] = ox + c * lx + s * lz
         bs[b, S_CZ] = oz - s * lx + c * lz
+        bs[b, S_LIFT] = lift
 
 
 @njit(cache=True)
@@ -113,31 +112,42 @@ def _axis_dot(kind, px, pz, fn, fx, fz):
 
 
 @njit(cache=True)
-def _roll_force(body_f, body_i, bs, comp):
-    """The roll's unit motion times the composite inertia: the momentum (n, F_x, F_z) of
-    every leg's subtree sliding at y_l u, and sum y_l^2 m_l (the left legs' sums, then the
-    right legs')."""
-    ux = bs[0, S_SIN]
-    uz = bs[0, S_COS]
-    n0 = x0 = z0 = yy0 = 0.0  # left
-    n1 = x1 = z1 = yy1 = 0.0  # right
+def _leg_sums(body_f, body_i, bs, comp):
+    """Sums over the legs' subtrees (composites ``comp``; the left legs', then the right
+    legs'): sum -y_l m_l x_l and sum y_l m_l (the roll's unit motion times the composite
+    inertia: (n, F_x, F_z) = (that, 0, this)), sum y_l^2 m_l, and the pitch's per-leg parts
+    sum P_l m_l z_l, sum P_l m_l and sum P_l^2 m_l."""
+    n0 = z0 = yy0 = pz0 = pm0 = pp0 = 0.0  # left
+    n1 = z1 = yy1 = pz1 = pm1 = pp1 = 0.0  # right
     for b in range(body_f.shape[0]):
         if body_i[b, B_LIFT] < 0:
             continue
         y = body_f[b, B_Y]
         m = comp[b, 0]
-        n = y * (comp[b, 2] * ux - comp[b, 1] * uz)
+        lift = bs[b, S_LIFT]
         if y >= 0.0:
-            n0 += n
-            x0 += y * m * ux
-            z0 += y * m * uz
+            n0 -= y * comp[b, 1]
+            z0 += y * m
             yy0 += y * y * m
+            pz0 += lift * comp[b, 2]
+            pm0 += lift * m
+            pp0 += lift * lift * m
         else:
-            n1 += n
-            x1 += y * m * ux
-            z1 += y * m * uz
+            n1 -= y * comp[b, 1]
+            z1 += y * m
             yy1 += y * y * m
-    return n0 + n1, x0 + x1, z0 + z1, yy0 + yy1
+            pz1 += lift * comp[b, 2]
+            pm1 += lift * m
+            pp1 += lift * lift * m
+    return n0 + n1, z0 + z1, yy0 + yy1, pz0 + pz1, pm0 + pm1, pp0 + pp1
+
+
+@njit(cache=True)
+def _leg_lift(body_i, bs, b):
+    """The roll's lift P_l of body b's leg (0 for the chassis)."""
+    while b > 0 and body_i[b, B_LIFT] < 0:
+        b = body_i[b, B_PARENT]
+    return bs[b, S_LIFT]
 
 
 @njit(cache=True)
@@ -159,8 +169,10 @@ def mass_matrix(body_f, body_i, dof_f, dof_i, bs, comp, M):
         for k in range(4):
             comp[p, k] += comp[b, k]
     nv = dof_i.shape[0]
-    ux = bs[0, S_SIN]
-    uz = bs[0, S_COS]
+    rolls = nv > 3 and dof_i[3, D_KIND] == ROLL
+    rn = rz = ryy = ppz = ppm = ppp = 0.0
+    if rolls:
+        rn, rz, ryy, ppz, ppm, ppp = _leg_sums(body_f, body_i, bs, comp)
     for i in range(nv):
         b = dof_i[i, D_BODY]
         mt = comp[b, 0]
@@ -169,16 +181,17 @@ def mass_matrix(body_f, body_i, dof_f, dof_i, bs, comp, M):
         jj = comp[b, 3]
         kind = dof_i[i, D_KIND]
         adr = dof_i[i, D_MADR]
-        if kind == ROLL:
-            fn, fx, fz, yy = _roll_force(body_f, body_i, bs, comp)
-            M[adr] = yy + dof_f[i, D_ARMATURE]
-            j = dof_i[i, D_PARENT]
-            k = 1
-            while j >= 0:
-                bj = dof_i[j, D_BODY]
-                M[adr + k] = _axis_dot(dof_i[j, D_KIND], bs[bj, S_OX], bs[bj, S_OZ], fn, fx, fz)
-                k += 1
-                j = dof_i[j, D_PARENT]
+        if kind == ROLL:  # with its ancestors pitch, z, x
+            M[adr] = ryy + dof_f[i, D_ARMATURE]
+            M[adr + 1] = rn
+            M[adr + 2] = rz
+            M[adr + 3] = 0.0
+            continue
+        if rolls and kind == HINGE and b == 0:
+            # the pitch: the chassis about its origin, leg l's subtree about (0, P_l)
+            M[adr] = jj - 2.0 * ppz + ppp + dof_f[i, D_ARMATURE]
+            M[adr + 1] = -mx
+            M[adr + 2] = mz - ppm
             continue
         if kind == HINGE:
             px = bs[b, S_OX]
@@ -195,13 +208,16 @@ def mass_matrix(body_f, body_i, dof_f, dof_i, bs, comp, M):
             fx = 0.0
             fz = mt
         y = body_f[b, B_Y]
+        lift = _leg_lift(body_i, bs, b) if rolls else 0.0
         j = i
         k = 0
         while j >= 0:
             bj = dof_i[j, D_BODY]
             kj = dof_i[j, D_KIND]
-            if kj == ROLL:  # this leg's slide
-                M[adr + k] = y * (ux * fx + uz * fz)
+            if kj == ROLL:  # this leg's lift: y per unit roll along the world z
+                M[adr + k] = y * fz
+            elif kj == HINGE and bj == 0:  # the pitch, about this leg's lifted origin
+                M[adr + k] = fn - lift * fx
             else:
                 M[adr + k] = _axis_dot(kj, bs[bj, S_OX], bs[bj, S_OZ], fn, fx, fz)
             k += 1
@@ -229,29 +245,30 @@ def bias_forces(body_f, body_i, dof_i, bs, gravity, wrench, c):
         wrench[p, 0] += wrench[b, 0]
         wrench[p, 1] += wrench[b, 1]
         wrench[p, 2] += wrench[b, 2]
+    rolls = dof_i.shape[0] > 3 and dof_i[3, D_KIND] == ROLL
     for i in range(dof_i.shape[0]):
         b = dof_i[i, D_BODY]
         kind = dof_i[i, D_KIND]
         if kind == ROLL:
-            c[i] = _roll_dot(body_f, body_i, bs, wrench)
+            c[i] = _wrench_sum(body_f, body_i, bs, wrench, True)
         else:
             c[i] = _axis_dot(kind, bs[b, S_OX], bs[b, S_OZ], wrench[b, 0], wrench[b, 1],
                              wrench[b, 2])
+            if rolls and kind == HINGE and b == 0:  # leg l's subtree about (0, P_l)
+                c[i] -= _wrench_sum(body_f, body_i, bs, wrench, False)
 
 
 @njit(cache=True)
-def _roll_dot(body_f, body_i, bs, wrench):
-    """The roll's axis dotted with the subtrees' wrenches: sum over the legs of y_l u . F_l
-    (the left legs' sum, then the right legs')."""
-    ux = bs[0, S_SIN]
-    uz = bs[0, S_COS]
+def _wrench_sum(body_f, body_i, bs, wrench, roll):
+    """Over the legs' subtree wrenches (the left legs' sum, then the right legs'): the roll's
+    axis, sum y_l F_z,l (``roll``), or the pitch's per-leg part, sum P_l F_x,l."""
     left = 0.0
     right = 0.0
     for b in range(body_f.shape[0]):
         if body_i[b, B_LIFT] < 0:
             continue
         y = body_f[b, B_Y]
-        v = y * (ux * wrench[b, 1] + uz * wrench[b, 2])
+        v = y * wrench[b, 2] if roll else bs[b, S_LIFT] * wrench[b, 1]
         if y >= 0.0:
             left += v
         else:

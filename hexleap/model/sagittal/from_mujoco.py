@@ -3,7 +3,8 @@
 :func:`state_from_mujoco` reads the robot through its named accessors
 (:class:`hexleap.sim.readout.RobotReadout`) and joints (:mod:`hexleap.robot.constants`):
 pitch (the IMU quaternion's, the trial's sign), pitch rate (the body-y gyro), roll (the
-quaternion's body-x Euler angle, after pitch) and roll rate (the body-x gyro), the hips'
+tilt of the body's lateral axis, :meth:`~hexleap.sim.readout.RobotReadout.roll`: the model's
+roll exactly) and roll rate (the body-x gyro), the hips'
 angles and speeds, the rim hinges' angles and rates, the chassis origin and its velocity
 (world x, z). The robot also yaws and drifts sideways a little, which the model cannot hold
 (nor its roll, when roll is held at zero); ``match="com"`` (the default) then places the
@@ -149,7 +150,9 @@ def sagittal_kinetic_energy(mj_model: mujoco.MjModel, mj_data: mujoco.MjData, *,
 def mujoco_state(model: SagittalModel, mj_model: mujoco.MjModel, state: SagittalState
                  ) -> tuple[np.ndarray, np.ndarray]:
     """(qpos, qvel) of the MuJoCo robot moving in its sagittal plane in ``state`` (a six-leg
-    model of the robot's own leg variant), rolled by its roll (a model with roll)."""
+    model of the robot's own leg variant), rolled by its roll about the world's forward axis
+    (a model with roll; read back, the roll is exact and the pitch and pitch rate within
+    1 - cos(roll))."""
     if model.legs_per_model_leg != 1:
         raise HexleapError("a lumped state has no single MuJoCo robot state")
     ix = RobotReadout(mj_model, mujoco.MjData(mj_model)).index
@@ -161,11 +164,12 @@ def mujoco_state(model: SagittalModel, mj_model: mujoco.MjModel, state: Sagittal
     cp, sp = np.cos(state.pitch / 2), np.sin(state.pitch / 2)
     cr, sr = np.cos(roll / 2), np.sin(roll / 2)
     qpos[a:a + 3] = state.x, 0.0, state.z
-    qpos[a + 3:a + 7] = cp * cr, cp * sr, sp * cr, -sp * sr  # pitch, then roll (z-y-x)
-    # the body-frame angular velocity of pitch and roll rates: (roll rate, pitch rate cos
-    # roll, -pitch rate sin roll)
-    qvel[v:v + 6] = (state.vx, 0.0, state.vz, rate, state.pitch_rate * np.cos(roll),
-                     -state.pitch_rate * np.sin(roll))
+    # the model's kinematics: the pitch, then the roll about the world's forward axis
+    qpos[a + 3:a + 7] = cr * cp, sr * cp, cr * sp, sr * sp
+    # its angular velocity (roll rate about the world x, pitch rate about the rolled y) in
+    # the body frame
+    qvel[v:v + 6] = (state.vx, 0.0, state.vz, rate * np.cos(state.pitch), state.pitch_rate,
+                     rate * np.sin(state.pitch))
     qpos[ix.hip_qpos] = state.hip
     qvel[ix.hip_dof] = state.hip_rate
     for leg in range(6):

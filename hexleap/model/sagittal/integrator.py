@@ -29,7 +29,7 @@ from numba import njit
 import hexleap.model.sagittal.contact as ct
 from hexleap.model.flight import MIN_FLIGHT_S
 from hexleap.model.sagittal.control import CONSTANT_VOLTAGE, MOTORS_OFF, PD_TABLE, pd_voltages
-from hexleap.model.sagittal.dynamics import (S_ANG, S_W, bias_forces, com_state, factor,
+from hexleap.model.sagittal.dynamics import (N_S, S_ANG, S_W, bias_forces, com_state, factor,
                                              kinematics, mass_matrix, solve)
 from hexleap.model.sagittal.structure import (D_DAMPING, D_MADR, D_NANC, D_STIFFNESS, K_BACK_EMF,
                                               K_CURRENT_LIMIT, K_GRAVITY, K_LATERAL, K_MOTORS,
@@ -62,7 +62,7 @@ def workspace(model, max_depth: int | None = None):
     ncmax = ct.contact_capacity(nb, lateral)
     nkeys = ct.warm_keys(nb, lateral)
     nr = 2 * ncmax
-    return (np.zeros((nb, 12)), np.zeros((nb, 4)), np.zeros((nb, 3)), np.zeros(nm),
+    return (np.zeros((nb, N_S)), np.zeros((nb, 4)), np.zeros((nb, 3)), np.zeros(nm),
             np.zeros(nm), np.zeros(nv), np.zeros(nm), np.zeros(nm), np.zeros(nv),
             np.zeros((N_VEC, nv)),
             np.zeros((ncmax, ct.N_CF)), np.zeros((ncmax, ct.N_CI), dtype=np.int64),
@@ -145,7 +145,7 @@ def physics_step(mod, work, q, qd, volt, motor_mode, mu, obst, clearance):
         H = work[W_H]
         rv = work[W_ROWV]
         ct.jacobian_rows(body_i, dof_i, bs, L, dinv, con_f, con_i, nc, path, npath, rowj,
-                         rowy)
+                         rowy, phi)
         for c in range(nc):
             for r in range(2 * c, 2 * c + 2):
                 rv[R_A0, r] = ct.row_dot(path, npath, rowj, c, r, qs)

@@ -23,19 +23,21 @@ class SagittalSettings:
     """The sagittal model's own settings. Units SI."""
 
     friction_first_step: float = setting(
-        0.97, "Effective leg-ground friction of the leap's first stance (trigger to first "
+        1.00, "Effective leg-ground friction of the leap's first stance (trigger to first "
         "take-off). Identified on robot trials: fitted on the 11 training trials of "
         "/work/research/data (the shipped hurdle trial and sweep 0-9, MuJoCo at 44bbff9; "
-        "/work/research/evaluate_sagittal.py), judged on 20 others. A planar stand-in for "
-        "the robot's 3-D friction ([ground] friction 1.0, part of it spent sideways).",
+        "/work/research/evaluate_sagittal.py), judged on 20 others: with roll the robot's "
+        "own [ground] friction 1.0; with roll held at zero the fit is 0.97 (a stand-in for "
+        "the tripod's loads the plane splits wrongly).",
         lo=FRICTION_BOUNDS[0], hi=FRICTION_BOUNDS[1])
     friction_second_step: float = setting(
-        0.94, "Effective friction of the second stance (second touch-down, tail strike "
+        0.90, "Effective friction of the second stance (second touch-down, tail strike "
         "included, to second take-off). Identified on robot trials, as "
-        "friction_first_step: its six landing legs also slide sideways.",
+        "friction_first_step (0.94 with roll held at zero; the fit is flat over 0.88-0.95): "
+        "its six landing legs also slide sideways.",
         lo=FRICTION_BOUNDS[0], hi=FRICTION_BOUNDS[1])
     friction_landing: float = setting(
-        0.94, "Effective friction from the landing on (third stance and later). Not "
+        0.90, "Effective friction from the landing on (third stance and later). Not "
         "identified: taken as the second stance's (a six-leg touch-down too).",
         lo=FRICTION_BOUNDS[0], hi=FRICTION_BOUNDS[1])
     contacts_per_piece: int = setting(

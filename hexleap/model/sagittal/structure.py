@@ -18,20 +18,19 @@ its joint; body 0 (the chassis) has its origin at the chassis frame (the middle 
 midpoint, the shell's centre). Left and right legs at the same x share the plane: each has its
 own angle, rate and contacts.
 
-**Roll** (small-angle): the chassis turns by phi about its own forward axis through its
-origin, which lifts every point at lateral offset y by y phi along the chassis' z axis (the
-lateral shift -z phi and the terms of order phi^2 are left out: at the robot's few degrees
-they move a point by well under a millimetre). Each leg stays in its vertical plane at its
-hip's lateral offset (:func:`hexleap.robot.builder.hip_positions`), so to the planar tree a
-roll is a slide of every leg at its hip, along the chassis z, of y_leg phi: one more dof
-(``ROLL``, after pitch, the legs' parent) whose motion on leg l's subtree is that slide, plus
-the rotational inertia no slide carries (``roll_inertia``: the whole robot's I_xx about the
-chassis' forward axis with the legs straight down, the builder's inertials, less the legs'
-y^2 m). A contact at lateral offset y has y (n . z_chassis) in the roll's Jacobian column.
-
-The contact regulariser uses MuJoCo's approximate diagonal (``body_invweight0`` of the
-compiled robot, mean translational inverse inertia at qpos0: MuJoCo's ``mj_diagApprox``),
-read from the builder's own model.
+**Roll** (small-angle): the body turns by phi about the forward axis through the chassis
+origin, which lifts every point at lateral offset y by y phi (the lateral shift -z phi and the
+terms of order phi^2 are left out: at the robot's few degrees they move a contact by a few
+millimetres sideways and by well under a millimetre in height). The axis is held in the world
+(the chassis' own forward axis at zero pitch; their rolls differ by 1 - cos(pitch), 1.5 % at
+a stance's 10 degrees), which keeps the roll's angular momentum exact in free flight. Each leg
+stays in its vertical plane at its hip's lateral offset
+(:func:`hexleap.robot.builder.hip_positions`), so to the planar tree a roll lifts every leg's
+subtree at its hip by y_leg phi: one more dof (``ROLL``, after pitch, the legs' parent) whose
+motion on leg l's subtree is that lift, the pitch then turning the subtree about its lifted
+origin, plus the rotational inertia no lift carries (``roll_inertia``: the whole robot's I_xx
+about the forward axis with the legs straight down, from the builder's inertials, less the
+legs' y^2 m). A contact at lateral place y has y n_z in the roll's Jacobian column.
 
 Packed arrays (index constants ``B_*``, ``D_*``, ``K_*`` below):
 
@@ -81,8 +80,8 @@ frame: the end at theta_lo, the end at theta_hi, the inner chord."""
 B_MESH_N = 29
 """Equal arc intervals of the piece's mesh (the MuJoCo robot collides its vertices)."""
 B_Y = 30
-"""The body's lateral offset [m] (its leg's hip's; 0 for the chassis): the centre line of its
-tread, where a roll lifts it by B_Y phi."""
+"""The body's lateral offset [m] (its leg's hip's; 0 for the chassis, and without roll): the
+centre line of its tread, which a roll lifts by B_Y phi."""
 N_BF = 31
 # --- body_i columns -----------------------------------------------------------------------
 B_PARENT, B_DOF, B_LEG, B_HAS_ARC, B_LIFT = range(5)
@@ -144,7 +143,7 @@ class SagittalModel:
 
     @property
     def roll_inertia(self) -> float:
-        """The roll's own inertia [kg m^2] beside the legs' slides (the armature of its dof;
+        """The roll's own inertia [kg m^2] beside the legs' lifts (the armature of its dof;
         0 without roll)."""
         return float(self.dof_f[self.roll_dof, D_ARMATURE]) if self.has_roll else 0.0
 
@@ -359,9 +358,9 @@ def build_model(params: RobotParams, config: ModelConfig | None = None,
 
 def _roll_inertia(body_f, body_i, chassis_ixx: float, chassis_y: float,
                   piece_ixx: list[float]) -> float:
-    """The roll's own inertia: the whole robot's I_xx about the chassis' forward axis with
-    the legs straight down (every body's own I_xx, as the builder gives it, and m (y^2 + z^2)
-    of its centre), less what the legs' slides carry (m y_leg^2). Constant: as the legs turn,
+    """The roll's own inertia: the whole robot's I_xx about the forward axis through the
+    chassis origin with the legs straight down (every body's own I_xx, as the builder gives
+    it, and m (y^2 + z^2) of its centre), less what the legs' lifts carry (m y_leg^2). Constant: as the legs turn,
     their share of the robot's I_xx (m z^2, their pieces' orientation) changes by under 2 %
     of it (tests/model/sagittal/test_roll.py)."""
     nb = body_f.shape[0]

@@ -59,6 +59,21 @@ def _mujoco_dofs(model, m: mujoco.MjModel) -> np.ndarray:
     return out
 
 
+def _model_velocities(model, m, state) -> np.ndarray:
+    """T: MuJoCo's qvel of the model's unit rates in ``state`` (qvel = T qd). The model's roll
+    is about the world's forward axis: in MuJoCo's root (body-frame) rates cos(pitch) of roll
+    and sin(pitch) of yaw."""
+    dofs = _mujoco_dofs(model, m)
+    T = np.zeros((m.nv, model.nv))
+    T[dofs, np.arange(model.nv)] = 1.0
+    if model.has_roll:
+        a = RobotIndex.of(m).root_dof
+        T[:, model.roll_dof] = 0.0
+        T[a + 3, model.roll_dof] = np.cos(state.pitch)
+        T[a + 5, model.roll_dof] = np.sin(state.pitch)
+    return T
+
+
 def _random_state(model, params, seed: int, *, z: float | None = None, pitch: float = 0.05,
                  rim: float = 0.02, rim_rate: float = 2.0, symmetric: bool = False
                  ) -> SagittalState:
@@ -81,6 +96,12 @@ def _random_state(model, params, seed: int, *, z: float | None = None, pitch: fl
 def mujoco_dofs():
     """mujoco_dofs(model, m): for each sagittal dof, the MuJoCo robot's dof."""
     return _mujoco_dofs
+
+
+@pytest.fixture(scope="session")
+def model_velocities():
+    """model_velocities(model, m, state): MuJoCo's qvel per unit model rate (a matrix)."""
+    return _model_velocities
 
 
 @pytest.fixture(scope="session")

@@ -89,7 +89,8 @@ def planar(model, params, exact_scene, random_state):
     return state, d
 
 
-def test_mass_matrix_and_bias_forces_are_mujocos(model, exact_scene, planar, mujoco_dofs):
+def test_mass_matrix_and_bias_forces_are_mujocos(model, exact_scene, planar, mujoco_dofs,
+                                                 model_velocities):
     scene = exact_scene
     state, d = planar
     q, qd = state.vectors(model)
@@ -101,14 +102,14 @@ def test_mass_matrix_and_bias_forces_are_mujocos(model, exact_scene, planar, muj
     bias_forces(model.body_f, model.body_i, model.dof_i, bs, 9.81, np.zeros((model.nb, 3)), c)
     full = np.zeros((scene.nv, scene.nv))
     mujoco.mj_fullM(scene, d, full)
-    dofs = mujoco_dofs(model, scene)
-    mj_m = full[np.ix_(dofs, dofs)]
+    T = model_velocities(model, scene, state)
+    mj_m = T.T @ full @ T
     ours = dense(model, M)
     r = model.roll_dof  # the roll's own inertia is constant, MuJoCo's follows the legs
     assert ours[r, r] == pytest.approx(mj_m[r, r], rel=0.02)
     ours[r, r] = mj_m[r, r]
     assert np.abs(ours - mj_m).max() <= 1e-12 * np.abs(mj_m).max()
-    assert np.abs(c - d.qfrc_bias[dofs]).max() <= 1e-12 * np.abs(d.qfrc_bias).max()
+    assert np.abs(c - T.T @ d.qfrc_bias).max() <= 1e-12 * np.abs(d.qfrc_bias).max()
     # the tree factorisation solves it
     L, dinv = np.zeros_like(M), np.zeros(model.nv)
     factor(model.dof_i, M, L, dinv)

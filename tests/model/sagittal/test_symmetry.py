@@ -35,7 +35,10 @@ def _same(a, b):
 
 
 def test_a_state_and_its_mirror_give_mirrored_runs(model, leap):
+    """Left and right exchanged, the roll reversed: the same run in the plane, the roll
+    mirrored."""
     state, control = leap
+    state = replace(state, roll=0.02, roll_rate=0.5)
     refs = control.references
     mirrored = HipReferences(refs.first_tick, refs.q[:, MIRROR], refs.w[:, MIRROR],
                              refs.control_dt)
@@ -46,6 +49,9 @@ def test_a_state_and_its_mirror_give_mirrored_runs(model, leap):
     assert np.abs(a.trajectory.hip - b.trajectory.hip[:, MIRROR]).max() < 1e-7
     assert np.abs(a.trajectory.fn - b.trajectory.fn[:, MIRROR]).max() < 1e-3
     assert [f.liftoff for f in a.flights] == pytest.approx([f.liftoff for f in b.flights])
+    assert a.trajectory.roll.min() < -0.03 and a.trajectory.roll.max() > 0.03  # both ways
+    assert np.abs(a.trajectory.roll + b.trajectory.roll).max() < 1e-9
+    assert np.abs(a.trajectory.roll_rate + b.trajectory.roll_rate).max() < 1e-7
 
 
 def test_lumped_pairs_are_the_six_leg_model_when_the_pairs_move_alike(model, params, leap):

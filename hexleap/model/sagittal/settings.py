@@ -31,13 +31,13 @@ class SagittalSettings:
         "the tripod's loads the plane splits wrongly).",
         lo=FRICTION_BOUNDS[0], hi=FRICTION_BOUNDS[1])
     friction_second_step: float = setting(
-        0.90, "Effective friction of the second stance (second touch-down, tail strike "
+        0.93, "Effective friction of the second stance (second touch-down, tail strike "
         "included, to second take-off). Identified on robot trials, as "
-        "friction_first_step (0.94 with roll held at zero; the fit is flat over 0.88-0.95): "
-        "its six landing legs also slide sideways.",
+        "friction_first_step, with friction_landing the same (0.94 with roll held at zero; "
+        "the fit is flat over 0.88-0.96): its six landing legs also slide sideways.",
         lo=FRICTION_BOUNDS[0], hi=FRICTION_BOUNDS[1])
     friction_landing: float = setting(
-        0.90, "Effective friction from the landing on (third stance and later). Not "
+        0.93, "Effective friction from the landing on (third stance and later). Not "
         "identified: taken as the second stance's (a six-leg touch-down too).",
         lo=FRICTION_BOUNDS[0], hi=FRICTION_BOUNDS[1])
     contacts_per_piece: int = setting(

@@ -37,8 +37,8 @@ AFTER_S = 0.005
 """Both run this long past the take-off."""
 PITCH_RATE_TOLERANCE = {1: 12.0, 2: 25.0}
 """|model - robot| pitch rate at each stance's take-off [deg/s]. Held out
-(/work/research/evaluate_sagittal.py, 20 trials): stance 1 median 2.4, worst 11.9; stance 2
-median 8.3, 90th percentile 23.7, worst 27.8, where the robot's own take-off pitch rate moves by
+(/work/research/evaluate_sagittal.py, 20 trials): stance 1 median 2.4, all within 11.9; stance 2
+median 4.9, 19 within 20.2 and one at 29.8, where the robot's own take-off pitch rate moves by
 -11/+33 deg/s for 0.05 deg more or less roll at its touch-down (a touch-down of six legs and the
 tail, its order decided by tenths of a millimetre). With roll held at zero the model misses by
 15 and 50 (medians; on this trial by 18 and 31)."""

@@ -1,10 +1,13 @@
-"""The sagittal model: a planar multibody copy of the MuJoCo robot that predicts its leaps.
+"""The sagittal model: a multibody copy of the MuJoCo robot, pitching and rolling, that predicts
+its leaps.
 
 The paper's three-leg R-SLIP model cannot predict the MuJoCo robot's take-offs (errors of
-0.5-1.6 m/s; /work/research/FINDINGS.md, issue 20). This model can: the body's three degrees
-of freedom and six separate hips (left and right legs at the same x share the plane), each leg
-the robot's own flexible rim (its pieces with mass, on its hinges), MuJoCo's soft contacts on
-every rim piece and on the shell's corners (and an optional obstacle box), eq. (8) with the
+0.5-1.6 m/s; /work/research/FINDINGS.md, issue 20). This model can: the body's four degrees
+of freedom (x, z, pitch and a small-angle roll, ``[sagittal] roll``) and six separate hips
+(each leg in its vertical plane at its hip's lateral offset, so that the legs' loads balance
+in roll as on the robot), each leg the robot's own flexible rim (its pieces with mass, on its
+hinges), MuJoCo's soft contacts on every rim piece's tread edges and on the shell's corners
+(and an optional obstacle box), eq. (8) with the
 driver's current clip, the robot's 500 Hz PD-to-voltage leap control, MuJoCo's
 ``implicitfast`` step at the robot's 0.25 ms. Every number comes from the robot's parameter set
 and ``[model]`` settings; what only this model has is :class:`SagittalSettings`.

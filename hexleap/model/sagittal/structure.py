@@ -360,9 +360,9 @@ def _roll_inertia(body_f, body_i, chassis_ixx: float, chassis_y: float,
                   piece_ixx: list[float]) -> float:
     """The roll's own inertia: the whole robot's I_xx about the forward axis through the
     chassis origin with the legs straight down (every body's own I_xx, as the builder gives
-    it, and m (y^2 + z^2) of its centre), less what the legs' lifts carry (m y_leg^2). Constant: as the legs turn,
-    their share of the robot's I_xx (m z^2, their pieces' orientation) changes by under 2 %
-    of it (tests/model/sagittal/test_roll.py)."""
+    it, and m (y^2 + z^2) of its centre), less what the legs' lifts carry (m y_leg^2).
+    Constant: as the legs turn, their share of the robot's I_xx (m z^2, their pieces'
+    orientation) changes by under 2 % of it (tests/model/sagittal/test_roll.py)."""
     nb = body_f.shape[0]
     cz = np.zeros(nb)  # centres' heights below the chassis origin, everything at q = 0
     oz = np.zeros(nb)

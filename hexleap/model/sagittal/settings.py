@@ -48,13 +48,6 @@ class SagittalSettings:
         "regulariser is divided by this); with roll they are separate contacts spread evenly "
         "across the tread (2: its two edges; 1: its centre line), the shell's at its own "
         "corners.", lo=1, hi=4)
-    roll: bool = setting(
-        True, "The body rolls: a fourth body degree of freedom (rotation about the chassis' "
-        "forward axis, small-angle), the legs at their hips' lateral offsets and every floor "
-        "contact at its own lateral place (each tread edge, each shell corner), so that the "
-        "legs' normal forces balance in roll as on the robot (a tripod's lone leg carries "
-        "half the weight). False: roll held at zero, the planar model (the tread's edges and "
-        "the shell's side corners merged). Six legs only: lumped pairs have no roll.")
     lumped_pairs: bool = setting(
         False, "Three legs, each a left/right pair lumped (two legs' mass, springs and "
         "dampers, two motors): the three-leg model's convention. False: six legs.")
@@ -68,6 +61,14 @@ class SagittalSettings:
     contact_tolerance: float = setting(
         1e-9, "Those sweeps stop when one changes no force by more than this times the "
         "largest force.", lo=0.0, lo_open=True, hi=1e-3)
+    roll: bool = setting(
+        True, "The body rolls: a fourth body degree of freedom (small-angle, about the "
+        "forward axis through the chassis origin), the legs at their hips' lateral offsets "
+        "and every floor contact at its own lateral place (each tread edge, each shell "
+        "corner), so that the legs' normal forces balance in roll as on the robot (a "
+        "tripod's lone leg carries half the weight). False: roll held at zero, the planar "
+        "model (the tread's edges and the shell's side corners merged). Six legs only: "
+        "lumped pairs have no roll.")
 
     def __post_init__(self) -> None:
         check_fields(self, "sagittal")

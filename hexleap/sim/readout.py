@@ -22,7 +22,7 @@ import numpy as np
 from hexleap.errors import HexleapError
 from hexleap.robot import constants as C
 
-__all__ = ["RobotIndex", "RobotReadout", "lowest_leg_point", "pitch", "upright"]
+__all__ = ["RobotIndex", "RobotReadout", "lowest_leg_point", "pitch", "roll", "upright"]
 
 
 def _sensor_block(m: mujoco.MjModel, names: list[str]) -> slice:
@@ -147,6 +147,18 @@ class RobotReadout:
         head down)."""
         return float(self.data.sensordata[self.index.imu_gyro][1])
 
+    def roll(self) -> float:
+        """Body roll [rad] about its forward axis, positive = the left side up: the tilt of its
+        lateral (y) axis, asin of that axis' world-z component (as :meth:`pitch` is the
+        forward axis'; the z-y-x Euler roll to within 1 - cos(pitch))."""
+        w, x, y, z = self._quat.tolist()
+        return math.asin(min(1.0, max(-1.0, 2.0 * (w * x + y * z))))
+
+    def roll_rate(self) -> float:
+        """Roll rate [rad/s]: the IMU gyro about the body's x axis (positive = the left side
+        rising)."""
+        return float(self.data.sensordata[self.index.imu_gyro][0])
+
     def upright(self) -> float:
         """Cosine between the body's up axis and world up (1 = level)."""
         _, x, y, _ = self._quat.tolist()
@@ -239,3 +251,10 @@ def pitch(quat: np.ndarray) -> np.ndarray:
     (..., 4) w-first."""
     w, x, y, z = np.moveaxis(np.asarray(quat), -1, 0)
     return np.arcsin(np.clip(2.0 * (w * y - z * x), -1.0, 1.0))
+
+
+def roll(quat: np.ndarray) -> np.ndarray:
+    """Body roll [rad] (positive = the left side up; :meth:`RobotReadout.roll`: the tilt of
+    its lateral axis), quaternions (..., 4) w-first."""
+    w, x, y, z = np.moveaxis(np.asarray(quat), -1, 0)
+    return np.arcsin(np.clip(2.0 * (w * x + y * z), -1.0, 1.0))

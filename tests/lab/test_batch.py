@@ -223,8 +223,8 @@ def test_ctrl_c_ends_quietly_and_the_rerun_resumes_with_nothing_lost_or_repeated
     workers), once or twice: one line on stderr naming the trials stored and how to resume,
     no traceback from the client or the workers, exit status 130; the rerun runs exactly the
     trials not stored, and the rows are those of one process."""
-    n = 8
-    config_path = _config(tmp_path, trials=n, sleep=0.3)
+    n = 12  # seconds of trials left after the third: the signal lands mid-batch on a busy machine
+    config_path = _config(tmp_path, trials=n, sleep=0.6)
     out = tmp_path / "interrupted"
     env = {**os.environ, "PYTHONPATH": str(REPO)}
     proc = subprocess.Popen([sys.executable, "-m", "hexleap", "batch", str(config_path),

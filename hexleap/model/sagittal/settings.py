@@ -57,7 +57,7 @@ class SagittalSettings:
         "leap's first stance (trigger to first take-off). Identified on the robot's own "
         "leaps (hexleap/data/sagittal_identified.toml: the batch and trials it was fitted "
         "on, the fit's residuals; `hexleap lab identify`). A planar stand-in for the "
-        "robot's 3-D friction ([ground] friction 1.0, part of it spent sideways).",
+        "robot's 3-D friction ([ground] friction 1.0), part of it spent sideways.",
         lo=FRICTION_BOUNDS[0], hi=FRICTION_BOUNDS[1])
     friction_second_step: float = setting(
         float(_IDENTIFIED["friction_second_step"]), "Effective friction of the second "
@@ -73,8 +73,10 @@ class SagittalSettings:
         2, "MuJoCo contacts that one planar floor contact stands for: the robot's plane-mesh "
         "(plane-box) collision puts one under each edge of the tread (y = +-width/2) at each "
         "of a rim piece's lowest mesh vertices (at each of the shell's lowest corners), at "
-        "the same sagittal point. The planar contact carries their sum (its regulariser is "
-        "divided by this).", lo=1, hi=4)
+        "the same sagittal point. Without roll the planar contact carries their sum (its "
+        "regulariser is divided by this); with roll they are separate contacts spread evenly "
+        "across the tread (2: its two edges; 1: its centre line), the shell's at its own "
+        "corners.", lo=1, hi=4)
     lumped_pairs: bool = setting(
         False, "Three legs, each a left/right pair lumped (two legs' mass, springs and "
         "dampers, two motors): the three-leg model's convention. False: six legs.")
@@ -88,6 +90,14 @@ class SagittalSettings:
     contact_tolerance: float = setting(
         1e-9, "Those sweeps stop when one changes no force by more than this times the "
         "largest force.", lo=0.0, lo_open=True, hi=1e-3)
+    roll: bool = setting(
+        True, "The body rolls: a fourth body degree of freedom (small-angle, about the "
+        "forward axis through the chassis origin), the legs at their hips' lateral offsets "
+        "and every floor contact at its own lateral place (each tread edge, each shell "
+        "corner), so that the legs' normal forces balance in roll as on the robot (a "
+        "tripod's lone leg carries half the weight). False: roll held at zero, the planar "
+        "model (the tread's edges and the shell's side corners merged). Six legs only: "
+        "lumped pairs have no roll.")
 
     def __post_init__(self) -> None:
         check_fields(self, "sagittal")

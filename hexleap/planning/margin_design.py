@@ -54,6 +54,9 @@ LEAP_TIME_LIMIT_S = 0.9
 """... and at most this long after the trigger [s]."""
 FIRST_STEP_MIN_S = 0.03
 """A take-off sooner than this after the trigger is the running stride's, not the leap's."""
+STEP_FLIGHT_MIN_S = 0.012
+"""A step's flight lasts at least this long; a shorter one is a touch-down's bounce (a tripod
+landing one side first leaves the floor for a few ms) and the stance goes on [s]."""
 FAILED_LOSS = 10.0
 """The loss of an approach whose leap has no second flight, or diverged."""
 RESUME_MARGIN_S = 0.01
@@ -232,14 +235,16 @@ def predict_leap(model: SagittalModel, approach: DesignApproach, sequence: LeapS
     control_dt = 1.0 / model.params.electronics.control_rate
     half_width = model.params.body.width / 2
     run = simulate(model, approach.state, t0, leap_control(ref, gait, t0, t_end, control_dt),
-                   Stop(t_end, after_takeoff=LANDING_WINDOW_S, takeoffs=2),
+                   Stop(t_end, after_takeoff=LANDING_WINDOW_S, takeoffs=2,
+                        min_flight=STEP_FLIGHT_MIN_S),
                    obstacle=settings.obstacle(approach.obstacle_x + shift, half_width))
     out = LeapPrediction(clearance=float(run.clearance))
     if run.stop == "diverged":
         out.failed = "the model diverged"
         return out, run
     flights = [f for f in run.flights
-               if f.takeoff is not None and f.takeoff["t"] - t0 >= FIRST_STEP_MIN_S]
+               if f.takeoff is not None and f.takeoff["t"] - t0 >= FIRST_STEP_MIN_S
+               and (f.touchdown is None or f.touchdown - f.liftoff >= STEP_FLIGHT_MIN_S)]
     out.takeoff = [{"t": f.takeoff["t"] - t0, "x": f.takeoff["x"], "z": f.takeoff["z"],
                     "vx": f.takeoff["vx"], "vz": f.takeoff["vz"],
                     "pitch_deg": math.degrees(f.takeoff["pitch"]),

@@ -259,7 +259,7 @@ def _interval(iv, niv, j, t, on, prev_on, h):
 @njit(cache=True)
 def run(mod, work, q, qd, t0, g0, nsteps, substeps, ctrl_mode, kp, kd, supply, ref_q, ref_w,
         volt_const, volt, tick0, mu_stance, stance0, obst, after_takeoff, takeoff_count,
-        stop_landing, rec_s, rec_hq, rec_hw, rec_v, rec_fx, rec_fz, rec_on, rec_obst, iv, niv,
+        stop_landing, min_count_air, rec_s, rec_hq, rec_hw, rec_v, rec_fx, rec_fz, rec_on, rec_obst, iv, niv,
         flights, clearance):
     """Run up to ``nsteps`` steps from (q, qd) at time t0 (global step index g0: a tick
     where g0 % substeps == 0). ``volt`` holds the voltages in effect (updated at every
@@ -289,6 +289,7 @@ def run(mod, work, q, qd, t0, g0, nsteps, substeps, ctrl_mode, kp, kd, supply, r
     steps_in_rec = 0
     reason = STOP_TIME
     t_takeoff = np.inf
+    t_liftoff = np.inf
     hq = np.empty(nl)
     hw = np.empty(nl)
     k = 0
@@ -379,7 +380,13 @@ def run(mod, work, q, qd, t0, g0, nsteps, substeps, ctrl_mode, kp, kd, supply, r
                 if nfl - 1 < flights.shape[0]:
                     flights[nfl - 1, FL_ON] = t
                 in_flight = False
-                if counted:
+                if counted and t - t_liftoff < min_count_air - 1e-12:
+                    # a touch-down's bounce, not a step's flight: the stance goes on
+                    takeoffs -= 1
+                    stance -= 1
+                    if takeoffs < takeoff_count:
+                        t_takeoff = np.inf
+                elif counted:
                     landings += 1
                     landed = True
             airborne = 0
@@ -399,6 +406,7 @@ def run(mod, work, q, qd, t0, g0, nsteps, substeps, ctrl_mode, kp, kd, supply, r
             if airborne >= min_air and not in_flight:
                 in_flight = True
                 counted = seen_contact
+                t_liftoff = t - (airborne - 1) * h
                 if nfl < flights.shape[0]:
                     flights[nfl, FL_OFF] = t - (airborne - 1) * h
                     flights[nfl, FL_ON] = np.nan

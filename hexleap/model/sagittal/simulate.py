@@ -60,12 +60,15 @@ class Obstacle:
 class Stop:
     """When a run ends: at ``t_end`` (trial time) at the latest; earlier ``after_takeoff``
     seconds after the ``takeoffs``-th take-off of the run, or (``at_landing``) at the
-    touch-down that ends that take-off's flight."""
+    touch-down that ends that take-off's flight. A flight shorter than ``min_flight`` (a
+    touch-down's bounce: the legs leave the floor for a few ms) is kept among the run's
+    flights but counts neither as a take-off nor as a new stance."""
 
     t_end: float
     after_takeoff: float | None = None
     takeoffs: int = 1
     at_landing: bool = False
+    min_flight: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -203,7 +206,7 @@ def simulate(model: SagittalModel, state: SagittalState, t_start: float, control
         mod, work, q, qd, float(t_start), g0, nsteps, substeps, control.mode,
         float(control.kp), float(control.kd), float(model.params.motor.voltage), ref_q, ref_w,
         volt_const, volt, tick0, mu, int(stance), obst, after, int(stop.takeoffs),
-        bool(stop.at_landing), rec_s, rec_hq, rec_hw, rec_v, rec_fx, rec_fz, rec_on, rec_obst,
+        bool(stop.at_landing), float(stop.min_flight), rec_s, rec_hq, rec_hw, rec_v, rec_fx, rec_fz, rec_on, rec_obst,
         iv, niv, flights, clearance)
     n = min(n_rec, nrec)
     traj = Trajectory(

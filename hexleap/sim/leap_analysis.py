@@ -7,7 +7,7 @@
   second step's flight passed it (every ground contact before that flight's lift-off lies
   before the obstacle's near face, every one at the landing beyond its far face: no leg on
   the ground in between, the paper's leap, not a step over), and the robot landed upright
-  (body up within 30 deg of vertical at landing and never beyond 60 deg after).
+  (body up within 30 deg of vertical at landing and within 45 deg from the landing on).
 * The leap's events at physics-step resolution (0.25 ms; the trial watches every physics
   step near the obstacle): ``first_touchdown_s`` (the trigger), ``first_takeoff_s``,
   ``second_touchdown_s``, ``second_takeoff_s``, ``landing_s``; a take-off is a step's last
@@ -38,8 +38,9 @@ from hexleap.planning.leap_sequence import LeapSequence
 
 UPRIGHT_LANDING = math.cos(math.radians(30.0))
 """Landed upright: body up within 30 deg of world up at the landing tick."""
-UPRIGHT_AFTER = math.cos(math.radians(60.0))
-"""... and never beyond 60 deg afterwards (a roll-over is a fall)."""
+UPRIGHT_AFTER = math.cos(math.radians(45.0))
+"""... and within 45 deg of it from the landing on (a robot tipped further is falling: it
+neither runs on nor rights itself)."""
 RESUME_TIME_S = 1.0
 """Resumed running: at least this long running on after the landing [s]."""
 RESUME_SPEED_FRACTION = 0.5

@@ -182,6 +182,21 @@ def _leap(args: argparse.Namespace) -> int:
     return 0
 
 
+def _bench(args: argparse.Namespace) -> int:
+    from hexleap.sim.design_bench import bench_design
+    from hexleap.sim.leap_config import read_experiment
+
+    rounds = int(check_number("--rounds", args.rounds, lo=1, hi=20, integer=True))
+    if args.start is not None:
+        check_number("--start", args.start, lo=0.5, hi=20.0, unit="m")
+    seed = int(check_number("--seed", args.seed, lo=0, integer=True))
+    config, leap, base = read_experiment(args.config)
+    if leap is None:
+        raise HexleapError(f"{args.config}: not a leap experiment (no [leap] table)")
+    print(bench_design(config, leap, base, args.start, seed, rounds).report())
+    return 0
+
+
 def register(parser: argparse.ArgumentParser) -> None:
     """Add the ``plan`` area's sub-commands to ``parser`` (called by :mod:`hexleap.cli`)."""
     sub = parser.add_subparsers(dest="plan_cmd", required=True)
@@ -234,3 +249,18 @@ def register(parser: argparse.ArgumentParser) -> None:
     p.add_argument("--generations", type=int, metavar="N",
                    help="with --write-config: override [design] generations")
     p.set_defaults(func=_leap)
+
+    p = sub.add_parser(
+        "bench", help="one model leap against one robot rollout of it (the design's cost)",
+        description="Run the robot to its leap's trigger once, then time, side by side in "
+                    "rounds, the sagittal model's predicted leap (what the design evaluates) "
+                    "and the MuJoCo robot's rollout of the same leap from the same state; "
+                    "print both, their ratio and what the config's design cost on each.")
+    p.add_argument("config", metavar="CONFIG.toml", help="a hurdle leap experiment "
+                   "(experiments/hurdle.toml)")
+    p.add_argument("--start", type=float, metavar="M", help="the approach's start distance "
+                   "(default: the config's [leap] start_distance)")
+    p.add_argument("--seed", type=int, default=3000, help="the approach's seed "
+                   "(default %(default)s)")
+    p.add_argument("--rounds", type=int, default=3, help="timing rounds (default 3)")
+    p.set_defaults(func=_bench)

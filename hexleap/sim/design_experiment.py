@@ -95,6 +95,7 @@ def design_experiment(gait_config: str | Path, out: str | Path,
     starts = {"A": start, "B": start}
     targets = {"A": leap.d_j, "B": leap.d_j if leap.d_j_b is None else leap.d_j_b}
     leads: dict[str, LeadDesign] = {}
+    predictions = {"A": 0, "B": 0}  # leaps predicted per lead, all rounds (the bench reads it)
     approaches: list[Approach] = []
     for rnd in range(settings.rounds):
         run_leap = replace(leap, d_j=targets["A"], d_j_b=targets["B"])
@@ -114,6 +115,7 @@ def design_experiment(gait_config: str | Path, out: str | Path,
             done = design_lead(model, mine, config.gait, settings, starts[lead], workers,
                                progress=lambda loss, lead=lead: say(
                                    f"    tripod {lead}: best loss {loss:.4f}"))
+            predictions[lead] += done.evaluations * len(mine)
             shift = done.shift
             targets[lead] += shift
             starts[lead] = done.knots
@@ -123,13 +125,13 @@ def design_experiment(gait_config: str | Path, out: str | Path,
         # the next round searches on from this one's design, on the new approaches
         settings = replace(settings, generations=max(1, settings.generations // 2))
     _write(files, data, gait_config, config, leads, targets, model, scene, approaches,
-           settings)
+           settings, predictions)
     return DesignOutcome(files["config"], files, leads, targets["A"], targets["B"],
                          approaches, time.perf_counter() - wall0)
 
 
 def _write(files, data: dict[str, Any], gait_config: Path, config, leads, targets, model,
-           scene, approaches, settings) -> None:
+           scene, approaches, settings, predictions) -> None:
     out = files["config"]
     note = (f"designed on the sagittal model by `hexleap plan leap --gait-config "
             f"{gait_config.name} --write-config {out.name}` from {len(approaches)} robot "
@@ -155,6 +157,7 @@ def _write(files, data: dict[str, Any], gait_config: Path, config, leads, target
         prediction[lead] = {"knots": asdict(d.knots), "d_j": targets[lead],
                             "loss": d.loss, "start_loss": d.start_loss,
                             "evaluations": d.evaluations,
+                            "leap_predictions": predictions[lead],
                             "approaches": [{"start_distance": a.start_distance,
                                             "seed": a.seed} | p.to_dict()
                                            for a, p in zip(mine, d.predictions)]}

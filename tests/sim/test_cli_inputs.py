@@ -236,3 +236,12 @@ def test_ctrl_c_in_a_command_with_a_pool_ends_quietly(tmp_path, args, after_s):
     os.killpg(proc.pid, signal.SIGINT)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130 and err.strip() == "hexleap: interrupted", err
+
+
+@pytest.mark.parametrize("args,words", [
+    ([str(RUN_TOML)], ["run.toml", "not a leap experiment"]),
+    ([str(RUN_TOML), "--rounds", "0"], ["--rounds", "0"]),
+    ([str(RUN_TOML), "--start", "-1"], ["--start", "-1"]),
+])
+def test_plan_bench_refuses_bad_input_before_any_physics(args, words):
+    _one_line_error(_hexleap("plan", "bench", *args), *words)

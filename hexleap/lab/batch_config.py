@@ -25,12 +25,19 @@ instruments = ["markers", "plate", "imu"]
 "params.ground.friction" = { uniform = [0.8, 1.2] }
 "params.motor.voltage" = { normal = [24.0, 0.5], min = 22.0, max = 26.0 }
 "gait.slow_angle_deg" = { values = [55.0, 60.0] }          # cycles with the trial index
+"gait.kp" = { values = [90.0, 110.0], every = 7 }          # trials 0-6 take 90, 7-13 110, ...
 "hurdle.height" = { choice = [0.09, 0.095, 0.10] }         # drawn at random
 ```
 
-Dotted names: ``trial.<key>`` is the trial's own setting (``start_distance``, ``duration``);
-``params.<section>.<key>`` a robot parameter (``hexleap/params.py``); any other
-``<section>.<key>`` a key of the experiment's table (validated by the trial kind).
+Dotted names: ``trial.<key>`` is the trial's own setting (``start_distance``, ``duration``,
+``seed``: the trial's own seed, a whole number, instead of the one drawn from the master
+seed); ``params.<section>.<key>`` a robot parameter (``hexleap/params.py``); any other
+``<section>.<key>`` a key of the experiment's table (validated by the trial kind). A trial
+kind may give a name another meaning (:attr:`~hexleap.lab.kinds.TrialKind.aliases`): in a
+leap trial ``leap.start_distance`` is ``trial.start_distance``.
+``linspace`` and ``values`` cycle with the trial index, ``every`` trials per entry (default
+1: trial i takes entry ``(i // every) mod count``); a success map
+(:mod:`hexleap.lab.success_map`) is a batch whose two axes are such lists.
 Each (trial, name) pair has its own random stream, so adding a drawn name never changes the
 values the others draw.
 """
@@ -43,7 +50,7 @@ import json
 import math
 import tomllib
 import zlib
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any, Mapping
 
@@ -58,7 +65,10 @@ from hexleap.lab.trial import TrialSpec
 _DISTRIBUTIONS = ("uniform", "normal", "linspace", "values", "choice")
 BATCH_TABLES = ("batch", "trial", "set", "vary")
 """The batch's own tables; every other table of a batch config is the experiment's."""
-_VARIABLE_TRIAL_KEYS = ("duration", "start_distance")
+_VARIABLE_TRIAL_KEYS = ("duration", "start_distance", "seed")
+_CYCLING = ("linspace", "values")
+"""The distributions that cycle with the trial index (``every`` trials per entry)."""
+MAX_SEED = 2 ** 31 - 1
 MAX_TRIALS = 1_000_000
 _MAX_REDRAWS = 1000
 
@@ -103,6 +113,8 @@ class Distribution:
     args: tuple
     low: float = -math.inf
     high: float = math.inf
+    every: int = 1
+    """``linspace`` and ``values``: trials per entry (trial i takes ``(i // every) mod n``)."""
 
     @classmethod
     def parse(cls, name: str, spec: Any) -> "Distribution":
@@ -110,10 +122,10 @@ class Distribution:
         if not isinstance(spec, Mapping):
             raise HexleapError(f"{where} = {spec!r} must be a table like {{ uniform = [a, b] }}")
         kinds = [k for k in spec if k in _DISTRIBUTIONS]
-        unknown = [k for k in spec if k not in (*_DISTRIBUTIONS, "min", "max")]
+        unknown = [k for k in spec if k not in (*_DISTRIBUTIONS, "min", "max", "every")]
         if unknown:
             raise HexleapError(f"{where}: unknown key {unknown[0]!r}; known: "
-                               f"{', '.join(_DISTRIBUTIONS)}, min, max")
+                               f"{', '.join(_DISTRIBUTIONS)}, min, max, every")
         if len(kinds) != 1:
             raise HexleapError(f"{where} needs exactly one of {', '.join(_DISTRIBUTIONS)}")
         kind = kinds[0]
@@ -146,12 +158,17 @@ class Distribution:
                 args = tuple(_number(x, f"{where} {kind}") for x in raw)
         if (kind in ("uniform", "normal")) and ("min" in spec or "max" in spec) and not low < high:
             raise HexleapError(f"{where}: min must be below max")
-        return cls(name, kind, args, low, high)
+        every = spec.get("every", 1)
+        if "every" in spec and kind not in _CYCLING:
+            raise HexleapError(f"{where}: every = {every!r} is for {' and '.join(_CYCLING)} "
+                               f"(they cycle with the trial index), not {kind}")
+        every = int(check_number(f"{where} every", every, lo=1, hi=MAX_TRIALS, integer=True))
+        return cls(name, kind, args, low, high, every)
 
     def draw(self, master_seed: int, index: int) -> float | str:
         kind, args = self.kind, self.args
-        if kind in ("linspace", "values"):
-            return args[index % len(args)]
+        if kind in _CYCLING:
+            return args[(index // self.every) % len(args)]
         rng = np.random.default_rng(np.random.SeedSequence(
             master_seed, spawn_key=(index, zlib.crc32(self.name.encode()))))
         if kind == "choice":
@@ -243,6 +260,8 @@ class BatchConfig:
                 if not isinstance(table, dict):
                     raise HexleapError(f"{name!r}: the experiment's {parts[0]!r} is not a table")
                 table[parts[1]] = value
+        if "seed" in trial:  # the trial's own seed (checked whole and in range when parsed)
+            seed = int(trial["seed"])
         return TrialSpec(index, seed, self.kind, float(trial["duration"]),
                          float(trial["start_distance"]), self.instruments, experiment, params,
                          str(self._experiment_dir), values)
@@ -257,6 +276,20 @@ def _check_name(name: str, where: str) -> None:
     if parts[0] == "trial" and parts[1] not in _VARIABLE_TRIAL_KEYS:
         raise HexleapError(f"{where} {name!r}: the trial settings that can change are "
                            f"{', '.join('trial.' + k for k in _VARIABLE_TRIAL_KEYS)}")
+
+
+def _check_seed_values(name: str, where: str, values: tuple) -> None:
+    """``trial.seed`` values: whole numbers in [0, MAX_SEED]."""
+    for v in values:
+        number = isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+        if not (number and v == int(v) and 0 <= v <= MAX_SEED):
+            raise HexleapError(f"{where} {name!r}: {v!r} is not a seed (a whole number in "
+                               f"[0, {MAX_SEED}])")
+
+
+def canonical_name(kind: str, name: str) -> str:
+    """The dotted name ``name`` means in a batch of ``kind`` (a kind's alias resolved)."""
+    return TRIAL_KINDS[kind].aliases.get(name, name) if kind in TRIAL_KINDS else name
 
 
 def batch_config_from_dict(data: Mapping[str, Any], path: Path,
@@ -288,13 +321,35 @@ def batch_config_from_dict(data: Mapping[str, Any], path: Path,
     if unknown:
         raise HexleapError(f"unknown section {unknown[0]!r}; known: "
                            f"{', '.join((*BATCH_TABLES, *(tables or ())))} (kind = {kind!r})")
-    fixed = dict(data.get("set", {}))
-    for name in fixed:
-        _check_name(name, "[set]")
+    fixed: dict[str, Any] = {}
+    said: dict[str, str] = {}  # canonical name -> as the config wrote it
+
+    def canonical(name: str, where: str) -> str:
+        _check_name(name, where)
+        canon = canonical_name(kind, name)
+        if canon in said:
+            raise HexleapError(f"{where} {name!r}: {said[canon]!r} already sets it"
+                               + (f" ({name!r} is {canon!r} in a {kind!r} trial)"
+                                  if canon != name else ""))
+        said[canon] = name
+        return canon
+
+    for name, value in data.get("set", {}).items():
+        canon = canonical(name, "[set]")
+        if canon == "trial.seed":
+            _check_seed_values(name, "[set]", (value,))
+            value = int(value)
+        fixed[canon] = value
     vary = []
     for name, spec in data.get("vary", {}).items():
-        _check_name(name, "[vary]")
-        vary.append(Distribution.parse(name, spec))
+        canon = canonical(name, "[vary]")
+        dist = Distribution.parse(name, spec)
+        if canon == "trial.seed":
+            if dist.kind not in ("values", "choice"):
+                raise HexleapError(f"[vary] {name!r}: a seed is given by values or choice, "
+                                   f"not {dist.kind}")
+            _check_seed_values(name, "[vary]", dist.args)
+        vary.append(dist if canon == name else replace(dist, name=canon))
     name = batch.name or path.stem
     return BatchConfig(path, name, batch.trials, batch.seed, kind, experiment, duration, start,
                        tuple(instruments), fixed, tuple(vary), data, tuple(bases))

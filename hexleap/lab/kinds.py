@@ -15,23 +15,34 @@ the recorded ``sim_qpos``).
   instruments on its control loop (:mod:`hexleap.lab.leap_kind`); the experiment is a leap
   config (``base = "hurdle.toml"``) and ``[trial] start_distance`` the leap's (front of the
   robot to the hurdle).
+* ``leap``: the same leap, bare: no instruments, no model replay, only the leap's record
+  (``hexleap sim run``'s, field for field): the row its scalars (:func:`flatten_record`), the
+  one array ``leap_record`` the record as JSON text. What a leap sweep and a success map run
+  (a few seconds a trial, a few kilobytes stored).
+
+In both leap kinds ``leap.start_distance`` in ``[set]`` or ``[vary]`` is
+``trial.start_distance`` (:attr:`TrialKind.aliases`).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import json
+from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable
+from typing import Callable, Mapping
+
+import numpy as np
 
 from hexleap.errors import HexleapError
 from hexleap.lab import synthetic
 from hexleap.lab.instrumented import instruments_named, run_instrumented
 from hexleap.lab.leap_kind import run_leap_lab, split_lab_table
-from hexleap.lab.trial import TrialOutcome, TrialSpec
+from hexleap.lab.trial import TrialOutcome, TrialSpec, flatten_record
 from hexleap.robot.builder import compile_scene
 from hexleap.robot.scenes import compile_obstacle_scene, obstacle_position
 from hexleap.sim.config import config_from_dict
 from hexleap.sim.leap_config import leap_config_from_dict, leap_sequence
+from hexleap.sim.leap_trial import LeapTrial
 
 
 @dataclass(frozen=True)
@@ -43,6 +54,12 @@ class TrialKind:
     build_model: Callable[[TrialSpec], object] | None = None
     tables: tuple[str, ...] | None = None
     """The experiment's tables (and top-level keys) the kind reads; None: any."""
+    aliases: Mapping[str, str] = field(default_factory=dict)
+    """Dotted names of ``[set]`` / ``[vary]`` that mean another (``leap.start_distance``:
+    ``trial.start_distance`` in a leap trial, which starts the leap there)."""
+    success: Callable[[TrialSpec], str | None] | None = None
+    """The row key (a bool) saying whether a trial of this spec succeeded, the count of a
+    success map (``cleared``); None, or a None from it: its trials have none."""
 
 
 # -- plain running --------------------------------------------------------------------------------
@@ -141,21 +158,74 @@ def _build_hurdle_model(spec: TrialSpec):
                                   obstacle_position(config.params, leap.start_distance))
 
 
+def _hurdle_success(spec: TrialSpec) -> str | None:
+    """``cleared``, but for trials stopped after their trigger (``lab.stop``): no leap ran."""
+    _, stop = split_lab_table(spec.experiment)
+    return None if stop == "trigger" else "cleared"
+
+
+# -- the bare leap --------------------------------------------------------------------------------
+
+
+LEAP_RECORD = "leap_record"
+"""A ``leap`` trial's one array: its leap record (``LeapTrialResult.to_dict()``) as JSON."""
+
+
+def _validate_leap(spec: TrialSpec) -> None:
+    _, stop = split_lab_table(spec.experiment)
+    if stop != "end":
+        raise HexleapError(f"lab.stop = {stop!r}: a 'leap' trial runs its whole duration "
+                           "(stop after the trigger in an instrumented 'hurdle' trial)")
+    config, leap, _ = leap_config(spec)
+    leap_sequence(config, leap, Path(spec.base_dir))
+    leap_sequence(config, leap, Path(spec.base_dir), "B")
+
+
+def _run_leap(spec: TrialSpec) -> TrialOutcome:
+    """The leap trial as ``hexleap sim run`` runs it: its record, nothing recorded beside."""
+    config, leap, _ = leap_config(spec)
+    trial = LeapTrial(config, leap, Path(spec.base_dir))
+    trial.advance(int(round(spec.duration / trial.sim.control_dt)))
+    record = trial.result().to_dict()
+    row = {**spec.row(), "failed": bool(record["failed"]),
+           "reason": record["error"] if record["failed"] else "",
+           "note": "" if record["failed"] else record["error"],
+           "warnings": ",".join(record["warnings"])}
+    row.update(flatten_record({k: v for k, v in record.items()
+                               if k not in ("failed", "error", "warnings", "wall_time_s")}))
+    row["start_distance"] = spec.start_distance
+    return TrialOutcome(row, {LEAP_RECORD: np.array(json.dumps(record))})
+
+
+def leap_record(outcome: TrialOutcome) -> dict | None:
+    """A stored ``leap`` trial's record (None for a trial that failed before it had one)."""
+    text = outcome.arrays.get(LEAP_RECORD)
+    return None if text is None else json.loads(str(text))
+
+
 _ROBOT_TABLES = ("params", "model", "gait", "run")
 """An experiment's robot: its parameter file and sections (:mod:`hexleap.sim.config`)."""
+
+
+_LEAP_ALIASES = {"leap.start_distance": "trial.start_distance"}
 
 
 def _synthetic_kind() -> TrialKind:
 
     return TrialKind("synthetic", "a known projectile flight with marker noise (no physics)",
-                     synthetic.validate, synthetic.run, None, (synthetic.SECTION,))
+                     synthetic.validate, synthetic.run, None, (synthetic.SECTION,),
+                     success=lambda spec: "cleared")
 
 
 TRIAL_KINDS: dict[str, TrialKind] = {
     "run": TrialKind("run", "Buehler-clock running on flat ground", _validate_running,
                      _run_running, _build_running_model, _ROBOT_TABLES),
     "hurdle": TrialKind("hurdle", "the autonomous hurdle leap", _validate_hurdle, _run_hurdle,
-                        _build_hurdle_model, (*_ROBOT_TABLES, "leap", "lab")),
+                        _build_hurdle_model, (*_ROBOT_TABLES, "leap", "lab"), _LEAP_ALIASES,
+                        _hurdle_success),
+    "leap": TrialKind("leap", "the autonomous leap, its record only (no instruments)",
+                      _validate_leap, _run_leap, _build_hurdle_model,
+                      (*_ROBOT_TABLES, "leap", "lab"), _LEAP_ALIASES, lambda spec: "cleared"),
     "synthetic": _synthetic_kind(),
 }
 """Trial kinds by name. Tests add synthetic kinds here to exercise the batch mechanics."""

@@ -17,6 +17,7 @@ import pyarrow.parquet as pq
 import pytest
 
 from hexleap.cli import main
+from hexleap.errors import HexleapError
 from hexleap.lab.batch import execute, run_batch
 from hexleap.lab.batch_config import load_batch_config
 from hexleap.lab.store import ResultStore, table_manifest, trial_path
@@ -78,6 +79,51 @@ def test_adding_a_drawn_name_leaves_the_other_draws_unchanged(tmp_path):
         a, b = base.spec(i).values, more.spec(i).values
         assert a["synthetic.vz"] == b["synthetic.vz"] and a["synthetic.speed"] == b[
             "synthetic.speed"]
+
+
+def test_every_holds_a_cycling_entry_for_that_many_trials_and_trial_seed_sets_the_seed(tmp_path):
+    path = tmp_path / "grid.toml"
+    path.write_text('[batch]\ntrials = 12\n[trial]\nkind = "synthetic"\n[vary]\n'
+                    '"synthetic.speed" = { values = [0.9, 1.0, 1.1], every = 2 }\n'
+                    '"synthetic.vz" = { linspace = [1.0, 1.2, 2], every = 6 }\n'
+                    '"trial.seed" = { values = [10, 11, 12] }\n')
+    config = load_batch_config(path)
+    specs = [config.spec(i) for i in range(12)]
+    assert [s.values["synthetic.speed"] for s in specs] == [0.9, 0.9, 1.0, 1.0, 1.1, 1.1] * 2
+    assert [s.values["synthetic.vz"] for s in specs] == [1.0] * 6 + [1.2] * 6
+    assert [s.seed for s in specs] == [10, 11, 12] * 4
+    assert all(isinstance(s.seed, int) for s in specs)
+
+
+def test_leap_start_distance_is_the_trials_start_distance_in_a_leap_trial(tmp_path):
+    """In a leap trial the leap starts at the trial's start distance: ``leap.start_distance``
+    in [set] or [vary] sets it (it was ignored before), and saying both is refused."""
+    base = (REPO / "experiments" / "hurdle.toml").as_posix()
+    path = tmp_path / "leap.toml"
+    path.write_text(f'base = "{base}"\n[trial]\nkind = "leap"\n[vary]\n'
+                    '"leap.start_distance" = { values = [2.95, 3.05] }\n')
+    config = load_batch_config(path)
+    assert [config.spec(i).start_distance for i in range(3)] == [2.95, 3.05, 2.95]
+    from hexleap.lab.kinds import leap_config
+    assert leap_config(config.spec(1))[1].start_distance == 3.05
+    path.write_text(path.read_text() + '[set]\n"trial.start_distance" = 3.0\n')
+    with pytest.raises(HexleapError, match="'leap.start_distance' is 'trial.start_distance'"):
+        load_batch_config(path)
+
+
+@pytest.mark.parametrize("line, message", [
+    ('"trial.seed" = { uniform = [0, 10] }', "a seed is given by values or choice"),
+    ('"trial.seed" = { values = [1.5] }', "1.5 is not a seed"),
+    ('"trial.seed" = { values = [-1] }', "-1.0 is not a seed"),
+    ('"synthetic.speed" = { uniform = [0.9, 1.1], every = 2 }', "every = 2 is for linspace"),
+    ('"synthetic.speed" = { values = [0.9], every = 0 }', "every = 0 must be in [1, "),
+])
+def test_bad_seeds_and_every_are_one_line_errors(tmp_path, line, message):
+    path = tmp_path / "bad.toml"
+    path.write_text(f'[trial]\nkind = "synthetic"\n[vary]\n{line}\n')
+    with pytest.raises(HexleapError) as err:
+        load_batch_config(path)
+    assert message in str(err.value) and "\n" not in str(err.value)
 
 
 # -- bad input -------------------------------------------------------------------------------------

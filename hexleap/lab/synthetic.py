@@ -76,6 +76,11 @@ def settings(spec: TrialSpec) -> dict:
 
 
 def validate(spec: TrialSpec) -> None:
+    if spec.params_overrides:
+        section = next(iter(spec.params_overrides))
+        key = next(iter(spec.params_overrides[section]), "")
+        raise HexleapError(f"'params.{section}.{key}': a synthetic trial has no robot, its "
+                           f"parameters change nothing (its settings are '{SECTION}.KEY')")
     settings(spec)
 
 

@@ -25,7 +25,8 @@ AREAS = [
     ("sim", "the MuJoCo robot: build models, run, refine, benchmark"),
     ("batch", "many trials in parallel (Dask), resumable results"),
     ("report", "HTML + Markdown report of a batch (Figs. 10-13)"),
-    ("lab", "the virtual lab: the default experiment end to end, bench, the model's replay"),
+    ("lab", "the virtual lab: the default experiment end to end, bench, the model's replay, "
+            "success maps"),
 ]
 
 

@@ -2,7 +2,9 @@
 (from its stored full state, not run again), telling the user where each is and how to open
 it; ``hexleap lab bench`` (trials per second on 1 and 2 workers); ``hexleap lab replay DIR``
 (the sagittal model on a batch's stored leaps, against the paper's tolerance) and ``hexleap
-lab identify DIR`` (the model's effective frictions fitted on them).
+lab identify DIR`` (the model's effective frictions fitted on them); ``hexleap lab map CONFIG
+--x KEY=LO:HI:N --y KEY=LO:HI:N --trials-per-cell K --out DIR`` (a success map:
+:mod:`hexleap.lab.success_map`, its figure :mod:`hexleap.report.map_figure`).
 
 ```
 out/<config name>/              the batch's results directory (``hexleap report`` reads it)
@@ -14,6 +16,7 @@ out/<config name>/trial_NNNN.rrd  the recording (``rerun out/<config name>/trial
 from __future__ import annotations
 
 import argparse
+import os
 from pathlib import Path
 
 from hexleap.cli.batch import DEFAULT_OUT, add_batch_args
@@ -240,6 +243,55 @@ def _lab_identify(args: argparse.Namespace) -> int:
     return 0
 
 
+def _map_table(smap, cells) -> str:
+    """The map for a terminal: k/n per cell, y down the side (its highest value on top)."""
+    width = max(9, *(len(f"{v:.4g}") + 2 for v in smap.x.values))
+    lines = [f"{smap.y.key} \\ {smap.x.key}",
+             " " * 10 + "".join(f"{v:.4g}".rjust(width) for v in smap.x.values)]
+    for iy in reversed(range(smap.y.n)):
+        row = [c for c in cells if c.iy == iy]
+        lines.append(f"{smap.y.values[iy]:.4g}".rjust(10) + "".join(
+            (f"{c.cleared}/{c.trials}" + ("*" if c.failed else "")).rjust(width) for c in row))
+    return "\n".join(lines)
+
+
+def _lab_map(args: argparse.Namespace) -> int:
+    from hexleap.config_tables import check_number
+    from hexleap.lab.batch import MAX_WORKERS
+    from hexleap.lab.success_map import (MAX_PER_CELL, PNG_NAME, check_out, map_config,
+                                          parse_axis, run_map)
+    from hexleap.report.map_figure import plot_success_map
+
+    x, y = parse_axis("--x", args.x), parse_axis("--y", args.y)
+    per_cell = int(check_number("--trials-per-cell", args.trials_per_cell, lo=1,
+                                hi=MAX_PER_CELL, integer=True))
+    check_number("--workers", args.workers, lo=1, hi=MAX_WORKERS, integer=True)
+    smap = map_config(args.config, x, y, per_cell)
+    out = Path(args.out)
+    check_out(smap, out)
+    print(f"map: {smap.x.n} x {smap.y.n} cells x {per_cell} trials = {smap.trials} "
+          f"'{smap.config.kind}' trials of {args.config} (a {smap.source}) into {out}")
+    result = run_map(smap, out, workers=args.workers, scheduler=args.scheduler,
+                     progress=not args.no_progress)
+    png = out / PNG_NAME
+    plot_success_map(smap, result.cells, png, title=f"{Path(args.config).name}: "
+                     f"{smap.y.key} against {smap.x.key}")
+    s = result.batch
+    print(_map_table(smap, result.cells))
+    failed = [f for c in result.cells for f in c.failures]
+    print(f"{s.trials} trials ({s.ran} run now, {s.trials - s.ran} already there) in "
+          f"{s.wall_s:.0f} s; cleared {sum(c.cleared for c in result.cells)} of {s.trials}"
+          + (f"; {len(failed)} failed (* in the table; counted not cleared)" if failed else ""))
+    for line in failed[:5]:
+        print(f"  failed {line}")
+    if len(failed) > 5:
+        print(f"  ... and {len(failed) - 5} more: the failures column of {result.csv.name}")
+    print(f"cells:   {result.csv}")
+    print(f"figure:  {png}")
+    print(f"trials:  {s.table} (the batch's results; the same command resumes it)")
+    return 0
+
+
 def register(parser: argparse.ArgumentParser) -> None:
     sub = parser.add_subparsers(dest="lab_cmd", required=True)
     p = sub.add_parser("run", help="the default lab experiment end to end",
@@ -288,3 +340,26 @@ def register(parser: argparse.ArgumentParser) -> None:
     p.add_argument("--variant", action="append", default=[], metavar="KEY=VALUE",
                    help=VARIANT_HELP)
     p.set_defaults(func=_lab_identify)
+    p = sub.add_parser("map", help="a success map: cleared k of n over two settings",
+                       description="Run N x M cells of K trials each over two settings "
+                       "(KEY as in a batch config's [vary]) as one batch on Dask (resumable), "
+                       "and write success_map.csv (per cell: both values, trials, cleared, "
+                       "the 95 %% Clopper-Pearson interval) and success_map.png into DIR. "
+                       "CONFIG: a leap experiment (its bare leap trials) or a batch config "
+                       "whose trials say cleared.")
+    p.add_argument("config", metavar="CONFIG.toml")
+    p.add_argument("--x", required=True, metavar="KEY=LO:HI:N",
+                   help="the x axis: N values of KEY from LO to HI (e.g. "
+                   "trial.start_distance=2.9:3.1:5)")
+    p.add_argument("--y", required=True, metavar="KEY=LO:HI:N",
+                   help="the y axis (e.g. params.ground.friction=0.7:1.3:4)")
+    p.add_argument("--trials-per-cell", required=True, type=int, metavar="K",
+                   help="trials in each cell, each with its own seed")
+    p.add_argument("--out", required=True, metavar="DIR",
+                   help="the map's results directory (a batch's, and the CSV and PNG)")
+    p.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1), metavar="K",
+                   help="local Dask worker processes (default: %(default)s)")
+    p.add_argument("--scheduler", metavar="ADDR", help="a running Dask scheduler, "
+                   "tcp://HOST:PORT, instead of a local cluster")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=_lab_map)

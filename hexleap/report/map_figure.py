@@ -38,11 +38,10 @@ def plot_success_map(smap: "SuccessMap", cells: list["Cell"], path, title: str =
     width = min(16.0, max(5.5, 1.0 + 0.95 * nx))
     height = min(12.0, max(4.2, 1.4 + 0.6 * ny))
     fig, ax = plt.subplots(figsize=(width, height))
-    cmap = plt.get_cmap(_CMAP).copy()
-    cmap.set_bad("0.85")
+    cmap = plt.get_cmap(_CMAP).with_extremes(bad="0.85")
     im = ax.imshow(share, origin="lower", cmap=cmap, vmin=0.0, vmax=1.0, aspect="auto",
                    interpolation="nearest")
-    size = 11 if max(nx, ny) <= 8 else 8 if max(nx, ny) <= 14 else 6
+    size = 11 if max(nx, ny) <= 8 else 9 if max(nx, ny) <= 14 else 6
     for c in cells:
         text = f"{c.cleared}/{c.trials}" if c.trials else "–"
         if c.failed:

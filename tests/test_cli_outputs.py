@@ -62,6 +62,11 @@ DIR_OUTPUTS = {
                                ["hexleap.robot.build_models:model_files"], None),
     "batch --out": (["batch", str(EXPERIMENTS / "lab_default.toml"), "--no-progress"], "--out",
                     ["hexleap.lab.batch:run_on_client"], None),
+    "lab map --out": (["lab", "map", str(EXPERIMENTS / "hurdle.toml"),
+                       "--x", "leap.start_distance=2.95:3.05:2",
+                       "--y", "params.ground.friction=0.9:1.1:2",
+                       "--trials-per-cell", "1", "--no-progress"], "--out",
+                      ["hexleap.lab.batch:run_on_client"], "success_map.png"),
 }
 
 

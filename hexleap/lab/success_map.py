@@ -8,15 +8,16 @@ A map is a batch (:mod:`hexleap.lab.batch`) of N x M x K trials. Trial ``i`` is 
 y's ``every = N K``, so each trial has its fixed x and y values and its own seed (from the
 master seed and its index, as in any batch). It runs on the batch's Dask code path (a local
 cluster, or ``--scheduler``), stores what a batch stores in DIR and resumes like one: a map
-killed and run again runs only the trials not stored. A failed trial counts as not cleared;
-its reason is in the results table and in the cell's ``failures``.
+killed and run again runs only the trials not stored; a DIR of another map or batch is refused
+(:func:`check_out`). A failed trial counts as not cleared; its reason is in the results table
+and in the cell's ``failures``.
 
 An axis is ``KEY=LO:HI:N``: N values evenly from LO to HI (both included, LO below HI; one
-value, N = 1, is the midpoint, and LO may equal HI). KEY is any dotted name a batch config's ``[vary]`` accepts
-(``trial.start_distance`` or, the same in a leap trial, ``leap.start_distance``;
-``params.ground.friction``, ``params.body.mass``, ``gait.slow_angle_deg``, ...); an axis
-replaces the config's ``[set]`` or ``[vary]`` of the same name. Every bad axis is a one-line
-error before any trial runs.
+value, N = 1, is the midpoint, and LO may equal HI). KEY is any dotted name a batch config's
+``[vary]`` accepts (``trial.start_distance`` or, the same in a leap trial,
+``leap.start_distance``; ``params.ground.friction``, ``params.body.mass``,
+``gait.slow_angle_deg``, ...); an axis replaces the config's ``[set]`` or ``[vary]`` of the
+same name. Every bad axis is a one-line error before any trial runs.
 
 CONFIG is either
 
@@ -323,8 +324,14 @@ class MapResult:
 
 def check_out(smap: SuccessMap, out: str | Path) -> None:
     """Refuse (a one-line error, before any trial) a results directory that holds another map
-    or batch; one of this map's own is resumed."""
+    or batch, or where the CSV or the figure cannot be written; one of this map's own is
+    resumed. (A directory that is not there yet is created and checked by the batch.)"""
+    from hexleap.files import check_output_file
+
     store = ResultStore(out)
+    if store.root.is_dir():
+        for name in (CSV_NAME, PNG_NAME):
+            check_output_file(store.root / name, "--out")
     if not (store.root / MANIFEST).is_file():
         return
     if store.manifest().get("config_hash") != smap.config.config_hash:

@@ -344,7 +344,7 @@ def register(parser: argparse.ArgumentParser) -> None:
                        description="Run N x M cells of K trials each over two settings "
                        "(KEY as in a batch config's [vary]) as one batch on Dask (resumable), "
                        "and write success_map.csv (per cell: both values, trials, cleared, "
-                       "the 95 %% Clopper-Pearson interval) and success_map.png into DIR. "
+                       "the 95 % Clopper-Pearson interval) and success_map.png into DIR. "
                        "CONFIG: a leap experiment (its bare leap trials) or a batch config "
                        "whose trials say cleared.")
     p.add_argument("config", metavar="CONFIG.toml")

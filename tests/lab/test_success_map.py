@@ -226,3 +226,24 @@ def test_a_batch_configs_axis_replaces_its_vary_of_the_same_setting():
         map_config(EXPERIMENTS / "hurdle_trials.toml",
                    parse_axis("--x", "params.ground.friction=0.9:1.1:2"),
                    parse_axis("--y", "leap.start_distance=30:31:2"), 1)
+
+
+def test_a_map_runs_on_a_running_scheduler_and_a_bad_address_is_refused_first(tmp_path,
+                                                                             capsys):
+    from distributed import LocalCluster
+
+    config, out = _config(tmp_path), tmp_path / "map"
+    args = _map_args(config, out, x="synthetic.vz=1.1:1.3:2", y="trial.start_distance=1:1:1",
+                     k="1")
+    assert main([*args, "--scheduler", "tcp://127.0.0.1"]) == 2
+    err = capsys.readouterr().err
+    assert "must be tcp://HOST:PORT" in err and err.count("\n") == 1, err
+    assert not out.exists()
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
+                      protocol="tcp", dashboard_address=":0") as cluster:
+        assert main([*args, "--scheduler", cluster.scheduler_address]) == 0
+    assert "(2 run now, 0 already there)" in capsys.readouterr().out
+    with open(out / CSV_NAME, newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    assert [(r["synthetic.vz"], r["trials"], r["cleared"]) for r in rows] == [
+        ("1.1", "1", "0"), ("1.3", "1", "0")]  # trials 0 and 1 are in NOT_CLEARED

@@ -203,11 +203,17 @@ def _coerce(name: str, value: Any, default: Any, meta: Setting | None,
             error: type[HexleapError] = HexleapError, length: int | None = None,
             integers: bool = False) -> Any:
     """``value`` with the default's type (ints accepted for floats, lists for tuples of
-    ``length`` numbers, None: any number; ``integers``: of whole numbers)."""
+    ``length`` numbers, None: any number; ``integers``: of whole numbers; a string is never
+    a number)."""
     if isinstance(default, bool):
         if not isinstance(value, bool):
             raise error(f"{name} = {value!r} must be true or false")
         return value
+    if isinstance(default, (int, float)) and isinstance(value, (str, bytes)):
+        # a quoted number in a TOML file is a typo, not a number (check_number alone would
+        # parse it, as it does a command-line flag's text)
+        kind = "an integer" if isinstance(default, int) else "a number"
+        raise error(f"{name} = {value!r} must be {kind}")
     if isinstance(default, int):
         return check_number(name, value, integer=True, **_bounds(meta), error=error)
     if isinstance(default, float):
@@ -219,6 +225,9 @@ def _coerce(name: str, value: Any, default: Any, meta: Setting | None,
                         f"{'' if n is None else f'{n} '}numbers")
         if n is not None and len(value) != n:
             raise error(f"{name} = {list(value)!r} must have {n} numbers")
+        for i, v in enumerate(value):
+            if isinstance(v, (str, bytes)):
+                raise error(f"{name}[{i}] = {v!r} must be a number")
         if integers:
             return tuple(int(check_number(f"{name}[{i}]", v, **_bounds(meta), integer=True,
                                           error=error)) for i, v in enumerate(value))

@@ -13,6 +13,7 @@ from hexleap.config_tables import (check_fields, check_number, describe, from_ta
 from hexleap.control import GaitParams
 from hexleap.errors import HexleapError
 from hexleap.robot.config import ModelConfig
+from hexleap.robot.scenes import SceneSettings
 from hexleap.sim.config import RunSettings
 from hexleap.sim.leap_config import LeapSettings
 from hexleap.sim.leap_refine import RefineSettings
@@ -46,6 +47,9 @@ def test_the_default_plus_a_diff_is_typed():
     ({"kind": "c"}, ["[demo] kind = 'c'", "a, b"]),
     ({"triple": [1.0, 2.0]}, ["[demo] triple", "3 numbers"]),
     ({"triple": [1.0, -2.0, 3.0]}, ["[demo] triple[1] = -2.0"]),
+    ({"length": "2.0"}, ["[demo] length = '2.0' must be a number"]),  # quoted: a typo
+    ({"count": "4"}, ["[demo] count = '4' must be an integer"]),
+    ({"triple": [1.0, "2", 3.0]}, ["[demo] triple[1] = '2' must be a number"]),
 ])
 def test_bad_values_give_one_line_errors_naming_section_key_and_value(table, words):
     with pytest.raises(HexleapError) as info:
@@ -69,7 +73,8 @@ def test_check_number_for_flags():
 
 @pytest.mark.parametrize("cls, section", [(ModelConfig, "model"), (GaitParams, "gait"),
                                           (RunSettings, "run"), (LeapSettings, "leap"),
-                                          (RefineSettings, "refine")])
+                                          (RefineSettings, "refine"),
+                                          (SceneSettings, "scene")])
 def test_every_experiment_section_documents_every_key(cls, section):
     text = describe(cls, section)
     for name in cls.__dataclass_fields__:

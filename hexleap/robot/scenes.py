@@ -2,13 +2,14 @@
 
 Both build on :func:`hexleap.robot.builder.scene_xml` (same robot include, floor, light,
 cameras) and add named geoms, so that "the robot touched the obstacle" is a contact with a
-named geom, measurable every step:
+named geom, measurable every step. Their sizes are a leap experiment's ``[scene]`` table
+(:class:`SceneSettings`; the defaults are the paper's):
 
-* ``hurdle``: a rigid box across the runway, :data:`HURDLE_HEIGHT_M` high (the paper's
-  0.095 m obstacle, higher than the robot's ground clearance) and :data:`HURDLE_DEPTH_M` deep,
-  with the floor's contact and friction. Geom ``hurdle``.
+* ``hurdle``: a rigid box across the runway, ``hurdle_height`` high (the paper's 0.095 m
+  obstacle, higher than the robot's ground clearance) and ``hurdle_depth`` deep, with the
+  floor's contact and friction. Geom ``hurdle``.
 * ``ditch``: the runway becomes two boxes (``runway_near``, ``runway_far``, top at z = 0)
-  with a :data:`DITCH_WIDTH_M` gap; its walls (``ditch_wall_near``, ``ditch_wall_far``: thin
+  with a ``ditch_width`` gap; its walls (``ditch_wall_near``, ``ditch_wall_far``: thin
   slabs inside the runways along the gap's vertical faces, from :data:`DITCH_WALL_TOP_M`
   below the top down) and its floor (the scene's ``floor`` plane, :data:`DITCH_DEPTH_M` down)
   are what the robot must not touch. A toe pushing off from, or landing on, the very edge of
@@ -16,16 +17,34 @@ named geom, measurable every step:
   down a face touches the wall.
 
 The obstacle's near face stands at ``obstacle_x`` in world x (the robot starts at x = 0 with
-its front at ``length / 2``: :func:`obstacle_position`); the checked-in files use :data:`DEFAULT_OBSTACLE_X_M`, and a
-trial moves the obstacle (:func:`place_obstacle`) to its configured start distance without
-recompiling. The obstacle is never smaller, softer or non-colliding than stated here.
+its front at ``length / 2``: :func:`obstacle_position`); the checked-in files use
+:data:`DEFAULT_OBSTACLE_X_M`. A compiled scene's obstacle can be moved along the runway
+(:func:`place_obstacle`: a sweep's or a refinement's next start) but never resized: a
+different ``[scene]`` is a different compiled scene (:func:`check_scene` says so). The obstacle
+is never smaller, softer or non-colliding than stated here.
+
+Moving a geom of a compiled model is safe only when everything MuJoCo derived from its place
+at compile time follows it. The narrow phase reads the geom's own position every step, and
+:func:`place_obstacle` keeps its bounding sphere and box (``geom_rbound``, ``geom_aabb``) in
+step with a changed size; but the mid phase (``mj_collideTree``, used for every body pair
+unless both bodies have a single geom, and the world body has several here) first tests the
+world body's bounding-volume hierarchy (``bvh_aabb``, built once by the compiler over its
+colliding geoms), and a stale node there hides a moved geom from every robot body: after the
+ditch moved 10 cm toward the robot a leg pressed into its near wall made no contact at all.
+The hurdle scene's hierarchy is the floor plane's infinite box over two leaves, so it was safe
+by luck; :func:`place_obstacle` now refits the world body's boxes bottom-up (each leaf its
+geom's box, each node the union of its children), and a test checks that a moved obstacle
+gives the contacts of one compiled there.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import mujoco
 import numpy as np
 
+from hexleap.config_tables import check_fields, setting
 from hexleap.errors import HexleapError
 from hexleap.params import RobotParams
 from hexleap.robot import constants as C
@@ -33,14 +52,45 @@ from hexleap.robot.builder import model_assets, scene_xml
 from hexleap.robot.config import ModelConfig
 
 SCENES = ("flat", "hurdle", "ditch")
-HURDLE_HEIGHT_M = 0.095
-"""The paper's hurdle height [m] (Sec. V)."""
-HURDLE_DEPTH_M = 0.02
-"""Hurdle depth along the runway [m] (ours: a board; the paper does not give it)."""
+
+
+@dataclass(frozen=True)
+class SceneSettings:
+    """The ``[scene]`` table of a leap experiment: the obstacle's size (its kind is ``[leap]
+    scene``, its place ``[leap] start_distance``). Every scene is compiled from these."""
+
+    hurdle_height: float = setting(
+        0.095, "Height of the hurdle (the paper's, Sec. V: above the robot's 0.082 m ground "
+        "clearance; at most 0.3 m, twice the robot's standing height).", unit="m", lo=0.0,
+        lo_open=True, hi=0.3)
+    hurdle_depth: float = setting(
+        0.02, "Depth of the hurdle along the runway (ours: a board; the paper does not give "
+        "it; at most 0.5 m, a body length: deeper is a step up, not a hurdle).", unit="m",
+        lo=0.0, lo_open=True, hi=0.5)
+    ditch_width: float = setting(
+        0.4, "Width of the ditch's gap along the runway (the paper's, Sec. V; at most 1 m, two "
+        "body lengths).", unit="m", lo=0.0, lo_open=True, hi=1.0)
+
+    def __post_init__(self) -> None:
+        check_fields(self, "scene")
+
+    def depth(self, kind: str) -> float:
+        """The obstacle's extent along the runway [m], near face to far face (0: flat)."""
+        return {"hurdle": self.hurdle_depth, "ditch": self.ditch_width}.get(kind, 0.0)
+
+
+DEFAULT_SCENE = SceneSettings()
+"""The paper's scene. A trial reads its experiment's ``[scene]`` (``config.scene``); the
+names below are this default's, for code that has no experiment in hand (the sagittal
+model's default obstacle, the dm_control task)."""
+HURDLE_HEIGHT_M = DEFAULT_SCENE.hurdle_height
+"""The default hurdle's height [m] (:class:`SceneSettings`)."""
+HURDLE_DEPTH_M = DEFAULT_SCENE.hurdle_depth
+"""The default hurdle's depth along the runway [m] (:class:`SceneSettings`)."""
+DITCH_WIDTH_M = DEFAULT_SCENE.ditch_width
+"""The default ditch's width [m] (:class:`SceneSettings`)."""
 HURDLE_WIDTH_M = 1.0
 """Hurdle width across the runway [m] (wider than the robot's lateral drift)."""
-DITCH_WIDTH_M = 0.4
-"""The paper's ditch width [m] (Sec. V)."""
 DITCH_DEPTH_M = 0.3
 """Ditch depth [m] (ours: deeper than a leg, so a leg in the ditch is a fall)."""
 DITCH_WALL_M = 0.01
@@ -89,24 +139,25 @@ def _geom(name: str, centre, half, p: RobotParams, config: ModelConfig, rgba: st
             f'{centre[2]:.6g}" size="{half[0]:.6g} {half[1]:.6g} {half[2]:.6g}" rgba="{rgba}"/>\n')
 
 
-def _obstacle_geoms(kind: str, p: RobotParams, config: ModelConfig, x: float) -> str:
+def _obstacle_geoms(kind: str, p: RobotParams, config: ModelConfig, x: float,
+                    scene: SceneSettings) -> str:
     if kind == "flat":
         return ""
     if kind == "hurdle":
-        return _geom(HURDLE, (x + HURDLE_DEPTH_M / 2, 0.0, HURDLE_HEIGHT_M / 2),
-                     (HURDLE_DEPTH_M / 2, HURDLE_WIDTH_M / 2, HURDLE_HEIGHT_M / 2), p, config,
-                     "0.8 0.2 0.1 1")
+        h, depth = scene.hurdle_height, scene.hurdle_depth
+        return _geom(HURDLE, (x + depth / 2, 0.0, h / 2), (depth / 2, HURDLE_WIDTH_M / 2, h / 2),
+                     p, config, "0.8 0.2 0.1 1")
     if kind == "ditch":
         d, w, wall = DITCH_DEPTH_M, RUNWAY_WIDTH_M / 2, DITCH_WALL_M
         near_len = x - RUNWAY_NEAR_START_M
-        far0 = x + DITCH_WIDTH_M
+        far0 = x + scene.ditch_width
         wz, wh = -(DITCH_WALL_TOP_M + d) / 2, (d - DITCH_WALL_TOP_M) / 2  # wall centre, half
         return "".join([
             _geom(RUNWAY_NEAR, (RUNWAY_NEAR_START_M + near_len / 2, 0, -d / 2),
                   (near_len / 2, w, d / 2), p, config, "0.35 0.35 0.4 1"),
             _geom(DITCH_WALL_NEAR, (x - wall / 2, 0, wz), (wall / 2, w, wh), p, config,
                   "0.8 0.2 0.1 1"),
-            _geom(DITCH_WALL_FAR, (x + DITCH_WIDTH_M + wall / 2, 0, wz),
+            _geom(DITCH_WALL_FAR, (far0 + wall / 2, 0, wz),
                   (wall / 2, w, wh), p, config, "0.8 0.2 0.1 1"),
             _geom(RUNWAY_FAR, (far0 + RUNWAY_FAR_LENGTH_M / 2, 0, -d / 2),
                   (RUNWAY_FAR_LENGTH_M / 2, w, d / 2), p, config, "0.35 0.35 0.4 1"),
@@ -131,13 +182,16 @@ def _contact_sensors(kind: str) -> str:
 
 
 def obstacle_scene_xml(kind: str, p: RobotParams, config: ModelConfig | None = None,
-                       obstacle_x: float = DEFAULT_OBSTACLE_X_M) -> str:
-    """The scene file with the obstacle: ``scene.xml`` plus named obstacle geoms."""
+                       obstacle_x: float = DEFAULT_OBSTACLE_X_M,
+                       scene: SceneSettings | None = None) -> str:
+    """The scene file with the obstacle: ``scene.xml`` plus named obstacle geoms of the
+    ``scene``'s size (default: the paper's)."""
     config = config or ModelConfig()
+    scene = scene or DEFAULT_SCENE
     base = scene_xml(p, config)
     if kind == "flat":
         return base
-    extra = _obstacle_geoms(kind, p, config, obstacle_x)
+    extra = _obstacle_geoms(kind, p, config, obstacle_x, scene)
     if kind == "ditch":  # the plane is the ditch's floor
         base = base.replace('size="0 0 0.05" type="plane"',
                             f'size="0 0 0.05" type="plane" pos="0 0 {-DITCH_DEPTH_M:.6g}"')
@@ -149,31 +203,105 @@ def obstacle_scene_xml(kind: str, p: RobotParams, config: ModelConfig | None = N
 
 
 def compile_obstacle_scene(kind: str, p: RobotParams, config: ModelConfig | None = None,
-                           obstacle_x: float = DEFAULT_OBSTACLE_X_M) -> mujoco.MjModel:
+                           obstacle_x: float = DEFAULT_OBSTACLE_X_M,
+                           scene: SceneSettings | None = None) -> mujoco.MjModel:
+    """The compiled scene: the robot of ``p`` and ``config`` before an obstacle of the
+    ``scene``'s size whose near face is at ``obstacle_x``."""
     config = config or ModelConfig()
-    return mujoco.MjModel.from_xml_string(obstacle_scene_xml(kind, p, config, obstacle_x),
-                                          model_assets(p, config))
+    return mujoco.MjModel.from_xml_string(
+        obstacle_scene_xml(kind, p, config, obstacle_x, scene), model_assets(p, config))
+
+
+def obstacle_near_face(m: mujoco.MjModel, kind: str) -> float:
+    """World x [m] of the obstacle's near face in a compiled scene (0 for ``flat``)."""
+    if kind == "flat":
+        return 0.0
+    if kind == "hurdle":
+        h = m.geom(HURDLE).id
+        return float(m.geom_pos[h, 0] - m.geom_size[h, 0])
+    near = m.geom(RUNWAY_NEAR).id
+    return float(m.geom_pos[near, 0] + m.geom_size[near, 0])
+
+
+def scene_of(m: mujoco.MjModel, kind: str) -> dict[str, float]:
+    """The obstacle's size [m] as a compiled scene has it: ``[scene]`` keys and values."""
+    if kind == "hurdle":
+        h = m.geom(HURDLE).id
+        return {"hurdle_height": float(2 * m.geom_size[h, 2]),
+                "hurdle_depth": float(2 * m.geom_size[h, 0])}
+    if kind == "ditch":
+        near, far = m.geom(DITCH_WALL_NEAR).id, m.geom(DITCH_WALL_FAR).id
+        return {"ditch_width": float((m.geom_pos[far, 0] - m.geom_size[far, 0])
+                                     - (m.geom_pos[near, 0] + m.geom_size[near, 0]))}
+    return {}
+
+
+SCENE_TOLERANCE_M = 1e-5
+"""A compiled scene is the experiment's when its obstacle's sizes agree to this [m] (the MJCF
+writes them to 6 significant digits)."""
+
+
+def check_scene(m: mujoco.MjModel, kind: str, scene: SceneSettings) -> None:
+    """A one-line error unless the compiled scene ``m`` holds the ``scene``'s obstacle: an
+    obstacle can be moved inside a compiled model, never resized (a different size is a
+    different scene, compiled from its settings)."""
+    for key, value in scene_of(m, kind).items():
+        want = getattr(scene, key)
+        if abs(value - want) > SCENE_TOLERANCE_M:
+            raise HexleapError(f"[scene] {key} = {want:g} m, but the compiled {kind} scene's is "
+                               f"{value:g} m: a different obstacle is a different scene "
+                               "(compile it from its settings)")
 
 
 def place_obstacle(m: mujoco.MjModel, kind: str, obstacle_x: float) -> None:
-    """Move the obstacle's near face to ``obstacle_x`` [m] in a compiled scene (no recompile)."""
+    """Move the obstacle's near face to ``obstacle_x`` [m] in a compiled scene (no recompile):
+    every obstacle geom shifts along x, the near runway ends at the new face, and what MuJoCo
+    derived from their places at compile time follows (the near runway's bounding sphere and
+    box, the world body's bounding-volume hierarchy: the module's docstring says why)."""
     if kind == "flat":
         return
+    if kind not in SCENES:
+        raise HexleapError(f"scene {kind!r}; known: {', '.join(SCENES)}")
+    dx = obstacle_x - obstacle_near_face(m, kind)
     if kind == "hurdle":
-        m.geom_pos[m.geom(HURDLE).id, 0] = obstacle_x + HURDLE_DEPTH_M / 2
+        m.geom_pos[m.geom(HURDLE).id, 0] += dx
+    else:
+        for name in (DITCH_WALL_NEAR, DITCH_WALL_FAR, RUNWAY_FAR):
+            m.geom_pos[m.geom(name).id, 0] += dx
+        near = m.geom(RUNWAY_NEAR).id
+        near_len = obstacle_x - RUNWAY_NEAR_START_M
+        m.geom_pos[near, 0] = RUNWAY_NEAR_START_M + near_len / 2
+        m.geom_size[near, 0] = near_len / 2
+        m.geom_rbound[near] = float(np.linalg.norm(m.geom_size[near]))
+        m.geom_aabb[near, 3:] = m.geom_size[near]
+    refit_world_bvh(m)
+
+
+def refit_world_bvh(m: mujoco.MjModel) -> None:
+    """Recompute the world body's bounding-volume hierarchy (``bvh_aabb``: centre and half
+    size per node, world frame) from its geoms' places and boxes now, bottom-up: a leaf is its
+    geom's box (``geom_aabb`` about ``geom_pos``, turned by ``geom_quat``), a node the box
+    around its two children. A plane's infinite leaf is kept. The tree's shape is the
+    compiler's; its boxes bound what they hold, so the mid phase passes every pair the narrow
+    phase must see (on a freshly compiled model this reproduces the compiler's boxes)."""
+    adr, n = int(m.body_bvhadr[0]), int(m.body_bvhnum[0])
+    if adr < 0 or n == 0:
         return
-    wall = DITCH_WALL_M
-    near = m.geom(RUNWAY_NEAR).id
-    near_len = obstacle_x - RUNWAY_NEAR_START_M
-    m.geom_pos[near, 0] = RUNWAY_NEAR_START_M + near_len / 2
-    m.geom_size[near, 0] = near_len / 2
-    m.geom_pos[m.geom(DITCH_WALL_NEAR).id, 0] = obstacle_x - wall / 2
-    m.geom_pos[m.geom(DITCH_WALL_FAR).id, 0] = obstacle_x + DITCH_WIDTH_M + wall / 2
-    m.geom_pos[m.geom(RUNWAY_FAR).id, 0] = (obstacle_x + DITCH_WIDTH_M
-                                            + RUNWAY_FAR_LENGTH_M / 2)
-    # broad phase: keep the bounding radius and box in step with the new size (a stale box
-    # shorter than the runway lets toes near its edge through the broad phase)
-    m.geom_rbound[near] = float(np.linalg.norm(m.geom_size[near]))
-    m.geom_aabb[near, 3:] = m.geom_size[near]
-
-
+    box = m.bvh_aabb
+    for k in range(adr + n - 1, adr - 1, -1):  # children after their parent
+        left, right = (int(c) for c in m.bvh_child[k])
+        if left < 0 and right < 0:
+            g = int(m.bvh_nodeid[k])
+            if m.geom_type[g] == mujoco.mjtGeom.mjGEOM_PLANE:
+                continue
+            rot = np.zeros(9)
+            mujoco.mju_quat2Mat(rot, m.geom_quat[g])
+            rot = rot.reshape(3, 3)
+            box[k, :3] = m.geom_pos[g] + rot @ m.geom_aabb[g, :3]
+            box[k, 3:] = np.abs(rot) @ m.geom_aabb[g, 3:]
+            continue
+        kids = [adr + c for c in (left, right) if c >= 0]
+        lo = np.min([box[c, :3] - box[c, 3:] for c in kids], axis=0)
+        hi = np.max([box[c, :3] + box[c, 3:] for c in kids], axis=0)
+        box[k, :3] = (lo + hi) / 2
+        box[k, 3:] = (hi - lo) / 2

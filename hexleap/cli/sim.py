@@ -141,7 +141,8 @@ def _record_leap(config, leap, base, duration, path):
     from hexleap.robot.scenes import compile_obstacle_scene, obstacle_position
 
     model = compile_obstacle_scene(leap.scene, config.params, config.model,
-                                   obstacle_position(config.params, leap.start_distance))
+                                   obstacle_position(config.params, leap.start_distance),
+                                   config.scene)
     outcome = run_leap_lab(config, leap, base, Instruments(full_state=True), duration,
                            model=model)
     write_recording(path, model, outcome)

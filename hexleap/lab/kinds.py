@@ -19,7 +19,7 @@ the recorded ``sim_qpos``).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Callable
 
@@ -53,8 +53,7 @@ def experiment_config(spec: TrialSpec):
 
     config = config_from_dict(spec.experiment, Path(spec.base_dir))
     if spec.params_overrides:
-        config = type(config)(params=config.params.with_overrides(spec.params_overrides),
-                              model=config.model, gait=config.gait, run=config.run)
+        config = replace(config, params=config.params.with_overrides(spec.params_overrides))
     return config.with_changes(run={"seed": spec.seed, "duration": spec.duration})
 
 
@@ -90,26 +89,21 @@ def _run_running(spec: TrialSpec) -> TrialOutcome:
 def leap_config(spec: TrialSpec):
     """The spec as the leap's (robot config, leap settings, lab stop): ``[trial]
     start_distance`` is the leap's start distance (front of the robot to the obstacle's near
-    face, ``[leap] start_distance``), the trial's seed the run's (rangefinder noise and
-    ``[run] initial_noise``), drawn ``params.*`` the robot's; ``[lab] stop`` is the lab's own
+    face, ``[leap] start_distance``; a batch may name it either way,
+    :mod:`hexleap.lab.batch_config`), the trial's seed the run's (rangefinder noise and
+    ``[run] initial_noise``), drawn ``params.*`` the robot's, ``scene.*`` the obstacle's size
+    and ``run.*`` (``run.start_yaw_deg``) the run's; ``[lab] stop`` is the lab's own
     (:mod:`hexleap.lab.leap_kind`)."""
-    from dataclasses import replace
-
-
     experiment, stop = split_lab_table(spec.experiment)
     if "leap" not in experiment:
         raise HexleapError("kind = 'hurdle' needs a leap experiment with a [leap] table "
                            "(base = \"hurdle.toml\" at the top of the batch config)")
-    if "hurdle" in experiment:
-        raise HexleapError("'hurdle.*' values (a drawn hurdle height) are not supported: the "
-                           "scene's hurdle is hexleap.robot.scenes.HURDLE_HEIGHT_M high")
     config, leap = leap_config_from_dict(experiment, Path(spec.base_dir))
     if leap.sweep_starts:
         raise HexleapError("[leap] sweep_starts: a batch draws its own start distances; "
                            "remove the sweep from the experiment")
     if spec.params_overrides:
-        config = type(config)(params=config.params.with_overrides(spec.params_overrides),
-                              model=config.model, gait=config.gait, run=config.run)
+        config = replace(config, params=config.params.with_overrides(spec.params_overrides))
     config = config.with_changes(run={"seed": spec.seed, "duration": spec.duration})
     return config, replace(leap, start_distance=spec.start_distance), stop
 
@@ -138,7 +132,8 @@ def _run_hurdle(spec: TrialSpec) -> TrialOutcome:
 def _build_hurdle_model(spec: TrialSpec):
     config, leap, _ = leap_config(spec)
     return compile_obstacle_scene(leap.scene, config.params, config.model,
-                                  obstacle_position(config.params, leap.start_distance))
+                                  obstacle_position(config.params, leap.start_distance),
+                                  config.scene)
 
 
 _ROBOT_TABLES = ("params", "model", "gait", "run")
@@ -155,7 +150,7 @@ TRIAL_KINDS: dict[str, TrialKind] = {
     "run": TrialKind("run", "Buehler-clock running on flat ground", _validate_running,
                      _run_running, _build_running_model, _ROBOT_TABLES),
     "hurdle": TrialKind("hurdle", "the autonomous hurdle leap", _validate_hurdle, _run_hurdle,
-                        _build_hurdle_model, (*_ROBOT_TABLES, "leap", "lab")),
+                        _build_hurdle_model, (*_ROBOT_TABLES, "scene", "leap", "lab")),
     "synthetic": _synthetic_kind(),
 }
 """Trial kinds by name. Tests add synthetic kinds here to exercise the batch mechanics."""

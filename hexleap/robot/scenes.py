@@ -3,7 +3,7 @@
 Both build on :func:`hexleap.robot.builder.scene_xml` (same robot include, floor, light,
 cameras) and add named geoms, so that "the robot touched the obstacle" is a contact with a
 named geom, measurable every step. Their sizes are a leap experiment's ``[scene]`` table
-(:class:`SceneSettings`; the defaults are the paper's):
+(:class:`~hexleap.robot.scene_settings.SceneSettings`; the defaults are the paper's):
 
 * ``hurdle``: a rigid box across the runway, ``hurdle_height`` high (the paper's 0.095 m
   obstacle, higher than the robot's ground clearance) and ``hurdle_depth`` deep, with the
@@ -39,56 +39,18 @@ gives the contacts of one compiled there.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import mujoco
 import numpy as np
 
-from hexleap.config_tables import check_fields, setting
 from hexleap.errors import HexleapError
 from hexleap.params import RobotParams
 from hexleap.robot import constants as C
 from hexleap.robot.builder import model_assets, scene_xml
 from hexleap.robot.config import ModelConfig
+from hexleap.robot.scene_settings import (  # noqa: F401 -- the sizes' names, here too
+    DEFAULT_SCENE, DITCH_WIDTH_M, HURDLE_DEPTH_M, HURDLE_HEIGHT_M, SceneSettings)
 
 SCENES = ("flat", "hurdle", "ditch")
-
-
-@dataclass(frozen=True)
-class SceneSettings:
-    """The ``[scene]`` table of a leap experiment: the obstacle's size (its kind is ``[leap]
-    scene``, its place ``[leap] start_distance``). Every scene is compiled from these."""
-
-    hurdle_height: float = setting(
-        0.095, "Height of the hurdle (the paper's, Sec. V: above the robot's 0.082 m ground "
-        "clearance; at most 0.3 m, twice the robot's standing height).", unit="m", lo=0.0,
-        lo_open=True, hi=0.3)
-    hurdle_depth: float = setting(
-        0.02, "Depth of the hurdle along the runway (ours: a board; the paper does not give "
-        "it; at most 0.5 m, a body length: deeper is a step up, not a hurdle).", unit="m",
-        lo=0.0, lo_open=True, hi=0.5)
-    ditch_width: float = setting(
-        0.4, "Width of the ditch's gap along the runway (the paper's, Sec. V; at most 1 m, two "
-        "body lengths).", unit="m", lo=0.0, lo_open=True, hi=1.0)
-
-    def __post_init__(self) -> None:
-        check_fields(self, "scene")
-
-    def depth(self, kind: str) -> float:
-        """The obstacle's extent along the runway [m], near face to far face (0: flat)."""
-        return {"hurdle": self.hurdle_depth, "ditch": self.ditch_width}.get(kind, 0.0)
-
-
-DEFAULT_SCENE = SceneSettings()
-"""The paper's scene. A trial reads its experiment's ``[scene]`` (``config.scene``); the
-names below are this default's, for code that has no experiment in hand (the sagittal
-model's default obstacle, the dm_control task)."""
-HURDLE_HEIGHT_M = DEFAULT_SCENE.hurdle_height
-"""The default hurdle's height [m] (:class:`SceneSettings`)."""
-HURDLE_DEPTH_M = DEFAULT_SCENE.hurdle_depth
-"""The default hurdle's depth along the runway [m] (:class:`SceneSettings`)."""
-DITCH_WIDTH_M = DEFAULT_SCENE.ditch_width
-"""The default ditch's width [m] (:class:`SceneSettings`)."""
 HURDLE_WIDTH_M = 1.0
 """Hurdle width across the runway [m] (wider than the robot's lateral drift)."""
 DITCH_DEPTH_M = 0.3

@@ -9,8 +9,12 @@ leg_variant = "flexible"
 slow_angle_deg = 60.0
 [run]                      # RunSettings: how long, which seed, what is measured
 duration = 10.0
+start_yaw_deg = 0.0
+[scene]                    # a leap experiment's only: hexleap.robot.scenes.SceneSettings
+hurdle_height = 0.095
 ```
-Unknown sections or keys are errors (a typo must not silently run the default).
+Unknown sections or keys are errors (a typo must not silently run the default), and so is a
+``[scene]`` in an experiment without a ``[leap]`` (plain running has no obstacle to size).
 """
 
 from __future__ import annotations
@@ -25,6 +29,7 @@ from hexleap.errors import HexleapError
 from hexleap.files import read_config
 from hexleap.params import RobotParams, default_params, load_params
 from hexleap.robot.config import ModelConfig
+from hexleap.robot.scene_settings import SceneSettings
 
 MAX_DURATION_S = 600.0
 """Longest run [s]: 10 simulated minutes (about 3 wall-clock minutes on one core, a 70 MB
@@ -45,6 +50,10 @@ class RunSettings:
                                 "mirror-symmetric, and its running gait alternates between two "
                                 "touch-down states: which tripod starts picks one of the two "
                                 "mirror-image gaits.")
+    start_yaw_deg: float = setting(
+        0.0, "The robot's heading at t = 0: its initial pose turned about the vertical through "
+        "the chassis frame (+ = to the left, toward +y); the obstacle stays across the world's "
+        "x axis, so the robot meets it at this angle.", unit="deg", lo=-180.0, hi=180.0)
 
     def __post_init__(self) -> None:
         check_fields(self, "run")
@@ -62,9 +71,11 @@ class ExperimentConfig:
     model: ModelConfig = field(default_factory=ModelConfig)
     gait: GaitParams = field(default_factory=GaitParams)
     run: RunSettings = field(default_factory=RunSettings)
+    scene: SceneSettings = field(default_factory=SceneSettings)
+    """The obstacle's size (a leap experiment's ``[scene]``; the paper's by default)."""
 
     def with_changes(self, **sections: Mapping[str, Any]) -> "ExperimentConfig":
-        """A copy with ``{section: {key: value}}`` replaced (model, gait, run)."""
+        """A copy with ``{section: {key: value}}`` replaced (model, gait, run, scene)."""
         out = self
         for name, values in sections.items():
             out = replace(out, **{name: replace(getattr(out, name), **values)})
@@ -72,16 +83,26 @@ class ExperimentConfig:
 
 
 _SECTIONS = {"model": ModelConfig, "gait": GaitParams, "run": RunSettings}
+_LEAP_SECTIONS = {**_SECTIONS, "scene": SceneSettings}
+"""A leap experiment's robot and world: what :func:`config_from_dict` reads with ``leap``."""
 
 
-def config_from_dict(data: Mapping[str, Any], base_dir: Path | None = None) -> ExperimentConfig:
+def config_from_dict(data: Mapping[str, Any], base_dir: Path | None = None,
+                     leap: bool = False) -> ExperimentConfig:
+    """The robot config of an experiment's tables; ``leap``: a leap experiment's (its
+    ``[leap]`` table read elsewhere, :mod:`hexleap.sim.leap_config`), which may size its
+    obstacle with a ``[scene]`` table."""
+    sections = _LEAP_SECTIONS if leap else _SECTIONS
     for key in data:
-        if key not in (*_SECTIONS, "params"):
+        if key == "scene" and not leap:
+            raise HexleapError("[scene] sizes a leap's obstacle: this experiment has no [leap] "
+                               "table")
+        if key not in (*sections, "params"):
             raise HexleapError(f"unknown section or key {key!r}; known: params, "
-                               f"{', '.join(_SECTIONS)}")
+                               f"{', '.join(sections)}")
     path = params_file(data, base_dir)
     params = default_params() if path is None else load_params(path)
-    kwargs = {name: from_table(cls, data.get(name), name) for name, cls in _SECTIONS.items()}
+    kwargs = {name: from_table(cls, data.get(name), name) for name, cls in sections.items()}
     return ExperimentConfig(params=params, **kwargs)
 
 

@@ -119,7 +119,7 @@ def leap_config_from_dict(data: Mapping[str, Any], base: Path
         raise HexleapError("no [leap] table (not a leap experiment)")
     table = data.pop("leap")
     leap = from_table(LeapSettings, table, "leap")
-    return config_from_dict(data, Path(base)), leap
+    return config_from_dict(data, Path(base), leap=True), leap
 
 
 def leap_sequence(config: ExperimentConfig, leap: LeapSettings, base: Path,

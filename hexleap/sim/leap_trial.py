@@ -30,10 +30,9 @@ from hexleap.errors import HexleapError
 from hexleap.planning.leap_sequence import LeapSequence
 from hexleap.planning.stride_regulator import StrideMap
 from hexleap.robot.mounts import RangerMount
-from hexleap.robot.scenes import (CLEARANCE_CAP_M, DITCH_WIDTH_M, GROUND_GEOMS, GROUND_SENSOR,
-                                  HURDLE_DEPTH_M, OBSTACLE_GEOMS, SHELL_GROUND_SENSOR,
-                                  TOUCH_SENSOR, compile_obstacle_scene, obstacle_position,
-                                  place_obstacle)
+from hexleap.robot.scenes import (CLEARANCE_CAP_M, GROUND_GEOMS, GROUND_SENSOR, OBSTACLE_GEOMS,
+                                  SHELL_GROUND_SENSOR, TOUCH_SENSOR, check_scene,
+                                  compile_obstacle_scene, obstacle_position, place_obstacle)
 from hexleap.sensors.rangefinder import ObstacleRanger, SharpGP2Y0A710
 from hexleap.sim.config import ExperimentConfig
 from hexleap.sim.leap_analysis import (
@@ -59,14 +58,22 @@ class LeapTrial:
                  model: mujoco.MjModel | None = None,
                  sequence_b: LeapSequence | None = None) -> None:
         """``sequence`` / ``sequence_b``: the leaps led by tripod A / B (default: the
-        config's; ``sequence`` given alone serves both, as it did before ``sequence_b``)."""
+        config's; ``sequence`` given alone serves both, as it did before ``sequence_b``).
+        ``model``: a compiled scene to reuse (its obstacle is moved to this trial's start, and
+        must be of the config's ``[scene]`` size: a one-line error otherwise); default: the
+        scene compiled from ``config.scene``."""
         self.wall0 = time.perf_counter()
         self.config, self.leap, self.base = config, leap, Path(base)
         p = config.params
         self.obstacle_x = obstacle_position(p, leap.start_distance)
         if model is None:
-            model = compile_obstacle_scene(leap.scene, p, config.model, self.obstacle_x)
+            model = compile_obstacle_scene(leap.scene, p, config.model, self.obstacle_x,
+                                           config.scene)
+        check_scene(model, leap.scene, config.scene)
         place_obstacle(model, leap.scene, self.obstacle_x)
+        # the obstacle's extent along the runway [m] (the configured hurdle's depth, the
+        # ditch's width): its far face is obstacle_x plus this
+        self.obstacle_depth = config.scene.depth(leap.scene)
         self.sim = sim = RobotSim(config, model)
         self.seq = sequence if sequence is not None else leap_sequence(config, leap, base)
         if sequence_b is None:
@@ -110,8 +117,7 @@ class LeapTrial:
                                            & (m.geom_contype | m.geom_conaffinity).astype(bool))
         body = p.body
         self._reach = body.length / 2 + 2.0 * p.leg.radius + CLEARANCE_CAP_M
-        self._obstacle_far = self.obstacle_x + (HURDLE_DEPTH_M if leap.scene == "hurdle"
-                                                else DITCH_WIDTH_M)
+        self._obstacle_far = self.obstacle_x + self.obstacle_depth
         self.clearance = CLEARANCE_CAP_M
         # the leap (trigger d_j before, then both steps) starts well inside this
         self._watch_from = self.obstacle_x - WATCH_BEFORE_M
@@ -280,8 +286,7 @@ class LeapTrial:
         """Put the obstacle's near face at ``x`` [m] (no recompile; an optimiser's shift)."""
         place_obstacle(self.sim.model, self.leap.scene, x)
         self.obstacle_x = x
-        self._obstacle_far = x + (HURDLE_DEPTH_M if self.leap.scene == "hurdle"
-                                  else DITCH_WIDTH_M)
+        self._obstacle_far = x + self.obstacle_depth
         self._watch_from = x - WATCH_BEFORE_M
 
     def _near_obstacle(self, x: float) -> bool:
@@ -350,7 +355,7 @@ class LeapTrial:
                                                self.config.gait.slow_angle_deg)
         result.duration = self.rec.t[-1] if self.rec.t else 0.0
         near = self.obstacle_x
-        far = near + (HURDLE_DEPTH_M if leap.scene == "hurdle" else DITCH_WIDTH_M)
+        far = near + self.obstacle_depth
         used = self.seq_b if self.ctl.lead_tripod == "B" else self.seq
         analyse(result, self.rec, self.ctl, used, near, far,
                 self.reg.speed if self.reg else nominal_speed(leap, self.config.gait))

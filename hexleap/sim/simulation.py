@@ -23,6 +23,7 @@ per-step Python work is a few numpy operations on preallocated arrays and views.
 
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass
 from typing import Callable
 
@@ -139,7 +140,8 @@ class RobotSim(RobotReadout):
         mujoco.mj_forward(self.model, self.data)
 
     def reset(self, seed: int | None = None) -> None:
-        """Home pose with the legs at the clock's t = 0 reference, the lowest toe 1 mm up."""
+        """Home pose with the legs at the clock's t = 0 reference, turned by ``[run]
+        start_yaw_deg`` about the vertical, the lowest toe 1 mm up."""
         m, d = self.model, self.data
         seed = self.config.run.seed if seed is None else seed
         mujoco.mj_resetDataKeyframe(m, d, m.key(C.HOME_KEY).id)
@@ -149,6 +151,10 @@ class RobotSim(RobotReadout):
         rng = np.random.default_rng(seed)
         noise = self.config.run.initial_noise
         self.set_hip_angles(q_ref + (rng.normal(0.0, noise, q_ref.shape) if noise else 0.0))
+        yaw = math.radians(self.config.run.start_yaw_deg)
+        if yaw:  # turned about the vertical through the chassis frame (the home pose is level)
+            self.set_root_pose(self.root_position(), [math.cos(yaw / 2), 0.0, 0.0,
+                                                      math.sin(yaw / 2)])
         self.place_on_floor(0.001)
         self._q_ref = q_ref
 

@@ -25,7 +25,7 @@ instruments = ["markers", "plate", "imu"]
 "params.ground.friction" = { uniform = [0.8, 1.2] }
 "params.motor.voltage" = { normal = [24.0, 0.5], min = 22.0, max = 26.0 }
 "gait.slow_angle_deg" = { values = [55.0, 60.0] }          # cycles with the trial index
-"hurdle.height" = { choice = [0.09, 0.095, 0.10] }         # drawn at random
+"scene.hurdle_height" = { choice = [0.09, 0.095, 0.10] }   # drawn at random (kind "hurdle")
 ```
 
 Dotted names: ``trial.<key>`` is the trial's own setting (``start_distance``, ``duration``);

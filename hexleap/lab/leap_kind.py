@@ -71,7 +71,7 @@ from hexleap.errors import HexleapError
 from hexleap.lab.instrumented import _Truth
 from hexleap.lab.replay import replay_trial
 from hexleap.lab.trial import TrialOutcome, flatten_record
-from hexleap.robot.scenes import HURDLE_DEPTH_M, HURDLE_HEIGHT_M
+from hexleap.robot.scene_settings import SceneSettings
 from hexleap.sensors.force_plate import ForcePlate
 from hexleap.sensors.imu import Imu
 from hexleap.sensors.markers import marker_logger
@@ -239,12 +239,13 @@ def load_design(base: Path, name: str) -> dict:
         raise HexleapError(f"[leap] model_design {name}: {exc}") from None
 
 
-def _obstacle_size(scene: str) -> dict[str, float]:
-    """The obstacle's height and depth [m] for the report's drawing (a hurdle only)."""
+def _obstacle_size(kind: str, scene: SceneSettings) -> dict[str, float]:
+    """The obstacle's height and depth [m] for the report's drawing (a hurdle only): the
+    experiment's ``[scene]``, the one the trial ran against."""
 
-    if scene != "hurdle":
+    if kind != "hurdle":
         return {}
-    return {"obstacle_height": HURDLE_HEIGHT_M, "obstacle_depth": HURDLE_DEPTH_M}
+    return {"obstacle_height": scene.hurdle_height, "obstacle_depth": scene.hurdle_depth}
 
 
 def _same_knots(design_knots: dict, sequence) -> bool:
@@ -319,7 +320,7 @@ def run_leap_lab(config, leap, base: Path, instruments, duration: float | None =
     row.update(leap_sequence=leap.sequence_file(lead or "A") or "knots",
                lead_tripod=lead, model_design=leap.model_design or "",
                obstacle_x=float(trial.obstacle_x), robot_mass=float(config.params.body.mass),
-               **_obstacle_size(leap.scene))
+               **_obstacle_size(leap.scene, config.scene))
     if design is not None:
         row["model_design_is_sequence"] = _same_knots(design.get("knots", {}),
                                                       used if used is not None else trial.seq)

@@ -263,7 +263,8 @@ def step_inputs(row: dict, arrays: dict, config, leap: LeapSettings, base: Path,
                    int(np.searchsorted(t, robot["first"]["t"])))
     _check_control(reference, arrays, config, ix, i2,
                    int(np.searchsorted(t, robot["second"]["t"])))
-    obstacle = Obstacle(_number(row, "obstacle_x"))
+    obstacle = Obstacle(_number(row, "obstacle_x"), config.scene.hurdle_height,
+                        config.scene.hurdle_depth)  # the hurdle the trial ran against
     out = {}
     for name, stance, i, start in (("first", 1, i1, float(t[i1])), ("second", 2, i2, None)):
         t0 = float(t[i])

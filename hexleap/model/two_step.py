@@ -22,6 +22,7 @@ from hexleap.model.modes import DEFAULT_MODE
 from hexleap.model.stance_integrator import STANCE_TIME_LIMIT
 from hexleap.model.touchdown import TouchdownState, touchdown_state
 from hexleap.params import G, RobotParams
+from hexleap.robot.scene_settings import HURDLE_HEIGHT_M
 
 SECOND_Z0 = 0.095
 """COM height at the second touch-down [m], the paper's Sec. III choice."""
@@ -32,8 +33,9 @@ SECOND_LEG_RATE = 0.0
 controller has placed them and holds them (physical mode; they meet the ground with the
 plastic impact of :mod:`hexleap.model.touchdown_impact`). The paper mode's massless legs turn
 as rolling needs whatever this says."""
-HURDLE_HEIGHT = 0.095
-"""The paper's obstacle [m] (Sec. V), higher than the robot's 0.082 m ground clearance."""
+HURDLE_HEIGHT = HURDLE_HEIGHT_M
+"""The paper's obstacle [m] (Sec. V), higher than the robot's 0.082 m ground clearance: the
+default ``[scene] hurdle_height`` (:mod:`hexleap.robot.scene_settings`)."""
 
 
 @dataclass

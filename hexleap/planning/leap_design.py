@@ -39,9 +39,10 @@ from hexleap.model.leg import LegGeometry, natural_leg_angle
 from hexleap.model.stance_dynamics import LEG_NAMES, OUT_BETA, OUT_F, OUT_N
 from hexleap.params import G, RobotParams
 from hexleap.planning.leap_sequence import SequenceKnots
+from hexleap.robot.scene_settings import HURDLE_HEIGHT_M
 
-OBSTACLE_HEIGHT_M = 0.095
-"""The paper's hurdle [m]."""
+OBSTACLE_HEIGHT_M = HURDLE_HEIGHT_M
+"""The default hurdle [m] (the paper's: :class:`hexleap.robot.scenes.SceneSettings`)."""
 V1_GRID = tuple(np.arange(12.0, 24.01, 2.0))
 """First-step voltages searched [V]."""
 Z2_GRID = tuple(np.round(np.arange(0.085, 0.1251, 0.005), 4))
@@ -184,9 +185,11 @@ def second_touchdown(first: LeapResult, z2: float) -> tuple[float, float, float,
 
 def design_leap(params: RobotParams, running: RobotRunningState,
                 v1_grid=V1_GRID, z2_grid=Z2_GRID,
-                landing_tolerance_deg: float = LANDING_TOLERANCE_DEG) -> LeapDesign:
-    """The (V1, z2) design with the highest second-flight underside clearance that lands
-    within the tolerance of level (if none does, the one nearest level)."""
+                landing_tolerance_deg: float = LANDING_TOLERANCE_DEG,
+                obstacle_height: float = OBSTACLE_HEIGHT_M) -> LeapDesign:
+    """The (V1, z2) design with the highest second-flight underside clearance over a hurdle
+    ``obstacle_height`` high that lands within the tolerance of level (if none does, the one
+    nearest level)."""
     underside = params.body.thickness / 2 - params.body.com_below_hips
     best, best_key, n_ok = None, None, 0
     for v1 in v1_grid:
@@ -215,7 +218,7 @@ def design_leap(params: RobotParams, running: RobotRunningState,
             if not second.ok:
                 continue
             n_ok += 1
-            clearance = second.apex_z - underside - OBSTACLE_HEIGHT_M
+            clearance = second.apex_z - underside - obstacle_height
             level = abs(second.landing_pitch_deg) <= landing_tolerance_deg
             key = (level, clearance if level else -abs(second.landing_pitch_deg))
             if best_key is None or key > best_key:

@@ -45,7 +45,7 @@ from hexleap.errors import HexleapError
 from hexleap.model.sagittal import (Obstacle, SagittalModel, SagittalRun, SagittalState, Stop,
                                     leap_control, simulate)
 from hexleap.planning.leap_sequence import LeapSequence, SequenceKnots
-from hexleap.robot.scenes import HURDLE_DEPTH_M, HURDLE_HEIGHT_M
+from hexleap.robot.scene_settings import HURDLE_DEPTH_M, HURDLE_HEIGHT_M
 from hexleap.workers import ignore_ctrl_c
 
 LANDING_WINDOW_S = 0.35
@@ -147,11 +147,13 @@ class DesignSettings:
             raise HexleapError(f"[design] approach_seeds {list(self.approach_seeds)} must be "
                                "whole numbers")
 
-    def obstacle(self, x: float, half_width: float) -> Obstacle:
-        """The enlarged ghost of a hurdle whose near face is at ``x``."""
+    def obstacle(self, x: float, half_width: float, height: float = HURDLE_HEIGHT_M,
+                 depth: float = HURDLE_DEPTH_M) -> Obstacle:
+        """The enlarged ghost of a hurdle ``height`` high and ``depth`` deep (default: the
+        default ``[scene]``'s) whose near face is at ``x``."""
         dx = half_width * math.sin(math.radians(self.yaw_allowance_deg))
         dz = half_width * math.sin(math.radians(self.roll_allowance_deg))
-        return Obstacle(x - dx, HURDLE_HEIGHT_M + dz, HURDLE_DEPTH_M + 2 * dx, ghost=True)
+        return Obstacle(x - dx, height + dz, depth + 2 * dx, ghost=True)
 
 
 @dataclass(frozen=True)
@@ -164,6 +166,9 @@ class DesignApproach:
     lead: str
     clock_angles: np.ndarray
     obstacle_x: float
+    obstacle_height: float = HURDLE_HEIGHT_M
+    """The hurdle the approach ran toward (its experiment's ``[scene]``) [m]."""
+    obstacle_depth: float = HURDLE_DEPTH_M
 
 
 @dataclass
@@ -233,7 +238,9 @@ def predict_leap(model: SagittalModel, approach: DesignApproach, sequence: LeapS
     half_width = model.params.body.width / 2
     run = simulate(model, approach.state, t0, leap_control(ref, gait, t0, t_end, control_dt),
                    Stop(t_end, after_takeoff=LANDING_WINDOW_S, takeoffs=2),
-                   obstacle=settings.obstacle(approach.obstacle_x + shift, half_width))
+                   obstacle=settings.obstacle(approach.obstacle_x + shift, half_width,
+                                              approach.obstacle_height,
+                                              approach.obstacle_depth))
     out = LeapPrediction(clearance=float(run.clearance))
     if run.stop == "diverged":
         out.failed = "the model diverged"
@@ -255,7 +262,7 @@ def predict_leap(model: SagittalModel, approach: DesignApproach, sequence: LeapS
     k = min(int(np.searchsorted(tr.t, second.touchdown)), len(tr.t) - 1)
     out.landing_pitch_deg = math.degrees(tr.pitch[k])
     out.upright = bool(np.abs(np.degrees(tr.pitch[k:])).max() < settings.upright_deg)
-    out.passed = bool(tr.x[k] > approach.obstacle_x + shift + HURDLE_DEPTH_M)
+    out.passed = bool(tr.x[k] > approach.obstacle_x + shift + approach.obstacle_depth)
     stance2 = (tr.t >= (first.touchdown or second.liftoff) - control_dt) & (
         tr.t <= second.takeoff["t"])
     out.sync_deg = _pair_sync_deg(model, tr.hip[stance2])

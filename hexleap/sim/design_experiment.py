@@ -88,10 +88,11 @@ def design_experiment(gait_config: str | Path, out: str | Path,
     say = progress or (lambda _msg: None)
     # the three-leg model's design: the leap's shape, where the search starts
     running = RobotRunningState.load(running_state or ROBOT_RUNNING_STATE_FILE)
-    start = design_knots(config.params, design_leap(config.params, running))
+    start = design_knots(config.params, design_leap(
+        config.params, running, obstacle_height=config.scene.hurdle_height))
     start = replace(start, t_resume=settings.t_resume)
     model = build_model(config.params, config.model)
-    scene = compile_obstacle_scene("hurdle", config.params, config.model, 1.0)
+    scene = compile_obstacle_scene("hurdle", config.params, config.model, 1.0, config.scene)
     starts = {"A": start, "B": start}
     targets = {"A": leap.d_j, "B": leap.d_j if leap.d_j_b is None else leap.d_j_b}
     leads: dict[str, LeadDesign] = {}
@@ -104,8 +105,7 @@ def design_experiment(gait_config: str | Path, out: str | Path,
                                       settings.approach_starts,
                                       [int(s) for s in settings.approach_seeds])
         for lead in ("A", "B"):
-            mine = [DesignApproach(a.sagittal_state(model, scene), a.t_trigger, a.lead,
-                                   np.asarray(a.clock_angles), a.obstacle_x)
+            mine = [_design_approach(a, model, scene, config)
                     for a in approaches if a.lead == lead]
             if not mine:
                 raise HexleapError(f"no approach of {gait_config} led by tripod {lead}: "
@@ -128,6 +128,13 @@ def design_experiment(gait_config: str | Path, out: str | Path,
                          approaches, time.perf_counter() - wall0)
 
 
+def _design_approach(a: Approach, model, scene, config) -> DesignApproach:
+    """The robot's approach ``a`` as the design sees it, toward the config's hurdle."""
+    return DesignApproach(a.sagittal_state(model, scene), a.t_trigger, a.lead,
+                          np.asarray(a.clock_angles), a.obstacle_x,
+                          config.scene.hurdle_height, config.scene.hurdle_depth)
+
+
 def _write(files, data: dict[str, Any], gait_config: Path, config, leads, targets, model,
            scene, approaches, settings) -> None:
     out = files["config"]
@@ -147,10 +154,8 @@ def _write(files, data: dict[str, Any], gait_config: Path, config, leads, target
         k = int(np.argsort([p.clearance for p in d.predictions])[len(mine) // 2])
         a = mine[k]
         seq = sequence_from_knots(d.knots, config.gait).as_saved()
-        _, run = predict_leap(model, DesignApproach(a.sagittal_state(model, scene), a.t_trigger,
-                                                    a.lead, np.asarray(a.clock_angles),
-                                                    a.obstacle_x), seq, config.gait,
-                              settings, d.shift)
+        _, run = predict_leap(model, _design_approach(a, model, scene, config), seq,
+                              config.gait, settings, d.shift)
         prediction["by_lead"][lead] = prediction_steps(run, a.t_trigger)
         prediction[lead] = {"knots": asdict(d.knots), "d_j": targets[lead],
                             "loss": d.loss, "start_loss": d.start_loss,

@@ -357,6 +357,40 @@ def test_a_parameter_file_is_read_into_the_spec_so_workers_need_no_files(tmp_pat
     assert p.ground.friction == 0.7 and p.motor.voltage == 20.0  # drawn over file over default
 
 
+def test_a_hurdle_batch_draws_the_world_as_it_draws_the_robot(tmp_path):
+    """"scene.hurdle_height" and "run.start_yaw_deg" drawn per trial: the trial's config has
+    them, its compiled scene's hurdle is that high, and the row's obstacle size is the
+    configured one (not the module default)."""
+    from hexleap.lab.kinds import TRIAL_KINDS, leap_config
+    from hexleap.lab.leap_kind import _obstacle_size
+    from hexleap.robot.scenes import HURDLE
+
+    (tmp_path / "batch.toml").write_text(
+        f'base = "{(REPO / "experiments" / "hurdle.toml").as_posix()}"\n'
+        '[trial]\nkind = "hurdle"\nduration = 6.0\nstart_distance = 3.0\n'
+        '[vary]\n"scene.hurdle_height" = { values = [0.085, 0.1] }\n'
+        '"run.start_yaw_deg" = { values = [3.0, -2.0] }\n')
+    batch = load_batch_config(tmp_path / "batch.toml")
+    for i, (h, yaw) in enumerate([(0.085, 3.0), (0.1, -2.0)]):
+        spec = batch.spec(i)
+        config, leap, _ = leap_config(spec)
+        assert config.scene.hurdle_height == h and config.run.start_yaw_deg == yaw
+        assert _obstacle_size(leap.scene, config.scene) == {"obstacle_height": h,
+                                                            "obstacle_depth": 0.02}
+        m = TRIAL_KINDS["hurdle"].build_model(spec)
+        assert 2 * m.geom_size[m.geom(HURDLE).id, 2] == pytest.approx(h)
+
+
+def test_a_bad_drawn_scene_value_is_a_one_line_error_with_status_2(tmp_path, capsys):
+    (tmp_path / "batch.toml").write_text(
+        f'base = "{(REPO / "experiments" / "hurdle.toml").as_posix()}"\n'
+        '[trial]\nkind = "hurdle"\n[vary]\n"scene.hurdle_height" = { values = [-0.1] }\n')
+    code = main(["batch", str(tmp_path / "batch.toml"), "--out", str(tmp_path / "out"),
+                 "--no-progress"])
+    err = capsys.readouterr().err
+    assert code == 2 and "[scene] hurdle_height = -0.1" in err and err.count("\n") == 1, err
+
+
 def test_a_runners_record_flattens_to_row_scalars():
     from hexleap.lab.trial import flatten_record
     from hexleap.lab.trial import TrialOutcome

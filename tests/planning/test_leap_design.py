@@ -32,6 +32,15 @@ def test_design_lands_near_level_and_clears_in_the_model(design):
     assert d.pitch2_deg < 0
 
 
+def test_the_design_clears_the_configured_hurdle(design):
+    """A lower hurdle ([scene] hurdle_height) leaves the same leap best, 1 cm more clear."""
+    p, d = design
+    low = design_leap(p, RobotRunningState.load(STATE), v1_grid=(d.v1,), z2_grid=(d.z2,),
+                      obstacle_height=0.085)
+    assert (low.v1, low.z2) == (d.v1, d.z2)
+    assert low.underside_clearance == pytest.approx(d.underside_clearance + 0.01)
+
+
 def test_design_becomes_increasing_sequence_times(design):
     p, d = design
     k = design_knots(p, d)

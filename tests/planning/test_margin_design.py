@@ -12,7 +12,7 @@ from hexleap.cli import main
 from hexleap.errors import HexleapError
 from hexleap.planning.margin_design import (DESIGN_VECTOR, DesignSettings, approach_loss,
                                             knots_of, vector_of)
-from hexleap.robot.scenes import HURDLE_DEPTH_M, HURDLE_HEIGHT_M
+from hexleap.robot.scene_settings import HURDLE_DEPTH_M, HURDLE_HEIGHT_M
 
 REPO = Path(__file__).resolve().parents[2]
 HURDLE = REPO / "experiments" / "hurdle.toml"
@@ -52,6 +52,9 @@ def test_the_design_obstacle_allows_for_the_robots_yaw_and_roll():
     assert ob.height == pytest.approx(HURDLE_HEIGHT_M + dz)
     none = DesignSettings(yaw_allowance_deg=0.0, roll_allowance_deg=0.0).obstacle(3.0, 0.185)
     assert (none.x, none.depth, none.height) == (3.0, HURDLE_DEPTH_M, HURDLE_HEIGHT_M)
+    # a configured hurdle ([scene]) grows the same way from its own size
+    low = s.obstacle(3.0, 0.185, height=0.085, depth=0.03)
+    assert (low.height, low.depth) == pytest.approx((0.085 + dz, 0.03 + 2 * dx))
 
 
 def test_design_settings_need_one_seed_per_start():

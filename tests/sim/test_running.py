@@ -127,9 +127,11 @@ def test_docs_list_every_experiment_config_key_as_the_code_documents_it():
     from hexleap.config_tables import describe
     from hexleap.control import GaitParams
     from hexleap.robot.config import ModelConfig
+    from hexleap.robot.scene_settings import SceneSettings
     from hexleap.sim.config import RunSettings
     doc = (Path(__file__).resolve().parents[2] / "docs" / "robot.md").read_text()
-    for cls, section in ((ModelConfig, "model"), (GaitParams, "gait"), (RunSettings, "run")):
+    for cls, section in ((ModelConfig, "model"), (GaitParams, "gait"), (RunSettings, "run"),
+                         (SceneSettings, "scene")):
         assert describe(cls, section) in doc, f"docs/robot.md [{section}] table is stale"
 
 

@@ -26,7 +26,7 @@ instruments = ["markers", "plate", "imu"]
 "params.motor.voltage" = { normal = [24.0, 0.5], min = 22.0, max = 26.0 }
 "gait.slow_angle_deg" = { values = [55.0, 60.0] }          # cycles with the trial index
 "gait.kp" = { values = [90.0, 110.0], every = 7 }          # trials 0-6 take 90, 7-13 110, ...
-"hurdle.height" = { choice = [0.09, 0.095, 0.10] }         # drawn at random
+"scene.hurdle_height" = { choice = [0.09, 0.095, 0.10] }   # drawn at random (kind "hurdle")
 ```
 
 Dotted names: ``trial.<key>`` is the trial's own setting (``start_distance``, ``duration``,

@@ -86,7 +86,7 @@ def _design_experiment(args: argparse.Namespace) -> int:
         d = done.leads[lead]
         clear = [p.clearance for p in d.predictions]
         rise = [p.rise for p in d.predictions if p.rise is not None]
-        print(f"tripod {lead}: loss {d.start_loss:.3f} (the three-leg design) -> {d.loss:.3f}; "
+        print(f"tripod {lead}: last round's loss {d.start_loss:.3f} (its start) -> {d.loss:.3f}; "
               f"predicted on {len(clear)} approaches: clearance of the enlarged hurdle "
               f"{1000 * min(clear):.1f} to {1000 * max(clear):.1f} mm, rise "
               f"{100 * min(rise, default=0):.1f} to {100 * max(rise, default=0):.1f} cm")

@@ -48,8 +48,9 @@ from hexleap.planning.leap_sequence import LeapSequence, SequenceKnots
 from hexleap.robot.scene_settings import HURDLE_DEPTH_M, HURDLE_HEIGHT_M
 from hexleap.workers import ignore_ctrl_c
 
-LANDING_WINDOW_S = 0.35
-"""The prediction runs this long past the second take-off: the flight and the landing."""
+LANDING_WINDOW_S = 0.6
+"""The prediction runs this long past the second take-off: the flight (about 0.25 s) and a
+third of a second on the ground, long enough to see a robot that lands head-up tip over."""
 LEAP_TIME_LIMIT_S = 0.9
 """... and at most this long after the trigger [s]."""
 FIRST_STEP_MIN_S = 0.03
@@ -57,6 +58,11 @@ FIRST_STEP_MIN_S = 0.03
 STEP_FLIGHT_MIN_S = 0.012
 """A step's flight lasts at least this long; a shorter one is a touch-down's bounce (a tripod
 landing one side first leaves the floor for a few ms) and the stance goes on [s]."""
+LANDING_PITCH_WEIGHT = 0.3
+"""Loss per degree of landing pitch beyond ``landing_pitch_deg`` (a robot that lands 15 deg
+head-up tips back over its hind legs)."""
+SYNC_WEIGHT = 0.25
+"""Loss per degree of left/right pair difference beyond ``sync_limit_deg``."""
 FAILED_LOSS = 10.0
 """The loss of an approach whose leap has no second flight, or diverged."""
 RESUME_MARGIN_S = 0.01
@@ -81,7 +87,8 @@ DESIGN_VECTOR: tuple[tuple[str, float, float, str], ...] = (
     ("b_start", 0.0, 0.6, "when the other tripod starts to recirculate, as a share of the "
      "time to the second touch-down"),
     ("land_backward", 0.0, 3.0, "leg pairs that swing back under the body (rounded)"),
-    ("shift", -0.05, 0.08, "m: the obstacle shift (added to the regulation's target d_j)"),
+    ("shift", -0.03, 0.03, "m: the obstacle shift (added to the regulation's target d_j; "
+     "a third of a stride at most, so the regulation still ends on the same tripod)"),
 )
 """The search's vector: name, lower and upper bound, what it is. Times are lengths where a
 knot follows another (the hold, the landing swing and its lags scaled to end before the
@@ -293,10 +300,10 @@ def approach_loss(p: LeapPrediction, s: DesignSettings) -> float:
     if p.failed:
         return FAILED_LOSS + short
     loss = short + s.rise_weight * max(0.0, s.rise_target - p.rise)
-    loss += max(0.0, abs(p.landing_pitch_deg) - s.landing_pitch_deg) / 10.0
+    loss += LANDING_PITCH_WEIGHT * max(0.0, abs(p.landing_pitch_deg) - s.landing_pitch_deg)
     loss += 0.0 if p.upright else 2.0
     loss += 0.0 if p.passed else 2.0
-    loss += max(0.0, p.sync_deg - s.sync_limit_deg) / 10.0
+    loss += SYNC_WEIGHT * max(0.0, p.sync_deg - s.sync_limit_deg)
     return loss
 
 

@@ -53,6 +53,7 @@
       <site name="marker_rear_left" class="marker" pos="-0.205 0.155 0.033"/>
       <site name="marker_rear_right" class="marker" pos="-0.205 -0.155 0.033"/>
       <site name="ir_rangefinder" size="0.01" pos="0.035 0 0.049" quat="0.688355 0 0.725374 0"/>
+      <site name="ir_down" size="0.01" pos="0.295 0 0" quat="0.5 0 0.866025 0"/>
       <camera name="side_tracking" quat="0.785294 0.619123 0 0" pos="0 -1.4 0.35" mode="trackcom"/>
       <body name="leg_front_left" pos="0.152031 0.21 0">
         <inertial pos="-0.0156297 0 -0.00349855" quat="0 0.608761 0 0.793353" mass="0.0113333" diaginertia="1.80423e-06 1.01524e-06 9.11012e-07"/>
@@ -286,6 +287,7 @@
     <rangefinder site="ir_rangefinder" name="ir_range"/>
     <subtreecom body="chassis" name="com_pos"/>
     <subtreelinvel body="chassis" name="com_vel"/>
+    <rangefinder site="ir_down" name="ir_down_range"/>
   </sensor>
 
   <keyframe>

@@ -38,7 +38,7 @@ from hexleap.robot.legs import (
     mesh_obj,
 )
 from hexleap.robot.motor import dcmotor_constants, force_limit
-from hexleap.robot.mounts import RangerMount
+from hexleap.robot.mounts import DownRangerMount, RangerMount
 
 LEG_LATERAL_GAP_M = 0.01
 """Clearance between the shell's side and a leg's tread [m]. Ours (room for the hub)."""
@@ -267,6 +267,11 @@ def robot_spec(p: RobotParams, config: ModelConfig | None = None) -> mujoco.MjSp
     turn = math.pi / 2 + math.radians(ir.tilt_deg)
     chassis.add_site(name=C.IR_SITE, pos=list(ir.site_position(L, T)), size=[0.01, 0, 0],
                      quat=[math.cos(turn / 2), 0, math.sin(turn / 2), 0])
+    # the downward rangefinder: on a bracket ahead of the front face, looking forward-down
+    down = DownRangerMount(tilt_deg=config.down_ranger_tilt_deg)
+    turn = math.pi / 2 + math.radians(down.tilt_deg)
+    chassis.add_site(name=C.IR_DOWN_SITE, pos=list(down.site_position(L, T)), size=[0.01, 0, 0],
+                     quat=[math.cos(turn / 2), 0, math.sin(turn / 2), 0])
     chassis.add_camera(name=C.TRACKING_CAMERA, mode=mujoco.mjtCamLight.mjCAMLIGHT_TRACKCOM,
                        pos=[0, -1.4, 0.35], xyaxes=[1, 0, 0, 0, 0.24, 1])
 
@@ -307,6 +312,10 @@ def robot_spec(p: RobotParams, config: ModelConfig | None = None) -> mujoco.MjSp
                     objname=C.CHASSIS)
     spec.add_sensor(name=C.COM_VEL_SENSOR, type=S.mjSENS_SUBTREELINVEL, objtype=body,
                     objname=C.CHASSIS)
+    # last, so the other sensors keep their sensordata addresses
+    ir_down = spec.add_sensor(name=C.IR_DOWN_SENSOR, type=S.mjSENS_RANGEFINDER, objtype=site,
+                              objname=C.IR_DOWN_SITE)
+    ir_down.intprm[0] = 1  # data="dist"
 
     # -- keyframe: standing, legs straight down, toes on the floor, motors at 0 V ------------
     n_rim = 6 * (len(pieces) - 1)

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from hexleap.config_tables import check_fields, setting
 from hexleap.errors import HexleapError
 from hexleap.robot.constants import LEG_VARIANTS
+from hexleap.robot.mounts import DOWN_BEAM_TILT_DEG, DOWN_TILT_RANGE_DEG
 
 MAX_TIMESTEP_S = 0.002
 """The physics timestep may not exceed the 2 ms (500 Hz) control period [s]."""
@@ -61,6 +62,10 @@ class ModelConfig:
     hip_damping: float = setting(
         0.0, "Extra viscous friction at the hip beyond the motor's back-EMF. Ours: 0.",
         unit="N m s/rad", lo=0.0)
+    down_ranger_tilt_deg: float = setting(
+        DOWN_BEAM_TILT_DEG, "The downward rangefinder's beam below the body's forward axis "
+        "(hexleap.robot.mounts.DownRangerMount; the ditch's edge trigger reads it).",
+        unit="deg", lo=DOWN_TILT_RANGE_DEG[0], hi=DOWN_TILT_RANGE_DEG[1])
 
     def __post_init__(self) -> None:
         check_fields(self, "model")

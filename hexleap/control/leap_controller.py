@@ -13,7 +13,10 @@ Stride instants here are tripod touch-downs (the slow swing's start): the clock'
 half a stride period apart. Every transition is logged with its time
 (:attr:`LeapController.transitions`). The controller only sees what the robot has: time, its
 hip encoders, the IR rangefinder (through :class:`~hexleap.sensors.rangefinder.ObstacleRanger`)
-and the IMU pitch. The ditch trial triggers by time instead (the IR sensor cannot see a ditch).
+and the IMU pitch. The ditch trial has two triggers: by time (the paper's: the forward IR
+sensor cannot see a ditch), or by its edge (:class:`EdgeTrigger`: the downward rangefinder,
+through :class:`~hexleap.sensors.rangefinder.EdgeFinder`, sees the near edge a few centimetres
+before the leap's distance; the leap starts at the touch-down nearest it).
 """
 
 from __future__ import annotations
@@ -184,18 +187,58 @@ def eq19_estimate(readings: list[tuple[float, float]], speed: float, period: flo
     return float(np.mean(terms[keep]))
 
 
+@dataclass(frozen=True)
+class EdgeTrigger:
+    """The ditch leap triggered by its near edge (``[leap] trigger = "ditch_edge"``).
+
+    The downward sensor's sighting (:class:`~hexleap.sensors.rangefinder.EdgeSighting`: at
+    time t_e the edge lay d_e ahead of the front) is carried forward at the nominal running
+    speed: at a touch-down at time t (either tripod) the edge is d = d_e - speed (t - t_e)
+    ahead. Touch-downs come one nominal stride apart, so the one nearest the design distance
+    ``d_j`` is the first with d <= d_j + stride / 2: the leap starts there, led by that
+    tripod. No regulation: the leap starts up to half a stride from ``d_j`` (or, when the
+    edge is seen later than that, at the next touch-down)."""
+
+    d_j: float
+    """Front of the robot to the edge at the leap's trigger, by design [m]."""
+    speed: float
+    """Nominal running speed [m/s]."""
+    stride: float
+    """Nominal stride: the distance between successive touch-downs [m]."""
+
+    def __post_init__(self) -> None:
+        for name in ("d_j", "speed", "stride"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise HexleapError(f"edge trigger {name} = {value!r} must be a positive number")
+
+    def distance_at(self, sighting, t: float) -> float:
+        """The edge's distance ahead of the front at time ``t`` [m], from a sighting."""
+        return sighting.distance - self.speed * (t - sighting.t)
+
+    def fires(self, sighting, t: float) -> bool:
+        """Whether a touch-down at ``t`` is the one nearest ``d_j``."""
+        return self.distance_at(sighting, t) <= self.d_j + self.stride / 2
+
+
 class LeapController:
     """Per control tick: ``step(t, q, w, front, pitch)`` -> six voltages."""
 
     def __init__(self, gait: GaitParams, sequence: LeapSequence, supply: float,
                  regulation: RegulationSettings | None = None,
                  trigger_time: float | None = None,
-                 sequence_b: LeapSequence | None = None, clock_start: float = 0.0) -> None:
+                 sequence_b: LeapSequence | None = None, clock_start: float = 0.0,
+                 edge_trigger: EdgeTrigger | None = None) -> None:
         """``sequence``: the leap led by tripod A; ``sequence_b``: the one led by B, written
         as led by A (mirrored here; default: ``sequence``). ``clock_start``: the running
-        clock's ``t_start`` (:class:`BuehlerClock`; the robot's initial pose)."""
-        if regulation is None and trigger_time is None:
-            raise HexleapError("the leap needs a rangefinder regulation or a trigger time")
+        clock's ``t_start`` (:class:`BuehlerClock`; the robot's initial pose).
+        ``edge_trigger``: the ditch's edge triggers the leap (:meth:`step`'s ``edge``)."""
+        if regulation is None and trigger_time is None and edge_trigger is None:
+            raise HexleapError("the leap needs a rangefinder regulation, a trigger time or an "
+                               "edge trigger")
+        self.edge_trigger = edge_trigger
+        self.edge_sighting = None
+        """The downward sensor's sighting of the edge (edge trigger), once made."""
         self.gait = gait
         self.sequence = sequence
         self.sequence_b = sequence if sequence_b is None else sequence_b
@@ -249,16 +292,19 @@ class LeapController:
 
     # -- the state machine ----------------------------------------------------------------------
     def step(self, t: float, q: np.ndarray, w: np.ndarray, front: float | None,
-             fresh: bool = True, yaw_rate: float = 0.0) -> np.ndarray:
+             fresh: bool = True, yaw_rate: float = 0.0, edge=None) -> np.ndarray:
         """The six voltages at time ``t`` from the hip angles ``q`` and speeds ``w``, the
-        rangefinder's front distance (``fresh``: a new reading) and the IMU's yaw rate
-        [rad/s] (the heading hold, :attr:`GaitParams.steer_gain`)."""
+        rangefinder's front distance (``fresh``: a new reading), the IMU's yaw rate
+        [rad/s] (the heading hold, :attr:`GaitParams.steer_gain`) and, with an edge
+        trigger, the downward sensor's sighting of the ditch's edge (an
+        :class:`~hexleap.sensors.rangefinder.EdgeSighting`, given at the tick it is made;
+        None otherwise)."""
         if self._t_last is not None:
             self.heading += yaw_rate * (t - self._t_last)
         self._t_last = t
         if self._leap_t0 is None:
             td = self._touchdown(t)
-            self._update_running(t, td, front, fresh)
+            self._update_running(t, td, front, fresh, edge)
         if self._leap_t0 is not None:
             if self._reference.resumed:  # running on after the landing: steer back
                 self._steer(self._reference.clock, yaw_rate)
@@ -276,10 +322,23 @@ class LeapController:
             clock.set_steer(min(max(g.steer_gain * self.heading + g.steer_rate_gain
                                     * yaw_rate, -limit), limit))
 
-    def _update_running(self, t, td, front, fresh) -> None:
+    def _edge_running(self, t, td, edge) -> None:
+        """Running toward the ditch with an edge trigger: note the sighting, then start the
+        leap at the touch-down nearest the design distance (:class:`EdgeTrigger`)."""
+        trig = self.edge_trigger
+        if edge is not None and self.edge_sighting is None:
+            self.edge_sighting = edge
+            self.log(RUN, t, edge_seen=round(float(edge.distance), 4))
+        if td is not None and self.edge_sighting is not None and trig.fires(self.edge_sighting, t):
+            self._start_leap(t, td, edge_predicted=round(
+                trig.distance_at(self.edge_sighting, t), 4))
+
+    def _update_running(self, t, td, front, fresh, edge=None) -> None:
         reg, st = self.reg, self.state
         if st == RUN:
-            if reg is None:
+            if self.edge_trigger is not None:
+                self._edge_running(t, td, edge)
+            elif reg is None:
                 if t >= self.trigger_time and td == "A":
                     self._start_leap(t, td)
             elif front is not None and fresh:
@@ -406,7 +465,7 @@ class LeapController:
                  correction=round(correction, 4), strides=len(free),
                  slow_swing_angle_deg=round(angle, 3))
 
-    def _start_leap(self, t: float, lead: str) -> None:
+    def _start_leap(self, t: float, lead: str, **info) -> None:
         q_now, _ = self.clock.reference(t)
         ref = LeapReference.start(self.sequence, self.sequence_b, lead, t, q_now, self.gait)
         self._reference = ref
@@ -414,7 +473,7 @@ class LeapController:
         self._seq = ref.sequence
         self._phases = _phase_times(ref.sequence)
         self._leap_t0, self._leap_lead = t, lead
-        self.log(FIRST_STEP, t, lead_tripod=lead)
+        self.log(FIRST_STEP, t, lead_tripod=lead, **info)
 
     @property
     def leap_reference(self) -> "LeapReference | None":

@@ -17,7 +17,7 @@ from hexleap.planning.leap_sequence import LeapSequence, SequenceKnots
 from hexleap.sim.config import MAX_DURATION_S, ExperimentConfig, config_from_dict
 
 SCENES = ("hurdle", "ditch")
-TRIGGERS = ("range", "time")
+TRIGGERS = ("range", "time", "ditch_edge")
 START_DISTANCE_RANGE_M = (0.5, 20.0)
 """Start distances a leap trial may have [m]: the obstacle ahead, within the runway."""
 
@@ -40,10 +40,12 @@ class LeapSettings:
         None, "SequenceKnots as a list of numbers (used when sequence is not set).")
     d_j: float = setting(
         0.32, "Front of the robot to the obstacle at the leap's trigger (the regulation "
-        "target).", unit="m", lo=0.0, hi=2.0, lo_open=True, hi_open=True)
+        "target; with trigger = ditch_edge the design distance to the edge).", unit="m", lo=0.0, hi=2.0, lo_open=True, hi_open=True)
     d_j_b: float | None = regulation_setting("d_j_b")
-    trigger: str = setting("range", "range (rangefinder + stride regulation) or time.",
-                           choices=TRIGGERS)
+    trigger: str = setting(
+        "range", "range (rangefinder + stride regulation), time, or ditch_edge (the downward "
+        "rangefinder sees the ditch's near edge; the leap starts at the touch-down nearest "
+        "d_j before it).", choices=TRIGGERS)
     trigger_time: float = setting(
         2.0, "With trigger = time: the leap starts at tripod A's first touch-down after this.",
         unit="s", lo=0.0, hi=MAX_DURATION_S)
@@ -74,7 +76,11 @@ class LeapSettings:
     def __post_init__(self) -> None:
         check_fields(self, "leap")
         if self.scene == "ditch" and self.trigger == "range":
-            raise HexleapError("[leap] the IR sensor cannot see a ditch: use trigger = \"time\"")
+            raise HexleapError("[leap] the forward IR sensor cannot see a ditch: use trigger = "
+                               "\"ditch_edge\" or \"time\"")
+        if self.trigger == "ditch_edge" and self.scene != "ditch":
+            raise HexleapError(f"[leap] trigger = \"ditch_edge\" needs scene = \"ditch\", got "
+                               f"{self.scene!r}")
         if self.sweep_seeds is not None and len(self.sweep_seeds) != len(self.sweep_starts or ()):
             raise HexleapError(f"[leap] sweep_seeds has {len(self.sweep_seeds)} seeds for "
                                f"{len(self.sweep_starts or ())} sweep_starts")

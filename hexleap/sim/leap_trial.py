@@ -4,7 +4,7 @@ An experiment TOML with a ``[leap]`` table (``experiments/hurdle.toml``, ``ditch
 :mod:`hexleap.sim.leap_config`) runs this instead of plain running. The robot starts at rest
 with its front ``start_distance`` m before the obstacle's near face;
 :class:`~hexleap.control.leap_controller.LeapController` does the rest from the rangefinder
-(hurdle) or by time (ditch). Every control tick records the body state and which robot geoms
+(hurdle), by the downward rangefinder's sighting of the ditch's edge or by time (ditch). Every control tick records the body state and which robot geoms
 touch the ground or the obstacle (a :class:`~hexleap.sim.leap_analysis.TickRecord`);
 :func:`~hexleap.sim.leap_analysis.analyse` turns that into the trial record.
 """
@@ -23,17 +23,19 @@ import numpy as np
 
 from hexleap.control.leap_controller import (
     FIRST_STEP,
+    EdgeTrigger,
     LeapController,
     RegulationSettings,
 )
 from hexleap.errors import HexleapError
 from hexleap.planning.leap_sequence import LeapSequence
 from hexleap.planning.stride_regulator import StrideMap
-from hexleap.robot.mounts import RangerMount
+from hexleap.robot.mounts import DownRangerMount, RangerMount
 from hexleap.robot.scenes import (CLEARANCE_CAP_M, GROUND_GEOMS, GROUND_SENSOR, OBSTACLE_GEOMS,
                                   SHELL_GROUND_SENSOR, TOUCH_SENSOR, check_scene,
                                   compile_obstacle_scene, obstacle_position, place_obstacle)
-from hexleap.sensors.rangefinder import ObstacleRanger, SharpGP2Y0A710
+from hexleap.sensors.rangefinder import (EdgeFinder, ObstacleRanger, SharpGP2Y0A41SK0F,
+                                         SharpGP2Y0A710)
 from hexleap.sim.config import ExperimentConfig
 from hexleap.sim.leap_analysis import (
     LeapTrialResult,
@@ -44,6 +46,8 @@ from hexleap.sim.leap_analysis import (
 from hexleap.sim.leap_config import LeapSettings, leap_sequence, nominal_speed
 from hexleap.sim.simulation import RobotSim, SimulationDiverged
 
+DOWN_SEED_OFFSET = 7919
+"""The downward rangefinder's noise seed is the run's seed plus this (its own stream)."""
 WATCH_BEFORE_M = 1.5
 """Contacts are watched at every physics step from this far before the obstacle [m] (the
 chassis frame; the leap's trigger comes at d_j < 0.5 m, its steps after it)."""
@@ -90,10 +94,22 @@ class LeapTrial:
                                           slack_strides=leap.slack_strides,
                                           spread_lead_strides=leap.spread_lead_strides,
                                           replan_min_strides=leap.replan_min_strides)
+        edge = None
+        self.down_sensor = self.edge_finder = None
+        if leap.trigger == "ditch_edge":
+            slope, offset, _, _ = leap.stride_map
+            edge = EdgeTrigger(leap.d_j, nominal_speed(leap, g),
+                               slope * g.slow_angle_deg + offset)
+            # its own noise stream: the forward part's draws stay those of the seed
+            self.down_sensor = SharpGP2Y0A41SK0F(seed=config.run.seed + DOWN_SEED_OFFSET)
+            self.edge_finder = EdgeFinder(
+                DownRangerMount(tilt_deg=config.model.down_ranger_tilt_deg),
+                leap.running_height, p.body.length)
         self.ctl = LeapController(g, self.seq, p.motor.voltage, self.reg,
                                   leap.trigger_time if leap.trigger == "time" else None,
                                   sequence_b=self.seq_b,
-                                  clock_start=config.run.clock_start(g.period))
+                                  clock_start=config.run.clock_start(g.period),
+                                  edge_trigger=edge)
         self.sensor = SharpGP2Y0A710(seed=config.run.seed)
         mount = RangerMount()
         self.ranger = ObstacleRanger(mount, mount.height(leap.running_height, p.body.thickness))
@@ -212,8 +228,12 @@ class LeapTrial:
                 pitch = sim.pitch()
                 reading = sensor.update(t, sim.rangefinder())
                 front = ranger.front_distance(reading, pitch) if sensor.fresh else None
+                edge = None
+                if self.down_sensor is not None:
+                    down = self.down_sensor.update(t, sim.down_rangefinder())
+                    edge = self.edge_finder.update(t, down, self.down_sensor.fresh, pitch)
                 d.ctrl[:] = ctl.step(t, sim.hip_angles(), sim.hip_speeds(), front,
-                                     sensor.fresh, sd[gyro_z])
+                                     sensor.fresh, sd[gyro_z], edge)
                 seen[:] = 0.0
                 seen[-2:] = math.nan
                 k_now = k_first = k_last = k_shell = 0
@@ -317,6 +337,7 @@ class LeapTrial:
         return {"qpos": d.qpos.copy(), "qvel": d.qvel.copy(), "act": d.act.copy(),
                 "warm": d.qacc_warmstart.copy(), "ctrl": d.ctrl.copy(), "time": d.time, "ctl": copy.deepcopy(self.ctl),
                 "sensor": copy.deepcopy(self.sensor), "n": len(self.rec.t),
+                "down": copy.deepcopy((self.down_sensor, self.edge_finder)),
                 "touched": set(self.touched), "clearance": self.clearance}
 
     def restore(self, snap: dict, sequence: LeapSequence | None = None,
@@ -335,6 +356,7 @@ class LeapTrial:
         if sequence is not None and tripod in ("B", "both"):
             self.ctl.sequence_b = self.seq_b = sequence
         self.sensor = copy.deepcopy(snap["sensor"])
+        self.down_sensor, self.edge_finder = copy.deepcopy(snap["down"])
         n = snap["n"]
         for f in fields(TickRecord):
             del getattr(self.rec, f.name)[n:]

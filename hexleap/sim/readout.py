@@ -59,6 +59,7 @@ class RobotIndex:
     ir_range: slice
     com_pos: slice
     com_vel: slice
+    ir_down_range: slice
     robot_geoms: np.ndarray
     """True for every geom of the robot (its bodies hang from the chassis)."""
     gear: np.ndarray
@@ -82,7 +83,7 @@ class RobotIndex:
             block(C.motor_torque_sensor(leg) for leg in C.LEGS),
             block([C.IMU_QUAT]), block([C.IMU_GYRO]), block([C.IMU_ACCEL]),
             block(C.marker_sensor(s) for s in C.MARKERS), block([C.IR_SENSOR]),
-            block([C.COM_POS_SENSOR]), block([C.COM_VEL_SENSOR]),
+            block([C.COM_POS_SENSOR]), block([C.COM_VEL_SENSOR]), block([C.IR_DOWN_SENSOR]),
             m.body_rootid[m.geom_bodyid] == chassis,
             m.actuator_gear[motors, 0].copy())
 
@@ -193,6 +194,11 @@ class RobotReadout:
         """Raw geometric distance [m] along the IR sensor's ray, as MuJoCo returns it: -1 when
         the ray hits nothing (no sensor range limit, no noise: a sensor model adds those)."""
         return float(self.data.sensordata[self.index.ir_range][0])
+
+    def down_rangefinder(self) -> float:
+        """Raw geometric distance [m] along the downward sensor's ray (``ir_down_range``),
+        as :meth:`rangefinder`: -1 when the ray hits nothing."""
+        return float(self.data.sensordata[self.index.ir_down_range][0])
 
     def solve_contact_forces(self) -> None:
         """Solve the constraint forces of the current state (``efc_force``).

@@ -280,3 +280,62 @@ def test_a_re_measurement_far_from_the_plan_is_not_acted_on():
                             for tr in rejected)
     assert not [tr for tr in ctl.transitions if tr.get("replan") == "applied"]
     assert front == pytest.approx(f_ref, abs=1e-9)
+
+
+# -- the ditch found by its edge (no physics) --------------------------------------------------
+
+def _edge_run(edge_x, seed=0, t_end=4.0, d_j=0.216):
+    """A kinematic robot at the nominal speed, level at the running height, its downward
+    sensor's raw ray the floor's distance until the ray's floor point passes the edge at
+    ``edge_x`` (then MuJoCo's -1), through the GP2Y0A41SK0F and the edge finder."""
+    from hexleap.robot.mounts import DownRangerMount
+    from hexleap.sensors.rangefinder import EdgeFinder, SharpGP2Y0A41SK0F
+    mount, h, length = DownRangerMount(), 0.116, 0.47
+    stride = MAP.stride(G.slow_angle_deg)
+    speed = stride / (G.period / 2)
+    trig = lc.EdgeTrigger(d_j, speed, stride)
+    seq = sequence_for_gait(SequenceKnots(), G.period, G.slow_duration, G.slow_angle_deg,
+                            G.offset_deg)
+    ctl = lc.LeapController(G, seq, 24.0, edge_trigger=trig)
+    part, finder = SharpGP2Y0A41SK0F(seed=seed), EdgeFinder(mount, h, length)
+    floor, ahead = finder.expected(0.0), mount.floor_ahead(h, length)
+    zeros = np.zeros(6)
+    t, front, fired = 0.0, 0.0, []
+    while t < t_end:
+        raw = floor if front + ahead < edge_x else -1.0
+        edge = finder.update(t, part.update(t, raw), part.fresh, 0.0)
+        ctl.step(t, zeros, zeros, None, False, 0.0, edge)
+        if ctl.state == lc.FIRST_STEP and not fired:
+            fired.append((t, edge_x - front))
+        front += speed * DT
+        t += DT
+    return ctl, fired, trig
+
+
+@pytest.mark.parametrize("edge_x", [1.5, 1.55, 1.6, 1.65, 1.7])
+def test_the_edge_trigger_fires_once_at_the_touchdown_nearest_d_j(edge_x):
+    ctl, fired, trig = _edge_run(edge_x)
+    starts = [tr for tr in ctl.transitions if tr["state"] == lc.FIRST_STEP]
+    seen = [tr for tr in ctl.transitions if "edge_seen" in tr]
+    assert len(starts) == 1 and len(seen) == 1, ctl.transitions
+    assert seen[0]["t"] < starts[0]["t"]
+    t, true_distance = fired[0]
+    # the sighting is at most one update's travel beyond the edge, and carried forward
+    # exactly at this robot's speed: the prediction is the truth within ~2.5 cm
+    assert starts[0]["edge_predicted"] == pytest.approx(true_distance, abs=0.025)
+    # the touch-down nearest d_j: within half a stride of it (and the edge still ahead)
+    assert 0.0 < true_distance <= trig.d_j + trig.stride / 2 + 0.025
+    assert true_distance >= trig.d_j - trig.stride / 2 - 0.025
+    assert starts[0]["lead_tripod"] in ("A", "B")
+
+
+def test_the_edge_trigger_never_fires_on_a_runway_without_an_edge():
+    ctl, fired, _ = _edge_run(edge_x=100.0, t_end=2.0)
+    assert not fired and all(tr["state"] == lc.RUN for tr in ctl.transitions)
+    assert ctl.edge_sighting is None
+
+
+def test_a_bad_edge_trigger_is_one_line_naming_the_value():
+    with pytest.raises(lc.HexleapError) as err:
+        lc.EdgeTrigger(0.2, -1.0, 0.15)
+    assert "\n" not in str(err.value) and "speed = -1.0" in str(err.value)

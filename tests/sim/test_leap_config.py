@@ -21,7 +21,7 @@ HURDLE = REPO / "experiments" / "hurdle.toml"
 
 
 @pytest.mark.parametrize("key, value", [
-    ("scene", "wall"), ("trigger", "sound"), ("start_distance", 0.1), ("start_distance", 25.0),
+    ("scene", "wall"), ("trigger", "sound"), ("trigger", "edge"), ("start_distance", 0.1), ("start_distance", 25.0),
     ("d_j", 0.0), ("d_j", 2.5), ("d_j_b", 2.0), ("d_j_b", -0.1), ("trigger_time", -1.0),
     ("p_inc", 1.0), ("p_inc", -0.1), ("p_dec", 0.0), ("p_dec", 1.5), ("stride_map", [1, 2, 3]),
     ("stride_map", [0.001, 0.02, 0.1, "a"]), ("slack_strides", -1), ("slack_strides", 51),
@@ -44,6 +44,7 @@ def test_a_bad_leap_value_is_one_line_naming_the_key_and_the_value(key, value):
 
 def test_the_leap_tables_cross_checks_are_one_line_errors():
     for table, says in (({"scene": "ditch"}, "cannot see a ditch"),
+                        ({"trigger": "ditch_edge"}, "needs scene = \"ditch\", got 'hurdle'"),
                         ({"sweep_starts": [2.9, 3.0], "sweep_seeds": [1]}, "1 seeds for 2")):
         with pytest.raises(HexleapError, match=says) as err:
             from_table(LeapSettings, table, "leap")

@@ -148,3 +148,25 @@ def test_a_down_mount_tilt_out_of_bounds_is_one_line_naming_it(tilt):
         from_table(ModelConfig, {"down_ranger_tilt_deg": tilt}, "model")
     msg = str(err.value)
     assert "\n" not in msg and "[model] down_ranger_tilt_deg" in msg and f"{tilt:g}" in msg, msg
+
+
+def test_the_shipped_ditch_trial_triggers_from_the_downward_sensor():
+    """ditch.toml up to its leap's trigger (2.7 s simulated): the edge is seen, then the leap
+    starts at a touch-down with the edge where the controller predicted it."""
+    from pathlib import Path
+
+    from hexleap.control.leap_controller import FIRST_STEP
+    from hexleap.sim.leap_config import load_leap_config
+    from hexleap.sim.leap_trial import LeapTrial
+    path = Path(__file__).resolve().parents[2] / "experiments" / "ditch.toml"
+    config, leap, base = load_leap_config(path)
+    assert leap.trigger == "ditch_edge" and config.scene.ditch_width == 0.4
+    trial = LeapTrial(config, leap, base)
+    trial.advance(int(4.0 / trial.sim.control_dt), stop=lambda ctl: ctl.state == FIRST_STEP)
+    states = trial.ctl.transitions
+    seen = [tr for tr in states if "edge_seen" in tr]
+    start = [tr for tr in states if tr["state"] == FIRST_STEP]
+    assert len(seen) == 1 and len(start) == 1, states
+    front = trial.sim.data.qpos[trial.sim.index.root_qpos] + config.params.body.length / 2
+    assert start[0]["edge_predicted"] == pytest.approx(trial.obstacle_x - front, abs=0.025)
+    assert abs(start[0]["edge_predicted"] - leap.d_j) <= 0.157 / 2

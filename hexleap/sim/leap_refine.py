@@ -364,9 +364,10 @@ def refine(s: RefineSettings, config: ExperimentConfig, leap: LeapSettings, base
 
 
 def config_line(out: dict) -> str:
-    """The config change the obstacle shift asks for: a range trigger regulates to d_j, a time
-    trigger leaps where the start distance puts it."""
-    if out["trigger"] == "range":
+    """The config change the obstacle shift asks for: a range trigger regulates to d_j (an
+    edge trigger leaps at the touch-down nearest it), a time trigger leaps where the start
+    distance puts it."""
+    if out["trigger"] in ("range", "ditch_edge"):
         pairs = out.get("targets") or {"d_j": out["d_j"]}
         return "[leap] " + ", ".join(f"{k} = {v}" for k, v in pairs.items())
     return f"[leap] start_distance = {out['start_distance']}"

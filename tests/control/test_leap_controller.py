@@ -319,7 +319,7 @@ def test_the_edge_trigger_fires_once_at_the_touchdown_nearest_d_j(edge_x):
     seen = [tr for tr in ctl.transitions if "edge_seen" in tr]
     assert len(starts) == 1 and len(seen) == 1, ctl.transitions
     assert seen[0]["t"] < starts[0]["t"]
-    t, true_distance = fired[0]
+    _, true_distance = fired[0]
     # the sighting is at most one update's travel beyond the edge, and carried forward
     # exactly at this robot's speed: the prediction is the truth within ~2.5 cm
     assert starts[0]["edge_predicted"] == pytest.approx(true_distance, abs=0.025)

@@ -25,6 +25,7 @@ import numpy as np
 
 from hexleap.config_tables import check_fields, setting
 from hexleap.control.buehler_clock import BuehlerClock, GaitParams, PDVoltage
+from hexleap.control.stride_learning import MAX_STRIDES_PER_OBSERVATION, StrideMapLearner
 from hexleap.errors import HexleapError
 from hexleap.planning.leap_sequence import LeapSequence, SequenceKnots, sequence_for_gait
 from hexleap.planning.stride_regulator import StrideMap, plan_stride, strides_needed
@@ -106,6 +107,17 @@ class RegulationSettings:
         "out, where the IR reading's noise is largest, and the re-plan measures nearer. Not "
         "set: the paper's one-shot plan.", lo=1, hi=50,
         old_not_given=(0, "the paper's one-shot plan"))
+    learn_stride_map: bool = setting(
+        False, "Learn the stride map as the robot runs (beyond the paper): the drop of the "
+        "measured distance to the obstacle between touch-downs, against the slow-swing angles "
+        "of the strides run, refits (k, b) by recursive least squares with stride_map as the "
+        "prior (hexleap/control/stride_learning.py); the plan and every re-plan use the "
+        "learned map. false: stride_map as given, throughout.")
+    stride_map_prior_strides: float = setting(
+        4.0, "With learn_stride_map: how many strides of evidence the given stride_map counts "
+        "as (half at each end of its valid range of slow-swing angles); a measured window of "
+        "n strides counts n. Smaller: the map follows the floor sooner, and its noise.",
+        unit="strides", lo=0.0, hi=1000.0, lo_open=True)
 
     def __post_init__(self) -> None:
         check_fields(self, "leap")
@@ -219,7 +231,24 @@ class LeapController:
         self.d_m = None
         self.plan = None
         self.front_at_trigger = None
+        self.learner: StrideMapLearner | None = None
+        """With ``learn_stride_map``: the stride map learned from the approach so far."""
+        if regulation is not None and regulation.learn_stride_map:
+            self.learner = StrideMapLearner(regulation.stride_map,
+                                            regulation.stride_map_prior_strides)
+        self._learn_t0: float | None = None  # the open learning window's first touch-down
+        self._learn_armed = False  # a reading seen: the next touch-down opens a window
+        self._learn_readings: list[tuple[float, float]] = []
+        self._learn_angles: list[float] = []  # the open window's strides
+        self._learn_since: list[float] = []  # strides since the last distance estimate
+        self._learn_last: float | None = None  # that estimate [m]
         self.log("run", 0.0)
+
+    @property
+    def stride_map(self) -> StrideMap:
+        """The stride map the regulation plans with: the learned one with
+        ``learn_stride_map``, else the configured one."""
+        return self.learner.map if self.learner is not None else self.reg.stride_map
 
     @property
     def leap_sequence(self) -> LeapSequence | None:
@@ -276,8 +305,58 @@ class LeapController:
             clock.set_steer(min(max(g.steer_gain * self.heading + g.steer_rate_gain
                                     * yaw_rate, -limit), limit))
 
+    def _learn(self, t: float, td: str | None, front: float | None, fresh: bool) -> None:
+        """Feed the stride-map learner: windows of ``measure_strides`` strides from the first
+        touch-down after the first reading; at each window's end the eq. (19) distance (at
+        the learned speed of the window's strides) and, with the last such estimate, one
+        observation: the drop in distance over the strides run since, at their slow-swing
+        angles. A window whose readings do not close in at that speed gives no estimate (its
+        strides join the next observation)."""
+        if td is None:
+            if front is not None and fresh:
+                if self._learn_t0 is not None:
+                    self._learn_readings.append((t - self._learn_t0, front))
+                self._learn_armed = True
+            return
+        if self._learn_t0 is None:
+            if self._learn_armed:
+                self._learn_t0 = t
+            return
+        other = "B" if td == "A" else "A"  # the stride that ends now was the other tripod's
+        self._learn_angles.append(math.degrees(self.clock.tripod(other).phi))
+        if len(self._learn_angles) < self.reg.measure_strides:
+            return
+        angles, readings = self._learn_angles, self._learn_readings
+        self._learn_t0, self._learn_angles, self._learn_readings = t, [], []
+        self._learn_since += angles
+        if len(self._learn_since) > MAX_STRIDES_PER_OBSERVATION:  # too long without one
+            self._learn_since, self._learn_last = [], None
+        smap = self.learner.map
+        try:
+            run = sum(smap.stride(a) for a in angles)
+        except HexleapError:  # a slow swing outside the map's angles: start afresh
+            self._learn_since, self._learn_last = [], None
+            return
+        period = len(angles) * self.reg.stride_period
+        if not approaching(readings, run / period):
+            return
+        d = eq19_estimate(readings, run / period, period)
+        if self._learn_last is not None and self._learn_last - d > 0.0:
+            self.learner.observe(self._learn_since, self._learn_last - d)
+        self._learn_last, self._learn_since = d, []
+
+    def _learned(self) -> dict:
+        """The learned map for a log entry (empty without learning)."""
+        if self.learner is None:
+            return {}
+        le = self.learner
+        return {"stride_map": [round(le.slope, 8), round(le.offset, 6)],
+                "learned_strides": le.strides}
+
     def _update_running(self, t, td, front, fresh) -> None:
         reg, st = self.reg, self.state
+        if self.learner is not None and st in (RUN, MEASURE, REGULATE, ORDINARY):
+            self._learn(t, td, front, fresh)
         if st == RUN:
             if reg is None:
                 if t >= self.trigger_time and td == "A":
@@ -296,14 +375,16 @@ class LeapController:
                 self._measured += 1
                 if self._measured < reg.measure_strides:
                     return
-                if not approaching(self._readings, reg.speed):
+                speed = (reg.speed if self.learner is None else
+                         self.stride_map.stride(reg.nominal_angle_deg) / reg.stride_period)
+                if not approaching(self._readings, speed):
                     # too few readings, or they do not close in at the running speed (a
                     # folded reading grows as the robot nears): measure again
                     self.log(MEASURE, t, rejected=len(self._readings))
                     self._stride_t0, self._measured, self._readings = t, 0, []
                     return
                 window = reg.measure_strides * reg.stride_period
-                d_m = eq19_estimate(self._readings, reg.speed, window)
+                d_m = eq19_estimate(self._readings, speed, window)
                 self.d_m = d_m
                 self._plan(t, td, d_m)
             elif self._stride_t0 is not None and front is not None and fresh:
@@ -324,12 +405,13 @@ class LeapController:
     def _plan(self, t: float, td: str, d_m: float) -> None:
         """At a touch-down of ``td`` with the obstacle d_m ahead: queue the strides."""
         reg = self.reg
-        d_s = reg.d_s
+        smap = self.stride_map
+        d_s = smap.stride(reg.nominal_angle_deg)
         # regulation starts with the stance that starts now (its slow swing is re-planned on
         # its first tick, so the reference stays continuous) and ends one ordinary stride
         # before the trigger
         try:
-            plan = plan_stride(d_m, reg.d_j + d_s, d_s, reg.p_inc, reg.p_dec, reg.stride_map,
+            plan = plan_stride(d_m, reg.d_j + d_s, d_s, reg.p_inc, reg.p_dec, smap,
                                reg.spread_lead_strides)
         except HexleapError as exc:  # too close to regulate: no leap, and say why
             self.log(ABORTED, t, d_m=round(d_m, 4), reason=str(exc))
@@ -338,7 +420,7 @@ class LeapController:
         if reg.d_j_b is not None and _trigger_tripod(plan, td) == "B":
             try:
                 plan_b = plan_stride(d_m, reg.d_j_b + d_s, d_s, reg.p_inc, reg.p_dec,
-                                     reg.stride_map, reg.spread_lead_strides)
+                                     smap, reg.spread_lead_strides)
             except HexleapError:  # B's target out of reach from here: the plan to d_j stands
                 plan_b = None
             if plan_b is not None and _trigger_tripod(plan_b, td) == "B":
@@ -354,7 +436,7 @@ class LeapController:
         self._stride_t0, self._readings, self._measured = t, [], 0
         self.log(REGULATE, t, d_m=round(d_m, 4), lead_strides=plan.lead_strides,
                  strides=len(plan.strides), slow_swing_angle_deg=round(plan.slow_swing_angle_deg, 3),
-                 d_j=d_j, lead_tripod=_trigger_tripod(plan, td))
+                 d_j=d_j, lead_tripod=_trigger_tripod(plan, td), **self._learned())
 
     def _replan_at(self, t: float, td: str) -> None:
         """Closed-loop regulation (``replan_min_strides``): at a touch-down of ``td`` in the
@@ -377,7 +459,7 @@ class LeapController:
                 if i >= self.plan.lead_strides]
         if len(free) < reg.replan_min_strides:
             return
-        smap = reg.stride_map
+        smap = self.stride_map
         speed = smap.stride(angles[k - 1]) / reg.stride_period  # the window's strides
         if not approaching(readings, speed):
             return
@@ -386,11 +468,12 @@ class LeapController:
         correction = d_now - (self._d_j_plan + sum(planned))
         if abs(correction) > REPLAN_MAX_CORRECTION_M:
             self.log(REGULATE, t, replan="rejected", d_m=round(d_now, 4),
-                     correction=round(correction, 4))
+                     correction=round(correction, 4), **self._learned())
             return
         stride = smap.stride(angles[free[0]]) + correction / len(free)
         lo, hi = smap.valid_range
-        lo, hi = max(lo, reg.d_s * (1 - reg.p_dec)), min(hi, reg.d_s * (1 + reg.p_inc))
+        d_s = smap.stride(reg.nominal_angle_deg)  # reg.d_s unless the map is learned
+        lo, hi = max(lo, d_s * (1 - reg.p_dec)), min(hi, d_s * (1 + reg.p_inc))
         angle = smap.angle_deg(min(max(stride, lo), hi))
         for i in free:
             angles[i] = angle
@@ -404,7 +487,7 @@ class LeapController:
                                      other if committed == k + 1 else td)
         self.log(REGULATE, t, replan="applied", d_m=round(d_now, 4),
                  correction=round(correction, 4), strides=len(free),
-                 slow_swing_angle_deg=round(angle, 3))
+                 slow_swing_angle_deg=round(angle, 3), **self._learned())
 
     def _start_leap(self, t: float, lead: str) -> None:
         q_now, _ = self.clock.reference(t)

@@ -56,6 +56,8 @@ class LeapSettings:
     spread_lead_strides: bool = regulation_setting("spread_lead_strides")
     replan_min_strides: int | None = regulation_setting("replan_min_strides")
     slack_strides: int = regulation_setting("slack_strides")
+    learn_stride_map: bool = regulation_setting("learn_stride_map")
+    stride_map_prior_strides: float = regulation_setting("stride_map_prior_strides")
     running_height: float = setting(
         0.116, "The robot's running chassis height (the rangefinder's geometry).", unit="m",
         lo=0.0, hi=1.0, lo_open=True)

@@ -89,7 +89,10 @@ class LeapTrial:
                                           leap.p_dec, d_j_b=leap.d_j_b,
                                           slack_strides=leap.slack_strides,
                                           spread_lead_strides=leap.spread_lead_strides,
-                                          replan_min_strides=leap.replan_min_strides)
+                                          replan_min_strides=leap.replan_min_strides,
+                                          learn_stride_map=leap.learn_stride_map,
+                                          stride_map_prior_strides=(
+                                              leap.stride_map_prior_strides))
         self.ctl = LeapController(g, self.seq, p.motor.voltage, self.reg,
                                   leap.trigger_time if leap.trigger == "time" else None,
                                   sequence_b=self.seq_b,

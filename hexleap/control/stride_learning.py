@@ -1,0 +1,128 @@
+"""Learning the stride map as the robot runs (beyond the paper's Sec. IV).
+
+Eq. (20)'s map d_s = k phi_s + b is measured once, on one floor; on another floor (friction
+0.7 instead of 1.0) the same slow swing pushes the body less far, and a regulation planned
+with the shipped map arrives late. :class:`StrideMapLearner` re-estimates (k, b) from the
+strides the robot actually runs toward the obstacle: each observation is the drop of the
+measured distance to the obstacle between two touch-downs (:func:`eq19 estimates
+<hexleap.control.leap_controller.eq19_estimate>` at the end of two windows) together with the
+slow-swing angles of the strides run in between.
+
+The fit is recursive least squares with the shipped map as its prior: the prior counts as
+``prior_strides`` strides of evidence, half of them at each end of the map's valid range of
+slow-swing angles; an observation of n strides at angles phi_1..phi_n covering ``length`` is
+one of n strides' weight, stride length / n at the mean angle. With no observation the map
+is exactly the prior; with many consistent ones it tends to the floor's own least-squares
+map (along the angles the robot ran: strides all at one angle pin the stride there, and the
+prior keeps the slope). The recursion is the closed-form prior-weighted fit, computed one
+observation at a time (the 2 x 2 covariance updated by Sherman-Morrison).
+
+An observation whose length is more than ``gate_m`` from what the current map predicts is
+left out (a stray or folded reading, not the floor); so is any update that would make the
+map's slope non-positive (the map would no longer be invertible). The learned map keeps the
+prior's valid range of *angles* (where the map was measured), so its valid range of strides
+moves with it.
+
+Every bad argument is a one-line :class:`~hexleap.errors.HexleapError` naming the value.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Sequence
+
+import numpy as np
+
+from hexleap.config_tables import check_number
+from hexleap.errors import HexleapError
+from hexleap.planning.stride_regulator import StrideMap
+
+__all__ = ["GATE_M", "StrideMapLearner"]
+
+GATE_M = 0.05
+"""An observation is left out when its length is farther than this from the current map's
+prediction [m] (as a closed-loop re-plan ignores a re-measurement 5 cm off its plan)."""
+
+MAX_STRIDES_PER_OBSERVATION = 50
+"""More strides than this between two distance estimates is a caller's bug, not a drop."""
+
+
+class StrideMapLearner:
+    """Recursive least squares of eq. (20)'s (k, b), the shipped map as prior."""
+
+    def __init__(self, prior: StrideMap, prior_strides: float, gate_m: float = GATE_M,
+                 name: str = "stride_map_prior_strides") -> None:
+        """``name``: how the prior weight is called in an error (the config key)."""
+        if not isinstance(prior, StrideMap):
+            raise HexleapError(f"prior must be a StrideMap, got {prior!r}")
+        self.prior = prior
+        self.prior_strides = float(check_number(name, prior_strides, lo=0.0, lo_open=True,
+                                                hi=1e6, unit="strides"))
+        self.gate_m = float(check_number("gate_m", gate_m, lo=0.0, lo_open=True, unit="m"))
+        self.angle_range_deg = prior.angle_range_deg
+        a_lo, a_hi = self.angle_range_deg
+        half = self.prior_strides / 2.0
+        info = half * (np.outer([a_lo, 1.0], [a_lo, 1.0]) + np.outer([a_hi, 1.0], [a_hi, 1.0]))
+        self._p = np.linalg.inv(info)
+        self._theta = np.array([prior.slope_m_per_deg, prior.offset_m])
+        self.strides = 0
+        """Strides in the accepted observations."""
+        self.accepted = 0
+        self.rejected = 0
+
+    @property
+    def slope(self) -> float:
+        return float(self._theta[0])
+
+    @property
+    def offset(self) -> float:
+        return float(self._theta[1])
+
+    def predict(self, angles_deg: Sequence[float]) -> float:
+        """The length [m] the current map gives for strides at ``angles_deg``."""
+        return float(sum(self._theta[0] * a + self._theta[1] for a in angles_deg))
+
+    def observe(self, angles_deg: Sequence[float], length_m: float) -> bool:
+        """One observation: strides at ``angles_deg`` [deg] (one per stride) covered
+        ``length_m`` [m]. Returns whether it was used (False: outside the gate, or it would
+        make the slope non-positive)."""
+        try:
+            angles = [float(check_number(f"angles_deg[{i}]", a, unit="deg"))
+                      for i, a in enumerate(angles_deg)]
+        except TypeError:
+            raise HexleapError(f"angles_deg = {angles_deg!r} must be a list of "
+                               f"slow-swing angles") from None
+        n = len(angles)
+        if not 1 <= n <= MAX_STRIDES_PER_OBSERVATION:
+            raise HexleapError(f"angles_deg has {n} strides; an observation has 1 to "
+                               f"{MAX_STRIDES_PER_OBSERVATION}")
+        length = float(check_number("length_m", length_m, lo=0.0, lo_open=True, unit="m"))
+        if abs(length - self.predict(angles)) > self.gate_m:
+            self.rejected += 1
+            return False
+        x = np.array([sum(angles) / n, 1.0])
+        y = length / n
+        px = self._p @ x
+        gain = px / (1.0 / n + x @ px)
+        theta = self._theta + gain * (y - x @ self._theta)
+        if not theta[0] > 0.0:
+            self.rejected += 1
+            return False
+        self._theta = theta
+        self._p = self._p - np.outer(gain, px)
+        self.strides += n
+        self.accepted += 1
+        return True
+
+    @property
+    def map(self) -> StrideMap:
+        """The current map: the prior's until an observation is accepted; valid over the
+        prior's slow-swing angles."""
+        if not self.accepted:
+            return self.prior
+        k, b = self.slope, self.offset
+        a_lo, a_hi = self.angle_range_deg
+        lo, hi = k * a_lo + b, k * a_hi + b
+        if not (lo > 0.0 and math.isfinite(hi)):  # strides no longer lengths: keep the prior
+            return self.prior
+        return StrideMap(k, b, (lo, hi))

@@ -55,6 +55,9 @@ class StrideMapLearner:
         """``name``: how the prior weight is called in an error (the config key)."""
         if not isinstance(prior, StrideMap):
             raise HexleapError(f"prior must be a StrideMap, got {prior!r}")
+        for what, value in ((name, prior_strides), ("gate_m", gate_m)):
+            if isinstance(value, (str, bytes)):  # a quoted number is a typo, not a number
+                raise HexleapError(f"{what} = {value!r} must be a number")
         self.prior = prior
         self.prior_strides = float(check_number(name, prior_strides, lo=0.0, lo_open=True,
                                                 hi=1e6, unit="strides"))
@@ -87,6 +90,8 @@ class StrideMapLearner:
         ``length_m`` [m]. Returns whether it was used (False: outside the gate, or it would
         make the slope non-positive)."""
         try:
+            if isinstance(angles_deg, (str, bytes)):
+                raise TypeError
             angles = [float(check_number(f"angles_deg[{i}]", a, unit="deg"))
                       for i, a in enumerate(angles_deg)]
         except TypeError:
@@ -96,6 +101,8 @@ class StrideMapLearner:
         if not 1 <= n <= MAX_STRIDES_PER_OBSERVATION:
             raise HexleapError(f"angles_deg has {n} strides; an observation has 1 to "
                                f"{MAX_STRIDES_PER_OBSERVATION}")
+        if isinstance(length_m, (str, bytes)):
+            raise HexleapError(f"length_m = {length_m!r} must be a number")
         length = float(check_number("length_m", length_m, lo=0.0, lo_open=True, unit="m"))
         if abs(length - self.predict(angles)) > self.gate_m:
             self.rejected += 1

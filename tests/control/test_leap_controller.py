@@ -181,9 +181,11 @@ def _short_controller(replan: int | None = 3) -> lc.LeapController:
     return lc.LeapController(G, seq, 24.0, reg)
 
 
-def _run_scaled(start, reading_of, ctl, scale, seed=0, t_end=6.0, on_tick=None):
+def _run_scaled(start, reading_of, ctl, scale, seed=0, t_end=6.0, on_tick=None,
+                on_front=None):
     """As :func:`_run`, but the robot's real strides are ``scale`` times what the map says
-    (a stride map that is a few percent off, as a fitted one is for part of its range)."""
+    (a stride map that is a few percent off, as a fitted one is for part of its range).
+    ``on_tick(ctl)`` / ``on_front(ctl, true front)``: after each controller step."""
     x_front, t = 0.0, 0.0
     zeros = np.zeros(6)
     rng = np.random.default_rng(seed)
@@ -193,6 +195,8 @@ def _run_scaled(start, reading_of, ctl, scale, seed=0, t_end=6.0, on_tick=None):
         ctl.step(t, zeros, zeros, r, r is not None)
         if on_tick is not None:
             on_tick(ctl)
+        if on_front is not None:
+            on_front(ctl, front_true)
         if ctl.state == lc.FIRST_STEP:
             return front_true
         c = ctl.clock
@@ -280,3 +284,79 @@ def test_a_re_measurement_far_from_the_plan_is_not_acted_on():
                             for tr in rejected)
     assert not [tr for tr in ctl.transitions if tr.get("replan") == "applied"]
     assert front == pytest.approx(f_ref, abs=1e-9)
+
+
+# -- the stride map learned while running -------------------------------------------------------
+
+FLOOR_SCALE = 0.95
+"""A slippery floor: the robot's strides are 5 % (7.5 mm) shorter than the map it was given
+(the MuJoCo robot on friction 0.7: 0.093 m at 60 deg, 7 mm short of the shipped map)."""
+
+
+def _learning_controller(learn: bool, prior_strides: float = 4.0) -> lc.LeapController:
+    seq = sequence_for_gait(SequenceKnots(), G.period, G.slow_duration, G.slow_angle_deg,
+                            G.offset_deg)
+    reg = lc.RegulationSettings(D_J, MAP, G.slow_angle_deg, G.period / 2, 0.0, 0.10,
+                                slack_strides=3, replan_min_strides=3,
+                                learn_stride_map=learn, stride_map_prior_strides=prior_strides)
+    return lc.LeapController(G, seq, 24.0, reg)
+
+
+def _right_angle(ctl, front_true: float) -> float:
+    """At a re-plan's touch-down: the slow-swing angle of the re-planned strides that would
+    bring the front to d_j on the true floor (the others as the controller set them)."""
+    angles = ctl._angles
+    k = len(angles) - ctl._strides_left  # the stride that starts now
+    n = ctl.transitions[-1]["strides"]  # the re-planned ones: the last n before the ordinary
+    free = set(range(len(angles) - 1 - n, len(angles) - 1))
+    fixed = sum(FLOOR_SCALE * MAP.stride(a) for i, a in enumerate(angles[k:], k)
+                if i not in free)
+    stride = (front_true - D_J - fixed) / n / FLOOR_SCALE
+    return (stride - MAP.offset_m) / MAP.slope_m_per_deg
+
+
+def test_a_learned_stride_map_replans_toward_the_floors_own_angle():
+    """On a floor where every stride is 5 % shorter than the given map says, a shortening-only
+    regulation planned with that map falls behind, its re-plans want strides wider than the
+    nominal (60 deg, the cap) and it arrives 4-10 cm late, or aborts. Learning the map from
+    the drops in range between touch-downs (the same readings, the same noise), the last
+    re-planned angle lies nearer the angle that would end at d_j on the true floor (0.8-4.4
+    deg below it, 1.0 in the median; without: 4.4-8.4 deg) and 6 of the 10 leaps start
+    within the tolerance of d_j (none without). The learned map is still a little long (the
+    prior's weight): those arrive about 1 cm late, and two more, whose right angle is wider
+    than the nominal, 2-3 cm late. A first plan more than 5 cm off (its map learned from 2-4
+    far, noisy strides) has every re-plan rejected (REPLAN_MAX_CORRECTION_M), with or
+    without learning: two seeds here. Without learning the map is the given one,
+    throughout."""
+    rows = []
+    for seed in range(10):
+        start = 2.90 + 0.023 * seed
+        row = {}
+        for learn in (False, True):
+            ctl = _learning_controller(learn)
+            last = {}
+
+            def watch(c, front_true, last=last):
+                tr = c.transitions[-1]
+                if tr.get("replan") == "applied" and tr is not last.get("tr"):
+                    last.update(tr=tr, right=_right_angle(c, front_true))
+            front = _run_scaled(start, _sharp_readings, ctl, FLOOR_SCALE, seed=seed,
+                                on_front=watch)
+            if learn:
+                assert ctl.learner.strides >= 6
+                assert all("stride_map" in tr for tr in ctl.transitions
+                           if tr["state"] == lc.REGULATE)
+            else:
+                assert ctl.learner is None and ctl.stride_map is ctl.reg.stride_map
+                assert not any("stride_map" in tr for tr in ctl.transitions)
+            off = None if not last else abs(last["tr"]["slow_swing_angle_deg"] - last["right"])
+            row[learn] = (None if front is None else front - D_J, off)
+        rows.append(row)
+    within = {learn: sum(r[learn][0] is not None and abs(r[learn][0]) <= TOLERANCE_M
+                         for r in rows) for learn in (False, True)}
+    assert within[False] == 0 and within[True] >= 6, (within, rows)
+    both = [r for r in rows if r[False][1] is not None and r[True][1] is not None]
+    assert len(both) >= 6, rows
+    for r in both:
+        assert r[True][1] < r[False][1], r
+    assert np.mean([r[True][1] for r in both]) < 0.5 * np.mean([r[False][1] for r in both])

@@ -28,7 +28,10 @@ HURDLE = REPO / "experiments" / "hurdle.toml"
     ("slack_strides", 2.5), ("slack_strides", True), ("replan_min_strides", 51),
     ("replan_min_strides", -2), ("spread_lead_strides", 1), ("running_height", 0.0),
     ("sweep_starts", [3.0, 0.1]), ("sweep_seeds", [1.5]), ("sweep_seeds", [-1]),
-    ("sequence", 3), ("knots", ["a"]),
+    ("sequence", 3), ("knots", ["a"]), ("learn_stride_map", 1),
+    ("learn_stride_map", "true"), ("stride_map_prior_strides", 0.0),
+    ("stride_map_prior_strides", -4.0), ("stride_map_prior_strides", 1001.0),
+    ("stride_map_prior_strides", "4"), ("stride_map_prior_strides", True),
 ])
 def test_a_bad_leap_value_is_one_line_naming_the_key_and_the_value(key, value):
     table = {key: value}
@@ -78,7 +81,7 @@ def test_the_regulations_defaults_are_written_once_and_are_the_papers():
     reg = {f.name: f for f in fields(RegulationSettings)}
     leap = {f.name: f for f in fields(LeapSettings)}
     shared = ("p_inc", "p_dec", "d_j_b", "slack_strides", "spread_lead_strides",
-              "replan_min_strides")
+              "replan_min_strides", "learn_stride_map", "stride_map_prior_strides")
     for name in shared:
         assert leap[name].default == reg[name].default, name
         assert leap[name].metadata["setting"] is reg[name].metadata["setting"], name
@@ -122,3 +125,28 @@ def test_read_experiment_says_whether_the_config_has_a_leap(tmp_path):
     assert leap is not None and base == HURDLE.parent
     with pytest.raises(HexleapError, match="no \\[leap\\] table"):
         load_leap_config(REPO / "experiments" / "run.toml")
+
+
+def test_the_stride_map_is_learned_only_when_asked_and_the_trial_passes_it_on():
+    """learn_stride_map defaults to false (the shipped configs plan with the given map,
+    unchanged); set, the trial's regulation carries it and its prior weight, and a bad
+    prior weight in a config is a one-line error naming the file, the key and the value."""
+    from hexleap.sim.leap_config import leap_config_from_dict
+    assert LeapSettings().learn_stride_map is False
+    assert RegulationSettings.__dataclass_fields__["learn_stride_map"].default is False
+    _, shipped, _ = load_leap_config(HURDLE)
+    assert shipped.learn_stride_map is False
+    _, leap = leap_config_from_dict({"leap": {"learn_stride_map": True,
+                                              "stride_map_prior_strides": 2.5}}, REPO)
+    assert leap.learn_stride_map and leap.stride_map_prior_strides == 2.5
+
+
+def test_a_bad_prior_weight_in_a_file_names_the_file_key_and_value(tmp_path):
+    cfg = tmp_path / "bad.toml"
+    cfg.write_text(f'base = "{HURDLE.as_posix()}"\n[leap]\nlearn_stride_map = true\n'
+                   "stride_map_prior_strides = -1\n")
+    with pytest.raises(HexleapError) as err:
+        load_leap_config(cfg)
+    msg = str(err.value)
+    assert "\n" not in msg and "bad.toml" in msg
+    assert "[leap] stride_map_prior_strides = -1" in msg, msg

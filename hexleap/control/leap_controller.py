@@ -3,8 +3,9 @@
 run -> (obstacle closer than d_j + (n_s + 3) d_s, see ``detection_distance``) -> measure: d_m over the next stance, by
 eq. (19) -> regulate: n_s or n_s + 1 strides at the adjusted slow-swing angle (eqs. 15-18, the
 robot's own stride map; with ``replan_min_strides`` re-measured and re-planned every
-``measure_strides`` strides, beyond the paper), after any whole lead strides -> ordinary: one
-ordinary stride ->
+``measure_strides`` strides, beyond the paper; with ``learn_stride_map`` on a stride map
+learned on the approach, :mod:`hexleap.control.stride_learning`), after any whole lead
+strides -> ordinary: one ordinary stride ->
 leap: the timing-based sequence from the trigger (tripod touch-down), whose commanded phases
 are first step, sync flight (both tripods placed for an all-six touch-down), second step,
 landing -> running again on a fresh Buehler clock.

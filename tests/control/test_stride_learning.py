@@ -18,8 +18,9 @@ from hexleap.sensors.rangefinder import NOISE_AT_1M_M
 PRIOR = StrideMap(0.00123912, 0.0256014, (0.080, 0.113))
 """The shipped hurdle map (friction 1.0)."""
 TRUE_K, TRUE_B = 0.00113727, 0.0268883
-"""The same robot's map on a floor of friction 0.7 (`hexleap sim running-state --stride-map`
-with [ground] friction = 0.7: 0.093 m at 60 deg, the prior says 0.100)."""
+"""The same robot's map fitted on a floor of friction 0.7 (`hexleap sim running-state
+--stride-map` with experiments/params/friction_0.7.toml, 45-70 deg: it measured 0.093 m at
+60 deg, the prior says 0.100)."""
 READINGS_PER_WINDOW = 5
 """Accepted readings in a two-stride window (the beam sees the hurdle in part of each
 period, a new reading every 21 ms)."""

@@ -93,7 +93,10 @@ class LeapTrial:
                                           leap.p_dec, d_j_b=leap.d_j_b,
                                           slack_strides=leap.slack_strides,
                                           spread_lead_strides=leap.spread_lead_strides,
-                                          replan_min_strides=leap.replan_min_strides)
+                                          replan_min_strides=leap.replan_min_strides,
+                                          learn_stride_map=leap.learn_stride_map,
+                                          stride_map_prior_strides=(
+                                              leap.stride_map_prior_strides))
         edge = None
         self.down_sensor = self.edge_finder = None
         if leap.trigger == "ditch_edge":

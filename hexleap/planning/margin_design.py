@@ -256,9 +256,7 @@ def predict_leap(model: SagittalModel, approach: DesignApproach, sequence: LeapS
     if run.stop == "diverged":
         out.failed = "the model diverged"
         return out, run
-    flights = [f for f in run.flights
-               if f.takeoff is not None and f.takeoff["t"] - t0 >= FIRST_STEP_MIN_S
-               and (f.touchdown is None or f.touchdown - f.liftoff >= STEP_FLIGHT_MIN_S)]
+    flights = step_flights(run, t0, sequence.knots.get("t_touchdown2"))
     out.takeoff = [{"t": f.takeoff["t"] - t0, "x": f.takeoff["x"], "z": f.takeoff["z"],
                     "vx": f.takeoff["vx"], "vz": f.takeoff["vz"],
                     "pitch_deg": math.degrees(f.takeoff["pitch"]),
@@ -398,7 +396,24 @@ def design_time_per_leap(model: SagittalModel, approach: DesignApproach, gait: G
     return float(np.median(times))
 
 
-def prediction_steps(run: SagittalRun, t_trigger: float) -> dict[str, dict]:
+def step_flights(run: SagittalRun, t0: float, t_touchdown2: float | None = None) -> list:
+    """The leap's step flights of ``run`` (trigger at ``t0``): flights of at least
+    :data:`STEP_FLIGHT_MIN_S` from a take-off :data:`FIRST_STEP_MIN_S` or more after the
+    trigger. Given the sequence's second touch-down (``t_touchdown2`` from the trigger), the
+    second is the longest flight leaving after it: a stance's bounce is not the leap."""
+    end = float(run.trajectory.t[-1]) if len(run.trajectory.t) else t0
+    flights = [f for f in run.flights
+               if f.takeoff is not None and f.takeoff["t"] - t0 >= FIRST_STEP_MIN_S
+               and (f.touchdown is None or f.touchdown - f.liftoff >= STEP_FLIGHT_MIN_S)]
+    if t_touchdown2 is None or not flights:
+        return flights
+    later = [f for f in flights[1:] if f.liftoff - t0 > float(t_touchdown2)]
+    later.sort(key=lambda f: (f.touchdown if f.touchdown is not None else end) - f.liftoff)
+    return flights[:1] + later[-1:]
+
+
+def prediction_steps(run: SagittalRun, t_trigger: float,
+                     t_touchdown2: float | None = None) -> dict[str, dict]:
     """A predicted leap as the lab reads a design (``[leap] model_design``): per step
     (``first`` from the trigger, ``second`` from the second touch-down) its ``takeoff`` (t
     from that step's touch-down; COM x, z, vx, vz; pitch and pitch rate in degrees), its
@@ -406,8 +421,7 @@ def prediction_steps(run: SagittalRun, t_trigger: float) -> dict[str, dict]:
     stance and the flight), its ``flight_time`` and ``grf`` (the ground's force on the whole
     robot over the stance: t, vertical, fore_aft [N])."""
     tr = run.trajectory
-    flights = [f for f in run.flights
-               if f.takeoff is not None and f.takeoff["t"] - t_trigger >= FIRST_STEP_MIN_S]
+    flights = step_flights(run, t_trigger, t_touchdown2)
     out: dict[str, dict] = {}
     start = t_trigger
     for name, f in zip(("first", "second"), flights[:2]):

@@ -158,7 +158,8 @@ def _write(files, data: dict[str, Any], gait_config: Path, config, leads, target
         seq = sequence_from_knots(d.knots, config.gait).as_saved()
         _, run = predict_leap(model, _design_approach(a, model, scene, config), seq,
                               config.gait, settings, d.shift)
-        prediction["by_lead"][lead] = prediction_steps(run, a.t_trigger)
+        prediction["by_lead"][lead] = prediction_steps(run, a.t_trigger,
+                                                       d.knots.t_touchdown2)
         prediction[lead] = {"knots": asdict(d.knots), "d_j": targets[lead],
                             "loss": d.loss, "start_loss": d.start_loss,
                             "evaluations": d.evaluations,

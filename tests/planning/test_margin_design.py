@@ -114,3 +114,20 @@ def test_write_config_needs_a_gait_config_and_a_toml_file_before_any_work(tmp_pa
     assert "does not exist" in capsys.readouterr().err
     assert not list(tmp_path.rglob("*.json"))
 
+
+
+def test_the_second_step_is_the_longest_flight_after_the_second_touchdown():
+    """A stance's bounce (a tripod landing one side first leaves the floor for a few ms, or
+    for longer) is never taken for a step's flight."""
+    from types import SimpleNamespace
+
+    from hexleap.planning.margin_design import step_flights
+
+    def flight(lift, down):
+        return SimpleNamespace(liftoff=lift, touchdown=down, takeoff={"t": lift - 0.00025})
+    first, bounce, leap = flight(0.09, 0.15), flight(0.16, 0.175), flight(0.23, 0.45)
+    short, landing = flight(0.47, 0.478), flight(0.50, 0.52)
+    run = SimpleNamespace(flights=[first, bounce, leap, short, landing],
+                          trajectory=SimpleNamespace(t=np.array([0.0, 0.8])))
+    assert step_flights(run, 0.0, 0.2) == [first, leap]
+    assert step_flights(run, 0.0) == [first, bounce, leap, landing]  # no knots: >= 12 ms

@@ -23,7 +23,9 @@ CONFIG is either
 
 * a **leap experiment** (a ``[leap]`` table, no batch tables; ``experiments/hurdle.toml``):
   the map's trials are of kind ``leap`` (the bare leap, its record: :mod:`hexleap.lab.kinds`),
-  ``[run] duration`` long, from ``[leap] start_distance``, master seed 0; or
+  ``[run] duration`` long (longer by the time to cover a farther start distance of an axis,
+  at :data:`APPROACH_SPEED_SHARE` of the gait's speed), from ``[leap] start_distance``,
+  master seed 0; or
 * a **batch config** (``[batch]``, ``[trial]``, ``[set]`` or ``[vary]``) whose trials have a
   success key (kinds ``leap``, ``hurdle``, ``synthetic``: ``cleared``): its trials (an
   instrumented ``hurdle`` trial costs more time and disk), its master seed, its other draws.
@@ -159,7 +161,7 @@ def _tables(path: Path) -> tuple[dict, tuple[Path, ...], str]:
         raise HexleapError(f"{path}: neither a leap experiment (a [leap] table) nor a batch "
                            f"config ({', '.join(f'[{t}]' for t in BATCH_TABLES)}): nothing "
                            "to map")
-    from hexleap.sim.leap_config import leap_config_from_dict
+    from hexleap.sim.leap_config import leap_config_from_dict, nominal_speed
 
     try:
         config, leap = leap_config_from_dict(copy.deepcopy(data), path.parent)
@@ -170,7 +172,29 @@ def _tables(path: Path) -> tuple[dict, tuple[Path, ...], str]:
                            "seeds are its own; map the experiment it is based on")
     data["trial"] = {"kind": MAP_KIND, "duration": config.run.duration,
                      "start_distance": leap.start_distance, "instruments": []}
+    data[_RUN_ON] = (leap.start_distance, APPROACH_SPEED_SHARE * nominal_speed(leap, config.gait))
     return data, files, "leap experiment"
+
+
+_RUN_ON = "_map_run_on"
+"""(the experiment's start distance, a slow approach speed): a leap map's trials start
+further out run longer, so each reaches its leap (internal key, removed before the batch)."""
+APPROACH_SPEED_SHARE = 0.7
+"""The approach from rest, regulated strides included, covers ground at no less than this
+share of the gait's running speed: a leap map's trial from d m further runs d / (this x the
+speed) s longer than the experiment's ``[run] duration``."""
+
+
+def _leap_duration(data: dict, axes) -> None:
+    """Lengthen a leap experiment's trials for the farthest start an axis asks for."""
+    run_on = data.pop(_RUN_ON, None)
+    if run_on is None:
+        return
+    start, speed = run_on
+    far = max([a.hi for a in axes if canonical_name(MAP_KIND, a.key) == "trial.start_distance"],
+              default=start)
+    if far > start:
+        data["trial"]["duration"] = round(data["trial"]["duration"] + (far - start) / speed, 2)
 
 
 def _with_axes(data: dict, kind: str, axes: list[tuple[Axis, int]], trials: int) -> dict:
@@ -201,6 +225,7 @@ def map_config(path: str | Path, x: Axis, y: Axis, per_cell: int) -> SuccessMap:
         raise HexleapError(f"--trials-per-cell {per_cell!r} must be a whole number in "
                            f"[1, {MAX_PER_CELL}]")
     data, files, source = _tables(path)
+    _leap_duration(data, (x, y))
     kind = data.get("trial", {}).get("kind", "run") if isinstance(data.get("trial"), dict) \
         else "run"
     if canonical_name(kind, x.key) == canonical_name(kind, y.key):

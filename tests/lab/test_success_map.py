@@ -215,6 +215,23 @@ def test_a_leap_experiments_map_is_bare_leap_trials_with_the_cells_values():
     assert len({config.spec(i).seed for i in range(12)}) == 12  # each trial its own seed
 
 
+def test_a_leap_maps_farther_starts_run_long_enough_to_reach_the_hurdle():
+    """From 2 m further out the robot needs 2 m more at its approach speed (0.57 m/s running,
+    less while it regulates): the trials run that much longer than the experiment's 7 s."""
+    from hexleap.lab.success_map import APPROACH_SPEED_SHARE
+    from hexleap.sim.leap_config import load_leap_config, nominal_speed
+
+    config, leap, _ = load_leap_config(EXPERIMENTS / "hurdle.toml")
+    near = map_config(EXPERIMENTS / "hurdle.toml", parse_axis("--x", "leap.start_distance=2:2.9:2"),
+                      parse_axis("--y", "params.ground.friction=0.8:1.2:2"), 1)
+    assert near.config.spec(0).duration == config.run.duration
+    far = map_config(EXPERIMENTS / "hurdle.toml", parse_axis("--x", "leap.start_distance=2:5:2"),
+                     parse_axis("--y", "params.ground.friction=0.8:1.2:2"), 1)
+    extra = (5.0 - leap.start_distance) / (APPROACH_SPEED_SHARE * nominal_speed(leap, config.gait))
+    assert far.config.spec(0).duration == pytest.approx(config.run.duration + extra, abs=0.01)
+    assert extra > (5.0 - leap.start_distance) / 0.6  # slower than running: margin
+
+
 def test_a_batch_configs_axis_replaces_its_vary_of_the_same_setting():
     # hurdle_trials.toml varies trial.start_distance; leap.start_distance is that setting
     smap = map_config(EXPERIMENTS / "hurdle_trials.toml",

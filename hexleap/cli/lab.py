@@ -98,7 +98,12 @@ def _identification_words(ident: dict, path) -> str:
 
 
 def _replay_summary(rep, tol: dict, ident: dict, path, overlap: list[int]) -> dict:
-    from hexleap.lab.replay import STEPS
+    from hexleap.lab.model_replay import from_trigger
+    from hexleap.lab.replay import QUANTITIES, STEPS
+
+    whole = from_trigger(rep.batch)
+    whole["within_tolerance"] = sum(all(e[q] <= tol[q] for q in QUANTITIES)
+                                    for e in whole["per_trial"])
 
     med, worst = rep.medians(), rep.worst()
     s = rep.settings
@@ -122,6 +127,7 @@ def _replay_summary(rep, tol: dict, ident: dict, path, overlap: list[int]) -> di
                   | {"trials": len(ident.get("identification", {}).get("trials", []))}},
         "identified_on_these_trials": overlap,
         "held_out": not overlap,
+        "from_trigger": whole,
     }
 
 
@@ -164,6 +170,18 @@ def _print_replay(summary: dict, ident_words: str) -> None:
             print(f"  trial {e['trial']}: {e['reason']}")
     for e in summary["skipped"]:
         print(f"  skipped trial {e['trial']}: {e['reason']}")
+    whole = summary["from_trigger"]
+    print()
+    print(f"the whole leap from the trigger (as a design predicts it, no restart at the second "
+          f"touch-down): second take-off within the tolerance in all five in "
+          f"{whole['within_tolerance']} of {whole['trials'] + len(whole['failed'])} trials; "
+          "median (worst) |model - robot|:")
+    print("  " + ", ".join(
+        f"{QUANTITY_NAMES[q][0] if q != 'stance_s' else 'take-off time'} "
+        f"{whole['median'][q]:.{QUANTITY_NAMES[q][2]}f} ({whole['worst'][q]:.{QUANTITY_NAMES[q][2]}f})"
+        f" {QUANTITY_NAMES[q][1]}" for q in QUANTITIES))
+    for e in whole["failed"]:
+        print(f"  trial {e['trial']}: {e['reason']}")
 
 
 def _lab_replay(args: argparse.Namespace) -> int:

@@ -26,8 +26,8 @@ from hexleap.config_tables import from_table
 from hexleap.errors import HexleapError
 from hexleap.lab.batch_config import stored_batch_config
 from hexleap.lab.kinds import TRIAL_KINDS, leap_config
-from hexleap.lab.replay import (QUANTITIES, STEPS, StepInput, TrialReplay, replay_inputs,
-                                step_inputs)
+from hexleap.lab.replay import (QUANTITIES, STEPS, StepInput, TrialReplay, leap_from_trigger,
+                                replay_inputs, step_inputs)
 from hexleap.lab.store import ResultStore
 from hexleap.model.sagittal import SagittalModel, SagittalSettings, build_model
 from hexleap.robot.config import ModelConfig
@@ -152,6 +152,24 @@ class BatchReplay:
                 entry["reason"] = r.reason
             out.append(entry)
         return out
+
+
+def from_trigger(batch: StoredBatch) -> dict:
+    """Every stored leap predicted whole from its trigger (:func:`leap_from_trigger`): per
+    quantity the median and worst |model - robot| at the second take-off over the leaps the
+    model took off on, those leaps' count, and the others with their reasons."""
+    errors, failed = [], []
+    for t in batch.trials:
+        r = leap_from_trigger(batch.model, t.inputs)
+        if r.error is None:
+            failed.append({"trial": t.index, "reason": r.reason})
+        else:
+            errors.append(r.error)
+    out = {"trials": len(errors), "failed": failed,
+           "median": {q: _stat(np.median, np.array([e[q] for e in errors])) for q in QUANTITIES},
+           "worst": {q: _stat(np.max, np.array([e[q] for e in errors])) for q in QUANTITIES},
+           "per_trial": errors}
+    return out
 
 
 def _stat(f, values: np.ndarray) -> float:

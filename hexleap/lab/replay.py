@@ -33,7 +33,7 @@ from __future__ import annotations
 
 import copy
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import mujoco
@@ -46,6 +46,7 @@ from hexleap.model.sagittal import (Obstacle, SagittalModel, SagittalSettings, S
                                     build_model, leap_control, simulate, state_from_mujoco)
 from hexleap.model.sagittal.control import Control
 from hexleap.model.sagittal.state import SagittalState
+from hexleap.planning.margin_design import STEP_FLIGHT_MIN_S, step_flights
 from hexleap.sim.leap_config import LeapSettings, leap_sequence
 from hexleap.sim.readout import RobotIndex
 
@@ -110,6 +111,9 @@ class StepInput:
     stance_start: float | None
     """The stance's start for the stance time [s]; None: the model's own first floor
     contact."""
+    whole_leap: Control | None = None
+    """The first step's: the leap's control from the trigger past the second take-off (for
+    :func:`leap_from_trigger`)."""
 
 
 @dataclass
@@ -271,6 +275,8 @@ def step_inputs(row: dict, arrays: dict, config, leap: LeapSettings, base: Path,
         out[name] = StepInput(name, stance, t0, _state_at(model, mj_model, arrays, i),
                               leap_control(reference, config.gait, t0, ends[name], dt),
                               ends[name], obstacle, robot[name], start)
+    out["first"] = replace(out["first"], whole_leap=leap_control(
+        reference, config.gait, out["first"].t0, ends["second"], dt))
     return out
 
 
@@ -295,6 +301,27 @@ def run_step(model: SagittalModel, inp: StepInput) -> StepReplay:
     return StepReplay(inp.step, inp.robot, model_to, error, run)
 
 
+def leap_from_trigger(model: SagittalModel, inputs: dict[str, StepInput]) -> StepReplay:
+    """The whole leap predicted from the trigger, as a design predicts it (no restart at the
+    second touch-down): the model's second take-off against the robot's. Its ``stance_s``
+    error is the second take-off's time error (both on the trial clock)."""
+    first, second = inputs["first"], inputs["second"]
+    run = simulate(model, first.state, first.t0, first.whole_leap,
+                   Stop(second.t_end, after_takeoff=AFTER_TAKEOFF_S, takeoffs=2,
+                        min_flight=STEP_FLIGHT_MIN_S), obstacle=first.obstacle, stance=1)
+    flights = step_flights(run, first.t0)
+    if len(flights) < 2:
+        return StepReplay("second", second.robot, None, None, run,
+                          "the model's leap from the trigger had no second flight by the "
+                          "robot's second take-off")
+    take = flights[1].takeoff
+    model_to = {"t": take["t"], "vx_m_s": take["vx"], "vz_m_s": take["vz"],
+                "pitch_deg": math.degrees(take["pitch"]), "z_m": take["z"],
+                "stance_s": take["t"] - second.robot["t"] + second.robot["stance_s"]}
+    error = {q: abs(model_to[q] - second.robot[q]) for q in QUANTITIES}
+    return StepReplay("second", second.robot, model_to, error, run)
+
+
 def replay_inputs(inputs: dict[str, StepInput], model: SagittalModel) -> TrialReplay:
     """Both steps' replays from their inputs (:func:`step_inputs`)."""
     steps = {name: run_step(model, inp) for name, inp in inputs.items()}
@@ -317,6 +344,6 @@ def replay_trial(row: dict, arrays: dict, config, leap: LeapSettings, base: Path
                            model.settings if model is not None else settings)
 
 
-__all__ = ["replay_trial", "replay_inputs", "step_inputs", "run_step", "tolerance",
+__all__ = ["replay_trial", "replay_inputs", "leap_from_trigger", "step_inputs", "run_step", "tolerance",
            "TrialReplay", "StepReplay", "StepInput", "ReplayError", "STEPS", "QUANTITIES",
            "STANCE_TOLERANCE_S", "ARRAY_KEYS"]

@@ -115,9 +115,30 @@ def test_lab_replay_recomputes_the_rows_numbers_from_the_stored_state(stored, ca
     assert out["tolerance"] == TOL
     assert out["per_trial"][0]["trial"] == 0 and "robot" in out["per_trial"][0]["first"]
     assert out["identified_on_these_trials"] == [] and out["held_out"]
+    whole = out["from_trigger"]
+    assert whole["trials"] + len(whole["failed"]) == 1
+    assert 0 <= whole["within_tolerance"] <= whole["trials"]
     assert main(["lab", "replay", str(store.root)]) == 0
     text = capsys.readouterr().out
     assert "held out" in text and "tolerance" in text and "friction_first_step" in text
+
+
+def test_the_whole_leap_from_the_trigger_is_the_first_steps_replay_run_on(stored):
+    """Predicted whole from the trigger, the leap's first stance is the first step's replay
+    (the same state, the same control to its take-off: the same take-off to the bit); its
+    second take-off is then the model's own, compared with the robot's."""
+    from hexleap.lab.model_replay import load_batch
+    from hexleap.lab.replay import leap_from_trigger, run_step
+
+    _, store = stored
+    batch = load_batch(store.root)
+    (leap,) = batch.trials
+    whole = leap_from_trigger(batch.model, leap.inputs)
+    first = run_step(batch.model, leap.inputs["first"])
+    assert whole.run.flights[0].takeoff == first.run.flights[0].takeoff
+    assert whole.model is not None, whole.reason
+    assert whole.model["t"] > first.model["t"] + 0.05  # the second step, not a bounce
+    assert set(whole.error) == set(QUANTITIES)
 
 
 def test_a_sequence_changed_since_the_trial_is_a_reason_not_a_wrong_replay(stored):

@@ -116,7 +116,7 @@ def _results(tmp_path: Path, noise: float = 0.0005, strip: tuple[str, ...] = ())
 
 def test_report_of_a_synthetic_batch_recovers_what_was_put_in(tmp_path):
     results = _results(tmp_path)
-    html, md = write_report(results, tmp_path / "report", paper_numbers=PAPER)
+    html, md = write_report(results, tmp_path / "report")  # the paper's numbers as shipped
     text = md.read_text()
     assert html.is_file() and "<table>" in html.read_text()
     for png in ("fig10_distance.png", "fig11_com.png", "fig12_model.png", "parameters.png"):
@@ -141,12 +141,9 @@ def test_report_of_a_synthetic_batch_recovers_what_was_put_in(tmp_path):
     # the spread of d_j is the rows' sample standard deviation
     d_j = np.array([t.row["d_j"] for t in trials])
     assert f"| d_j std [m] | {d_j.std(ddof=1):.4f} (n = 5) |" in text
-    # the paper's numbers come from its file (beside the repository; a clone elsewhere has
-    # none, and then the report says so instead of printing numbers from nowhere)
-    if PAPER.is_file():
-        assert "0.9982" in text and "80 % of 5" in text
-    else:
-        assert "Paper numbers missing" in text and "0.9982" not in text
+    # the paper's numbers ship with the package (hexleap/data/reported_numbers.toml): every
+    # report has its paper column, a lone clone's too
+    assert "0.9982" in text and "80 % of 5" in text and "Paper numbers missing" not in text
     # Fig. 12's forces: the synthetic plate weighs the whole push, so it carries all of the
     # vertical impulse the robot's momentum change needs, and the report says so
     share = re.search(r"vertical impulse on the force plate \[N s\].*?\(([0-9]+) ± ", text)

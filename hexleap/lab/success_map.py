@@ -153,10 +153,12 @@ class SuccessMap:
         return (index // k) % self.x.n, index // (k * self.x.n)
 
 
-def _tables(path: Path) -> tuple[dict, tuple[Path, ...], str]:
+def _tables(path: Path) -> tuple[dict, tuple[Path, ...], str, tuple[float, float] | None]:
+    """The config's tables, its files, what it is, and for a leap experiment its start
+    distance and a slow approach speed [m, m/s] (:func:`_leap_duration`)."""
     data, files = read_config_files(path, "map config")
     if any(t in data for t in BATCH_TABLES):
-        return data, files, "batch config"
+        return data, files, "batch config", None
     if "leap" not in data:
         raise HexleapError(f"{path}: neither a leap experiment (a [leap] table) nor a batch "
                            f"config ({', '.join(f'[{t}]' for t in BATCH_TABLES)}): nothing "
@@ -172,22 +174,18 @@ def _tables(path: Path) -> tuple[dict, tuple[Path, ...], str]:
                            "seeds are its own; map the experiment it is based on")
     data["trial"] = {"kind": MAP_KIND, "duration": config.run.duration,
                      "start_distance": leap.start_distance, "instruments": []}
-    data[_RUN_ON] = (leap.start_distance, APPROACH_SPEED_SHARE * nominal_speed(leap, config.gait))
-    return data, files, "leap experiment"
+    run_on = (leap.start_distance, APPROACH_SPEED_SHARE * nominal_speed(leap, config.gait))
+    return data, files, "leap experiment", run_on
 
-
-_RUN_ON = "_map_run_on"
-"""(the experiment's start distance, a slow approach speed): a leap map's trials start
-further out run longer, so each reaches its leap (internal key, removed before the batch)."""
 APPROACH_SPEED_SHARE = 0.7
 """The approach from rest, regulated strides included, covers ground at no less than this
 share of the gait's running speed: a leap map's trial from d m further runs d / (this x the
 speed) s longer than the experiment's ``[run] duration``."""
 
 
-def _leap_duration(data: dict, axes) -> None:
-    """Lengthen a leap experiment's trials for the farthest start an axis asks for."""
-    run_on = data.pop(_RUN_ON, None)
+def _leap_duration(data: dict, axes, run_on: tuple[float, float] | None) -> None:
+    """Lengthen a leap experiment's trials (``run_on``: its start distance and approach
+    speed) for the farthest start an axis asks for, so each reaches its leap."""
     if run_on is None:
         return
     start, speed = run_on
@@ -224,8 +222,8 @@ def map_config(path: str | Path, x: Axis, y: Axis, per_cell: int) -> SuccessMap:
             not 1 <= per_cell <= MAX_PER_CELL:
         raise HexleapError(f"--trials-per-cell {per_cell!r} must be a whole number in "
                            f"[1, {MAX_PER_CELL}]")
-    data, files, source = _tables(path)
-    _leap_duration(data, (x, y))
+    data, files, source, run_on = _tables(path)
+    _leap_duration(data, (x, y), run_on)
     kind = data.get("trial", {}).get("kind", "run") if isinstance(data.get("trial"), dict) \
         else "run"
     if canonical_name(kind, x.key) == canonical_name(kind, y.key):

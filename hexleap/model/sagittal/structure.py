@@ -163,6 +163,17 @@ class SagittalModel:
     def hinges_per_leg(self) -> int:
         return len(self.rim_dofs[0])
 
+    def dense_mass(self, M: np.ndarray) -> np.ndarray:
+        """The packed joint-space inertia ``M`` (rows along each dof's ancestors, as the
+        dynamics fill it) as a dense symmetric nv x nv matrix: for inspection and checks."""
+        out = np.zeros((self.nv, self.nv))
+        for i in range(self.nv):
+            adr, j, t = self.dof_i[i, D_MADR], i, 0
+            while j >= 0:
+                out[i, j] = out[j, i] = M[adr + t]
+                t, j = t + 1, self.dof_i[j, D_PARENT]
+        return out
+
     def with_settings(self, **changes) -> "SagittalModel":
         """The same robot with changed sagittal settings (rebuilt: variants change the tree)."""
         return build_model(self.params, self.config, replace(self.settings, **changes))

@@ -21,7 +21,7 @@ from hexleap.model.sagittal.contact import contacts_at
 from hexleap.model.sagittal.dynamics import bias_forces, mass_matrix, multiply
 from hexleap.model.sagittal.from_mujoco import mujoco_state, state_from_mujoco
 from hexleap.model.sagittal.state import body_states
-from hexleap.model.sagittal.structure import D_DAMPING, D_MADR, D_PARENT
+from hexleap.model.sagittal.structure import D_DAMPING
 from hexleap.params import G
 from hexleap.robot import constants as C
 from hexleap.robot.builder import standing_height
@@ -39,15 +39,6 @@ LONE = 4
 STAND_S = 2.5
 """Both robots settle this long; the loads are the last second's mean."""
 
-
-def _dense(model, M):
-    out = np.zeros((model.nv, model.nv))
-    for i in range(model.nv):
-        adr, j, t = model.dof_i[i, D_MADR], i, 0
-        while j >= 0:
-            out[i, j] = out[j, i] = M[adr + t]
-            t, j = t + 1, model.dof_i[j, D_PARENT]
-    return out
 
 
 def _mass(model, state):
@@ -184,7 +175,7 @@ def test_the_roll_couples_to_every_dof_as_mujocos(model, params, exact_scene, ra
     mujoco.mj_fullM(exact_scene, d, full)
     T = model_velocities(model, exact_scene, state)
     theirs = T.T @ full @ T
-    ours = _dense(model, _mass(model, state))
+    ours = model.dense_mass(_mass(model, state))
     r = model.roll_dof
     assert ours[r, r] == pytest.approx(theirs[r, r], rel=0.02)
     assert np.abs(np.delete(ours[r], r)).max() > 1e-4  # the legs' swings roll the body
@@ -201,7 +192,7 @@ def test_the_roll_couples_to_every_dof_as_mujocos(model, params, exact_scene, ra
     mujoco.mj_forward(exact_scene, d)
     mujoco.mj_fullM(exact_scene, d, full)
     a = RobotIndex.of(exact_scene).root_dof + 3  # body x
-    assert _dense(model, _mass(model, rest))[r, r] == pytest.approx(full[a, a], rel=1e-9)
+    assert model.dense_mass(_mass(model, rest))[r, r] == pytest.approx(full[a, a], rel=1e-9)
 
 
 # --- small-angle contacts -------------------------------------------------------------------

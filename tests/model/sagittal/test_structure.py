@@ -20,20 +20,10 @@ from hexleap.model.sagittal.dynamics import (S_CX, S_CZ, bias_forces, factor, ma
 from hexleap.model.sagittal.from_mujoco import mujoco_state
 from hexleap.model.sagittal.simulate import model_arrays
 from hexleap.model.sagittal.state import body_states
-from hexleap.model.sagittal.structure import (B_DIAG_FLOOR, B_INERTIA, B_MASS, D_MADR,
-                                              D_PARENT)
+from hexleap.model.sagittal.structure import B_DIAG_FLOOR, B_INERTIA, B_MASS
 from hexleap.robot import constants as C
 from hexleap.robot.builder import robot_spec
 from hexleap.robot.config import ModelConfig
-
-def dense(model, M):
-    out = np.zeros((model.nv, model.nv))
-    for i in range(model.nv):
-        adr, j, t = model.dof_i[i, D_MADR], i, 0
-        while j >= 0:
-            out[i, j] = out[j, i] = M[adr + t]
-            t, j = t + 1, model.dof_i[j, D_PARENT]
-    return out
 
 
 def test_the_robot_has_the_parameter_sets_mass_com_and_pitch_inertia(model, params):
@@ -104,7 +94,7 @@ def test_mass_matrix_and_bias_forces_are_mujocos(model, exact_scene, planar, muj
     mujoco.mj_fullM(scene, d, full)
     T = model_velocities(model, scene, state)
     mj_m = T.T @ full @ T
-    ours = dense(model, M)
+    ours = model.dense_mass(M)
     r = model.roll_dof  # the roll's own inertia is constant, MuJoCo's follows the legs
     assert ours[r, r] == pytest.approx(mj_m[r, r], rel=0.02)
     ours[r, r] = mj_m[r, r]
@@ -116,7 +106,7 @@ def test_mass_matrix_and_bias_forces_are_mujocos(model, exact_scene, planar, muj
     x = np.linspace(-1.0, 1.0, model.nv)
     y = x.copy()
     solve(model.dof_i, L, dinv, y)
-    assert dense(model, M) @ y == pytest.approx(x, abs=1e-9)
+    assert model.dense_mass(M) @ y == pytest.approx(x, abs=1e-9)
 
 
 def test_one_step_in_flight_is_mujocos_implicitfast_step(model, exact_scene, planar, params,

@@ -19,6 +19,12 @@ def _finite(text: str) -> float:
         raise argparse.ArgumentTypeError(str(exc)) from None
 
 
+TWO_STEP_MODELS = ("sagittal", "three-leg")
+"""``model two-step --model``: the robot's leap on the sagittal model, the paper's on the
+three-leg model."""
+THREE_LEG_OPTIONS = ("params", "mode", "second_z0", "second_pitch_deg", "second_leg_rate")
+"""``model two-step`` options of the three-leg model only."""
+
 MAX_BENCH_LEAPS = 100_000
 """Most leaps ``hexleap model bench --n`` times (more only waits longer)."""
 
@@ -56,13 +62,24 @@ def register(parser: argparse.ArgumentParser) -> None:
     leap.add_argument("--json", action="store_true", help="print one JSON object")
     leap.set_defaults(func=_leap)
 
-    two = sub.add_parser("two-step", help="the paper's two-step leap, chained: first step "
-                         "from running, second from where the first flight comes down",
-                         description="The paper's two-step leap on the three-leg model, "
-                         "chained: the first step from running, the second from where the "
-                         "first flight comes down. Exit status 0 for a clean leap, 1 when "
+    two = sub.add_parser("two-step", help="the two-step leap on a model: the robot's shipped "
+                         "leap predicted by the sagittal model, or the paper's on the "
+                         "three-leg model",
+                         description="The two-step leap. --model sagittal (the default): "
+                         "the package default robot's shipped hurdle leap "
+                         "(experiments/hurdle.toml's trial, kept in "
+                         "hexleap/data/robot_leap.json) predicted by the sagittal model from "
+                         "the robot's own state at the trigger under the robot's control, "
+                         "beside what the robot did. --model three-leg (implied by any of "
+                         "--params, --mode, --second-*): the paper's leap on the three-leg "
+                         "model, chained: the first step from running, the second from where "
+                         "the first flight comes down. Exit status 0 for a clean leap, 1 when "
                          "it is not clean (the output says why), 2 for bad input.")
-    two.add_argument("--params", help="robot parameter TOML (default: the package's)")
+    two.add_argument("--model", choices=TWO_STEP_MODELS, default=None,
+                     help="sagittal (default) or three-leg (the default once a three-leg "
+                     "option is given)")
+    two.add_argument("--params", help="three-leg: robot parameter TOML (default: the "
+                     "package's)")
     two.add_argument("--second-z0", type=_finite, default=None,
                      help="COM height at the second touch-down [m] (default 0.095)")
     two.add_argument("--second-pitch-deg", type=_finite, default=None,
@@ -71,7 +88,7 @@ def register(parser: argparse.ArgumentParser) -> None:
                      help="legs' speed relative to the body at the second touch-down [rad/s] "
                      "(physical mode; they meet the ground with a plastic impact; default 0: "
                      "placed and held by the flight controller)")
-    _mode_arg(two)
+    _mode_arg(two, default=None)
     two.add_argument("--json", action="store_true", help="print one JSON object")
     two.set_defaults(func=_two_step)
 
@@ -109,8 +126,8 @@ def register(parser: argparse.ArgumentParser) -> None:
     bench.set_defaults(func=_bench)
 
 
-def _mode_arg(p) -> None:
-    p.add_argument("--mode", choices=MODES, default=DEFAULT_MODE,
+def _mode_arg(p, default: str | None = DEFAULT_MODE) -> None:
+    p.add_argument("--mode", choices=MODES, default=default,
                    help="physical: leg + rotor inertia, Coulomb stick-slip, current limit "
                    "(default); paper: the paper's model (massless legs, pure rolling, no "
                    "current limit)")
@@ -200,11 +217,78 @@ def _jsonable(obj):
 
 
 def _two_step(args) -> int:
+    given = [f"--{k.replace('_', '-')}" for k in THREE_LEG_OPTIONS
+             if getattr(args, k) is not None]
+    if args.model == "sagittal" and given:
+        raise HexleapError(f"{', '.join(given)}: a three-leg model option; the sagittal model "
+                           "predicts the robot's own leap (drop it, or add --model three-leg)")
+    if args.model == "sagittal" or (args.model is None and not given):
+        return _robot_two_step(args)
+    return _three_leg_two_step(args)
+
+
+def _robot_two_step(args) -> int:
+    """The shipped hurdle leap: the sagittal model from the robot's trigger, beside the
+    robot (:mod:`hexleap.planning.robot_leap`)."""
+    from hexleap.lab.replay import tolerance
+    from hexleap.planning.robot_leap import ROBOT_LEAP_FILE, load_robot_leap, predict_robot_leap
+    from hexleap.report.paper_numbers import load_paper_numbers
+
+    out = predict_robot_leap(load_robot_leap())
+    out["model_kind"] = "sagittal"
+    tol = tolerance(load_paper_numbers())
+    out["tolerance"] = {"vx": tol["vx_m_s"], "vz": tol["vz_m_s"], "pitch_deg": tol["pitch_deg"],
+                        "z": tol["z_m"], "t": tol["stance_s"]}
+    out["within_tolerance"] = all(e[q] <= out["tolerance"][q] for e in out["error"].values()
+                                  for q in e) and len(out["error"]) == 2
+    if args.json:
+        print(json.dumps(_jsonable(out)))
+        return 0 if out["ok"] else 1
+    m, r, trial = out["model"], out["robot"], out["trial"]
+    print(f"two-step leap on the sagittal model from the robot's trigger ({out['source']}: "
+          f"start {trial.get('start_distance')} m, seed {trial.get('seed')}; "
+          f"{ROBOT_LEAP_FILE.name}): " + ("clean" if out["ok"] else f"NOT clean: "
+                                            f"{out['reason']}"))
+    print("  take-off        model     robot    |diff|  (the paper's model-robot tolerance)")
+    rows = (("t", "s", 1.0, ".4f"), ("z", "m", 1.0, ".4f"), ("vx", "m/s", 1.0, "+.3f"),
+            ("vz", "m/s", 1.0, "+.3f"), ("pitch_deg", "deg", 1.0, "+.2f"))
+    for step in ("first", "second"):
+        mt, rt = m["takeoff"].get(step), r["takeoff"].get(step)
+        if mt is None or rt is None:
+            print(f"  {step}: {'the model has no such take-off' if mt is None else '-'}")
+            continue
+        for q, unit, _, fmt in rows:
+            e = abs(mt[q] - rt[q])
+            print(f"  {step:6s} {q:9s} {format(mt[q], fmt):>9s} {format(rt[q], fmt):>9s} "
+                  f"{e:8.4f}  ({out['tolerance'][q]:g} {unit})")
+    lo = m.get("liftoff_s", {}).get("second", {})
+    print(f"  steps {_num(m.get('first_step_distance'))} / "
+          f"{_num(m.get('second_step_distance'))} m (robot "
+          f"{_num(r.get('first_step_distance'))} / {_num(r.get('second_step_distance'))}), "
+          f"landing pitch {_num(m['landing_pitch_deg'], '+.1f')} deg (robot "
+          f"{_num(r.get('landing_pitch_deg'), '+.1f')}), clearance "
+          f"{_num(1e3 * m['clearance'], '+.1f')} mm (robot "
+          f"{_num(1e3 * r['clearance'], '+.1f')}), rise {_num(m['rise'])} m")
+    print("  second-step lift-off front/middle/hind "
+          + "/".join(_ms(lo.get(k)) for k in ("front", "middle", "hind"))
+          + " ms from its touch-down (the paper: 37/55/67)")
+    print("  within the paper's tolerance at both take-offs: "
+          + ("yes" if out["within_tolerance"] else "no"))
+    return 0 if out["ok"] else 1
+
+
+def _num(v, fmt: str = ".3f") -> str:
+    return "-" if v is None else format(v, fmt)
+
+
+def _three_leg_two_step(args) -> int:
     from hexleap.model.two_step import (SECOND_LEG_RATE, SECOND_PITCH_DEG, SECOND_Z0,
                                         hurdle_clearance, two_step_leap)
     from hexleap.params import load_params
 
     params = load_params(args.params)
+    if args.mode is None:
+        args.mode = DEFAULT_MODE
     z0 = SECOND_Z0 if args.second_z0 is None else args.second_z0
     pitch = SECOND_PITCH_DEG if args.second_pitch_deg is None else args.second_pitch_deg
     _check_leg_rate_mode("--second-leg-rate", args.second_leg_rate, args.mode)

@@ -14,7 +14,7 @@ import sys
 from hexleap import progress
 from hexleap.config_tables import check_number
 from hexleap.errors import HexleapError
-from hexleap.files import check_output_file
+from hexleap.files import check_output_file, write_text
 
 DEFAULT_MODELS_DIR = Path("models")
 """``build-models`` writes here, relative to the current directory, unless given ``--out``."""
@@ -121,9 +121,19 @@ def _run_leap(args: argparse.Namespace, config, leap, base: Path) -> int:
             extra = {k: v for k, v in tr.items() if k not in ("state", "t")}
             print(f"  t = {tr['t']:7.3f} s  {tr['state']:12s} {extra if extra else ''}")
         for step in ("first", "second"):
-            for who, since in (("robot", "into the trial"), ("model", "after its touch-down")):
-                print(f"take-off {step}, {who}: "
-                      f"{_takeoff_text(d[who + '_takeoff'].get(step), since)}")
+            for who, label, since in (
+                    ("robot", "robot", "into the trial"),
+                    ("model", "model from the trigger", "into the trial"),
+                    ("design", "design", "after its touch-down")):
+                if d[who + "_takeoff"] or who != "design":
+                    print(f"take-off {step}, {label}: "
+                          f"{_takeoff_text(d[who + '_takeoff'].get(step), since)}")
+        pred = d["model_prediction"]
+        if pred:
+            print(f"model expects:          clearance {_num(pred['clearance'], '+.4f')} m, "
+                  f"rise {_num(pred['rise'], '.3f')} m, landing pitch "
+                  f"{_num(pred['landing_pitch_deg'], '+.1f')} deg"
+                  + (f" ({pred['failed']})" if pred["failed"] else ""))
         if r.failed or r.error:
             print(f"FAILED: {r.error}" if r.failed else f"note: {r.error}")
         if args.record:
@@ -305,6 +315,32 @@ def _stride_map(args: argparse.Namespace) -> int:
     return 0
 
 
+def _robot_leap(args: argparse.Namespace) -> int:
+    """A hurdle trial's trigger state and outcome, for ``hexleap model two-step``."""
+    from hexleap.planning.robot_leap import ROBOT_LEAP_FILE
+    from hexleap.sim.leap_config import load_leap_config
+    from hexleap.sim.leap_prediction import robot_leap_record
+    from hexleap.sim.leap_trial import LeapTrial
+
+    config, leap, base = load_leap_config(args.config)
+    path = None if args.write is None else Path(args.write or ROBOT_LEAP_FILE)
+    if path is not None:
+        check_output_file(path, "--write")  # before the run
+    trial = LeapTrial(config, leap, base)
+    with progress.simulated(config.run.duration, "robot leap"):
+        trial.advance(int(round(config.run.duration / trial.sim.control_dt)))
+    record = robot_leap_record(trial, f"`hexleap sim robot-leap {args.config} --write`")
+    text = json.dumps(record) + "\n"
+    if path is None:
+        print(text, end="")
+    else:
+        write_text(path, text, "--write")
+        r = record["robot"]
+        print(f"wrote {path}: lead {record['trigger']['lead']}, cleared {r['cleared']}, "
+              f"second take-off vx {r['takeoff']['second']['vx']:.3f} m/s")
+    return 0
+
+
 def _running_state(args: argparse.Namespace) -> int:
     """The leap robot's running touch-down state and stride map (current limit applied)."""
     from hexleap.sim.config import MAX_DURATION_S
@@ -390,6 +426,18 @@ def register(parser: argparse.ArgumentParser) -> None:
     p.add_argument("--record", metavar="FILE.rrd",
                    help="also write a rerun recording of the run (open: rerun FILE.rrd)")
     p.set_defaults(func=_run)
+
+    p = sub.add_parser("robot-leap", help="keep a hurdle trial's trigger state and outcome "
+                       "for `hexleap model two-step`",
+                       description="Run a hurdle leap experiment's trial and print (with "
+                       "--write: keep) the robot's state at its trigger, the sequence it ran "
+                       "and what it did: the package's hexleap/data/robot_leap.json, which "
+                       "`hexleap model two-step` predicts on the sagittal model.")
+    p.add_argument("config", metavar="CONFIG.toml", help="a hurdle leap experiment on the "
+                   "package default robot (experiments/hurdle.toml)")
+    p.add_argument("--write", nargs="?", const="", metavar="JSON",
+                   help="write it (default: the package's hexleap/data/robot_leap.json)")
+    p.set_defaults(func=_robot_leap)
 
     p = sub.add_parser("running-state", help="the leap robot's running touch-down state",
                        description="Measure the robot's running state at tripod touch-down "

@@ -268,6 +268,9 @@ class LeapController:
         self._leap_t0 = None
         self._q_seq = None
         self._reference: LeapReference | None = None
+        self.trigger_clock_angles: np.ndarray | None = None
+        """The running clock's hip references at the leap's trigger [rad] (the sequence is
+        unwrapped to them); None before it."""
         self._touchdowns = {"A": self.clock.a.cycles, "B": self.clock.b.cycles}
         self.heading = 0.0
         """The heading from the start [rad] (+ left), integrated from the IMU's yaw rate."""
@@ -551,6 +554,7 @@ class LeapController:
 
     def _start_leap(self, t: float, lead: str, **info) -> None:
         q_now, _ = self.clock.reference(t)
+        self.trigger_clock_angles = q_now
         ref = LeapReference.start(self.sequence, self.sequence_b, lead, t, q_now, self.gait)
         self._reference = ref
         self._q_seq = ref.q

@@ -36,7 +36,8 @@ lab (a test checks). What that costs:
   the step's flight), on the same clock and anchors, NaN rows between the steps.
 
 Row: the leap record (``cleared``, ``d_j``, ``first_step_distance``, ..., ``transitions`` as
-JSON text, ``robot_takeoff_*``, ``model_takeoff_*``, ``shell_touched_ground``) by
+JSON text, ``robot_takeoff_*``, ``model_takeoff_*`` and ``model_prediction_*`` (the sagittal
+model from the trial's trigger), ``design_takeoff_*``, ``shell_touched_ground``) by
 :func:`flatten_record`, with the leap's events at physics-step resolution the report reads:
 ``first_touchdown_s`` (the leap's trigger, where d_j is measured: the tripod's touch-down that
 starts the first step, P_A), ``first_takeoff_s``, ``second_touchdown_s`` (P_C: the first
@@ -300,7 +301,7 @@ def run_leap_lab(config, leap, base: Path, instruments, duration: float | None =
         trial.advance(n, stop=after_trigger, on_tick=tick)
     else:
         trial.advance(n, on_tick=tick)
-    result = trial.result()
+    result = trial.result(predict=True)
     record = result.to_dict()
     arrays = lab.arrays()
     times = {k: record[k] for k in EVENT_KEYS if record.get(k) is not None}

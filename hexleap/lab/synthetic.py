@@ -133,7 +133,7 @@ def run(spec: TrialSpec) -> TrialOutcome:
            "first_touchdown_s": float(t_a), "second_touchdown_s": float(t_to - push),
            "second_takeoff_s": float(t_to), "landing_s": float(t_land), "takeoff_vz": float(vz),
            "duration": float(t_end), "robot_mass": float(s["mass"]),
-           "model_takeoff_second_t": float(push)}
+           "design_takeoff_second_t": float(push)}
     arrays = {
         "sim_time_s": ts, "sim_com": np.stack([x, 0 * x, z], axis=1), "sim_pitch": pitch,
         "sim_contacts": np.where(fly, 0, 3),

@@ -258,7 +258,7 @@ class Trial:
             out["model"] = (model["t"] - t_c, model["vertical"], model["fore_aft"])
         t_to = self._time("second_takeoff_s")
         out["robot_takeoff"] = None if t_to is None else t_to - t_c
-        m_to = self._time("model_takeoff_second_t")
+        m_to = self._time("design_takeoff_second_t")
         out["model_takeoff"] = m_to
         if t_to is not None:
             t0, t1 = t_c - IMPULSE_MARGIN_S, t_to + IMPULSE_MARGIN_S
@@ -292,11 +292,11 @@ class Trial:
                 return t, "where the model's trajectory becomes a free flight"
         return None
 
-    def model_takeoff(self) -> dict[str, float] | None:
-        """The model's own predicted take-off of the leap's second step, from the row (a leap
-        trial's ``model_takeoff_second_*``): vx, vz [m/s], pitch [rad], z [m]."""
+    def design_takeoff(self) -> dict[str, float] | None:
+        """The design's own predicted take-off of the leap's second step, from the row (a leap
+        trial's ``design_takeoff_second_*``): vx, vz [m/s], pitch [rad], z [m]."""
         keys = {"vx": "vx", "vz": "vz", "pitch": "pitch_deg", "z": "z"}
-        vals = {k: self.row.get(f"model_takeoff_second_{v}") for k, v in keys.items()}
+        vals = {k: self.row.get(f"design_takeoff_second_{v}") for k, v in keys.items()}
         if not all(isinstance(v, (int, float)) for v in vals.values()):
             return None
         vals["pitch"] = math.radians(vals["pitch"])
@@ -313,7 +313,7 @@ class Trial:
         if r is None or m is None or to is None:
             return None
         t = to[0]
-        own = self.model_takeoff() if self._time("second_takeoff_s") is not None else None
+        own = self.design_takeoff() if self._time("second_takeoff_s") is not None else None
         at = self.robot_takeoff_state("second")
         out = {}
         for key in ("vx", "vz", "pitch", "z"):
@@ -328,7 +328,7 @@ class Trial:
         to = self.takeoff_time()
         if to is None:
             return ""
-        if self.model_takeoff() is not None and self._time("second_takeoff_s") is not None:
+        if self.design_takeoff() is not None and self._time("second_takeoff_s") is not None:
             robot = ("the simulator's state at its last physics step on the ground before the "
                      "second flight" if self.robot_takeoff_state("second") else
                      "its last sample on the ground before the second flight")

@@ -20,7 +20,10 @@
   ``heading_change_deg`` (the robot may land turned), ``d_j`` (front of the robot to the
   obstacle at the leap's trigger), ``transitions``, ``regulation``, ``robot_takeoff`` (first
   and second step: the whole robot's COM, velocity, pitch and pitch rate at the take-off's
-  physics step) and ``model_takeoff`` (the design's prediction).
+  physics step), ``model_takeoff`` (the same, as the sagittal model predicts this leap from
+  its trigger, :mod:`hexleap.sim.leap_prediction`) with ``model_prediction`` (the model's
+  clearance, rise, landing pitch), and ``design_takeoff`` (the ``[leap] model_design``
+  file's, a design's leap from its own approaches).
 * ``shell_touched_ground``, ``shell_ground_s``, ``shell_ground_phase``: the chassis shell on
   the ground (the second touch-down's tail strike), reported beside ``cleared``, not in it.
 """
@@ -133,6 +136,15 @@ class LeapTrialResult:
     robot's COM ``x``, ``z`` [m] and velocity ``vx``, ``vz`` [m/s], ``pitch_deg``,
     ``pitch_rate_deg_s`` (the IMU's); no ``first`` without a first flight."""
     model_takeoff: dict = field(default_factory=dict)
+    """The sagittal model's prediction of this leap from its trigger, per step as
+    ``robot_takeoff`` (``t`` on the trial clock); empty when not asked or not a hurdle leap
+    (:meth:`hexleap.sim.leap_trial.LeapTrial.result`)."""
+    model_prediction: dict = field(default_factory=dict)
+    """... and what else it expects: ``clearance`` (signed, of its unhindered leap [m]),
+    ``rise`` [m], ``landing_pitch_deg``, ``upright``, ``passed``, ``failed``."""
+    design_takeoff: dict = field(default_factory=dict)
+    """The ``[leap] model_design`` file's predicted take-offs (t from each step's
+    touch-down): the design's leap, from its own approaches."""
     shell_touched_ground: bool = False
     """The chassis shell touched the ground (at any physics step; the ditch: its runways),
     e.g. the tail strike of a second touch-down. Not part of ``cleared``."""

@@ -65,7 +65,7 @@ class LeapSettings:
         lo=0.0, hi=1.0, lo_open=True)
     model_design: str | None = setting(
         None, "A `hexleap plan leap --out` JSON (relative to the file that names it): its "
-        "predicted take-off states go into the record beside the robot's (model_takeoff); "
+        "predicted take-off states go into the record beside the robot's (design_takeoff); "
         "not set: none.")
     sweep_starts: tuple[float, ...] | None = setting(
         None, "A sweep: one trial per start distance (with sweep_seeds, one seed each); not "

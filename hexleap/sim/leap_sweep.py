@@ -34,7 +34,7 @@ def run_sweep(config: ExperimentConfig, leap: LeapSettings, base: Path = Path(".
         model = trial.sim.model  # one compiled scene for the whole sweep
         trial.advance(int(round((c.run.duration if duration is None else duration)
                                 / trial.sim.control_dt)))
-        rows.append(trial.result().to_dict() | {"seed": seed})
+        rows.append(trial.result(predict=True).to_dict() | {"seed": seed})
     dj = np.array([r["d_j"] for r in rows if r["d_j"] is not None])
     # d_j against the target its own plan regulated to (two leads, two targets)
     err = np.array([r["d_j"] - r["regulation"]["target_d_j"] for r in rows

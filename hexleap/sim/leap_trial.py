@@ -44,6 +44,7 @@ from hexleap.sim.leap_analysis import (
     regulation_record,
 )
 from hexleap.sim.leap_config import LeapSettings, leap_sequence, nominal_speed
+from hexleap.sim.leap_prediction import Approach, predict_from_trigger
 from hexleap.sim.simulation import RobotSim, SimulationDiverged
 
 DOWN_SEED_OFFSET = 7919
@@ -143,6 +144,9 @@ class LeapTrial:
         self.rec = TickRecord()
         self.touched: set[str] = set()
         self.failed, self.error, self.warnings = False, "", []
+        self.trigger: Approach | None = None
+        """The robot at its leap's trigger (the state the trigger tick's controller step
+        saw), once the leap has started: what the model's prediction starts from."""
 
     def advance(self, n: int, stop=None, on_tick=None) -> bool:
         """Up to ``n`` control ticks (stop early when ``stop(controller)`` is true). False when
@@ -237,6 +241,8 @@ class LeapTrial:
                     edge = self.edge_finder.update(t, down, self.down_sensor.fresh, pitch)
                 d.ctrl[:] = ctl.step(t, sim.hip_angles(), sim.hip_speeds(), front,
                                      sensor.fresh, sd[gyro_z], edge)
+                if self.trigger is None and ctl.leap_reference is not None:
+                    self.trigger = self._approach(t)
                 seen[:] = 0.0
                 seen[-2:] = math.nan
                 k_now = k_first = k_last = k_shell = 0
@@ -305,6 +311,15 @@ class LeapTrial:
             return False
         return True
 
+    def _approach(self, t: float) -> Approach:
+        """The trigger tick's state (before its physics steps) as an :class:`Approach`."""
+        d = self.sim.data
+        front = float(d.qpos[self.sim.index.root_qpos]) + self.config.params.body.length / 2
+        return Approach(self.leap.start_distance, self.config.run.seed, float(t),
+                        self.ctl.lead_tripod, tuple(map(float, self.ctl.trigger_clock_angles)),
+                        tuple(map(float, d.qpos)), tuple(map(float, d.qvel)),
+                        float(self.obstacle_x), float(self.obstacle_x - front))
+
     def move_obstacle(self, x: float) -> None:
         """Put the obstacle's near face at ``x`` [m] (no recompile; an optimiser's shift)."""
         place_obstacle(self.sim.model, self.leap.scene, x)
@@ -341,7 +356,8 @@ class LeapTrial:
                 "warm": d.qacc_warmstart.copy(), "ctrl": d.ctrl.copy(), "time": d.time, "ctl": copy.deepcopy(self.ctl),
                 "sensor": copy.deepcopy(self.sensor), "n": len(self.rec.t),
                 "down": copy.deepcopy((self.down_sensor, self.edge_finder)),
-                "touched": set(self.touched), "clearance": self.clearance}
+                "touched": set(self.touched), "clearance": self.clearance,
+                "trigger": self.trigger}
 
     def restore(self, snap: dict, sequence: LeapSequence | None = None,
                 tripod: str = "both") -> None:
@@ -365,9 +381,13 @@ class LeapTrial:
             del getattr(self.rec, f.name)[n:]
         self.touched = set(snap["touched"])
         self.clearance = snap["clearance"]
+        self.trigger = snap["trigger"]
         self.failed, self.error, self.warnings = False, "", []
 
-    def result(self) -> LeapTrialResult:
+    def result(self, predict: bool = False) -> LeapTrialResult:
+        """The trial record; ``predict``: with the model's prediction of this leap from its
+        trigger (a hurdle leap: ``model_takeoff``, ``model_prediction``; half a second the
+        first time in a process, some 50 ms after)."""
         leap = self.leap
         result = LeapTrialResult(scene=leap.scene, start_distance=leap.start_distance)
         result.failed, result.error, result.warnings = self.failed, self.error, self.warnings
@@ -389,12 +409,25 @@ class LeapTrial:
             try:
                 design = json.loads((self.base / leap.model_design).read_text())
                 steps = design.get("by_lead", {}).get(self.ctl.lead_tripod) or design
-                result.model_takeoff = {k: steps[k]["takeoff"] for k in ("first", "second")}
+                result.design_takeoff = {k: steps[k]["takeoff"] for k in ("first", "second")}
             except (OSError, KeyError, ValueError) as exc:
                 raise HexleapError(f"[leap] model_design {leap.model_design}: {exc}") from None
+        if predict and self.trigger is not None and leap.scene == "hurdle":
+            self._predict(result, used)
         result.wall_time_s = time.perf_counter() - self.wall0
         return result
 
+
+    def _predict(self, result: LeapTrialResult, sequence: LeapSequence) -> None:
+        """The model's prediction into ``result``; a model that cannot run is a warning of
+        the record, never the trial's failure."""
+        try:
+            pred = predict_from_trigger(self.config, self.sim.model, self.trigger, sequence)
+        except Exception as exc:  # noqa: BLE001 -- the model's failure is not the trial's
+            result.warnings.append(f"the model's prediction: {type(exc).__name__}: {exc}")
+            return
+        result.model_takeoff = pred.pop("takeoff")
+        result.model_prediction = pred
 
     def _fail_if_ended_before_the_trigger(self, result: LeapTrialResult) -> None:
         """A trial that ended while the robot was still short of the obstacle, its leap not
@@ -418,4 +451,4 @@ def run_leap_trial(config: ExperimentConfig, leap: LeapSettings, base: Path = Pa
     trial = LeapTrial(config, leap, base, sequence, model)
     duration = config.run.duration if duration is None else duration
     trial.advance(int(round(duration / trial.sim.control_dt)))
-    return trial.result()
+    return trial.result(predict=True)

@@ -11,7 +11,11 @@ import pytest
 
 from hexleap.control import leap_controller as lc
 from hexleap.errors import HexleapError
+from hexleap.lab.replay import tolerance
+from hexleap.planning.robot_leap import load_robot_leap
+from hexleap.report.paper_numbers import load_paper_numbers
 from hexleap.sim.leap_config import LeapSettings, load_leap_config
+from hexleap.sim.leap_prediction import robot_leap_record
 from hexleap.sim.leap_sweep import run_sweep
 from hexleap.sim.leap_trial import LeapTrial, run_leap_trial
 
@@ -28,7 +32,51 @@ def trial():
 
 @pytest.fixture(scope="module")
 def hurdle(trial):
-    return trial.leap, trial.result()
+    return trial.leap, trial.result(predict=True)  # as run_leap_trial (hexleap sim run)
+
+
+def test_the_model_predicts_the_shipped_leap_from_its_trigger_within_the_papers_tolerance(
+        hurdle):
+    """The paper's method on one trial: the sagittal model started at the robot's own state
+    at the trigger, under the control the robot ran, takes off at both steps as the robot
+    does, within the paper's model-robot differences (Fig. 12), and at the same instants."""
+    _, r = hurdle
+    tol = tolerance(load_paper_numbers())
+    assert not r.model_prediction["failed"]
+    assert r.model_prediction["passed"]
+    for step in ("first", "second"):
+        robot, model = r.robot_takeoff[step], r.model_takeoff[step]
+        assert abs(model["vx"] - robot["vx"]) <= tol["vx_m_s"], step
+        assert abs(model["vz"] - robot["vz"]) <= tol["vz_m_s"], step
+        assert abs(model["pitch_deg"] - robot["pitch_deg"]) <= tol["pitch_deg"], step
+        assert abs(model["z"] - robot["z"]) <= tol["z_m"], step
+        assert abs(model["t"] - robot["t"]) <= tol["stance_s"], step
+
+
+def test_the_packages_robot_leap_file_is_this_trial(trial):
+    """hexleap/data/robot_leap.json (what ``hexleap model two-step`` predicts) is the shipped
+    config's trial: the same trigger, lead and outcome. When the shipped leap changes, this
+    fails until the file is written again (``hexleap sim robot-leap
+    experiments/hurdle.toml --write``)."""
+    kept = load_robot_leap()
+    now = robot_leap_record(trial, "")
+    assert now["trigger"]["lead"] == kept["trigger"]["lead"]
+    assert now["trigger"]["t"] == pytest.approx(kept["trigger"]["t"], abs=1e-9)
+    assert now["sequence"]["q"] == kept["sequence"]["q"]
+    assert now["gait"] == kept["gait"] and now["scene"] == kept["scene"]
+    for step in ("first", "second"):
+        for q in ("vx", "vz", "z"):
+            assert now["robot"]["takeoff"][step][q] == pytest.approx(
+                kept["robot"]["takeoff"][step][q], abs=1e-4), (step, q)
+
+
+def test_a_leap_without_a_trigger_has_no_prediction(trial):
+    """Before the trigger there is nothing to predict from: the record says so by an empty
+    prediction, and the trial is not failed by it."""
+    early = LeapTrial(trial.config, trial.leap, trial.base, model=trial.sim.model)
+    early.advance(10)
+    r = early.result(predict=True)
+    assert early.trigger is None and r.model_takeoff == {} and r.model_prediction == {}
 
 
 def test_the_shipped_leap_flies_over_the_hurdle_lands_upright_and_runs_on(hurdle):
@@ -152,7 +200,8 @@ def test_record_has_every_promised_key(hurdle):
     d = r.to_dict()
     for key in ("cleared", "second_flight_s", "d_j", "first_step_distance",
                 "second_step_distance", "landing_pitch_deg", "resumed_running", "transitions",
-                "robot_takeoff", "model_takeoff", "first_touchdown_s", "first_takeoff_s",
+                "robot_takeoff", "model_takeoff", "model_prediction", "design_takeoff",
+                "first_touchdown_s", "first_takeoff_s",
                 "second_touchdown_s", "second_takeoff_s", "landing_s",
                 "shell_touched_ground", "shell_ground_s", "shell_ground_phase"):
         assert key in d

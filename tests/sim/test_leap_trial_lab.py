@@ -35,7 +35,7 @@ def both():
     config, leap, base = load_leap_config(HURDLE)
     trial = LeapTrial(config, leap, base)  # what run_leap_trial does, its state kept
     trial.advance(int(round(config.run.duration / trial.sim.control_dt)))
-    plain = trial.result().to_dict()
+    plain = trial.result(predict=True).to_dict()
     plain_qpos = (np.array(trial.rec.x), trial.sim.data.qpos.copy(), trial.sim.index.root_qpos)
     # (the record's x is the whole robot's COM; the lab's sim_com reads the same sensor)
     outcome = TRIAL_KINDS["hurdle"].run(_spec(config, leap))

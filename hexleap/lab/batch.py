@@ -225,21 +225,42 @@ def _run_todo(todo: list[TrialSpec], store: ResultStore, rows: dict, n: int, wor
     """Run ``todo`` on a fresh client; a Ctrl-C stops it cleanly: the trials stored stay
     stored (each file is whole or absent), the table is rewritten from them, and
     :class:`~hexleap.errors.Interrupted` says how many there are and how to resume."""
+
+    def interrupted() -> Interrupted:
+        stored = len(store.finished())
+        try:
+            store.write_table(store.rows(store.finished()))
+        except Exception:  # noqa: BLE001 -- the table is rebuilt on the next run anyway
+            pass
+        return Interrupted(f"interrupted: {stored} of {n} trials stored in {store.root}; "
+                           "run the same command again to resume")
+
+    with dask_client(min(workers, len(todo)), scheduler, interrupted) as client:
+        run_on_client(client, todo, store, rows, progress, n - len(todo), n, on_result)
+
+
+@contextmanager
+def dask_client(workers: int, scheduler: str | None,
+                interrupted: Callable[[], Exception] | None = None):
+    """A Dask client: on the scheduler at ``scheduler`` (checked first with
+    :func:`hexleap.lab.scheduler.check_scheduler` by the caller), else on a fresh local
+    cluster of ``workers`` single-threaded processes; closed on leaving. The one set-up of
+    every command that runs on Dask (a batch, a success map, a sweep, a refinement).
+
+    A Ctrl-C inside (the first; later ones are ignored while it stops) closes the client and
+    the cluster, bounded, and raises what ``interrupted()`` returns (it runs with the later
+    Ctrl-Cs still ignored; None: the KeyboardInterrupt itself)."""
     client = cluster = None
     with _ctrl_c_stops_once() as gate:
         try:
             with gate.closed():
-                client, cluster = make_client(min(workers, len(todo)), scheduler)
-            run_on_client(client, todo, store, rows, progress, n - len(todo), n, on_result)
+                client, cluster = make_client(workers, scheduler)
+            yield client
         except KeyboardInterrupt:
             _close_quietly(client, cluster)
-            stored = len(store.finished())
-            try:
-                store.write_table(store.rows(store.finished()))
-            except Exception:  # noqa: BLE001 -- the table is rebuilt on the next run anyway
-                pass
-            raise Interrupted(f"interrupted: {stored} of {n} trials stored in {store.root}; "
-                              "run the same command again to resume") from None
+            if interrupted is None:
+                raise
+            raise interrupted() from None
         except BaseException:
             _close_quietly(client, cluster)
             raise

@@ -341,10 +341,11 @@ def _running_state(args: argparse.Namespace) -> int:
 
 def _refine(args: argparse.Namespace) -> int:
     """Refine a leap sequence on the robot (:mod:`hexleap.sim.leap_refine`)."""
-    from hexleap.sim.leap_refine import (check_refine_out, config_line, load_refine_config,
-                                         refine, save_refined)
+    from hexleap.lab.batch import MAX_WORKERS
+    from hexleap.sim.leap_refine import (check_refine_out, config_line, journal_path,
+                                         load_refine_config, refine, save_refined)
 
-    check_number("--workers", args.workers, lo=1, hi=64, integer=True)
+    check_number("--workers", args.workers, lo=1, hi=MAX_WORKERS, integer=True)
     settings, config, leap, base = load_refine_config(args.config)
     check_refine_out(args.out)  # before the rollouts (minutes): a bad --out costs none of them
     if args.generations is not None:
@@ -358,10 +359,13 @@ def _refine(args: argparse.Namespace) -> int:
                 sys.stdout.flush()
                 bar.update(1)
 
-        out = refine(settings, config, leap, base, workers=args.workers, progress=generation)
+        out = refine(settings, config, leap, base, workers=args.workers, progress=generation,
+                     scheduler=args.scheduler, journal=journal_path(args.out))
     path = save_refined(out, Path(args.out), settings, Path(args.config))
     print(f"loss {out['start_loss']:.4f} -> {out['loss']:.4f} after {out['evaluations']} "
-          f"candidates x {len(settings.seeds)} approaches ({out['wall_time_s']:.0f} s)")
+          f"candidates x {len(settings.seeds)} approaches ({out['wall_time_s']:.0f} s; "
+          f"{out['rolled_out']} rolled out now, {out['from_journal']} losses read from the "
+          f"journal {out['journal']})")
     for sc in out["scores"]:
         print(f"  clearance {sc['clearance'] * 1e3:6.1f} mm, cleared {sc['cleared']}, landing "
               f"pitch {sc['landing_pitch_deg']}, heading change {sc['heading_change_deg']}")
@@ -416,10 +420,20 @@ def register(parser: argparse.ArgumentParser) -> None:
 
     p = sub.add_parser("refine", help="refine a leap sequence on the robot (many rollouts)",
                        description="Differential evolution over a leap sequence's knots, each "
-                       "candidate leaping from several real approaches (a [refine] config).")
+                       "candidate leaping from several real approaches (a [refine] config). "
+                       "Every candidate's loss is journalled beside --out "
+                       "(SEQUENCE.refine-journal.jsonl): the same command after a kill "
+                       "resumes, rolling out only the candidates not journalled.")
     p.add_argument("config", metavar="REFINE.toml")
-    p.add_argument("--out", required=True, metavar="SEQUENCE.json")
-    p.add_argument("--workers", type=int, default=1, help="processes for the rollouts")
+    p.add_argument("--out", required=True, metavar="SEQUENCE.json", help="the refined "
+                   "sequence (.json or .toml); its .refine.json summary and its "
+                   ".refine-journal.jsonl journal go beside it")
+    p.add_argument("--workers", type=int, default=1, metavar="K", help="K > 1: roll out on K "
+                   "local Dask worker processes, as a batch does (default: %(default)s, in "
+                   "this process)")
+    p.add_argument("--scheduler", metavar="ADDR", help="roll out on this running Dask "
+                   "scheduler, tcp://HOST:PORT (its workers need hexleap and the config's "
+                   "files at the same paths); its handshake is checked first")
     p.add_argument("--generations", type=int, help="override [refine] generations")
     p.set_defaults(func=_refine)
 

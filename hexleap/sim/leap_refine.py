@@ -26,7 +26,22 @@ with a ``[refine]`` table (:class:`RefineSettings`).
    landing pitch beyond ``pitch_limit_deg`` and the heading change. A candidate's loss is the
    mean over the approaches plus the worst one (robust, not lucky).
 4. **Search.** scipy's differential evolution within the stated bounds, seeded with the
-   starting sequence, its rollouts in ``workers`` processes.
+   starting sequence (deterministic: its ``seed``, ``updating="deferred"``). With one worker
+   the candidates are rolled out in this process; with more, or a ``scheduler``, on the
+   Dask code path of a batch (:func:`hexleap.lab.batch.dask_client`: a local cluster of
+   ``workers`` processes, or the running scheduler, whose workers need hexleap and the
+   experiment's files at the same paths), each worker building the approaches once.
+5. **Journal.** Every candidate's loss is appended, as it arrives, to a journal
+   (:class:`LossJournal`, ``SEQ.refine-journal.jsonl`` beside ``--out``), one JSON line
+   keyed by a hash of the candidate's float64 bytes, under a header naming what a loss
+   depends on (:func:`loss_identity`: the experiment, its files, the [refine] settings but
+   the search's own). A refinement killed and run again with the same command re-reads it:
+   the search regenerates the same candidates and takes their losses from the journal, so
+   no rollout is repeated and the result is an uninterrupted run's. A journal of another
+   experiment or loss is refused (one line naming the file); one whose search settings
+   (``generations``, ``popsize``, ``seed``, ``half_width``, ``max_shift``) differ still
+   holds true losses and is used (more generations extend a finished search). Delete it to
+   start afresh.
 
 The result is a sequence file (knots, table, a note of how it was made) and the obstacle shift
 to add to ``[leap] d_j``; the best candidate's rollouts are rerun with the real obstacle for
@@ -36,25 +51,27 @@ trusted on its own.
 
 from __future__ import annotations
 
+import hashlib
 import json
+import os
+import sys
+import threading
 import time
 from dataclasses import asdict, dataclass, fields, replace
-from multiprocessing import get_context
 from pathlib import Path
-from typing import Mapping
+from typing import Callable, Iterable, Iterator, Mapping
 
 import numpy as np
 
 from hexleap.config_tables import check_fields, from_table, setting
 from hexleap.control.leap_controller import sequence_from_knots
-from hexleap.errors import HexleapError
+from hexleap.errors import HexleapError, Interrupted
 from hexleap.files import check_output_file, read_config, write_text
 from hexleap.planning.leap_sequence import LeapSequence, SequenceKnots
 from hexleap.sim.approaches import robot_approach
 from hexleap.sim.config import ExperimentConfig
 from hexleap.sim.leap_config import LeapSettings, leap_config_from_dict, leap_sequence
 from hexleap.sim.leap_trial import LeapTrial
-from hexleap.workers import ignore_ctrl_c
 
 ROLLOUT_AFTER_RESUME_S = 0.3
 """A rollout runs this long past the sequence's resume [s]: the landing and a stride."""
@@ -296,49 +313,300 @@ class Approaches:
         return float(np.mean(losses) + max(losses))
 
 
-_WORKER: Approaches | None = None
+# -- the journal ----------------------------------------------------------------------------------
 
 
-def _init_worker(s: RefineSettings, config: ExperimentConfig, leap: LeapSettings,
-                 base: Path) -> None:
-    global _WORKER
-    ignore_ctrl_c()  # a Ctrl-C stops the refinement in the parent, quietly
-    _WORKER = Approaches(s, config, leap, base)
+JOURNAL_SUFFIX = ".refine-journal.jsonl"
+JOURNAL_FORMAT = "hexleap refine journal 1"
+SEARCH_ONLY = ("half_width", "max_shift", "generations", "popsize", "seed")
+"""[refine] settings that choose candidates but not what a candidate's loss is."""
 
 
-def _worker_loss(x) -> float:
-    assert _WORKER is not None
-    return _WORKER.loss(np.asarray(x))
+def journal_path(out: str | Path) -> Path:
+    """The journal beside the sequence ``out`` (``hop.json`` -> ``hop.refine-journal.jsonl``)."""
+    return Path(out).with_suffix(JOURNAL_SUFFIX)
 
 
-def refine(s: RefineSettings, config: ExperimentConfig, leap: LeapSettings, base: Path,
-           workers: int = 1, progress=None) -> dict:
-    """Run the search from the leap experiment (``config``, ``leap``, its folder ``base``);
-    the best candidate's sequence, its shift and per-approach scores."""
+def candidate_key(x) -> str:
+    """A candidate's key: the hash of its exact float64 bytes."""
+    return hashlib.sha256(np.ascontiguousarray(x, dtype="<f8").tobytes()).hexdigest()[:32]
+
+
+def _digest(value) -> str:
+    return hashlib.sha256(json.dumps(value, sort_keys=True, default=repr).encode()).hexdigest()
+
+
+def _named_files(value, base: Path) -> dict[str, str]:
+    """The sha256 of every file a string in ``value`` names (relative to ``base``)."""
+    out: dict[str, str] = {}
+    if isinstance(value, dict):
+        for v in value.values():
+            out |= _named_files(v, base)
+    elif isinstance(value, (list, tuple)):
+        for v in value:
+            out |= _named_files(v, base)
+    elif isinstance(value, str) and value:
+        path = base / value
+        if path.is_file():
+            out[value] = hashlib.sha256(path.read_bytes()).hexdigest()
+    return out
+
+
+def loss_identity(s: RefineSettings, config: ExperimentConfig, leap: LeapSettings,
+                  base: Path) -> dict[str, str]:
+    """What a candidate's loss depends on besides its vector, as a hash per part: the
+    ``[refine]`` settings but :data:`SEARCH_ONLY`'s (and the rollout's constants), the
+    experiment (robot config and leap settings), and the files it names (the sequences)."""
+    loss = {k: v for k, v in asdict(s).items() if k not in SEARCH_ONLY}
+    loss |= {"rollout_after_resume_s": ROLLOUT_AFTER_RESUME_S, "failed_loss": FAILED_LOSS}
+    experiment = {"config": asdict(config), "leap": asdict(leap)}
+    return {"refine": _digest(loss), "experiment": _digest(experiment),
+            "files": _digest(_named_files(experiment, Path(base)))}
+
+
+_IDENTITY_PARTS = {"refine": "its [refine] settings", "experiment": "its experiment",
+                   "files": "the files its experiment names"}
+
+
+class LossJournal:
+    """Candidate losses by :func:`candidate_key`, kept in memory and, with a ``path``,
+    appended to a JSON-lines file as they arrive: a header line (the format,
+    :func:`loss_identity`, the git revision), then one ``{"key", "x", "loss"}`` line per
+    candidate, each written whole in one write and flushed to disk. A line a kill cut short
+    is dropped on reading."""
+
+    def __init__(self, path: str | Path | None, identity: Mapping[str, str]) -> None:
+        self.path = None if path is None else Path(path)
+        self.identity = dict(identity)
+        self.losses: dict[str, float] = {}
+        self.read = 0  # losses read from the file when it was opened
+        if self.path is None:
+            return
+        from hexleap.lab.batch import git_revision
+
+        self.revision = git_revision()
+        try:
+            header = self._load() if self.path.is_file() else None
+            if header is None:
+                self._append({"journal": JOURNAL_FORMAT, "identity": self.identity,
+                              "git_revision": self.revision}, truncate=True)
+        except OSError as exc:
+            raise HexleapError(f"cannot write the refine journal {self.path}: "
+                               f"{exc.strerror or exc}") from None
+        if self.read and header.get("git_revision") != self.revision:
+            print(f"hexleap: note: resuming {self.read} journalled losses made by git "
+                  f"revision {header.get('git_revision') or 'unknown'} with "
+                  f"{self.revision or 'unknown'}", file=sys.stderr)
+
+    def _load(self) -> dict | None:
+        """Read the file: its header (None: no whole header line yet), its losses; refuse one
+        of another refinement."""
+        data = self.path.read_bytes()
+        whole = data[:data.rfind(b"\n") + 1]  # a last line without its newline: cut short
+        if len(whole) != len(data):
+            with open(self.path, "r+b") as fh:
+                fh.truncate(len(whole))
+        lines = whole.decode("utf-8", errors="replace").splitlines()
+        if not lines:
+            return None
+        try:
+            header = json.loads(lines[0])
+            ok = isinstance(header, dict) and header.get("journal") == JOURNAL_FORMAT
+        except json.JSONDecodeError:
+            ok = False
+        if not ok:
+            raise HexleapError(f"{self.path} is not a refine journal; move it away or choose "
+                               "another --out (nothing was deleted)")
+        theirs = header.get("identity") or {}
+        differ = [what for part, what in _IDENTITY_PARTS.items()
+                  if theirs.get(part) != self.identity.get(part)]
+        if differ:
+            raise HexleapError(f"{self.path} is the journal of another refinement "
+                               f"({' and '.join(differ)} differ); delete it to start afresh "
+                               "or choose another --out (nothing was deleted)")
+        for number, line in enumerate(lines[1:], start=2):
+            try:
+                entry = json.loads(line)
+                self.losses[str(entry["key"])] = float(entry["loss"])
+            except (json.JSONDecodeError, KeyError, TypeError, ValueError):
+                raise HexleapError(f"{self.path} line {number} is not a journalled loss; "
+                                   "delete the journal to start afresh") from None
+        self.read = len(self.losses)
+        return header
+
+    def _append(self, entry: dict, truncate: bool = False) -> None:
+        line = (json.dumps(entry, sort_keys=True) + "\n").encode()
+        with open(self.path, "wb" if truncate else "ab") as fh:
+            fh.write(line)
+            fh.flush()
+            os.fsync(fh.fileno())
+
+    def __contains__(self, key: str) -> bool:
+        return key in self.losses
+
+    def __getitem__(self, key: str) -> float:
+        return self.losses[key]
+
+    def __len__(self) -> int:
+        return len(self.losses)
+
+    def add(self, key: str, x, loss: float) -> None:
+        self.losses[key] = float(loss)
+        if self.path is not None:
+            try:
+                # json writes floats with repr: a loss and a vector read back bit for bit
+                self._append({"key": key, "x": [float(v) for v in x], "loss": float(loss)})
+            except OSError as exc:
+                raise HexleapError(f"cannot write the refine journal {self.path}: "
+                                   f"{exc.strerror or exc}") from None
+
+
+Evaluate = Callable[[list[np.ndarray]], Iterable[tuple[int, float]]]
+"""Losses of candidates: (index into the list, loss) pairs, in any order, as they finish."""
+
+
+class CandidateLosses:
+    """The search's map (scipy's ``workers``): each candidate's loss from the journal, the
+    others evaluated by ``evaluate`` and journalled as each arrives (a kill loses only the
+    candidates still running). Counts the candidates :attr:`rolled_out` and those taken
+    :attr:`from_journal`."""
+
+    def __init__(self, journal: LossJournal, evaluate: Evaluate) -> None:
+        self.journal, self.evaluate = journal, evaluate
+        self.rolled_out = 0
+        self.from_journal = 0
+
+    def __call__(self, func, candidates) -> list[float]:
+        xs = [np.array(x, dtype=float) for x in candidates]
+        keys = [candidate_key(x) for x in xs]
+        todo: dict[str, np.ndarray] = {}
+        for key, x in zip(keys, xs):
+            if key not in self.journal and key not in todo:
+                todo[key] = x
+        self.from_journal += len(xs) - len(todo)
+        order = list(todo)
+        for i, loss in self.evaluate([todo[k] for k in order]):
+            self.journal.add(order[i], todo[order[i]], loss)
+            self.rolled_out += 1
+        return [self.journal[k] for k in keys]
+
+    def loss(self, x) -> float:
+        return self(None, [x])[0]
+
+
+def local_evaluator(approaches: Approaches) -> Evaluate:
+    """Roll out in this process, one candidate after another."""
+    def evaluate(xs: list[np.ndarray]) -> Iterator[tuple[int, float]]:
+        for i, x in enumerate(xs):
+            yield i, float(approaches.loss(x))
+    return evaluate
+
+
+@dataclass(frozen=True)
+class RolloutSetup:
+    """What a Dask worker builds its approaches from (sent once, to every worker)."""
+
+    settings: RefineSettings
+    config: ExperimentConfig
+    leap: LeapSettings
+    base: Path
+    key: str
+    """The refinement's :func:`loss_identity`, digested: a worker's approaches are reused
+    for the tasks of the same key."""
+
+
+_WORKER_APPROACHES = threading.local()
+"""A Dask worker thread's approaches (a worker with threads has one set per thread: a
+rollout changes its trials' state)."""
+
+
+def worker_loss(setup: RolloutSetup, x) -> float:
+    """A candidate's loss on a Dask worker, its approaches built on the first call."""
+    cached = getattr(_WORKER_APPROACHES, "value", None)
+    if cached is None or cached[0] != setup.key:
+        cached = (setup.key, Approaches(setup.settings, setup.config, setup.leap, setup.base))
+        _WORKER_APPROACHES.value = cached
+    return float(cached[1].loss(np.asarray(x, dtype=float)))
+
+
+def dask_evaluator(client, setup) -> Evaluate:
+    """Roll out on the Dask ``client``'s workers (``setup``: a :class:`RolloutSetup` or its
+    future), each candidate a task."""
+    from distributed import as_completed
+
+    def evaluate(xs: list[np.ndarray]) -> Iterator[tuple[int, float]]:
+        futures = {client.submit(worker_loss, setup, x, pure=False): i
+                   for i, x in enumerate(xs)}
+        try:
+            for future in as_completed(futures):
+                yield futures[future], float(future.result())
+                future.release()
+        except BaseException:
+            client.cancel(list(futures))  # a candidate that raised stops the search
+            raise
+    return evaluate
+
+
+def search(losses: CandidateLosses, x0: np.ndarray, bounds, s: RefineSettings,
+           progress=None):
+    """Differential evolution from ``x0`` within ``bounds``, its candidates' losses from
+    ``losses``: (scipy's result, the loss of ``x0``). Deterministic: the same settings give
+    the same candidates, so a journal answers them on a rerun."""
     from scipy.optimize import differential_evolution
 
-    wall0 = time.perf_counter()
-    local = Approaches(s, config, leap, base)
-    x0 = local.x0()
-    start_loss = local.loss(x0)
-    evaluations = [0]
+    start_loss = losses.loss(x0)
 
     def callback(intermediate_result):  # scipy passes an OptimizeResult to this name
         if progress is not None:
             progress(intermediate_result)
 
-    kwargs = dict(bounds=local.bounds(), x0=x0, maxiter=s.generations, popsize=s.popsize,
-                  seed=s.seed, polish=False, tol=0.0, init="latinhypercube",
-                  updating="deferred", callback=callback)
-    if workers > 1:
-        ctx = get_context("spawn")
-        with ctx.Pool(workers, initializer=_init_worker,
-                      initargs=(s, config, leap, base)) as pool:
-            result = differential_evolution(_worker_loss, workers=pool.map, **kwargs)
+    result = differential_evolution(losses.loss, bounds=bounds, x0=x0, maxiter=s.generations,
+                                    popsize=s.popsize, seed=s.seed, polish=False, tol=0.0,
+                                    init="latinhypercube", updating="deferred",
+                                    workers=losses, callback=callback)
+    return result, start_loss
+
+
+def refine(s: RefineSettings, config: ExperimentConfig, leap: LeapSettings, base: Path,
+           workers: int = 1, progress=None, scheduler: str | None = None,
+           journal: str | Path | None = None) -> dict:
+    """Run the search from the leap experiment (``config``, ``leap``, its folder ``base``);
+    the best candidate's sequence, its shift and per-approach scores. ``workers`` > 1 or a
+    ``scheduler``: the rollouts on Dask. ``journal``: the journal file to resume from and
+    append to (None: none kept)."""
+    wall0 = time.perf_counter()
+    if scheduler:  # a bounded look before the approaches: Dask's connect can hang
+        from hexleap.lab.scheduler import check_scheduler
+        scheduler = check_scheduler(scheduler)
+    identity = loss_identity(s, config, leap, base)
+    book = LossJournal(journal, identity)  # a wrong journal is refused before any approach
+    local = Approaches(s, config, leap, base)
+    x0 = local.x0()
+
+    def interrupted() -> Interrupted:
+        kept = f"{len(book)} candidates' losses kept in {book.path}; run the same command " \
+               "again to resume" if book.path is not None else "nothing kept (no journal)"
+        return Interrupted(f"interrupted: {kept}")
+
+    if workers > 1 or scheduler:
+        from hexleap.lab.batch import dask_client
+
+        setup = RolloutSetup(s, config, leap, Path(base), _digest(identity))
+        with dask_client(workers, scheduler, interrupted) as client:
+            losses = CandidateLosses(book, dask_evaluator(
+                client, client.scatter(setup, broadcast=True, hash=False)))
+            result, start_loss = search(losses, x0, local.bounds(), s, progress)
     else:
-        result = differential_evolution(local.loss, **kwargs)
-    evaluations[0] = int(result.nfev)
-    best = result.x if result.fun < start_loss else x0
+        losses = CandidateLosses(book, local_evaluator(local))
+        try:
+            result, start_loss = search(losses, x0, local.bounds(), s, progress)
+        except Interrupted:
+            raise
+        except KeyboardInterrupt:
+            raise interrupted() from None
+    # the search's own loss of its best (scipy rescales result.x: its bytes need not be the
+    # evaluated candidate's, so it is not looked up again)
+    best, loss = (result.x, float(result.fun)) if result.fun < start_loss else (x0, start_loss)
     knots, shift = local.knots(best)
     seq = sequence_from_knots(knots, local.config.gait).as_saved()
     # the verdict: the same rollouts with the real, colliding obstacle
@@ -355,9 +623,11 @@ def refine(s: RefineSettings, config: ExperimentConfig, leap: LeapSettings, base
     return {"sequence": seq, "knots": asdict(knots), "obstacle_shift_m": shift,
             "d_j": next(iter(targets.values())), "targets": targets,
             "start_distance": round(local.leap.start_distance + shift, 4),
-            "trigger": local.leap.trigger, "loss": float(local.loss(best)),
+            "trigger": local.leap.trigger, "loss": loss,
             "start_loss": float(start_loss), "scores": scores, "start_scores": start_scores,
-            "moved": moved, "evaluations": evaluations[0],
+            "moved": moved, "evaluations": int(result.nfev),
+            "rolled_out": losses.rolled_out, "from_journal": losses.from_journal,
+            "journal": None if book.path is None else str(book.path),
             "start_sequence": leap.sequence_file("B" if s.tripod == "B" else "A"),
             "approach_targets": {"d_j": leap.d_j, "d_j_b": d_j_b},
             "wall_time_s": time.perf_counter() - wall0}
@@ -375,9 +645,10 @@ def config_line(out: dict) -> str:
 
 def check_refine_out(path: str | Path) -> Path:
     """Say before the refinement if :func:`save_refined` could not write ``path`` (a ``.json``
-    or ``.toml`` sequence) and its ``.refine.json`` summary beside it."""
+    or ``.toml`` sequence), its ``.refine.json`` summary or its journal beside it."""
     path = LeapSequence.check_path(path, "--out")
     check_output_file(path.with_suffix(".refine.json"), "--out summary")
+    check_output_file(journal_path(path), "--out journal")
     return path
 
 

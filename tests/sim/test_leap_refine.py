@@ -5,6 +5,7 @@ a ghost rollout leaves the obstacle solid, the loss ranks what the issue asks fo
 import json
 import subprocess
 import sys
+import time
 from dataclasses import replace
 from pathlib import Path
 
@@ -14,8 +15,9 @@ import pytest
 from hexleap.control.leap_controller import plan_entry
 from hexleap.errors import HexleapError
 from hexleap.planning.leap_sequence import LeapSequence
-from hexleap.sim.leap_refine import (Approaches, RefineSettings, load_refine_config,
-                                     rollout_loss)
+from hexleap.sim.leap_refine import (Approaches, CandidateLosses, LossJournal, RefineSettings,
+                                     RolloutSetup, candidate_key, dask_evaluator, journal_path,
+                                     load_refine_config, loss_identity, rollout_loss, search)
 from hexleap.sim.leap_analysis import LeapTrialResult
 from hexleap.sim.leap_trial import run_leap_trial
 
@@ -218,3 +220,141 @@ def _write(tmp_path, table, leap=None) -> str:
     path = tmp_path / "refine.toml"
     path.write_text(text)
     return str(path)
+
+
+# -- the journal: a killed refinement resumes without repeating a rollout ------------------------
+
+
+class _CountingLoss:
+    """A cheap deterministic loss that records every candidate it is asked for (its key) and
+    raises once it has answered ``fail_after`` of them: a refinement killed mid-search."""
+
+    def __init__(self, fail_after: int | None = None) -> None:
+        self.keys: list[str] = []
+        self.fail_after = fail_after
+
+    def __call__(self, x) -> float:
+        if self.fail_after is not None and len(self.keys) >= self.fail_after:
+            raise RuntimeError("killed")
+        self.keys.append(candidate_key(x))
+        x = np.asarray(x, dtype=float)
+        return float(np.sum((x - [0.3, -0.2, 0.01]) ** 2) + 0.1 * np.sin(7 * x[0]))
+
+
+_SEARCH = RefineSettings(free="a_release1 t_release1", half_width=(1.0, 1.0), generations=4,
+                         popsize=3, seed=3)
+_X0, _BOUNDS = np.zeros(3), [(-1.0, 1.0), (-1.0, 1.0), (-0.04, 0.04)]
+_IDENTITY = {"refine": "r", "experiment": "e", "files": "f"}
+
+
+def _search(journal, loss):
+    losses = CandidateLosses(journal, lambda xs: ((i, loss(x)) for i, x in enumerate(xs)))
+    result, start = search(losses, _X0, _BOUNDS, _SEARCH)
+    return result, start, losses
+
+
+def test_a_resumed_refinement_repeats_no_rollout_and_ends_as_an_uninterrupted_one(tmp_path):
+    whole = _CountingLoss()
+    ref, ref_start, _ = _search(LossJournal(None, _IDENTITY), whole)
+    assert len(set(whole.keys)) == len(whole.keys) > 30  # (no candidate rolled out twice)
+
+    path = tmp_path / "hop.refine-journal.jsonl"
+    first = _CountingLoss(fail_after=13)
+    with pytest.raises(RuntimeError, match="killed"):
+        _search(LossJournal(path, _IDENTITY), first)
+    assert len(path.read_text().splitlines()) == 1 + 13  # the header, a line per loss
+    with open(path, "a") as fh:
+        fh.write('{"key": "cut sho')  # a line the kill cut short: dropped on reading
+
+    again = _CountingLoss()
+    journal = LossJournal(path, _IDENTITY)
+    assert journal.read == 13
+    result, start, losses = _search(journal, again)
+    assert not set(again.keys) & set(first.keys)  # none repeated
+    assert len(again.keys) == losses.rolled_out == len(whole.keys) - 13
+    assert sorted(first.keys + again.keys) == sorted(whole.keys)
+    assert np.array_equal(result.x, ref.x) and result.fun == ref.fun and start == ref_start
+    assert result.nfev == ref.nfev
+
+    done = _CountingLoss()  # a finished refinement run again rolls out nothing
+    assert np.array_equal(_search(LossJournal(path, _IDENTITY), done)[0].x, ref.x)
+    assert done.keys == []
+
+
+def test_a_journal_of_another_refinement_is_refused_naming_it(tmp_path):
+    s, config, leap, base = load_refine_config(REFINE)
+    mine = loss_identity(s, config, leap, base)
+    path = tmp_path / "hop.refine-journal.jsonl"
+    LossJournal(path, mine).add("k", [0.0], 1.5)
+    # the search's own settings choose candidates, not their losses: the journal holds
+    assert loss_identity(replace(s, generations=3, popsize=7, seed=9), config, leap,
+                         base) == mine
+    assert LossJournal(path, mine)["k"] == 1.5
+    for other, says in (
+            (loss_identity(replace(s, clearance_target=0.02), config, leap, base),
+             r"its \[refine\] settings differ"),
+            (loss_identity(s, config, replace(leap, d_j=0.37), base), "its experiment differ")):
+        with pytest.raises(HexleapError, match=says) as err:
+            LossJournal(path, other)
+        assert str(path) in str(err.value) and "\n" not in str(err.value)
+    assert LossJournal(path, mine)["k"] == 1.5  # (refused, not changed)
+    (tmp_path / "notes.jsonl").write_text("my notes\n")
+    with pytest.raises(HexleapError, match="notes.jsonl is not a refine journal"):
+        LossJournal(tmp_path / "notes.jsonl", mine)
+
+
+def test_the_cli_refuses_another_refinements_journal_and_a_bad_scheduler_first(tmp_path,
+                                                                               capsys):
+    from hexleap.cli import main
+
+    out = tmp_path / "hop.json"
+    LossJournal(journal_path(out), _IDENTITY)
+    assert main(["sim", "refine", REFINE, "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "hop.refine-journal.jsonl is the journal of another refinement" in err
+    assert err.count("\n") == 1
+    assert main(["sim", "refine", REFINE, "--out", str(tmp_path / "b.json"), "--scheduler",
+                 "tcp://127.0.0.1"]) == 2
+    err = capsys.readouterr().err
+    assert "must be tcp://HOST:PORT" in err and err.count("\n") == 1
+
+
+def test_a_refinement_on_the_dask_path_resumes_from_its_journal(tmp_path, monkeypatch):
+    """The rollouts as Dask tasks (an in-process cluster here, so the counting loss is
+    shared): the losses of an uninterrupted serial search, nothing rolled out twice."""
+    from distributed import Client, LocalCluster
+
+    from hexleap.sim import leap_refine
+
+    whole = _CountingLoss()
+    ref = _search(LossJournal(None, _IDENTITY), whole)[0]
+    counted = _CountingLoss(fail_after=20)
+
+    class Counted:  # the worker's approaches: the counting loss
+        def __init__(self, *args):
+            pass
+
+        def loss(self, x):
+            return counted(x)
+
+    monkeypatch.setattr(leap_refine, "Approaches", Counted)
+    setup = RolloutSetup(_SEARCH, None, None, Path("."), "k")
+    path = tmp_path / "j.jsonl"
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
+                      dashboard_address=":0") as cluster, Client(cluster) as client:
+        def run():
+            losses = CandidateLosses(LossJournal(path, _IDENTITY),
+                                     dask_evaluator(client, setup))
+            return search(losses, _X0, _BOUNDS, _SEARCH)[0]
+        with pytest.raises(RuntimeError, match="killed"):
+            run()
+        while any(client.processing().values()):  # a task still running ends (it raises)
+            time.sleep(0.01)
+        journalled = set(LossJournal(path, _IDENTITY).losses)
+        assert 0 < len(journalled) <= 20
+        rolled = len(counted.keys)
+        counted.fail_after = None
+        result = run()
+    new = counted.keys[rolled:]
+    assert not set(new) & journalled and len(new) == len(whole.keys) - len(journalled)
+    assert np.array_equal(result.x, ref.x) and result.fun == ref.fun

@@ -8,6 +8,7 @@ from __future__ import annotations
 import argparse
 from dataclasses import replace
 import json
+import os
 from pathlib import Path
 import sys
 
@@ -22,6 +23,8 @@ MAX_BENCH_SECONDS = 60.0
 """Longest simulated time per benchmark loop [s]."""
 BENCH_SECONDS = 2.0
 """Simulated seconds per loop of the plain (running) bench."""
+DEFAULT_SWEEP_WORKERS = min(2, os.cpu_count() or 1)
+"""Local Dask workers of a sweep run as a batch (--scheduler or --out without --workers)."""
 MAX_STRIDE_MAP_SECONDS = 60.0
 """Longest run per slow-swing angle of ``stride-map`` [s] (19 angles)."""
 
@@ -48,6 +51,11 @@ def _run(args: argparse.Namespace) -> int:
         from hexleap.lab.recording import check_recording_path
         check_recording_path(args.record)  # before the run: a bad path costs no simulation
     config, leap, base = read_experiment(args.config)  # the one read of the config
+    sweep_flags = [f for f, v in (("--workers", args.workers), ("--scheduler", args.scheduler),
+                                  ("--out", args.out)) if v is not None]
+    if sweep_flags and not (leap is not None and leap.sweep_starts):
+        raise HexleapError(f"{args.config}: {', '.join(sweep_flags)} run a sweep's trials as a "
+                           "batch, and this config is one trial (no [leap] sweep_starts)")
     if leap is not None:
         return _run_leap(args, config, leap, base)
     with progress.simulated(args.duration or config.run.duration, "sim run"):
@@ -91,9 +99,12 @@ def _run_leap(args: argparse.Namespace, config, leap, base: Path) -> int:
                            "sweep_starts makes this config a sweep")
     duration = args.duration or config.run.duration
     if leap.sweep_starts:
-        from hexleap.sim.leap_sweep import run_sweep
-        with progress.simulated(len(leap.sweep_starts) * duration, "sim run (sweep)"):
-            out = run_sweep(config, leap, base, args.duration)
+        if args.workers is None and args.scheduler is None and args.out is None:
+            from hexleap.sim.leap_sweep import run_sweep
+            with progress.simulated(len(leap.sweep_starts) * duration, "sim run (sweep)"):
+                out = run_sweep(config, leap, base, args.duration)
+        else:
+            out = _sweep_batch(args)
         if args.json:
             print(json.dumps(out))
         else:
@@ -129,6 +140,22 @@ def _run_leap(args: argparse.Namespace, config, leap, base: Path) -> int:
         if args.record:
             print(f"recording:              {args.record} (open it with: rerun {args.record})")
     return 1 if (r.failed or not r.cleared) else 0
+
+
+def _sweep_batch(args: argparse.Namespace) -> dict:
+    """A sweep's trials as a batch on Dask (:func:`hexleap.sim.leap_sweep.run_sweep_batch`)."""
+    from hexleap.lab.batch import MAX_WORKERS
+    from hexleap.sim.leap_sweep import run_sweep_batch
+
+    workers = DEFAULT_SWEEP_WORKERS if args.workers is None else args.workers
+    check_number("--workers", workers, lo=1, hi=MAX_WORKERS, integer=True)
+    out = run_sweep_batch(args.config, args.duration, args.out, workers=workers,
+                          scheduler=args.scheduler, progress=not args.json)
+    if args.out is not None and not args.json:
+        n = out["summary"]["trials"]
+        print(f"sweep trials in {args.out} ({out['ran']} run now, {n - out['ran']} already "
+              "there)")
+    return out
 
 
 def _record_leap(config, leap, base, duration, path):
@@ -393,6 +420,15 @@ def register(parser: argparse.ArgumentParser) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--record", metavar="FILE.rrd",
                    help="also write a rerun recording of the run (open: rerun FILE.rrd)")
+    p.add_argument("--workers", type=int, metavar="K", help="a sweep ([leap] sweep_starts): "
+                   "run its trials as a batch on K local Dask worker processes (default with "
+                   f"--scheduler or --out: {DEFAULT_SWEEP_WORKERS}; none of the three: one "
+                   "trial after another in this process)")
+    p.add_argument("--scheduler", metavar="ADDR", help="a sweep: run its trials on this "
+                   "running Dask scheduler, tcp://HOST:PORT (its workers need hexleap and "
+                   "the config's files)")
+    p.add_argument("--out", metavar="DIR", help="a sweep: store its trials in DIR as a batch "
+                   "does; the same command again resumes, running only the trials not stored")
     p.set_defaults(func=_run)
 
     p = sub.add_parser("running-state", help="the leap robot's running touch-down state",

@@ -62,6 +62,8 @@ DIR_OUTPUTS = {
                                ["hexleap.robot.build_models:model_files"], None),
     "batch --out": (["batch", str(EXPERIMENTS / "lab_default.toml"), "--no-progress"], "--out",
                     ["hexleap.lab.batch:run_on_client"], None),
+    "sim run --out (a sweep)": (["sim", "run", str(EXPERIMENTS / "hurdle_sweep.toml")],
+                                "--out", ["hexleap.lab.batch:run_on_client"], None),
     "lab map --out": (["lab", "map", str(EXPERIMENTS / "hurdle.toml"),
                        "--x", "leap.start_distance=2.95:3.05:2",
                        "--y", "params.ground.friction=0.9:1.1:2",

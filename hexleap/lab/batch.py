@@ -6,7 +6,8 @@ skips the trials the results directory already holds, and runs the rest on a Das
 ``scheduler`` (``tcp://HOST:PORT``) -- one code path. Each result is written by this process
 (the client) as it arrives (:mod:`hexleap.lab.store`), so workers need no access to the results
 directory. :func:`execute` is what a worker runs: it never raises, a trial that diverges or
-raises is a failed row with its reason.
+raises is a failed row with its reason. :func:`dask_client` is the client set-up every Dask
+command shares: a batch, a success map, a leap sweep run as a batch, a refinement's rollouts.
 """
 
 from __future__ import annotations

@@ -213,8 +213,9 @@ def _sweep_summary(s: dict) -> str:
                     (s.get("cleared_by_lead") or {}).items() if n]
                    + [f"{c} of {n} regulated {change}" for change, (c, n) in
                       (s.get("cleared_by_regulation") or {}).items() if n])
+    failed = f"{s['failed']} failed (see above), " if s.get("failed") else ""
     return (f"cleared {s['cleared']} of {s['trials']} ({100 * s['cleared'] / s['trials']:.0f} %"
-            f"{': ' + by if by else ''}), ran on {s['resumed_running']}; d_j {_num(s['d_j_mean'], '.3f')} +- "
+            f"{': ' + by if by else ''}), {failed}ran on {s['resumed_running']}; d_j {_num(s['d_j_mean'], '.3f')} +- "
             f"{_num(s['d_j_std'], '.4f')} m over starts spanning {s['start_span']:g} m (about each "
             f"leap's own target: +- {_num(s.get('d_j_error_std'), '.4f')} m); landing "
             f"{_num(lo, '+.1f')} .. {_num(hi, '+.1f')} deg (--json: every key)")

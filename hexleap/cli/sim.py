@@ -8,6 +8,7 @@ from __future__ import annotations
 import argparse
 from dataclasses import replace
 import json
+import os
 from pathlib import Path
 import sys
 
@@ -22,6 +23,8 @@ MAX_BENCH_SECONDS = 60.0
 """Longest simulated time per benchmark loop [s]."""
 BENCH_SECONDS = 2.0
 """Simulated seconds per loop of the plain (running) bench."""
+DEFAULT_SWEEP_WORKERS = min(2, os.cpu_count() or 1)
+"""Local Dask workers of a sweep run as a batch (--scheduler or --out without --workers)."""
 MAX_STRIDE_MAP_SECONDS = 60.0
 """Longest run per slow-swing angle of ``stride-map`` [s] (19 angles)."""
 
@@ -48,6 +51,11 @@ def _run(args: argparse.Namespace) -> int:
         from hexleap.lab.recording import check_recording_path
         check_recording_path(args.record)  # before the run: a bad path costs no simulation
     config, leap, base = read_experiment(args.config)  # the one read of the config
+    sweep_flags = [f for f, v in (("--workers", args.workers), ("--scheduler", args.scheduler),
+                                  ("--out", args.out)) if v is not None]
+    if sweep_flags and not (leap is not None and leap.sweep_starts):
+        raise HexleapError(f"{args.config}: {', '.join(sweep_flags)} run a sweep's trials as a "
+                           "batch, and this config is one trial (no [leap] sweep_starts)")
     if leap is not None:
         return _run_leap(args, config, leap, base)
     with progress.simulated(args.duration or config.run.duration, "sim run"):
@@ -91,9 +99,12 @@ def _run_leap(args: argparse.Namespace, config, leap, base: Path) -> int:
                            "sweep_starts makes this config a sweep")
     duration = args.duration or config.run.duration
     if leap.sweep_starts:
-        from hexleap.sim.leap_sweep import run_sweep
-        with progress.simulated(len(leap.sweep_starts) * duration, "sim run (sweep)"):
-            out = run_sweep(config, leap, base, args.duration)
+        if args.workers is None and args.scheduler is None and args.out is None:
+            from hexleap.sim.leap_sweep import run_sweep
+            with progress.simulated(len(leap.sweep_starts) * duration, "sim run (sweep)"):
+                out = run_sweep(config, leap, base, args.duration)
+        else:
+            out = _sweep_batch(args)
         if args.json:
             print(json.dumps(out))
         else:
@@ -139,6 +150,22 @@ def _run_leap(args: argparse.Namespace, config, leap, base: Path) -> int:
         if args.record:
             print(f"recording:              {args.record} (open it with: rerun {args.record})")
     return 1 if (r.failed or not r.cleared) else 0
+
+
+def _sweep_batch(args: argparse.Namespace) -> dict:
+    """A sweep's trials as a batch on Dask (:func:`hexleap.sim.leap_sweep.run_sweep_batch`)."""
+    from hexleap.lab.batch import MAX_WORKERS
+    from hexleap.sim.leap_sweep import run_sweep_batch
+
+    workers = DEFAULT_SWEEP_WORKERS if args.workers is None else args.workers
+    check_number("--workers", workers, lo=1, hi=MAX_WORKERS, integer=True)
+    out = run_sweep_batch(args.config, args.duration, args.out, workers=workers,
+                          scheduler=args.scheduler, progress=not args.json)
+    if args.out is not None and not args.json:
+        n = out["summary"]["trials"]
+        print(f"sweep trials in {args.out} ({out['ran']} run now, {n - out['ran']} already "
+              "there)")
+    return out
 
 
 def _record_leap(config, leap, base, duration, path):
@@ -196,8 +223,9 @@ def _sweep_summary(s: dict) -> str:
                     (s.get("cleared_by_lead") or {}).items() if n]
                    + [f"{c} of {n} regulated {change}" for change, (c, n) in
                       (s.get("cleared_by_regulation") or {}).items() if n])
+    failed = f"{s['failed']} failed (see above), " if s.get("failed") else ""
     return (f"cleared {s['cleared']} of {s['trials']} ({100 * s['cleared'] / s['trials']:.0f} %"
-            f"{': ' + by if by else ''}), ran on {s['resumed_running']}; d_j {_num(s['d_j_mean'], '.3f')} +- "
+            f"{': ' + by if by else ''}), {failed}ran on {s['resumed_running']}; d_j {_num(s['d_j_mean'], '.3f')} +- "
             f"{_num(s['d_j_std'], '.4f')} m over starts spanning {s['start_span']:g} m (about each "
             f"leap's own target: +- {_num(s.get('d_j_error_std'), '.4f')} m); landing "
             f"{_num(lo, '+.1f')} .. {_num(hi, '+.1f')} deg (--json: every key)")
@@ -377,10 +405,11 @@ def _running_state(args: argparse.Namespace) -> int:
 
 def _refine(args: argparse.Namespace) -> int:
     """Refine a leap sequence on the robot (:mod:`hexleap.sim.leap_refine`)."""
-    from hexleap.sim.leap_refine import (check_refine_out, config_line, load_refine_config,
-                                         refine, save_refined)
+    from hexleap.lab.batch import MAX_WORKERS
+    from hexleap.sim.leap_refine import (check_refine_out, config_line, journal_path,
+                                         load_refine_config, refine, save_refined)
 
-    check_number("--workers", args.workers, lo=1, hi=64, integer=True)
+    check_number("--workers", args.workers, lo=1, hi=MAX_WORKERS, integer=True)
     settings, config, leap, base = load_refine_config(args.config)
     check_refine_out(args.out)  # before the rollouts (minutes): a bad --out costs none of them
     if args.generations is not None:
@@ -394,10 +423,13 @@ def _refine(args: argparse.Namespace) -> int:
                 sys.stdout.flush()
                 bar.update(1)
 
-        out = refine(settings, config, leap, base, workers=args.workers, progress=generation)
+        out = refine(settings, config, leap, base, workers=args.workers, progress=generation,
+                     scheduler=args.scheduler, journal=journal_path(args.out))
     path = save_refined(out, Path(args.out), settings, Path(args.config))
     print(f"loss {out['start_loss']:.4f} -> {out['loss']:.4f} after {out['evaluations']} "
-          f"candidates x {len(settings.seeds)} approaches ({out['wall_time_s']:.0f} s)")
+          f"candidates x {len(settings.seeds)} approaches ({out['wall_time_s']:.0f} s; "
+          f"{out['rolled_out']} rolled out now, {out['from_journal']} losses read from the "
+          f"journal {out['journal']})")
     for sc in out["scores"]:
         print(f"  clearance {sc['clearance'] * 1e3:6.1f} mm, cleared {sc['cleared']}, landing "
               f"pitch {sc['landing_pitch_deg']}, heading change {sc['heading_change_deg']}")
@@ -425,6 +457,15 @@ def register(parser: argparse.ArgumentParser) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--record", metavar="FILE.rrd",
                    help="also write a rerun recording of the run (open: rerun FILE.rrd)")
+    p.add_argument("--workers", type=int, metavar="K", help="a sweep ([leap] sweep_starts): "
+                   "run its trials as a batch on K local Dask worker processes (default with "
+                   f"--scheduler or --out: {DEFAULT_SWEEP_WORKERS}; none of the three: one "
+                   "trial after another in this process)")
+    p.add_argument("--scheduler", metavar="ADDR", help="a sweep: run its trials on this "
+                   "running Dask scheduler, tcp://HOST:PORT (its workers need hexleap and "
+                   "the config's files)")
+    p.add_argument("--out", metavar="DIR", help="a sweep: store its trials in DIR as a batch "
+                   "does; the same command again resumes, running only the trials not stored")
     p.set_defaults(func=_run)
 
     p = sub.add_parser("robot-leap", help="keep a hurdle trial's trigger state and outcome "
@@ -464,10 +505,20 @@ def register(parser: argparse.ArgumentParser) -> None:
 
     p = sub.add_parser("refine", help="refine a leap sequence on the robot (many rollouts)",
                        description="Differential evolution over a leap sequence's knots, each "
-                       "candidate leaping from several real approaches (a [refine] config).")
+                       "candidate leaping from several real approaches (a [refine] config). "
+                       "Every candidate's loss is journalled beside --out "
+                       "(SEQUENCE.refine-journal.jsonl): the same command after a kill "
+                       "resumes, rolling out only the candidates not journalled.")
     p.add_argument("config", metavar="REFINE.toml")
-    p.add_argument("--out", required=True, metavar="SEQUENCE.json")
-    p.add_argument("--workers", type=int, default=1, help="processes for the rollouts")
+    p.add_argument("--out", required=True, metavar="SEQUENCE.json", help="the refined "
+                   "sequence (.json or .toml); its .refine.json summary and its "
+                   ".refine-journal.jsonl journal go beside it")
+    p.add_argument("--workers", type=int, default=1, metavar="K", help="K > 1: roll out on K "
+                   "local Dask worker processes, as a batch does (default: %(default)s, in "
+                   "this process)")
+    p.add_argument("--scheduler", metavar="ADDR", help="roll out on this running Dask "
+                   "scheduler, tcp://HOST:PORT (its workers need hexleap and the config's "
+                   "files at the same paths); its handshake is checked first")
     p.add_argument("--generations", type=int, help="override [refine] generations")
     p.set_defaults(func=_refine)
 

@@ -181,7 +181,7 @@ def _run_leap(spec: TrialSpec) -> TrialOutcome:
     config, leap, _ = leap_config(spec)
     trial = LeapTrial(config, leap, Path(spec.base_dir))
     trial.advance(int(round(spec.duration / trial.sim.control_dt)))
-    record = trial.result().to_dict()
+    record = trial.result(predict=True).to_dict()
     row = {**spec.row(), "failed": bool(record["failed"]),
            "reason": record["error"] if record["failed"] else "",
            "note": "" if record["failed"] else record["error"],

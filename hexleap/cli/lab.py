@@ -217,7 +217,7 @@ def _lab_identify(args: argparse.Namespace) -> int:
 
     from hexleap.errors import HexleapError
     from hexleap.files import check_output_file
-    from hexleap.lab.batch import git_revision
+    from hexleap.cluster import git_revision
     from hexleap.lab.identify import identify, residuals, write_identification
     from hexleap.lab.model_replay import load_batch, model_variant
     from hexleap.lab.replay import QUANTITIES, STEPS, tolerance

@@ -153,9 +153,9 @@ def _run_leap(args: argparse.Namespace, config, leap, base: Path) -> int:
 
 
 def _sweep_batch(args: argparse.Namespace) -> dict:
-    """A sweep's trials as a batch on Dask (:func:`hexleap.sim.leap_sweep.run_sweep_batch`)."""
+    """A sweep's trials as a batch on Dask (:func:`hexleap.lab.sweep.run_sweep_batch`)."""
     from hexleap.lab.batch import MAX_WORKERS
-    from hexleap.sim.leap_sweep import run_sweep_batch
+    from hexleap.lab.sweep import run_sweep_batch
 
     workers = DEFAULT_SWEEP_WORKERS if args.workers is None else args.workers
     check_number("--workers", workers, lo=1, hi=MAX_WORKERS, integer=True)

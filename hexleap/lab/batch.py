@@ -6,22 +6,17 @@ skips the trials the results directory already holds, and runs the rest on a Das
 ``scheduler`` (``tcp://HOST:PORT``) -- one code path. Each result is written by this process
 (the client) as it arrives (:mod:`hexleap.lab.store`), so workers need no access to the results
 directory. :func:`execute` is what a worker runs: it never raises, a trial that diverges or
-raises is a failed row with its reason. :func:`dask_client` is the client set-up every Dask
-command shares: a batch, a success map, a leap sweep run as a batch, a refinement's rollouts.
+raises is a failed row with its reason. :func:`hexleap.cluster.dask_client` is the client set-up
+every Dask command shares.
 """
 
 from __future__ import annotations
 
-import logging
 import os
 import platform
-import signal
-import subprocess
 import sys
-import threading
 import time
 import traceback
-from contextlib import contextmanager
 from dataclasses import dataclass
 from datetime import datetime, timezone
 from pathlib import Path
@@ -30,6 +25,7 @@ from typing import Callable
 from hexleap.config_tables import check_number
 from hexleap.errors import HexleapError, Interrupted
 from hexleap.lab.batch_config import BatchConfig, check_trials
+from hexleap.cluster import dask_client, git_revision
 from hexleap.lab.kinds import TRIAL_KINDS
 from hexleap.lab.store import ResultStore
 from hexleap.lab.trial import TrialOutcome, TrialSpec
@@ -40,8 +36,6 @@ MAX_WORKERS = 256
 TABLE_REWRITE_S = 2.0
 """Rewrite the Parquet table at most this often while trials arrive [s] (and at the end)."""
 
-CLOSE_TIMEOUT_S = 5.0
-"""After a Ctrl-C: how long the client and the local cluster get to close [s] each."""
 
 
 def execute(spec: TrialSpec) -> TrialOutcome:
@@ -60,20 +54,6 @@ def execute(spec: TrialSpec) -> TrialOutcome:
         where = f" ({Path(last[0].filename).name}:{last[0].lineno})" if last[0] else ""
         return TrialOutcome({**spec.row(), "failed": True,
                              "reason": f"{type(exc).__name__}: {exc}{where}"})
-
-
-def git_revision() -> str:
-    root = Path(__file__).resolve().parents[2]
-    try:
-        out = subprocess.run(["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True,
-                             text=True, timeout=5)
-        if out.returncode:
-            return ""
-        dirty = subprocess.run(["git", "-C", str(root), "status", "--porcelain", "--",
-                                "hexleap"], capture_output=True, text=True, timeout=5).stdout
-        return out.stdout.strip() + ("-dirty" if dirty.strip() else "")
-    except (OSError, subprocess.SubprocessError):
-        return ""
 
 
 def manifest(config: BatchConfig) -> dict:
@@ -103,85 +83,6 @@ class BatchSummary:
     table: Path
 
 
-@contextmanager
-def _ctrl_c_stops_once():
-    """Around a batch on the main thread: the first Ctrl-C (SIGINT) raises KeyboardInterrupt
-    in this thread, every later one is ignored while the batch stops (a double Ctrl-C does
-    not interrupt the clean-up); SIGINT is blocked for the threads and worker processes
-    started inside (they inherit the mask), so a terminal's Ctrl-C, sent to the whole
-    process group, reaches only this thread and no worker prints a traceback."""
-    if threading.current_thread() is not threading.main_thread():  # signals are the main's
-        yield _SigintGate(False)
-        return
-    stopping = False
-    logging_disabled = logging.root.manager.disable
-
-    def on_sigint(signum, frame):
-        nonlocal stopping
-        if not stopping:
-            stopping = True
-            # from now on Dask's threads log only about the interrupted trials: no lines
-            logging.disable(logging.CRITICAL)
-            raise KeyboardInterrupt
-
-    previous = signal.signal(signal.SIGINT, on_sigint)
-    blocked = hasattr(signal, "pthread_sigmask")
-    try:
-        yield _SigintGate(blocked)
-    finally:
-        signal.signal(signal.SIGINT, previous)
-        logging.disable(logging_disabled)
-
-
-class _SigintGate:
-    """``with gate.closed():`` SIGINT blocked in this thread while threads and processes
-    that must never see it start (a Ctrl-C meanwhile waits, and is raised on leaving)."""
-
-    def __init__(self, enabled: bool):
-        self.enabled = enabled
-
-    @contextmanager
-    def closed(self):
-        if not self.enabled:
-            yield
-            return
-        # multiprocessing starts its resource tracker with the first worker process and
-        # unblocks SIGINT in the thread that started it (Dask's loop thread, whose mask
-        # the workers inherit): start it now, with this thread's mask as it is
-        from multiprocessing import resource_tracker
-        resource_tracker.ensure_running()
-        old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
-        try:
-            yield
-        finally:
-            signal.pthread_sigmask(signal.SIG_SETMASK, old)
-
-
-def _close_quietly(client, cluster) -> None:
-    """Close the client and the local cluster after a Ctrl-C or an error, bounded."""
-    for thing in (client, cluster):
-        if thing is not None:
-            try:
-                thing.close(timeout=CLOSE_TIMEOUT_S)
-            except Exception:  # noqa: BLE001 -- stopping; what is stored is stored
-                pass
-
-
-def make_client(workers: int, scheduler: str | None):
-    from distributed import Client, LocalCluster
-
-    if scheduler:
-        try:
-            return Client(scheduler, timeout="10s"), None
-        except (OSError, TimeoutError, ValueError) as exc:
-            raise HexleapError(f"--scheduler {scheduler}: cannot connect ({exc})") from None
-    # dashboard on any free port; Dask's own log lines stay off the terminal (a trial that
-    # fails or loses its worker is a failed row with its reason, not a log line)
-    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                           dashboard_address=":0", silence_logs=logging.CRITICAL)
-    return Client(cluster), cluster
-
-
 def run_batch(config: BatchConfig, out: str | Path, trials: int | None = None,
               workers: int = 2, scheduler: str | None = None, progress: bool = True,
               on_result: Callable[[int, TrialOutcome], None] | None = None) -> BatchSummary:
@@ -199,7 +100,7 @@ def run_batch(config: BatchConfig, out: str | Path, trials: int | None = None,
             raise HexleapError(f"{config.path}: trial {spec.index}"
                                f"{f' ({drawn})' if drawn else ''}: {exc}") from None
     if scheduler:  # a bounded look: Dask's own connect can hang on a peer that is not one
-        from hexleap.lab.scheduler import check_scheduler
+        from hexleap.cluster import check_scheduler
         scheduler = check_scheduler(scheduler)
     store = ResultStore(out)
     meta = manifest(config)
@@ -238,36 +139,6 @@ def _run_todo(todo: list[TrialSpec], store: ResultStore, rows: dict, n: int, wor
 
     with dask_client(min(workers, len(todo)), scheduler, interrupted) as client:
         run_on_client(client, todo, store, rows, progress, n - len(todo), n, on_result)
-
-
-@contextmanager
-def dask_client(workers: int, scheduler: str | None,
-                interrupted: Callable[[], Exception] | None = None):
-    """A Dask client: on the scheduler at ``scheduler`` (checked first with
-    :func:`hexleap.lab.scheduler.check_scheduler` by the caller), else on a fresh local
-    cluster of ``workers`` single-threaded processes; closed on leaving. The one set-up of
-    every command that runs on Dask (a batch, a success map, a sweep, a refinement).
-
-    A Ctrl-C inside (the first; later ones are ignored while it stops) closes the client and
-    the cluster, bounded, and raises what ``interrupted()`` returns (it runs with the later
-    Ctrl-Cs still ignored; None: the KeyboardInterrupt itself)."""
-    client = cluster = None
-    with _ctrl_c_stops_once() as gate:
-        try:
-            with gate.closed():
-                client, cluster = make_client(workers, scheduler)
-            yield client
-        except KeyboardInterrupt:
-            _close_quietly(client, cluster)
-            if interrupted is None:
-                raise
-            raise interrupted() from None
-        except BaseException:
-            _close_quietly(client, cluster)
-            raise
-        client.close()
-        if cluster is not None:
-            cluster.close()
 
 
 def _save(store: ResultStore, spec: TrialSpec, outcome: TrialOutcome) -> TrialOutcome:

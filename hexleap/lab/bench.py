@@ -20,7 +20,8 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 from hexleap.config_tables import check_number
-from hexleap.lab.batch import execute, make_client, manifest, run_on_client
+from hexleap.cluster import make_client
+from hexleap.lab.batch import execute, manifest, run_on_client
 from hexleap.lab.batch_config import check_trials, load_batch_config
 from hexleap.lab.kinds import TRIAL_KINDS
 from hexleap.lab.store import ResultStore

@@ -28,7 +28,7 @@ with a ``[refine]`` table (:class:`RefineSettings`).
 4. **Search.** scipy's differential evolution within the stated bounds, seeded with the
    starting sequence (deterministic: its ``seed``, ``updating="deferred"``). With one worker
    the candidates are rolled out in this process; with more, or a ``scheduler``, on the
-   Dask code path of a batch (:func:`hexleap.lab.batch.dask_client`: a local cluster of
+   Dask code path of a batch (:func:`hexleap.cluster.dask_client`: a local cluster of
    ``workers`` processes, or the running scheduler, whose workers need hexleap and the
    experiment's files at the same paths), each worker building the approaches once.
 5. **Journal.** Every candidate's loss is appended, as it arrives, to a journal
@@ -382,7 +382,7 @@ class LossJournal:
         self.read = 0  # losses read from the file when it was opened
         if self.path is None:
             return
-        from hexleap.lab.batch import git_revision
+        from hexleap.cluster import git_revision
 
         self.revision = git_revision()
         try:
@@ -576,7 +576,7 @@ def refine(s: RefineSettings, config: ExperimentConfig, leap: LeapSettings, base
     append to (None: none kept)."""
     wall0 = time.perf_counter()
     if scheduler:  # a bounded look before the approaches: Dask's connect can hang
-        from hexleap.lab.scheduler import check_scheduler
+        from hexleap.cluster import check_scheduler
         scheduler = check_scheduler(scheduler)
     identity = loss_identity(s, config, leap, base)
     book = LossJournal(journal, identity)  # a wrong journal is refused before any approach
@@ -589,7 +589,7 @@ def refine(s: RefineSettings, config: ExperimentConfig, leap: LeapSettings, base
         return Interrupted(f"interrupted: {kept}")
 
     if workers > 1 or scheduler:
-        from hexleap.lab.batch import dask_client
+        from hexleap.cluster import dask_client
 
         setup = RolloutSetup(s, config, leap, Path(base), _digest(identity))
         with dask_client(workers, scheduler, interrupted) as client:

@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 
 from hexleap.cli import main
-from hexleap.lab import scheduler as sched
+from hexleap import cluster as sched
 
 CONFIG = """
 [batch]

@@ -12,7 +12,8 @@ from hexleap.cli import main
 from hexleap.errors import HexleapError
 from hexleap.lab.kinds import TRIAL_KINDS
 from hexleap.sim.leap_config import read_experiment
-from hexleap.sim.leap_sweep import SWEEP_KIND, run_sweep, run_sweep_batch
+from hexleap.lab.sweep import SWEEP_KIND, run_sweep_batch
+from hexleap.sim.leap_sweep import run_sweep
 
 SWEEP = (Path(__file__).resolve().parents[2] / "experiments" / "hurdle_sweep.toml").as_posix()
 SHORT_S = 0.3

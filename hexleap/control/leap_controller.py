@@ -111,6 +111,11 @@ class RegulationSettings:
         "out, where the IR reading's noise is largest, and the re-plan measures nearer. Not "
         "set: the paper's one-shot plan.", lo=1, hi=50,
         old_not_given=(0, "the paper's one-shot plan"))
+    near_regulation: bool = setting(
+        True, "When the obstacle is first measured too near for p_dec's n_s strides (a start "
+        "inside the detection distance), shorten over fewer strides by up to the stride "
+        "map's shortest valid stride instead of giving up (beyond the paper); false: no "
+        "leap then, as the paper's eq. (16).")
     learn_stride_map: bool = setting(
         False, "Learn the stride map as the robot runs (beyond the paper): the drop of the "
         "measured distance to the obstacle between touch-downs, against the slow-swing angles "
@@ -277,6 +282,7 @@ class LeapController:
         self._t_last: float | None = None
         self.d_m = None
         self.plan = None
+        self._p_dec = regulation.p_dec if regulation is not None else 0.0  # the plan's largest shortening
         self.front_at_trigger = None
         self.learner: StrideMapLearner | None = None
         """With ``learn_stride_map``: the stride map learned from the approach so far."""
@@ -473,21 +479,35 @@ class LeapController:
         # regulation starts with the stance that starts now (its slow swing is re-planned on
         # its first tick, so the reference stays continuous) and ends one ordinary stride
         # before the trigger
+        p_dec, near = reg.p_dec, False
         try:
-            plan = plan_stride(d_m, reg.d_j + d_s, d_s, reg.p_inc, reg.p_dec, smap,
+            plan = plan_stride(d_m, reg.d_j + d_s, d_s, reg.p_inc, p_dec, smap,
                                reg.spread_lead_strides)
-        except HexleapError as exc:  # too close to regulate: no leap, and say why
-            self.log(ABORTED, t, d_m=round(d_m, 4), reason=str(exc))
-            return
+        except HexleapError as exc:
+            # too near for n_s strides at p_dec: fewer strides, each shortened more, down to
+            # the map's shortest valid stride (the robot can run it, only less evenly)
+            p_near = 1.0 - smap.valid_range[0] / d_s
+            plan = None
+            if reg.near_regulation and p_near > p_dec:
+                try:
+                    plan = plan_stride(d_m, reg.d_j + d_s, d_s, reg.p_inc, p_near, smap,
+                                       reg.spread_lead_strides)
+                    p_dec, near = p_near, True
+                except HexleapError as near_exc:
+                    exc = near_exc
+            if plan is None:  # too close to regulate: no leap, and say why
+                self.log(ABORTED, t, d_m=round(d_m, 4), reason=str(exc))
+                return
         d_j = reg.d_j
         if reg.d_j_b is not None and _trigger_tripod(plan, td) == "B":
             try:
-                plan_b = plan_stride(d_m, reg.d_j_b + d_s, d_s, reg.p_inc, reg.p_dec,
+                plan_b = plan_stride(d_m, reg.d_j_b + d_s, d_s, reg.p_inc, p_dec,
                                      smap, reg.spread_lead_strides)
             except HexleapError:  # B's target out of reach from here: the plan to d_j stands
                 plan_b = None
             if plan_b is not None and _trigger_tripod(plan_b, td) == "B":
                 plan, d_j = plan_b, reg.d_j_b
+        self._p_dec = p_dec
         self.plan = plan
         angles = ([reg.nominal_angle_deg] * plan.lead_strides
                   + [plan.slow_swing_angle_deg] * len(plan.strides) + [reg.nominal_angle_deg])
@@ -499,7 +519,9 @@ class LeapController:
         self._stride_t0, self._readings, self._measured = t, [], 0
         self.log(REGULATE, t, d_m=round(d_m, 4), lead_strides=plan.lead_strides,
                  strides=len(plan.strides), slow_swing_angle_deg=round(plan.slow_swing_angle_deg, 3),
-                 d_j=d_j, lead_tripod=_trigger_tripod(plan, td), **self._learned())
+                 d_j=d_j, lead_tripod=_trigger_tripod(plan, td),
+                 **({"near": True, "p_dec": round(p_dec, 4)} if near else {}),
+                 **self._learned())
 
     def _replan_at(self, t: float, td: str) -> None:
         """Closed-loop regulation (``replan_min_strides``): at a touch-down of ``td`` in the
@@ -536,7 +558,7 @@ class LeapController:
         stride = smap.stride(angles[free[0]]) + correction / len(free)
         lo, hi = smap.valid_range
         d_s = smap.stride(reg.nominal_angle_deg)  # reg.d_s unless the map is learned
-        lo, hi = max(lo, d_s * (1 - reg.p_dec)), min(hi, d_s * (1 + reg.p_inc))
+        lo, hi = max(lo, d_s * (1 - self._p_dec)), min(hi, d_s * (1 + reg.p_inc))
         angle = smap.angle_deg(min(max(stride, lo), hi))
         for i in free:
             angles[i] = angle

@@ -58,6 +58,7 @@ class LeapSettings:
     spread_lead_strides: bool = regulation_setting("spread_lead_strides")
     replan_min_strides: int | None = regulation_setting("replan_min_strides")
     slack_strides: int = regulation_setting("slack_strides")
+    near_regulation: bool = regulation_setting("near_regulation")
     learn_stride_map: bool = regulation_setting("learn_stride_map")
     stride_map_prior_strides: float = regulation_setting("stride_map_prior_strides")
     running_height: float = setting(

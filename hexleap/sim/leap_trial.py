@@ -95,6 +95,7 @@ class LeapTrial:
                                           slack_strides=leap.slack_strides,
                                           spread_lead_strides=leap.spread_lead_strides,
                                           replan_min_strides=leap.replan_min_strides,
+                                          near_regulation=leap.near_regulation,
                                           learn_stride_map=leap.learn_stride_map,
                                           stride_map_prior_strides=(
                                               leap.stride_map_prior_strides))

@@ -172,11 +172,12 @@ N_S_SHORT = 10
 """p_inc = 0, p_dec = 0.10: eq. (15) gives n_s = 10, every plan 11 shortened strides."""
 
 
-def _short_controller(replan: int | None = 3) -> lc.LeapController:
+def _short_controller(replan: int | None = 3, near: bool = True) -> lc.LeapController:
     seq = sequence_for_gait(SequenceKnots(), G.period, G.slow_duration, G.slow_angle_deg,
                             G.offset_deg)
     reg = lc.RegulationSettings(D_J, MAP, G.slow_angle_deg, G.period / 2, 0.0, 0.10,
-                                slack_strides=3, replan_min_strides=replan)
+                                slack_strides=3, replan_min_strides=replan,
+                                near_regulation=near)
     assert reg.n_s == N_S_SHORT
     return lc.LeapController(G, seq, 24.0, reg)
 
@@ -263,6 +264,39 @@ def test_shortening_only_regulation_never_lengthens_a_stride():
                                 on_tick=watch)
             assert front is not None
             assert widest[0] <= nominal + 1e-12, (scale, start, math.degrees(widest[0]))
+
+
+@pytest.mark.parametrize("start", [1.65, 1.90, 2.20])
+def test_a_start_inside_the_detection_distance_regulates_over_fewer_shorter_strides(start):
+    """Seen too near for the n_s = 10 strides of p_dec = 0.10 (the paper's eq. 16 fails: no
+    leap), the regulation shortens fewer strides by more, never below the map's shortest
+    valid stride (here 26 % short: n_s = 4) nor above the nominal one, and still arrives at
+    d_j."""
+    nominal = math.radians(G.slow_angle_deg)
+    shortest = math.radians(MAP.angle_deg(MAP.valid_range[0]))
+    swings = []
+
+    def watch(ctl):
+        if ctl.state in (lc.REGULATE, lc.ORDINARY):
+            for tc in (ctl.clock.a, ctl.clock.b):
+                swings.extend([tc.phi, *tc.next_phi])
+
+    off = _short_controller(3, near=False)
+    assert _run_scaled(start, _sparse_readings, off, 1.0) is None
+    assert off.state == lc.ABORTED and "too close" in off.transitions[-1]["reason"]
+    ctl = _short_controller(3)
+    front = _run_scaled(start, _sparse_readings, ctl, 1.0, on_tick=watch)
+    assert front is not None and abs(front - D_J) <= TOLERANCE_M, front
+    plan = next(tr for tr in ctl.transitions if tr["state"] == lc.REGULATE)
+    assert plan["near"] and plan["strides"] < off.reg.n_s
+    assert min(swings) >= shortest - 1e-9 and max(swings) <= nominal + 1e-12
+
+
+def test_a_start_too_near_even_for_the_shortest_strides_is_aborted_with_why():
+    ctl = _short_controller(3)
+    assert _run_scaled(1.30, _sparse_readings, ctl, 1.0) is None
+    assert ctl.state == lc.ABORTED
+    assert "n_s = 4): too close to regulate" in ctl.transitions[-1]["reason"]
 
 
 def test_a_re_measurement_far_from_the_plan_is_not_acted_on():

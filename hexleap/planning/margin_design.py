@@ -166,6 +166,11 @@ class DesignSettings:
         return Obstacle(x - dx, height + dz, depth + 2 * dx, ghost=True)
 
 
+AS_BUILT = DesignSettings(yaw_allowance_deg=0.0, roll_allowance_deg=0.0)
+"""A prediction of one trial's leap is judged against the hurdle as built, not a design's
+enlarged one."""
+
+
 @dataclass(frozen=True)
 class DesignApproach:
     """One approach as the design sees it: the sagittal state at the trigger and what the

@@ -26,15 +26,13 @@ from hexleap.errors import HexleapError
 from hexleap.model.sagittal import SagittalRun, SagittalState, build_model
 from hexleap.params import default_params
 from hexleap.planning.leap_sequence import LeapSequence
-from hexleap.planning.margin_design import (DesignApproach, DesignSettings, predict_leap,
+from hexleap.planning.margin_design import (AS_BUILT, DesignApproach, predict_leap,
                                             step_flights)
 from hexleap.robot.config import ModelConfig
 from hexleap.robot.scene_settings import SceneSettings
 
 ROBOT_LEAP_FILE = Path(__file__).resolve().parents[1] / "data" / "robot_leap.json"
 """The shipped hurdle trial's trigger state and outcome (the package's copy)."""
-UNENLARGED = DesignSettings(yaw_allowance_deg=0.0, roll_allowance_deg=0.0)
-"""The prediction's judge: the trial's own hurdle, not a design's enlarged one."""
 PAIRS = ("front", "middle", "hind")
 STATE_ARRAYS = ("hip", "rim", "hip_rate", "rim_rate")
 
@@ -92,7 +90,7 @@ def predict_robot_leap(data: dict) -> dict:
     seq = LeapSequence(np.asarray(data["sequence"]["q"], float), data["sequence"]["rate"],
                        tuple(data["sequence"]["legs"]), data["sequence"]["resume_time"],
                        data["sequence"].get("note", ""), data["sequence"].get("knots", {}))
-    p, run = predict_leap(model, approach, seq, gait, UNENLARGED)
+    p, run = predict_leap(model, approach, seq, gait, AS_BUILT)
     t0 = approach.t_trigger
     model_out: dict = {"takeoff": {}, "clearance": p.clearance, "rise": p.rise,
                        "landing_pitch_deg": p.landing_pitch_deg, "upright": p.upright,

@@ -23,10 +23,8 @@ import numpy as np
 
 from hexleap.model.sagittal import SagittalModel, SagittalState, build_model, state_from_mujoco
 from hexleap.planning.leap_sequence import LeapSequence
-from hexleap.planning.margin_design import DesignApproach, DesignSettings, predict_leap
+from hexleap.planning.margin_design import AS_BUILT, DesignApproach, predict_leap
 
-UNENLARGED = DesignSettings(yaw_allowance_deg=0.0, roll_allowance_deg=0.0)
-"""The prediction's judge: the trial's own hurdle, not a design's enlarged one."""
 
 
 @dataclass(frozen=True)
@@ -91,7 +89,7 @@ def predict_from_trigger(config, mj_model: mujoco.MjModel, approach: Approach,
     da = DesignApproach(state, approach.t_trigger, approach.lead,
                         np.asarray(approach.clock_angles), approach.obstacle_x,
                         config.scene.hurdle_height, config.scene.hurdle_depth)
-    p, _ = predict_leap(model, da, sequence, config.gait, UNENLARGED)
+    p, _ = predict_leap(model, da, sequence, config.gait, AS_BUILT)
     steps = {name: dict(to, t=to["t"] + approach.t_trigger)
              for name, to in zip(("first", "second"), p.takeoff)}
     return {"takeoff": steps, "clearance": p.clearance, "rise": p.rise,

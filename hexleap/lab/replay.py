@@ -114,6 +114,9 @@ class StepInput:
     whole_leap: Control | None = None
     """The first step's: the leap's control from the trigger past the second take-off (for
     :func:`leap_from_trigger`)."""
+    t_touchdown2: float | None = None
+    """The first step's: the sequence's second touch-down [s from the trigger], where the
+    leap's second flight is looked for after (as a design's prediction looks)."""
 
 
 @dataclass
@@ -276,7 +279,8 @@ def step_inputs(row: dict, arrays: dict, config, leap: LeapSettings, base: Path,
                               leap_control(reference, config.gait, t0, ends[name], dt),
                               ends[name], obstacle, robot[name], start)
     out["first"] = replace(out["first"], whole_leap=leap_control(
-        reference, config.gait, out["first"].t0, ends["second"], dt))
+        reference, config.gait, out["first"].t0, ends["second"], dt),
+        t_touchdown2=reference.sequence.knots.get("t_touchdown2"))
     return out
 
 
@@ -307,9 +311,9 @@ def leap_from_trigger(model: SagittalModel, inputs: dict[str, StepInput]) -> Ste
     error is the second take-off's time error (both on the trial clock)."""
     first, second = inputs["first"], inputs["second"]
     run = simulate(model, first.state, first.t0, first.whole_leap,
-                   Stop(second.t_end, after_takeoff=AFTER_TAKEOFF_S, takeoffs=2,
-                        min_flight=STEP_FLIGHT_MIN_S), obstacle=first.obstacle, stance=1)
-    flights = step_flights(run, first.t0)
+                   Stop(second.t_end, min_flight=STEP_FLIGHT_MIN_S), obstacle=first.obstacle,
+                   stance=1)
+    flights = step_flights(run, first.t0, first.t_touchdown2)
     if len(flights) < 2:
         return StepReplay("second", second.robot, None, None, run,
                           "the model's leap from the trigger had no second flight by the "

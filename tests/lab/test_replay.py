@@ -139,6 +139,12 @@ def test_the_whole_leap_from_the_trigger_is_the_first_steps_replay_run_on(stored
     assert whole.model is not None, whole.reason
     assert whole.model["t"] > first.model["t"] + 0.05  # the second step, not a bounce
     assert set(whole.error) == set(QUANTITIES)
+    # the second flight is the leap's thrust upward, looked for after the sequence's second
+    # touch-down over the whole window (a touch-down's bounce leaves the floor falling)
+    inp = leap.inputs["first"]
+    assert whole.model["t"] - inp.t0 > inp.t_touchdown2
+    assert whole.model["vz_m_s"] > 0.5
+    assert whole.run.trajectory.t[-1] >= leap.inputs["second"].t_end - 1e-3
 
 
 def test_a_sequence_changed_since_the_trial_is_a_reason_not_a_wrong_replay(stored):

@@ -29,6 +29,7 @@ import numpy as np
 
 from hexleap.config_tables import check_fields, setting
 from hexleap.control.buehler_clock import BuehlerClock, GaitParams, PDVoltage
+from hexleap.control.leap_feedback import FeedbackSettings, ImuReading, LeapFeedback
 from hexleap.control.stride_learning import MAX_STRIDES_PER_OBSERVATION, StrideMapLearner
 from hexleap.errors import HexleapError
 from hexleap.planning.leap_sequence import LeapSequence, SequenceKnots, sequence_for_gait
@@ -241,15 +242,20 @@ class LeapController:
                  regulation: RegulationSettings | None = None,
                  trigger_time: float | None = None,
                  sequence_b: LeapSequence | None = None, clock_start: float = 0.0,
-                 edge_trigger: EdgeTrigger | None = None) -> None:
+                 edge_trigger: EdgeTrigger | None = None,
+                 feedback: dict[str, FeedbackSettings] | None = None) -> None:
         """``sequence``: the leap led by tripod A; ``sequence_b``: the one led by B, written
         as led by A (mirrored here; default: ``sequence``). ``clock_start``: the running
         clock's ``t_start`` (:class:`BuehlerClock`; the robot's initial pose).
-        ``edge_trigger``: the ditch's edge triggers the leap (:meth:`step`'s ``edge``)."""
+        ``edge_trigger``: the ditch's edge triggers the leap (:meth:`step`'s ``edge``).
+        ``feedback``: per lead tripod ("A", "B"), the leap's feedback
+        (:mod:`hexleap.control.leap_feedback`, fed by :meth:`step`'s ``imu``); None or mode
+        "none": the open-loop sequence."""
         if regulation is None and trigger_time is None and edge_trigger is None:
             raise HexleapError("the leap needs a rangefinder regulation, a trigger time or an "
                                "edge trigger")
         self.edge_trigger = edge_trigger
+        self.feedback = feedback
         self.edge_sighting = None
         """The downward sensor's sighting of the edge (edge trigger), once made."""
         self.gait = gait
@@ -322,13 +328,14 @@ class LeapController:
 
     # -- the state machine ----------------------------------------------------------------------
     def step(self, t: float, q: np.ndarray, w: np.ndarray, front: float | None,
-             fresh: bool = True, yaw_rate: float = 0.0, edge=None) -> np.ndarray:
+             fresh: bool = True, yaw_rate: float = 0.0, edge=None,
+             imu: ImuReading | None = None) -> np.ndarray:
         """The six voltages at time ``t`` from the hip angles ``q`` and speeds ``w``, the
         rangefinder's front distance (``fresh``: a new reading), the IMU's yaw rate
         [rad/s] (the heading hold, :attr:`GaitParams.steer_gain`) and, with an edge
         trigger, the downward sensor's sighting of the ditch's edge (an
         :class:`~hexleap.sensors.rangefinder.EdgeSighting`, given at the tick it is made;
-        None otherwise)."""
+        None otherwise) and the IMU's reading (the leap's feedback; None: none)."""
         if self._t_last is not None:
             self.heading += yaw_rate * (t - self._t_last)
         self._t_last = t
@@ -338,7 +345,7 @@ class LeapController:
         if self._leap_t0 is not None:
             if self._reference.resumed:  # running on after the landing: steer back
                 self._steer(self._reference.clock, yaw_rate)
-            return self._leap_voltage(t, q, w)
+            return self._leap_voltage(t, q, w, imu)
         self._steer(self.clock, yaw_rate)
         q_ref, w_ref = self.clock.reference(t)
         return self.pd(q_ref, w_ref, q, w)
@@ -552,6 +559,10 @@ class LeapController:
     def _start_leap(self, t: float, lead: str, **info) -> None:
         q_now, _ = self.clock.reference(t)
         ref = LeapReference.start(self.sequence, self.sequence_b, lead, t, q_now, self.gait)
+        fb = (self.feedback or {}).get(lead)
+        if fb is not None and fb.mode != "none":
+            seq = ref.sequence
+            ref.feedback = LeapFeedback(fb, seq.knots, seq.resume_time, seq.rate, seq.legs)
         self._reference = ref
         self._q_seq = ref.q
         self._seq = ref.sequence
@@ -565,9 +576,15 @@ class LeapController:
         trigger): what a model replaying the leap drives its hips with."""
         return self._reference if self._leap_t0 is not None else None
 
-    def _leap_voltage(self, t: float, q, w) -> np.ndarray:
+    def _leap_voltage(self, t: float, q, w, imu=None) -> np.ndarray:
         ref = self._reference
         tt = t - self._leap_t0
+        fb = ref.feedback
+        if fb is not None and tt < ref.sequence.resume_time:
+            n = len(fb.events)
+            fb.observe(tt, imu)
+            for ev in fb.events[n:]:  # what it measured and did, in the log (same state)
+                self.transitions.append({"state": self.state, "t": round(float(t), 4), **ev})
         if tt < ref.sequence.resume_time:
             for name, t_start in self._phases:
                 if tt >= t_start and self.state != name and _later(self.state, name):
@@ -587,7 +604,9 @@ class LeapReference:
     the running clock's angles at the trigger (``q``, :meth:`LeapSequence.unwrapped_to`);
     from its ``resume_time`` on, a fresh Buehler clock with ``lead`` touching down then,
     shifted by whole turns to the sequence's last row at its first use. Open loop: the
-    references depend on time only (given the ticks at which they are read)."""
+    references depend on time only (given the ticks at which they are read); with a
+    ``feedback`` (:class:`~hexleap.control.leap_feedback.LeapFeedback`) the sequence is read
+    at its warped time and offset by it."""
 
     def __init__(self, sequence: LeapSequence, q: np.ndarray, t_trigger: float,
                  gait: GaitParams, lead: str) -> None:
@@ -595,6 +614,7 @@ class LeapReference:
         self.t_trigger, self.lead, self.gait = float(t_trigger), lead, gait
         self.clock = resumed_clock(gait, t_trigger + sequence.resume_time, lead)
         self.shift: np.ndarray | None = None
+        self.feedback: LeapFeedback | None = None
 
     @classmethod
     def start(cls, sequence: LeapSequence, sequence_b: LeapSequence, lead: str, t: float,
@@ -616,7 +636,13 @@ class LeapReference:
         backward in time once past the resume time (the clock's rule)."""
         tt = t - self.t_trigger
         if tt < self.sequence.resume_time:
-            return self.sequence.reference(tt, self.q)
+            fb = self.feedback
+            if fb is None:
+                return self.sequence.reference(tt, self.q)
+            s, rate = fb.warp(tt)
+            q_ref, w_ref = self.sequence.reference(s, self.q)
+            dq, dw = fb.offset(s)
+            return q_ref + dq, (w_ref + dw) * rate
         q_ref, w_ref = self.clock.reference(t)
         if self.shift is None:
             self.shift = TWO_PI * np.round((self.q[-1] - q_ref) / TWO_PI)

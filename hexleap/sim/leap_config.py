@@ -11,6 +11,7 @@ from typing import Any, Mapping
 
 from hexleap.config_tables import check_fields, from_table, setting
 from hexleap.control.leap_controller import regulation_setting, sequence_from_knots
+from hexleap.control import leap_feedback as lf
 from hexleap.errors import HexleapError
 from hexleap.files import read_config
 from hexleap.planning.leap_sequence import LeapSequence, SequenceKnots
@@ -67,6 +68,30 @@ class LeapSettings:
         None, "A `hexleap plan leap --out` JSON (relative to the file that names it): its "
         "predicted take-off states go into the record beside the robot's (model_takeoff); "
         "not set: none.")
+    feedback: str = setting(
+        "none", "Feedback in the leap (hexleap/control/leap_feedback.py): none (the open-loop "
+        "sequence), landing (the landing swing timed on the second take-off the IMU's "
+        "accelerometer sees), pitch (the front / hind legs' second release shifted by the "
+        "pitch the IMU measures at the second touch-down) or both; a missing or implausible "
+        "measurement leaves the open-loop sequence.", choices=lf.MODES)
+    feedback_apex2: tuple[float, float] | None = setting(
+        None, "The nominal second flight's apex of leaps led by A and by B, as the "
+        "feedback estimates it from the IMU (needed by feedback = landing, both).",
+        unit="s from the trigger", lo=0.0, hi=1.0, length=2)
+    feedback_pitch2: tuple[float, float] | None = setting(
+        None, f"The nominal predicted take-off pitch (pitch + {lf.PITCH_HORIZON_S:g} s x "
+        "pitch rate, + head "
+        "down) at the detected second touch-down of leaps led by A and by B (needed by "
+        "feedback = pitch, both).", unit="deg", lo=-90.0, hi=90.0, length=2)
+    feedback_landing_gain: float = setting(
+        lf.LANDING_GAIN, "Fraction of the predicted second touch-down's shift (twice the measured apex's) "
+        "the landing swing follows (1: the legs reach the landing angle the nominal lead "
+        "before the predicted touch-down).", lo=0.0, hi=2.0)
+    feedback_pitch_gain: float = setting(
+        lf.PITCH_GAIN, "Front legs' second release later (hind legs' earlier) by this per "
+        "degree the body is more head-up at the second touch-down than feedback_pitch2, the "
+        f"other way when more head-down (clipped to {lf.MAX_RELEASE_SHIFT_DEG:g} deg).",
+        unit="deg/deg", lo=0.0, hi=5.0)
     sweep_starts: tuple[float, ...] | None = setting(
         None, "A sweep: one trial per start distance (with sweep_seeds, one seed each); not "
         "set: one trial from start_distance.", unit="m", lo=START_DISTANCE_RANGE_M[0],
@@ -83,9 +108,25 @@ class LeapSettings:
         if self.trigger == "ditch_edge" and self.scene != "ditch":
             raise HexleapError(f"[leap] trigger = \"ditch_edge\" needs scene = \"ditch\", got "
                                f"{self.scene!r}")
+        if self.feedback in ("landing", "both") and self.feedback_apex2 is None:
+            raise HexleapError(f"[leap] feedback = {self.feedback!r} needs feedback_apex2 "
+                               "(the nominal second apex of A- and B-led leaps)")
+        if self.feedback in ("pitch", "both") and self.feedback_pitch2 is None:
+            raise HexleapError(f"[leap] feedback = {self.feedback!r} needs feedback_pitch2 "
+                               "(the nominal take-off pitch of A- and B-led leaps)")
         if self.sweep_seeds is not None and len(self.sweep_seeds) != len(self.sweep_starts or ()):
             raise HexleapError(f"[leap] sweep_seeds has {len(self.sweep_seeds)} seeds for "
                                f"{len(self.sweep_starts or ())} sweep_starts")
+
+    def feedback_settings(self) -> dict[str, lf.FeedbackSettings] | None:
+        """The leap's feedback per lead tripod (None: the open-loop sequence)."""
+        if self.feedback == "none":
+            return None
+        return {lead: lf.FeedbackSettings(
+            self.feedback, self.feedback_apex2[i] if self.feedback_apex2 else None,
+            self.feedback_pitch2[i] if self.feedback_pitch2 else None,
+            self.feedback_landing_gain, self.feedback_pitch_gain)
+            for i, lead in enumerate(("A", "B"))}
 
     def sequence_file(self, tripod: str = "A") -> str | None:
         """The sequence file of leaps led by ``tripod``: B's ``sequence_b`` where there is

@@ -27,6 +27,7 @@ from hexleap.control.leap_controller import (
     LeapController,
     RegulationSettings,
 )
+from hexleap.control.leap_feedback import ImuReading
 from hexleap.errors import HexleapError
 from hexleap.planning.leap_sequence import LeapSequence
 from hexleap.planning.stride_regulator import StrideMap
@@ -112,7 +113,8 @@ class LeapTrial:
                                   leap.trigger_time if leap.trigger == "time" else None,
                                   sequence_b=self.seq_b,
                                   clock_start=config.run.clock_start(g.period),
-                                  edge_trigger=edge)
+                                  edge_trigger=edge,
+                                  feedback=leap.feedback_settings())
         self.sensor = SharpGP2Y0A710(seed=config.run.seed)
         mount = RangerMount()
         self.ranger = ObstacleRanger(mount, mount.height(leap.running_height, p.body.thickness))
@@ -171,6 +173,7 @@ class LeapTrial:
         seen = self._seen  # per tick: obstacle touched (per geom), ground x range
         com, com_vel, quat = self._com, self._com_vel, self._quat  # live sensor views
         gyro_y = ix.imu_gyro.start + 1
+        accel = ix.imu_accel  # the IMU's accelerometer (the leap's feedback)
         com_x = ix.com_pos.start
         substeps, h = sim.substeps, sim.model.opt.timestep
         # the whole robot's state at a ground contact: one copy of the sensordata span that
@@ -186,10 +189,16 @@ class LeapTrial:
         k_now = k_first = k_last = k_shell = 0
         first_x = math.nan
         near = False
+        # with the leap's feedback, the accelerometer's mean over the tick's physics steps (an
+        # IMU's anti-alias low-pass: one 2 ms sample of the legs' impacts aliases badly)
+        feedback = ctl.feedback is not None
+        acc_sum = np.zeros(3)
 
         def watch() -> None:
             nonlocal k_now, k_first, k_last, k_shell, first_x
             k_now += 1
+            if feedback:
+                acc_sum[:] += sd[accel]
             if near:
                 self.clearance = min(self.clearance, self._obstacle_distance())
             for k, adr in enumerate(touch):
@@ -235,8 +244,13 @@ class LeapTrial:
                 if self.down_sensor is not None:
                     down = self.down_sensor.update(t, sim.down_rangefinder())
                     edge = self.edge_finder.update(t, down, self.down_sensor.fresh, pitch)
+                imu = None
+                if feedback:
+                    a = acc_sum / k_now if k_now else sd[accel]
+                    imu = ImuReading(pitch, float(sd[gyro_y]), tuple(a.tolist()))
+                    acc_sum[:] = 0.0
                 d.ctrl[:] = ctl.step(t, sim.hip_angles(), sim.hip_speeds(), front,
-                                     sensor.fresh, sd[gyro_z], edge)
+                                     sensor.fresh, sd[gyro_z], edge, imu)
                 seen[:] = 0.0
                 seen[-2:] = math.nan
                 k_now = k_first = k_last = k_shell = 0

@@ -32,6 +32,9 @@ HURDLE = REPO / "experiments" / "hurdle.toml"
     ("learn_stride_map", "true"), ("stride_map_prior_strides", 0.0),
     ("stride_map_prior_strides", -4.0), ("stride_map_prior_strides", 1001.0),
     ("stride_map_prior_strides", "4"), ("stride_map_prior_strides", True),
+    ("feedback", "closed"), ("feedback", True), ("feedback_apex2", [0.3]),
+    ("feedback_pitch2", [0.0, 120.0]), ("feedback_landing_gain", -0.5),
+    ("feedback_pitch_gain", 6.0),
 ])
 def test_a_bad_leap_value_is_one_line_naming_the_key_and_the_value(key, value):
     table = {key: value}
@@ -48,7 +51,10 @@ def test_a_bad_leap_value_is_one_line_naming_the_key_and_the_value(key, value):
 def test_the_leap_tables_cross_checks_are_one_line_errors():
     for table, says in (({"scene": "ditch"}, "cannot see a ditch"),
                         ({"trigger": "ditch_edge"}, "needs scene = \"ditch\", got 'hurdle'"),
-                        ({"sweep_starts": [2.9, 3.0], "sweep_seeds": [1]}, "1 seeds for 2")):
+                        ({"sweep_starts": [2.9, 3.0], "sweep_seeds": [1]}, "1 seeds for 2"),
+                        ({"feedback": "landing"}, "'landing' needs feedback_apex2"),
+                        ({"feedback": "both", "feedback_apex2": [0.34, 0.34]},
+                         "'both' needs feedback_pitch2")):
         with pytest.raises(HexleapError, match=says) as err:
             from_table(LeapSettings, table, "leap")
         assert "\n" not in str(err.value) and "[leap]" in str(err.value)

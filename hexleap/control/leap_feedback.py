@@ -8,22 +8,24 @@ gives (attitude, pitch rate, accelerometer), never the simulator's contacts:
   specific force: several g in a stance, about zero in free fall. The detector below finds the
   second touch-down (the mean over :data:`WINDOW_TICKS` ticks above :data:`STANCE_MS2`, after
   the first flight's free fall) and the second take-off (the mean below :data:`FREE_FALL_MS2`,
-  at least :data:`MIN_STANCE_S` later). The vertical specific force (rotated by the measured
+  at least :data:`MIN_STANCE_S` later; the take-off itself the last tick above
+  :data:`LIFT_OFF_MS2`). The vertical specific force (rotated by the measured
   pitch) less g, integrated from the trigger (the running body's vertical speed there is
-  about zero), is the vertical speed; at the detection it gives the flight's apex,
-  ``t + vz / g``, whatever the detector's lag. The take-off time hardly varies (+-3 ms over
+  about zero), is the vertical speed; at the take-off it gives the ballistic apex,
+  ``t_off + vz / g``. The take-off time hardly varies (+-4 ms over
   the tuning approaches) while the take-off speed does (0.9-1.3 m/s: flights of 0.17-0.26
   s), and a ballistic flight lands as long after its apex as it rose to it, so the
   touch-down moves by twice the apex's shift from the nominal; the landing swing is moved by
   ``landing_gain`` times that: the sequence's time is warped from the detection on, so that
   the front legs reach the landing angle that much later (earlier), with the same lead before
-  the touch-down, and the clock still resumes on time.
+  the touch-down, and the clock still resumes on time. (On the robot the IMU's apex is too
+  rough for this to help: docs/leap.md, "Feedback in the leap".)
 * **pitch** -- at the second touch-down the measured pitch and pitch rate,
   ``e = pitch + PITCH_HORIZON_S * rate`` (paper sign: + head down), against the nominal. A
   body that comes down more head-up than nominal meets the ground hind legs first, and their
   impact pitches it head-down through the stance: on the tuning approaches the two with e
-  11-7 deg below the nominal took off pitching head-down (+12, +24 deg/s against the
-  others' -30 to -94) and landed nose first. The second thrust's head-up torque (the hip
+  11 and 7 deg below the nominal took off pitching head-down (+12, +24 deg/s against the
+  others' -13 to -94) and landed nose first. The second thrust's head-up torque (the hip
   torques' reaction, Fig. 3) is set by how long the front legs push against the hind ones:
   front legs that release later lift the nose more, hind legs that release earlier push the
   tail up less (``release2_front`` / ``release2_hind``). So a body more head-up than nominal
@@ -39,6 +41,7 @@ are here; the nominals and gains are ``[leap]`` settings
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass
 
@@ -176,15 +179,16 @@ class LeapFeedback:
             return
         a = float(np.linalg.norm(np.mean(self._acc, axis=0)))
         k = self.k
+        # free fall before half the first thrust would be a stumble, not the first flight
         if self.phase == "first_step" and a < FREE_FALL_MS2 and tt > k.get("t_release1", 0.0) / 2:
             self.phase = "first_flight"
         elif self.phase == "first_flight" and a > STANCE_MS2:
             self.phase, self.touchdown2 = "second_stance", tt
             self._at_touchdown(tt, imu)
-        elif self.phase == "second_stance" and tt >= self.touchdown2 + MIN_STANCE_S:
-            if a < FREE_FALL_MS2 and self._lift is not None:
-                self.phase, self.takeoff2 = "second_flight", self._lift[0]
-                self._at_takeoff(tt)
+        elif (self.phase == "second_stance" and tt >= self.touchdown2 + MIN_STANCE_S
+              and a < FREE_FALL_MS2 and self._lift is not None):
+            self.phase, self.takeoff2 = "second_flight", self._lift[0]
+            self._at_takeoff(tt)
         if (self.phase not in ("second_flight", "done")
                 and tt > k.get("t_release2", self.resume_time) + TAKEOFF_WINDOW_S):
             self.events.append({"feedback": "no second take-off seen", "phase": self.phase})
@@ -234,7 +238,7 @@ class LeapFeedback:
             lag = p * stagger
             pts = ((self._ramp, 0.0), (min(self._ramp + RAMP_IN_S, t_rel), 1.0),
                    (t_hold + lag, 1.0), (t_land + lag, 0.0))
-            for (a, fa), (b, fb) in zip(pts, pts[1:]):
+            for (a, fa), (b, fb) in itertools.pairwise(pts):
                 if a <= s < b:
                     f = (s - a) / (b - a)
                     q[j] = sign * d * (fa + f * (fb - fa))

@@ -10,8 +10,8 @@ from pathlib import Path
 from typing import Any, Mapping
 
 from hexleap.config_tables import check_fields, from_table, setting
-from hexleap.control.leap_controller import regulation_setting, sequence_from_knots
 from hexleap.control import leap_feedback as lf
+from hexleap.control.leap_controller import regulation_setting, sequence_from_knots
 from hexleap.errors import HexleapError
 from hexleap.files import read_config
 from hexleap.planning.leap_sequence import LeapSequence, SequenceKnots

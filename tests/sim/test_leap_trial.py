@@ -196,3 +196,21 @@ def test_a_trial_that_ends_before_the_leaps_trigger_is_failed_with_its_reason():
     untriggered = trial.result()
     assert not untriggered.failed and not untriggered.cleared
     assert untriggered.error == "the leap never started"
+
+
+def test_the_leaps_feedback_at_gains_zero_measures_on_the_robot_and_changes_nothing(hurdle):
+    """The IMU's detector on the shipped leap: it sees the second touch-down and take-off
+    within a few ticks of the physics' own, and with gains 0 the trial is the open loop's."""
+    from dataclasses import replace
+    config, leap, base = load_leap_config(HURDLE)
+    _, r = hurdle
+    zero = replace(leap, feedback="both", feedback_landing_gain=0.0, feedback_pitch_gain=0.0)
+    z = run_leap_trial(config, zero, base)
+    assert z.obstacle_clearance == r.obstacle_clearance
+    assert z.landing_pitch_deg == r.landing_pitch_deg and z.landing_s == r.landing_s
+    seen = {tr["feedback"]: tr for tr in z.transitions if "feedback" in tr}
+    assert set(seen) == {"touchdown2", "takeoff2"}, z.transitions
+    t0 = r.first_touchdown_s
+    assert abs(seen["touchdown2"]["tt"] - (r.second_touchdown_s - t0)) <= 0.012
+    assert abs(seen["takeoff2"]["takeoff"] - (r.second_takeoff_s - t0)) <= 0.015
+    assert [tr for tr in z.transitions if "feedback" not in tr] == r.transitions

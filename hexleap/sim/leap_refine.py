@@ -184,6 +184,12 @@ def load_refine_config(path: str | Path
                                        + form.format(value=table[key]))
         settings = from_table(RefineSettings, table, "refine")
         config, leap = leap_config_from_dict(data, path.parent)
+        if leap.trigger == "ditch_edge" and settings.max_shift > 0:
+            # the edge trigger leaps at whichever touch-down is nearest d_j: no setting moves
+            # the ditch relative to that touch-down, so a shifted rollout is no trial
+            raise HexleapError(f"[refine] max_shift = {settings.max_shift!r}: an edge trigger "
+                               "leaps at the touch-down nearest d_j wherever the edge is, so "
+                               "no setting can ask for the shift; set max_shift = 0")
     except HexleapError as exc:
         raise HexleapError(f"{path}: {exc}") from None
     return settings, config, leap, path.parent
@@ -634,10 +640,12 @@ def refine(s: RefineSettings, config: ExperimentConfig, leap: LeapSettings, base
 
 
 def config_line(out: dict) -> str:
-    """The config change the obstacle shift asks for: a range trigger regulates to d_j (an
-    edge trigger leaps at the touch-down nearest it), a time trigger leaps where the start
-    distance puts it."""
-    if out["trigger"] in ("range", "ditch_edge"):
+    """The config change the obstacle shift asks for: a range trigger regulates to d_j, a time
+    trigger leaps where the start distance puts it (an edge trigger refines without a shift:
+    :func:`load_refine_config`)."""
+    if out["trigger"] == "ditch_edge":
+        return "[leap] d_j unchanged (an edge trigger is refined without a shift)"
+    if out["trigger"] == "range":
         pairs = out.get("targets") or {"d_j": out["d_j"]}
         return "[leap] " + ", ".join(f"{k} = {v}" for k, v in pairs.items())
     return f"[leap] start_distance = {out['start_distance']}"

@@ -358,3 +358,17 @@ def test_a_refinement_on_the_dask_path_resumes_from_its_journal(tmp_path, monkey
     new = counted.keys[rolled:]
     assert not set(new) & journalled and len(new) == len(whole.keys) - len(journalled)
     assert np.array_equal(result.x, ref.x) and result.fun == ref.fun
+
+
+def test_an_edge_triggered_refinement_with_a_shift_is_refused(tmp_path):
+    """An edge trigger leaps at the touch-down nearest d_j wherever the edge lies: a rollout
+    against a shifted ditch is a leap no trial can run, so a shift is a one-line error."""
+    ditch = Path(HURDLE).parent.as_posix() + "/ditch.toml"
+    cfg = tmp_path / "r.toml"
+    cfg.write_text(f'base = "{ditch}"\n[refine]\nmax_shift = 0.01\n')
+    with pytest.raises(HexleapError, match="max_shift = 0.01: an edge trigger") as err:
+        load_refine_config(cfg)
+    assert "\n" not in str(err.value)
+    cfg.write_text(f'base = "{ditch}"\n[refine]\nmax_shift = 0.0\n')
+    settings, _, leap, _ = load_refine_config(cfg)
+    assert leap.trigger == "ditch_edge" and settings.max_shift == 0.0

@@ -250,14 +250,14 @@ def _robot_two_step(args) -> int:
           f"{ROBOT_LEAP_FILE.name}): " + ("clean" if out["ok"] else f"NOT clean: "
                                             f"{out['reason']}"))
     print("  take-off        model     robot    |diff|  (the paper's model-robot tolerance)")
-    rows = (("t", "s", 1.0, ".4f"), ("z", "m", 1.0, ".4f"), ("vx", "m/s", 1.0, "+.3f"),
-            ("vz", "m/s", 1.0, "+.3f"), ("pitch_deg", "deg", 1.0, "+.2f"))
+    rows = (("t", "s", ".4f"), ("z", "m", ".4f"), ("vx", "m/s", "+.3f"), ("vz", "m/s", "+.3f"),
+            ("pitch_deg", "deg", "+.2f"))
     for step in ("first", "second"):
         mt, rt = m["takeoff"].get(step), r["takeoff"].get(step)
         if mt is None or rt is None:
             print(f"  {step}: {'the model has no such take-off' if mt is None else '-'}")
             continue
-        for q, unit, _, fmt in rows:
+        for q, unit, fmt in rows:
             e = abs(mt[q] - rt[q])
             print(f"  {step:6s} {q:9s} {format(mt[q], fmt):>9s} {format(rt[q], fmt):>9s} "
                   f"{e:8.4f}  ({out['tolerance'][q]:g} {unit})")

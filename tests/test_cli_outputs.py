@@ -241,3 +241,17 @@ def test_output_dir_checks_the_files_it_will_hold(tmp_path):
         output_dir(tmp_path / "d", ["report.md"])
     assert output_dir(tmp_path / "e" / "f", ["a.csv"]).is_dir()
     assert not (tmp_path / "e" / "f" / "a.csv").exists()
+
+
+def test_a_reader_that_stops_early_gets_no_traceback():
+    """``hexleap params | head -1``: the command stops quietly when its reader goes away."""
+    import subprocess
+    import sys
+
+    proc = subprocess.Popen([sys.executable, "-m", "hexleap", "params"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    proc.stdout.readline()
+    proc.stdout.close()  # the reader leaves before the command has printed everything
+    err = proc.stderr.read().decode()
+    proc.wait(timeout=60)
+    assert "Traceback" not in err and "BrokenPipe" not in err, err

@@ -59,3 +59,23 @@ def test_two_step_defaults_to_the_sagittal_model_and_refuses_mixed_options(capsy
     code = main(["model", "two-step", "--model", "sagittal", "--second-z0", "0.1"])
     assert code == 2
     assert "--second-z0: a three-leg model option" in capsys.readouterr().err
+
+
+def test_the_robot_leap_file_is_written_only_of_a_default_robots_hurdle_leap():
+    """The file stands for the package default robot's hurdle leap: a ditch trial, or a trial
+    of another parameter set, is refused in one line naming why."""
+    from dataclasses import replace
+    from types import SimpleNamespace
+
+    from hexleap.params import default_params
+    from hexleap.sim.leap_prediction import robot_leap_record
+
+    p = default_params()
+    heavier = replace(p, body=replace(p.body, mass=p.body.mass * 1.05))
+    ditch = SimpleNamespace(config=SimpleNamespace(params=p), leap=SimpleNamespace(scene="ditch"))
+    with pytest.raises(HexleapError, match="holds a hurdle leap, not a ditch's"):
+        robot_leap_record(ditch, "")
+    other = SimpleNamespace(config=SimpleNamespace(params=heavier),
+                            leap=SimpleNamespace(scene="hurdle"))
+    with pytest.raises(HexleapError, match="the package default robot's"):
+        robot_leap_record(other, "")

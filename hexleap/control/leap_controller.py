@@ -288,7 +288,8 @@ class LeapController:
         self._t_last: float | None = None
         self.d_m = None
         self.plan = None
-        self._p_dec = regulation.p_dec if regulation is not None else 0.0  # the plan's largest shortening
+        # the plan's largest shortening: p_dec, or more for a near plan
+        self._p_dec = regulation.p_dec if regulation is not None else 0.0
         self.front_at_trigger = None
         self.learner: StrideMapLearner | None = None
         """With ``learn_stride_map``: the stride map learned from the approach so far."""

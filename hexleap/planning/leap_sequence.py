@@ -119,6 +119,14 @@ class LeapSequence:
         return {"rate": self.rate, "legs": list(self.legs), "resume_time": self.resume_time,
                 "note": self.note, "knots": self.knots, "q": _saved_angles(self.q)}
 
+    @classmethod
+    def from_dict(cls, d: dict) -> "LeapSequence":
+        """The sequence :meth:`to_dict` gave (raises KeyError, ValueError, TypeError on a
+        dict that is not one)."""
+        return cls(np.array(d["q"], dtype=float), float(d.get("rate", 500.0)),
+                   tuple(d.get("legs", LEG_NAMES)), float(d.get("resume_time", 0.0)),
+                   str(d.get("note", "")), dict(d.get("knots", {})))
+
     def as_saved(self) -> "LeapSequence":
         """This sequence as a file will give it back (angles to :data:`SAVED_DECIMALS`): a
         leap is chaotic enough that a 5e-7 rad rounding moves its flight by a tick, so what
@@ -185,9 +193,7 @@ class LeapSequence:
             raise HexleapError(f"sequence file {path} is not a leap sequence: no 'q' (the "
                                "hip angles per tick)")
         try:
-            return cls(np.array(d["q"], dtype=float), float(d.get("rate", 500.0)),
-                       tuple(d.get("legs", LEG_NAMES)), float(d.get("resume_time", 0.0)),
-                       str(d.get("note", "")), dict(d.get("knots", {})))
+            return cls.from_dict(d)
         except (KeyError, ValueError, TypeError, OverflowError) as exc:
             raise HexleapError(f"sequence file {path} is not a leap sequence: {exc}") from None
 

@@ -87,9 +87,7 @@ def predict_robot_leap(data: dict) -> dict:
                               np.asarray(trig["clock_angles"], float),
                               float(trig["obstacle_x"]), scene.hurdle_height,
                               scene.hurdle_depth)
-    seq = LeapSequence(np.asarray(data["sequence"]["q"], float), data["sequence"]["rate"],
-                       tuple(data["sequence"]["legs"]), data["sequence"]["resume_time"],
-                       data["sequence"].get("note", ""), data["sequence"].get("knots", {}))
+    seq = LeapSequence.from_dict(data["sequence"])
     p, run = predict_leap(model, approach, seq, gait, AS_BUILT)
     t0 = approach.t_trigger
     model_out: dict = {"takeoff": {}, "clearance": p.clearance, "rise": p.rise,

@@ -15,16 +15,23 @@ crossing. ``hexleap sim run`` puts it in the record as ``model_takeoff`` beside 
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from functools import lru_cache
 
 import mujoco
 import numpy as np
 
-from hexleap.model.sagittal import SagittalModel, SagittalState, build_model, state_from_mujoco
+from hexleap.errors import HexleapError
+from hexleap.model.sagittal import (
+    SagittalModel,
+    SagittalState,
+    build_model,
+    state_from_mujoco,
+)
+from hexleap.params import default_params
 from hexleap.planning.leap_sequence import LeapSequence
 from hexleap.planning.margin_design import AS_BUILT, DesignApproach, predict_leap
-
+from hexleap.planning.robot_leap import state_to_dict
 
 
 @dataclass(frozen=True)
@@ -103,12 +110,6 @@ def robot_leap_record(trial, source: str) -> dict:
     trigger state as a sagittal state, the lead tripod's sequence, the experiment's
     ``[gait]``, ``[model]`` and ``[scene]`` and what the robot did. ``source``: the command
     that wrote it."""
-    from dataclasses import asdict
-
-    from hexleap.errors import HexleapError
-    from hexleap.params import default_params
-    from hexleap.planning.robot_leap import state_to_dict
-
     config, leap = trial.config, trial.leap
     if leap.scene != "hurdle":
         raise HexleapError(f"the robot leap file holds a hurdle leap, not a {leap.scene}'s")

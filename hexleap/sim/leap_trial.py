@@ -195,7 +195,7 @@ class LeapTrial:
         first_x = math.nan
         near = False
         # with the leap's feedback, the accelerometer's mean over the tick's physics steps (an
-        # IMU's anti-alias low-pass: one 2 ms sample of the legs' impacts aliases badly)
+        # IMU's anti-alias low-pass: one physics step's sample of a leg's impact aliases badly)
         feedback = ctl.feedback is not None
         acc_sum = np.zeros(3)
 
@@ -432,14 +432,15 @@ class LeapTrial:
         result.wall_time_s = time.perf_counter() - self.wall0
         return result
 
-
     def _predict(self, result: LeapTrialResult, sequence: LeapSequence) -> None:
         """The model's prediction into ``result``; a model that cannot run is a warning of
         the record, never the trial's failure."""
         try:
             pred = predict_from_trigger(self.config, self.sim.model, self.trigger, sequence)
         except Exception as exc:  # noqa: BLE001 -- the model's failure is not the trial's
-            result.warnings.append(f"the model's prediction: {type(exc).__name__}: {exc}")
+            # a new list: the record's warnings are the trial's own list until here
+            result.warnings = [*result.warnings,
+                               f"the model's prediction: {type(exc).__name__}: {exc}"]
             return
         result.model_takeoff = pred.pop("takeoff")
         result.model_prediction = pred

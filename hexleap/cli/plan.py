@@ -62,7 +62,6 @@ def _design_experiment(args: argparse.Namespace) -> int:
     from hexleap.planning.margin_design import DesignSettings
     from hexleap.sim.design_experiment import check_design_outputs, design_experiment
 
-    check_design_outputs(args.write_config)  # before minutes of approaches and search
     settings = DesignSettings()
     if args.design:
         data = read_toml(args.design, "--design file")
@@ -74,6 +73,8 @@ def _design_experiment(args: argparse.Namespace) -> int:
         check_number("--generations", args.generations, lo=1, hi=1000, integer=True)
         settings = replace(settings, generations=args.generations)
     check_number("--workers", args.workers, lo=1, hi=64, integer=True)
+    # before minutes of approaches and search
+    check_design_outputs(args.write_config, settings.one_sequence)
     with progress.bar(None, " step", "design") as bar:
         def say(msg: str) -> None:
             bar.write(msg, file=sys.stdout)
@@ -84,9 +85,9 @@ def _design_experiment(args: argparse.Namespace) -> int:
                                  progress=say)
     for lead in ("A", "B"):
         d = done.leads[lead]
-        clear = [p.clearance for p in d.predictions]
-        rise = [p.rise for p in d.predictions if p.rise is not None]
-        print(f"tripod {lead}: last round's loss {d.start_loss:.3f} (its start) -> {d.loss:.3f}; "
+        clear = [p.clearance for p in d.of_lead(lead)]
+        rise = [p.rise for p in d.of_lead(lead) if p.rise is not None]
+        print(f"tripod {lead} (sequence of {d.leads}): last round's loss {d.start_loss:.3f} (its start) -> {d.loss:.3f}; "
               f"predicted on {len(clear)} approaches: clearance of the enlarged hurdle "
               f"{1000 * min(clear):.1f} to {1000 * max(clear):.1f} mm, rise "
               f"{100 * min(rise, default=0):.1f} to {100 * max(rise, default=0):.1f} cm")
@@ -240,8 +241,8 @@ def register(parser: argparse.ArgumentParser) -> None:
     p.add_argument("--write-config", metavar="OUT.toml", help="design the leap on the "
                    "sagittal model (the robot's own legs, contacts and control) for margin "
                    "over the robot's approaches under --gait-config, and write a runnable "
-                   "experiment on it (sequences/OUT_a.json, _b.json, _prediction.json beside "
-                   "it); minutes")
+                   "experiment on it (sequences/OUT_a.json, OUT_b.json and OUT_prediction.json "
+                   "beside it; [design] one_sequence = true: OUT.json for both); minutes")
     p.add_argument("--design", metavar="TOML", help="with --write-config: a [design] table "
                    "(margins, approaches, search; default: hexleap.planning.margin_design's)")
     p.add_argument("--workers", type=int, default=1, metavar="K",

@@ -6,8 +6,9 @@ predicts what the robot does with a sequence, so the sequence is chosen on it:
 
 1. **Approaches**: states the robot really reaches at its leap's trigger
    (:class:`DesignApproach`; the simulator's :func:`hexleap.sim.approaches.robot_approaches`
-   runs them), both lead tripods. A leap led by B runs its sequence mirrored, as the
-   controller does, so each lead tripod has its own sequence, designed on its own approaches.
+   runs them), both lead tripods. A leap led by B runs the sequence mirrored, as the
+   controller does: each lead tripod gets its own sequence, designed on its own approaches,
+   or (``one_sequence``) one for both, designed on all of them.
 2. **Prediction** (:func:`predict_leap`): from each approach the model runs the leap under the
    robot's own control (the sequence's references through the PD law) past the landing,
    against the obstacle made larger by what the planar model cannot see -- the robot yaws and
@@ -32,7 +33,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from multiprocessing import get_context
 from typing import Callable, Sequence
 
@@ -65,6 +66,9 @@ SYNC_WEIGHT = 0.25
 """Loss per degree of left/right pair difference beyond ``sync_limit_deg``."""
 FAILED_LOSS = 10.0
 """The loss of an approach whose leap has no second flight, or diverged."""
+PITCHED_AFTER_TOUCHDOWN_S = 0.15
+"""The pitch-rate allowance's flight runs on this long past its touch-down [s] (the hind
+legs and the shell's tail may cross the obstacle after the front legs land)."""
 RESUME_MARGIN_S = 0.01
 """The hind legs' landing swing ends at least this long before the resume [s]."""
 BAD_KNOTS_LOSS = 50.0
@@ -110,6 +114,12 @@ class DesignSettings:
     roll_allowance_deg: float = setting(
         4.0, "Roll the robot may have while it crosses; the obstacle grows on top by the "
         "half-width times its sine.", unit="deg", lo=0.0, hi=30.0)
+    pitch_rate_allowance_deg_s: float = setting(
+        0.0, "Pitch rate by which the robot's second take-off is more head-up than the model "
+        "predicts (on the design's own approaches a median 5-14 deg/s, by sequence: "
+        "docs/sagittal_model.md); the clearance is the smaller of the predicted flight's and "
+        "of the same flight started at the second lift-off with this much less pitch rate. "
+        "0: off.", unit="deg/s", lo=0.0, hi=60.0)
     rise_target: float = setting(
         0.08, "The second flight's rise, COM apex above its take-off, that the design asks "
         "for (the paper's robot: about 0.1 m).", unit="m", lo=0.0, hi=0.3)
@@ -146,6 +156,10 @@ class DesignSettings:
     popsize: int = setting(6, "Population per design variable (scipy's popsize).", lo=2,
                            hi=50)
     seed: int = setting(1, "The search's random seed.", lo=0)
+    one_sequence: bool = setting(
+        False, "One sequence for both lead tripods, designed on every approach (a B-led leap "
+        "runs it mirrored, as the controller does; the robot is mirror-symmetric). False: "
+        "each lead tripod its own sequence, designed on its own approaches.")
 
     def __post_init__(self) -> None:
         check_fields(self, "design")
@@ -240,28 +254,40 @@ def vector_of(knots: SequenceKnots, shift: float = 0.0) -> np.ndarray:
     return np.array([min(max(d[name], lo), hi) for name, lo, hi, _ in DESIGN_VECTOR])
 
 
+def leap_control_for(model: SagittalModel, approach: DesignApproach, sequence: LeapSequence,
+                     gait: GaitParams):
+    """The robot's control of the leap of ``sequence`` from ``approach`` (a B-led approach
+    runs it mirrored), over the prediction's window."""
+    t0 = approach.t_trigger
+    ref = LeapReference.start(sequence, sequence, approach.lead, t0, approach.clock_angles,
+                              gait)
+    return leap_control(ref, gait, t0, t0 + LEAP_TIME_LIMIT_S,
+                        1.0 / model.params.electronics.control_rate)
+
+
 def predict_leap(model: SagittalModel, approach: DesignApproach, sequence: LeapSequence,
                  gait: GaitParams, settings: DesignSettings, shift: float = 0.0
                  ) -> tuple[LeapPrediction, SagittalRun]:
     """The leap of ``sequence`` (written as led by A; a B-led approach runs it mirrored, as
     the controller does) from ``approach``, the obstacle ``shift`` m further."""
     t0 = approach.t_trigger
-    ref = LeapReference.start(sequence, sequence, approach.lead, t0, approach.clock_angles,
-                              gait)
     t_end = t0 + LEAP_TIME_LIMIT_S
     control_dt = 1.0 / model.params.electronics.control_rate
     half_width = model.params.body.width / 2
-    run = simulate(model, approach.state, t0, leap_control(ref, gait, t0, t_end, control_dt),
+    control = leap_control_for(model, approach, sequence, gait)
+    obstacle = settings.obstacle(approach.obstacle_x + shift, half_width,
+                                 approach.obstacle_height, approach.obstacle_depth)
+    run = simulate(model, approach.state, t0, control,
                    Stop(t_end, after_takeoff=LANDING_WINDOW_S, takeoffs=2,
-                        min_flight=STEP_FLIGHT_MIN_S),
-                   obstacle=settings.obstacle(approach.obstacle_x + shift, half_width,
-                                              approach.obstacle_height,
-                                              approach.obstacle_depth))
+                        min_flight=STEP_FLIGHT_MIN_S), obstacle=obstacle)
     out = LeapPrediction(clearance=float(run.clearance))
     if run.stop == "diverged":
         out.failed = "the model diverged"
         return out, run
     flights = step_flights(run, t0, sequence.knots.get("t_touchdown2"))
+    if settings.pitch_rate_allowance_deg_s and len(flights) >= 2 and flights[1].touchdown:
+        out.clearance = min(out.clearance, _pitched_clearance(
+            model, approach, control, obstacle, flights[1], settings))
     out.takeoff = [{"t": f.takeoff["t"] - t0, "x": f.takeoff["x"], "z": f.takeoff["z"],
                     "vx": f.takeoff["vx"], "vz": f.takeoff["vz"],
                     "pitch_deg": math.degrees(f.takeoff["pitch"]),
@@ -282,6 +308,26 @@ def predict_leap(model: SagittalModel, approach: DesignApproach, sequence: LeapS
         tr.t <= second.takeoff["t"])
     out.sync_deg = _pair_sync_deg(model, tr.hip[stance2])
     return out, run
+
+
+def _pitched_clearance(model: SagittalModel, approach: DesignApproach, control, obstacle,
+                       second, settings: DesignSettings) -> float:
+    """The clearance of the second flight started at its first control tick airborne with
+    ``pitch_rate_allowance_deg_s`` less pitch rate (the robot's take-off, more head-up than
+    the model's), run on under the same control to a little past its touch-down."""
+    dt = 1.0 / model.params.electronics.control_rate
+    t_cut = math.ceil(second.liftoff / dt - 1e-9) * dt
+    if t_cut >= second.touchdown:
+        return math.inf
+    t0 = approach.t_trigger
+    at_cut = simulate(model, approach.state, t0, control, Stop(t_cut), obstacle=obstacle).final
+    state = replace(at_cut, pitch_rate=at_cut.pitch_rate
+                    - math.radians(settings.pitch_rate_allowance_deg_s))
+    post = simulate(model, state, t_cut, control,
+                    Stop(min(second.touchdown + PITCHED_AFTER_TOUCHDOWN_S,
+                             t0 + LEAP_TIME_LIMIT_S)),
+                    obstacle=obstacle, stance=3)
+    return float(post.clearance)
 
 
 def _pair_sync_deg(model: SagittalModel, hips: np.ndarray) -> float:
@@ -326,15 +372,23 @@ def candidate_loss(model: SagittalModel, approaches: Sequence[DesignApproach],
 
 @dataclass
 class LeadDesign:
-    """One lead tripod's designed sequence and what the model predicts of it."""
+    """A designed sequence (of one lead tripod, or of both) and what the model predicts of
+    it."""
 
-    lead: str
+    leads: str
+    """The lead tripods it was designed on and is for: "A", "B" or "AB"."""
     knots: SequenceKnots
     shift: float
     loss: float
     start_loss: float
     evaluations: int
     predictions: list[LeapPrediction]
+    prediction_leads: list[str]
+    """The lead tripod of each prediction's approach."""
+
+    def of_lead(self, lead: str) -> list[LeapPrediction]:
+        """The predictions of the approaches led by ``lead``."""
+        return [p for p, a in zip(self.predictions, self.prediction_leads) if a == lead]
 
 
 _WORKER: tuple | None = None
@@ -354,13 +408,13 @@ def _worker_loss(x) -> float:
 def design_lead(model: SagittalModel, approaches: Sequence[DesignApproach], gait: GaitParams,
                 settings: DesignSettings, start: SequenceKnots, workers: int = 1,
                 progress: Callable[[float], None] | None = None) -> LeadDesign:
-    """The sequence (and obstacle shift) of one lead tripod, searched on ``approaches`` (all
-    led by that tripod) from ``start`` (the three-leg model's design)."""
+    """The sequence (and obstacle shift) searched on ``approaches`` (of one lead tripod or of
+    both: a B-led approach runs the sequence mirrored) from ``start`` (the three-leg model's
+    design)."""
     from scipy.optimize import differential_evolution
 
-    leads = {a.lead for a in approaches}
-    if len(leads) != 1:
-        raise HexleapError(f"design_lead needs approaches of one lead tripod, got {leads}")
+    if not approaches:
+        raise HexleapError("design_lead needs at least one approach")
     x0 = vector_of(start)
     start_loss = candidate_loss(model, approaches, gait, settings, x0)
     bounds = [(lo, hi) for _, lo, hi, _ in DESIGN_VECTOR]
@@ -383,8 +437,9 @@ def design_lead(model: SagittalModel, approaches: Sequence[DesignApproach], gait
     knots, shift = knots_of(res.x, settings.t_resume)
     seq = sequence_from_knots(knots, gait).as_saved()
     preds = [predict_leap(model, a, seq, gait, settings, shift)[0] for a in approaches]
-    return LeadDesign(approaches[0].lead, knots, shift, float(res.fun), float(start_loss),
-                      int(res.nfev), preds)
+    leads = "".join(sorted({a.lead for a in approaches}))
+    return LeadDesign(leads, knots, shift, float(res.fun), float(start_loss), int(res.nfev),
+                      preds, [a.lead for a in approaches])
 
 
 def design_time_per_leap(model: SagittalModel, approach: DesignApproach, gait: GaitParams,

@@ -66,21 +66,15 @@ class DesignBench:
 
 def design_evaluations(leap: LeapSettings, base: Path) -> int | None:
     """The predicted leaps the config's design evaluated over all its rounds (its
-    ``model_design`` file's ``leap_predictions`` of both leads), or None where it does not
-    say."""
+    ``model_design`` file's ``leap_predictions``), or None where it does not say."""
     if not leap.model_design:
         return None
     try:
         data = json.loads((base / leap.model_design).read_text(encoding="utf-8"))
     except (OSError, ValueError):
         return None
-    total = 0
-    for lead in ("A", "B"):
-        d = data.get(lead)
-        if not isinstance(d, dict) or "leap_predictions" not in d:
-            return None
-        total += int(d["leap_predictions"])
-    return total
+    total = data.get("leap_predictions") if isinstance(data, dict) else None
+    return int(total) if isinstance(total, int) else None
 
 
 def bench_design(config: ExperimentConfig, leap: LeapSettings, base: Path,

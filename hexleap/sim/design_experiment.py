@@ -3,12 +3,13 @@
 
 The robot (MuJoCo) runs its approaches to the leap's trigger under CONFIG's gait, sensing and
 regulation (:func:`hexleap.sim.approaches.robot_approaches`); the sagittal model designs each
-lead tripod's sequence on them from the three-leg model's design
+lead tripod's sequence on them (or one for both) from the three-leg model's design
 (:func:`hexleap.planning.margin_design.design_lead`); after each round the approaches run again
 to the new targets ``d_j`` (a new target changes the regulated strides, so the state at the
 trigger). The result is written as a runnable experiment: CONFIG's tables with its ``[leap]``
-on the new sequences and targets, the sequences beside it (``sequences/<OUT>_a.json``,
-``_b.json``) and the model's prediction of both leads' leaps
+on the new sequences and targets, the sequences beside it (one per lead tripod,
+``sequences/<OUT>_a.json``, ``_b.json``; with ``[design] one_sequence = true`` one for both,
+``<OUT>.json``) and the model's prediction of both leads' leaps
 (``sequences/<OUT>_prediction.json``, the experiment's ``[leap] model_design``). Nothing is
 refined on the robot: the robot only supplies the states the leap starts from.
 """
@@ -54,16 +55,17 @@ class DesignOutcome:
     wall_time_s: float
 
 
-def check_design_outputs(out: str | Path) -> dict[str, Path]:
-    """The files the design will write, each checked now (before minutes of work)."""
+def check_design_outputs(out: str | Path, one_sequence: bool = False) -> dict[str, Path]:
+    """The files the design will write, each checked now (before minutes of work):
+    ``one_sequence``: one sequence file (``<OUT>.json``), else one per lead tripod."""
     out = Path(out)
     if out.suffix != ".toml":
         raise HexleapError(f"--write-config {out}: give a .toml file (a leap experiment)")
     check_output_file(out, "--write-config")
     seq_dir = output_dir(out.parent / SEQUENCES_DIR)
-    files = {"config": out, "a": seq_dir / f"{out.stem}_a.json",
-             "b": seq_dir / f"{out.stem}_b.json",
-             "prediction": seq_dir / f"{out.stem}_prediction.json"}
+    files = {"config": out, "prediction": seq_dir / f"{out.stem}_prediction.json"}
+    files |= ({"AB": seq_dir / f"{out.stem}.json"} if one_sequence else
+              {"A": seq_dir / f"{out.stem}_a.json", "B": seq_dir / f"{out.stem}_b.json"})
     for name, path in files.items():
         if name != "config":
             check_output_file(path, "--write-config")
@@ -77,7 +79,7 @@ def design_experiment(gait_config: str | Path, out: str | Path,
     """Design the leap of ``gait_config`` on the model and write the experiment ``out``."""
     wall0 = time.perf_counter()
     gait_config = Path(gait_config)
-    files = check_design_outputs(out)
+    files = check_design_outputs(out, settings.one_sequence)
     data = read_config(gait_config, "--gait-config")
     config, leap = leap_config_from_dict(data, gait_config.parent)
     if leap.scene != "hurdle" or leap.trigger != "range":
@@ -93,11 +95,15 @@ def design_experiment(gait_config: str | Path, out: str | Path,
     start = replace(start, t_resume=settings.t_resume)
     model = build_model(config.params, config.model)
     scene = compile_obstacle_scene("hurdle", config.params, config.model, 1.0, config.scene)
-    starts = {"A": start, "B": start}
-    targets = {"A": leap.d_j, "B": leap.d_j if leap.d_j_b is None else leap.d_j_b}
-    leads: dict[str, LeadDesign] = {}
-    predictions = {"A": 0, "B": 0}  # leaps predicted per lead, all rounds (the bench reads it)
+    # the sequence groups: one for both leads (B-led leaps run it mirrored) or one each
+    groups = ("AB",) if settings.one_sequence else ("A", "B")
+    starts = {group: start for group in groups}
+    targets = {"A": leap.d_j, "B": leap.d_j if leap.d_j_b is None or settings.one_sequence
+               else leap.d_j_b}
+    designs: dict[str, LeadDesign] = {}
+    predictions = {group: 0 for group in groups}  # leaps predicted, all rounds (the bench)
     approaches: list[Approach] = []
+    asked = settings  # (each round after the first halves its generations)
     for rnd in range(settings.rounds):
         run_leap = replace(leap, d_j=targets["A"], d_j_b=targets["B"])
         say(f"round {rnd + 1} of {settings.rounds}: {len(settings.approach_seeds)} robot "
@@ -105,27 +111,30 @@ def design_experiment(gait_config: str | Path, out: str | Path,
         approaches = robot_approaches(config, run_leap, gait_config.parent,
                                       settings.approach_starts,
                                       [int(s) for s in settings.approach_seeds])
-        for lead in ("A", "B"):
+        for group in groups:
             mine = [_design_approach(a, model, scene, config)
-                    for a in approaches if a.lead == lead]
-            if not mine:
-                raise HexleapError(f"no approach of {gait_config} led by tripod {lead}: "
-                                   "give [design] approach starts that end on both tripods")
-            say(f"  tripod {lead}: searching on {len(mine)} approaches")
-            done = design_lead(model, mine, config.gait, settings, starts[lead], workers,
-                               progress=lambda loss, lead=lead: say(
-                                   f"    tripod {lead}: best loss {loss:.4f}"))
-            predictions[lead] += done.evaluations * len(mine)
-            shift = done.shift
-            targets[lead] += shift
-            starts[lead] = done.knots
-            leads[lead] = done
-            say(f"  tripod {lead}: loss {done.start_loss:.3f} -> {done.loss:.3f}, d_j "
-                f"{targets[lead]:.4f} m")
+                    for a in approaches if a.lead in group]
+            missing = set(group) - {a.lead for a in mine}
+            if missing:
+                raise HexleapError(f"no approach of {gait_config} led by tripod "
+                                   f"{''.join(sorted(missing))}: give [design] approach "
+                                   "starts that end on both tripods")
+            say(f"  tripods {group}: searching on {len(mine)} approaches")
+            done = design_lead(model, mine, config.gait, settings, starts[group], workers,
+                               progress=lambda loss, group=group: say(
+                                   f"    tripods {group}: best loss {loss:.4f}"))
+            predictions[group] += done.evaluations * len(mine)
+            for lead in group:
+                targets[lead] += done.shift
+            starts[group] = done.knots
+            designs[group] = done
+            say(f"  tripods {group}: loss {done.start_loss:.3f} -> {done.loss:.3f}, d_j "
+                f"{targets[group[0]]:.4f} m")
         # the next round searches on from this one's design, on the new approaches
         settings = replace(settings, generations=max(1, settings.generations // 2))
-    _write(files, data, gait_config, config, leads, targets, model, scene, approaches,
-           settings, predictions)
+    leads = {lead: designs[group] for group in groups for lead in group}
+    _write(files, data, gait_config, config, designs, targets, model, scene, approaches,
+           asked, predictions)
     return DesignOutcome(files["config"], files, leads, targets["A"], targets["B"],
                          approaches, time.perf_counter() - wall0)
 
@@ -137,50 +146,55 @@ def _design_approach(a: Approach, model, scene, config) -> DesignApproach:
                           config.scene.hurdle_height, config.scene.hurdle_depth)
 
 
-def _write(files, data: dict[str, Any], gait_config: Path, config, leads, targets, model,
+def _write(files, data: dict[str, Any], gait_config: Path, config, designs, targets, model,
            scene, approaches, settings, predictions) -> None:
     out = files["config"]
     note = (f"designed on the sagittal model by `hexleap plan leap --gait-config "
             f"{gait_config.name} --write-config {out.name}` from {len(approaches)} robot "
             "approaches to the trigger, not refined on the robot")
-    for lead, key in (("A", "a"), ("B", "b")):
-        seq = sequence_from_knots(leads[lead].knots, config.gait).as_saved()
-        seq.note = f"leaps led by tripod {lead}, {note}"
-        seq.save(files[key])
-    prediction = {"note": f"the sagittal model's prediction of the leap, {note}",
-                  "settings": asdict(settings), "by_lead": {}}
-    for lead in ("A", "B"):
-        d = leads[lead]
-        mine = [a for a in approaches if a.lead == lead]
-        # the steps drawn beside a trial: the approach whose predicted clearance is the median
-        k = int(np.argsort([p.clearance for p in d.predictions])[len(mine) // 2])
-        a = mine[k]
+    for group, d in designs.items():
         seq = sequence_from_knots(d.knots, config.gait).as_saved()
-        _, run = predict_leap(model, _design_approach(a, model, scene, config), seq,
-                              config.gait, settings, d.shift)
-        prediction["by_lead"][lead] = prediction_steps(run, a.t_trigger,
-                                                       d.knots.t_touchdown2)
-        prediction[lead] = {"knots": asdict(d.knots), "d_j": targets[lead],
-                            "loss": d.loss, "start_loss": d.start_loss,
-                            "evaluations": d.evaluations,
-                            "leap_predictions": predictions[lead],
-                            "approaches": [{"start_distance": a.start_distance,
-                                            "seed": a.seed} | p.to_dict()
-                                           for a, p in zip(mine, d.predictions)]}
+        seq.note = (f"leaps led by tripod {group}, " if len(group) == 1 else
+                    "leaps led by either tripod (B: mirrored), ") + note
+        seq.save(files[group])
+    prediction = {"note": f"the sagittal model's prediction of the leap, {note}",
+                  "settings": asdict(settings), "by_lead": {},
+                  "leap_predictions": sum(predictions.values())}
+    for group, d in designs.items():
+        for lead in group:
+            mine = [a for a in approaches if a.lead == lead]
+            preds = d.of_lead(lead)
+            # the steps drawn beside a trial: the approach whose predicted clearance is the
+            # median
+            a = mine[int(np.argsort([p.clearance for p in preds])[len(mine) // 2])]
+            seq = sequence_from_knots(d.knots, config.gait).as_saved()
+            _, run = predict_leap(model, _design_approach(a, model, scene, config), seq,
+                                  config.gait, settings, d.shift)
+            prediction["by_lead"][lead] = prediction_steps(run, a.t_trigger,
+                                                           d.knots.t_touchdown2)
+            prediction[lead] = {"knots": asdict(d.knots), "d_j": targets[lead],
+                                "loss": d.loss, "start_loss": d.start_loss,
+                                "evaluations": d.evaluations,
+                                "approaches": [{"start_distance": a.start_distance,
+                                                "seed": a.seed} | p.to_dict()
+                                               for a, p in zip(mine, preds)]}
     prediction.update(prediction["by_lead"]["A"])  # first / second: the A-led leap's
     write_text(files["prediction"], json.dumps(prediction), "--write-config")
     body = _rebased({k: v for k, v in data.items() if k != "base"}, gait_config.parent,
                     out.parent)
     leap = body["leap"]
-    for key in ("sweep_starts", "sweep_seeds", "knots"):
+    for key in ("sweep_starts", "sweep_seeds", "knots", "sequence_b", "d_j_b"):
         leap.pop(key, None)
     rel = f"{SEQUENCES_DIR}/{out.stem}"
-    leap.update(sequence=f"{rel}_a.json", sequence_b=f"{rel}_b.json",
-                model_design=f"{rel}_prediction.json", d_j=round(targets["A"], 4),
-                d_j_b=round(targets["B"], 4))
+    leap.update(model_design=f"{rel}_prediction.json", d_j=round(targets["A"], 4))
+    if "AB" in designs:
+        leap.update(sequence=f"{rel}.json")
+    else:
+        leap.update(sequence=f"{rel}_a.json", sequence_b=f"{rel}_b.json",
+                    d_j_b=round(targets["B"], 4))
     header = ("A leap experiment " + note + ".\n"
-              f"Gait, sensing and regulation are {gait_config.name}'s; the sequences and the "
-              "targets d_j, d_j_b are the design's.\n"
+              f"Gait, sensing and regulation are {gait_config.name}'s; the sequence(s) and the "
+              "regulation's target(s) are the design's.\n"
               f"`hexleap sim run {out.as_posix()} --json`")
     write_text(out, toml_text(body, header), "--write-config")
 

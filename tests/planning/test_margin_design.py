@@ -80,7 +80,7 @@ def approach_prediction():
     seq = leap_sequence(config, leap, base, app.lead)
     s = DesignSettings()
     pred, run = predict_leap(model, da, seq, config.gait, s)
-    return app, trial, pred, run, s
+    return app, trial, pred, run, s, (model, da, seq, config.gait)
 
 
 def test_an_approach_stops_at_the_tick_that_triggers_its_leap(approach_prediction):
@@ -94,13 +94,85 @@ def test_an_approach_stops_at_the_tick_that_triggers_its_leap(approach_predictio
 
 
 def test_the_prediction_is_a_two_step_leap_that_rises_and_lands(approach_prediction):
-    _, _, pred, run, s = approach_prediction
+    _, _, pred, run, s, _ = approach_prediction
     assert not pred.failed, pred.failed
     first, second = pred.takeoff
     assert 0.03 < first["t"] < second["t"] < 0.5
     assert second["vz"] > 0.5 and pred.rise > 0.02  # the second step throws the body up
     assert pred.upright and pred.passed
     assert math.isfinite(approach_loss(pred, s)) and approach_loss(pred, s) >= 0.0
+
+
+def test_a_mirrored_approach_runs_the_mirrored_sequence_to_the_same_leap(
+        approach_prediction):
+    """The robot is mirror-symmetric: the approach mirrored (left and right legs swapped, the
+    roll negated, tripod B leading) runs the sequence mirrored, as the controller does, to
+    the same planar leap. So one sequence serves both lead tripods and can be designed on
+    both leads' approaches ([design] one_sequence)."""
+    from dataclasses import replace
+
+    from hexleap.planning.margin_design import predict_leap
+    from hexleap.robot.constants import LEGS
+
+    _, _, pred, _, s, (model, da, seq, gait) = approach_prediction
+    assert da.lead == "A"
+    legs = list(model.legs)
+    swap = [legs.index(n.replace("left", "R").replace("right", "left").replace("R", "right"))
+            for n in legs]
+    st = da.state
+    mirror = replace(st, hip=st.hip[swap], rim=st.rim[swap], hip_rate=st.hip_rate[swap],
+                     rim_rate=st.rim_rate[swap], roll=-st.roll, roll_rate=-st.roll_rate)
+    clock = [LEGS.index(n.replace("left", "R").replace("right", "left").replace("R", "right"))
+             for n in LEGS]
+    mirrored = replace(da, state=mirror, lead="B", clock_angles=da.clock_angles[clock])
+    twin, _ = predict_leap(model, mirrored, seq, gait, s)
+    assert not twin.failed
+    assert twin.clearance == pytest.approx(pred.clearance, abs=1e-6)
+    for a, b in zip(twin.takeoff, pred.takeoff):
+        assert a == pytest.approx(b, abs=1e-6)
+    # and not by accident: the approach run unmirrored as if B led is another leap
+    other, _ = predict_leap(model, replace(da, lead="B"), seq, gait, s)
+    assert other.failed or other.takeoff[0]["vx"] != pytest.approx(pred.takeoff[0]["vx"],
+                                                                   abs=1e-3)
+
+
+def test_the_pitch_rate_allowance_restarts_the_second_flight_more_head_up(
+        approach_prediction):
+    """The allowance restarts the second flight at its lift-off: with no change it is the
+    run's own flight (the same clearance), and a more head-up pitch rate (paper sign: - =
+    head up) lowers the tail over the hurdle, the more the larger it is."""
+    from dataclasses import replace
+
+    from hexleap.planning.margin_design import (_pitched_clearance, leap_control_for,
+                                                predict_leap, step_flights)
+
+    _, _, pred, run, s, (model, da, seq, gait) = approach_prediction
+    ghost = s.obstacle(da.obstacle_x, model.params.body.width / 2)
+    second = step_flights(run, da.t_trigger, seq.knots.get("t_touchdown2"))[1]
+    control = leap_control_for(model, da, seq, gait)
+    same = _pitched_clearance(model, da, control, ghost, second,
+                              replace(s, pitch_rate_allowance_deg_s=0.0))
+    assert same == pytest.approx(pred.clearance, abs=1e-6)
+    lower = [predict_leap(model, da, seq, gait, replace(s, pitch_rate_allowance_deg_s=w))[0]
+             .clearance for w in (0.0, 10.0, 20.0)]
+    assert lower[0] == pytest.approx(pred.clearance, abs=1e-12)
+    assert lower[0] > lower[1] > lower[2]
+    # about the tail's drop: a shell half-length times the pitch the flight adds
+    drop = lower[0] - lower[2]
+    assert 0.002 < drop < model.params.body.length / 2 * math.radians(20.0) * second_flight(second)
+
+
+def second_flight(f) -> float:
+    return f.touchdown - f.liftoff + 0.15
+
+
+def test_one_sequence_is_one_file_and_each_lead_its_own_two(tmp_path):
+    from hexleap.sim.design_experiment import check_design_outputs
+
+    one = check_design_outputs(tmp_path / "d.toml", one_sequence=True)
+    assert sorted(one) == ["AB", "config", "prediction"] and one["AB"].name == "d.json"
+    two = check_design_outputs(tmp_path / "d.toml")
+    assert (two["A"].name, two["B"].name) == ("d_a.json", "d_b.json") and "AB" not in two
 
 
 def test_write_config_needs_a_gait_config_and_a_toml_file_before_any_work(tmp_path, capsys):

@@ -154,8 +154,8 @@ def test_a_config_on_hurdle_is_hurdles_leap_but_for_its_own_keys(name):
         assert differ <= {k for t, *k2 in own if t == section for k in k2}, (section, differ)
     mine, theirs = asdict(leap), asdict(shipped)
     for key in ("sequence", "sequence_b", "model_design"):  # the same files, however named
-        mine[key] = (path.parent / mine[key]).resolve()
-        theirs[key] = (HURDLE.parent / theirs[key]).resolve()
+        mine[key] = mine[key] and (path.parent / mine[key]).resolve()
+        theirs[key] = theirs[key] and (HURDLE.parent / theirs[key]).resolve()
     differ = {k for k in mine if mine[k] != theirs[k]}
     assert differ <= {k for t, *k2 in own if t == "leap" for k in k2}, differ
 

@@ -226,11 +226,13 @@ def model_arrays(design: dict, anchors: list[tuple[float, float]]) -> dict[str, 
 def design_for_lead(design: dict, lead: str | None) -> dict:
     """The steps (and knots) of the design's leap led by ``lead``: a design of both leads
     (``hexleap plan leap --write-config``) has them per lead (``by_lead``, and each lead's
-    ``knots``); a design of one leap is that leap."""
-    steps = design.get("by_lead", {}).get(lead)
-    if steps is None:
+    ``knots``); a lead it has none of runs A's sequence mirrored, the same leap (the shipped
+    hurdle design); a design of one leap is that leap."""
+    by_lead = design.get("by_lead", {})
+    if not by_lead:
         return design
-    return dict(design, **steps, knots=design.get(lead, {}).get("knots", {}))
+    lead = lead if lead in by_lead else "A"
+    return dict(design, **by_lead[lead], knots=design.get(lead, {}).get("knots", {}))
 
 
 def load_design(base: Path, name: str) -> dict:

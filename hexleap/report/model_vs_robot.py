@@ -51,9 +51,9 @@ def model_vs_robot_section(doc: Document, trials: list[Trial], paper: dict, out)
     if other:
         design = with_design[0].row.get("model_design", "")
         doc.note(f"the robot ran the leap sequence {', '.join(other)} (relative to the "
-                 f"experiment file), not the model's design {design}. The shipped sequence was "
-                 "refined on the robot by optimisation (from an earlier model design), and "
-                 "its knots differ from this design's (docs/leap.md). So every design-robot "
+                 f"experiment file), not the model's design {design}: a sequence refined "
+                 "on the robot by optimisation (as the ditch's is) has knots of its own "
+                 "(docs/leap.md). So every design-robot "
                  "difference in this section measures the refinement plus the model's error, "
                  "not the model's error alone; the replay above is the model's error alone "
                  "(the paper's comparison runs the model's own leap). To run the design's own "

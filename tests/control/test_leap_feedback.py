@@ -21,7 +21,7 @@ from hexleap.errors import HexleapError
 from hexleap.planning.leap_sequence import LEG_NAMES, LeapSequence
 
 REPO = Path(__file__).resolve().parents[2]
-SEQ = LeapSequence.load(REPO / "experiments" / "sequences" / "hurdle_a.json")
+SEQ = LeapSequence.load(REPO / "experiments" / "sequences" / "hurdle.json")
 GAIT = GaitParams(period=0.35, slow_duration=0.19, slow_angle_deg=60.0, offset_deg=-10.0,
                   kp=100.0, kd=3.0)
 G = 9.80665

@@ -40,7 +40,7 @@ seed = 2
 
 [trial]
 kind = "hurdle"
-duration = 5.3
+duration = 5.8
 start_distance = 2.98
 instruments = []
 """
@@ -48,10 +48,9 @@ instruments = []
 
 @pytest.fixture(scope="module")
 def stored(tmp_path_factory):
-    """A one-trial hurdle batch's results directory (no instruments: the simulator's state).
-    Its trial's replay errors are typical ones (second step: vx 0.014, vz 0.000 m/s, 0.23 deg,
-    1.9 mm, 1.2 ms); single trials spread about the batch medians the tolerance is stated for
-    (docs/sagittal_model.md: held-out worst cases up to about 0.15 m/s)."""
+    """A one-trial hurdle batch's results directory (no instruments: the simulator's state),
+    run past the landing. Single trials spread about the batch medians the tolerance is stated
+    for (docs/sagittal_model.md gives the held-out worst cases)."""
     root = tmp_path_factory.mktemp("replay")
     path = root / "one_leap.toml"
     path.write_text(ONE_TRIAL.format(base=EXPERIMENTS / "hurdle.toml"))
@@ -144,7 +143,7 @@ def test_the_whole_leap_from_the_trigger_is_the_first_steps_replay_run_on(stored
     inp = leap.inputs["first"]
     assert whole.model["t"] - inp.t0 > inp.t_touchdown2
     assert whole.model["vz_m_s"] > 0.5
-    assert whole.run.trajectory.t[-1] >= leap.inputs["second"].t_end - 1e-3
+    assert whole.run.t_end >= leap.inputs["second"].t_end - 1e-9
 
 
 def test_a_sequence_changed_since_the_trial_is_a_reason_not_a_wrong_replay(stored):
@@ -153,9 +152,9 @@ def test_a_sequence_changed_since_the_trial_is_a_reason_not_a_wrong_replay(store
     spec = config.spec(0)
     run_config, leap, _ = leap_config(spec)
     lead = out.row["lead_tripod"]
-    # the lead tripod's sequence file swapped for the other tripod's
-    changed = replace(leap, **({"sequence": leap.sequence_b} if lead == "A"
-                               else {"sequence_b": leap.sequence}))
+    # the lead tripod's sequence file swapped for another leap's (the ditch's)
+    ditch = str((Path(spec.base_dir) / leap.sequence).parent / "ditch.json")
+    changed = replace(leap, **({"sequence": ditch} if lead == "A" else {"sequence_b": ditch}))
     scene = TRIAL_KINDS["hurdle"].build_model(spec)
     rep = replay_trial(out.row, out.arrays, run_config, changed, Path(spec.base_dir), scene)
     assert not rep.ok and "differs from the robot's" in rep.reason
@@ -203,7 +202,10 @@ def test_the_reports_fig12_shows_robot_replay_and_design_with_the_tolerance(stor
     # it is
     assert "| |model − robot| (replay) | first take-off | second take-off | paper's tolerance |" \
         in section.replace("\\|", "|")
-    assert "design − robot" in section and "The design is not the leap the robot ran" in section
+    # the shipped trial runs the design's own sequence: no note that it ran another leap
+    assert "design − robot" in section and "The design is not the leap the robot ran" \
+        not in section
+    assert store.load(0, arrays=False).row["model_design_is_sequence"] is True
     # the shell on the ground is reported beside cleared
     assert "shell on the ground (not part of cleared)" in text
     row = store.load(0, arrays=False).row

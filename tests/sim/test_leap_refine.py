@@ -118,7 +118,8 @@ def test_a_refine_config_is_its_base_experiment_with_a_refine_table(tmp_path):
     _, shipped, shipped_base = load_refine_config(REFINE)[1:]
     assert s.generations == 2 and leap.d_j == 0.37
     assert (base / leap.sequence) == tmp_path / "mine.json"
-    assert (base / leap.sequence_b).resolve() == (shipped_base / shipped.sequence_b).resolve()
+    assert (base / leap.model_design).resolve() == (
+        shipped_base / shipped.model_design).resolve()
     (tmp_path / "none.toml").write_text(f'base = "{HURDLE}"\n')
     with pytest.raises(HexleapError, match=r"no \[refine\] table"):
         load_refine_config(tmp_path / "none.toml")
@@ -141,14 +142,14 @@ def test_the_search_starts_from_the_leap_sequence_the_refine_config_names(one_ap
     relative to the refine file, here in a folder of its own) starts there whatever its base
     ships; a missing or knotless file is named with the key."""
     s, (config, leap, lbase), ap = one_approach
-    other = lbase / leap.sequence
+    other = lbase / "sequences" / "ditch.json"  # a sequence the base does not run
     (tmp_path / "start.json").write_text(other.read_text())
     (tmp_path / "bare.json").write_text(json.dumps({"q": [[0.0] * 6] * 3}))
     path = _write(tmp_path, {"tripod": "B"}, leap={"sequence_b": "start.json"})
     s2, *experiment = load_refine_config(path)
     start = _start_only(s2, experiment)
     assert start.start.knots == LeapSequence.load(other).knots
-    assert start.start.knots != LeapSequence.load(lbase / leap.sequence_b).knots
+    assert start.start.knots != LeapSequence.load(lbase / leap.sequence_file("B")).knots
     for name, word in (("none_such.json", "not found"), ("bare.json", "no knots")):
         start.leap = replace(experiment[1], sequence_b=name)
         with pytest.raises(HexleapError, match=f"sequence_b = '{name}'.*{word}"):
@@ -159,7 +160,8 @@ def test_the_refine_configs_leap_targets_set_what_the_approaches_regulate_to(one
     """The refine config's [leap] d_j / d_j_b (changing its base's) are what the approaches
     regulate to (d_j_b = d_j: one target whichever tripod's touch-down ends the plan)."""
     s, (config, leap, lbase), _ = one_approach
-    assert leap.d_j_b and leap.d_j_b != leap.d_j
+    own_b = round(leap.d_j + 0.01, 4)  # B's own target, as a refine config may set it
+    leap = replace(leap, d_j_b=own_b)
     s = replace(s, start_distances=(leap.start_distance,), seeds=(config.run.seed,))
     targets = []
     for d_j, d_j_b in ((leap.d_j, leap.d_j_b), (leap.d_j, leap.d_j), (0.38, 0.38)):
@@ -167,7 +169,7 @@ def test_the_refine_configs_leap_targets_set_what_the_approaches_regulate_to(one
         plan = plan_entry(trial.ctl.transitions)
         assert plan is not None
         targets.append(plan["d_j"])
-        if d_j_b == leap.d_j_b:  # the experiment's own targets: its shipped leap is led by B
+        if d_j_b == leap.d_j_b:  # B's own target: the shipped start's leap is led by B
             assert [t["lead_tripod"] for t in trial.ctl.transitions
                     if "lead_tripod" in t] == ["B"]
     assert targets == [leap.d_j_b, leap.d_j, 0.38]

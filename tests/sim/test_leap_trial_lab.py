@@ -88,7 +88,7 @@ def test_shipped_hurdle_runs_through_the_kind_with_the_trials_verdict(both):
     # the model's predicted force rides along, its second step from the robot's P_C
     t_m = a["model_grf_time_s"]
     second = t_m[np.flatnonzero(np.isnan(t_m))[0] + 1:]
-    assert second[0] == pytest.approx(row["second_touchdown_s"])
+    assert second[0] == pytest.approx(row["second_touchdown_s"], abs=0.002)  # a tick
     assert grf["model_impulse"] > 0
     # the model's prediction starts at the trigger
     assert a["model_time_s"][0] == pytest.approx(row["first_touchdown_s"])

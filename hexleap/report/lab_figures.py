@@ -336,6 +336,10 @@ def fig12_model(trial: Trial, path: Path, paper: dict | None = None) -> dict:
     replay, design = trial.replay_state(), trial.model_state()
     if robot is None or (replay is None and design is None):
         return {"drawn": False}
+    # the design runs this sequence from its own approach, or is another leap altogether
+    design_label = ("model: the design (this sequence, from the design's own approach)"
+                    if trial.row.get("model_design_is_sequence") is True
+                    else "model: the design (another leap)")
     fig = plt.figure(figsize=(13, 7.6), layout="constrained")
     gs = fig.add_gridspec(2, 12)
     top = [fig.add_subplot(gs[0, 3 * k:3 * k + 3]) for k in range(4)]
@@ -359,7 +363,7 @@ def fig12_model(trial: Trial, path: Path, paper: dict | None = None) -> dict:
                     label="model: its replay of this leap")
         if design is not None:
             ax.plot(design["t"], k * design[key], color=MODEL_COLOR, ls="--", lw=1.1,
-                    label="model: the design (another leap)")
+                    label=design_label)
         for to in takeoffs:
             ax.axvline(to["t"], color="k", lw=0.6, ls=":")
             if tol.get(key) is not None and key in to:  # pitch's tolerance is in degrees

@@ -72,6 +72,7 @@ from hexleap.errors import HexleapError
 from hexleap.lab.instrumented import _Truth
 from hexleap.lab.replay import replay_trial
 from hexleap.lab.trial import TrialOutcome, flatten_record
+from hexleap.planning.margin_design import design_for_lead
 from hexleap.robot.scene_settings import SceneSettings
 from hexleap.sensors.force_plate import ForcePlate
 from hexleap.sensors.imu import Imu
@@ -221,18 +222,6 @@ def model_arrays(design: dict, anchors: list[tuple[float, float]]) -> dict[str, 
             cols = [c[keep] for c in cols]
         parts.append(np.array(cols))
     return _joined(parts, MODEL_KEYS) | model_grf_arrays(design, [t0 for t0, _ in anchors])
-
-
-def design_for_lead(design: dict, lead: str | None) -> dict:
-    """The steps (and knots) of the design's leap led by ``lead``: a design of both leads
-    (``hexleap plan leap --write-config``) has them per lead (``by_lead``, and each lead's
-    ``knots``); a lead it has none of runs A's sequence mirrored, the same leap (the shipped
-    hurdle design); a design of one leap is that leap."""
-    by_lead = design.get("by_lead", {})
-    if not by_lead:
-        return design
-    lead = lead if lead in by_lead else "A"
-    return dict(design, **by_lead[lead], knots=design.get(lead, {}).get("knots", {}))
 
 
 def load_design(base: Path, name: str) -> dict:

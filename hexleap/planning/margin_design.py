@@ -456,6 +456,18 @@ def design_time_per_leap(model: SagittalModel, approach: DesignApproach, gait: G
     return float(np.median(times))
 
 
+def design_for_lead(design: dict, lead: str | None) -> dict:
+    """The steps (and knots) of the design's leap led by ``lead``: a design of both leads
+    (``hexleap plan leap --write-config``) has them per lead (``by_lead``, and each lead's
+    ``knots``); a lead it has none of runs A's sequence mirrored, the same leap (the shipped
+    hurdle design); a design of one leap is that leap."""
+    by_lead = design.get("by_lead", {})
+    if not by_lead:
+        return design
+    lead = lead if lead in by_lead else "A"
+    return dict(design, **by_lead[lead], knots=design.get(lead, {}).get("knots", {}))
+
+
 def step_flights(run: SagittalRun, t0: float, t_touchdown2: float | None = None) -> list:
     """The leap's step flights of ``run`` (trigger at ``t0``): flights of at least
     :data:`STEP_FLIGHT_MIN_S` from a take-off :data:`FIRST_STEP_MIN_S` or more after the

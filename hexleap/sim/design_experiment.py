@@ -152,22 +152,20 @@ def _write(files, data: dict[str, Any], gait_config: Path, config, designs, targ
     note = (f"designed on the sagittal model by `hexleap plan leap --gait-config "
             f"{gait_config.name} --write-config {out.name}` from {len(approaches)} robot "
             "approaches to the trigger, not refined on the robot")
+    prediction = {"note": f"the sagittal model's prediction of the leap, {note}",
+                  "settings": asdict(settings), "by_lead": {},
+                  "leap_predictions": sum(predictions.values())}
     for group, d in designs.items():
         seq = sequence_from_knots(d.knots, config.gait).as_saved()
         seq.note = (f"leaps led by tripod {group}, " if len(group) == 1 else
                     "leaps led by either tripod (B: mirrored), ") + note
         seq.save(files[group])
-    prediction = {"note": f"the sagittal model's prediction of the leap, {note}",
-                  "settings": asdict(settings), "by_lead": {},
-                  "leap_predictions": sum(predictions.values())}
-    for group, d in designs.items():
         for lead in group:
             mine = [a for a in approaches if a.lead == lead]
             preds = d.of_lead(lead)
             # the steps drawn beside a trial: the approach whose predicted clearance is the
             # median
             a = mine[int(np.argsort([p.clearance for p in preds])[len(mine) // 2])]
-            seq = sequence_from_knots(d.knots, config.gait).as_saved()
             _, run = predict_leap(model, _design_approach(a, model, scene, config), seq,
                                   config.gait, settings, d.shift)
             prediction["by_lead"][lead] = prediction_steps(run, a.t_trigger,

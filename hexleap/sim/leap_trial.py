@@ -30,6 +30,7 @@ from hexleap.control.leap_controller import (
 from hexleap.control.leap_feedback import ImuReading
 from hexleap.errors import HexleapError
 from hexleap.planning.leap_sequence import LeapSequence
+from hexleap.planning.margin_design import design_for_lead
 from hexleap.planning.stride_regulator import StrideMap
 from hexleap.robot.mounts import DownRangerMount, RangerMount
 from hexleap.robot.scenes import (CLEARANCE_CAP_M, GROUND_GEOMS, GROUND_SENSOR, OBSTACLE_GEOMS,
@@ -423,7 +424,7 @@ class LeapTrial:
         if leap.model_design:
             try:
                 design = json.loads((self.base / leap.model_design).read_text())
-                steps = design.get("by_lead", {}).get(self.ctl.lead_tripod) or design
+                steps = design_for_lead(design, self.ctl.lead_tripod)
                 result.design_takeoff = {k: steps[k]["takeoff"] for k in ("first", "second")}
             except (OSError, KeyError, ValueError) as exc:
                 raise HexleapError(f"[leap] model_design {leap.model_design}: {exc}") from None

@@ -143,8 +143,8 @@ def test_the_pitch_rate_allowance_restarts_the_second_flight_more_head_up(
     head up) lowers the tail over the hurdle, the more the larger it is."""
     from dataclasses import replace
 
-    from hexleap.planning.margin_design import (_pitched_clearance, leap_control_for,
-                                                predict_leap, step_flights)
+    from hexleap.planning.margin_design import (PITCHED_AFTER_TOUCHDOWN_S, _pitched_clearance,
+                                                leap_control_for, predict_leap, step_flights)
 
     _, _, pred, run, s, (model, da, seq, gait) = approach_prediction
     ghost = s.obstacle(da.obstacle_x, model.params.body.width / 2)
@@ -159,11 +159,8 @@ def test_the_pitch_rate_allowance_restarts_the_second_flight_more_head_up(
     assert lower[0] > lower[1] > lower[2]
     # about the tail's drop: a shell half-length times the pitch the flight adds
     drop = lower[0] - lower[2]
-    assert 0.002 < drop < model.params.body.length / 2 * math.radians(20.0) * second_flight(second)
-
-
-def second_flight(f) -> float:
-    return f.touchdown - f.liftoff + 0.15
+    window = second.touchdown - second.liftoff + PITCHED_AFTER_TOUCHDOWN_S
+    assert 0.002 < drop < model.params.body.length / 2 * math.radians(20.0) * window
 
 
 def test_one_sequence_is_one_file_and_each_lead_its_own_two(tmp_path):

@@ -31,7 +31,6 @@ lab trial stores (``replay_*``). A replay that cannot run gives a ``reason``, ne
 
 from __future__ import annotations
 
-import copy
 import math
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -44,7 +43,7 @@ from hexleap.control.leap_controller import LeapReference
 from hexleap.errors import HexleapError
 from hexleap.model.sagittal import (Obstacle, SagittalModel, SagittalSettings, Stop,
                                     build_model, leap_control, simulate, state_from_mujoco)
-from hexleap.model.sagittal.control import Control
+from hexleap.model.sagittal.control import Control, HipReferences
 from hexleap.model.sagittal.state import SagittalState
 from hexleap.planning.margin_design import STEP_FLIGHT_MIN_S, step_flights
 from hexleap.sim.leap_config import LeapSettings, leap_sequence
@@ -212,20 +211,24 @@ def leap_reference(row: dict, arrays: dict, config, leap: LeapSettings, base: Pa
 
 def _check_control(reference: LeapReference, arrays: dict, config, ix: RobotIndex,
                    first: int, last: int) -> None:
-    """The PD law on the rebuilt references and the robot's stored hips gives, at every tick
-    from ``first`` to ``last``, the voltage the robot's controller set then (stored with the
-    tick after it: ``sim_voltage`` is what was applied over the tick)."""
+    """The PD law on the references the model runs (``reference`` tabulated at the control
+    ticks, as :func:`~hexleap.model.sagittal.control.leap_control` tabulates it) and the
+    robot's stored hips gives, at every tick from ``first`` to ``last``, the voltage the
+    robot's controller set then (stored with the tick after it: ``sim_voltage`` is what was
+    applied over the tick)."""
     pd = PDVoltage(config.gait.kp, config.gait.kd, config.params.motor.voltage)
     t, qpos, qvel, volt = (arrays[k] for k in ("sim_time_s", "sim_qpos", "sim_qvel",
                                                "sim_voltage"))
-    ref = copy.deepcopy(reference)  # reading it past the resume time changes it
+    dt = 1.0 / config.params.electronics.control_rate
+    last = min(last, len(t) - 2)
+    table = HipReferences.of_leap(reference, float(t[first]), float(t[last]), dt)
     worst = 0.0
-    for i in range(first, min(last, len(t) - 2) + 1):
-        q_ref, w_ref = ref.reference(float(t[i]))
-        v = pd(q_ref, w_ref, qpos[i, ix.hip_qpos], qvel[i, ix.hip_dof])
+    for i in range(first, last + 1):
+        j = int(round(float(t[i]) / dt)) - table.first_tick
+        v = pd(table.q[j], table.w[j], qpos[i, ix.hip_qpos], qvel[i, ix.hip_dof])
         worst = max(worst, float(np.abs(v - volt[i + 1]).max()))
     if worst > VOLTAGE_MATCH_V:
-        raise ReplayError(f"the rebuilt leap control differs from the robot's by up to "
+        raise ReplayError(f"the model's leap control differs from the robot's by up to "
                           f"{worst:.3g} V (a sequence file changed since the trial ran?)")
 
 

@@ -39,7 +39,11 @@ PAIRS = ("front", "middle", "hind")
 MIN_RECIRCULATION_RAD = 0.5
 """A recirculating leg's next target is at least this far ahead [rad]: it goes round over
 the top, never backward through the ground."""
-
+NODE_SNAP = 1e-6
+"""A read this close before a table node [in ticks] is read at the node. The robot's
+controller reads at its accumulated clock, a hair after each node; the sagittal model reads at
+tick x dt less the robot's trigger time, which rounding can put a hair before it, where the
+piecewise-constant speed is the previous segment's: the PD law's damping term a tick late."""
 
 SAVED_DECIMALS = 6
 """Hip angles are saved to this many decimals [rad] (1e-6 rad: far below any motor's reach)."""
@@ -108,7 +112,11 @@ class LeapSequence:
     def reference(self, t: float, q: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """(angle, speed) at time ``t`` [s] from the trigger, linear between ticks."""
         q = self.q if q is None else q
-        x = min(max(t * self.rate, 0.0), len(q) - 1.000001)
+        x = t * self.rate
+        node = round(x)
+        if 0.0 < node - x < NODE_SNAP:
+            x = float(node)  # a read a rounding error before a tick is that tick's
+        x = min(max(x, 0.0), len(q) - 1.000001)
         i = int(x)
         f = x - i
         w = (q[i + 1] - q[i]) * self.rate

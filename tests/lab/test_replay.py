@@ -268,3 +268,35 @@ def test_bad_replay_and_identify_inputs_are_one_line_errors(stored, tmp_path, ca
         err = capsys.readouterr().err.strip()
         assert len(err.splitlines()) == 1 and word in err, (argv, err)
     assert not (tmp_path / "x.toml").exists()
+
+
+def test_on_a_grippier_floor_the_models_friction_scales_with_the_floors(tmp_path):
+    """A leap on a floor of friction 1.3: the model, its effective frictions scaled with the
+    floor's (``REFERENCE_FLOOR_FRICTION``), replays both take-offs within the tolerance, and
+    better than with the nominal floor's frictions unscaled (a grippier floor thrusts harder)."""
+    from hexleap.model.sagittal.settings import REFERENCE_FLOOR_FRICTION
+    floor = 1.3
+    (tmp_path / "grip.toml").write_text(f"[ground]\nfriction = {floor}\n")
+    path = tmp_path / "grip_leap.toml"
+    path.write_text(ONE_TRIAL.format(base=EXPERIMENTS / "hurdle.toml").replace(
+        "[batch]", f'params = "{tmp_path / "grip.toml"}"\n\n[batch]'))
+    config = load_batch_config(path)
+    spec = config.spec(0)
+    out = execute(spec)
+    run_config, leap, _ = leap_config(spec)
+    assert run_config.params.ground.friction == floor
+    scene = TRIAL_KINDS["hurdle"].build_model(spec)
+    scaled = replay_trial(out.row, out.arrays, run_config, leap, Path(spec.base_dir), scene)
+    s = SagittalSettings()
+    k = REFERENCE_FLOOR_FRICTION / floor  # the nominal floor's effective frictions on this one
+    unscaled = replay_trial(out.row, out.arrays, run_config, leap, Path(spec.base_dir), scene,
+                            settings=replace(s, friction_first_step=s.friction_first_step * k,
+                                             friction_second_step=s.friction_second_step * k))
+    assert scaled.ok and unscaled.ok, (scaled.reason, unscaled.reason)
+
+    def cost(rep):
+        return sum((rep.steps[st].error[q] / TOL[q]) ** 2 for st in STEPS for q in QUANTITIES)
+    for step in STEPS:
+        for q in QUANTITIES:
+            assert scaled.steps[step].error[q] <= TOL[q], (step, q)
+    assert cost(scaled) < cost(unscaled)

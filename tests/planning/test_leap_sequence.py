@@ -206,3 +206,29 @@ def test_bad_landing_knots_are_errors(change, match):
     from dataclasses import replace
     with pytest.raises(HexleapError, match=match):
         replace(BACKSWING, **change).check()
+
+
+@pytest.mark.parametrize("rounding", [-3e-13, 0.0, 3e-13])
+def test_tick_table_reads_what_the_robot_reads_whatever_the_trigger_rounding(rounding):
+    """The robot reads its references at its accumulated clock; the sagittal model tabulates
+    them at tick x dt. A trigger time a rounding error off a tick must not shift the model's
+    speeds (the PD law's damping term) by a segment."""
+    from hexleap.control.leap_controller import LeapReference
+    from hexleap.model.sagittal.control import HipReferences
+    s = _seq()
+    dt = 1.0 / s.rate
+    t = 0.0
+    for _ in range(2317):  # the robot's clock, accumulated tick by tick to its trigger
+        t += dt
+    t_trigger = t + rounding
+    ref = LeapReference.start(s, s, "A", t_trigger, s.q[0], G)
+    n = int(0.8 * s.resume_time * s.rate)
+    table = HipReferences.of_leap(ref, 2317 * dt, (2317 + n) * dt, dt)
+    robot_t = t_trigger
+    for j in range(n):
+        q, w = ref.reference(robot_t + 1e-12)  # the robot's reads, a hair after each node
+        assert np.allclose(table.q[j], q, atol=1e-9) and np.allclose(table.w[j], w, atol=1e-6)
+        robot_t += dt
+    # just before a node reads the node's segment, just after it too
+    k = 37
+    assert np.array_equal(s.reference(k / s.rate - 1e-13)[1], s.reference(k / s.rate + 1e-13)[1])

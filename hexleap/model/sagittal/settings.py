@@ -43,6 +43,11 @@ def read_identified(path: str | Path = IDENTIFIED_FILE) -> dict:
 
 _IDENTIFIED = read_identified()["sagittal"]
 
+REFERENCE_FLOOR_FRICTION = 1.0
+"""The floor the effective frictions are stated for (``[ground] friction``, the package
+default's). On another floor the model takes each effective friction times that floor's
+friction over this: identified afresh on floors of 0.7 and 1.3 the effective frictions came
+out 0.70 and 1.25-1.31 times the nominal floor's (docs/sagittal_model.md)."""
 FRICTION_BOUNDS = (0.3, 1.5)
 """Allowed effective friction [-]: a planar stand-in for the robot's 3-D friction (mu = 1 on
 the robot, part of it spent sideways), so below the robot's, and never far above it."""
@@ -57,7 +62,9 @@ class SagittalSettings:
         "leap's first stance (trigger to first take-off). Identified on the robot's own "
         "leaps (hexleap/data/sagittal_identified.toml: the batch and trials it was fitted "
         "on, the fit's residuals; `hexleap lab identify`). A planar stand-in for the "
-        "robot's 3-D friction ([ground] friction 1.0), part of it spent sideways.",
+        "robot's 3-D friction, part of it spent sideways; stated for a floor of "
+        f"[ground] friction {REFERENCE_FLOOR_FRICTION:g}, scaled with the floor's friction "
+        "on another.",
         lo=FRICTION_BOUNDS[0], hi=FRICTION_BOUNDS[1])
     friction_second_step: float = setting(
         float(_IDENTIFIED["friction_second_step"]), "Effective friction of the second "
@@ -102,12 +109,13 @@ class SagittalSettings:
     def __post_init__(self) -> None:
         check_fields(self, "sagittal")
 
-    def friction(self, stance: int) -> float:
+    def friction(self, stance: int, floor: float = REFERENCE_FLOOR_FRICTION) -> float:
         """The effective friction of stance ``stance`` (1: first step, 2: second, >= 3:
-        landing and after)."""
-        return (self.friction_first_step if stance <= 1 else
-                self.friction_second_step if stance == 2 else self.friction_landing)
+        landing and after) on a floor of friction ``floor`` (``[ground] friction``)."""
+        mu = (self.friction_first_step if stance <= 1 else
+              self.friction_second_step if stance == 2 else self.friction_landing)
+        return mu * floor / REFERENCE_FLOOR_FRICTION
 
 
-__all__ = ["SagittalSettings", "FRICTION_BOUNDS", "IDENTIFIED_FILE", "IDENTIFIED_KEYS",
-           "read_identified"]
+__all__ = ["SagittalSettings", "FRICTION_BOUNDS", "REFERENCE_FLOOR_FRICTION", "IDENTIFIED_FILE",
+           "IDENTIFIED_KEYS", "read_identified"]

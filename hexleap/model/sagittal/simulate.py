@@ -183,7 +183,8 @@ def simulate(model: SagittalModel, state: SagittalState, t_start: float, control
     volt_const = (np.broadcast_to(np.array(control.voltages, dtype=float), (model.nlegs,)).copy()
                   if control.mode == CONSTANT_VOLTAGE else np.zeros(model.nlegs))
     s = model.settings
-    mu = np.array([s.friction(1), s.friction(2), s.friction(3)])
+    floor = model.params.ground.friction
+    mu = np.array([s.friction(1, floor), s.friction(2, floor), s.friction(3, floor)])
     obst = obstacle.array() if obstacle is not None else np.zeros(N_O)
     nrec = nsteps // substeps + 2
     nl = model.nlegs

@@ -74,7 +74,7 @@ def _design_experiment(args: argparse.Namespace) -> int:
         settings = replace(settings, generations=args.generations)
     check_number("--workers", args.workers, lo=1, hi=64, integer=True)
     # before minutes of approaches and search
-    check_design_outputs(args.write_config, settings.one_sequence)
+    check_design_outputs(args.write_config, settings.one_sequence or settings.a_for_both)
     with progress.bar(None, " step", "design") as bar:
         def say(msg: str) -> None:
             bar.write(msg, file=sys.stdout)
@@ -242,7 +242,7 @@ def register(parser: argparse.ArgumentParser) -> None:
                    "sagittal model (the robot's own legs, contacts and control) for margin "
                    "over the robot's approaches under --gait-config, and write a runnable "
                    "experiment on it (sequences/OUT_a.json, OUT_b.json and OUT_prediction.json "
-                   "beside it; [design] one_sequence = true: OUT.json for both); minutes")
+                   "beside it; [design] one_sequence or a_for_both: OUT.json for both); minutes")
     p.add_argument("--design", metavar="TOML", help="with --write-config: a [design] table "
                    "(margins, approaches, search; default: hexleap.planning.margin_design's)")
     p.add_argument("--workers", type=int, default=1, metavar="K",

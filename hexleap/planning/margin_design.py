@@ -8,7 +8,8 @@ predicts what the robot does with a sequence, so the sequence is chosen on it:
    (:class:`DesignApproach`; the simulator's :func:`hexleap.sim.approaches.robot_approaches`
    runs them), both lead tripods. A leap led by B runs the sequence mirrored, as the
    controller does: each lead tripod gets its own sequence, designed on its own approaches,
-   or (``one_sequence``) one for both, designed on all of them.
+   or (``one_sequence``) one for both, designed on all of them, or (``a_for_both``) one for
+   both, designed on the A-led approaches.
 2. **Prediction** (:func:`predict_leap`): from each approach the model runs the leap under the
    robot's own control (the sequence's references through the PD law) past the landing,
    against the obstacle made larger by what the planar model cannot see -- the robot yaws and
@@ -160,9 +161,16 @@ class DesignSettings:
         False, "One sequence for both lead tripods, designed on every approach (a B-led leap "
         "runs it mirrored, as the controller does; the robot is mirror-symmetric). False: "
         "each lead tripod its own sequence, designed on its own approaches.")
+    a_for_both: bool = setting(
+        False, "One sequence for both lead tripods, designed on the A-led approaches alone "
+        "(B-led leaps run it mirrored): the shipped hurdle leap's kind. Not with "
+        "one_sequence.")
 
     def __post_init__(self) -> None:
         check_fields(self, "design")
+        if self.one_sequence and self.a_for_both:
+            raise HexleapError("[design] one_sequence and a_for_both are two ways to one "
+                               "sequence: give one of them")
         if len(self.approach_starts) != len(self.approach_seeds) or not self.approach_seeds:
             raise HexleapError(f"[design] approach_starts ({len(self.approach_starts)}) and "
                                f"approach_seeds ({len(self.approach_seeds)}) need one seed "

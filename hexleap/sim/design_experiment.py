@@ -8,8 +8,8 @@ lead tripod's sequence on them (or one for both) from the three-leg model's desi
 to the new targets ``d_j`` (a new target changes the regulated strides, so the state at the
 trigger). The result is written as a runnable experiment: CONFIG's tables with its ``[leap]``
 on the new sequences and targets, the sequences beside it (one per lead tripod,
-``sequences/<OUT>_a.json``, ``_b.json``; with ``[design] one_sequence = true`` one for both,
-``<OUT>.json``) and the model's prediction of both leads' leaps
+``sequences/<OUT>_a.json``, ``_b.json``; with ``[design] one_sequence`` or ``a_for_both`` one
+for both, ``<OUT>.json``) and the model's prediction of both leads' leaps
 (``sequences/<OUT>_prediction.json``, the experiment's ``[leap] model_design``). Nothing is
 refined on the robot: the robot only supplies the states the leap starts from.
 """
@@ -55,16 +55,16 @@ class DesignOutcome:
     wall_time_s: float
 
 
-def check_design_outputs(out: str | Path, one_sequence: bool = False) -> dict[str, Path]:
+def check_design_outputs(out: str | Path, one_file: bool = False) -> dict[str, Path]:
     """The files the design will write, each checked now (before minutes of work):
-    ``one_sequence``: one sequence file (``<OUT>.json``), else one per lead tripod."""
+    ``one_file``: one sequence for both leads (``<OUT>.json``), else one per lead tripod."""
     out = Path(out)
     if out.suffix != ".toml":
         raise HexleapError(f"--write-config {out}: give a .toml file (a leap experiment)")
     check_output_file(out, "--write-config")
     seq_dir = output_dir(out.parent / SEQUENCES_DIR)
     files = {"config": out, "prediction": seq_dir / f"{out.stem}_prediction.json"}
-    files |= ({"AB": seq_dir / f"{out.stem}.json"} if one_sequence else
+    files |= ({"AB": seq_dir / f"{out.stem}.json"} if one_file else
               {"A": seq_dir / f"{out.stem}_a.json", "B": seq_dir / f"{out.stem}_b.json"})
     for name, path in files.items():
         if name != "config":
@@ -79,7 +79,8 @@ def design_experiment(gait_config: str | Path, out: str | Path,
     """Design the leap of ``gait_config`` on the model and write the experiment ``out``."""
     wall0 = time.perf_counter()
     gait_config = Path(gait_config)
-    files = check_design_outputs(out, settings.one_sequence)
+    one_file = settings.one_sequence or settings.a_for_both
+    files = check_design_outputs(out, one_file)
     data = read_config(gait_config, "--gait-config")
     config, leap = leap_config_from_dict(data, gait_config.parent)
     if leap.scene != "hurdle" or leap.trigger != "range":
@@ -95,10 +96,12 @@ def design_experiment(gait_config: str | Path, out: str | Path,
     start = replace(start, t_resume=settings.t_resume)
     model = build_model(config.params, config.model)
     scene = compile_obstacle_scene("hurdle", config.params, config.model, 1.0, config.scene)
-    # the sequence groups: one for both leads (B-led leaps run it mirrored) or one each
-    groups = ("AB",) if settings.one_sequence else ("A", "B")
+    # the sequence groups: one for both leads (B-led leaps run it mirrored) or one each;
+    # a_for_both: A's, designed on the A-led approaches, serves B too
+    groups = ("AB",) if settings.one_sequence else ("A",) if settings.a_for_both else ("A", "B")
+    follows = {"A": "AB"} if settings.a_for_both else {}  # the leads a group's shift moves
     starts = {group: start for group in groups}
-    targets = {"A": leap.d_j, "B": leap.d_j if leap.d_j_b is None or settings.one_sequence
+    targets = {"A": leap.d_j, "B": leap.d_j if leap.d_j_b is None or one_file
                else leap.d_j_b}
     designs: dict[str, LeadDesign] = {}
     predictions = {group: 0 for group in groups}  # leaps predicted, all rounds (the bench)
@@ -124,7 +127,7 @@ def design_experiment(gait_config: str | Path, out: str | Path,
                                progress=lambda loss, group=group: say(
                                    f"    tripods {group}: best loss {loss:.4f}"))
             predictions[group] += done.evaluations * len(mine)
-            for lead in group:
+            for lead in follows.get(group, group):
                 targets[lead] += done.shift
             starts[group] = done.knots
             designs[group] = done
@@ -132,7 +135,7 @@ def design_experiment(gait_config: str | Path, out: str | Path,
                 f"{targets[group[0]]:.4f} m")
         # the next round searches on from this one's design, on the new approaches
         settings = replace(settings, generations=max(1, settings.generations // 2))
-    leads = {lead: designs[group] for group in groups for lead in group}
+    leads = {lead: designs[group] for group in groups for lead in follows.get(group, group)}
     _write(files, data, gait_config, config, designs, targets, model, scene, approaches,
            asked, predictions)
     return DesignOutcome(files["config"], files, leads, targets["A"], targets["B"],
@@ -157,9 +160,10 @@ def _write(files, data: dict[str, Any], gait_config: Path, config, designs, targ
                   "leap_predictions": sum(predictions.values())}
     for group, d in designs.items():
         seq = sequence_from_knots(d.knots, config.gait).as_saved()
-        seq.note = (f"leaps led by tripod {group}, " if len(group) == 1 else
-                    "leaps led by either tripod (B: mirrored), ") + note
-        seq.save(files[group])
+        one = "AB" in files
+        seq.note = ("leaps led by either tripod (B: mirrored), " if one else
+                    f"leaps led by tripod {group}, ") + note
+        seq.save(files["AB" if one else group])
         for lead in group:
             mine = [a for a in approaches if a.lead == lead]
             preds = d.of_lead(lead)
@@ -185,7 +189,7 @@ def _write(files, data: dict[str, Any], gait_config: Path, config, designs, targ
         leap.pop(key, None)
     rel = f"{SEQUENCES_DIR}/{out.stem}"
     leap.update(model_design=f"{rel}_prediction.json", d_j=round(targets["A"], 4))
-    if "AB" in designs:
+    if "AB" in files:
         leap.update(sequence=f"{rel}.json")
     else:
         leap.update(sequence=f"{rel}_a.json", sequence_b=f"{rel}_b.json",

@@ -166,7 +166,7 @@ def test_the_pitch_rate_allowance_restarts_the_second_flight_more_head_up(
 def test_one_sequence_is_one_file_and_each_lead_its_own_two(tmp_path):
     from hexleap.sim.design_experiment import check_design_outputs
 
-    one = check_design_outputs(tmp_path / "d.toml", one_sequence=True)
+    one = check_design_outputs(tmp_path / "d.toml", one_file=True)
     assert sorted(one) == ["AB", "config", "prediction"] and one["AB"].name == "d.json"
     two = check_design_outputs(tmp_path / "d.toml")
     assert (two["A"].name, two["B"].name) == ("d_a.json", "d_b.json") and "AB" not in two

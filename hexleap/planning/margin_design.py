@@ -161,6 +161,10 @@ class DesignSettings:
         False, "One sequence for both lead tripods, designed on every approach (a B-led leap "
         "runs it mirrored, as the controller does; the robot is mirror-symmetric). False: "
         "each lead tripod its own sequence, designed on its own approaches.")
+    approach_frictions: tuple[float, ...] = setting(
+        (), "Floor frictions ([ground] friction) the approaches run on, in turn (approach i "
+        "on entry i mod n), for a leap that holds on each; empty: the gait config's floor.",
+        lo=0.1, hi=3.0)
     a_for_both: bool = setting(
         False, "One sequence for both lead tripods, designed on the A-led approaches alone "
         "(B-led leaps run it mirrored): the shipped hurdle leap's kind. Not with "
@@ -206,6 +210,9 @@ class DesignApproach:
     obstacle_height: float = HURDLE_HEIGHT_M
     """The hurdle the approach ran toward (its experiment's ``[scene]``) [m]."""
     obstacle_depth: float = HURDLE_DEPTH_M
+    floor_friction: float | None = None
+    """The floor's ``[ground] friction`` the approach ran on (None: the model's own); the
+    model's effective frictions scale with it."""
 
 
 @dataclass
@@ -262,6 +269,15 @@ def vector_of(knots: SequenceKnots, shift: float = 0.0) -> np.ndarray:
     return np.array([min(max(d[name], lo), hi) for name, lo, hi, _ in DESIGN_VECTOR])
 
 
+def on_floor(model: SagittalModel, friction: float | None) -> SagittalModel:
+    """``model`` on a floor of ``[ground] friction`` ``friction`` (None: as it is)."""
+    ground = model.params.ground
+    if friction is None or friction == ground.friction:
+        return model
+    return replace(model, params=replace(model.params, ground=replace(ground,
+                                                                      friction=friction)))
+
+
 def leap_control_for(model: SagittalModel, approach: DesignApproach, sequence: LeapSequence,
                      gait: GaitParams):
     """The robot's control of the leap of ``sequence`` from ``approach`` (a B-led approach
@@ -278,6 +294,7 @@ def predict_leap(model: SagittalModel, approach: DesignApproach, sequence: LeapS
                  ) -> tuple[LeapPrediction, SagittalRun]:
     """The leap of ``sequence`` (written as led by A; a B-led approach runs it mirrored, as
     the controller does) from ``approach``, the obstacle ``shift`` m further."""
+    model = on_floor(model, approach.floor_friction)
     t0 = approach.t_trigger
     t_end = t0 + LEAP_TIME_LIMIT_S
     control_dt = 1.0 / model.params.electronics.control_rate

@@ -111,9 +111,7 @@ def design_experiment(gait_config: str | Path, out: str | Path,
         run_leap = replace(leap, d_j=targets["A"], d_j_b=targets["B"])
         say(f"round {rnd + 1} of {settings.rounds}: {len(settings.approach_seeds)} robot "
             f"approaches to d_j {targets['A']:.4f} (A), {targets['B']:.4f} m (B)")
-        approaches = robot_approaches(config, run_leap, gait_config.parent,
-                                      settings.approach_starts,
-                                      [int(s) for s in settings.approach_seeds])
+        approaches = _approaches(config, run_leap, gait_config.parent, settings)
         for group in groups:
             mine = [_design_approach(a, model, scene, config)
                     for a in approaches if a.lead in group]
@@ -142,11 +140,30 @@ def design_experiment(gait_config: str | Path, out: str | Path,
                          approaches, time.perf_counter() - wall0)
 
 
+def _approaches(config, leap, base: Path, settings: DesignSettings) -> list[Approach]:
+    """The robot's approaches to the trigger, approach i on floor friction i mod n of
+    ``[design] approach_frictions`` (each floor its own compiled scene), in order."""
+    starts, seeds = settings.approach_starts, [int(s) for s in settings.approach_seeds]
+    floors = settings.approach_frictions or (config.params.ground.friction,)
+    out: list[Approach | None] = [None] * len(starts)
+    for j, mu in enumerate(floors):
+        idx = range(j, len(starts), len(floors))
+        if not idx:
+            continue
+        on = replace(config, params=replace(config.params, ground=replace(
+            config.params.ground, friction=mu)))
+        for i, a in zip(idx, robot_approaches(on, leap, base, [starts[i] for i in idx],
+                                              [seeds[i] for i in idx])):
+            out[i] = replace(a, floor_friction=mu)
+    return out
+
+
 def _design_approach(a: Approach, model, scene, config) -> DesignApproach:
     """The robot's approach ``a`` as the design sees it, toward the config's hurdle."""
     return DesignApproach(a.sagittal_state(model, scene), a.t_trigger, a.lead,
                           np.asarray(a.clock_angles), a.obstacle_x,
-                          config.scene.hurdle_height, config.scene.hurdle_depth)
+                          config.scene.hurdle_height, config.scene.hurdle_depth,
+                          a.floor_friction)
 
 
 def _write(files, data: dict[str, Any], gait_config: Path, config, designs, targets, model,
@@ -178,7 +195,9 @@ def _write(files, data: dict[str, Any], gait_config: Path, config, designs, targ
                                 "loss": d.loss, "start_loss": d.start_loss,
                                 "evaluations": d.evaluations,
                                 "approaches": [{"start_distance": a.start_distance,
-                                                "seed": a.seed} | p.to_dict()
+                                                "seed": a.seed,
+                                                "floor_friction": a.floor_friction}
+                                               | p.to_dict()
                                                for a, p in zip(mine, preds)]}
     prediction.update(prediction["by_lead"]["A"])  # first / second: the A-led leap's
     write_text(files["prediction"], json.dumps(prediction), "--write-config")

@@ -52,6 +52,8 @@ class Approach:
     """The obstacle's near face [m]."""
     d_j: float
     """The front of the robot to the obstacle at the trigger [m]."""
+    floor_friction: float | None = None
+    """The floor's ``[ground] friction`` it ran on (None: not recorded)."""
 
     def sagittal_state(self, model: SagittalModel, mj_model: mujoco.MjModel) -> SagittalState:
         """This approach's state in ``model`` (``mj_model``: the robot's scene, any obstacle

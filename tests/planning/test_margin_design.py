@@ -200,3 +200,46 @@ def test_the_second_step_is_the_longest_flight_after_the_second_touchdown():
                           trajectory=SimpleNamespace(t=np.array([0.0, 0.8])))
     assert step_flights(run, 0.0, 0.2) == [first, leap]
     assert step_flights(run, 0.0) == [first, bounce, leap, landing]  # no knots: >= 12 ms
+
+
+def test_a_grippier_floor_thrusts_the_second_step_harder(approach_prediction):
+    """The model's effective frictions scale with the floor's: from the same approach a
+    grippier floor gives a faster second take-off (the robot's, over the map's floors 0.7,
+    1.0, 1.3: median vx 1.91, 2.10, 2.24 m/s), and the approach's own floor is the model's."""
+    from dataclasses import replace
+
+    from hexleap.planning.margin_design import predict_leap
+
+    _, _, pred, _, s, (model, da, seq, gait) = approach_prediction
+    vx = []
+    for mu in (0.7, 1.0, 1.3):
+        p, _ = predict_leap(model, replace(da, floor_friction=mu), seq, gait, s)
+        vx.append(p.takeoff[1]["vx"])
+    assert vx[0] < vx[1] < vx[2]
+    assert vx[1] == pytest.approx(pred.takeoff[1]["vx"], abs=1e-12)
+
+
+def test_approaches_run_on_each_floor_in_turn(monkeypatch):
+    """[design] approach_frictions: approach i on floor i mod n, in the order asked."""
+    from dataclasses import replace
+
+    from hexleap.sim import design_experiment as de
+    from hexleap.sim.leap_config import load_leap_config
+    from hexleap.sim.leap_prediction import Approach
+
+    config, leap, base = load_leap_config(HURDLE)
+    seen = []
+
+    def fake(cfg, lp, b, starts, seeds):
+        seen.append((cfg.params.ground.friction, list(starts), list(seeds)))
+        return [Approach(d, k, 1.0, "A", (), (), (), 4.0, 0.35) for d, k in zip(starts, seeds)]
+    monkeypatch.setattr(de, "robot_approaches", fake)
+    s = DesignSettings(approach_starts=(3.0, 3.1, 3.2, 3.3, 3.4), approach_seeds=(1, 2, 3, 4, 5),
+                       approach_frictions=(0.7, 1.3))
+    out = de._approaches(config, leap, base, s)
+    assert seen == [(0.7, [3.0, 3.2, 3.4], [1, 3, 5]), (1.3, [3.1, 3.3], [2, 4])]
+    assert [(a.start_distance, a.floor_friction) for a in out] == [
+        (3.0, 0.7), (3.1, 1.3), (3.2, 0.7), (3.3, 1.3), (3.4, 0.7)]
+    seen.clear()
+    de._approaches(config, leap, base, replace(s, approach_frictions=()))
+    assert seen == [(config.params.ground.friction, [3.0, 3.1, 3.2, 3.3, 3.4], [1, 2, 3, 4, 5])]

@@ -83,20 +83,36 @@ def _design_experiment(args: argparse.Namespace) -> int:
         done = design_experiment(args.gait_config, args.write_config, settings,
                                  workers=args.workers, running_state=args.running_state,
                                  progress=say)
-    for lead in ("A", "B"):
-        d = done.leads[lead]
-        clear = [p.clearance for p in d.of_lead(lead)]
-        rise = [p.rise for p in d.of_lead(lead) if p.rise is not None]
-        print(f"tripod {lead} (sequence of {d.leads}): last round's loss {d.start_loss:.3f} (its start) -> {d.loss:.3f}; "
-              f"predicted on {len(clear)} approaches: clearance of the enlarged hurdle "
-              f"{1000 * min(clear):.1f} to {1000 * max(clear):.1f} mm, rise "
-              f"{100 * min(rise, default=0):.1f} to {100 * max(rise, default=0):.1f} cm")
+    for line in design_summary(done.leads):
+        print(line)
     print(f"targets: d_j {done.d_j:.4f} m (A), d_j_b {done.d_j_b:.4f} m (B); "
           f"{done.wall_time_s:.0f} s")
     for path in done.files.values():
         print(f"wrote {path}")
     print(f"run it: hexleap sim run {done.config}")
     return 0
+
+
+def design_summary(leads: dict) -> list[str]:
+    """One line per lead tripod of a design (``DesignOutcome.leads``): its sequence's loss and
+    what the model predicts on that lead's approaches (none: it runs another lead's
+    sequence mirrored, designed on that lead's approaches alone)."""
+    lines = []
+    for lead in ("A", "B"):
+        d = leads[lead]
+        preds = d.of_lead(lead)
+        if not preds:
+            lines.append(f"tripod {lead}: runs the sequence of tripod(s) {d.leads} mirrored "
+                         f"(designed on their approaches alone)")
+            continue
+        clear = [p.clearance for p in preds]
+        rise = [p.rise for p in preds if p.rise is not None]
+        lines.append(f"tripod {lead} (sequence of {d.leads}): last round's loss "
+                     f"{d.start_loss:.3f} (its start) -> {d.loss:.3f}; predicted on "
+                     f"{len(clear)} approaches: clearance of the enlarged hurdle "
+                     f"{1000 * min(clear):.1f} to {1000 * max(clear):.1f} mm, rise "
+                     f"{100 * min(rise, default=0):.1f} to {100 * max(rise, default=0):.1f} cm")
+    return lines
 
 
 def _leap(args: argparse.Namespace) -> int:

@@ -243,3 +243,17 @@ def test_approaches_run_on_each_floor_in_turn(monkeypatch):
     seen.clear()
     de._approaches(config, leap, base, replace(s, approach_frictions=()))
     assert seen == [(config.params.ground.friction, [3.0, 3.1, 3.2, 3.3, 3.4], [1, 2, 3, 4, 5])]
+
+
+def test_the_design_summary_names_a_lead_that_runs_the_other_leads_sequence():
+    """[design] a_for_both: tripod B has no approaches of its own in the design; its line
+    says so instead of a range over nothing."""
+    from hexleap.cli.plan import design_summary
+    from hexleap.planning.leap_sequence import SequenceKnots
+    from hexleap.planning.margin_design import LeadDesign, LeapPrediction
+
+    preds = [LeapPrediction(clearance=c, rise=0.09) for c in (0.004, 0.012)]
+    d = LeadDesign("A", SequenceKnots(), 0.0, 1.5, 3.0, 100, preds, ["A", "A"])
+    a, b = design_summary({"A": d, "B": d})
+    assert "4.0 to 12.0 mm" in a and "2 approaches" in a
+    assert b.startswith("tripod B: runs the sequence of tripod(s) A mirrored")

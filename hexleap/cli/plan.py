@@ -74,7 +74,7 @@ def _design_experiment(args: argparse.Namespace) -> int:
         settings = replace(settings, generations=args.generations)
     check_number("--workers", args.workers, lo=1, hi=64, integer=True)
     # before minutes of approaches and search
-    check_design_outputs(args.write_config, settings.one_sequence or settings.a_for_both)
+    check_design_outputs(args.write_config, settings.one_file)
     with progress.bar(None, " step", "design") as bar:
         def say(msg: str) -> None:
             bar.write(msg, file=sys.stdout)

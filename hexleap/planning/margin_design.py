@@ -183,6 +183,11 @@ class DesignSettings:
             raise HexleapError(f"[design] approach_seeds {list(self.approach_seeds)} must be "
                                "whole numbers")
 
+    @property
+    def one_file(self) -> bool:
+        """Whether the design writes one sequence for both lead tripods."""
+        return self.one_sequence or self.a_for_both
+
     def obstacle(self, x: float, half_width: float, height: float = HURDLE_HEIGHT_M,
                  depth: float = HURDLE_DEPTH_M) -> Obstacle:
         """The enlarged ghost of a hurdle ``height`` high and ``depth`` deep (default: the

@@ -79,8 +79,7 @@ def design_experiment(gait_config: str | Path, out: str | Path,
     """Design the leap of ``gait_config`` on the model and write the experiment ``out``."""
     wall0 = time.perf_counter()
     gait_config = Path(gait_config)
-    one_file = settings.one_sequence or settings.a_for_both
-    files = check_design_outputs(out, one_file)
+    files = check_design_outputs(out, settings.one_file)
     data = read_config(gait_config, "--gait-config")
     config, leap = leap_config_from_dict(data, gait_config.parent)
     if leap.scene != "hurdle" or leap.trigger != "range":
@@ -101,7 +100,7 @@ def design_experiment(gait_config: str | Path, out: str | Path,
     groups = ("AB",) if settings.one_sequence else ("A",) if settings.a_for_both else ("A", "B")
     follows = {"A": "AB"} if settings.a_for_both else {}  # the leads a group's shift moves
     starts = {group: start for group in groups}
-    targets = {"A": leap.d_j, "B": leap.d_j if leap.d_j_b is None or one_file
+    targets = {"A": leap.d_j, "B": leap.d_j if leap.d_j_b is None or settings.one_file
                else leap.d_j_b}
     designs: dict[str, LeadDesign] = {}
     predictions = {group: 0 for group in groups}  # leaps predicted, all rounds (the bench)
@@ -175,9 +174,9 @@ def _write(files, data: dict[str, Any], gait_config: Path, config, designs, targ
     prediction = {"note": f"the sagittal model's prediction of the leap, {note}",
                   "settings": asdict(settings), "by_lead": {},
                   "leap_predictions": sum(predictions.values())}
+    one = "AB" in files
     for group, d in designs.items():
         seq = sequence_from_knots(d.knots, config.gait).as_saved()
-        one = "AB" in files
         seq.note = ("leaps led by either tripod (B: mirrored), " if one else
                     f"leaps led by tripod {group}, ") + note
         seq.save(files["AB" if one else group])
@@ -208,7 +207,7 @@ def _write(files, data: dict[str, Any], gait_config: Path, config, designs, targ
         leap.pop(key, None)
     rel = f"{SEQUENCES_DIR}/{out.stem}"
     leap.update(model_design=f"{rel}_prediction.json", d_j=round(targets["A"], 4))
-    if "AB" in files:
+    if one:
         leap.update(sequence=f"{rel}.json")
     else:
         leap.update(sequence=f"{rel}_a.json", sequence_b=f"{rel}_b.json",

@@ -170,6 +170,9 @@ def test_one_sequence_is_one_file_and_each_lead_its_own_two(tmp_path):
     assert sorted(one) == ["AB", "config", "prediction"] and one["AB"].name == "d.json"
     two = check_design_outputs(tmp_path / "d.toml")
     assert (two["A"].name, two["B"].name) == ("d_a.json", "d_b.json") and "AB" not in two
+    # both ways to one sequence write one file; the default, one per lead
+    assert DesignSettings(one_sequence=True).one_file and DesignSettings(a_for_both=True).one_file
+    assert not DesignSettings().one_file
 
 
 def test_write_config_needs_a_gait_config_and_a_toml_file_before_any_work(tmp_path, capsys):

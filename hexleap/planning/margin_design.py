@@ -99,6 +99,11 @@ DESIGN_VECTOR: tuple[tuple[str, float, float, str], ...] = (
 knot follows another (the hold, the landing swing and its lags scaled to end before the
 resume), so every vector in the bounds is a sequence with ordered times."""
 VECTOR_NAMES = tuple(v[0] for v in DESIGN_VECTOR)
+FIRST_STEP_KNOTS = ("a_release1", "t_release1", "b_start")
+"""The knots that run before the first release (``[design] from_first_release`` keeps
+them)."""
+LANDING_KNOTS = ("land_angle", "land_backward", "land_stagger")
+"""The knots of the landing's legs (``[design] keep_landing`` keeps them)."""
 
 
 @dataclass(frozen=True)
@@ -169,12 +174,27 @@ class DesignSettings:
         False, "One sequence for both lead tripods, designed on the A-led approaches alone "
         "(B-led leaps run it mirrored): the shipped hurdle leap's kind. Not with "
         "one_sequence.")
+    from_first_release: bool = setting(
+        False, "Design the second step from the robot's own state at its first release: "
+        "the first step (a_release1, t_release1, b_start) and the target d_j stay the gait "
+        "config's sequence's, each approach runs on the robot under it to the tick after "
+        "the first release, and the model runs the leap from there (the model's own first "
+        "stance misses the robot's sideways foot friction: docs/sagittal_model.md). Needs "
+        "a_for_both.")
+    keep_landing: bool = setting(
+        False, "The landing (land_angle, land_backward, land_stagger) stays the gait config's "
+        "sequence's: the legs' landing sets the run-out's heading (docs/leap.md), which the "
+        "planar model cannot see.")
 
     def __post_init__(self) -> None:
         check_fields(self, "design")
         if self.one_sequence and self.a_for_both:
             raise HexleapError("[design] one_sequence and a_for_both are two ways to one "
                                "sequence: give one of them")
+        if self.from_first_release and not self.a_for_both:
+            raise HexleapError("[design] from_first_release runs the A-led approaches on the "
+                               "robot into the gait config's sequence: it needs a_for_both = "
+                               "true")
         if len(self.approach_starts) != len(self.approach_seeds) or not self.approach_seeds:
             raise HexleapError(f"[design] approach_starts ({len(self.approach_starts)}) and "
                                f"approach_seeds ({len(self.approach_seeds)}) need one seed "
@@ -218,6 +238,14 @@ class DesignApproach:
     floor_friction: float | None = None
     """The floor's ``[ground] friction`` the approach ran on (None: the model's own); the
     model's effective frictions scale with it."""
+    t_state: float | None = None
+    """When ``state`` is, if not at the trigger: the robot run on into its leap (a design
+    from the first release) [s]."""
+
+    @property
+    def t_start(self) -> float:
+        """When the model's leap starts: at ``state``."""
+        return self.t_trigger if self.t_state is None else self.t_state
 
 
 @dataclass
@@ -307,7 +335,7 @@ def predict_leap(model: SagittalModel, approach: DesignApproach, sequence: LeapS
     control = leap_control_for(model, approach, sequence, gait)
     obstacle = settings.obstacle(approach.obstacle_x + shift, half_width,
                                  approach.obstacle_height, approach.obstacle_depth)
-    run = simulate(model, approach.state, t0, control,
+    run = simulate(model, approach.state, approach.t_start, control,
                    Stop(t_end, after_takeoff=LANDING_WINDOW_S, takeoffs=2,
                         min_flight=STEP_FLIGHT_MIN_S), obstacle=obstacle)
     out = LeapPrediction(clearance=float(run.clearance))
@@ -350,7 +378,8 @@ def _pitched_clearance(model: SagittalModel, approach: DesignApproach, control, 
     if t_cut >= second.touchdown:
         return math.inf
     t0 = approach.t_trigger
-    at_cut = simulate(model, approach.state, t0, control, Stop(t_cut), obstacle=obstacle).final
+    at_cut = simulate(model, approach.state, approach.t_start, control, Stop(t_cut),
+                      obstacle=obstacle).final
     state = replace(at_cut, pitch_rate=at_cut.pitch_rate
                     - math.radians(settings.pitch_rate_allowance_deg_s))
     post = simulate(model, state, t_cut, control,
@@ -386,10 +415,23 @@ def approach_loss(p: LeapPrediction, s: DesignSettings) -> float:
     return loss
 
 
+def pinned_knots(x, t_resume: float, pinned: dict[str, float] | None = None
+                 ) -> tuple[SequenceKnots, float]:
+    """:func:`knots_of` with the knots (and ``shift``) named in ``pinned`` held at its
+    values."""
+    knots, shift = knots_of(x, t_resume)
+    if not pinned:
+        return knots, shift
+    return (replace(knots, **{k: v for k, v in pinned.items() if k != "shift"}),
+            pinned.get("shift", shift))
+
+
 def candidate_loss(model: SagittalModel, approaches: Sequence[DesignApproach],
-                   gait: GaitParams, s: DesignSettings, x) -> float:
-    """A candidate vector's loss: mean plus worst over ``approaches``."""
-    knots, shift = knots_of(x, s.t_resume)
+                   gait: GaitParams, s: DesignSettings, x,
+                   pinned: dict[str, float] | None = None) -> float:
+    """A candidate vector's loss: mean plus worst over ``approaches`` (``pinned``: knots
+    held, :func:`pinned_knots`)."""
+    knots, shift = pinned_knots(x, s.t_resume, pinned)
     try:
         knots.check()
         seq = sequence_from_knots(knots, gait).as_saved()
@@ -424,35 +466,42 @@ class LeadDesign:
 _WORKER: tuple | None = None
 
 
-def _init_worker(model, approaches, gait, settings) -> None:
+def _init_worker(model, approaches, gait, settings, pinned) -> None:
     global _WORKER
     ignore_ctrl_c()  # a Ctrl-C stops the design in the parent, quietly
-    _WORKER = (model, approaches, gait, settings)
+    _WORKER = (model, approaches, gait, settings, pinned)
 
 
 def _worker_loss(x) -> float:
     assert _WORKER is not None
-    return candidate_loss(*_WORKER, x)
+    model, approaches, gait, settings, pinned = _WORKER
+    return candidate_loss(model, approaches, gait, settings, x, pinned)
 
 
 def design_lead(model: SagittalModel, approaches: Sequence[DesignApproach], gait: GaitParams,
                 settings: DesignSettings, start: SequenceKnots, workers: int = 1,
-                progress: Callable[[float], None] | None = None) -> LeadDesign:
+                progress: Callable[[float], None] | None = None,
+                pinned: dict[str, float] | None = None) -> LeadDesign:
     """The sequence (and obstacle shift) searched on ``approaches`` (of one lead tripod or of
     both: a B-led approach runs the sequence mirrored) from ``start`` (the three-leg model's
-    design)."""
+    design). ``pinned``: knots (and ``shift``) held at these values (the search's vector
+    keeps them at ``start``'s)."""
     from scipy.optimize import differential_evolution
 
     if not approaches:
         raise HexleapError("design_lead needs at least one approach")
-    x0 = vector_of(start)
-    start_loss = candidate_loss(model, approaches, gait, settings, x0)
-    bounds = [(lo, hi) for _, lo, hi, _ in DESIGN_VECTOR]
+    pinned = dict(pinned or {})
+    x0 = vector_of(start, pinned.get("shift", 0.0))
+    start_loss = candidate_loss(model, approaches, gait, settings, x0, pinned)
+    # a pinned entry's bounds shrink to its start (differential evolution needs lo < hi)
+    bounds = [(x - 1e-9, x + 1e-9) if name in pinned else (lo, hi)
+              for x, (name, lo, hi, _) in zip(x0, DESIGN_VECTOR)]
     callback = None if progress is None else (lambda xk, convergence=0.0: progress(
-        float(candidate_loss(model, approaches, gait, settings, xk))) and False)
+        float(candidate_loss(model, approaches, gait, settings, xk, pinned))) and False)
     if workers > 1:
         with get_context("spawn").Pool(workers, _init_worker,
-                                       (model, list(approaches), gait, settings)) as pool:
+                                       (model, list(approaches), gait, settings,
+                                        pinned)) as pool:
             res = differential_evolution(_worker_loss, bounds, x0=x0,
                                          maxiter=settings.generations,
                                          popsize=settings.popsize, seed=settings.seed,
@@ -460,11 +509,11 @@ def design_lead(model: SagittalModel, approaches: Sequence[DesignApproach], gait
                                          polish=False, tol=1e-8, callback=callback)
     else:
         res = differential_evolution(lambda x: candidate_loss(model, approaches, gait,
-                                                              settings, x),
+                                                              settings, x, pinned),
                                      bounds, x0=x0, maxiter=settings.generations,
                                      popsize=settings.popsize, seed=settings.seed,
                                      polish=False, tol=1e-8, callback=callback)
-    knots, shift = knots_of(res.x, settings.t_resume)
+    knots, shift = pinned_knots(res.x, settings.t_resume, pinned)
     seq = sequence_from_knots(knots, gait).as_saved()
     preds = [predict_leap(model, a, seq, gait, settings, shift)[0] for a in approaches]
     leads = "".join(sorted({a.lead for a in approaches}))

@@ -12,6 +12,7 @@ maps one to the sagittal model.
 
 from __future__ import annotations
 
+import math
 from dataclasses import replace
 from pathlib import Path
 
@@ -48,8 +49,12 @@ def robot_approach(config: ExperimentConfig, leap: LeapSettings, base: Path,
 
 
 def robot_approaches(config: ExperimentConfig, leap: LeapSettings, base: Path,
-                     start_distances, seeds, progress=None) -> list[Approach]:
-    """One :class:`Approach` per (start distance, seed), on one compiled scene."""
+                     start_distances, seeds, progress=None,
+                     run_on_s: float | None = None) -> list[Approach]:
+    """One :class:`Approach` per (start distance, seed), on one compiled scene. ``run_on_s``:
+    each kept not at its trigger but run on into its leap (the config's sequences) to the
+    control tick after the first one at or past ``run_on_s`` from the trigger (a release
+    knot's: the tick its voltage step has acted for), its state then (``t_state``)."""
     if len(start_distances) != len(seeds) or not len(seeds):
         raise HexleapError(f"approaches: {len(start_distances)} start distances for "
                            f"{len(seeds)} seeds; give one seed per start distance")
@@ -57,8 +62,23 @@ def robot_approaches(config: ExperimentConfig, leap: LeapSettings, base: Path,
     for d0, seed in zip(start_distances, seeds):
         app, trial = robot_approach(config, leap, base, float(d0), int(seed), model)
         model = trial.sim.model
+        if run_on_s is not None:
+            app = _run_on(app, trial, run_on_s)
         out.append(app)
         if progress is not None:
             progress(app)
     return out
 
+
+
+def _run_on(app: Approach, trial: LeapTrial, run_on_s: float) -> Approach:
+    """``app`` with the state of its ``trial`` (back at the trigger tick) run on into the
+    leap by ``run_on_s`` and one tick."""
+    dt = trial.sim.control_dt
+    ticks = math.ceil(run_on_s / dt - 1e-9) + 1
+    if not trial.advance(ticks):
+        raise HexleapError(f"approach from {app.start_distance} m (seed {app.seed}): "
+                           f"{trial.error}")
+    d = trial.sim.data
+    return replace(app, qpos=tuple(map(float, d.qpos)), qvel=tuple(map(float, d.qvel)),
+                   t_state=float(d.time))

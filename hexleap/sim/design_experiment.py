@@ -32,11 +32,13 @@ from hexleap.files import (PATH_KEYS, check_output_file, output_dir, read_config
 from hexleap.model.sagittal import build_model
 from hexleap.planning.leap_design import (ROBOT_RUNNING_STATE_FILE, RobotRunningState,
                                           design_knots, design_leap)
-from hexleap.planning.margin_design import (DesignApproach, DesignSettings, LeadDesign,
+from hexleap.planning.leap_sequence import SequenceKnots
+from hexleap.planning.margin_design import (FIRST_STEP_KNOTS, LANDING_KNOTS, DesignApproach,
+                                            DesignSettings, LeadDesign,
                                             design_lead, predict_leap, prediction_steps)
 from hexleap.robot.scenes import compile_obstacle_scene
 from hexleap.sim.approaches import Approach, robot_approaches
-from hexleap.sim.leap_config import leap_config_from_dict
+from hexleap.sim.leap_config import leap_config_from_dict, leap_sequence
 
 SEQUENCES_DIR = "sequences"
 """The designed sequences go here, beside the written experiment."""
@@ -92,6 +94,18 @@ def design_experiment(gait_config: str | Path, out: str | Path,
     running = RobotRunningState.load(running_state or ROBOT_RUNNING_STATE_FILE)
     start = design_knots(config.params, design_leap(
         config.params, running, obstacle_height=config.scene.hurdle_height))
+    pinned: dict[str, float] = {}
+    run_on = None
+    if settings.from_first_release or settings.keep_landing:
+        given = _config_knots(config, leap, gait_config)
+        kept = ((FIRST_STEP_KNOTS if settings.from_first_release else ())
+                + (LANDING_KNOTS if settings.keep_landing else ()))
+        pinned = {name: getattr(given, name) for name in kept}
+    if settings.from_first_release:
+        # the first step is the one the robot runs into (the config's), the search the rest
+        # from the config's sequence, at the config's target
+        start, run_on = given, given.t_release1
+        pinned["shift"] = 0.0
     start = replace(start, t_resume=settings.t_resume)
     model = build_model(config.params, config.model)
     scene = compile_obstacle_scene("hurdle", config.params, config.model, 1.0, config.scene)
@@ -110,7 +124,7 @@ def design_experiment(gait_config: str | Path, out: str | Path,
         run_leap = replace(leap, d_j=targets["A"], d_j_b=targets["B"])
         say(f"round {rnd + 1} of {settings.rounds}: {len(settings.approach_seeds)} robot "
             f"approaches to d_j {targets['A']:.4f} (A), {targets['B']:.4f} m (B)")
-        approaches = _approaches(config, run_leap, gait_config.parent, settings)
+        approaches = _approaches(config, run_leap, gait_config.parent, settings, run_on)
         for group in groups:
             mine = [_design_approach(a, model, scene, config)
                     for a in approaches if a.lead in group]
@@ -122,7 +136,8 @@ def design_experiment(gait_config: str | Path, out: str | Path,
             say(f"  tripods {group}: searching on {len(mine)} approaches")
             done = design_lead(model, mine, config.gait, settings, starts[group], workers,
                                progress=lambda loss, group=group: say(
-                                   f"    tripods {group}: best loss {loss:.4f}"))
+                                   f"    tripods {group}: best loss {loss:.4f}"),
+                               pinned=pinned)
             predictions[group] += done.evaluations * len(mine)
             for lead in follows.get(group, group):
                 targets[lead] += done.shift
@@ -139,8 +154,22 @@ def design_experiment(gait_config: str | Path, out: str | Path,
                          approaches, time.perf_counter() - wall0)
 
 
-def _approaches(config, leap, base: Path, settings: DesignSettings) -> list[Approach]:
-    """The robot's approaches to the trigger, approach i on floor friction i mod n of
+def _config_knots(config, leap, gait_config: Path) -> SequenceKnots:
+    """The knots of the gait config's sequence (A's): what ``[design] from_first_release``
+    and ``keep_landing`` keep."""
+    seq = leap_sequence(config, leap, gait_config.parent, "A")
+    try:
+        return SequenceKnots(**seq.knots)
+    except TypeError:
+        raise HexleapError(f"--gait-config {gait_config}: [design] from_first_release and "
+                           "keep_landing keep knots of the config's sequence, whose file has "
+                           "none") from None
+
+
+def _approaches(config, leap, base: Path, settings: DesignSettings,
+                run_on_s: float | None = None) -> list[Approach]:
+    """The robot's approaches to the trigger (``run_on_s``: run on into the leap,
+    :func:`hexleap.sim.approaches.robot_approaches`), approach i on floor friction i mod n of
     ``[design] approach_frictions`` (each floor its own compiled scene), in order."""
     starts, seeds = settings.approach_starts, [int(s) for s in settings.approach_seeds]
     floors = settings.approach_frictions or (config.params.ground.friction,)
@@ -152,7 +181,7 @@ def _approaches(config, leap, base: Path, settings: DesignSettings) -> list[Appr
         on = replace(config, params=replace(config.params, ground=replace(
             config.params.ground, friction=mu)))
         for i, a in zip(idx, robot_approaches(on, leap, base, [starts[i] for i in idx],
-                                              [seeds[i] for i in idx])):
+                                              [seeds[i] for i in idx], run_on_s=run_on_s)):
             out[i] = replace(a, floor_friction=mu)
     return out
 
@@ -162,15 +191,17 @@ def _design_approach(a: Approach, model, scene, config) -> DesignApproach:
     return DesignApproach(a.sagittal_state(model, scene), a.t_trigger, a.lead,
                           np.asarray(a.clock_angles), a.obstacle_x,
                           config.scene.hurdle_height, config.scene.hurdle_depth,
-                          a.floor_friction)
+                          a.floor_friction, a.t_state)
 
 
 def _write(files, data: dict[str, Any], gait_config: Path, config, designs, targets, model,
            scene, approaches, settings, predictions) -> None:
     out = files["config"]
+    reached = ("to the first release (the first step the gait config's)"
+               if settings.from_first_release else "to the trigger")
     note = (f"designed on the sagittal model by `hexleap plan leap --gait-config "
             f"{gait_config.name} --write-config {out.name}` from {len(approaches)} robot "
-            "approaches to the trigger, not refined on the robot")
+            f"approaches {reached}, not refined on the robot")
     prediction = {"note": f"the sagittal model's prediction of the leap, {note}",
                   "settings": asdict(settings), "by_lead": {},
                   "leap_predictions": sum(predictions.values())}

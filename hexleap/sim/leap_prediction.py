@@ -54,13 +54,16 @@ class Approach:
     """The front of the robot to the obstacle at the trigger [m]."""
     floor_friction: float | None = None
     """The floor's ``[ground] friction`` it ran on (None: not recorded)."""
+    t_state: float | None = None
+    """When ``qpos`` and ``qvel`` were taken, if not at the trigger: the robot run on into its
+    leap (:func:`hexleap.sim.approaches.robot_approaches` ``run_on_s``) [s]."""
 
     def sagittal_state(self, model: SagittalModel, mj_model: mujoco.MjModel) -> SagittalState:
         """This approach's state in ``model`` (``mj_model``: the robot's scene, any obstacle
         position: only the robot's joints are read)."""
         data = mujoco.MjData(mj_model)
         data.qpos[:], data.qvel[:] = self.qpos, self.qvel
-        data.time = self.t_trigger
+        data.time = self.t_trigger if self.t_state is None else self.t_state
         mujoco.mj_forward(mj_model, data)
         return state_from_mujoco(model, mj_model, data)
 
@@ -68,14 +71,16 @@ class Approach:
         return {"start_distance": self.start_distance, "seed": self.seed,
                 "t_trigger": self.t_trigger, "lead": self.lead,
                 "clock_angles": list(self.clock_angles), "qpos": list(self.qpos),
-                "qvel": list(self.qvel), "obstacle_x": self.obstacle_x, "d_j": self.d_j}
+                "qvel": list(self.qvel), "obstacle_x": self.obstacle_x, "d_j": self.d_j,
+                "floor_friction": self.floor_friction, "t_state": self.t_state}
 
     @classmethod
     def from_dict(cls, d: dict) -> "Approach":
         return cls(float(d["start_distance"]), int(d["seed"]), float(d["t_trigger"]),
                    str(d["lead"]), tuple(map(float, d["clock_angles"])),
                    tuple(map(float, d["qpos"])), tuple(map(float, d["qvel"])),
-                   float(d["obstacle_x"]), float(d["d_j"]))
+                   float(d["obstacle_x"]), float(d["d_j"]), d.get("floor_friction"),
+                   d.get("t_state"))
 
 
 @lru_cache(maxsize=4)

@@ -233,7 +233,7 @@ def test_approaches_run_on_each_floor_in_turn(monkeypatch):
     config, leap, base = load_leap_config(HURDLE)
     seen = []
 
-    def fake(cfg, lp, b, starts, seeds):
+    def fake(cfg, lp, b, starts, seeds, run_on_s=None):
         seen.append((cfg.params.ground.friction, list(starts), list(seeds)))
         return [Approach(d, k, 1.0, "A", (), (), (), 4.0, 0.35) for d, k in zip(starts, seeds)]
     monkeypatch.setattr(de, "robot_approaches", fake)
@@ -260,3 +260,86 @@ def test_the_design_summary_names_a_lead_that_runs_the_other_leads_sequence():
     a, b = design_summary({"A": d, "B": d})
     assert "4.0 to 12.0 mm" in a and "2 approaches" in a
     assert b.startswith("tripod B: runs the sequence of tripod(s) A mirrored")
+
+
+def test_a_design_from_the_first_release_needs_the_a_led_sequence():
+    with pytest.raises(HexleapError, match="from_first_release .* a_for_both"):
+        DesignSettings(from_first_release=True)
+    assert DesignSettings(from_first_release=True, a_for_both=True).one_file
+
+
+def test_a_leap_restarted_from_its_own_state_after_the_first_release_is_the_same_leap(
+        approach_prediction):
+    """[design] from_first_release starts the model at a state after the trigger under the
+    same control (tabulated from the trigger): started at the model's own state there, the
+    leap is the one run from the trigger."""
+    from dataclasses import replace
+
+    from hexleap.model.sagittal import Stop, simulate
+    from hexleap.planning.margin_design import leap_control_for, predict_leap
+
+    _, _, pred, _, s, (model, da, seq, gait) = approach_prediction
+    dt = 1.0 / model.params.electronics.control_rate
+    t_cut = da.t_trigger + (math.ceil(seq.knots["t_release1"] / dt - 1e-9) + 1) * dt
+    control = leap_control_for(model, da, seq, gait)
+    at_cut = simulate(model, da.state, da.t_trigger, control, Stop(t_cut)).final
+    later = replace(da, state=at_cut, t_state=t_cut)
+    assert later.t_start == t_cut and da.t_start == da.t_trigger
+    again, _ = predict_leap(model, later, seq, gait, s)
+    assert not again.failed, again.failed
+    assert again.clearance == pytest.approx(pred.clearance, abs=2e-4)
+    for a, b in zip(again.takeoff, pred.takeoff):
+        for key in ("t", "vx", "vz", "z"):
+            assert a[key] == pytest.approx(b[key], abs=2e-3), key
+    # and not by accident: the state after the release started at the trigger's time is
+    # another leap
+    early, _ = predict_leap(model, replace(later, t_state=None), seq, gait, s)
+    assert early.failed or early.takeoff[1]["vx"] != pytest.approx(pred.takeoff[1]["vx"],
+                                                                   abs=2e-2)
+
+
+def test_an_approach_run_on_into_its_leap_keeps_the_state_of_the_tick_after_the_release(
+        approach_prediction):
+    """robot_approaches(run_on_s=...): the robot runs its leap's first step on from the
+    trigger, and the approach is its state one tick after the release knot's first tick."""
+    from hexleap.control.leap_controller import SYNC_FLIGHT
+    from hexleap.sim.approaches import _run_on
+
+    app, trial, *_ = approach_prediction
+    snap = trial.snapshot()
+    dt = trial.sim.control_dt
+    t0 = trial.sim.data.time
+    later = _run_on(app, trial, 0.085)
+    try:
+        assert later.t_state == pytest.approx(t0 + (math.ceil(0.085 / dt - 1e-9) + 1) * dt)
+        assert trial.ctl.state == SYNC_FLIGHT  # released: the lead tripod recirculates
+        # the lead tripod's hips have turned on through the first stance: a new state
+        assert later.qpos != app.qpos and later.t_trigger == app.t_trigger
+        assert later.lead == app.lead and later.obstacle_x == app.obstacle_x
+    finally:
+        trial.restore(snap)
+
+
+def test_the_search_keeps_pinned_knots_at_their_values(approach_prediction):
+    """[design] from_first_release and keep_landing hold knots (and the obstacle shift) at
+    the gait config's: the designed sequence has exactly those."""
+    from dataclasses import replace
+
+    from hexleap.planning.leap_sequence import SequenceKnots
+    from hexleap.planning.margin_design import (FIRST_STEP_KNOTS, LANDING_KNOTS, design_lead,
+                                                pinned_knots)
+
+    _, _, _, _, s, (model, da, seq, gait) = approach_prediction
+    start = SequenceKnots(**seq.knots)
+    pinned = {n: getattr(start, n) for n in FIRST_STEP_KNOTS + LANDING_KNOTS} | {"shift": 0.0}
+    rng = np.random.default_rng(2)
+    lo = np.array([b[1] for b in DESIGN_VECTOR])
+    hi = np.array([b[2] for b in DESIGN_VECTOR])
+    knots, shift = pinned_knots(lo + (hi - lo) * rng.random(len(lo)), s.t_resume, pinned)
+    assert shift == 0.0
+    assert all(getattr(knots, n) == v for n, v in pinned.items() if n != "shift")
+    done = design_lead(model, [da], gait, replace(s, generations=1, popsize=2), start,
+                       pinned=pinned)
+    assert done.shift == 0.0
+    assert all(getattr(done.knots, n) == v for n, v in pinned.items() if n != "shift")
+    assert done.loss <= done.start_loss + 1e-12

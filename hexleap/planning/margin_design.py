@@ -176,11 +176,16 @@ class DesignSettings:
         "one_sequence.")
     from_first_release: bool = setting(
         False, "Design the second step from the robot's own state at its first release: "
-        "the first step (a_release1, t_release1, b_start) and the target d_j stay the gait "
-        "config's sequence's, each approach runs on the robot under it to the tick after "
-        "the first release, and the model runs the leap from there (the model's own first "
+        "the first step (a_release1, t_release1, b_start) stays the gait config's "
+        "sequence's, each approach runs on the robot under it to the tick after the first "
+        "release, and the model runs the leap from there (the model's own first "
         "stance misses the robot's sideways foot friction: docs/sagittal_model.md). Needs "
         "a_for_both.")
+    search_width: float = setting(
+        1.0, "Each design variable is searched within this share of its bounds' span either "
+        "side of its start (clipped to the bounds): below 1 the search stays near the start, "
+        "where the model was checked against the robot (a trust region); 1: the whole "
+        "bounds.", lo=0.01, hi=1.0)
     keep_landing: bool = setting(
         False, "The landing (land_angle, land_backward, land_stagger) stays the gait config's "
         "sequence's: the legs' landing sets the run-out's heading (docs/leap.md), which the "
@@ -426,6 +431,16 @@ def pinned_knots(x, t_resume: float, pinned: dict[str, float] | None = None
             pinned.get("shift", shift))
 
 
+def search_bounds(x0, pinned: dict[str, float], width: float = 1.0
+                  ) -> list[tuple[float, float]]:
+    """The search's bounds about the start ``x0``: each variable's :data:`DESIGN_VECTOR`
+    bounds narrowed to ``width`` of their span either side of its start (clipped to them);
+    a pinned one's shrunk to its start (differential evolution needs lo < hi)."""
+    return [(x - 1e-9, x + 1e-9) if name in pinned else
+            (max(lo, x - width * (hi - lo)), min(hi, x + width * (hi - lo)))
+            for x, (name, lo, hi, _) in zip(x0, DESIGN_VECTOR)]
+
+
 def candidate_loss(model: SagittalModel, approaches: Sequence[DesignApproach],
                    gait: GaitParams, s: DesignSettings, x,
                    pinned: dict[str, float] | None = None) -> float:
@@ -493,9 +508,7 @@ def design_lead(model: SagittalModel, approaches: Sequence[DesignApproach], gait
     pinned = dict(pinned or {})
     x0 = vector_of(start, pinned.get("shift", 0.0))
     start_loss = candidate_loss(model, approaches, gait, settings, x0, pinned)
-    # a pinned entry's bounds shrink to its start (differential evolution needs lo < hi)
-    bounds = [(x - 1e-9, x + 1e-9) if name in pinned else (lo, hi)
-              for x, (name, lo, hi, _) in zip(x0, DESIGN_VECTOR)]
+    bounds = search_bounds(x0, pinned, settings.search_width)
     callback = None if progress is None else (lambda xk, convergence=0.0: progress(
         float(candidate_loss(model, approaches, gait, settings, xk, pinned))) and False)
     if workers > 1:

@@ -102,10 +102,9 @@ def design_experiment(gait_config: str | Path, out: str | Path,
                 + (LANDING_KNOTS if settings.keep_landing else ()))
         pinned = {name: getattr(given, name) for name in kept}
     if settings.from_first_release:
-        # the first step is the one the robot runs into (the config's), the search the rest
-        # from the config's sequence, at the config's target
+        # the first step is the one the robot runs into (the config's); the search the rest,
+        # from the config's sequence
         start, run_on = given, given.t_release1
-        pinned["shift"] = 0.0
     start = replace(start, t_resume=settings.t_resume)
     model = build_model(config.params, config.model)
     scene = compile_obstacle_scene("hurdle", config.params, config.model, 1.0, config.scene)

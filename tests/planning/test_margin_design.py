@@ -343,3 +343,20 @@ def test_the_search_keeps_pinned_knots_at_their_values(approach_prediction):
     assert done.shift == 0.0
     assert all(getattr(done.knots, n) == v for n, v in pinned.items() if n != "shift")
     assert done.loss <= done.start_loss + 1e-12
+
+
+def test_the_search_width_narrows_the_bounds_about_the_start():
+    """[design] search_width: a trust region about the start, never outside the bounds."""
+    from hexleap.planning.margin_design import search_bounds
+
+    lo = np.array([b[1] for b in DESIGN_VECTOR])
+    hi = np.array([b[2] for b in DESIGN_VECTOR])
+    x0 = lo + 0.1 * (hi - lo)  # near each lower bound: the narrowed box is clipped there
+    assert search_bounds(x0, {}) == [(a, b) for a, b in zip(lo, hi)]
+    narrow = np.array(search_bounds(x0, {}, 0.2))
+    assert np.allclose(narrow[:, 0], lo) and np.allclose(narrow[:, 1], x0 + 0.2 * (hi - lo))
+    mid = np.array(search_bounds((lo + hi) / 2, {}, 0.2))
+    assert np.allclose(mid[:, 1] - mid[:, 0], 0.4 * (hi - lo))
+    pinned = np.array(search_bounds(x0, {DESIGN_VECTOR[0][0]: 1.0}, 0.2))
+    assert pinned[0] == pytest.approx([x0[0], x0[0]], abs=1e-8)
+    assert np.allclose(pinned[1:], narrow[1:])

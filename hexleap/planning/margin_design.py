@@ -9,7 +9,9 @@ predicts what the robot does with a sequence, so the sequence is chosen on it:
    runs them), both lead tripods. A leap led by B runs the sequence mirrored, as the
    controller does: each lead tripod gets its own sequence, designed on its own approaches,
    or (``one_sequence``) one for both, designed on all of them, or (``a_for_both``) one for
-   both, designed on the A-led approaches.
+   both, designed on the A-led approaches. With ``from_first_release`` an approach is the
+   robot's state later, after its first release under the config's first step
+   (:attr:`DesignApproach.t_state`), and the search holds that step's knots.
 2. **Prediction** (:func:`predict_leap`): from each approach the model runs the leap under the
    robot's own control (the sequence's references through the PD law) past the landing,
    against the obstacle made larger by what the planar model cannot see -- the robot yaws and
@@ -25,7 +27,7 @@ predicts what the robot does with a sequence, so the sequence is chosen on it:
    the mean over the approaches plus the worst: robust, not lucky.
 4. **Search**: differential evolution over the sequence's knots (:data:`DESIGN_VECTOR`) and a
    shift of the obstacle (a change of the regulation's target ``d_j``), seeded with the
-   three-leg model's design.
+   three-leg model's design (or the config's sequence), within ``search_width`` of it.
 
 Nothing here imports MuJoCo or the simulator.
 """

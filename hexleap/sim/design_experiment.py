@@ -11,7 +11,9 @@ on the new sequences and targets, the sequences beside it (one per lead tripod,
 ``sequences/<OUT>_a.json``, ``_b.json``; with ``[design] one_sequence`` or ``a_for_both`` one
 for both, ``<OUT>.json``) and the model's prediction of both leads' leaps
 (``sequences/<OUT>_prediction.json``, the experiment's ``[leap] model_design``). Nothing is
-refined on the robot: the robot only supplies the states the leap starts from.
+refined on the robot: the robot only supplies the states the leap starts from (with
+``[design] from_first_release``: its states after the first release of the config's first
+step, which the design keeps).
 """
 
 from __future__ import annotations

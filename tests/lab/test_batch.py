@@ -263,8 +263,8 @@ def test_kill_9_then_resume_on_two_workers_gives_the_rows_of_one_process(tmp_pat
 
 
 @pytest.mark.parametrize("presses", [1, 2])
-def test_ctrl_c_ends_quietly_and_the_rerun_resumes_with_nothing_lost_or_repeated(tmp_path,
-                                                                                  presses):
+def test_ctrl_c_ends_quietly_and_the_rerun_resumes_with_nothing_lost_or_repeated(
+        tmp_path, presses, as_a_terminal_starts_it):
     """Ctrl-C as a terminal sends it, to the whole process group (the batch and its Dask
     workers), once or twice: one line on stderr naming the trials stored and how to resume,
     no traceback from the client or the workers, exit status 130; the rerun runs exactly the
@@ -276,7 +276,8 @@ def test_ctrl_c_ends_quietly_and_the_rerun_resumes_with_nothing_lost_or_repeated
     proc = subprocess.Popen([sys.executable, "-m", "hexleap", "batch", str(config_path),
                              "--out", str(out), "--workers", "2"],
                             env=env, start_new_session=True, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
+                            stderr=subprocess.PIPE, text=True,
+                            preexec_fn=as_a_terminal_starts_it)
     deadline = time.monotonic() + 60
     while len(list((out / "trials").glob("trial_*.npz"))) < 3 and time.monotonic() < deadline:
         time.sleep(0.05)

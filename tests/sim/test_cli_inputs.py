@@ -222,7 +222,8 @@ def test_absurd_simulation_settings_are_refused_before_the_run(tmp_path, table, 
     (["model", "calibrate", str(RUN_TOML.parent / "calibration.toml"), "--workers", "2",
       "--out", "{tmp}"], 6.0),  # differential evolution on a pool of 2
 ])
-def test_ctrl_c_in_a_command_with_a_pool_ends_quietly(tmp_path, args, after_s):
+def test_ctrl_c_in_a_command_with_a_pool_ends_quietly(tmp_path, args, after_s,
+                                                      as_a_terminal_starts_it):
     """Ctrl-C as a terminal sends it (to the process group): the pool's workers leave it to
     the command, which says it was interrupted, one line, exit 130."""
     import os
@@ -231,7 +232,8 @@ def test_ctrl_c_in_a_command_with_a_pool_ends_quietly(tmp_path, args, after_s):
     proc = subprocess.Popen([sys.executable, "-m", "hexleap",
                              *[a.format(tmp=tmp_path / "out") for a in args]],
                             start_new_session=True, stdout=subprocess.DEVNULL,
-                            stderr=subprocess.PIPE, text=True)
+                            stderr=subprocess.PIPE, text=True,
+                            preexec_fn=as_a_terminal_starts_it)
     time.sleep(after_s)
     os.killpg(proc.pid, signal.SIGINT)
     _, err = proc.communicate(timeout=60)

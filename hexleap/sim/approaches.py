@@ -70,7 +70,6 @@ def robot_approaches(config: ExperimentConfig, leap: LeapSettings, base: Path,
     return out
 
 
-
 def _run_on(app: Approach, trial: LeapTrial, run_on_s: float) -> Approach:
     """``app`` with the state of its ``trial`` (back at the trigger tick) run on into the
     leap by ``run_on_s`` and one tick."""

@@ -201,8 +201,8 @@ def _write(files, data: dict[str, Any], gait_config: Path, config, designs, targ
     reached = ("to the first release (the first step the gait config's)"
                if settings.from_first_release else "to the trigger")
     note = (f"designed on the sagittal model by `hexleap plan leap --gait-config "
-            f"{gait_config.name} --write-config {out.name}` from {len(approaches)} robot "
-            f"approaches {reached}, not refined on the robot")
+            f"{gait_config.name} --write-config {out.name}` from "
+            f"{approaches_used(approaches, designs)} {reached}, not refined on the robot")
     prediction = {"note": f"the sagittal model's prediction of the leap, {note}",
                   "settings": asdict(settings), "by_lead": {},
                   "leap_predictions": sum(predictions.values())}
@@ -249,6 +249,16 @@ def _write(files, data: dict[str, Any], gait_config: Path, config, designs, targ
               "regulation's target(s) are the design's.\n"
               f"`hexleap sim run {out.as_posix()} --json`")
     write_text(out, toml_text(body, header), "--write-config")
+
+
+def approaches_used(approaches, groups) -> str:
+    """Which of the robot's approaches the design searched on, in words: all of them, or
+    (``[design] a_for_both``) those led by a tripod that has a sequence group."""
+    used = sum(any(a.lead in group for group in groups) for a in approaches)
+    if used == len(approaches):
+        return f"{used} robot approaches"
+    leads = "".join(sorted(set("".join(groups))))
+    return f"the {used} {leads}-led of {len(approaches)} robot approaches"
 
 
 def _rebased(data: dict[str, Any], src: Path, dst: Path) -> dict[str, Any]:

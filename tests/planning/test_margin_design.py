@@ -360,3 +360,15 @@ def test_the_search_width_narrows_the_bounds_about_the_start():
     pinned = np.array(search_bounds(x0, {DESIGN_VECTOR[0][0]: 1.0}, 0.2))
     assert pinned[0] == pytest.approx([x0[0], x0[0]], abs=1e-8)
     assert np.allclose(pinned[1:], narrow[1:])
+
+
+def test_the_design_note_counts_the_approaches_it_searched_on():
+    """a_for_both designs on the A-led approaches alone; the sequence's note says how many."""
+    from types import SimpleNamespace
+
+    from hexleap.sim.design_experiment import approaches_used
+
+    runs = [SimpleNamespace(lead=x) for x in "ABBAAB"]
+    assert approaches_used(runs, ["A"]) == "the 3 A-led of 6 robot approaches"
+    assert approaches_used(runs, ["A", "B"]) == "6 robot approaches"
+    assert approaches_used(runs, ["AB"]) == "6 robot approaches"

@@ -217,9 +217,12 @@ def analyse(res: LeapTrialResult, rec: TickRecord, ctl: LeapController, seq: Lea
         return
     a2, b2 = max(second, key=lambda ab: t[ab[1]] - t[ab[0]])
     first = [(a, b) for a, b in flights if t0 <= t[a] and b <= a2 and (a, b) != (a2, b2)]
-    # second touch-down: start of the contact run that ends at the second lift-off
+    # second touch-down: the first contact after the first step's flight; a stance can
+    # bounce (ticks off the ground, shorter than a flight), so not the start of the contact
+    # run that ends at the second lift-off. No first flight: that run's start.
     runs = [(a, b) for a, b in _intervals(contact) if b == a2]
-    td2 = runs[0][0] if runs else a2
+    td2 = (max(first, key=lambda ab: t[ab[1]] - t[ab[0]])[1] if first
+           else runs[0][0] if runs else a2)
     # each event at its physics step: a take-off is the last state on the ground before a
     # flight, a touch-down the first one after it
     res.second_touchdown_s = rec.ground_first[td2]

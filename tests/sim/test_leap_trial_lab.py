@@ -80,18 +80,29 @@ def test_shipped_hurdle_runs_through_the_kind_with_the_trials_verdict(both):
     assert {"run", "first_step", "second_step", "landing"} <= phases
     assert a["sim_qpos"].shape[0] == len(a["sim_time_s"])
     # the plate before the hurdle carries the second step's push: more than body weight, and
-    # most of the vertical impulse the robot's own momentum change in that stance needs
+    # most of the vertical impulse the robot's own momentum change in that stance needs (the
+    # plate samples the contact forces once a tick, 500 Hz, and the touch-down's spikes last
+    # a few physics steps: over the lab's approaches it weighs 88-110 % of the need; a leg
+    # off the plate costs a quarter and more)
     assert a["plate_force"][:, 2].max() > 6.0 * 9.81
     from hexleap.report.trial_view import Trial
     grf = Trial(0, row, a).second_step_grf()
-    assert grf["plate_impulse"] > 0.9 * grf["needed_impulse"]
+    assert grf["plate_impulse"] > 0.85 * grf["needed_impulse"]
     # the model's predicted force rides along, its second step from the robot's P_C
     t_m = a["model_grf_time_s"]
     second = t_m[np.flatnonzero(np.isnan(t_m))[0] + 1:]
     assert second[0] == pytest.approx(row["second_touchdown_s"], abs=0.002)  # a tick
     assert grf["model_impulse"] > 0
-    # the model's prediction starts at the trigger
-    assert a["model_time_s"][0] == pytest.approx(row["first_touchdown_s"])
+    # the design's leap is drawn from where the design started it: the trigger, or (a design
+    # from the robot's first release) the tick after that release
+    design = json.loads((EXPERIMENTS / "sequences" / "hurdle_prediction.json").read_text())
+    start = design["first"]["trajectory"]["t"][0]
+    if design["settings"].get("from_first_release"):
+        t_release1 = design["A"]["knots"]["t_release1"]
+        assert t_release1 < start <= t_release1 + 2 * 0.002 + 1e-9
+    else:
+        assert start == pytest.approx(0.0)
+    assert a["model_time_s"][0] == pytest.approx(row["first_touchdown_s"] + start)
     assert np.isfinite(a["model_vx"]).sum() > 100
     # the rangefinder saw the hurdle approach: readings shrink from its far range
     r = a["range_m"][np.isfinite(a["range_m"])]

@@ -17,12 +17,14 @@ single-threaded worker processes, closed on leaving, a Ctrl-C stopping it cleanl
 
 from __future__ import annotations
 
+import _thread
 import logging
 import re
 import signal
 import socket
 import struct
 import subprocess
+import sys
 import threading
 import time
 from contextlib import contextmanager
@@ -145,11 +147,17 @@ def git_revision() -> str:
         return ""
 
 
+def _interrupt_main_soon() -> None:
+    time.sleep(0.01)
+    _thread.interrupt_main(signal.SIGINT)
+
+
 @contextmanager
 def _ctrl_c_stops_once():
     """Around a batch on the main thread: the first Ctrl-C (SIGINT) raises KeyboardInterrupt
     in this thread, every later one is ignored while the batch stops (a double Ctrl-C does
-    not interrupt the clean-up); SIGINT is blocked for the threads and worker processes
+    not interrupt the clean-up; one that Python drops, raised inside a garbage-collection
+    callback, is raised again); SIGINT is blocked for the threads and worker processes
     started inside (they inherit the mask), so a terminal's Ctrl-C, sent to the whole
     process group, reaches only this thread and no worker prints a traceback."""
     if threading.current_thread() is not threading.main_thread():  # signals are the main's
@@ -157,6 +165,7 @@ def _ctrl_c_stops_once():
         return
     stopping = False
     logging_disabled = logging.root.manager.disable
+    previous_hook = sys.unraisablehook
 
     def on_sigint(signum, frame):
         nonlocal stopping
@@ -166,12 +175,26 @@ def _ctrl_c_stops_once():
             logging.disable(logging.CRITICAL)
             raise KeyboardInterrupt
 
+    def on_unraisable(unraisable):
+        # the handler ran inside a garbage-collection callback or a __del__ (Dask has both),
+        # where Python prints the KeyboardInterrupt and drops it: deliver it again, at once
+        nonlocal stopping
+        if stopping and isinstance(unraisable.exc_value, KeyboardInterrupt):
+            stopping = False
+            # from another thread: the handler then runs in the main thread's own code, once
+            # this hook has returned (raised in here, Python would drop it again)
+            threading.Thread(target=_interrupt_main_soon, daemon=True).start()
+            return
+        previous_hook(unraisable)
+
     previous = signal.signal(signal.SIGINT, on_sigint)
+    sys.unraisablehook = on_unraisable
     blocked = hasattr(signal, "pthread_sigmask")
     try:
         yield _SigintGate(blocked)
     finally:
         signal.signal(signal.SIGINT, previous)
+        sys.unraisablehook = previous_hook
         logging.disable(logging_disabled)
 
 

@@ -242,19 +242,13 @@ def run_instrumented(config: ExperimentConfig, seed: int | None = None,
     truth = _Truth(n, phases=hasattr(controller, "phase"),
                    nq=m.nq if instruments.full_state else 0, nv=m.nv)
     substeps = sim.substeps
-    chunk = math.gcd(substeps, plate.every) if plate else substeps
-    steps = 0  # physics steps done
+    plate_step = (lambda: plate.add_step(d)) if plate else None
     failed, reason, warnings = False, "", ""
     diverged: SimulationDiverged | None = None
     try:
         for i in range(n):
             d.ctrl[:] = sim.voltages(controller)
-            for _ in range(substeps // chunk):
-                sim.advance(chunk)
-                steps += chunk
-                if plate and steps % plate.every == 0:
-                    sim.solve_contact_forces()
-                    plate.sample(d.time, d)
+            sim.advance(substeps, forces=plate_step)
             truth.record(sim, controller, instruments.rangefinder)
             t = d.time
             if markers and markers.due(t):

@@ -8,12 +8,11 @@ lab (a test checks). What that costs:
 
 * The leap steps a control period with :meth:`RobotSim.advance` (ending with ``mj_step1``), so
   after a tick sites, sensors and contacts belong to the tick's state, as in the lab's
-  running trials; the plate solves that state's contact forces first
-  (:meth:`RobotSim.solve_contact_forces`, which leaves the trajectory unchanged). The IMU's
-  accelerometer is that of the tick's last physics step.
-* The force plate samples at the control rate (500 Hz, not the plate's usual 1 kHz). Its
-  rectangle lies on the runway before the hurdle (:data:`PLATE_BEHIND_D_J_M`), under the
-  leap's second step.
+  running trials. The IMU's accelerometer is that of the tick's last physics step.
+* The force plate samples at the control rate (500 Hz, not the plate's usual 1 kHz), each
+  sample the mean of the tick's physics steps' forces (the loop's ``on_step`` hook: the plate's
+  low-pass, :mod:`hexleap.sensors.force_plate`). Its rectangle lies on the runway before the
+  hurdle (:data:`PLATE_BEHIND_D_J_M`), under the leap's second step.
 * ``range_m``: the IR rangefinder's reading as the controller uses it (front of the robot to
   the obstacle, :meth:`ObstacleRanger.front_distance`), one sample per fresh reading, NaN when
   it saw no obstacle.
@@ -134,9 +133,6 @@ class LeapLab:
             self.markers.sample(t, sim.marker_positions())
         if self.imu and self.imu.due(t):
             self.imu.sample(t, sim.imu_gyro(), sim.imu_accel())
-        if self.plate:
-            sim.solve_contact_forces()  # mj_step1 rebuilt the contacts, not their forces
-            self.plate.sample(t, d)
         if self.inst.rangefinder and trial.sensor.fresh:
             front = trial.ranger.front_distance(trial.sensor.value, trial.rec.pitch[-2]
                                                 if len(trial.rec.pitch) > 1 else 0.0)
@@ -281,6 +277,8 @@ def run_leap_lab(config, leap, base: Path, instruments, duration: float | None =
         if on_tick is not None:
             on_tick(tr, lab)
 
+    d = trial.sim.data
+    step = (lambda: lab.plate.add_step(d)) if lab.plate is not None else None
     if stop == "trigger":
         trig: list[float] = []
 
@@ -289,9 +287,9 @@ def run_leap_lab(config, leap, base: Path, instruments, duration: float | None =
                 trig.append(trial.sim.data.time)
             return bool(trig) and trial.sim.data.time >= trig[0] + STOP_AFTER_TRIGGER_S - 1e-9
 
-        trial.advance(n, stop=after_trigger, on_tick=tick)
+        trial.advance(n, stop=after_trigger, on_tick=tick, on_step=step)
     else:
-        trial.advance(n, on_tick=tick)
+        trial.advance(n, on_tick=tick, on_step=step)
     result = trial.result(predict=True)
     record = result.to_dict()
     arrays = lab.arrays()

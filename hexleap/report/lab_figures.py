@@ -431,10 +431,10 @@ def _fig12_forces(trial: Trial, ax_z, ax_x, replay: dict | None = None) -> dict:
     share = ""
     if out["plate_sees"]:
         rate = 1.0 / float(np.median(np.diff(tp)))
-        share = f" ({rate:.0f} Hz, unfiltered)"
+        share = f" ({rate:.0f} Hz, each sample its period's mean)"
         if g.get("needed_impulse"):
             out["plate_share"] = g["plate_impulse"] / g["needed_impulse"]
-            share = (f" ({rate:.0f} Hz, unfiltered)\nit weighed {100 * out['plate_share']:.0f} % "
+            share = (f" ({rate:.0f} Hz, each sample its period's mean)\nit weighed {100 * out['plate_share']:.0f} % "
                      "of the step's vertical impulse")
     weight = trial.mass() * A.G
     for ax, k, mk, name in ((ax_z, 2, 1, "vertical"), (ax_x, 0, 2, "fore-aft (+ forward)")):

@@ -13,8 +13,12 @@ for).
 
 Recorded: the ground reaction force *on the robot*, world frame (x fore-aft, y lateral, z up;
 standing: +m g), and the centre of pressure (NaN without load). Rate: ``RATE_HZ`` = 1 kHz, the
-force-plate class's usual rate; it must divide the physics rate (4 kHz by default), because
-each sample is one physics state.
+force-plate class's usual rate; it must divide the physics rate (4 kHz by default). Each sample
+is the mean force of the physics steps since the last one (:meth:`ForcePlate.add_step`, called
+once per step with that step's forces solved), stamped at the mean of their start times: a real
+plate's anti-alias low-pass, as a boxcar. The samples' sum times the sample period is then the
+integrator's own impulse, whatever the rate; one physics state a sample would alias a leg's
+impact, whose spike lasts a few physics steps (0.25 ms each), into a 1-2 ms sample period.
 """
 
 from __future__ import annotations
@@ -77,6 +81,14 @@ class ForcePlate:
         self.hi = np.array([cx + hx, cy + hy])
         self._f6 = np.zeros(6)
         self._elliptic = model.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC
+        self._root, self.reach = _robot_reach(model, self.robot)
+        # the steps since the last sample: their forces' sum, the vertical forces' moment
+        # about the origin (x, y) and their start times' sum
+        self._k = 0
+        self._f_sum = np.zeros(3)
+        self._m_sum = np.zeros(2)
+        self._t_sum = 0.0
+        self._h = dt
         self.times: list[float] = []
         self.forces: list[np.ndarray] = []
         self.cops: list[np.ndarray] = []
@@ -119,14 +131,55 @@ class ForcePlate:
                 local[j] = self._f6[:3]
         return np.einsum("kij,ki->kj", frame, local)
 
-    def sample(self, t: float, data: mujoco.MjData) -> None:
-        f, cop = self.force(data)
-        self.times.append(t)
-        self.forces.append(f)
-        self.cops.append(cop)
+    def add_step(self, data: mujoco.MjData) -> None:
+        """One physics step just taken (``mj_step`` or ``mj_step2``: ``data``'s contacts and
+        constraint forces are those the step integrated, from the state it started at); every
+        ``every``-th call writes a sample, the mean over the steps since the last."""
+        # most steps of a run the robot is nowhere near the plate: no contact to look at
+        x, y = data.xpos[self._root, :2].tolist()
+        if (self.lo[0] - self.reach <= x <= self.hi[0] + self.reach
+                and self.lo[1] - self.reach <= y <= self.hi[1] + self.reach):
+            f, cop = self.force(data)
+            self._f_sum += f
+            if f[2] > 1e-9:
+                self._m_sum += f[2] * cop
+        self._t_sum += data.time - self._h
+        self._k += 1
+        if self._k == self.every:
+            k, fz = self._k, self._f_sum[2]
+            self.times.append(self._t_sum / k)
+            self.forces.append(self._f_sum / k)
+            self.cops.append(self._m_sum / fz if fz > 1e-9 else np.full(2, np.nan))
+            self._k, self._t_sum = 0, 0.0
+            self._f_sum = np.zeros(3)
+            self._m_sum = np.zeros(2)
 
     def arrays(self) -> dict[str, np.ndarray]:
         """``plate_time_s``, ``plate_force`` (k, 3) [N], ``plate_cop`` (k, 2) [m]."""
         return {"plate_time_s": np.array(self.times),
                 "plate_force": np.array(self.forces).reshape(-1, 3),
                 "plate_cop": np.array(self.cops).reshape(-1, 2)}
+
+
+REACH_MARGIN_M = 0.02
+"""Added to the robot's rigid reach: what a flexible leg's bending could add [m], generous."""
+
+
+def _robot_reach(model: mujoco.MjModel, robot: np.ndarray) -> tuple[int, float]:
+    """The free-floating root body and the farthest any robot geom can get from it [m]: for
+    each geom, its leg's hip (the root's child body it hangs from) as far as it is now, plus
+    the geom's distance from that hip and its bounding sphere, however the hips turn."""
+    root = int(model.jnt_bodyid[np.flatnonzero(model.jnt_type == mujoco.mjtJoint.mjJNT_FREE)[0]])
+    data = mujoco.MjData(model)
+    if model.nkey:
+        mujoco.mj_resetDataKeyframe(model, data, 0)
+    mujoco.mj_kinematics(model, data)
+    reach = 0.0
+    for g in np.flatnonzero(robot):
+        b = int(model.geom_bodyid[g])
+        while b != root and int(model.body_parentid[b]) != root:
+            b = int(model.body_parentid[b])
+        hip = np.linalg.norm(data.xpos[b] - data.xpos[root])
+        reach = max(reach, hip + np.linalg.norm(data.geom_xpos[g] - data.xpos[b])
+                    + model.geom_rbound[g])
+    return root, float(reach) + REACH_MARGIN_M

@@ -152,7 +152,7 @@ class LeapTrial:
         """The robot at its leap's trigger (the state the trigger tick's controller step
         saw), once the leap has started: what the model's prediction starts from."""
 
-    def advance(self, n: int, stop=None, on_tick=None) -> bool:
+    def advance(self, n: int, stop=None, on_tick=None, on_step=None) -> bool:
         """Up to ``n`` control ticks (stop early when ``stop(controller)`` is true). False when
         the simulation diverged (recorded as a failed trial).
 
@@ -165,7 +165,9 @@ class LeapTrial:
 
         ``on_tick(trial)``, if given, is called after each tick's step and bookkeeping: an
         observer (the lab's instruments) that may read the state but must not change it; the
-        trial's physics and record are the same with or without it (a test checks)."""
+        trial's physics and record are the same with or without it (a test checks).
+        ``on_step()``, the same kind of observer, is called after every physics step with
+        that step's contact forces solved (:meth:`RobotSim.advance`'s ``forces``)."""
         sim, ctl, sensor, ranger, rec = self.sim, self.ctl, self.sensor, self.ranger, self.rec
         d, ix = sim.data, sim.index
         front_off = self.config.params.body.length / 2
@@ -267,7 +269,7 @@ class LeapTrial:
                 # far from the obstacle nothing can touch it and no leap flight happens: the
                 # plain step (the same trajectory) without the per-step watch
                 watched = x_now >= self._watch_from
-                sim.advance(substeps, watch if watched else None)
+                sim.advance(substeps, watch if watched else None, on_step)
                 if seen[:-2].any():
                     for k in np.flatnonzero(seen[:-2]):
                         self.touched.add(self.obstacle_names[k])

@@ -201,12 +201,17 @@ class RobotSim(RobotReadout):
         self.data.ctrl[:] = self.voltages(controller)
         self.advance(self.substeps)
 
-    def advance(self, nsteps: int, watch: Callable[[], None] | None = None) -> None:
+    def advance(self, nsteps: int, watch: Callable[[], None] | None = None,
+                forces: Callable[[], None] | None = None) -> None:
         """``nsteps`` physics steps at the current controls, then the warning check.
 
         dm_control's stepping: the state ends consistent with its sensors (module docstring).
-        Instruments that sample between a control step's substeps (the force plate) call this
-        with a part of ``substeps``; the trajectory is the same as one ``mj_step(n)``.
+        The trajectory is the same as one ``mj_step(n)``, whatever is watched.
+
+        ``forces()``, if given, is called once for every physics step right after it (its
+        ``mj_step2``, or the whole ``mj_step``), while ``data``'s contacts and constraint forces
+        are the ones that step integrated: an instrument that integrates forces (the force
+        plate, :meth:`~hexleap.sensors.force_plate.ForcePlate.add_step`).
 
         ``watch()``, if given, is called once for every new state the step passes through
         (after each intermediate ``mj_step``, whose position-stage sensors describe the state
@@ -215,13 +220,18 @@ class RobotSim(RobotReadout):
         the trajectory is the same with or without it (a test checks)."""
         m, d = self.model, self.data
         mujoco.mj_step2(m, d)
-        if watch is None:
+        if forces is not None:
+            forces()
+        if watch is None and forces is None:
             if nsteps > 1:
                 mujoco.mj_step(m, d, nsteps - 1)
         else:
             for _ in range(nsteps - 1):
                 mujoco.mj_step(m, d)
-                watch()
+                if forces is not None:
+                    forces()
+                if watch is not None:
+                    watch()
         mujoco.mj_step1(m, d)
         if watch is not None:
             watch()

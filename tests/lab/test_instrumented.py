@@ -214,3 +214,30 @@ def test_a_controller_row_and_phase_join_the_trial(scene):
     assert "d_j" not in out.row
     assert list(out.arrays["sim_phase"][:10]) == ["approach"] * 10
     assert set(out.arrays["sim_phase"][10:]) == {"leap"}
+
+
+def test_a_running_robots_plate_impulse_is_its_change_of_momentum_at_any_rate(scene):
+    """Each plate sample is the mean force of its period's physics steps, so over a running
+    robot's stances (feet striking, the shell bouncing) sum (F_z - m g) T = m dv_z holds at
+    500 Hz as at the physics rate, as it does for a real plate with its anti-alias filter; a
+    plate reading one physics state per sample misses most of each impact's spike."""
+    from hexleap.params import default_params
+    from hexleap.sensors.force_plate import PlateSpec
+
+    m = default_params().body.mass
+    g = -scene.opt.gravity[2]
+    for rate in (500.0, 4000.0):
+        out = run_instrumented(ExperimentConfig(), seed=2, duration=0.6, model=scene,
+                               instruments=Instruments(plate=PlateSpec(size=(40.0, 10.0),
+                                                                       rate=rate),
+                                                       markers=None, imu=None))
+        a = out.arrays
+        t, fz, dt = a["plate_time_s"], a["plate_force"][:, 2], 1.0 / rate
+        ts, vz = a["sim_time_s"], a["sim_vz"]
+        ia, ib = np.searchsorted(ts, 0.1), len(ts) - 1
+        w = (t >= ts[ia] - 1e-9) & (t < ts[ib] - 1e-9)
+        assert w.sum() == pytest.approx((ts[ib] - ts[ia]) * rate, abs=0.5)
+        assert fz[w].max() > 2 * m * g  # impacts, not a quiet stand
+        impulse = np.sum(fz[w] - m * g) * dt
+        # against a weight impulse of 30 N s over the window
+        assert impulse == pytest.approx(m * (vz[ib] - vz[ia]), abs=1e-3), rate

@@ -47,3 +47,25 @@ def test_vectorised_contact_forces_equal_mujocos_mj_contactforce(model):
     assert data.ncon > 6 and abs(a[0][0]) > 0.1
     np.testing.assert_allclose(a[0], b[0], rtol=1e-12, atol=1e-12)
     np.testing.assert_allclose(a[1], b[1], rtol=1e-12, atol=1e-12)
+
+
+def test_the_plate_skips_no_contact_when_the_robot_is_far(model):
+    """The plate looks at contacts only while the robot could reach its rectangle: a robot
+    stood on the plate's edge, its legs turned every way, is inside that reach."""
+    import mujoco
+    data = mujoco.MjData(model)
+    plate = ForcePlate(model)
+    legs = [j for j in range(model.njnt) if model.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE
+            and "hip" in mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, j)]
+    assert len(legs) == 6
+    far = 0.0
+    for angle in np.linspace(0, 2 * np.pi, 13):
+        mujoco.mj_resetDataKeyframe(model, data, 0)
+        for j in legs:
+            data.qpos[model.jnt_qposadr[j]] = angle
+        mujoco.mj_kinematics(model, data)
+        robot = np.flatnonzero(model.geom_bodyid != 0)
+        root = data.xpos[plate._root, :2]
+        far = max(far, (np.linalg.norm(data.geom_xpos[robot, :2] - root, axis=1)
+                        + model.geom_rbound[robot]).max())
+    assert far < plate.reach

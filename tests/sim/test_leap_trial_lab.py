@@ -207,12 +207,6 @@ def test_shipped_lab_configs_are_valid_hurdle_batches(name, trials):
     assert len({s.start_distance for s in specs}) == trials
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "reported, not loosened: the plate samples the contact forces once a tick (500 Hz) and the "
-    "second touch-down's spikes last a few physics steps; on the shipped trial it weighs 0.88 "
-    "of the impulse the robot's momentum change needs (over the lab's approaches 0.88-1.10; "
-    "moving the plate 2.5 cm either way does not change it). A plate averaging each tick's "
-    "physics steps is the fix"))
 def test_the_plate_weighs_most_of_the_second_steps_impulse(both):
     """Most of the vertical impulse the robot's own momentum change in the second stance needs
     passes through the plate before the hurdle (a leg off it costs a quarter and more)."""

@@ -3,7 +3,8 @@
 :func:`bar` is a tqdm bar that shows at once when stderr is a terminal and, off a terminal (a
 log file, a pipe), only once the work has run :data:`SHOW_AFTER_S`; it redraws at most every
 :data:`REFRESH_S` on a terminal and :data:`LOG_REFRESH_S` off one, and leaves no line behind
-on a terminal.
+on a terminal. Off a terminal each redraw is a line of its own (:class:`_LogLines`): a log that
+holds both streams reads as lines, the command's messages between the bar's.
 
 :func:`simulated` counts simulated seconds: inside it, every
 :meth:`~hexleap.sim.simulation.RobotSim.advance` of this process adds its steps' time to the
@@ -36,13 +37,36 @@ def _is_terminal(stream) -> bool:
         return False
 
 
+class _LogLines:
+    """A bar's stream off a terminal: tqdm redraws in place with carriage returns and clears
+    with blanks, which a log file keeps as one ever longer line and text run into it; here
+    each redraw becomes a line and a clearing nothing."""
+
+    def __init__(self, stream) -> None:
+        self.stream = stream
+
+    def write(self, text: str) -> int:
+        line = text.replace("\r", "").rstrip()
+        if line:
+            self.stream.write(line + "\n")
+        return len(text)
+
+    def flush(self) -> None:
+        self.stream.flush()
+
+
+def bar_stream():
+    """Where a bar draws: stderr, off a terminal through :class:`_LogLines`."""
+    return sys.stderr if _is_terminal(sys.stderr) else _LogLines(sys.stderr)
+
+
 def bar(total: float | None = None, unit: str = "it", desc: str = "",
         bar_format: str | None = None):
     """A tqdm bar on stderr (see the module docstring); ``total`` None: a counter."""
     from tqdm import tqdm
 
     tty = _is_terminal(sys.stderr)
-    return tqdm(total=total, unit=unit, desc=desc, file=sys.stderr, dynamic_ncols=True,
+    return tqdm(total=total, unit=unit, desc=desc, file=bar_stream(), dynamic_ncols=True,
                 leave=False if tty else True, delay=0.0 if tty else SHOW_AFTER_S,
                 mininterval=REFRESH_S if tty else LOG_REFRESH_S, bar_format=bar_format)
 

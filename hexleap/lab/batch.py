@@ -26,6 +26,7 @@ from hexleap.config_tables import check_number
 from hexleap.errors import HexleapError, Interrupted
 from hexleap.lab.batch_config import BatchConfig, check_trials
 from hexleap.cluster import dask_client, git_revision
+from hexleap.progress import bar_stream
 from hexleap.lab.kinds import TRIAL_KINDS
 from hexleap.lab.store import ResultStore
 from hexleap.lab.trial import TrialOutcome, TrialSpec
@@ -167,7 +168,7 @@ def run_on_client(client, todo: list[TrialSpec], store: ResultStore, rows: dict,
 
     total = len(todo) + initial if total is None else total
     bar = tqdm(total=total, initial=initial, unit="trial", disable=not progress,
-               file=sys.stderr, dynamic_ncols=True)
+               file=bar_stream(), dynamic_ncols=True)
     last_table = time.perf_counter()
     try:
         futures = {client.submit(execute, spec, pure=False,

@@ -100,3 +100,21 @@ def test_the_calibration_progress_callback_never_stops_the_search():
     calls = []
     callback = _each_generation(lambda: calls.append(1) or True)
     assert callback(intermediate_result=None) is None and calls == [1]
+
+
+def test_off_a_terminal_every_redraw_and_message_is_a_line_of_its_own(monkeypatch, capsys):
+    """A log holding both streams (``cmd > log 2>&1``): the bar's redraws and the command's
+    messages each on their own line, none run into another, no carriage returns."""
+    monkeypatch.setattr(progress, "SHOW_AFTER_S", 0.0)
+    monkeypatch.setattr(progress, "LOG_REFRESH_S", 0.0)
+    monkeypatch.setattr(sys, "stdout", sys.stderr)  # one log for both
+    with progress.bar(None, " step", "design") as b:
+        for k in range(3):
+            b.write(f"message {k}", file=sys.stdout)
+            b.update(1)
+    err = capsys.readouterr().err
+    lines = err.splitlines()
+    assert "\r" not in err and [ln for ln in lines if ln.startswith("message")] == [
+        "message 0", "message 1", "message 2"]
+    bars = [ln for ln in lines if not ln.startswith("message")]
+    assert bars and all(ln.startswith("design: ") and ln.count("design:") == 1 for ln in bars)

@@ -1,7 +1,7 @@
 """The lab report's figures (``hexleap report``), one function each (matplotlib, Agg): Figs.
-10-12 of the paper's Sec. V and the outcomes against the drawn parameters. Each takes the report's trials and
-returns what it measured (for the text) after writing its PNG; a figure whose arrays are
-missing is not drawn and says so in what it returns."""
+10-12 of the paper's Sec. V and the outcomes against the drawn parameters. Each takes the
+report's trials and returns what it measured (for the text) after writing its PNG; a figure
+whose arrays are missing is not drawn and says so in what it returns."""
 
 from __future__ import annotations
 
@@ -434,8 +434,8 @@ def _fig12_forces(trial: Trial, ax_z, ax_x, replay: dict | None = None) -> dict:
         share = f" ({rate:.0f} Hz, each sample its period's mean)"
         if g.get("needed_impulse"):
             out["plate_share"] = g["plate_impulse"] / g["needed_impulse"]
-            share = (f" ({rate:.0f} Hz, each sample its period's mean)\nit weighed {100 * out['plate_share']:.0f} % "
-                     "of the step's vertical impulse")
+            share += (f"\nit weighed {100 * out['plate_share']:.0f} % of the step's vertical "
+                      "impulse")
     weight = trial.mass() * A.G
     for ax, k, mk, name in ((ax_z, 2, 1, "vertical"), (ax_x, 0, 2, "fore-aft (+ forward)")):
         if out["plate_sees"]:

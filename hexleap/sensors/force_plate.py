@@ -4,8 +4,9 @@
 The paper's plate is a Bertec 4060-07 (Sec. V): 0.4 m x 0.6 m (the "4060"), flush with the
 runway. We lay it 0.4 m fore-aft by 0.6 m across: the robot's tracks are 0.45 m apart (shell
 plus legs), so only across does the plate carry all six legs of a robot standing on it.
-We model it as a *region of the floor*, not a separate geom: a box flush with a plane would give a leg on it two overlapping contacts (plane and box) and a stiffer ground exactly
-where we measure. The floor's contacts whose contact point lies inside the plate's rectangle
+We model it as a *region of the floor*, not a separate geom: a box flush with a plane would
+give a leg on it two overlapping contacts (plane and box) and a stiffer ground exactly where we
+measure. The floor's contacts whose contact point lies inside the plate's rectangle
 are the plate's; the force on the robot is summed over them from MuJoCo's constraint forces
 (``mj_contactForce``, rotated to the world frame). Obstacles or other static geoms on the
 plate are not counted (the real plate would weigh them once, a constant offset it is zeroed

@@ -470,9 +470,11 @@ def _fig12_forces(trial: Trial, ax_z, ax_x, replay: dict | None = None) -> dict:
         ax.set_ylabel(f"{name} ground reaction force [N]")
     top = max([weight] + [float(np.nanmax(line.get_ydata())) for line in ax_z.get_lines()
                           if len(line.get_ydata())])
-    ax_z.set_ylim(top=1.3 * top)  # room for the legend above the curves
+    ax_z.set_ylim(top=1.8 * top)  # room for the legend (six lines) above the curves
     ax_z.axhline(weight, color="0.6", lw=0.6, ls="-.")
-    ax_z.text(1e3 * lo, weight, " body weight", fontsize=7, va="bottom", color="0.4")
+    # at the right, after the take-off: no curve there to cross the words
+    ax_z.text(1e3 * hi, weight, "body weight ", fontsize=7, va="bottom", ha="right",
+              color="0.4")
     ax_z.set_title("second step: vertical GRF on the robot", fontsize=9)
     ax_x.set_title("second step: fore-aft GRF on the robot (lines as left)", fontsize=9)
     ax_z.legend(fontsize=7, loc="upper right")

@@ -22,6 +22,8 @@ def _kind(path: Path) -> str:
     if path.parent.name == "params":
         return "params"
     tables = set(read_config(path))
+    if tables == {"design"}:
+        return "design"
     for kind, marks in (("batch", {"batch", "trial"}), ("refine", {"refine"}),
                         ("study", {"study"}), ("calibration", {"free", "targets"}),
                         ("leap", {"leap"})):
@@ -49,6 +51,10 @@ def _load(path: Path):
         start.settings, start.config, start.leap, start.base = s, config, leap, base
         start._start_sequence()
         return s
+    if kind == "design":
+        from hexleap.config_tables import from_table
+        from hexleap.planning.margin_design import DesignSettings
+        return from_table(DesignSettings, read_config(path)["design"], "design")
     if kind == "study":
         from hexleap.model.studies import load_study
         return load_study(path)
@@ -71,7 +77,8 @@ def _load(path: Path):
 
 def test_there_are_configs_of_every_kind_and_few_at_the_top():
     kinds = {_kind(p) for p in CONFIGS}
-    assert kinds == {"params", "batch", "refine", "study", "calibration", "leap", "experiment"}
+    assert kinds == {"params", "batch", "refine", "study", "calibration", "leap", "experiment",
+                     "design"}
     assert len(TOP) <= 15, [p.name for p in TOP]
     for name in ("lab_default", "hurdle", "hurdle_trials", "hurdle_sweep", "ditch", "run",
                  "regulation_fig10", "stride_regulation"):
@@ -96,7 +103,8 @@ def test_the_readme_lists_every_top_level_config_with_the_command_that_runs_it()
 
 def test_every_sequence_file_is_used_by_a_config():
     """A sequence or design file no config names is a leftover (git history keeps them);
-    a ``.refine.json`` beside a used sequence is its refinement record."""
+    a ``.refine.json`` beside a used sequence is its refinement record, a ``_design.toml``
+    its design's ``[design]`` table."""
     named = set()
     for path in CONFIGS:
         leap = read_config(path).get("leap", {})
@@ -104,8 +112,22 @@ def test_every_sequence_file_is_used_by_a_config():
             if key in leap:
                 named.add((path.parent / leap[key]).resolve())
     for f in sorted((EXPERIMENTS / "sequences").iterdir()):
-        used = f.with_name(f.name.replace(".refine.json", ".json")).resolve()
+        used = f.with_name(f.name.replace(".refine.json", ".json")
+                           .replace("_design.toml", ".json")).resolve()
         assert used in named, f"experiments/sequences/{f.name} is named by no config"
+
+
+def test_the_shipped_design_table_is_the_one_its_prediction_was_designed_with():
+    """``sequences/hurdle_design.toml`` is what ``plan leap --design`` ran: the design's
+    prediction file records the settings the search used (its first round's)."""
+    import json
+
+    from hexleap.config_tables import from_table
+    from hexleap.planning.margin_design import DesignSettings
+    table = from_table(DesignSettings, read_config(
+        EXPERIMENTS / "sequences" / "hurdle_design.toml")["design"], "design")
+    used = json.loads((EXPERIMENTS / "sequences" / "hurdle_prediction.json").read_text())
+    assert used["settings"] == json.loads(json.dumps(asdict(table)))
 
 
 def _own_keys(path: Path, stop: Path) -> set[tuple[str, ...]]:

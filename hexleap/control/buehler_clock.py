@@ -69,6 +69,10 @@ class GaitParams:
     steer_limit_deg: float = setting(
         10.0, "Largest left-right difference of the slow swing the heading hold asks for.",
         unit="deg", lo=0.0, hi=45.0)
+    runout_steer_gain: float | None = setting(
+        None, "The heading hold's gain (as steer_gain) while running on after a leap's "
+        "landing, which turns the robot by tens of degrees in half a second where the "
+        "approach runs straight; not set: steer_gain.", lo=0.0, hi=20.0)
 
     def __post_init__(self) -> None:
         check_fields(self, "gait")

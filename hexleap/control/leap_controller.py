@@ -354,20 +354,24 @@ class LeapController:
             self._update_running(t, td, front, fresh, edge)
         if self._leap_t0 is not None:
             if self._reference.resumed:  # running on after the landing: steer back
-                self._steer(self._reference.clock, yaw_rate)
+                self._steer(self._reference.clock, yaw_rate, runout=True)
             return self._leap_voltage(t, q, w, imu)
         self._steer(self.clock, yaw_rate)
         q_ref, w_ref = self.clock.reference(t)
         return self.pd(q_ref, w_ref, q, w)
 
-    def _steer(self, clock: BuehlerClock, yaw_rate: float) -> None:
+    def _steer(self, clock: BuehlerClock, yaw_rate: float, runout: bool = False) -> None:
         """The heading hold: the running clock's left-right slow-swing difference from the
-        heading error and the yaw rate (a robot turned left, heading > 0, steers right)."""
+        heading error and the yaw rate (a robot turned left, heading > 0, steers right);
+        ``runout``: running on after the landing (:attr:`GaitParams.runout_steer_gain`)."""
         g = self.gait
-        if g.steer_gain or g.steer_rate_gain:
+        gain = g.steer_gain
+        if runout and g.runout_steer_gain is not None:
+            gain = g.runout_steer_gain
+        if gain or g.steer_rate_gain:
             limit = math.radians(g.steer_limit_deg)
-            clock.set_steer(min(max(g.steer_gain * self.heading + g.steer_rate_gain
-                                    * yaw_rate, -limit), limit))
+            clock.set_steer(min(max(gain * self.heading + g.steer_rate_gain * yaw_rate,
+                                    -limit), limit))
 
     def _edge_running(self, t, td, edge) -> None:
         """Running toward the ditch with an edge trigger: note the sighting, then start the

@@ -179,3 +179,38 @@ def test_the_heading_hold_steers_against_a_scripted_yaw():
     for k in range(100):
         off.step(k * 0.002, zeros, zeros, None, False, yaw_rate=rate)
     assert off.clock.a.steer_next == 0.0
+
+
+def test_after_the_landing_the_heading_hold_steers_with_its_run_out_gain():
+    """``runout_steer_gain``: while running on after a leap the resumed clock steers with that
+    gain, before the leap the running clock with ``steer_gain``; unset, the run-out steers
+    with ``steer_gain`` too."""
+    import math
+
+    import numpy as np
+
+    from hexleap.control.buehler_clock import GaitParams
+    from hexleap.control.leap_controller import LeapController, sequence_from_knots
+    from hexleap.planning.leap_sequence import SequenceKnots
+    zeros, rate, dt = np.zeros(6), math.radians(2.0), 0.002
+
+    def steers(gait):
+        """(steer over heading before the leap, the same on the resumed clock)."""
+        ctl = LeapController(gait, sequence_from_knots(SequenceKnots(), gait), 24.0,
+                             trigger_time=0.4)
+        before = after = None
+        for k in range(1500):
+            ctl.step(k * dt, zeros, zeros, None, False, yaw_rate=rate)
+            ref = ctl.leap_reference
+            if ref is None:
+                before = ctl.clock.a.steer_next / ctl.heading if ctl.heading else None
+            elif ref.resumed:
+                after = ref.clock.a.steer_next / ctl.heading
+        return before, after
+
+    g = GaitParams(steer_gain=2.0, steer_rate_gain=0.0, steer_limit_deg=40.0)
+    before, after = steers(g)
+    assert before == pytest.approx(2.0) and after == pytest.approx(2.0)
+    before, after = steers(GaitParams(steer_gain=2.0, steer_rate_gain=0.0,
+                                      steer_limit_deg=40.0, runout_steer_gain=5.0))
+    assert before == pytest.approx(2.0) and after == pytest.approx(5.0)

@@ -55,7 +55,8 @@ def read_toml(path: str | Path, what: str = "config file",
 
 
 PATH_KEYS: tuple[tuple[str, ...], ...] = (
-    ("params",), ("leap", "sequence"), ("leap", "sequence_b"), ("leap", "model_design"))
+    ("params",), ("leap", "sequence"), ("leap", "sequence_b"), ("leap", "grippy_sequence"),
+    ("leap", "model_design"))
 """The config keys whose values are file paths, as (table, ..., key): each is relative to the
 folder of the file that writes it, so a base's paths still name its files when a config in
 another folder bases itself on it."""

@@ -104,16 +104,17 @@ def test_the_readme_lists_every_top_level_config_with_the_command_that_runs_it()
 def test_every_sequence_file_is_used_by_a_config():
     """A sequence or design file no config names is a leftover (git history keeps them);
     a ``.refine.json`` beside a used sequence is its refinement record, a ``_design.toml``
-    its design's ``[design]`` table."""
+    its design's ``[design]`` table, a ``_refine.toml`` the refinement that wrote it."""
     named = set()
     for path in CONFIGS:
         leap = read_config(path).get("leap", {})
-        for key in ("sequence", "sequence_b", "model_design"):
+        for key in ("sequence", "sequence_b", "grippy_sequence", "model_design"):
             if key in leap:
                 named.add((path.parent / leap[key]).resolve())
     for f in sorted((EXPERIMENTS / "sequences").iterdir()):
         used = f.with_name(f.name.replace(".refine.json", ".json")
-                           .replace("_design.toml", ".json")).resolve()
+                           .replace("_design.toml", ".json")
+                           .replace("_refine.toml", ".json")).resolve()
         assert used in named, f"experiments/sequences/{f.name} is named by no config"
 
 

@@ -29,6 +29,7 @@ import numpy as np
 
 from hexleap.config_tables import check_fields, setting
 from hexleap.control.buehler_clock import BuehlerClock, GaitParams, PDVoltage
+from hexleap.control.floor_sensing import FloorReader
 from hexleap.control.leap_feedback import FeedbackSettings, ImuReading, LeapFeedback
 from hexleap.control.stride_learning import MAX_STRIDES_PER_OBSERVATION, StrideMapLearner
 from hexleap.errors import HexleapError
@@ -128,9 +129,25 @@ class RegulationSettings:
         "as (half at each end of its valid range of slow-swing angles); a measured window of "
         "n strides counts n. Smaller: the map follows the floor sooner, and its noise.",
         unit="strides", lo=0.0, hi=1000.0, lo_open=True)
+    grippy_accel_std: float | None = setting(
+        None, "Read the floor at the start (beyond the paper): when the IMU's vertical "
+        "specific force (each control tick's mean) spreads by less than this (its std) over "
+        "floor_window_s, the floor holds the legs' thrust, and the leap runs the grippy "
+        "sequence to grippy_d_j (hexleap/control/floor_sensing.py). Not set: the floor is "
+        "not read.", unit="m/s^2", lo=0.0, lo_open=True)
+    grippy_d_j: float | None = setting(
+        None, "The target d_j, for both lead tripods, on a floor read grippy; not set: "
+        "d_j.", unit="m", lo=0.0, hi=2.0, lo_open=True, hi_open=True)
+    floor_window_s: tuple[float, float] = setting(
+        (0.35, 1.05), "With grippy_accel_std: the span of the run from rest over which the "
+        "floor is read, from the start.", unit="s", lo=0.0, hi=10.0, length=2)
 
     def __post_init__(self) -> None:
         check_fields(self, "leap")
+        t0, t1 = self.floor_window_s
+        if t1 - t0 < 0.05:
+            raise HexleapError(f"[leap] floor_window_s {list(self.floor_window_s)} must span "
+                               "at least 0.05 s (tens of IMU readings), the first time first")
 
     @property
     def detection_distance(self) -> float:
@@ -248,7 +265,8 @@ class LeapController:
                  trigger_time: float | None = None,
                  sequence_b: LeapSequence | None = None, clock_start: float = 0.0,
                  edge_trigger: EdgeTrigger | None = None,
-                 feedback: dict[str, FeedbackSettings] | None = None) -> None:
+                 feedback: dict[str, FeedbackSettings] | None = None,
+                 sequence_grippy: LeapSequence | None = None) -> None:
         """``sequence``: the leap led by tripod A; ``sequence_b``: the one led by B, written
         as led by A (mirrored here; default: ``sequence``). ``clock_start``: the running
         clock's ``t_start`` (:class:`BuehlerClock`; the robot's initial pose).
@@ -266,6 +284,7 @@ class LeapController:
         self.gait = gait
         self.sequence = sequence
         self.sequence_b = sequence if sequence_b is None else sequence_b
+        self.sequence_grippy = sequence_grippy
         self.reg = regulation
         self.trigger_time = trigger_time
         self.clock = BuehlerClock(gait, clock_start)
@@ -296,6 +315,11 @@ class LeapController:
         if regulation is not None and regulation.learn_stride_map:
             self.learner = StrideMapLearner(regulation.stride_map,
                                             regulation.stride_map_prior_strides)
+        self.floor: FloorReader | None = None
+        """With ``grippy_accel_std``: the floor read at the start
+        (:mod:`hexleap.control.floor_sensing`)."""
+        if regulation is not None and regulation.grippy_accel_std is not None:
+            self.floor = FloorReader(regulation.floor_window_s, regulation.grippy_accel_std)
         self._learn_t0: float | None = None  # the open learning window's first touch-down
         self._learn_armed = False  # a reading seen: the next touch-down opens a window
         self._learn_readings: list[tuple[float, float]] = []
@@ -309,6 +333,23 @@ class LeapController:
         """The stride map the regulation plans with: the learned one with
         ``learn_stride_map``, else the configured one."""
         return self.learner.map if self.learner is not None else self.reg.stride_map
+
+    @property
+    def grippy(self) -> bool:
+        """Whether the floor has been read, and read grippy."""
+        return self.floor is not None and bool(self.floor.grippy)
+
+    def written_sequence(self, lead: str) -> LeapSequence:
+        """The sequence a leap led by ``lead`` runs, as written (led by A): the grippy one
+        on a floor read grippy, else ``sequence`` or ``sequence_b``."""
+        if self.grippy and self.sequence_grippy is not None:
+            return self.sequence_grippy
+        return self.sequence_b if lead == "B" else self.sequence
+
+    @property
+    def needs_imu(self) -> bool:
+        """Whether :meth:`step` needs the IMU's reading (the leap's feedback, the floor)."""
+        return self.feedback is not None or self.floor is not None
 
     @property
     def leap_sequence(self) -> LeapSequence | None:
@@ -350,6 +391,8 @@ class LeapController:
             self.heading += yaw_rate * (t - self._t_last)
         self._t_last = t
         if self._leap_t0 is None:
+            if self.floor is not None and self.floor.spread is None and imu is not None:
+                self.floor.update(t, imu.accel[2])
             td = self._touchdown(t)
             self._update_running(t, td, front, fresh, edge)
         if self._leap_t0 is not None:
@@ -425,11 +468,15 @@ class LeapController:
         self._learn_last, self._learn_since = d, []
 
     def _learned(self) -> dict:
-        """The learned map for a log entry (empty without learning)."""
+        """The floor read and the learned map, for a log entry (empty without either)."""
+        out = {}
+        if self.floor is not None and self.floor.spread is not None:
+            out = {"floor": "grippy" if self.floor.grippy else "nominal",
+                   "floor_accel_std": round(self.floor.spread, 3)}
         if self.learner is None:
-            return {}
+            return out
         le = self.learner
-        return {"stride_map": [round(le.slope, 8), round(le.offset, 6)],
+        return {**out, "stride_map": [round(le.slope, 8), round(le.offset, 6)],
                 "learned_strides": le.strides}
 
     def _update_running(self, t, td, front, fresh, edge=None) -> None:
@@ -492,8 +539,9 @@ class LeapController:
         # its first tick, so the reference stays continuous) and ends one ordinary stride
         # before the trigger
         p_dec, near = reg.p_dec, False
+        d_j = reg.grippy_d_j if self.grippy and reg.grippy_d_j is not None else reg.d_j
         try:
-            plan = plan_stride(d_m, reg.d_j + d_s, d_s, reg.p_inc, p_dec, smap,
+            plan = plan_stride(d_m, d_j + d_s, d_s, reg.p_inc, p_dec, smap,
                                reg.spread_lead_strides)
         except HexleapError as exc:
             # too near for n_s strides at p_dec: fewer strides, each shortened more, down to
@@ -502,7 +550,7 @@ class LeapController:
             plan, reason = None, str(exc)
             if reg.near_regulation and p_near > p_dec:
                 try:
-                    plan = plan_stride(d_m, reg.d_j + d_s, d_s, reg.p_inc, p_near, smap,
+                    plan = plan_stride(d_m, d_j + d_s, d_s, reg.p_inc, p_near, smap,
                                        reg.spread_lead_strides)
                     p_dec, near = p_near, True
                 except HexleapError as near_exc:
@@ -510,8 +558,8 @@ class LeapController:
             if plan is None:  # too close to regulate: no leap, and say why
                 self.log(ABORTED, t, d_m=round(d_m, 4), reason=reason)
                 return
-        d_j = reg.d_j
-        if reg.d_j_b is not None and _trigger_tripod(plan, td) == "B":
+        if (reg.d_j_b is not None and d_j == reg.d_j
+                and _trigger_tripod(plan, td) == "B"):
             try:
                 plan_b = plan_stride(d_m, reg.d_j_b + d_s, d_s, reg.p_inc, p_dec,
                                      smap, reg.spread_lead_strides)
@@ -589,7 +637,8 @@ class LeapController:
     def _start_leap(self, t: float, lead: str, **info) -> None:
         q_now, _ = self.clock.reference(t)
         self.trigger_clock_angles = q_now
-        ref = LeapReference.start(self.sequence, self.sequence_b, lead, t, q_now, self.gait)
+        seq = self.written_sequence(lead)
+        ref = LeapReference.start(seq, seq, lead, t, q_now, self.gait)
         fb = (self.feedback or {}).get(lead)
         if fb is not None and fb.mode != "none":
             seq = ref.sequence
@@ -599,6 +648,8 @@ class LeapController:
         self._seq = ref.sequence
         self._phases = _phase_times(ref.sequence)
         self._leap_t0, self._leap_lead = t, lead
+        if self.floor is not None:
+            info = {**info, "floor": "grippy" if self.grippy else "nominal"}
         self.log(FIRST_STEP, t, lead_tripod=lead, **info)
 
     @property

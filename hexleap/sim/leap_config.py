@@ -62,6 +62,13 @@ class LeapSettings:
     near_regulation: bool = regulation_setting("near_regulation")
     learn_stride_map: bool = regulation_setting("learn_stride_map")
     stride_map_prior_strides: float = regulation_setting("stride_map_prior_strides")
+    grippy_accel_std: float | None = regulation_setting("grippy_accel_std")
+    grippy_d_j: float | None = regulation_setting("grippy_d_j")
+    grippy_sequence: str | None = setting(
+        None, "With grippy_accel_std: the sequence (a file, as sequence) of leaps led by "
+        "either tripod on a floor read grippy (B-led leaps run it mirrored); not set: "
+        "sequence and sequence_b on every floor.")
+    floor_window_s: tuple[float, float] = regulation_setting("floor_window_s")
     running_height: float = setting(
         0.116, "The robot's running chassis height (the rangefinder's geometry).", unit="m",
         lo=0.0, hi=1.0, lo_open=True)

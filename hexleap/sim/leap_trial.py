@@ -100,7 +100,10 @@ class LeapTrial:
                                           near_regulation=leap.near_regulation,
                                           learn_stride_map=leap.learn_stride_map,
                                           stride_map_prior_strides=(
-                                              leap.stride_map_prior_strides))
+                                              leap.stride_map_prior_strides),
+                                          grippy_accel_std=leap.grippy_accel_std,
+                                          grippy_d_j=leap.grippy_d_j,
+                                          floor_window_s=leap.floor_window_s)
         edge = None
         self.down_sensor = self.edge_finder = None
         if leap.trigger == "ditch_edge":
@@ -117,7 +120,10 @@ class LeapTrial:
                                   sequence_b=self.seq_b,
                                   clock_start=config.run.clock_start(g.period),
                                   edge_trigger=edge,
-                                  feedback=leap.feedback_settings())
+                                  feedback=leap.feedback_settings(),
+                                  sequence_grippy=(
+                                      LeapSequence.load(self.base / leap.grippy_sequence)
+                                      if leap.grippy_sequence else None))
         self.sensor = SharpGP2Y0A710(seed=config.run.seed)
         mount = RangerMount()
         self.ranger = ObstacleRanger(mount, mount.height(leap.running_height, p.body.thickness))
@@ -181,7 +187,7 @@ class LeapTrial:
         seen = self._seen  # per tick: obstacle touched (per geom), ground x range
         com, com_vel, quat = self._com, self._com_vel, self._quat  # live sensor views
         gyro_y = ix.imu_gyro.start + 1
-        accel = ix.imu_accel  # the IMU's accelerometer (the leap's feedback)
+        accel = ix.imu_accel  # the IMU's accelerometer (the leap's feedback, the floor)
         com_x = ix.com_pos.start
         substeps, h = sim.substeps, sim.model.opt.timestep
         # the whole robot's state at a ground contact: one copy of the sensordata span that
@@ -197,15 +203,16 @@ class LeapTrial:
         k_now = k_first = k_last = k_shell = 0
         first_x = math.nan
         near = False
-        # with the leap's feedback, the accelerometer's mean over the tick's physics steps (an
-        # IMU's anti-alias low-pass: one physics step's sample of a leg's impact aliases badly)
-        feedback = ctl.feedback is not None
+        # for the leap's feedback or the floor's reading, the accelerometer's mean over the
+        # tick's physics steps (an IMU's anti-alias low-pass: one physics step's sample of a
+        # leg's impact aliases badly)
+        reads_imu = ctl.needs_imu
         acc_sum = np.zeros(3)
 
         def watch() -> None:
             nonlocal k_now, k_first, k_last, k_shell, first_x
             k_now += 1
-            if feedback:
+            if reads_imu:
                 acc_sum[:] += sd[accel]
             if near:
                 self.clearance = min(self.clearance, self._obstacle_distance())
@@ -253,7 +260,7 @@ class LeapTrial:
                     down = self.down_sensor.update(t, sim.down_rangefinder())
                     edge = self.edge_finder.update(t, down, self.down_sensor.fresh, pitch)
                 imu = None
-                if feedback:
+                if reads_imu:
                     a = acc_sum / k_now if k_now else sd[accel]
                     imu = ImuReading(pitch, float(sd[gyro_y]), tuple(a.tolist()))
                     acc_sum[:] = 0.0
@@ -380,7 +387,8 @@ class LeapTrial:
     def restore(self, snap: dict, sequence: LeapSequence | None = None,
                 tripod: str = "both") -> None:
         """Back to ``snap``; ``sequence``, if given, replaces the sequence of leaps led by
-        ``tripod`` (A, B, or both)."""
+        ``tripod`` (A, B, or both) on every floor (a grippy floor's too: a refinement runs
+        its candidate)."""
         d = self.sim.data
         d.qpos[:], d.qvel[:], d.act[:] = snap["qpos"], snap["qvel"], snap["act"]
         d.time = snap["time"]
@@ -392,6 +400,8 @@ class LeapTrial:
             self.ctl.sequence = self.seq = sequence
         if sequence is not None and tripod in ("B", "both"):
             self.ctl.sequence_b = self.seq_b = sequence
+        if sequence is not None:
+            self.ctl.sequence_grippy = None
         self.sensor = copy.deepcopy(snap["sensor"])
         self.down_sensor, self.edge_finder = copy.deepcopy(snap["down"])
         n = snap["n"]
@@ -419,11 +429,11 @@ class LeapTrial:
         result.duration = self.rec.t[-1] if self.rec.t else 0.0
         near = self.obstacle_x
         far = near + self.obstacle_depth
-        used = self.seq_b if self.ctl.lead_tripod == "B" else self.seq
+        used = self.ctl.written_sequence(self.ctl.lead_tripod)
         analyse(result, self.rec, self.ctl, used, near, far,
                 self.reg.speed if self.reg else nominal_speed(leap, self.config.gait))
         self._fail_if_ended_before_the_trigger(result)
-        if leap.model_design:
+        if leap.model_design and (used is self.seq or used is self.seq_b):  # the design's leap
             try:
                 design = json.loads((self.base / leap.model_design).read_text())
                 steps = design_for_lead(design, self.ctl.lead_tripod)

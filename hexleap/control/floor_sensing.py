@@ -1,0 +1,66 @@
+"""The floor read at the start: how far the floor holds the legs' thrust.
+
+Running from rest, the robot's first second accelerates it with every stance at the motors'
+current limit. Where the floor's grip cannot carry that thrust the rims slip and catch, and
+the IMU's vertical specific force spreads; where it holds, the body rides smoothly. The
+spread reads the grip against the robot's own weight (friction and mass together, as the
+thrust meets them), the quantity that also sets how far the leap's second stance pitches the
+body head-up (docs/leap.md, "The floor read at the start"). Every approach starts from rest,
+so the reading does not depend on the start distance.
+
+:class:`FloorReader` takes the spread over a window of the run and says, once, whether the
+floor is grippy (the spread below a threshold). A reading is the IMU's specific force
+averaged over a control tick (its anti-alias low-pass), as the leap's feedback reads it;
+nothing here reads the simulator.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from hexleap.errors import HexleapError
+
+
+@dataclass
+class FloorReader:
+    """The vertical specific force's standard deviation over ``window`` [s from the start]
+    against ``threshold`` [m/s^2]: below it, the floor is grippy."""
+
+    window: tuple[float, float]
+    threshold: float
+    _n: int = 0
+    _sum: float = 0.0
+    _sum2: float = 0.0
+    spread: float | None = None
+    """The std [m/s^2] once the window has closed (None before)."""
+
+    def __post_init__(self) -> None:
+        t0, t1 = self.window
+        if not 0.0 <= t0 < t1:
+            raise HexleapError(f"floor window {list(self.window)} s must be two times from "
+                               "the start, the first >= 0 and below the second")
+        if not self.threshold > 0.0:
+            raise HexleapError(f"floor threshold {self.threshold} m/s^2 must be > 0")
+
+    @property
+    def grippy(self) -> bool | None:
+        """Whether the floor reads grippy; None while the window is open."""
+        return None if self.spread is None else self.spread < self.threshold
+
+    def update(self, t: float, vertical_accel: float) -> bool:
+        """One tick's vertical specific force [m/s^2] at ``t``; True at the tick the window
+        closes (the floor is read then, once)."""
+        if self.spread is not None or t < self.window[0]:
+            return False
+        if t <= self.window[1]:
+            self._n += 1
+            self._sum += vertical_accel
+            self._sum2 += vertical_accel * vertical_accel
+            return False
+        if self._n < 2:
+            raise HexleapError(f"floor window {list(self.window)} s held {self._n} IMU "
+                               "reading(s): the floor cannot be read")
+        mean = self._sum / self._n
+        self.spread = math.sqrt(max(0.0, self._sum2 / self._n - mean * mean))
+        return True

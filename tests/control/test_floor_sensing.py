@@ -1,0 +1,113 @@
+"""The floor read at the start: the spread of the IMU's vertical specific force over a window
+of the run from rest, against a threshold, read once; a grippy floor's leap runs its own
+sequence to its own target."""
+
+import math
+
+import numpy as np
+import pytest
+
+from hexleap.control import leap_controller as lc
+from hexleap.control.floor_sensing import FloorReader
+from hexleap.control.leap_feedback import ImuReading
+from hexleap.errors import HexleapError
+from hexleap.planning.leap_sequence import SequenceKnots
+from tests.control.test_leap_controller import D_J, G, MAP, _sparse_readings
+
+
+def _read(reader: FloorReader, accel, dt=0.002, t_end=1.2):
+    closed = []
+    for k, t in enumerate(np.arange(0.0, t_end, dt)):
+        if reader.update(float(t), accel(float(t), k)):
+            closed.append(float(t))
+    return closed
+
+
+def test_the_reader_gives_the_windows_standard_deviation_once():
+    """A sine of amplitude A has std A / sqrt(2); samples outside the window are not read,
+    and the floor is read at the first tick past the window, once."""
+    amp, mean = 3.0, 9.81
+    reader = FloorReader((0.35, 1.05), threshold=2.5)
+    outside = lambda t: 0.0 if 0.35 <= t <= 1.05 else 1e3  # noqa: E731
+    closed = _read(reader, lambda t, k: mean + amp * math.sin(2 * math.pi * 20 * t)
+                   + outside(t))
+    assert len(closed) == 1 and 1.05 < closed[0] <= 1.052
+    assert reader.spread == pytest.approx(amp / math.sqrt(2), rel=0.01)
+    assert reader.grippy is True  # 2.12 < 2.5
+    assert FloorReader((0.35, 1.05), threshold=2.0).grippy is None  # not read yet
+
+
+def test_a_spread_above_the_threshold_reads_not_grippy():
+    reader = FloorReader((0.1, 0.5), threshold=1.0)
+    rng = np.random.default_rng(3)
+    _read(reader, lambda t, k: 9.81 + rng.normal(0.0, 2.0))
+    assert reader.spread == pytest.approx(2.0, rel=0.15)
+    assert reader.grippy is False
+
+
+@pytest.mark.parametrize("window, threshold, word", [((0.5, 0.4), 1.0, "0.5"),
+                                                      ((-0.1, 0.4), 1.0, "-0.1"),
+                                                      ((0.1, 0.5), 0.0, "0.0")])
+def test_a_bad_floor_reader_is_one_line_naming_the_value(window, threshold, word):
+    with pytest.raises(HexleapError, match=word.replace(".", r"\.")):
+        FloorReader(window, threshold)
+
+
+def test_a_floor_window_too_short_to_read_is_refused_in_the_settings():
+    with pytest.raises(HexleapError, match="floor_window_s"):
+        lc.RegulationSettings(D_J, MAP, G.slow_angle_deg, G.period / 2, 0.0, 0.10,
+                              grippy_accel_std=8.0, floor_window_s=(0.30, 0.32))
+
+
+def _controller(spread_low: bool):
+    """A kinematic approach (test_leap_controller's robot) whose IMU reads a vertical
+    specific force of spread 1 or 3 m/s^2; the grippy floor reads below 2."""
+    from hexleap.planning.leap_sequence import sequence_for_gait
+    seq = sequence_for_gait(SequenceKnots(), G.period, G.slow_duration, G.slow_angle_deg,
+                            G.offset_deg)
+    grippy_seq = sequence_for_gait(SequenceKnots(touchdown2=-40.0), G.period,
+                                   G.slow_duration, G.slow_angle_deg, G.offset_deg)
+    reg = lc.RegulationSettings(D_J, MAP, G.slow_angle_deg, G.period / 2, 0.137, 0.264,
+                                grippy_accel_std=2.0, grippy_d_j=D_J - 0.04)
+    ctl = lc.LeapController(G, seq, 24.0, reg, sequence_grippy=grippy_seq)
+    return ctl, seq, grippy_seq, (1.0 if spread_low else 3.0)
+
+
+@pytest.mark.parametrize("grippy", [True, False])
+def test_a_floor_read_grippy_plans_to_its_target_and_runs_its_sequence(grippy):
+    ctl, seq, grippy_seq, amp = _controller(grippy)
+    x_front, t, start = 0.0, 0.0, 2.5
+    zeros = np.zeros(6)
+    rng = np.random.default_rng(0)
+    front_at = None
+    while t < 6.0 and front_at is None:
+        front = start - x_front
+        r = _sparse_readings(front, t, rng)
+        az = 9.81 + amp * math.sqrt(2) * math.sin(2 * math.pi * 13 * t)
+        ctl.step(t, zeros, zeros, r, r is not None, imu=ImuReading(0.0, 0.0, (0.0, 0.0, az)))
+        if ctl.state == lc.FIRST_STEP:
+            front_at = front
+        c = ctl.clock
+        stance = c.a if c.a.t0 >= c.b.t0 else c.b
+        x_front += MAP.stride(math.degrees(stance.phi)) / (G.period / 2) * 0.002
+        t += 0.002
+    assert ctl.grippy is grippy
+    plan = next(tr for tr in ctl.transitions if tr["state"] == lc.REGULATE)
+    assert plan["floor"] == ("grippy" if grippy else "nominal")
+    target = D_J - 0.04 if grippy else D_J
+    assert plan["d_j"] == target
+    assert front_at is not None and abs(front_at - target) <= 0.02
+    written = ctl.written_sequence(ctl.lead_tripod)
+    assert written is (grippy_seq if grippy else seq)
+    expected = written if ctl.lead_tripod == "A" else written.mirrored()
+    np.testing.assert_array_equal(ctl.leap_sequence.q, expected.q)
+    assert ctl.transitions[-1]["floor"] == ("grippy" if grippy else "nominal")
+
+
+def test_without_the_setting_the_floor_is_not_read_and_no_imu_is_needed():
+    reg = lc.RegulationSettings(D_J, MAP, G.slow_angle_deg, G.period / 2, 0.137, 0.264)
+    from hexleap.planning.leap_sequence import sequence_for_gait
+    seq = sequence_for_gait(SequenceKnots(), G.period, G.slow_duration, G.slow_angle_deg,
+                            G.offset_deg)
+    ctl = lc.LeapController(G, seq, 24.0, reg)
+    assert ctl.floor is None and not ctl.needs_imu and not ctl.grippy

@@ -9,8 +9,9 @@ body head-up (docs/leap.md, "The floor read at the start"). Every approach start
 so the reading does not depend on the start distance.
 
 :class:`FloorReader` takes the spread over a window of the run and says, once, whether the
-floor is grippy (the spread below a threshold). A reading is the IMU's specific force
-averaged over a control tick (its anti-alias low-pass), as the leap's feedback reads it;
+floor is grippy (the spread below a threshold). A reading is the IMU's specific force as
+the controller gets it at a control tick (500 Hz; far from the obstacle, where the trial does
+not watch every physics step, the tick's last sample, not the feedback's mean over the tick);
 nothing here reads the simulator.
 """
 

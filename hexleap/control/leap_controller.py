@@ -131,7 +131,7 @@ class RegulationSettings:
         unit="strides", lo=0.0, hi=1000.0, lo_open=True)
     grippy_accel_std: float | None = setting(
         None, "Read the floor at the start (beyond the paper): when the IMU's vertical "
-        "specific force (each control tick's mean) spreads by less than this (its std) over "
+        "specific force (read at each control tick) spreads by less than this (its std) over "
         "floor_window_s, the floor holds the legs' thrust, and the leap runs the grippy "
         "sequence to grippy_d_j (hexleap/control/floor_sensing.py). Not set: the floor is "
         "not read.", unit="m/s^2", lo=0.0, lo_open=True)

@@ -204,8 +204,9 @@ class LeapTrial:
         first_x = math.nan
         near = False
         # for the leap's feedback or the floor's reading, the accelerometer's mean over the
-        # tick's physics steps (an IMU's anti-alias low-pass: one physics step's sample of a
-        # leg's impact aliases badly)
+        # tick's physics steps where they are watched (an IMU's anti-alias low-pass: one
+        # physics step's sample of a leg's impact aliases badly), else the tick's last sample
+        # (the floor's reading at the start, far from the obstacle)
         reads_imu = ctl.needs_imu
         acc_sum = np.zeros(3)
 

@@ -425,6 +425,8 @@ class LeapTrial:
         result.transitions = self.ctl.transitions
         result.d_m = self.ctl.d_m
         result.lead_tripod = self.ctl.lead_tripod
+        if self.ctl.floor is not None and self.ctl.floor.spread is not None:
+            result.floor = "grippy" if self.ctl.grippy else "nominal"
         result.regulation = regulation_record(self.ctl.transitions,
                                                self.config.gait.slow_angle_deg)
         result.duration = self.rec.t[-1] if self.rec.t else 0.0

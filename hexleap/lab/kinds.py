@@ -38,11 +38,10 @@ from hexleap.lab import synthetic
 from hexleap.lab.instrumented import instruments_named, run_instrumented
 from hexleap.lab.leap_kind import run_leap_lab, split_lab_table
 from hexleap.lab.trial import TrialOutcome, TrialSpec, flatten_record
-from hexleap.planning.leap_sequence import LeapSequence
 from hexleap.robot.builder import compile_scene
 from hexleap.robot.scenes import compile_obstacle_scene, obstacle_position
 from hexleap.sim.config import config_from_dict
-from hexleap.sim.leap_config import leap_config_from_dict, leap_sequence
+from hexleap.sim.leap_config import grippy_sequence, leap_config_from_dict, leap_sequence
 from hexleap.sim.leap_trial import LeapTrial
 
 
@@ -131,8 +130,7 @@ def _validate_hurdle(spec: TrialSpec) -> None:
     config, leap, _ = leap_config(spec)  # replace() re-checks the start distance
     leap_sequence(config, leap, Path(spec.base_dir))
     leap_sequence(config, leap, Path(spec.base_dir), "B")
-    if leap.grippy_sequence:
-        LeapSequence.load(Path(spec.base_dir) / leap.grippy_sequence)
+    grippy_sequence(leap, Path(spec.base_dir))
     if leap.model_design:
         from hexleap.lab.leap_kind import load_design
         load_design(Path(spec.base_dir), leap.model_design)

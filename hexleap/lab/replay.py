@@ -45,9 +45,8 @@ from hexleap.model.sagittal import (Obstacle, SagittalModel, SagittalSettings, S
                                     build_model, leap_control, simulate, state_from_mujoco)
 from hexleap.model.sagittal.control import Control, HipReferences
 from hexleap.model.sagittal.state import SagittalState
-from hexleap.planning.leap_sequence import LeapSequence
 from hexleap.planning.margin_design import STEP_FLIGHT_MIN_S, step_flights
-from hexleap.sim.leap_config import LeapSettings, leap_sequence
+from hexleap.sim.leap_config import LeapSettings, grippy_sequence, leap_sequence
 from hexleap.sim.readout import RobotIndex
 
 STEPS = ("first", "second")
@@ -202,8 +201,9 @@ def leap_reference(row: dict, arrays: dict, config, leap: LeapSettings, base: Pa
     lead = row.get("lead_tripod")
     if lead not in ("A", "B"):
         raise ReplayError("the trial's row names no lead tripod (no leap was triggered)")
-    if row.get("floor") == "grippy" and leap.grippy_sequence:  # the leap its floor chose
-        seq_a = seq_b = LeapSequence.load(Path(base) / leap.grippy_sequence)
+    grippy = grippy_sequence(leap, base) if row.get("floor") == "grippy" else None
+    if grippy is not None:  # the leap its floor chose
+        seq_a = seq_b = grippy
     else:
         seq_a = leap_sequence(config, leap, base, "A")
         seq_b = leap_sequence(config, leap, base, "B")

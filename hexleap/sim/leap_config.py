@@ -191,6 +191,11 @@ def leap_sequence(config: ExperimentConfig, leap: LeapSettings, base: Path,
     return sequence_from_knots(SequenceKnots.from_vector(leap.knots), config.gait)
 
 
+def grippy_sequence(leap: LeapSettings, base: Path) -> LeapSequence | None:
+    """The sequence of leaps on a floor read grippy (``grippy_sequence``; None: not set)."""
+    return LeapSequence.load(Path(base) / leap.grippy_sequence) if leap.grippy_sequence else None
+
+
 def nominal_speed(leap: LeapSettings, gait) -> float:
     """The gait's running speed by the leap's stride map: one nominal stride per half
     period [m/s]."""

@@ -45,7 +45,8 @@ from hexleap.sim.leap_analysis import (
     analyse,
     regulation_record,
 )
-from hexleap.sim.leap_config import LeapSettings, leap_sequence, nominal_speed
+from hexleap.sim.leap_config import (LeapSettings, grippy_sequence, leap_sequence,
+                                     nominal_speed)
 from hexleap.sim.leap_prediction import Approach, predict_from_trigger
 from hexleap.sim.simulation import RobotSim, SimulationDiverged
 
@@ -121,9 +122,7 @@ class LeapTrial:
                                   clock_start=config.run.clock_start(g.period),
                                   edge_trigger=edge,
                                   feedback=leap.feedback_settings(),
-                                  sequence_grippy=(
-                                      LeapSequence.load(self.base / leap.grippy_sequence)
-                                      if leap.grippy_sequence else None))
+                                  sequence_grippy=grippy_sequence(leap, self.base))
         self.sensor = SharpGP2Y0A710(seed=config.run.seed)
         mount = RangerMount()
         self.ranger = ObstacleRanger(mount, mount.height(leap.running_height, p.body.thickness))

@@ -88,6 +88,10 @@ class RefineSettings:
                                      unit="m")
     seeds: tuple[float, ...] = setting((0, 1, 2), "One seed per start distance (sensor noise, initial "
                            "pose noise).")
+    approach_frictions: tuple[float, ...] = setting(
+        (), "Floor frictions ([ground] friction) the approaches run on, in turn (approach i "
+        "on entry i mod n; each floor its own compiled scene), for a leap that holds on "
+        "each; empty: the experiment's floor.", lo=0.1, hi=3.0)
     free: str = setting("a_release1 t_release1 touchdown2 t_touchdown2 release2 t_release2 "
                         "hold2 release2_front release2_hind land_angle",
                         "Knots the search varies, separated by spaces (the others keep the "
@@ -230,8 +234,9 @@ class Approaches:
         self.config, self.leap, self.base = config, leap, Path(base)
         self._start_sequence()
         self.trials: list[tuple[LeapTrial, dict, float]] = []
-        for d0, seed in zip(s.start_distances, s.seeds):
-            self.trials.append(self._approach(float(d0), int(seed)))
+        floors = s.approach_frictions or (None,)
+        for i, (d0, seed) in enumerate(zip(s.start_distances, s.seeds)):
+            self.trials.append(self._approach(float(d0), int(seed), floors[i % len(floors)]))
 
     def _start_sequence(self) -> None:
         """The leap's sequence of the refined tripod with the ``start_knots`` changes: where
@@ -256,8 +261,12 @@ class Approaches:
         """Every knot of the start sequence (defaults for knots newer than its file)."""
         return asdict(SequenceKnots()) | dict(self.start.knots)
 
-    def _approach(self, start_distance: float, seed: int):
-        app, trial = robot_approach(self.config, self.leap, self.base, start_distance, seed)
+    def _approach(self, start_distance: float, seed: int, friction: float | None = None):
+        config = self.config
+        if friction is not None:
+            config = replace(config, params=replace(config.params, ground=replace(
+                config.params.ground, friction=float(friction))))
+        app, trial = robot_approach(config, self.leap, self.base, start_distance, seed)
         if self.settings.tripod != "both" and app.lead != self.settings.tripod:
             raise HexleapError(f"approach from {start_distance} m (seed {seed}): its leap is "
                                f"led by tripod {app.lead}, and [refine] tripod = "
@@ -669,7 +678,9 @@ def save_refined(out: dict, path: Path, s: RefineSettings, config_path: Path) ->
             f"evolution ({s.generations} generations, popsize {s.popsize}, seed {s.seed}) over "
             f"{', '.join(s.free_knots)} and the obstacle shift, starting from {start}, "
             f"from {len(s.seeds)} approaches "
-            f"(start {list(s.start_distances)} m, seeds {list(s.seeds)}); loss "
+            f"(start {list(s.start_distances)} m, seeds {list(s.seeds)}"
+            + (f", floor frictions {list(s.approach_frictions)} in turn"
+               if s.approach_frictions else "") + "); loss "
             f"{out['start_loss']:.3f} -> {out['loss']:.3f}; use {config_line(out)}")
     seq = replace(seq, note=note)
     seq.save(path)

@@ -15,6 +15,7 @@ import pytest
 from hexleap.control.leap_controller import plan_entry
 from hexleap.errors import HexleapError
 from hexleap.planning.leap_sequence import LeapSequence
+from hexleap.robot.builder import ROBOT_CONTACT_PRIORITY
 from hexleap.sim.leap_refine import (Approaches, CandidateLosses, LossJournal, RefineSettings,
                                      RolloutSetup, candidate_key, dask_evaluator, journal_path,
                                      load_refine_config, loss_identity, rollout_loss, search)
@@ -87,6 +88,7 @@ def test_the_loss_prefers_clearance_a_flight_over_it_and_an_upright_landing():
     ({"start_knots": "land_backward"}, "land_backward"),
     ({"start_knots": "hold2=fast"}, "hold2"),
     ({"tripod": "C"}, "tripod"),
+    ({"approach_frictions": [0.0]}, "approach_frictions"),
     ({"start_knots": ""}, "start_knots"),
 ])
 def test_bad_refine_tables_are_one_line_errors(tmp_path, table, word):
@@ -173,6 +175,18 @@ def test_the_refine_configs_leap_targets_set_what_the_approaches_regulate_to(one
             assert [t["lead_tripod"] for t in trial.ctl.transitions
                     if "lead_tripod" in t] == ["B"]
     assert targets == [leap.d_j_b, leap.d_j, 0.38]
+
+
+def test_approaches_run_on_the_floors_named_in_turn(one_approach):
+    """``approach_frictions``: approach i on entry i mod n, each its own compiled floor; the
+    same start and seed on a grippier floor reaches another trigger state."""
+    s, (config, leap, lbase), nominal = one_approach
+    grippy = Approaches(replace(s, approach_frictions=(1.3, 0.7)), config, leap, lbase)
+    robot = nominal.trials[0][0].sim.model.geom_priority == ROBOT_CONTACT_PRIORITY
+    assert robot.any()
+    for ap, mu in ((nominal, config.params.ground.friction), (grippy, 1.3)):
+        assert np.allclose(ap.trials[0][0].sim.model.geom_friction[robot, 0], mu)
+    assert not np.allclose(grippy.trials[0][1]["qpos"], nominal.trials[0][1]["qpos"])
 
 
 def test_an_approach_led_by_the_other_tripod_is_refused(one_approach):

@@ -131,6 +131,25 @@ def test_the_shipped_design_table_is_the_one_its_prediction_was_designed_with():
     assert used["settings"] == json.loads(json.dumps(asdict(table)))
 
 
+def test_the_grippy_leap_lands_as_the_designed_one_and_is_its_knots_sequence():
+    """``sequences/hurdle_grippy.json`` (what its note says): the refined first and second
+    steps with the designed sequence's landing knots, and its table the sequence its knots
+    make on hurdle.toml's gait, not a table edited by hand."""
+    import numpy as np
+
+    from hexleap.control.leap_controller import sequence_from_knots
+    from hexleap.planning.leap_sequence import LeapSequence, SequenceKnots
+    from hexleap.sim.leap_config import load_leap_config
+    gait = load_leap_config(HURDLE)[0].gait
+    designed = LeapSequence.load(EXPERIMENTS / "sequences" / "hurdle.json")
+    grippy = LeapSequence.load(EXPERIMENTS / "sequences" / "hurdle_grippy.json")
+    landing = ("land_angle", "t_land", "land_stagger", "land_backward")
+    assert {n: grippy.knots[n] for n in landing} == {n: designed.knots[n] for n in landing}
+    assert grippy.knots["release2"] != designed.knots["release2"]  # its own second step
+    built = sequence_from_knots(SequenceKnots(**grippy.knots), gait).as_saved()
+    assert np.array_equal(np.asarray(built.q), np.asarray(grippy.q))
+
+
 def _own_keys(path: Path, stop: Path) -> set[tuple[str, ...]]:
     """The (table, key) pairs the files between ``path`` and its base ``stop`` write."""
     own = set()

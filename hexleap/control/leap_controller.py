@@ -113,6 +113,15 @@ class RegulationSettings:
         "out, where the IR reading's noise is largest, and the re-plan measures nearer. Not "
         "set: the paper's one-shot plan.", lo=1, hi=50,
         old_not_given=(0, "the paper's one-shot plan"))
+    replan_p_inc: float | None = setting(
+        None, "With replan_min_strides: the largest lengthening a re-plan may ask of a "
+        "stride, a fraction of the nominal stride (a re-plan corrects the stride map's "
+        "error on this floor, which may need strides longer than the plan's); not set: "
+        "p_inc.", lo=0.0, hi=1.0, hi_open=True)
+    replan_p_dec: float | None = setting(
+        None, "With replan_min_strides: the largest shortening a re-plan may ask of a "
+        "stride, a fraction of the nominal stride; not set: p_dec (or the near plan's).",
+        lo=0.0, hi=1.0, lo_open=True, hi_open=True)
     near_regulation: bool = setting(
         True, "When the obstacle is first measured too near for p_dec's n_s strides (a start "
         "inside the detection distance), shorten over fewer strides by up to the stride "
@@ -618,7 +627,9 @@ class LeapController:
         stride = smap.stride(angles[free[0]]) + correction / len(free)
         lo, hi = smap.valid_range
         d_s = smap.stride(reg.nominal_angle_deg)  # reg.d_s unless the map is learned
-        lo, hi = max(lo, d_s * (1 - self._p_dec)), min(hi, d_s * (1 + reg.p_inc))
+        p_inc = reg.p_inc if reg.replan_p_inc is None else reg.replan_p_inc
+        p_dec = max(self._p_dec, reg.replan_p_dec or 0.0)
+        lo, hi = max(lo, d_s * (1 - p_dec)), min(hi, d_s * (1 + p_inc))
         angle = smap.angle_deg(min(max(stride, lo), hi))
         for i in free:
             angles[i] = angle

@@ -58,6 +58,8 @@ class LeapSettings:
         length=4)
     spread_lead_strides: bool = regulation_setting("spread_lead_strides")
     replan_min_strides: int | None = regulation_setting("replan_min_strides")
+    replan_p_inc: float | None = regulation_setting("replan_p_inc")
+    replan_p_dec: float | None = regulation_setting("replan_p_dec")
     slack_strides: int = regulation_setting("slack_strides")
     near_regulation: bool = regulation_setting("near_regulation")
     learn_stride_map: bool = regulation_setting("learn_stride_map")

@@ -98,6 +98,8 @@ class LeapTrial:
                                           slack_strides=leap.slack_strides,
                                           spread_lead_strides=leap.spread_lead_strides,
                                           replan_min_strides=leap.replan_min_strides,
+                                          replan_p_inc=leap.replan_p_inc,
+                                          replan_p_dec=leap.replan_p_dec,
                                           near_regulation=leap.near_regulation,
                                           learn_stride_map=leap.learn_stride_map,
                                           stride_map_prior_strides=(

@@ -172,12 +172,13 @@ N_S_SHORT = 10
 """p_inc = 0, p_dec = 0.10: eq. (15) gives n_s = 10, every plan 11 shortened strides."""
 
 
-def _short_controller(replan: int | None = 3, near: bool = True) -> lc.LeapController:
+def _short_controller(replan: int | None = 3, near: bool = True,
+                      **regulation) -> lc.LeapController:
     seq = sequence_for_gait(SequenceKnots(), G.period, G.slow_duration, G.slow_angle_deg,
                             G.offset_deg)
     reg = lc.RegulationSettings(D_J, MAP, G.slow_angle_deg, G.period / 2, 0.0, 0.10,
                                 slack_strides=3, replan_min_strides=replan,
-                                near_regulation=near)
+                                near_regulation=near, **regulation)
     assert reg.n_s == N_S_SHORT
     return lc.LeapController(G, seq, 24.0, reg)
 
@@ -264,6 +265,39 @@ def test_shortening_only_regulation_never_lengthens_a_stride():
                                 on_tick=watch)
             assert front is not None
             assert widest[0] <= nominal + 1e-12, (scale, start, math.degrees(widest[0]))
+
+
+def test_re_plans_allowed_to_lengthen_catch_up_on_a_floor_of_short_strides():
+    """Strides 4 % shorter than the map (a slippery floor): shortening only, a plan whose
+    angle is near the nominal one cannot give back what the floor takes, and the robot arrives
+    late (far from the obstacle) by centimetres; re-plans allowed to lengthen by up to 10 %
+    (``replan_p_inc``, the first plan still shortening only) arrive nearer. No re-plan
+    lengthens past its limit, and on the map's own floor both arrive within the tolerance."""
+    nominal = math.radians(G.slow_angle_deg)
+    late = {None: [], 0.1: []}
+    for i, start in enumerate(np.arange(2.90, 3.50, 0.03)):
+        for p_inc in late:
+            widest = [0.0]
+
+            def watch(ctl):
+                if ctl.state in (lc.REGULATE, lc.ORDINARY):
+                    for tc in (ctl.clock.a, ctl.clock.b):
+                        widest[0] = max(widest[0], tc.phi, *tc.next_phi)
+            ctl = _short_controller(3, replan_p_inc=p_inc)
+            front = _run_scaled(float(start), _sparse_readings, ctl, 0.96, seed=i,
+                                on_tick=watch)
+            late[p_inc].append(front - D_J)
+            limit = MAP.angle_deg(MAP.stride(G.slow_angle_deg) * (1 + (p_inc or 0.0)))
+            assert math.degrees(widest[0]) <= limit + 1e-9
+            plan = lc.plan_entry(ctl.transitions)
+            assert plan["slow_swing_angle_deg"] <= G.slow_angle_deg + 1e-9  # plans shorten
+        same = [_run_scaled(float(start), _sparse_readings, _short_controller(3, **kw), 1.0,
+                            seed=i) for kw in ({}, {"replan_p_inc": 0.1})]
+        assert max(abs(f - D_J) for f in same) <= TOLERANCE_M
+    short, caught = np.array(late[None]), np.array(late[0.1])
+    assert short.min() > 0 and short.max() > 2 * TOLERANCE_M  # behind the plan, every one
+    assert np.abs(caught).max() < short.max() - TOLERANCE_M
+    assert caught.mean() < short.mean() - 0.005
 
 
 @pytest.mark.parametrize("start", [1.65, 1.90, 2.20])

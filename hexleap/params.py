@@ -186,6 +186,10 @@ class RobotParams:
         """Output shaft speed at full voltage and zero torque [rad/s]."""
         return self.motor.voltage / (self.motor.back_emf_constant * self.motor.gear_ratio)
 
+    def on_floor(self, friction: float) -> "RobotParams":
+        """A copy on a floor of this ``[ground] friction`` (mu)."""
+        return replace(self, ground=replace(self.ground, friction=float(friction)))
+
     def with_overrides(self, overrides: Mapping[str, Mapping[str, Any]]) -> "RobotParams":
         """A copy with ``{section: {key: value}}`` applied and validated."""
         sections = {f.name: getattr(self, f.name) for f in fields(self)}

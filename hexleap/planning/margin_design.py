@@ -311,11 +311,9 @@ def vector_of(knots: SequenceKnots, shift: float = 0.0) -> np.ndarray:
 
 def on_floor(model: SagittalModel, friction: float | None) -> SagittalModel:
     """``model`` on a floor of ``[ground] friction`` ``friction`` (None: as it is)."""
-    ground = model.params.ground
-    if friction is None or friction == ground.friction:
+    if friction is None or friction == model.params.ground.friction:
         return model
-    return replace(model, params=replace(model.params, ground=replace(ground,
-                                                                      friction=friction)))
+    return replace(model, params=model.params.on_floor(friction))
 
 
 def leap_control_for(model: SagittalModel, approach: DesignApproach, sequence: LeapSequence,

@@ -74,6 +74,10 @@ class ExperimentConfig:
     scene: SceneSettings = field(default_factory=SceneSettings)
     """The obstacle's size (a leap experiment's ``[scene]``; the paper's by default)."""
 
+    def on_floor(self, friction: float) -> "ExperimentConfig":
+        """A copy on a floor of this friction (the parameter set's [ground] friction)."""
+        return replace(self, params=self.params.on_floor(friction))
+
     def with_changes(self, **sections: Mapping[str, Any]) -> "ExperimentConfig":
         """A copy with ``{section: {key: value}}`` replaced (model, gait, run, scene)."""
         out = self

@@ -179,8 +179,7 @@ def _approaches(config, leap, base: Path, settings: DesignSettings,
         idx = range(j, len(starts), len(floors))
         if not idx:
             continue
-        on = replace(config, params=replace(config.params, ground=replace(
-            config.params.ground, friction=mu)))
+        on = config.on_floor(mu)
         for i, a in zip(idx, robot_approaches(on, leap, base, [starts[i] for i in idx],
                                               [seeds[i] for i in idx], run_on_s=run_on_s)):
             out[i] = replace(a, floor_friction=mu)

@@ -262,10 +262,7 @@ class Approaches:
         return asdict(SequenceKnots()) | dict(self.start.knots)
 
     def _approach(self, start_distance: float, seed: int, friction: float | None = None):
-        config = self.config
-        if friction is not None:
-            config = replace(config, params=replace(config.params, ground=replace(
-                config.params.ground, friction=float(friction))))
+        config = self.config if friction is None else self.config.on_floor(friction)
         app, trial = robot_approach(config, self.leap, self.base, start_distance, seed)
         if self.settings.tripod != "both" and app.lead != self.settings.tripod:
             raise HexleapError(f"approach from {start_distance} m (seed {seed}): its leap is "

@@ -548,7 +548,8 @@ class LeapController:
         # its first tick, so the reference stays continuous) and ends one ordinary stride
         # before the trigger
         p_dec, near = reg.p_dec, False
-        d_j = reg.grippy_d_j if self.grippy and reg.grippy_d_j is not None else reg.d_j
+        grippy_target = self.grippy and reg.grippy_d_j is not None
+        d_j = reg.grippy_d_j if grippy_target else reg.d_j
         try:
             plan = plan_stride(d_m, d_j + d_s, d_s, reg.p_inc, p_dec, smap,
                                reg.spread_lead_strides)
@@ -567,8 +568,7 @@ class LeapController:
             if plan is None:  # too close to regulate: no leap, and say why
                 self.log(ABORTED, t, d_m=round(d_m, 4), reason=reason)
                 return
-        if (reg.d_j_b is not None and d_j == reg.d_j
-                and _trigger_tripod(plan, td) == "B"):
+        if reg.d_j_b is not None and not grippy_target and _trigger_tripod(plan, td) == "B":
             try:
                 plan_b = plan_stride(d_m, reg.d_j_b + d_s, d_s, reg.p_inc, p_dec,
                                      smap, reg.spread_lead_strides)

@@ -248,6 +248,18 @@ def test_closed_loop_regulation_narrows_the_spread_of_d_j():
     assert np.abs(closed).max() < np.abs(open_loop).max()
 
 
+def _widest_swing():
+    """A list holding the widest slow swing [rad] planned or running while regulating, and the
+    ``on_tick`` watcher that keeps it."""
+    widest = [0.0]
+
+    def watch(ctl):
+        if ctl.state in (lc.REGULATE, lc.ORDINARY):
+            for tc in (ctl.clock.a, ctl.clock.b):
+                widest[0] = max(widest[0], tc.phi, *tc.next_phi)
+    return widest, watch
+
+
 def test_shortening_only_regulation_never_lengthens_a_stride():
     """p_inc = 0: no slow swing wider than the nominal one, from the first plan through every
     re-plan, even when the robot falls behind its plan (its strides 3 % short) and a re-plan
@@ -255,12 +267,7 @@ def test_shortening_only_regulation_never_lengthens_a_stride():
     nominal = math.radians(G.slow_angle_deg)
     for scale in (0.97, 1.0, 1.03):
         for start in STARTS_SHORT:
-            widest = [0.0]
-
-            def watch(ctl):
-                if ctl.state in (lc.REGULATE, lc.ORDINARY):
-                    for tc in (ctl.clock.a, ctl.clock.b):
-                        widest[0] = max(widest[0], tc.phi, *tc.next_phi)
+            widest, watch = _widest_swing()
             front = _run_scaled(start, _sparse_readings, _short_controller(3), scale,
                                 on_tick=watch)
             assert front is not None
@@ -273,16 +280,10 @@ def test_re_plans_allowed_to_lengthen_catch_up_on_a_floor_of_short_strides():
     late (far from the obstacle) by centimetres; re-plans allowed to lengthen by up to 10 %
     (``replan_p_inc``, the first plan still shortening only) arrive nearer. No re-plan
     lengthens past its limit, and on the map's own floor both arrive within the tolerance."""
-    nominal = math.radians(G.slow_angle_deg)
     late = {None: [], 0.1: []}
     for i, start in enumerate(np.arange(2.90, 3.50, 0.03)):
         for p_inc in late:
-            widest = [0.0]
-
-            def watch(ctl):
-                if ctl.state in (lc.REGULATE, lc.ORDINARY):
-                    for tc in (ctl.clock.a, ctl.clock.b):
-                        widest[0] = max(widest[0], tc.phi, *tc.next_phi)
+            widest, watch = _widest_swing()
             ctl = _short_controller(3, replan_p_inc=p_inc)
             front = _run_scaled(float(start), _sparse_readings, ctl, 0.96, seed=i,
                                 on_tick=watch)

@@ -8,8 +8,9 @@ thrust meets them), the quantity that also sets how far the leap's second stance
 body head-up (docs/leap.md, "The floor read at the start"). Every approach starts from rest,
 so the reading does not depend on the start distance.
 
-:class:`FloorReader` takes the spread over a window of the run and says, once, whether the
-floor is grippy (the spread below a threshold). A reading is the IMU's specific force as
+:class:`FloorReader` takes the spread over a window of the run and says, once, how the floor
+reads: grippy (the spread below one threshold), slippery (above another: the rims slip at
+every thrust, the strides run short and the leap's second take-off is slower) or nominal. A reading is the IMU's specific force as
 the controller gets it at a control tick (500 Hz; far from the obstacle, where the trial does
 not watch every physics step, the tick's last sample, not the feedback's mean over the tick);
 nothing here reads the simulator.
@@ -26,10 +27,12 @@ from hexleap.errors import HexleapError
 @dataclass
 class FloorReader:
     """The vertical specific force's standard deviation over ``window`` [s from the start]
-    against ``threshold`` [m/s^2]: below it, the floor is grippy."""
+    against ``threshold`` [m/s^2] (below it, the floor is grippy; None: never read grippy)
+    and ``slippery_threshold`` [m/s^2] (above it, slippery; None: never read slippery)."""
 
     window: tuple[float, float]
-    threshold: float
+    threshold: float | None
+    slippery_threshold: float | None = None
     _n: int = 0
     _sum: float = 0.0
     _sum2: float = 0.0
@@ -41,13 +44,32 @@ class FloorReader:
         if not 0.0 <= t0 < t1:
             raise HexleapError(f"floor window {list(self.window)} s must be two times from "
                                "the start, the first >= 0 and below the second")
-        if not self.threshold > 0.0:
-            raise HexleapError(f"floor threshold {self.threshold} m/s^2 must be > 0")
+        for name, value in (("threshold", self.threshold),
+                            ("slippery threshold", self.slippery_threshold)):
+            if value is not None and not value > 0.0:
+                raise HexleapError(f"floor {name} {value} m/s^2 must be > 0")
+        if self.threshold is None and self.slippery_threshold is None:
+            raise HexleapError("a floor reader needs a grippy or a slippery threshold")
+        if (self.threshold is not None and self.slippery_threshold is not None
+                and not self.slippery_threshold > self.threshold):
+            raise HexleapError(f"floor slippery threshold {self.slippery_threshold} m/s^2 "
+                               f"must be above the grippy one, {self.threshold}")
 
     @property
     def grippy(self) -> bool | None:
         """Whether the floor reads grippy; None while the window is open."""
-        return None if self.spread is None else self.spread < self.threshold
+        return None if self.spread is None else self.reading == "grippy"
+
+    @property
+    def reading(self) -> str | None:
+        """``grippy``, ``slippery`` or ``nominal``; None while the window is open."""
+        if self.spread is None:
+            return None
+        if self.threshold is not None and self.spread < self.threshold:
+            return "grippy"
+        if self.slippery_threshold is not None and self.spread > self.slippery_threshold:
+            return "slippery"
+        return "nominal"
 
     def update(self, t: float, vertical_accel: float) -> bool:
         """One tick's vertical specific force [m/s^2] at ``t``; True at the tick the window

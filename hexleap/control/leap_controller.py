@@ -4,7 +4,8 @@ run -> (obstacle closer than d_j + (n_s + 3) d_s, see ``detection_distance``) ->
 eq. (19) -> regulate: n_s or n_s + 1 strides at the adjusted slow-swing angle (eqs. 15-18, the
 robot's own stride map; with ``replan_min_strides`` re-measured and re-planned every
 ``measure_strides`` strides, beyond the paper; with ``learn_stride_map`` on a stride map
-learned on the approach, :mod:`hexleap.control.stride_learning`), after any whole lead
+learned on the approach, with ``learn_stride_scale`` on the map scaled by the floor's factor
+learned from the re-plans, :mod:`hexleap.control.stride_learning`), after any whole lead
 strides -> ordinary: one ordinary stride ->
 leap: the timing-based sequence from the trigger (tripod touch-down), whose commanded phases
 are first step, sync flight (both tripods placed for an all-six touch-down), second step,
@@ -31,7 +32,8 @@ from hexleap.config_tables import check_fields, setting
 from hexleap.control.buehler_clock import BuehlerClock, GaitParams, PDVoltage
 from hexleap.control.floor_sensing import FloorReader
 from hexleap.control.leap_feedback import FeedbackSettings, ImuReading, LeapFeedback
-from hexleap.control.stride_learning import MAX_STRIDES_PER_OBSERVATION, StrideMapLearner
+from hexleap.control.stride_learning import (MAX_STRIDES_PER_OBSERVATION, StrideMapLearner,
+                                             StrideScaleLearner)
 from hexleap.errors import HexleapError
 from hexleap.planning.leap_sequence import LeapSequence, SequenceKnots, sequence_for_gait
 from hexleap.planning.stride_regulator import StrideMap, plan_stride, strides_needed
@@ -133,8 +135,15 @@ class RegulationSettings:
         "of the strides run, refits (k, b) by recursive least squares with stride_map as the "
         "prior (hexleap/control/stride_learning.py); the plan and every re-plan use the "
         "learned map. false: stride_map as given, throughout.")
+    learn_stride_scale: bool = setting(
+        False, "With replan_min_strides: learn one factor for every stride of this floor "
+        "over stride_map (beyond the paper): each accepted re-plan's re-measured distance, "
+        "against the one before, gives the length the strides in between ran; the factor is "
+        "their running ratio to the map's prediction, the map counting as "
+        "stride_map_prior_strides nominal strides at 1, and every re-plan plans with the map "
+        "scaled by it (hexleap/control/stride_learning.py). false: the map as given.")
     stride_map_prior_strides: float = setting(
-        4.0, "With learn_stride_map: how many strides of evidence the given stride_map counts "
+        4.0, "With learn_stride_map or learn_stride_scale: how many strides of evidence the given stride_map counts "
         "as (half at each end of its valid range of slow-swing angles); a measured window of "
         "n strides counts n. Smaller: the map follows the floor sooner, and its noise.",
         unit="strides", lo=0.0, hi=1000.0, lo_open=True)
@@ -147,12 +156,27 @@ class RegulationSettings:
     grippy_d_j: float | None = setting(
         None, "The target d_j, for both lead tripods, on a floor read grippy; not set: "
         "d_j.", unit="m", lo=0.0, hi=2.0, lo_open=True, hi_open=True)
+    slippery_accel_std: float | None = setting(
+        None, "Read the floor at the start for slip (beyond the paper): when the IMU's "
+        "vertical specific force spreads by more than this (its std) over floor_window_s, "
+        "the rims slip at every thrust and the leap regulates to slippery_d_j "
+        "(hexleap/control/floor_sensing.py). Not set: no floor reads slippery.",
+        unit="m/s^2", lo=0.0, lo_open=True)
+    slippery_d_j: float | None = setting(
+        None, "The target d_j, for both lead tripods, on a floor read slippery; not set: "
+        "d_j.", unit="m", lo=0.0, hi=2.0, lo_open=True, hi_open=True)
     floor_window_s: tuple[float, float] = setting(
-        (0.35, 1.05), "With grippy_accel_std: the span of the run from rest over which the "
+        (0.35, 1.05), "With grippy_accel_std or slippery_accel_std: the span of the run from rest over which the "
         "floor is read, from the start.", unit="s", lo=0.0, hi=10.0, length=2)
 
     def __post_init__(self) -> None:
         check_fields(self, "leap")
+        if self.learn_stride_scale and not self.replan_min_strides:
+            raise HexleapError("[leap] learn_stride_scale learns from the re-plans' "
+                               "re-measurements: it needs replan_min_strides")
+        if self.learn_stride_scale and self.learn_stride_map:
+            raise HexleapError("[leap] learn_stride_map and learn_stride_scale are two "
+                               "learners of one map: set one")
         t0, t1 = self.floor_window_s
         if t1 - t0 < 0.05:
             raise HexleapError(f"[leap] floor_window_s {list(self.floor_window_s)} must span "
@@ -324,11 +348,20 @@ class LeapController:
         if regulation is not None and regulation.learn_stride_map:
             self.learner = StrideMapLearner(regulation.stride_map,
                                             regulation.stride_map_prior_strides)
+        self.scale_learner: StrideScaleLearner | None = None
+        """With ``learn_stride_scale``: the floor's stride factor learned from the re-plans."""
+        if regulation is not None and regulation.learn_stride_scale:
+            self.scale_learner = StrideScaleLearner(regulation.stride_map,
+                                                    regulation.stride_map_prior_strides,
+                                                    regulation.nominal_angle_deg)
+        self._scale_ref: tuple[int, float] | None = None  # (stride index, distance [m])
         self.floor: FloorReader | None = None
-        """With ``grippy_accel_std``: the floor read at the start
+        """With ``grippy_accel_std`` or ``slippery_accel_std``: the floor read at the start
         (:mod:`hexleap.control.floor_sensing`)."""
-        if regulation is not None and regulation.grippy_accel_std is not None:
-            self.floor = FloorReader(regulation.floor_window_s, regulation.grippy_accel_std)
+        if regulation is not None and (regulation.grippy_accel_std is not None
+                                       or regulation.slippery_accel_std is not None):
+            self.floor = FloorReader(regulation.floor_window_s, regulation.grippy_accel_std,
+                                     regulation.slippery_accel_std)
         self._learn_t0: float | None = None  # the open learning window's first touch-down
         self._learn_armed = False  # a reading seen: the next touch-down opens a window
         self._learn_readings: list[tuple[float, float]] = []
@@ -340,13 +373,20 @@ class LeapController:
     @property
     def stride_map(self) -> StrideMap:
         """The stride map the regulation plans with: the learned one with
-        ``learn_stride_map``, else the configured one."""
+        ``learn_stride_map`` or ``learn_stride_scale``, else the configured one."""
+        if self.scale_learner is not None:
+            return self.scale_learner.map
         return self.learner.map if self.learner is not None else self.reg.stride_map
 
     @property
     def grippy(self) -> bool:
         """Whether the floor has been read, and read grippy."""
         return self.floor is not None and bool(self.floor.grippy)
+
+    @property
+    def floor_reading(self) -> str | None:
+        """``grippy``, ``slippery`` or ``nominal`` once the floor has been read, else None."""
+        return None if self.floor is None else self.floor.reading
 
     def written_sequence(self, lead: str) -> LeapSequence:
         """The sequence a leap led by ``lead`` runs, as written (led by A): the grippy one
@@ -480,8 +520,11 @@ class LeapController:
         """The floor read and the learned map, for a log entry (empty without either)."""
         out = {}
         if self.floor is not None and self.floor.spread is not None:
-            out = {"floor": "grippy" if self.floor.grippy else "nominal",
+            out = {"floor": self.floor.reading,
                    "floor_accel_std": round(self.floor.spread, 3)}
+        if self.scale_learner is not None:
+            sl = self.scale_learner
+            return {**out, "stride_scale": round(sl.scale, 4), "learned_strides": sl.strides}
         if self.learner is None:
             return out
         le = self.learner
@@ -548,8 +591,10 @@ class LeapController:
         # its first tick, so the reference stays continuous) and ends one ordinary stride
         # before the trigger
         p_dec, near = reg.p_dec, False
-        grippy_target = self.grippy and reg.grippy_d_j is not None
-        d_j = reg.grippy_d_j if grippy_target else reg.d_j
+        floor_d_j = {"grippy": reg.grippy_d_j,
+                     "slippery": reg.slippery_d_j}.get(self.floor_reading)
+        floor_target = floor_d_j is not None  # the floor's own, for both lead tripods
+        d_j = floor_d_j if floor_target else reg.d_j
         try:
             plan = plan_stride(d_m, d_j + d_s, d_s, reg.p_inc, p_dec, smap,
                                reg.spread_lead_strides)
@@ -568,7 +613,7 @@ class LeapController:
             if plan is None:  # too close to regulate: no leap, and say why
                 self.log(ABORTED, t, d_m=round(d_m, 4), reason=reason)
                 return
-        if reg.d_j_b is not None and not grippy_target and _trigger_tripod(plan, td) == "B":
+        if reg.d_j_b is not None and not floor_target and _trigger_tripod(plan, td) == "B":
             try:
                 plan_b = plan_stride(d_m, reg.d_j_b + d_s, d_s, reg.p_inc, p_dec,
                                      smap, reg.spread_lead_strides)
@@ -585,6 +630,7 @@ class LeapController:
         self.clock.queue_slow_angles(angles[1:], other)
         self._strides_left = len(angles)  # touch-downs until the trigger
         self._angles, self._d_j_plan = angles, d_j
+        self._scale_ref = (0, d_m)
         self._stride_t0, self._readings, self._measured = t, [], 0
         self.log(REGULATE, t, d_m=round(d_m, 4), lead_strides=plan.lead_strides,
                  strides=len(plan.strides), slow_swing_angle_deg=round(plan.slow_swing_angle_deg, 3),
@@ -624,6 +670,15 @@ class LeapController:
             self.log(REGULATE, t, replan="rejected", d_m=round(d_now, 4),
                      correction=round(correction, 4), **self._learned())
             return
+        if self.scale_learner is not None:
+            # the strides run since the last accepted estimate, by the given map, against
+            # the distance they covered; then the re-plan plans on the scaled map
+            k_ref, d_ref = self._scale_ref
+            if k > k_ref and d_ref > d_now:
+                self.scale_learner.observe(angles[k_ref:k], d_ref - d_now)
+            self._scale_ref = (k, d_now)
+            smap = self.stride_map
+            correction = d_now - (self._d_j_plan + sum(smap.stride(a) for a in angles[k:]))
         stride = smap.stride(angles[free[0]]) + correction / len(free)
         lo, hi = smap.valid_range
         d_s = smap.stride(reg.nominal_angle_deg)  # reg.d_s unless the map is learned
@@ -660,7 +715,7 @@ class LeapController:
         self._phases = _phase_times(ref.sequence)
         self._leap_t0, self._leap_lead = t, lead
         if self.floor is not None:
-            info = {**info, "floor": "grippy" if self.grippy else "nominal"}
+            info = {**info, "floor": self.floor.reading or "nominal"}
         self.log(FIRST_STEP, t, lead_tripod=lead, **info)
 
     @property

@@ -23,6 +23,17 @@ map's slope non-positive (the map would no longer be invertible). The learned ma
 prior's valid range of *angles* (where the map was measured), so its valid range of strides
 moves with it.
 
+:class:`StrideScaleLearner` learns less: one factor by which every stride of this floor differs
+from the map (d_s = s (k phi_s + b)), from the closed-loop re-plans' own re-measurements: the
+ratio of the distance run between two accepted distance estimates to what the map predicted for
+the strides run in between, with the map counting as ``prior_strides`` nominal strides at
+s = 1. Its estimate after n observations is (W + sum of measured lengths) / (W + sum of
+predicted lengths), W = prior_strides x the nominal stride: the running ratio from the plan's
+measurement to the latest, so each estimate's noise enters once, not per window. One factor
+fits a floor that slips or grips by the same share at every angle (the MuJoCo robot on 0.7:
+its strides 5-6 % short over the map's angles), and the re-plans' few, noisy observations
+pin it where they would leave a slope and an offset loose.
+
 Every bad argument is a one-line :class:`~hexleap.errors.HexleapError` naming the value.
 """
 
@@ -37,7 +48,7 @@ from hexleap.config_tables import check_number
 from hexleap.errors import HexleapError
 from hexleap.planning.stride_regulator import StrideMap
 
-__all__ = ["GATE_M", "StrideMapLearner"]
+__all__ = ["GATE_M", "StrideMapLearner", "StrideScaleLearner"]
 
 GATE_M = 0.05
 """An observation is left out when its length is farther than this from the current map's
@@ -47,21 +58,48 @@ MAX_STRIDES_PER_OBSERVATION = 50
 """More strides than this between two distance estimates is a caller's bug, not a drop."""
 
 
+def _observation(angles_deg: Sequence[float], length_m: float) -> tuple[list[float], float]:
+    """``angles_deg`` and ``length_m`` checked: one slow-swing angle per stride, and the
+    length [m] those strides covered."""
+    try:
+        if isinstance(angles_deg, (str, bytes)):
+            raise TypeError
+        angles = [float(check_number(f"angles_deg[{i}]", a, unit="deg"))
+                  for i, a in enumerate(angles_deg)]
+    except TypeError:
+        raise HexleapError(f"angles_deg = {angles_deg!r} must be a list of "
+                           f"slow-swing angles") from None
+    n = len(angles)
+    if not 1 <= n <= MAX_STRIDES_PER_OBSERVATION:
+        raise HexleapError(f"angles_deg has {n} strides; an observation has 1 to "
+                           f"{MAX_STRIDES_PER_OBSERVATION}")
+    if isinstance(length_m, (str, bytes)):
+        raise HexleapError(f"length_m = {length_m!r} must be a number")
+    length = float(check_number("length_m", length_m, lo=0.0, lo_open=True, unit="m"))
+    return angles, length
+
+
+def _prior_weight(name: str, prior: StrideMap, prior_strides: float, gate_m: float
+                  ) -> tuple[float, float]:
+    """The checked (prior_strides, gate_m)."""
+    if not isinstance(prior, StrideMap):
+        raise HexleapError(f"prior must be a StrideMap, got {prior!r}")
+    for what, value in ((name, prior_strides), ("gate_m", gate_m)):
+        if isinstance(value, (str, bytes)):  # a quoted number is a typo, not a number
+            raise HexleapError(f"{what} = {value!r} must be a number")
+    return (float(check_number(name, prior_strides, lo=0.0, lo_open=True, hi=1e6,
+                               unit="strides")),
+            float(check_number("gate_m", gate_m, lo=0.0, lo_open=True, unit="m")))
+
+
 class StrideMapLearner:
     """Recursive least squares of eq. (20)'s (k, b), the shipped map as prior."""
 
     def __init__(self, prior: StrideMap, prior_strides: float, gate_m: float = GATE_M,
                  name: str = "stride_map_prior_strides") -> None:
         """``name``: how the prior weight is called in an error (the config key)."""
-        if not isinstance(prior, StrideMap):
-            raise HexleapError(f"prior must be a StrideMap, got {prior!r}")
-        for what, value in ((name, prior_strides), ("gate_m", gate_m)):
-            if isinstance(value, (str, bytes)):  # a quoted number is a typo, not a number
-                raise HexleapError(f"{what} = {value!r} must be a number")
+        self.prior_strides, self.gate_m = _prior_weight(name, prior, prior_strides, gate_m)
         self.prior = prior
-        self.prior_strides = float(check_number(name, prior_strides, lo=0.0, lo_open=True,
-                                                hi=1e6, unit="strides"))
-        self.gate_m = float(check_number("gate_m", gate_m, lo=0.0, lo_open=True, unit="m"))
         self.angle_range_deg = prior.angle_range_deg
         a_lo, a_hi = self.angle_range_deg
         half = self.prior_strides / 2.0
@@ -89,21 +127,8 @@ class StrideMapLearner:
         """One observation: strides at ``angles_deg`` [deg] (one per stride) covered
         ``length_m`` [m]. Returns whether it was used (False: outside the gate, or it would
         make the slope non-positive)."""
-        try:
-            if isinstance(angles_deg, (str, bytes)):
-                raise TypeError
-            angles = [float(check_number(f"angles_deg[{i}]", a, unit="deg"))
-                      for i, a in enumerate(angles_deg)]
-        except TypeError:
-            raise HexleapError(f"angles_deg = {angles_deg!r} must be a list of "
-                               f"slow-swing angles") from None
+        angles, length = _observation(angles_deg, length_m)
         n = len(angles)
-        if not 1 <= n <= MAX_STRIDES_PER_OBSERVATION:
-            raise HexleapError(f"angles_deg has {n} strides; an observation has 1 to "
-                               f"{MAX_STRIDES_PER_OBSERVATION}")
-        if isinstance(length_m, (str, bytes)):
-            raise HexleapError(f"length_m = {length_m!r} must be a number")
-        length = float(check_number("length_m", length_m, lo=0.0, lo_open=True, unit="m"))
         if abs(length - self.predict(angles)) > self.gate_m:
             self.rejected += 1
             return False
@@ -133,3 +158,55 @@ class StrideMapLearner:
         if not (lo > 0.0 and math.isfinite(hi)):  # strides no longer lengths: keep the prior
             return self.prior
         return StrideMap(k, b, (lo, hi))
+
+
+class StrideScaleLearner:
+    """One factor s for every stride of this floor over the given map: d_s = s (k phi + b)."""
+
+    def __init__(self, prior: StrideMap, prior_strides: float, nominal_angle_deg: float,
+                 gate_m: float = GATE_M, name: str = "stride_map_prior_strides") -> None:
+        """``nominal_angle_deg``: the gait's slow swing, whose stride weighs the prior."""
+        self.prior_strides, self.gate_m = _prior_weight(name, prior, prior_strides, gate_m)
+        self.prior = prior
+        self._weight = self.prior_strides * prior.stride(nominal_angle_deg)
+        self._measured = 0.0
+        self._predicted = 0.0
+        self.strides = 0
+        """Strides in the accepted observations."""
+        self.accepted = 0
+        self.rejected = 0
+
+    @property
+    def predicted_m(self) -> float:
+        """What the given map predicts for the accepted observations' strides [m]."""
+        return self._predicted
+
+    @property
+    def scale(self) -> float:
+        """The floor's strides over the map's (1 before any observation)."""
+        return (self._weight + self._measured) / (self._weight + self._predicted)
+
+    def observe(self, angles_deg: Sequence[float], length_m: float) -> bool:
+        """Strides at ``angles_deg`` [deg] (one per stride, by the given map) covered
+        ``length_m`` [m]. Returns whether it was used (False: farther than ``gate_m`` from
+        what the current scale predicts)."""
+        angles, length = _observation(angles_deg, length_m)
+        predicted = float(sum(self.prior.slope_m_per_deg * a + self.prior.offset_m
+                              for a in angles))
+        if abs(length - self.scale * predicted) > self.gate_m:
+            self.rejected += 1
+            return False
+        self._measured += length
+        self._predicted += predicted
+        self.strides += len(angles)
+        self.accepted += 1
+        return True
+
+    @property
+    def map(self) -> StrideMap:
+        """The given map scaled by :attr:`scale` (the same valid slow-swing angles)."""
+        if not self.accepted:
+            return self.prior
+        s, p = self.scale, self.prior
+        lo, hi = p.valid_range
+        return StrideMap(s * p.slope_m_per_deg, s * p.offset_m, (s * lo, s * hi))

@@ -124,8 +124,9 @@ class LeapTrialResult:
     """The tripod whose touch-down triggered the leap (its own sequence ran: ``sequence`` for
     A, ``sequence_b`` for B where the config has one)."""
     floor: str | None = None
-    """How the floor read at the start (``[leap] grippy_accel_std``): ``grippy`` (the leap ran
-    ``grippy_sequence``) or ``nominal``; None where the floor is not read."""
+    """How the floor read at the start (``[leap] grippy_accel_std``, ``slippery_accel_std``):
+    ``grippy`` (the leap ran ``grippy_sequence``), ``slippery`` (it regulated to
+    ``slippery_d_j``) or ``nominal``; None where the floor is not read."""
     transitions: list = field(default_factory=list)
     regulation: dict = field(default_factory=dict)
     """The stride regulation as run: ``strides`` (regulated, after ``lead_strides`` ordinary

@@ -63,6 +63,7 @@ class LeapSettings:
     slack_strides: int = regulation_setting("slack_strides")
     near_regulation: bool = regulation_setting("near_regulation")
     learn_stride_map: bool = regulation_setting("learn_stride_map")
+    learn_stride_scale: bool = regulation_setting("learn_stride_scale")
     stride_map_prior_strides: float = regulation_setting("stride_map_prior_strides")
     grippy_accel_std: float | None = regulation_setting("grippy_accel_std")
     grippy_d_j: float | None = regulation_setting("grippy_d_j")
@@ -70,6 +71,8 @@ class LeapSettings:
         None, "With grippy_accel_std: the sequence (a file, as sequence) of leaps led by "
         "either tripod on a floor read grippy (B-led leaps run it mirrored); not set: "
         "sequence and sequence_b on every floor.")
+    slippery_accel_std: float | None = regulation_setting("slippery_accel_std")
+    slippery_d_j: float | None = regulation_setting("slippery_d_j")
     floor_window_s: tuple[float, float] = regulation_setting("floor_window_s")
     running_height: float = setting(
         0.116, "The robot's running chassis height (the rangefinder's geometry).", unit="m",
@@ -124,6 +127,16 @@ class LeapSettings:
         if self.feedback in ("pitch", "both") and self.feedback_pitch2 is None:
             raise HexleapError(f"[leap] feedback = {self.feedback!r} needs feedback_pitch2 "
                                "(the nominal take-off pitch of A- and B-led leaps)")
+        if (self.grippy_accel_std is not None and self.slippery_accel_std is not None
+                and not self.slippery_accel_std > self.grippy_accel_std):
+            raise HexleapError(f"[leap] slippery_accel_std {self.slippery_accel_std} m/s^2 "
+                               f"must be above grippy_accel_std {self.grippy_accel_std}")
+        if self.learn_stride_scale and not self.replan_min_strides:
+            raise HexleapError("[leap] learn_stride_scale learns from the re-plans' "
+                               "re-measurements: it needs replan_min_strides")
+        if self.learn_stride_scale and self.learn_stride_map:
+            raise HexleapError("[leap] learn_stride_map and learn_stride_scale are two "
+                               "learners of one map: set one")
         if self.sweep_seeds is not None and len(self.sweep_seeds) != len(self.sweep_starts or ()):
             raise HexleapError(f"[leap] sweep_seeds has {len(self.sweep_seeds)} seeds for "
                                f"{len(self.sweep_starts or ())} sweep_starts")

@@ -102,10 +102,13 @@ class LeapTrial:
                                           replan_p_dec=leap.replan_p_dec,
                                           near_regulation=leap.near_regulation,
                                           learn_stride_map=leap.learn_stride_map,
+                                          learn_stride_scale=leap.learn_stride_scale,
                                           stride_map_prior_strides=(
                                               leap.stride_map_prior_strides),
                                           grippy_accel_std=leap.grippy_accel_std,
                                           grippy_d_j=leap.grippy_d_j,
+                                          slippery_accel_std=leap.slippery_accel_std,
+                                          slippery_d_j=leap.slippery_d_j,
                                           floor_window_s=leap.floor_window_s)
         edge = None
         self.down_sensor = self.edge_finder = None
@@ -427,7 +430,7 @@ class LeapTrial:
         result.d_m = self.ctl.d_m
         result.lead_tripod = self.ctl.lead_tripod
         if self.ctl.floor is not None and self.ctl.floor.spread is not None:
-            result.floor = "grippy" if self.ctl.grippy else "nominal"
+            result.floor = self.ctl.floor_reading
         result.regulation = regulation_record(self.ctl.transitions,
                                                self.config.gait.slow_angle_deg)
         result.duration = self.rec.t[-1] if self.rec.t else 0.0

@@ -1,6 +1,6 @@
 """The floor read at the start: the spread of the IMU's vertical specific force over a window
-of the run from rest, against a threshold, read once; a grippy floor's leap runs its own
-sequence to its own target."""
+of the run from rest, against two thresholds, read once; a grippy floor's leap runs its own
+sequence to its own target, a slippery floor's the nominal sequence to its own target."""
 
 import math
 
@@ -59,23 +59,34 @@ def test_a_floor_window_too_short_to_read_is_refused_in_the_settings():
                               grippy_accel_std=8.0, floor_window_s=(0.30, 0.32))
 
 
-def _controller(spread_low: bool):
+SPREADS = {"grippy": 1.0, "nominal": 3.0, "slippery": 5.0}
+"""The IMU's vertical specific force spread [m/s^2] on each kind of floor; the grippy floor
+reads below 2, the slippery one above 4."""
+TARGETS = {"grippy": D_J - 0.04, "nominal": D_J, "slippery": D_J - 0.03}
+
+
+def _controller(floor: str):
     """A kinematic approach (test_leap_controller's robot) whose IMU reads a vertical
-    specific force of spread 1 or 3 m/s^2; the grippy floor reads below 2."""
+    specific force of the floor's spread (:data:`SPREADS`)."""
     from hexleap.planning.leap_sequence import sequence_for_gait
     seq = sequence_for_gait(SequenceKnots(), G.period, G.slow_duration, G.slow_angle_deg,
                             G.offset_deg)
     grippy_seq = sequence_for_gait(SequenceKnots(touchdown2=-40.0), G.period,
                                    G.slow_duration, G.slow_angle_deg, G.offset_deg)
     reg = lc.RegulationSettings(D_J, MAP, G.slow_angle_deg, G.period / 2, 0.137, 0.264,
-                                grippy_accel_std=2.0, grippy_d_j=D_J - 0.04)
+                                grippy_accel_std=2.0, grippy_d_j=TARGETS["grippy"],
+                                slippery_accel_std=4.0, slippery_d_j=TARGETS["slippery"])
     ctl = lc.LeapController(G, seq, 24.0, reg, sequence_grippy=grippy_seq)
-    return ctl, seq, grippy_seq, (1.0 if spread_low else 3.0)
+    return ctl, seq, grippy_seq, SPREADS[floor]
 
 
-@pytest.mark.parametrize("grippy", [True, False])
-def test_a_floor_read_grippy_plans_to_its_target_and_runs_its_sequence(grippy):
-    ctl, seq, grippy_seq, amp = _controller(grippy)
+@pytest.mark.parametrize("floor", ["grippy", "nominal", "slippery"])
+def test_a_floor_read_at_the_start_plans_to_its_target_and_runs_its_sequence(floor):
+    """Grippy: the grippy sequence to the grippy target; slippery: the nominal sequence to
+    the slippery target; nominal: the nominal sequence to d_j. The front at the trigger is
+    within the regulation's tolerance of the floor's target, and every log entry after the
+    reading names the floor."""
+    ctl, seq, grippy_seq, amp = _controller(floor)
     x_front, t, start = 0.0, 0.0, 2.5
     zeros = np.zeros(6)
     rng = np.random.default_rng(0)
@@ -91,17 +102,39 @@ def test_a_floor_read_grippy_plans_to_its_target_and_runs_its_sequence(grippy):
         stance = c.a if c.a.t0 >= c.b.t0 else c.b
         x_front += MAP.stride(math.degrees(stance.phi)) / (G.period / 2) * 0.002
         t += 0.002
-    assert ctl.grippy is grippy
+    assert ctl.grippy is (floor == "grippy") and ctl.floor_reading == floor
     plan = next(tr for tr in ctl.transitions if tr["state"] == lc.REGULATE)
-    assert plan["floor"] == ("grippy" if grippy else "nominal")
-    target = D_J - 0.04 if grippy else D_J
-    assert plan["d_j"] == target
-    assert front_at is not None and abs(front_at - target) <= 0.02
+    assert plan["floor"] == floor
+    assert plan["d_j"] == TARGETS[floor]
+    assert front_at is not None and abs(front_at - TARGETS[floor]) <= 0.02
     written = ctl.written_sequence(ctl.lead_tripod)
-    assert written is (grippy_seq if grippy else seq)
+    assert written is (grippy_seq if floor == "grippy" else seq)
     expected = written if ctl.lead_tripod == "A" else written.mirrored()
     np.testing.assert_array_equal(ctl.leap_sequence.q, expected.q)
-    assert ctl.transitions[-1]["floor"] == ("grippy" if grippy else "nominal")
+    assert ctl.transitions[-1]["floor"] == floor
+
+
+def test_a_reader_with_one_threshold_reads_only_that_kind_of_floor():
+    """Without a grippy threshold a smooth floor is nominal; without a slippery one a
+    spread far above the grippy threshold is nominal too."""
+    smooth, rough = [], []
+    for reader, out, amp in ((FloorReader((0.1, 0.5), None, 4.0), smooth, 0.5),
+                             (FloorReader((0.1, 0.5), 2.0), rough, 8.0)):
+        _read(reader, lambda t, k: 9.81 + amp * math.sqrt(2) * math.sin(2 * math.pi * 13 * t))
+        out.append(reader.reading)
+    assert smooth == ["nominal"] and rough == ["nominal"]
+    reader = FloorReader((0.1, 0.5), None, 4.0)
+    _read(reader, lambda t, k: 9.81 + 5.0 * math.sqrt(2) * math.sin(2 * math.pi * 13 * t))
+    assert reader.reading == "slippery" and reader.grippy is False
+
+
+@pytest.mark.parametrize("grippy, slippery, word", [(None, None, "a grippy or a slippery"),
+                                                    (3.0, 3.0, "above the grippy"),
+                                                    (2.0, -1.0, "-1.0")])
+def test_a_bad_pair_of_floor_thresholds_is_one_line_naming_the_value(grippy, slippery, word):
+    with pytest.raises(HexleapError, match=word) as err:
+        FloorReader((0.1, 0.5), grippy, slippery)
+    assert "\n" not in str(err.value)
 
 
 def test_without_the_setting_the_floor_is_not_read_and_no_imu_is_needed():

@@ -486,3 +486,38 @@ def test_a_learned_stride_map_replans_toward_the_floors_own_angle():
     for r in both:
         assert r[True][1] < r[False][1], r
     assert np.mean([r[True][1] for r in both]) < 0.5 * np.mean([r[False][1] for r in both])
+
+
+def test_a_learned_stride_scale_brings_the_re_plans_to_d_j_on_a_floor_of_short_strides():
+    """Strides 5 % short of the map, re-plans allowed to lengthen by the map's 13 %: planned
+    on the given map every re-plan asks a little too little and the robot arrives late by
+    about the share of the distance left after the last re-plan; with the floor's stride
+    factor learned from the re-plans' own re-measurements (``learn_stride_scale``) it arrives
+    nearer (about a third as late: the prior's weight keeps the factor a little nearer 1 than
+    the floor's), the factor logged with each re-plan below 1. Without the setting nothing is
+    learned or logged."""
+    errors = {False: [], True: []}
+    for i, start in enumerate(np.arange(2.90, 3.50, 0.03)):
+        for learn in errors:
+            ctl = _short_controller(3, replan_p_inc=0.13, learn_stride_scale=learn)
+            front = _run_scaled(float(start), _sparse_readings, ctl, FLOOR_SCALE, seed=i)
+            errors[learn].append(front - D_J)
+            replans = [tr for tr in ctl.transitions if tr.get("replan") == "applied"]
+            assert replans
+            if learn:
+                assert all(tr["stride_scale"] < 1.0 for tr in replans)
+                assert ctl.scale_learner.strides >= 4
+            else:
+                assert ctl.scale_learner is None
+                assert not any("stride_scale" in tr for tr in ctl.transitions)
+    plain, learned = np.array(errors[False]), np.array(errors[True])
+    assert plain.mean() > TOLERANCE_M / 2  # late, on average
+    assert np.abs(learned).mean() < 0.4 * np.abs(plain).mean(), (learned, plain)
+    assert np.abs(learned).max() < np.abs(plain).max() - TOLERANCE_M / 2
+
+
+def test_the_stride_scale_learns_from_re_plans_only_and_from_one_learner():
+    with pytest.raises(lc.HexleapError, match="needs replan_min_strides"):
+        _short_controller(None, learn_stride_scale=True)
+    with pytest.raises(lc.HexleapError, match="set one"):
+        _short_controller(3, learn_stride_scale=True, learn_stride_map=True)

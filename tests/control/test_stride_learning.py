@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 
-from hexleap.control.stride_learning import GATE_M, StrideMapLearner
+from hexleap.control.stride_learning import GATE_M, StrideMapLearner, StrideScaleLearner
 from hexleap.errors import HexleapError
 from hexleap.planning.stride_regulator import StrideMap
 from hexleap.robot.mounts import MOUNT_SETBACK_M
@@ -132,4 +132,84 @@ def test_bad_learner_settings_are_one_line_errors_naming_the_value(args, says):
 def test_bad_observations_are_one_line_errors_naming_the_value(angles, length, says):
     with pytest.raises(HexleapError) as err:
         StrideMapLearner(PRIOR, 4.0).observe(angles, length)
+    assert "\n" not in str(err.value) and says in str(err.value), str(err.value)
+
+
+# -- one factor for every stride of the floor ---------------------------------------------------
+
+FLOOR_SCALE = 0.94
+"""The MuJoCo robot's strides on friction 0.7 over the shipped map's (0.0955 against 0.1017 m
+at 60 deg over plain running; docs/leap.md)."""
+
+
+def _scaled_floor(learner, n_strides, rng, scale=FLOOR_SCALE, start=2.4, end=1.1):
+    """As :func:`_scripted_floor`, the true strides the prior's times ``scale``."""
+    run = 0
+    while run < n_strides:
+        front = start
+        last = front + rng.normal(0.0, _window_noise(front))
+        while front > end and run < n_strides:
+            window = list(rng.uniform(53.0, 66.0, size=2))
+            front -= scale * sum(PRIOR.slope_m_per_deg * a + PRIOR.offset_m for a in window)
+            est = front + rng.normal(0.0, _window_noise(front))
+            learner.observe(window, last - est)
+            last = est
+            run += 2
+
+
+def test_with_no_data_the_scale_is_one_and_the_map_the_prior():
+    learner = StrideScaleLearner(PRIOR, 4.0, 60.0)
+    assert learner.scale == 1.0 and learner.map is PRIOR and learner.strides == 0
+
+
+def test_the_scale_is_the_prior_weighted_ratio_of_run_to_predicted():
+    """One exact observation of n strides moves the scale to (W + measured) / (W +
+    predicted), W the prior's strides at the nominal stride; the map keeps its angles."""
+    learner = StrideScaleLearner(PRIOR, 4.0, 60.0)
+    angles = [55.0, 58.0]
+    predicted = sum(PRIOR.stride(a) for a in angles)
+    assert learner.observe(angles, 0.9 * predicted)
+    w = 4.0 * PRIOR.stride(60.0)
+    assert learner.scale == pytest.approx((w + 0.9 * predicted) / (w + predicted), rel=1e-12)
+    smap = learner.map
+    assert smap.angle_range_deg == pytest.approx(PRIOR.angle_range_deg, rel=1e-12)
+    assert smap.stride(60.0) == pytest.approx(learner.scale * PRIOR.stride(60.0), rel=1e-12)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_the_scale_learned_on_a_scripted_floor_converges_to_it(seed):
+    """Strides 6 % short, read through the Sharp part's noise: one approach's re-plans (8
+    strides from 1.7 to 0.9 m) bring the scale within 2 % of what the prior's weight leaves
+    of the floor's ((W + 0.94 P) / (W + P), P the strides' predicted length), clear of 1;
+    200 strides bring it within 0.5 % of the floor's, and the scaled map predicts the floor's
+    stride at every valid angle to the same share."""
+    rng = np.random.default_rng(seed)
+    few = StrideScaleLearner(PRIOR, 4.0, 60.0)
+    _scaled_floor(few, 8, rng, start=1.7, end=0.9)
+    w = 4.0 * PRIOR.stride(60.0)
+    expected = (w + FLOOR_SCALE * few.predicted_m) / (w + few.predicted_m)
+    assert few.strides == 8 and abs(few.scale - expected) < 0.02 and few.scale < 0.985
+    many = StrideScaleLearner(PRIOR, 4.0, 60.0)
+    _scaled_floor(many, 200, rng)
+    assert abs(many.scale - FLOOR_SCALE) < 0.005, many.scale
+    for a in np.linspace(*PRIOR.angle_range_deg, 5):
+        assert many.map.stride(float(a)) == pytest.approx(
+            FLOOR_SCALE * PRIOR.stride(float(a)), rel=0.006)
+
+
+def test_a_scale_observation_outside_the_gate_is_left_out():
+    learner = StrideScaleLearner(PRIOR, 4.0, 60.0)
+    assert not learner.observe([60.0, 60.0], 2 * PRIOR.stride(60.0) + GATE_M + 0.01)
+    assert learner.scale == 1.0 and learner.rejected == 1 and learner.accepted == 0
+
+
+@pytest.mark.parametrize("args, says", [
+    ((PRIOR, 0.0, 60.0), "stride_map_prior_strides = 0.0"),
+    ((PRIOR, "4", 60.0), "stride_map_prior_strides = '4'"),
+    ((PRIOR, 4.0, 90.0), "slow-swing angle 90.0 deg"),
+    (((0.001, 0.02), 4.0, 60.0), "prior must be a StrideMap"),
+])
+def test_bad_scale_learner_settings_are_one_line_errors_naming_the_value(args, says):
+    with pytest.raises(HexleapError) as err:
+        StrideScaleLearner(*args)
     assert "\n" not in str(err.value) and says in str(err.value), str(err.value)

@@ -34,7 +34,8 @@ HURDLE = REPO / "experiments" / "hurdle.toml"
     ("stride_map_prior_strides", "4"), ("stride_map_prior_strides", True),
     ("feedback", "closed"), ("feedback", True), ("feedback_apex2", [0.3]),
     ("feedback_pitch2", [0.0, 120.0]), ("feedback_landing_gain", -0.5),
-    ("feedback_pitch_gain", 6.0),
+    ("feedback_pitch_gain", 6.0), ("slippery_accel_std", 0.0), ("slippery_accel_std", "10"),
+    ("slippery_d_j", -0.1), ("slippery_d_j", 2.5), ("learn_stride_scale", 1),
 ])
 def test_a_bad_leap_value_is_one_line_naming_the_key_and_the_value(key, value):
     table = {key: value}
@@ -54,7 +55,12 @@ def test_the_leap_tables_cross_checks_are_one_line_errors():
                         ({"sweep_starts": [2.9, 3.0], "sweep_seeds": [1]}, "1 seeds for 2"),
                         ({"feedback": "landing"}, "'landing' needs feedback_apex2"),
                         ({"feedback": "both", "feedback_apex2": [0.34, 0.34]},
-                         "'both' needs feedback_pitch2")):
+                         "'both' needs feedback_pitch2"),
+                        ({"grippy_accel_std": 8.3, "slippery_accel_std": 8.0},
+                         "slippery_accel_std 8.0 m/s\\^2 must be above grippy_accel_std 8.3"),
+                        ({"learn_stride_scale": True}, "needs replan_min_strides"),
+                        ({"learn_stride_scale": True, "learn_stride_map": True,
+                          "replan_min_strides": 3}, "two learners of one map")):
         with pytest.raises(HexleapError, match=says) as err:
             from_table(LeapSettings, table, "leap")
         assert "\n" not in str(err.value) and "[leap]" in str(err.value)
@@ -88,7 +94,8 @@ def test_the_regulations_defaults_are_written_once_and_are_the_papers():
     reg = {f.name: f for f in fields(RegulationSettings)}
     leap = {f.name: f for f in fields(LeapSettings)}
     shared = ("p_inc", "p_dec", "d_j_b", "slack_strides", "spread_lead_strides",
-              "replan_min_strides", "learn_stride_map", "stride_map_prior_strides")
+              "replan_min_strides", "learn_stride_map", "learn_stride_scale",
+              "stride_map_prior_strides", "slippery_accel_std", "slippery_d_j")
     for name in shared:
         assert leap[name].default == reg[name].default, name
         assert leap[name].metadata["setting"] is reg[name].metadata["setting"], name

@@ -6,7 +6,9 @@ the IMU's vertical specific force spreads; where it holds, the body rides smooth
 spread reads the grip against the robot's own weight (friction and mass together, as the
 thrust meets them), the quantity that also sets how far the leap's second stance pitches the
 body head-up (docs/leap.md, "The floor read at the start"). Every approach starts from rest,
-so the reading does not depend on the start distance.
+so the reading does not depend on the start distance, except where the regulation starts
+before the window closes (a start inside about 1.6 m): its shortened strides change the
+spread.
 
 :class:`FloorReader` takes the spread over a window of the run and says, once, how the floor
 reads: grippy (the spread below one threshold), slippery (above another: the rims slip at

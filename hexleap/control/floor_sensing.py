@@ -12,10 +12,10 @@ spread.
 
 :class:`FloorReader` takes the spread over a window of the run and says, once, how the floor
 reads: grippy (the spread below one threshold), slippery (above another: the rims slip at
-every thrust, the strides run short and the leap's second take-off is slower) or nominal. A reading is the IMU's specific force as
-the controller gets it at a control tick (500 Hz; far from the obstacle, where the trial does
-not watch every physics step, the tick's last sample, not the feedback's mean over the tick);
-nothing here reads the simulator.
+every thrust, the strides run short and the leap's second take-off is slower) or nominal. A
+reading is the IMU's specific force as the controller gets it at a control tick (500 Hz; far
+from the obstacle, where the trial does not watch every physics step, the tick's last sample,
+not the feedback's mean over the tick); nothing here reads the simulator.
 """
 
 from __future__ import annotations

@@ -143,9 +143,9 @@ class RegulationSettings:
         "stride_map_prior_strides nominal strides at 1, and every re-plan plans with the map "
         "scaled by it (hexleap/control/stride_learning.py). false: the map as given.")
     stride_map_prior_strides: float = setting(
-        4.0, "With learn_stride_map or learn_stride_scale: how many strides of evidence the given stride_map counts "
-        "as (half at each end of its valid range of slow-swing angles); a measured window of "
-        "n strides counts n. Smaller: the map follows the floor sooner, and its noise.",
+        4.0, "With learn_stride_map or learn_stride_scale: how many strides of evidence the "
+        "given stride_map counts as (half at each end of its valid range of slow-swing "
+        "angles); a measured window of n strides counts n. Smaller: the map follows the floor sooner, and its noise.",
         unit="strides", lo=0.0, hi=1000.0, lo_open=True)
     grippy_accel_std: float | None = setting(
         None, "Read the floor at the start (beyond the paper): when the IMU's vertical "
@@ -166,8 +166,8 @@ class RegulationSettings:
         None, "The target d_j, for both lead tripods, on a floor read slippery; not set: "
         "d_j.", unit="m", lo=0.0, hi=2.0, lo_open=True, hi_open=True)
     floor_window_s: tuple[float, float] = setting(
-        (0.35, 1.05), "With grippy_accel_std or slippery_accel_std: the span of the run from rest over which the "
-        "floor is read, from the start.", unit="s", lo=0.0, hi=10.0, length=2)
+        (0.35, 1.05), "With grippy_accel_std or slippery_accel_std: the span of the run "
+        "from rest over which the floor is read, from the start.", unit="s", lo=0.0, hi=10.0, length=2)
 
     def __post_init__(self) -> None:
         check_fields(self, "leap")

@@ -26,26 +26,59 @@ from dataclasses import dataclass
 from hexleap.errors import HexleapError
 
 
+def _window(name: str, window) -> tuple[float, float]:
+    t0, t1 = window
+    if not 0.0 <= t0 < t1:
+        raise HexleapError(f"{name} {list(window)} s must be two times from the start, the "
+                           "first >= 0 and below the second")
+    return float(t0), float(t1)
+
+
+@dataclass
+class _Spread:
+    """The running standard deviation of the readings inside one window."""
+
+    window: tuple[float, float]
+    name: str
+    n: int = 0
+    total: float = 0.0
+    total2: float = 0.0
+    value: float | None = None
+    """The std [m/s^2] once the window has closed (None before)."""
+
+    def update(self, t: float, x: float) -> bool:
+        """True at the tick the window closes."""
+        if self.value is not None or t < self.window[0]:
+            return False
+        if t <= self.window[1]:
+            self.n += 1
+            self.total += x
+            self.total2 += x * x
+            return False
+        if self.n < 2:
+            raise HexleapError(f"{self.name} {list(self.window)} s held {self.n} IMU "
+                               "reading(s): the floor cannot be read")
+        mean = self.total / self.n
+        self.value = math.sqrt(max(0.0, self.total2 / self.n - mean * mean))
+        return True
+
+
 @dataclass
 class FloorReader:
     """The vertical specific force's standard deviation over ``window`` [s from the start]
-    against ``threshold`` [m/s^2] (below it, the floor is grippy; None: never read grippy)
-    and ``slippery_threshold`` [m/s^2] (above it, slippery; None: never read slippery)."""
+    against ``threshold`` [m/s^2] (below it, the floor is grippy; None: never read grippy),
+    and over ``slippery_window`` (None: ``window``) against ``slippery_threshold`` [m/s^2]
+    (above it, slippery; None: never read slippery). The slippery reading may come from an
+    earlier window than the grippy one: the first half-second from rest, at full thrust,
+    tells the slip apart with less of the robot's weight in it (docs/leap.md)."""
 
     window: tuple[float, float]
     threshold: float | None
     slippery_threshold: float | None = None
-    _n: int = 0
-    _sum: float = 0.0
-    _sum2: float = 0.0
-    spread: float | None = None
-    """The std [m/s^2] once the window has closed (None before)."""
+    slippery_window: tuple[float, float] | None = None
 
     def __post_init__(self) -> None:
-        t0, t1 = self.window
-        if not 0.0 <= t0 < t1:
-            raise HexleapError(f"floor window {list(self.window)} s must be two times from "
-                               "the start, the first >= 0 and below the second")
+        self.window = _window("floor window", self.window)
         for name, value in (("threshold", self.threshold),
                             ("slippery threshold", self.slippery_threshold)):
             if value is not None and not value > 0.0:
@@ -56,36 +89,52 @@ class FloorReader:
                 and not self.slippery_threshold > self.threshold):
             raise HexleapError(f"floor slippery threshold {self.slippery_threshold} m/s^2 "
                                f"must be above the grippy one, {self.threshold}")
+        self._main = _Spread(self.window, "floor window")
+        self._slip = self._main
+        if self.slippery_window is not None:
+            self.slippery_window = _window("floor slippery window", self.slippery_window)
+            if self.slippery_window != self.window:
+                self._slip = _Spread(self.slippery_window, "floor slippery window")
+
+    @property
+    def spread(self) -> float | None:
+        """The std [m/s^2] over ``window`` once it has closed (None before)."""
+        return self._main.value
+
+    @property
+    def slippery_spread(self) -> float | None:
+        """The std [m/s^2] over the slippery reading's window once it has closed."""
+        return self._slip.value
+
+    @property
+    def done(self) -> bool:
+        """Whether every window has closed."""
+        return self._main.value is not None and self._slip.value is not None
 
     @property
     def grippy(self) -> bool | None:
-        """Whether the floor reads grippy; None while the window is open."""
-        return None if self.spread is None else self.reading == "grippy"
+        """Whether the floor reads grippy; None while it is not read."""
+        reading = self.reading
+        return None if reading is None else reading == "grippy"
 
     @property
     def reading(self) -> str | None:
-        """``grippy``, ``slippery`` or ``nominal``; None while the window is open."""
-        if self.spread is None:
-            return None
-        if self.threshold is not None and self.spread < self.threshold:
-            return "grippy"
-        if self.slippery_threshold is not None and self.spread > self.slippery_threshold:
+        """``grippy``, ``slippery`` or ``nominal``; None while not read. A slippery reading
+        stands as soon as its window closes; grippy and nominal wait for ``window``."""
+        slip = self._slip.value
+        if (self.slippery_threshold is not None and slip is not None
+                and slip > self.slippery_threshold):
             return "slippery"
+        if self._main.value is None or (self.slippery_threshold is not None and slip is None):
+            return None
+        if self.threshold is not None and self._main.value < self.threshold:
+            return "grippy"
         return "nominal"
 
     def update(self, t: float, vertical_accel: float) -> bool:
-        """One tick's vertical specific force [m/s^2] at ``t``; True at the tick the window
-        closes (the floor is read then, once)."""
-        if self.spread is not None or t < self.window[0]:
-            return False
-        if t <= self.window[1]:
-            self._n += 1
-            self._sum += vertical_accel
-            self._sum2 += vertical_accel * vertical_accel
-            return False
-        if self._n < 2:
-            raise HexleapError(f"floor window {list(self.window)} s held {self._n} IMU "
-                               "reading(s): the floor cannot be read")
-        mean = self._sum / self._n
-        self.spread = math.sqrt(max(0.0, self._sum2 / self._n - mean * mean))
-        return True
+        """One tick's vertical specific force [m/s^2] at ``t``; True at the tick a window
+        closes (each is read then, once)."""
+        closed = self._main.update(t, vertical_accel)
+        if self._slip is not self._main:
+            closed = self._slip.update(t, vertical_accel) or closed
+        return closed

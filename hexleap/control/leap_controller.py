@@ -162,6 +162,10 @@ class RegulationSettings:
         "the rims slip at every thrust and the leap regulates to slippery_d_j "
         "(hexleap/control/floor_sensing.py). Not set: no floor reads slippery.",
         unit="m/s^2", lo=0.0, lo_open=True)
+    slippery_window_s: tuple[float, float] | None = setting(
+        None, "With slippery_accel_std: the span of the run from rest over which the floor "
+        "is read for slip, from the start (a slippery reading stands when it closes); not "
+        "set: floor_window_s.", unit="s", lo=0.0, hi=10.0, length=2)
     slippery_d_j: float | None = setting(
         None, "The target d_j, for both lead tripods, on a floor read slippery; not set: "
         "d_j.", unit="m", lo=0.0, hi=2.0, lo_open=True, hi_open=True)
@@ -177,10 +181,11 @@ class RegulationSettings:
         if self.learn_stride_scale and self.learn_stride_map:
             raise HexleapError("[leap] learn_stride_map and learn_stride_scale are two "
                                "learners of one map: set one")
-        t0, t1 = self.floor_window_s
-        if t1 - t0 < 0.05:
-            raise HexleapError(f"[leap] floor_window_s {list(self.floor_window_s)} must span "
-                               "at least 0.05 s (tens of IMU readings), the first time first")
+        for name in ("floor_window_s", "slippery_window_s"):
+            window = getattr(self, name)
+            if window is not None and window[1] - window[0] < 0.05:
+                raise HexleapError(f"[leap] {name} {list(window)} must span at least 0.05 s "
+                                   "(tens of IMU readings), the first time first")
 
     @property
     def detection_distance(self) -> float:
@@ -361,7 +366,8 @@ class LeapController:
         if regulation is not None and (regulation.grippy_accel_std is not None
                                        or regulation.slippery_accel_std is not None):
             self.floor = FloorReader(regulation.floor_window_s, regulation.grippy_accel_std,
-                                     regulation.slippery_accel_std)
+                                     regulation.slippery_accel_std,
+                                     regulation.slippery_window_s)
         self._learn_t0: float | None = None  # the open learning window's first touch-down
         self._learn_armed = False  # a reading seen: the next touch-down opens a window
         self._learn_readings: list[tuple[float, float]] = []
@@ -440,7 +446,7 @@ class LeapController:
             self.heading += yaw_rate * (t - self._t_last)
         self._t_last = t
         if self._leap_t0 is None:
-            if self.floor is not None and self.floor.spread is None and imu is not None:
+            if self.floor is not None and not self.floor.done and imu is not None:
                 self.floor.update(t, imu.accel[2])
             td = self._touchdown(t)
             self._update_running(t, td, front, fresh, edge)
@@ -519,9 +525,12 @@ class LeapController:
     def _learned(self) -> dict:
         """The floor read and the learned map, for a log entry (empty without either)."""
         out = {}
-        if self.floor is not None and self.floor.spread is not None:
-            out = {"floor": self.floor.reading,
-                   "floor_accel_std": round(self.floor.spread, 3)}
+        if self.floor is not None and self.floor.reading is not None:
+            out = {"floor": self.floor.reading}
+            if self.floor.spread is not None:
+                out["floor_accel_std"] = round(self.floor.spread, 3)
+            if self.floor.slippery_window is not None and self.floor.slippery_spread is not None:
+                out["floor_slip_accel_std"] = round(self.floor.slippery_spread, 3)
         if self.scale_learner is not None:
             sl = self.scale_learner
             return {**out, "stride_scale": round(sl.scale, 4), "learned_strides": sl.strides}

@@ -73,6 +73,7 @@ class LeapSettings:
         "sequence and sequence_b on every floor.")
     slippery_accel_std: float | None = regulation_setting("slippery_accel_std")
     slippery_d_j: float | None = regulation_setting("slippery_d_j")
+    slippery_window_s: tuple[float, float] | None = regulation_setting("slippery_window_s")
     floor_window_s: tuple[float, float] = regulation_setting("floor_window_s")
     running_height: float = setting(
         0.116, "The robot's running chassis height (the rangefinder's geometry).", unit="m",

@@ -109,6 +109,7 @@ class LeapTrial:
                                           grippy_d_j=leap.grippy_d_j,
                                           slippery_accel_std=leap.slippery_accel_std,
                                           slippery_d_j=leap.slippery_d_j,
+                                          slippery_window_s=leap.slippery_window_s,
                                           floor_window_s=leap.floor_window_s)
         edge = None
         self.down_sensor = self.edge_finder = None
@@ -429,7 +430,7 @@ class LeapTrial:
         result.transitions = self.ctl.transitions
         result.d_m = self.ctl.d_m
         result.lead_tripod = self.ctl.lead_tripod
-        if self.ctl.floor is not None and self.ctl.floor.spread is not None:
+        if self.ctl.floor_reading is not None:
             result.floor = self.ctl.floor_reading
         result.regulation = regulation_record(self.ctl.transitions,
                                                self.config.gait.slow_angle_deg)

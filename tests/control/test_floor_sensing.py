@@ -144,3 +144,37 @@ def test_without_the_setting_the_floor_is_not_read_and_no_imu_is_needed():
                             G.offset_deg)
     ctl = lc.LeapController(G, seq, 24.0, reg)
     assert ctl.floor is None and not ctl.needs_imu and not ctl.grippy
+
+
+def test_a_slippery_window_of_its_own_reads_slip_when_it_closes():
+    """With its own, earlier window the slippery reading stands the tick that window closes,
+    before the grippy window has; a spread that is high only early reads slippery, one high
+    only late reads nominal (each window sees its own readings)."""
+    early = lambda t, k: 9.81 + (5.0 if t <= 0.6 else 1.0) * math.sqrt(2) * math.sin(  # noqa: E731
+        2 * math.pi * 13 * t)
+    reader = FloorReader((0.35, 1.05), 2.0, 4.0, (0.2, 0.6))
+    closed = _read(reader, early)
+    assert len(closed) == 2 and 0.6 < closed[0] <= 0.602 and 1.05 < closed[1] <= 1.052
+    assert reader.slippery_spread == pytest.approx(5.0, rel=0.05)
+    assert reader.reading == "slippery" and reader.done
+    partial = FloorReader((0.35, 1.05), 2.0, 4.0, (0.2, 0.6))
+    _read(partial, early, t_end=0.7)
+    assert partial.reading == "slippery" and partial.spread is None and not partial.done
+    late = lambda t, k: 9.81 + (1.0 if t <= 0.6 else 3.0) * math.sqrt(2) * math.sin(  # noqa: E731
+        2 * math.pi * 13 * t)
+    quiet = FloorReader((0.35, 1.05), 2.0, 4.0, (0.2, 0.6))
+    readings = []
+    for k, t in enumerate(np.arange(0.0, 1.2, 0.002)):
+        quiet.update(float(t), late(float(t), k))
+        readings.append((float(t), quiet.reading))
+    assert {r for t, r in readings if 0.61 < t < 1.05} == {None}  # not slippery, not yet read
+    assert quiet.reading == "nominal" and quiet.slippery_spread == pytest.approx(1.0, rel=0.05)
+
+
+def test_a_bad_slippery_window_is_one_line_naming_it():
+    with pytest.raises(HexleapError, match=r"slippery window \[0\.6, 0\.2\]") as err:
+        FloorReader((0.35, 1.05), 2.0, 4.0, (0.6, 0.2))
+    assert "\n" not in str(err.value)
+    with pytest.raises(HexleapError, match="slippery_window_s"):
+        lc.RegulationSettings(D_J, MAP, G.slow_angle_deg, G.period / 2, 0.0, 0.10,
+                              slippery_accel_std=4.0, slippery_window_s=(0.30, 0.32))

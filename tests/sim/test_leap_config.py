@@ -36,6 +36,7 @@ HURDLE = REPO / "experiments" / "hurdle.toml"
     ("feedback_pitch2", [0.0, 120.0]), ("feedback_landing_gain", -0.5),
     ("feedback_pitch_gain", 6.0), ("slippery_accel_std", 0.0), ("slippery_accel_std", "10"),
     ("slippery_d_j", -0.1), ("slippery_d_j", 2.5), ("learn_stride_scale", 1),
+    ("slippery_window_s", [0.2]), ("slippery_window_s", [0.2, 11.0]),
 ])
 def test_a_bad_leap_value_is_one_line_naming_the_key_and_the_value(key, value):
     table = {key: value}
@@ -95,7 +96,8 @@ def test_the_regulations_defaults_are_written_once_and_are_the_papers():
     leap = {f.name: f for f in fields(LeapSettings)}
     shared = ("p_inc", "p_dec", "d_j_b", "slack_strides", "spread_lead_strides",
               "replan_min_strides", "learn_stride_map", "learn_stride_scale",
-              "stride_map_prior_strides", "slippery_accel_std", "slippery_d_j")
+              "stride_map_prior_strides", "slippery_accel_std", "slippery_d_j",
+              "slippery_window_s")
     for name in shared:
         assert leap[name].default == reg[name].default, name
         assert leap[name].metadata["setting"] is reg[name].metadata["setting"], name

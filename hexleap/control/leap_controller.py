@@ -171,21 +171,12 @@ class RegulationSettings:
         "d_j.", unit="m", lo=0.0, hi=2.0, lo_open=True, hi_open=True)
     floor_window_s: tuple[float, float] = setting(
         (0.35, 1.05), "With grippy_accel_std or slippery_accel_std: the span of the run "
-        "from rest over which the floor is read, from the start.", unit="s", lo=0.0, hi=10.0, length=2)
+        "from rest over which the floor is read, from the start.", unit="s", lo=0.0,
+        hi=10.0, length=2)
 
     def __post_init__(self) -> None:
         check_fields(self, "leap")
-        if self.learn_stride_scale and not self.replan_min_strides:
-            raise HexleapError("[leap] learn_stride_scale learns from the re-plans' "
-                               "re-measurements: it needs replan_min_strides")
-        if self.learn_stride_scale and self.learn_stride_map:
-            raise HexleapError("[leap] learn_stride_map and learn_stride_scale are two "
-                               "learners of one map: set one")
-        for name in ("floor_window_s", "slippery_window_s"):
-            window = getattr(self, name)
-            if window is not None and window[1] - window[0] < 0.05:
-                raise HexleapError(f"[leap] {name} {list(window)} must span at least 0.05 s "
-                                   "(tens of IMU readings), the first time first")
+        check_regulation_pairs(self)
 
     @property
     def detection_distance(self) -> float:
@@ -200,6 +191,28 @@ class RegulationSettings:
     def speed(self) -> float:
         """Nominal running speed [m/s]: one nominal stride per stride period."""
         return self.d_s / self.stride_period
+
+
+def check_regulation_pairs(settings) -> None:
+    """The regulation's knobs that only make sense together (``settings``: a
+    :class:`RegulationSettings` or the ``[leap]`` table that carries its knobs): one-line
+    errors naming them."""
+    s = settings
+    if s.learn_stride_scale and not s.replan_min_strides:
+        raise HexleapError("[leap] learn_stride_scale learns from the re-plans' "
+                           "re-measurements: it needs replan_min_strides")
+    if s.learn_stride_scale and s.learn_stride_map:
+        raise HexleapError("[leap] learn_stride_map and learn_stride_scale are two "
+                           "learners of one map: set one")
+    if (s.grippy_accel_std is not None and s.slippery_accel_std is not None
+            and not s.slippery_accel_std > s.grippy_accel_std):
+        raise HexleapError(f"[leap] slippery_accel_std {s.slippery_accel_std} m/s^2 "
+                           f"must be above grippy_accel_std {s.grippy_accel_std}")
+    for name in ("floor_window_s", "slippery_window_s"):
+        window = getattr(s, name)
+        if window is not None and window[1] - window[0] < 0.05:
+            raise HexleapError(f"[leap] {name} {list(window)} must span at least 0.05 s "
+                               "(tens of IMU readings), the first time first")
 
 
 def regulation_setting(name: str):
@@ -387,7 +400,7 @@ class LeapController:
     @property
     def grippy(self) -> bool:
         """Whether the floor has been read, and read grippy."""
-        return self.floor is not None and bool(self.floor.grippy)
+        return self.floor_reading == "grippy"
 
     @property
     def floor_reading(self) -> str | None:
@@ -525,8 +538,8 @@ class LeapController:
     def _learned(self) -> dict:
         """The floor read and the learned map, for a log entry (empty without either)."""
         out = {}
-        if self.floor is not None and self.floor.reading is not None:
-            out = {"floor": self.floor.reading}
+        if self.floor_reading is not None:
+            out = {"floor": self.floor_reading}
             if self.floor.spread is not None:
                 out["floor_accel_std"] = round(self.floor.spread, 3)
             if self.floor.slippery_window is not None and self.floor.slippery_spread is not None:

@@ -11,7 +11,8 @@ from typing import Any, Mapping
 
 from hexleap.config_tables import check_fields, from_table, setting
 from hexleap.control import leap_feedback as lf
-from hexleap.control.leap_controller import regulation_setting, sequence_from_knots
+from hexleap.control.leap_controller import (check_regulation_pairs, regulation_setting,
+                                            sequence_from_knots)
 from hexleap.errors import HexleapError
 from hexleap.files import read_config
 from hexleap.planning.leap_sequence import LeapSequence, SequenceKnots
@@ -128,16 +129,7 @@ class LeapSettings:
         if self.feedback in ("pitch", "both") and self.feedback_pitch2 is None:
             raise HexleapError(f"[leap] feedback = {self.feedback!r} needs feedback_pitch2 "
                                "(the nominal take-off pitch of A- and B-led leaps)")
-        if (self.grippy_accel_std is not None and self.slippery_accel_std is not None
-                and not self.slippery_accel_std > self.grippy_accel_std):
-            raise HexleapError(f"[leap] slippery_accel_std {self.slippery_accel_std} m/s^2 "
-                               f"must be above grippy_accel_std {self.grippy_accel_std}")
-        if self.learn_stride_scale and not self.replan_min_strides:
-            raise HexleapError("[leap] learn_stride_scale learns from the re-plans' "
-                               "re-measurements: it needs replan_min_strides")
-        if self.learn_stride_scale and self.learn_stride_map:
-            raise HexleapError("[leap] learn_stride_map and learn_stride_scale are two "
-                               "learners of one map: set one")
+        check_regulation_pairs(self)
         if self.sweep_seeds is not None and len(self.sweep_seeds) != len(self.sweep_starts or ()):
             raise HexleapError(f"[leap] sweep_seeds has {len(self.sweep_seeds)} seeds for "
                                f"{len(self.sweep_starts or ())} sweep_starts")

@@ -60,6 +60,7 @@ def test_the_leap_tables_cross_checks_are_one_line_errors():
                         ({"grippy_accel_std": 8.3, "slippery_accel_std": 8.0},
                          "slippery_accel_std 8.0 m/s\\^2 must be above grippy_accel_std 8.3"),
                         ({"learn_stride_scale": True}, "needs replan_min_strides"),
+                        ({"slippery_window_s": [0.3, 0.32]}, "must span at least 0.05 s"),
                         ({"learn_stride_scale": True, "learn_stride_map": True,
                           "replan_min_strides": 3}, "two learners of one map")):
         with pytest.raises(HexleapError, match=says) as err:
